@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.18)
+# C is enabled as well as CXX: PCL's VTK config references an MPI::MPI_C target.
+project(lidarpr VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LIDARPR_BUILD_TESTS "Build the GoogleTest suites (run with ctest)" ON)
+option(LIDARPR_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
+option(LIDARPR_WERROR "Treat warnings in lidarpr's own code as errors (CI turns this on)" OFF)
+option(LIDARPR_USE_CCACHE "Use ccache when it is installed" ON)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(LidarprWarnings)
+include(LidarprDependencies)
+include(LidarprVersion)
+
+if(LIDARPR_USE_CCACHE)
+  find_program(LIDARPR_CCACHE ccache)
+  if(LIDARPR_CCACHE)
+    set(CMAKE_C_COMPILER_LAUNCHER "${LIDARPR_CCACHE}")
+    set(CMAKE_CXX_COMPILER_LAUNCHER "${LIDARPR_CCACHE}")
+  endif()
+endif()
+
+add_subdirectory(src)
+
+if(LIDARPR_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

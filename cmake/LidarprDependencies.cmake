@@ -1,0 +1,53 @@
+# Every third-party dependency is found here, once, with a message that says how to get
+# it. scripts/install_deps.sh installs all of them from Debian's archive.
+
+macro(lidarpr_require_package name hint)
+  find_package(${name} ${ARGN} QUIET)
+  if(NOT ${name}_FOUND)
+    message(FATAL_ERROR "lidarpr needs ${name} but CMake could not find it.\n"
+                        "  Install it with: sudo bash scripts/install_deps.sh (${hint}),\n"
+                        "  or point CMAKE_PREFIX_PATH at your own build.")
+  endif()
+endmacro()
+
+find_package(Threads REQUIRED)
+lidarpr_require_package(yaml-cpp "libyaml-cpp-dev")
+lidarpr_require_package(fmt "libfmt-dev")
+lidarpr_require_package(spdlog "libspdlog-dev")
+lidarpr_require_package(CLI11 "libcli11-dev")
+lidarpr_require_package(nlohmann_json "nlohmann-json3-dev")
+lidarpr_require_package(Eigen3 "libeigen3-dev")
+lidarpr_require_package(nanoflann "libnanoflann-dev")
+lidarpr_require_package(OpenCV "libopencv-dev" COMPONENTS core imgproc imgcodecs)
+# faiss links OpenMP, whose imported target must exist before faiss's config is read.
+lidarpr_require_package(OpenMP "libgomp, part of gcc")
+lidarpr_require_package(faiss "libfaiss-dev")
+lidarpr_require_package(PCL "libpcl-dev" COMPONENTS common io)
+
+# xxHash ships no CMake config in Debian; wrap it in an imported target.
+find_path(XXHASH_INCLUDE_DIR xxhash.h)
+find_library(XXHASH_LIBRARY NAMES xxhash)
+if(NOT XXHASH_INCLUDE_DIR OR NOT XXHASH_LIBRARY)
+  message(FATAL_ERROR "lidarpr needs xxHash (libxxhash-dev): sudo bash scripts/install_deps.sh")
+endif()
+add_library(lidarpr_xxhash INTERFACE IMPORTED)
+target_include_directories(lidarpr_xxhash SYSTEM INTERFACE "${XXHASH_INCLUDE_DIR}")
+target_link_libraries(lidarpr_xxhash INTERFACE "${XXHASH_LIBRARY}")
+
+# LibTorch: Debian's CPU build by default; an official CUDA LibTorch replaces it when its
+# folder is given through CMAKE_PREFIX_PATH.
+lidarpr_require_package(Torch "libtorch-dev, or an official LibTorch via CMAKE_PREFIX_PATH")
+if(TORCH_CXX_FLAGS MATCHES "_GLIBCXX_USE_CXX11_ABI=0")
+  message(FATAL_ERROR
+    "The LibTorch at ${Torch_DIR} was built with the pre-cxx11 ABI (_GLIBCXX_USE_CXX11_ABI=0).\n"
+    "  lidarpr and its other dependencies (PCL, OpenCV, yaml-cpp from Debian) use the cxx11 ABI,\n"
+    "  and mixing the two fails at link time. Download the 'cxx11 ABI' variant of LibTorch.")
+endif()
+set(LIDARPR_TORCH_CUDA OFF)
+if(TORCH_CUDA_LIBRARIES OR CAFFE2_USE_CUDA)
+  set(LIDARPR_TORCH_CUDA ON)
+endif()
+message(STATUS "lidarpr: Torch ${Torch_VERSION} from ${Torch_DIR} (CUDA: ${LIDARPR_TORCH_CUDA})")
+
+set(LIDARPR_PYTHON_FOR_TOOLS "/usr/bin/python3" CACHE FILEPATH
+    "Python with torch and numpy, used by the export script and by tests that cross-check with numpy")

@@ -1,0 +1,8 @@
+# The `lidarpr` command: parses the command line, wires modules, reports errors.
+add_executable(lidarpr
+  main.cpp
+  config_commands.cpp
+  run_support.cpp)
+target_link_libraries(lidarpr PRIVATE lidarpr::config lidarpr::core CLI11::CLI11)
+lidarpr_set_warnings(lidarpr)
+set_target_properties(lidarpr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -1,0 +1,38 @@
+#pragma once
+/// \file
+/// Each group of subcommands registers itself on the CLI11 app from its own file
+/// (<group>_commands.cpp). A command's callback does the work and throws lidarpr::Error
+/// for user errors; main() reports them. Shared plumbing (config arguments, run folders)
+/// is declared here so every command behaves the same way.
+
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "config/experiment.h"
+
+namespace lidarpr::app {
+
+/// The `<config> [--set key=value ...]` arguments every config-driven command takes.
+struct ConfigArguments {
+  std::string file;
+  std::vector<std::string> overrides;
+};
+
+/// Adds the config file positional (required or optional) and the repeatable --set.
+std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool file_required);
+
+/// Loads and validates the config, then applies its `output` settings (log level).
+config::LoadedExperiment load_config(const ConfigArguments& arguments);
+
+/// Creates <output.root>/<experiment>/<time>/, writes the resolved config.yaml there and
+/// starts logging to log.txt in it. Returns the folder.
+std::filesystem::path start_run(const ExperimentConfig& config);
+
+/// `lidarpr config show|keys`.
+void register_config_commands(CLI::App& app);
+
+}  // namespace lidarpr::app

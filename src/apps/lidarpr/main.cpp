@@ -1,0 +1,49 @@
+// lidarpr: LiDAR place recognition with visual foundation models.
+// main() only parses the command line, dispatches and turns exceptions into exit codes:
+//   0 success, 1 user error (bad input, config, files), 2 bad command line,
+//   70 internal error (a bug: please report it).
+
+#include <cstdio>
+#include <exception>
+
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include "apps/lidarpr/commands.h"
+#include "core/error.h"
+#include "core/logging.h"
+#include "core/version.h"
+
+namespace {
+
+constexpr int kUserError = 1;
+constexpr int kInternalError = 70;
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"lidarpr: LiDAR place recognition with visual foundation models", "lidarpr"};
+  app.set_version_flag("--version", lidarpr::version_string());
+  app.require_subcommand(1);
+  app.fallthrough();
+  lidarpr::init_logging(lidarpr::LogLevel::kInfo);
+  lidarpr::app::register_config_commands(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  } catch (const lidarpr::Error& error) {
+    std::fflush(stdout);
+    fmt::print(stderr, "error: {}\n", error.what());
+    return kUserError;
+  } catch (const std::exception& error) {
+    std::fflush(stdout);
+    fmt::print(stderr,
+               "internal error: {}\nThis is a bug in lidarpr, not in your input; please report it "
+               "with the command line and `lidarpr --version`.\n",
+               error.what());
+    return kInternalError;
+  }
+  return 0;
+}

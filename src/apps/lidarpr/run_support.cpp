@@ -1,0 +1,43 @@
+#include <spdlog/spdlog.h>
+
+#include "apps/lidarpr/commands.h"
+#include "core/atomic_file.h"
+#include "core/logging.h"
+#include "core/run_directory.h"
+#include "core/version.h"
+
+namespace lidarpr::app {
+
+std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool file_required) {
+  auto arguments = std::make_shared<ConfigArguments>();
+  auto* file = command.add_option("config", arguments->file,
+                                  file_required ? "YAML config file"
+                                                : "YAML config file (omit to use the defaults)");
+  if (file_required) file->required();
+  command
+      .add_option("--set", arguments->overrides,
+                  "Override a key, e.g. --set train.optimizer.lr=1e-4 (repeatable; values in "
+                  "YAML flow syntax: [1, 2], {a: 1})")
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);
+  return arguments;
+}
+
+config::LoadedExperiment load_config(const ConfigArguments& arguments) {
+  std::optional<std::filesystem::path> file;
+  if (!arguments.file.empty()) file = arguments.file;
+  auto loaded = config::load_experiment(file, arguments.overrides);
+  init_logging(loaded.config.output.log_level);
+  return loaded;
+}
+
+std::filesystem::path start_run(const ExperimentConfig& config) {
+  auto folder = create_run_directory(config.output.root, config.experiment);
+  atomic_write_file(folder / "config.yaml", config::render_experiment(config));
+  attach_log_file(folder / "log.txt");
+  spdlog::info("run folder {}", folder.string());
+  spdlog::debug("{}", version_string());
+  return folder;
+}
+
+}  // namespace lidarpr::app

@@ -1,0 +1,40 @@
+#include "config/experiment.h"
+
+#include "config/loader.h"
+#include "config/schema.h"
+// One header per module section; each declares SchemaOf<> for that module's structs.
+#include "config/schemas/output_schema.h"
+#include "core/error.h"
+
+namespace lidarpr::config {
+
+template <>
+struct SchemaOf<ExperimentConfig> {
+  static void describe(Fields<ExperimentConfig>& f) {
+    f.add("experiment", &ExperimentConfig::experiment,
+          "experiment name; runs go to <output.root>/<experiment>/<YYYYmmdd-HHMMSS>/")
+        .non_empty()
+        .check([](const std::string& name) { return name.find('/') == std::string::npos && name != "." && name != ".."; },
+               "a plain name without '/'");
+    f.add("seed", &ExperimentConfig::seed, "seed of every random draw (simulation, sampling, init)");
+    f.add("output", &ExperimentConfig::output, "where runs are written and how progress is shown");
+  }
+};
+
+LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& file,
+                                 const std::vector<std::string>& overrides) {
+  LoadedExperiment loaded;
+  loaded.origin = file ? file->string() : "defaults";
+  loaded.tree = file ? load_config_file(*file) : Value::map(Source{"defaults", 0, 0});
+  apply_overrides(loaded.tree, overrides);
+  loaded.config = bind_config<ExperimentConfig>(loaded.tree, loaded.origin);
+  return loaded;
+}
+
+std::string render_experiment(const ExperimentConfig& config) {
+  return to_yaml(encode_config(config));
+}
+
+std::vector<KeyDoc> experiment_keys() { return document_config<ExperimentConfig>(); }
+
+}  // namespace lidarpr::config

@@ -1,0 +1,34 @@
+#pragma once
+/// \file
+/// Loading, printing and documenting an ExperimentConfig.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "config/experiment_config.h"
+#include "config/value.h"
+
+namespace lidarpr::config {
+
+struct KeyDoc;
+
+struct LoadedExperiment {
+  ExperimentConfig config;
+  Value tree;          ///< The merged tree the config was bound from (with sources)
+  std::string origin;  ///< The file given, or "defaults"
+};
+
+/// Loads `file` (with its bases; defaults only when absent), applies `overrides` and binds
+/// strictly. Throws lidarpr::Error listing every problem.
+LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& file,
+                                 const std::vector<std::string>& overrides);
+
+/// The fully resolved config as YAML (every key, defaults included).
+std::string render_experiment(const ExperimentConfig& config);
+
+/// Every key with type, default and description, in schema order.
+std::vector<KeyDoc> experiment_keys();
+
+}  // namespace lidarpr::config

@@ -1,0 +1,20 @@
+#pragma once
+/// \file
+/// The root of an experiment's configuration: one section per module, each owned by that
+/// module (its struct lives with the module, its YAML binding in config/experiment.cpp).
+/// Sections join here as their modules land.
+
+#include <cstdint>
+#include <string>
+
+#include "core/output_config.h"
+
+namespace lidarpr {
+
+struct ExperimentConfig {
+  std::string experiment = "default";  ///< Names the run folder: <output.root>/<experiment>/...
+  std::uint64_t seed = 1024;           ///< Seeds every random draw (the paper's code uses 1024)
+  OutputConfig output;
+};
+
+}  // namespace lidarpr

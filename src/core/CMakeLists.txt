@@ -1,0 +1,20 @@
+# core: errors, files (atomic write, NPY), checksums, RNG, logging, progress, run folders.
+# No YAML, no CLI, no torch: every other module may depend on it.
+add_library(lidarpr_core STATIC
+  atomic_file.cpp
+  checksum.cpp
+  error.cpp
+  logging.cpp
+  npy.cpp
+  progress.cpp
+  rng.cpp
+  run_directory.cpp
+  ${LIDARPR_VERSION_CPP})
+add_dependencies(lidarpr_core lidarpr_version_info)
+set_source_files_properties(${LIDARPR_VERSION_CPP} PROPERTIES GENERATED TRUE)
+target_include_directories(lidarpr_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(lidarpr_core
+  PUBLIC fmt::fmt spdlog::spdlog Threads::Threads
+  PRIVATE lidarpr_xxhash)
+lidarpr_set_warnings(lidarpr_core)
+add_library(lidarpr::core ALIAS lidarpr_core)

@@ -1,0 +1,73 @@
+#pragma once
+/// \file
+/// The one error type of lidarpr. `Error` is a *user* error: bad input, a missing file,
+/// an invalid configuration. It carries a chain of context ("while reading frame 12",
+/// "in file a.bin") so that the final message names what went wrong and where.
+/// Anything else that escapes to `main` (std::logic_error, a failed LIDARPR_CHECK) is an
+/// internal bug and is reported as such.
+
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+
+namespace lidarpr {
+
+class Error : public std::runtime_error {
+ public:
+  explicit Error(std::string message);
+
+  /// Adds an outer context frame ("reading dataset.root"); returns *this for rethrowing.
+  Error& add_context(std::string context);
+
+  /// The message without context.
+  const std::string& message() const { return message_; }
+  /// Context frames, innermost first.
+  const std::vector<std::string>& context() const { return context_; }
+
+  /// "outer: inner: message", the form printed to users.
+  const char* what() const noexcept override { return full_.c_str(); }
+
+ private:
+  void rebuild();
+
+  std::string message_;
+  std::vector<std::string> context_;
+  std::string full_;
+};
+
+/// An internal invariant was broken: a bug in lidarpr, never caused by user input.
+class InternalError : public std::logic_error {
+ public:
+  using std::logic_error::logic_error;
+};
+
+/// Throws lidarpr::Error with a fmt-formatted message.
+template <typename... Args>
+[[noreturn]] void fail(fmt::format_string<Args...> format, Args&&... args) {
+  throw Error(fmt::format(format, std::forward<Args>(args)...));
+}
+
+/// Runs `body`; a lidarpr::Error escaping it gets `context` added.
+template <typename Body>
+decltype(auto) with_context(const std::string& context, Body&& body) {
+  try {
+    return body();
+  } catch (Error& error) {
+    error.add_context(context);
+    throw;
+  }
+}
+
+}  // namespace lidarpr
+
+/// Checks an internal invariant (not user input: use lidarpr::fail for that).
+#define LIDARPR_CHECK(condition, ...)                                                    \
+  do {                                                                                   \
+    if (!(condition)) {                                                                  \
+      throw ::lidarpr::InternalError(fmt::format("{}:{}: check '{}' failed: {}", __FILE__, \
+                                                 __LINE__, #condition,                   \
+                                                 fmt::format(__VA_ARGS__)));             \
+    }                                                                                    \
+  } while (false)

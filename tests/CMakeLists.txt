@@ -1,0 +1,44 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared test helpers (temporary folders, the ../shared sample locator, numpy cross-checks).
+add_library(lidarpr_test_support STATIC support/test_support.cpp)
+target_include_directories(lidarpr_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(lidarpr_test_support PUBLIC lidarpr::core GTest::gtest)
+target_compile_definitions(lidarpr_test_support PUBLIC
+  LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  LIDARPR_PYTHON="${LIDARPR_PYTHON_FOR_TOOLS}"
+  LIDARPR_BINARY="$<TARGET_FILE:lidarpr>")
+lidarpr_set_warnings(lidarpr_test_support)
+
+# One test binary per module: lidarpr_add_test(<module> <sources...> LIBS <libs...>)
+function(lidarpr_add_test module)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  set(target test_${module})
+  add_executable(${target} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${target} PRIVATE ${ARG_LIBS} lidarpr_test_support GTest::gtest_main)
+  lidarpr_set_warnings(${target})
+  gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${module})
+endfunction()
+
+lidarpr_add_test(core
+  core/atomic_file_test.cpp
+  core/checksum_test.cpp
+  core/error_test.cpp
+  core/npy_test.cpp
+  core/progress_test.cpp
+  core/rng_test.cpp
+  core/run_directory_test.cpp
+  LIBS lidarpr::core)
+
+lidarpr_add_test(config
+  config/loader_test.cpp
+  config/schema_test.cpp
+  config/experiment_test.cpp
+  LIBS lidarpr::config)
+
+# The command-line front end, driven as a user would (exit codes, messages).
+lidarpr_add_test(cli
+  cli/cli_test.cpp
+  LIBS lidarpr::core)
+add_dependencies(test_cli lidarpr)

@@ -1,0 +1,58 @@
+#pragma once
+/// \file
+/// Helpers shared by the test binaries.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace lidarpr::testing {
+
+/// A fresh folder under the system temp dir, removed (recursively) on destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  /// Writes `content` to path()/name (creating folders) and returns the full path.
+  std::filesystem::path write(const std::string& name, const std::string& content) const;
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// The repository's source folder.
+std::filesystem::path source_dir();
+
+/// `../shared` beside the checkout (real KITTI/NCLT samples), when present.
+std::optional<std::filesystem::path> shared_dir();
+
+/// True when LIDARPR_PYTHON runs and can import every module in `modules` (space separated).
+bool python_has(const std::string& modules);
+
+/// Result of running a command through the shell.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  ///< stdout and stderr together
+};
+
+/// Runs `command` with /bin/sh, capturing stdout+stderr.
+CommandResult run_command(const std::string& command);
+
+/// Path of the built `lidarpr` executable.
+std::string lidarpr_binary();
+
+/// Path of the Python interpreter used for cross-checks.
+std::string python_binary();
+
+}  // namespace lidarpr::testing
+
+/// Skips the current test when ../shared is absent.
+#define LIDARPR_REQUIRE_SHARED(var)                                         \
+  auto var##_optional = ::lidarpr::testing::shared_dir();                   \
+  if (!var##_optional) GTEST_SKIP() << "../shared not present: skipped";    \
+  const std::filesystem::path var = *var##_optional

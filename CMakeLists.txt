@@ -31,6 +31,10 @@ endif()
 
 add_subdirectory(src)
 
+if(LIDARPR_BUILD_BENCHMARKS)
+  add_subdirectory(benchmarks)
+endif()
+
 if(LIDARPR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

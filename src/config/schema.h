@@ -496,7 +496,7 @@ class Fields {
     }
     if (value != nullptr) {
       for (const auto& [key, item] : value->entries()) {
-        if (find_entry(key) == nullptr) report_unknown(key, item, path, diag);
+        if (find_entry(key) == nullptr) report_unknown(key, value->key_source(key), path, diag);
       }
     }
     const std::size_t errors_before = diag.errors.size();
@@ -551,7 +551,7 @@ class Fields {
     return nullptr;
   }
 
-  void report_unknown(const std::string& key, const Value& item, const std::string& path,
+  void report_unknown(const std::string& key, const Source& where, const std::string& path,
                       Diagnostics& diag) const {
     std::string message = "unknown key";
     if (auto near = nearest_name(key, key_names())) {
@@ -559,7 +559,7 @@ class Fields {
     } else {
       message += fmt::format("; valid keys here: {}", fmt::join(key_names(), ", "));
     }
-    diag.add(&item.source(), join_path(path, key), message);
+    diag.add(&where, join_path(path, key), message);
   }
 
   std::vector<Entry> entries_;

@@ -62,19 +62,36 @@ Value* Value::find(const std::string& key) {
 }
 
 Value& Value::set(const std::string& key, Value value) {
+  Source key_source = value.source();
+  return set(key, std::move(value), std::move(key_source));
+}
+
+Value& Value::set(const std::string& key, Value value, Source key_source) {
   if (kind_ != Kind::kMap) throw InternalError("Value::set on a non-map");
-  if (Value* existing = find(key)) {
-    *existing = std::move(value);
-    return *existing;
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    if (entries_[i].first == key) {
+      entries_[i].second = std::move(value);
+      key_sources_[i] = std::move(key_source);
+      return entries_[i].second;
+    }
   }
   entries_.emplace_back(key, std::move(value));
+  key_sources_.push_back(std::move(key_source));
   return entries_.back().second;
 }
 
+const Source& Value::key_source(const std::string& key) const {
+  for (std::size_t i = 0; i < entries_.size() && i < key_sources_.size(); ++i) {
+    if (entries_[i].first == key) return key_sources_[i];
+  }
+  return source_;
+}
+
 bool Value::erase(const std::string& key) {
-  for (auto it = entries_.begin(); it != entries_.end(); ++it) {
-    if (it->first == key) {
-      entries_.erase(it);
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    if (entries_[i].first == key) {
+      entries_.erase(entries_.begin() + static_cast<std::ptrdiff_t>(i));
+      key_sources_.erase(key_sources_.begin() + static_cast<std::ptrdiff_t>(i));
       return true;
     }
   }
@@ -87,7 +104,7 @@ void Value::merge(const Value& overlay) {
       if (Value* existing = find(key)) {
         existing->merge(value);
       } else {
-        entries_.emplace_back(key, value);
+        set(key, value, overlay.key_source(key));
       }
     }
     return;
@@ -145,7 +162,7 @@ Value from_yaml(const YAML::Node& node, const std::string& origin) {
         if (map.find(key) != nullptr) {
           fail("{}: duplicate key '{}'", source_of(entry.first, origin).describe(), key);
         }
-        map.set(key, from_yaml(entry.second, origin));
+        map.set(key, from_yaml(entry.second, origin), source_of(entry.first, origin));
       }
       return map;
     }

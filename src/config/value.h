@@ -53,7 +53,11 @@ class Value {
   const Value* find(const std::string& key) const;
   Value* find(const std::string& key);
   /// Inserts or replaces a map entry, keeping the position of an existing key.
+  /// `key_source` is where the key itself was written (defaults to the value's source).
   Value& set(const std::string& key, Value value);
+  Value& set(const std::string& key, Value value, Source key_source);
+  /// Where `key` of this map was written; the map's own source when unknown.
+  const Source& key_source(const std::string& key) const;
   bool erase(const std::string& key);
 
   /// `overlay` over this: maps merge key by key, recursively; anything else replaces.
@@ -68,6 +72,7 @@ class Value {
   bool quoted_ = false;
   std::vector<Value> items_;
   std::vector<Entry> entries_;
+  std::vector<Source> key_sources_;  ///< Parallel to entries_
   Source source_;
 };
 

@@ -17,6 +17,7 @@
 namespace {
 
 constexpr int kUserError = 1;
+constexpr int kUsageError = 2;
 constexpr int kInternalError = 70;
 
 }  // namespace
@@ -32,7 +33,8 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    // --help and --version arrive here too, with exit code 0.
+    return app.exit(error) == 0 ? 0 : kUsageError;
   } catch (const lidarpr::Error& error) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", error.what());

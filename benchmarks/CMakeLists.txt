@@ -1,0 +1,14 @@
+# Google Benchmark programs (LIDARPR_BUILD_BENCHMARKS=ON). Figures go to docs/benchmarks.md
+# with the command that produced them.
+find_package(benchmark REQUIRED)
+
+function(lidarpr_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} ${ARG_UNPARSED_ARGUMENTS})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} benchmark::benchmark)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  lidarpr_set_warnings(${name})
+endfunction()
+
+# Benchmarks, one program per module:

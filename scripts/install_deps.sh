@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of lidarpr from Debian's archive (Debian 12).
+# Idempotent: packages already present are left alone. Run as root (or with sudo).
+set -euo pipefail
+
+PACKAGES=(
+  # toolchain and test frameworks
+  build-essential cmake git ccache pkg-config libgtest-dev libgmock-dev libbenchmark-dev
+  # core libraries
+  libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
+  libeigen3-dev libnanoflann-dev
+  # point clouds, images, retrieval, deep learning
+  libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
+  # Python side: DINOv3 export script and numpy cross-checks in tests
+  python3 python3-torch python3-numpy python3-sklearn
+)
+
+if [[ ${EUID} -ne 0 ]]; then
+  if command -v sudo >/dev/null 2>&1; then
+    exec sudo --preserve-env=DEBIAN_FRONTEND bash "$0" "$@"
+  fi
+  echo "install_deps.sh: run as root (apt-get needs it)" >&2
+  exit 1
+fi
+
+missing=()
+for package in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "${package}" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("${package}")
+  fi
+done
+
+if [[ ${#missing[@]} -eq 0 ]]; then
+  echo "install_deps.sh: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+echo "install_deps.sh: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}"

@@ -1,0 +1,65 @@
+#include "config/experiment.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "config/loader.h"
+#include "config/schema.h"
+#include "core/error.h"
+#include "support/test_support.h"
+
+namespace lidarpr::config {
+namespace {
+
+using ::testing::HasSubstr;
+
+TEST(Experiment, DefaultsNeedNoFile) {
+  const auto loaded = load_experiment(std::nullopt, {});
+  EXPECT_EQ(loaded.config.seed, 1024u);
+  EXPECT_EQ(loaded.config.experiment, "default");
+  EXPECT_EQ(loaded.config.output.root, "outputs");
+  EXPECT_EQ(loaded.origin, "defaults");
+}
+
+TEST(Experiment, RenderedConfigLoadsBackToTheSameConfig) {
+  testing::TempDir dir;
+  const auto file = dir.write("e.yaml", "experiment: polar\nseed: 7\noutput: {log_level: debug}\n");
+  const auto loaded = load_experiment(file, {"output.root=/tmp/runs"});
+  const std::string rendered = render_experiment(loaded.config);
+  const auto again = load_experiment(dir.write("again.yaml", rendered), {});
+  EXPECT_EQ(again.config.experiment, "polar");
+  EXPECT_EQ(again.config.seed, 7u);
+  EXPECT_EQ(again.config.output.root, "/tmp/runs");
+  EXPECT_EQ(again.config.output.log_level, LogLevel::kDebug);
+  EXPECT_EQ(render_experiment(again.config), rendered);
+}
+
+TEST(Experiment, ErrorsNameFileKeyValueAndExpectation) {
+  testing::TempDir dir;
+  const auto file = dir.write("e.yaml", "output:\n  log_level: loud\n");
+  try {
+    load_experiment(file, {});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("e.yaml:2:14: output.log_level: got 'loud', expected one of "
+                                        "trace, debug, info, warn, error"));
+  }
+  try {
+    load_experiment(std::nullopt, {"experiment=a/b"});
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("experiment: got 'a/b', expected a plain name without '/'"));
+  }
+}
+
+TEST(Experiment, EveryKeyIsDocumented) {
+  const auto keys = experiment_keys();
+  ASSERT_FALSE(keys.empty());
+  for (const auto& key : keys) {
+    EXPECT_FALSE(key.description.empty()) << key.key;
+    EXPECT_FALSE(key.type.empty()) << key.key;
+  }
+}
+
+}  // namespace
+}  // namespace lidarpr::config

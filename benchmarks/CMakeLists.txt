@@ -12,3 +12,4 @@ function(lidarpr_add_benchmark name)
 endfunction()
 
 # Benchmarks, one program per module:
+lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)

@@ -1,6 +1,5 @@
-# One static library per module. Dependencies point downward only:
-#   core  <-  config  <-  apps/lidarpr
-# (later modules: data, sim, projection, model, train, eval sit between core and apps).
+# One static library per module, in dependency order: each links only those above it
+# (docs/architecture.md draws the graph); apps/ holds the executable.
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(data)

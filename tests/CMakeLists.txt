@@ -42,3 +42,13 @@ lidarpr_add_test(cli
   cli/cli_test.cpp
   LIBS lidarpr::core)
 add_dependencies(test_cli lidarpr)
+
+lidarpr_add_test(data
+  data/dataset_config_test.cpp
+  data/ground_truth_test.cpp
+  data/poses_test.cpp
+  data/scan_readers_test.cpp
+  data/sequence_test.cpp
+  data/shared_data_test.cpp
+  LIBS lidarpr::data lidarpr::config)
+

@@ -3,6 +3,7 @@
 #include "config/loader.h"
 #include "config/schema.h"
 // One header per module section; each declares SchemaOf<> for that module's structs.
+#include "config/schemas/data_schema.h"
 #include "config/schemas/output_schema.h"
 #include "core/error.h"
 
@@ -18,6 +19,8 @@ struct SchemaOf<ExperimentConfig> {
                "a plain name without '/'");
     f.add("seed", &ExperimentConfig::seed, "seed of every random draw (simulation, sampling, init)");
     f.add("output", &ExperimentConfig::output, "where runs are written and how progress is shown");
+    f.add("dataset", &ExperimentConfig::dataset,
+          "scan source: format, root, sequences, sensor model, frame selection, ground truth");
   }
 };
 

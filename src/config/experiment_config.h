@@ -8,6 +8,7 @@
 #include <string>
 
 #include "core/output_config.h"
+#include "data/dataset_config.h"
 
 namespace lidarpr {
 
@@ -15,6 +16,7 @@ struct ExperimentConfig {
   std::string experiment = "default";  ///< Names the run folder: <output.root>/<experiment>/...
   std::uint64_t seed = 1024;           ///< Seeds every random draw (the paper's code uses 1024)
   OutputConfig output;
+  data::DatasetConfig dataset;  ///< Scan source: format, root, sequences, sensor, ground truth
 };
 
 }  // namespace lidarpr

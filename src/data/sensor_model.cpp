@@ -5,6 +5,7 @@
 #include <numeric>
 
 #include "core/error.h"
+#include "data/dataset_config.h"
 
 namespace lidarpr::data {
 
@@ -106,6 +107,35 @@ SensorModel sensor_model_preset(const std::string& name) {
   fail("unknown sensor model '{}' (expected one of: hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, "
        "xt32m2x, or a custom table)",
        name);
+}
+
+SensorModel sensor_model_from_config(const SensorConfig& config, const std::string& dataset_default) {
+  SensorModel model;
+  if (!config.elevations_deg.empty()) {
+    model.name = "custom";
+    model.elevations_deg = config.elevations_deg;
+  } else if (config.fov_up_deg || config.fov_down_deg || config.rings > 0) {
+    if (!config.fov_up_deg || !config.fov_down_deg || config.rings < 1) {
+      fail("dataset.sensor: a uniform table needs fov_up_deg, fov_down_deg and rings together");
+    }
+    model = uniform_sensor_model("custom_uniform", *config.fov_up_deg, *config.fov_down_deg,
+                                 config.rings, model.max_range);
+  } else if (!config.model.empty()) {
+    model = with_context("dataset.sensor.model", [&] { return sensor_model_preset(config.model); });
+  } else if (!dataset_default.empty()) {
+    model = sensor_model_preset(dataset_default);
+  } else {
+    fail("dataset.sensor: this dataset format has no default sensor; set dataset.sensor.model "
+         "(one of hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, xt32m2x) or a custom table "
+         "(elevations_deg, or fov_up_deg/fov_down_deg/rings)");
+  }
+  if (config.max_range) model.max_range = *config.max_range;
+  if (config.min_range) model.min_range = *config.min_range;
+  if (!(model.max_range > model.min_range)) {
+    fail("dataset.sensor: max_range ({} m) must be above min_range ({} m)", model.max_range,
+         model.min_range);
+  }
+  return model;
 }
 
 }  // namespace lidarpr::data

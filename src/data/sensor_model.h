@@ -9,6 +9,8 @@
 
 namespace lidarpr::data {
 
+struct SensorConfig;
+
 struct SensorModel {
   std::string name;
   /// Elevation of each laser [deg], indexed by laser id (ring) as the format stores it.
@@ -38,5 +40,11 @@ SensorModel sensor_model_preset(const std::string& name);
 /// `rings` beams spaced evenly from `fov_up_deg` down to `fov_down_deg`.
 SensorModel uniform_sensor_model(std::string name, double fov_up_deg, double fov_down_deg,
                                  int rings, double max_range);
+
+/// The model a dataset config asks for: a custom table (elevations_deg), a uniform one
+/// (fov_up_deg/fov_down_deg/rings), the preset `config.model`, or else the preset
+/// `dataset_default` (empty = none: then the config must name one); then max_range /
+/// min_range overrides. Throws lidarpr::Error naming the dataset.sensor key at fault.
+SensorModel sensor_model_from_config(const SensorConfig& config, const std::string& dataset_default);
 
 }  // namespace lidarpr::data

@@ -2,7 +2,12 @@
 add_executable(lidarpr
   main.cpp
   config_commands.cpp
-  run_support.cpp)
-target_link_libraries(lidarpr PRIVATE lidarpr::config lidarpr::core CLI11::CLI11)
+  run_support.cpp
+  dataset_commands.cpp)
+target_link_libraries(lidarpr PRIVATE
+  lidarpr::data
+  lidarpr::config
+  lidarpr::core
+  CLI11::CLI11)
 lidarpr_set_warnings(lidarpr)
 set_target_properties(lidarpr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -35,4 +35,7 @@ std::filesystem::path start_run(const ExperimentConfig& config);
 /// `lidarpr config show|keys`.
 void register_config_commands(CLI::App& app);
 
+/// `lidarpr dataset info|check <config>`: describe and validate the scan source.
+void register_dataset_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   app.fallthrough();
   lidarpr::init_logging(lidarpr::LogLevel::kInfo);
   lidarpr::app::register_config_commands(app);
+  lidarpr::app::register_dataset_commands(app);
 
   try {
     app.parse(argc, argv);

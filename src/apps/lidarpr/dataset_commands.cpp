@@ -1,0 +1,158 @@
+// `lidarpr dataset info|check <config>`: describe the configured sequences, or read every
+// scan and report every bad file.
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "apps/lidarpr/commands.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "data/open_sequence.h"
+#include "data/sequence_summary.h"
+
+namespace lidarpr::app {
+namespace {
+
+struct DatasetOptions {
+  std::shared_ptr<ConfigArguments> config;
+  std::string sequence;  ///< --sequence: one sequence instead of dataset.sequences
+};
+
+std::vector<std::string> sequence_names(const data::DatasetConfig& dataset,
+                                        const std::string& only) {
+  if (!only.empty()) return {only};
+  if (dataset.sequences.empty()) {
+    fail(
+        "dataset.sequences is empty: list the sequences to use in the config, or pass --sequence "
+        "NAME");
+  }
+  return dataset.sequences;
+}
+
+std::string describe_sensor(const data::SensorModel& sensor) {
+  return fmt::format("{}: {} beams, {:+.2f} .. {:+.2f} deg, range {} .. {} m", sensor.name,
+                     sensor.rings(), sensor.fov_up_deg(), sensor.fov_down_deg(), sensor.min_range,
+                     sensor.max_range);
+}
+
+std::string describe_criteria(const data::RevisitCriteria& c) {
+  std::string text = fmt::format("closer than {} m ({})", c.distance_m, c.planar ? "2-D" : "3-D");
+  if (c.exclude_frames > 0 || c.exclude_seconds > 0) {
+    text += fmt::format(", excluding frames within {} frames or {} s", c.exclude_frames,
+                        c.exclude_seconds);
+  }
+  return text;
+}
+
+void info(const DatasetOptions& options) {
+  const auto loaded = load_config(*options.config);
+  const data::DatasetConfig& dataset = loaded.config.dataset;
+  for (const auto& name : sequence_names(dataset, options.sequence)) {
+    const auto sequence = data::open_sequence(dataset, name);
+    const auto s = data::summarise_sequence(*sequence, dataset.ground_truth);
+    fmt::print("{}\n", s.id);
+    fmt::print("  identity      {}\n", data::dataset_identity(*sequence));
+    fmt::print("  frames        {} selected of {} scan files", s.frames, s.report.scans_on_disk);
+    if (s.report.dropped_without_pose > 0) {
+      fmt::print(" ({} outside the ground-truth time span)", s.report.dropped_without_pose);
+    }
+    if (s.report.dropped_by_selection > 0)
+      fmt::print(" ({} dropped by selection)", s.report.dropped_by_selection);
+    fmt::print("\n");
+    if (s.frames > 0) {
+      fmt::print("  frame ids     {} .. {}\n", sequence->frame(0).frame_id,
+                 sequence->frame(sequence->size() - 1).frame_id);
+    }
+    fmt::print("  time span     {:.3f} .. {:.3f} s ({:.1f} s)\n", s.first_time_s, s.last_time_s,
+               s.last_time_s - s.first_time_s);
+    fmt::print("  sensor        {}\n", describe_sensor(sequence->sensor()));
+    fmt::print("  points/scan   mean {:.0f}, min {}, max {} ({} sampled scans{}{})\n",
+               s.mean_points, s.min_points, s.max_points, s.sampled_scans,
+               s.scans_have_ring ? "; ring" : "", s.scans_have_time ? "; per-point time" : "");
+    if (s.has_poses) {
+      fmt::print("  trajectory    {:.1f} m\n", s.trajectory_length_m);
+      fmt::print("  revisits      {} of {} frames have a revisit: another frame {}\n",
+                 s.queries_with_revisit, s.frames, describe_criteria(dataset.ground_truth));
+      if (s.report.dropped_nan_pose_rows > 0) {
+        fmt::print("  ground truth  {} NaN rows dropped\n", s.report.dropped_nan_pose_rows);
+      }
+    } else {
+      fmt::print("  poses         none: describable and exportable, not usable for evaluation\n");
+    }
+  }
+}
+
+void check(const DatasetOptions& options) {
+  const auto loaded = load_config(*options.config);
+  const data::DatasetConfig& dataset = loaded.config.dataset;
+  const OutputConfig& output = loaded.config.output;
+  std::size_t bad = 0, checked = 0, sequences_failed = 0;
+  for (const auto& name : sequence_names(dataset, options.sequence)) {
+    std::unique_ptr<data::Sequence> sequence;
+    try {
+      sequence = data::open_sequence(dataset, name);
+    } catch (const Error& error) {
+      // A sequence that cannot be opened is reported and the others are still checked.
+      fmt::print("BAD  {}/{}: {}\n", data::format_name(dataset.format), name, error.what());
+      ++sequences_failed;
+      continue;
+    }
+    data::CheckResult result;
+    {
+      ProgressBar progress("check " + sequence->id(), sequence->size(), output.progress,
+                           output.progress_interval);
+      result = data::check_sequence(*sequence, [&] { progress.advance(); });
+    }
+    for (const auto& problem : result.problems) {
+      fmt::print("BAD  {} frame {}: {}\n", sequence->id(), problem.frame_id, problem.message);
+    }
+    fmt::print("{}: {} scans checked, {} bad", sequence->id(), result.checked,
+               result.problems.size());
+    if (result.files_with_non_finite > 0) {
+      fmt::print(", {} NaN/Inf points dropped in {} scans", result.dropped_non_finite,
+                 result.files_with_non_finite);
+    }
+    if (sequence->report().dropped_without_pose > 0) {
+      fmt::print(", {} scans outside the ground-truth span",
+                 sequence->report().dropped_without_pose);
+    }
+    fmt::print("\n");
+    bad += result.problems.size();
+    checked += result.checked;
+  }
+  if (bad > 0 || sequences_failed > 0) {
+    fail("dataset check failed: {} bad scan files of {} checked{}", bad, checked,
+         sequences_failed > 0 ? fmt::format(", {} sequences could not be opened", sequences_failed)
+                              : std::string());
+  }
+  fmt::print("dataset check passed: {} scans\n", checked);
+}
+
+void add_dataset_command(CLI::App& group, const char* name, const char* description,
+                         void (*action)(const DatasetOptions&)) {
+  auto options = std::make_shared<DatasetOptions>();
+  auto* command = group.add_subcommand(name, description);
+  options->config = add_config_arguments(*command, /*file_required=*/true);
+  command->add_option("--sequence", options->sequence,
+                      "one sequence name instead of dataset.sequences");
+  command->callback([options, action] { action(*options); });
+}
+
+}  // namespace
+
+void register_dataset_commands(CLI::App& app) {
+  auto* group = app.add_subcommand("dataset", "Describe and validate the configured dataset");
+  group->require_subcommand(1);
+  add_dataset_command(*group, "info",
+                      "Frames, time span, trajectory length, sensor, points per scan (sampled) and "
+                      "revisit count of each sequence",
+                      info);
+  add_dataset_command(*group, "check",
+                      "Read every scan; report all bad files, exit non-zero if there is any",
+                      check);
+}
+
+}  // namespace lidarpr::app

@@ -3,4 +3,5 @@
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(data)
+add_subdirectory(sim)
 add_subdirectory(apps)

@@ -37,6 +37,17 @@ lidarpr_add_test(config
   config/experiment_test.cpp
   LIBS lidarpr::config)
 
+lidarpr_add_test(sim
+  sim/geometry_test.cpp
+  sim/lidar_test.cpp
+  sim/roundtrip_test.cpp
+  sim/sim_config_test.cpp
+  sim/simulate_cli_test.cpp
+  sim/simulator_test.cpp
+  sim/trajectory_test.cpp
+  sim/world_test.cpp
+  LIBS lidarpr::sim lidarpr::data lidarpr::config)
+
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli
   cli/cli_test.cpp

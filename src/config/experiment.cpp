@@ -5,6 +5,7 @@
 // One header per module section; each declares SchemaOf<> for that module's structs.
 #include "config/schemas/data_schema.h"
 #include "config/schemas/output_schema.h"
+#include "config/schemas/sim_schema.h"
 #include "core/error.h"
 
 namespace lidarpr::config {
@@ -21,6 +22,8 @@ struct SchemaOf<ExperimentConfig> {
     f.add("output", &ExperimentConfig::output, "where runs are written and how progress is shown");
     f.add("dataset", &ExperimentConfig::dataset,
           "scan source: format, root, sequences, sensor model, frame selection, ground truth");
+    f.add("simulation", &ExperimentConfig::simulation,
+          "synthetic multi-session LiDAR datasets (world, trajectory, sensor, sessions, format)");
   }
 };
 

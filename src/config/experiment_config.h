@@ -9,6 +9,7 @@
 
 #include "core/output_config.h"
 #include "data/dataset_config.h"
+#include "sim/sim_config.h"
 
 namespace lidarpr {
 
@@ -17,6 +18,7 @@ struct ExperimentConfig {
   std::uint64_t seed = 1024;           ///< Seeds every random draw (the paper's code uses 1024)
   OutputConfig output;
   data::DatasetConfig dataset;  ///< Scan source: format, root, sequences, sensor, ground truth
+  sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
 };
 
 }  // namespace lidarpr

@@ -3,8 +3,10 @@ add_executable(lidarpr
   main.cpp
   config_commands.cpp
   run_support.cpp
-  dataset_commands.cpp)
+  dataset_commands.cpp
+  simulate_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::sim
   lidarpr::data
   lidarpr::config
   lidarpr::core

@@ -38,4 +38,7 @@ void register_config_commands(CLI::App& app);
 /// `lidarpr dataset info|check <config>`: describe and validate the scan source.
 void register_dataset_commands(CLI::App& app);
 
+/// `lidarpr simulate <config>`: writes a synthetic dataset.
+void register_simulate_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

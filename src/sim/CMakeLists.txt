@@ -1,0 +1,25 @@
+# sim: procedural worlds, trajectories, LiDAR ray casting and dataset writers.
+add_library(lidarpr_sim STATIC
+  dataset_writer.cpp
+  geometry.cpp
+  lidar.cpp
+  path.cpp
+  preview.cpp
+  simulator.cpp
+  terrain.cpp
+  trajectory.cpp
+  world.cpp
+  world_builder.cpp
+  world_changes.cpp)
+target_link_libraries(lidarpr_sim PUBLIC lidarpr::data lidarpr::core Eigen3::Eigen Threads::Threads
+  PRIVATE ${OpenCV_LIBS})
+target_include_directories(lidarpr_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+lidarpr_set_warnings(lidarpr_sim)
+
+# PCL stays in one small target so its flags do not reach the rest of the module.
+add_library(lidarpr_sim_pcd STATIC pcd_writer.cpp)
+target_include_directories(lidarpr_sim_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen ${PCL_LIBRARIES})
+lidarpr_set_warnings(lidarpr_sim_pcd)
+target_link_libraries(lidarpr_sim PUBLIC lidarpr_sim_pcd)
+add_library(lidarpr::sim ALIAS lidarpr_sim)

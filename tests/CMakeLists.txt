@@ -63,3 +63,13 @@ lidarpr_add_test(data
   data/shared_data_test.cpp
   LIBS lidarpr::data lidarpr::config)
 
+lidarpr_add_test(projection
+  projection/cache_cli_test.cpp
+  projection/cache_test.cpp
+  projection/curvature_test.cpp
+  projection/preprocess_test.cpp
+  projection/projector_test.cpp
+  projection/schema_test.cpp
+  LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)
+add_dependencies(test_projection lidarpr)
+

@@ -5,6 +5,7 @@
 // One header per module section; each declares SchemaOf<> for that module's structs.
 #include "config/schemas/data_schema.h"
 #include "config/schemas/output_schema.h"
+#include "config/schemas/projection_schema.h"
 #include "config/schemas/sim_schema.h"
 #include "core/error.h"
 
@@ -24,6 +25,10 @@ struct SchemaOf<ExperimentConfig> {
           "scan source: format, root, sequences, sensor model, frame selection, ground truth");
     f.add("simulation", &ExperimentConfig::simulation,
           "synthetic multi-session LiDAR datasets (world, trajectory, sensor, sessions, format)");
+    f.add("preprocess", &ExperimentConfig::preprocess,
+          "scan preprocessing: range limits, ground removal, ROI box, voxels, curvature");
+    f.add("projection", &ExperimentConfig::projection, "the four 2-D projections: bev, polar, range, front");
+    f.add("cache", &ExperimentConfig::cache, "projection-tensor cache: folder, dtype, build threads");
   }
 };
 

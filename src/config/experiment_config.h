@@ -9,6 +9,7 @@
 
 #include "core/output_config.h"
 #include "data/dataset_config.h"
+#include "projection/projection_config.h"
 #include "sim/sim_config.h"
 
 namespace lidarpr {
@@ -18,6 +19,9 @@ struct ExperimentConfig {
   std::uint64_t seed = 1024;           ///< Seeds every random draw (the paper's code uses 1024)
   OutputConfig output;
   data::DatasetConfig dataset;  ///< Scan source: format, root, sequences, sensor, ground truth
+  projection::PreprocessConfig preprocess;  ///< ROI, ground removal, voxels, curvature
+  projection::ProjectionConfig projection;  ///< BEV, polar, range and front-view tensors
+  projection::CacheConfig cache;            ///< Projection-tensor cache of `lidarpr cache`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
 };
 

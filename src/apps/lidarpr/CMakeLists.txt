@@ -4,8 +4,10 @@ add_executable(lidarpr
   config_commands.cpp
   run_support.cpp
   dataset_commands.cpp
-  simulate_commands.cpp)
+  simulate_commands.cpp
+  cache_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::projection
   lidarpr::sim
   lidarpr::data
   lidarpr::config

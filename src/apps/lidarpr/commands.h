@@ -38,6 +38,9 @@ void register_config_commands(CLI::App& app);
 /// `lidarpr dataset info|check <config>`: describe and validate the scan source.
 void register_dataset_commands(CLI::App& app);
 
+/// `lidarpr cache build|verify|preview <config>`: the projection-tensor cache.
+void register_cache_commands(CLI::App& app);
+
 /// `lidarpr simulate <config>`: writes a synthetic dataset.
 void register_simulate_commands(CLI::App& app);
 

@@ -30,6 +30,7 @@ int main(int argc, char** argv) {
   lidarpr::init_logging(lidarpr::LogLevel::kInfo);
   lidarpr::app::register_config_commands(app);
   lidarpr::app::register_dataset_commands(app);
+  lidarpr::app::register_cache_commands(app);
   lidarpr::app::register_simulate_commands(app);
 
   try {

@@ -1,0 +1,188 @@
+#include "projection/cache_builder.h"
+
+#include <atomic>
+#include <chrono>
+#include <exception>
+#include <mutex>
+#include <thread>
+
+#include <spdlog/spdlog.h>
+
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "core/run_directory.h"
+#include "projection/cache_key.h"
+#include "projection/pipeline.h"
+#include "projection/projector.h"
+
+namespace lidarpr::projection {
+namespace {
+
+std::filesystem::path partial_path(const std::filesystem::path& path) {
+  return std::filesystem::path(path.string() + ".partial");
+}
+
+void check_source(const FrameSource& source) {
+  check_path_component(source.sequence_id, "sequence id");
+  if (!source.load_scan) fail("cache: sequence '{}' has no scan loader", source.sequence_id);
+  if (source.sensor.rings() < 1) fail("cache: sequence '{}': sensor model has no beams", source.sequence_id);
+}
+
+}  // namespace
+
+CacheLayout expected_layout(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind) {
+  const auto spec = make_spec(kind, settings.projection, source.sensor.rings());
+  CacheLayout layout;
+  layout.dtype = settings.cache.dtype;
+  layout.channels = static_cast<int>(spec.channels.size());
+  layout.height = spec.height;
+  layout.width = spec.width;
+  layout.key_text = cache_key_text(source.dataset_identity, source.sequence_id, source.sensor, settings.preprocess,
+                                   kind, settings.projection, settings.cache.dtype);
+  layout.key = cache_key(layout.key_text);
+  layout.frame_ids = source.frame_ids;
+  return layout;
+}
+
+std::filesystem::path cache_file_path(const FrameSource& source, const CacheSettings& settings,
+                                      ProjectionKind kind) {
+  check_path_component(source.sequence_id, "sequence id");
+  const auto layout = expected_layout(source, settings, kind);
+  return std::filesystem::path(settings.cache.root) / source.sequence_id /
+         (projection_name(kind) + "-" + hex64(layout.key) + ".lpc");
+}
+
+CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& settings, ProgressMode progress) {
+  check_source(source);
+  const auto start = std::chrono::steady_clock::now();
+  const ScanProjector pipeline(settings.preprocess, settings.projection, source.sensor);
+  const auto& kinds = pipeline.kinds();
+  const std::size_t frames = source.frame_ids.size();
+
+  CacheBuildReport report;
+  report.frames = frames;
+  std::vector<std::unique_ptr<CacheWriter>> writers;
+  std::vector<std::filesystem::path> finals;
+  for (const auto kind : kinds) {
+    const auto path = cache_file_path(source, settings, kind);
+    std::filesystem::create_directories(path.parent_path());
+    const auto partial = partial_path(path);
+    // A finished file is repaired through .partial, so that a crash mid-repair leaves
+    // either the old finished file's records or a resumable partial file, never a
+    // finished-looking file with unchecked records.
+    if (std::filesystem::exists(path) && !std::filesystem::exists(partial)) {
+      std::filesystem::rename(path, partial);
+    }
+    writers.push_back(std::make_unique<CacheWriter>(partial, expected_layout(source, settings, kind)));
+    finals.push_back(path);
+  }
+
+  std::vector<std::size_t> todo;
+  for (std::size_t i = 0; i < frames; ++i) {
+    bool all_valid = true;
+    for (const auto& writer : writers) all_valid = all_valid && writer->valid()[i];
+    if (!all_valid) todo.push_back(i);
+  }
+  report.computed = todo.size();
+  report.reused = frames - todo.size();
+  if (report.reused > 0) {
+    spdlog::info("cache {}: {} of {} frames already built, computing {}", source.sequence_id, report.reused, frames,
+                 todo.size());
+  }
+
+  int threads = settings.cache.threads > 0 ? settings.cache.threads
+                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(todo.size(), 1)));
+  ProgressBar bar("cache " + source.sequence_id, todo.size(), progress);
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    while (!stop.load()) {
+      const std::size_t t = next.fetch_add(1);
+      if (t >= todo.size()) return;
+      const std::size_t i = todo[t];
+      try {
+        with_context(fmt::format("frame '{}' (index {}) of sequence '{}'", source.frame_ids[i], i, source.sequence_id),
+                     [&] {
+                       const auto scan = source.load_scan(i);
+                       const auto images = pipeline.project(pipeline.preprocess(scan));
+                       for (std::size_t k = 0; k < writers.size(); ++k) {
+                         if (!writers[k]->valid()[i]) writers[k]->write(i, images[k].data.data());
+                       }
+                     });
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        stop.store(true);
+        return;
+      }
+      bar.advance();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
+  for (auto& writer : writers) writer->flush();
+  if (error) std::rethrow_exception(error);
+  bar.finish();
+
+  for (std::size_t k = 0; k < writers.size(); ++k) {
+    writers[k].reset();
+    std::filesystem::rename(partial_path(finals[k]), finals[k]);
+    report.files.push_back(finals[k]);
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return report;
+}
+
+std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const CacheSettings& settings) {
+  check_source(source);
+  std::vector<CacheFileStatus> statuses;
+  for (const auto kind : enabled_projections(settings.projection)) {
+    CacheFileStatus status;
+    status.kind = kind;
+    status.path = cache_file_path(source, settings, kind);
+    status.exists = std::filesystem::exists(status.path);
+    if (!status.exists) {
+      status.problem = std::filesystem::exists(partial_path(status.path)) ? "build interrupted (.partial exists)"
+                                                                          : "not built";
+      statuses.push_back(std::move(status));
+      continue;
+    }
+    try {
+      const auto layout = expected_layout(source, settings, kind);
+      const auto cache = ProjectionCache::open(status.path, layout.key);
+      if (cache.frame_ids() != layout.frame_ids) {
+        fail("its frame ids differ from the sequence's ({} cached, {} now)", cache.size(), layout.frame_ids.size());
+      }
+      for (std::size_t i = 0; i < cache.size(); ++i) {
+        switch (cache.check(i)) {
+          case RecordState::kValid: ++status.valid; break;
+          case RecordState::kMissing: ++status.missing; status.bad_frames.push_back(i); break;
+          case RecordState::kCorrupt: ++status.corrupt; status.bad_frames.push_back(i); break;
+        }
+      }
+    } catch (const Error& e) {
+      status.problem = e.what();
+    }
+    statuses.push_back(std::move(status));
+  }
+  return statuses;
+}
+
+ProjectionCache open_cache(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind) {
+  const auto layout = expected_layout(source, settings, kind);
+  auto cache = ProjectionCache::open(cache_file_path(source, settings, kind), layout.key);
+  if (cache.frame_ids() != layout.frame_ids) {
+    fail("cache file {}: its frame ids differ from sequence '{}' ({} cached, {} now): rebuild it with "
+         "`lidarpr cache build`",
+         cache.path().string(), source.sequence_id, cache.size(), layout.frame_ids.size());
+  }
+  return cache;
+}
+
+}  // namespace lidarpr::projection

@@ -1,0 +1,287 @@
+#include "projection/curvature.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+#include <nanoflann.hpp>
+
+#include "core/error.h"
+
+namespace lidarpr::projection {
+namespace {
+
+/// Second moments of a neighbourhood accumulated about a reference point (the query),
+/// which keeps the sums small and the covariance well conditioned in float input.
+struct Moments {
+  double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+  void add(double x, double y, double z) {
+    n += 1;
+    sx += x;
+    sy += y;
+    sz += z;
+    sxx += x * x;
+    sxy += x * y;
+    sxz += x * z;
+    syy += y * y;
+    syz += y * z;
+    szz += z * z;
+  }
+  /// lambda_min / trace of the covariance; 0 when undefined.
+  double kappa() const {
+    if (n < 3) return 0.0;
+    const double mx = sx / n, my = sy / n, mz = sz / n;
+    const double a00 = sxx / n - mx * mx, a01 = sxy / n - mx * my, a02 = sxz / n - mx * mz;
+    const double a11 = syy / n - my * my, a12 = syz / n - my * mz, a22 = szz / n - mz * mz;
+    const double trace = a00 + a11 + a22;
+    if (!(trace > 1e-18)) return 0.0;
+    // Smallest eigenvalue of a symmetric 3x3 matrix in closed form (trigonometric method).
+    const double q = trace / 3.0;
+    const double p1 = a01 * a01 + a02 * a02 + a12 * a12;
+    const double b00 = a00 - q, b11 = a11 - q, b22 = a22 - q;
+    const double p2 = b00 * b00 + b11 * b11 + b22 * b22 + 2.0 * p1;
+    if (p2 <= 1e-30 * trace * trace) return 1.0 / 3.0;  // isotropic: three equal eigenvalues
+    const double p = std::sqrt(p2 / 6.0);
+    const double det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) +
+                       a02 * (a01 * a12 - b11 * a02);
+    const double r = std::clamp(det / (2.0 * p * p * p), -1.0, 1.0);
+    const double phi = std::acos(r) / 3.0;
+    const double smallest = q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+    return std::clamp(smallest / trace, 0.0, 1.0 / 3.0);
+  }
+};
+
+struct CloudAdaptor {
+  const std::vector<data::Point>& points;
+  std::size_t kdtree_get_point_count() const { return points.size(); }
+  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    const auto& p = points[i];
+    return dim == 0 ? p.x : (dim == 1 ? p.y : p.z);
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box& /*box*/) const {
+    return false;
+  }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
+                                                   CloudAdaptor, 3, std::uint32_t>;
+
+}  // namespace
+
+double covariance_curvature(const std::vector<data::Point>& points) {
+  if (points.size() < 3) return 0.0;
+  Moments m;
+  const auto& o = points.front();
+  for (const auto& p : points) m.add(p.x - o.x, p.y - o.y, p.z - o.z);
+  return m.kappa();
+}
+
+std::vector<float> curvature_exact(const std::vector<data::Point>& points, int k) {
+  if (k < 3) fail("preprocess.curvature.k must be >= 3, got {}", k);
+  std::vector<float> kappa(points.size(), 0.0f);
+  if (points.size() < 3) return kappa;
+  const std::size_t kk = std::min<std::size_t>(static_cast<std::size_t>(k), points.size());
+  const CloudAdaptor adaptor{points};
+  KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));  // builds the index
+  std::vector<std::uint32_t> index(kk);
+  std::vector<float> dist(kk);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const float query[3] = {p.x, p.y, p.z};
+    const std::size_t found = tree.knnSearch(query, kk, index.data(), dist.data());
+    Moments m;
+    for (std::size_t j = 0; j < found; ++j) {
+      const auto& q = points[index[j]];
+      m.add(q.x - p.x, q.y - p.y, q.z - p.z);
+    }
+    kappa[i] = static_cast<float>(m.kappa());
+  }
+  return kappa;
+}
+
+std::vector<float> curvature_fast(const std::vector<data::Point>& points,
+                                  const std::vector<std::uint16_t>& beam_row, int beam_rows,
+                                  const CurvatureConfig& config, int azimuth_bins,
+                                  const std::vector<double>* azimuth) {
+  if (config.k < 3) fail("preprocess.curvature.k must be >= 3, got {}", config.k);
+  if (beam_row.size() != points.size()) {
+    fail("curvature: {} points but {} beam rows", points.size(), beam_row.size());
+  }
+  if (beam_rows < 1 || azimuth_bins < 1) {
+    fail("curvature: the fast grid needs >= 1 beam row and azimuth bin, got {} x {}", beam_rows,
+         azimuth_bins);
+  }
+  const int row_radius = config.fast_row_radius;
+  if (row_radius < 0) fail("preprocess.curvature.fast_row_radius must be >= 0, got {}", row_radius);
+  // Auto width: a window of about 2k cells, so that k neighbours remain after holes and
+  // the distance gate.
+  const int rows_in_window = 2 * row_radius + 1;
+  const int col_radius = config.fast_col_radius > 0
+                             ? config.fast_col_radius
+                             : std::max(1, (2 * config.k + rows_in_window - 1) / rows_in_window / 2);
+  if (2 * col_radius + 1 > azimuth_bins) {
+    fail("preprocess.curvature.fast_col_radius {} spans more than the {} azimuth bins", col_radius,
+         azimuth_bins);
+  }
+  const float gate2 = static_cast<float>(config.fast_max_distance * config.fast_max_distance);
+
+  // The grid, structure of arrays, one return per cell (the nearest), columns padded by
+  // col_radius on both sides with wrapped copies so a window never needs a modulo. Empty
+  // cells hold NaN, which fails every distance comparison.
+  const int padded = azimuth_bins + 2 * col_radius;
+  const std::size_t cells = static_cast<std::size_t>(beam_rows) * static_cast<std::size_t>(padded);
+  constexpr float kNan = std::numeric_limits<float>::quiet_NaN();
+  std::vector<float> gx(cells, kNan), gy(cells, kNan), gz(cells, kNan), gr(cells, kNan);
+  std::vector<std::int32_t> owner(cells, -1);
+  std::vector<std::uint32_t> cell_of(points.size());
+  const double bin_scale = azimuth_bins / (2.0 * M_PI);
+  const bool have_azimuth = azimuth != nullptr && azimuth->size() == points.size();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const double a = have_azimuth ? (*azimuth)[i] : std::atan2(static_cast<double>(p.y), static_cast<double>(p.x));
+    auto col = static_cast<std::int64_t>(std::floor((a + M_PI) * bin_scale));
+    col = std::clamp<std::int64_t>(col, 0, azimuth_bins - 1);
+    const std::size_t row = std::min<std::size_t>(beam_row[i], static_cast<std::size_t>(beam_rows - 1));
+    const std::size_t cell = row * static_cast<std::size_t>(padded) + static_cast<std::size_t>(col + col_radius);
+    cell_of[i] = static_cast<std::uint32_t>(cell);
+    const float r2 = p.x * p.x + p.y * p.y + p.z * p.z;
+    if (owner[cell] < 0 || r2 < gr[cell]) {
+      gx[cell] = p.x;
+      gy[cell] = p.y;
+      gz[cell] = p.z;
+      gr[cell] = r2;
+      owner[cell] = static_cast<std::int32_t>(i);
+    }
+  }
+  for (int row = 0; row < beam_rows; ++row) {
+    const std::size_t base = static_cast<std::size_t>(row) * static_cast<std::size_t>(padded);
+    for (int c = 0; c < col_radius; ++c) {
+      const std::size_t left = base + static_cast<std::size_t>(c);
+      const std::size_t left_src = base + static_cast<std::size_t>(azimuth_bins + c);
+      const std::size_t right = base + static_cast<std::size_t>(azimuth_bins + col_radius + c);
+      const std::size_t right_src = base + static_cast<std::size_t>(col_radius + c);
+      for (auto* g : {&gx, &gy, &gz}) {
+        (*g)[left] = (*g)[left_src];
+        (*g)[right] = (*g)[right_src];
+      }
+      owner[left] = owner[left_src];
+      owner[right] = owner[right_src];
+    }
+  }
+
+  const std::size_t k = static_cast<std::size_t>(config.k);
+  const int window_cols = 2 * col_radius + 1;
+  const std::size_t window = static_cast<std::size_t>(rows_in_window * window_cols) + 1;
+  std::vector<float> kappa(points.size(), 0.0f);
+  // Offsets of the window cells: a copy without branches into small arrays, empty cells
+  // and cells beyond the gate as +inf distance, so the counting and summing loops below
+  // vectorise.
+  std::vector<float> d2(window), dx(window), dy(window), dz(window);
+  constexpr float kFar = std::numeric_limits<float>::infinity();
+  float previous_limit = 0;  // neighbouring points have similar k-th distances
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const auto& p = points[i];
+    const std::size_t cell = cell_of[i];
+    const int row = static_cast<int>(cell / static_cast<std::size_t>(padded));
+    const std::size_t col0 = cell % static_cast<std::size_t>(padded) - static_cast<std::size_t>(col_radius);
+    std::size_t n = 0;
+    for (int r = std::max(0, row - row_radius); r <= std::min(beam_rows - 1, row + row_radius); ++r) {
+      const std::size_t base = static_cast<std::size_t>(r) * static_cast<std::size_t>(padded) + col0;
+      for (int c = 0; c < window_cols; ++c) {
+        const std::size_t q = base + static_cast<std::size_t>(c);
+        const float ex = gx[q] - p.x, ey = gy[q] - p.y, ez = gz[q] - p.z;
+        const float e2 = ex * ex + ey * ey + ez * ez;
+        const bool keep = e2 <= gate2;  // false for empty (NaN) cells
+        d2[n] = keep ? e2 : kFar;
+        dx[n] = keep ? ex : 0.0f;
+        dy[n] = keep ? ey : 0.0f;
+        dz[n] = keep ? ez : 0.0f;
+        ++n;
+      }
+    }
+    if (owner[cell] != static_cast<std::int32_t>(i)) {  // the point itself, when another return owns its cell
+      d2[n] = dx[n] = dy[n] = dz[n] = 0;
+      ++n;
+    }
+    std::size_t candidates = 0;
+    float hi = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const bool finite = d2[j] < kFar;
+      candidates += finite ? 1 : 0;
+      hi = std::max(hi, finite ? d2[j] : 0.0f);
+    }
+    // More candidates than k: keep about the k nearest. The k-th distance is found by
+    // bisection on a distance threshold (branch-free counts over the window), three times
+    // cheaper than a selection algorithm here; it stops when the kept count is within
+    // k / 15 of k (or after 12 steps).
+    float limit = gate2;
+    if (candidates > k) {
+      float lo = 0;
+      const std::size_t tolerance = k / 15;  // 2 for k = 30: no measurable change in agreement
+      limit = previous_limit > 0 && previous_limit < hi ? previous_limit : 0.5f * hi;
+      for (int iteration = 0; iteration < 12; ++iteration) {
+        std::size_t count = 0;
+        for (std::size_t j = 0; j < n; ++j) count += d2[j] <= limit ? 1 : 0;
+        if (count + tolerance >= k && count <= k + tolerance) break;
+        (count > k ? hi : lo) = limit;
+        limit = 0.5f * (lo + hi);
+      }
+      previous_limit = limit;
+    }
+    // Moments in float: offsets from the query point are small (within the gate).
+    float w_sum = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
+    for (std::size_t j = 0; j < n; ++j) {
+      const float w = d2[j] <= limit ? 1.0f : 0.0f;
+      const float x = w * dx[j], y = w * dy[j], z = w * dz[j];
+      w_sum += w;
+      sx += x;
+      sy += y;
+      sz += z;
+      sxx += x * dx[j];
+      sxy += x * dy[j];
+      sxz += x * dz[j];
+      syy += y * dy[j];
+      syz += y * dz[j];
+      szz += z * dz[j];
+    }
+    Moments m;
+    m.n = w_sum;
+    m.sx = sx;
+    m.sy = sy;
+    m.sz = sz;
+    m.sxx = sxx;
+    m.sxy = sxy;
+    m.sxz = sxz;
+    m.syy = syy;
+    m.syz = syz;
+    m.szz = szz;
+    kappa[i] = static_cast<float>(m.kappa());
+  }
+  return kappa;
+}
+
+void min_max_normalise(std::vector<float>& values) {
+  if (values.empty()) return;
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  const float low = *lo, span = *hi - *lo;
+  if (!(span > 0)) {
+    std::fill(values.begin(), values.end(), 0.0f);
+    return;
+  }
+  const float inv = 1.0f / span;
+  for (auto& v : values) v = (v - low) * inv;
+}
+
+void add_curvature(ProcessedScan& scan, const CurvatureConfig& config, const data::SensorModel& sensor) {
+  if (config.method == CurvatureMethod::kExact) {
+    scan.curvature = curvature_exact(scan.points, config.k);
+  } else {
+    const int bins = config.fast_azimuth_bins > 0 ? config.fast_azimuth_bins : sensor.azimuth_samples;
+    scan.curvature = curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config, bins, &scan.azimuth);
+  }
+  min_max_normalise(scan.curvature);
+}
+
+}  // namespace lidarpr::projection

@@ -37,6 +37,19 @@ lidarpr_add_test(config
   config/experiment_test.cpp
   LIBS lidarpr::config)
 
+# The model: a tiny DINOv3 is exported by scripts/export_dinov3.py at test time into
+# LIDARPR_MODEL_TEST_DIR (cached by the script's checksum).
+lidarpr_add_test(model
+  model/model_fixture.cpp
+  model/backbone_test.cpp
+  model/export_test.cpp
+  model/heads_test.cpp
+  model/lora_test.cpp
+  model/model_config_test.cpp
+  model/place_model_test.cpp
+  LIBS lidarpr::model lidarpr::config GTest::gmock)
+target_compile_definitions(test_model PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+
 lidarpr_add_test(sim
   sim/geometry_test.cpp
   sim/lidar_test.cpp

@@ -3,6 +3,7 @@
 #include "config/loader.h"
 #include "config/schema.h"
 // One header per module section; each declares SchemaOf<> for that module's structs.
+#include "config/schemas/model_schema.h"
 #include "config/schemas/data_schema.h"
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
@@ -29,6 +30,7 @@ struct SchemaOf<ExperimentConfig> {
           "scan preprocessing: range limits, ground removal, ROI box, voxels, curvature");
     f.add("projection", &ExperimentConfig::projection, "the four 2-D projections: bev, polar, range, front");
     f.add("cache", &ExperimentConfig::cache, "projection-tensor cache: folder, dtype, build threads");
+    f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
   }
 };
 

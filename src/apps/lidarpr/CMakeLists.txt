@@ -5,8 +5,10 @@ add_executable(lidarpr
   run_support.cpp
   dataset_commands.cpp
   simulate_commands.cpp
-  cache_commands.cpp)
+  cache_commands.cpp
+  model_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::model
   lidarpr::projection
   lidarpr::sim
   lidarpr::data

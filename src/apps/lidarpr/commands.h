@@ -44,4 +44,7 @@ void register_cache_commands(CLI::App& app);
 /// `lidarpr simulate <config>`: writes a synthetic dataset.
 void register_simulate_commands(CLI::App& app);
 
+/// `lidarpr model info <config>`: backbone contract, parameter counts, descriptor size.
+void register_model_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

@@ -1,0 +1,14 @@
+# model: the DINOv3 TorchScript backbone (LibTorch), LoRA, descriptor heads, the place
+# model and its checkpoints. The only library besides the trainer that sees torch.
+add_library(lidarpr_model STATIC
+  backbone.cpp
+  checkpoint.cpp
+  heads.cpp
+  kmeans.cpp
+  lora.cpp
+  place_model.cpp)
+target_link_libraries(lidarpr_model
+  PUBLIC lidarpr::core torch
+  PRIVATE nlohmann_json::nlohmann_json)
+lidarpr_set_warnings(lidarpr_model)
+add_library(lidarpr::model ALIAS lidarpr_model)

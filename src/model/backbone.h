@@ -1,0 +1,40 @@
+#pragma once
+/// \file
+/// The frozen DINOv3 backbone: a TorchScript file written by scripts/export_dinov3.py,
+/// loaded and checked against the contract the rest of the model relies on.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <torch/script.h>
+
+#include "model/backbone_types.h"
+
+namespace lidarpr::model {
+
+class Backbone {
+ public:
+  /// Loads `path` onto `device`, freezes its parameters and checks the contract with a dummy
+  /// forward (rank, channels, spatial size = input / patch). Throws lidarpr::Error for a
+  /// missing file, a file that is not TorchScript, or a module that breaks the contract.
+  Backbone(const std::filesystem::path& path, const c10::Device& device);
+
+  const BackboneInfo& info() const { return info_; }
+  const c10::Device& device() const { return device_; }
+
+  /// The scripted module (LoRA re-assigns its Linear weights).
+  torch::jit::Module& module() { return module_; }
+
+  /// images: [B, 3, H, W] float32 on device(), ImageNet-normalised, H and W multiples of
+  /// patch_size (checked by the caller).
+  BackboneTokens forward(const at::Tensor& images);
+
+ private:
+  BackboneInfo info_;
+  c10::Device device_;
+  torch::jit::Module module_;
+};
+
+}  // namespace lidarpr::model

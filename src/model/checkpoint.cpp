@@ -1,0 +1,207 @@
+// PlaceModel checkpoints: a LibTorch archive (torch::serialize) holding a JSON header
+// ("meta") and the trained tensors t0, t1, ... in the order the header lists their names.
+// Format in docs/model.md.
+#include <torch/torch.h>
+
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+#include <spdlog/spdlog.h>
+
+#include "core/atomic_file.h"
+#include "core/checksum.h"
+#include "core/error.h"
+#include "model/place_model_impl.h"
+
+namespace lidarpr::model {
+
+namespace {
+
+constexpr const char* kFormat = "lidarpr-model-checkpoint";
+constexpr int kVersion = 1;
+
+std::string head_name(HeadType type) {
+  switch (type) {
+    case HeadType::kNetVlad: return "netvlad";
+    case HeadType::kMeanStd: return "mean_std";
+    case HeadType::kGem: return "gem";
+    case HeadType::kCls: return "cls";
+  }
+  return "?";
+}
+
+/// The config keys that shape the trained tensors, flattened as YAML paths.
+nlohmann::json shaping_config(const ModelConfig& config) {
+  nlohmann::json out;
+  out["model.input_channels"] = config.input_channels;
+  out["model.lora.enabled"] = config.lora.enabled;
+  if (config.lora.enabled) {
+    out["model.lora.rank"] = config.lora.rank;
+    out["model.lora.alpha"] = config.lora.alpha;
+    out["model.lora.targets"] = config.lora.targets;
+  }
+  out["model.head.type"] = head_name(config.head.type);
+  if (config.head.type == HeadType::kNetVlad) out["model.head.netvlad.clusters"] = config.head.netvlad.clusters;
+  if (config.head.type == HeadType::kGem) out["model.head.gem.learn_p"] = config.head.gem.learn_p;
+  out["model.head.whitening_dim"] = config.head.whitening_dim;
+  return out;
+}
+
+/// Every tensor a checkpoint holds, by name, referring to the live tensors.
+std::vector<std::pair<std::string, at::Tensor>> trained_tensors(PlaceModel::Impl& impl) {
+  std::vector<std::pair<std::string, at::Tensor>> out;
+  if (impl.lora) {
+    for (auto& [name, tensor] : impl.lora->named_parameters()) out.emplace_back("lora." + name, tensor);
+  }
+  for (auto& item : impl.head->named_parameters()) out.emplace_back("head." + item.key(), item.value());
+  for (auto& item : impl.head->named_buffers()) out.emplace_back("head." + item.key(), item.value());
+  if (impl.adapter) {
+    for (auto& item : (*impl.adapter)->named_parameters()) out.emplace_back("adapter." + item.key(), item.value());
+  }
+  return out;
+}
+
+std::string shape_text(const at::Tensor& tensor) {
+  std::vector<std::int64_t> sizes(tensor.sizes().begin(), tensor.sizes().end());
+  return fmt::format("[{}]", fmt::join(sizes, ", "));
+}
+
+}  // namespace
+
+void PlaceModel::save_checkpoint(const std::filesystem::path& path) const {
+  auto& impl = *impl_;
+  const auto& info = impl.backbone->info();
+  nlohmann::json meta;
+  meta["format"] = kFormat;
+  meta["version"] = kVersion;
+  meta["backbone"] = {{"path", std::filesystem::absolute(info.path).string()},
+                      {"checksum", hex64(info.checksum)},
+                      {"arch", info.arch},
+                      {"embed_dim", info.embed_dim}};
+  meta["config"] = shaping_config(impl.config);
+  meta["head_initialized"] = !impl.head->needs_initialization();
+
+  torch::serialize::OutputArchive archive;
+  std::vector<std::string> names;
+  torch::NoGradGuard no_grad;
+  auto tensors = trained_tensors(impl);
+  if (impl.whitening.fitted()) {
+    tensors.emplace_back("whitening.mean", impl.whitening.mean());
+    tensors.emplace_back("whitening.projection", impl.whitening.projection());
+  }
+  for (std::size_t i = 0; i < tensors.size(); ++i) {
+    names.push_back(tensors[i].first);
+    archive.write(fmt::format("t{}", i), tensors[i].second.detach().to(torch::kCPU).contiguous());
+  }
+  meta["tensors"] = names;
+  archive.write("meta", c10::IValue(meta.dump()));
+  std::ostringstream stream;
+  archive.save_to(stream);
+  if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+  atomic_write_file(path, stream.str());
+  spdlog::debug("model: wrote checkpoint {} ({} tensors)", path.string(), names.size());
+}
+
+void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
+  auto& impl = *impl_;
+  const std::string file = path.string();
+  if (!std::filesystem::is_regular_file(path)) fail("model checkpoint '{}' does not exist", file);
+  torch::serialize::InputArchive archive;
+  nlohmann::json meta;
+  try {
+    std::istringstream stream(read_file(path));
+    archive.load_from(stream, c10::Device(c10::kCPU));
+    c10::IValue text;
+    archive.read("meta", text);
+    meta = nlohmann::json::parse(text.toStringRef());
+  } catch (const c10::Error& error) {
+    fail("'{}' is not a lidarpr model checkpoint ({})", file,
+         std::string(error.what_without_backtrace()).substr(0, 200));
+  } catch (const nlohmann::json::exception& error) {
+    fail("'{}' is not a lidarpr model checkpoint (bad header: {})", file, error.what());
+  }
+  if (meta.value("format", "") != kFormat) fail("'{}' is not a lidarpr model checkpoint", file);
+  if (meta.value("version", 0) != kVersion) {
+    fail("model checkpoint '{}' has format version {}, this build reads version {}", file,
+         meta.value("version", 0), kVersion);
+  }
+
+  const auto& info = impl.backbone->info();
+  const std::string saved_checksum = meta["backbone"].value("checksum", "");
+  if (saved_checksum != hex64(info.checksum)) {
+    fail("model checkpoint '{}' was trained on backbone '{}' ({}, checksum {}) but model.backbone "
+         "is '{}' ({}, checksum {}): load it with the backbone it was trained on",
+         file, meta["backbone"].value("path", "?"), meta["backbone"].value("arch", "?"), saved_checksum,
+         info.path.string(), info.arch, hex64(info.checksum));
+  }
+  const auto expected = shaping_config(impl.config);
+  const auto& saved = meta["config"];
+  std::vector<std::string> differences;
+  for (auto it = expected.begin(); it != expected.end(); ++it) {
+    const auto found = saved.find(it.key());
+    const std::string theirs = found == saved.end() ? "absent" : found->dump();
+    if (found == saved.end() || *found != it.value()) {
+      differences.push_back(fmt::format("{} is {} in the config but {} in the checkpoint", it.key(),
+                                        it.value().dump(), theirs));
+    }
+  }
+  for (auto it = saved.begin(); it != saved.end(); ++it) {
+    if (!expected.contains(it.key())) {
+      differences.push_back(fmt::format("{} is {} in the checkpoint but unused by the config", it.key(), it.value().dump()));
+    }
+  }
+  if (!differences.empty()) {
+    fail("model checkpoint '{}' does not match the model config: {}", file, fmt::join(differences, "; "));
+  }
+
+  std::map<std::string, at::Tensor> live;
+  for (auto& [name, tensor] : trained_tensors(impl)) live[name] = tensor;
+  const auto names = meta["tensors"].get<std::vector<std::string>>();
+  torch::NoGradGuard no_grad;
+  std::size_t restored = 0;
+  at::Tensor whitening_mean, whitening_projection;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    at::Tensor stored;
+    try {
+      archive.read(fmt::format("t{}", i), stored);
+    } catch (const c10::Error&) {
+      fail("model checkpoint '{}' is truncated: tensor '{}' is missing", file, names[i]);
+    }
+    if (names[i] == "whitening.mean") {
+      whitening_mean = stored;
+      continue;
+    }
+    if (names[i] == "whitening.projection") {
+      whitening_projection = stored;
+      continue;
+    }
+    auto target = live.find(names[i]);
+    if (target == live.end()) fail("model checkpoint '{}' holds '{}', which this model does not have", file, names[i]);
+    if (!target->second.sizes().equals(stored.sizes())) {
+      fail("model checkpoint '{}': '{}' has shape {}, the model expects {}", file, names[i], shape_text(stored),
+           shape_text(target->second));
+    }
+    target->second.copy_(stored);
+    ++restored;
+  }
+  if (restored != live.size()) {
+    fail("model checkpoint '{}' holds {} of the model's {} trained tensors", file, restored, live.size());
+  }
+  if (whitening_mean.defined() != whitening_projection.defined()) {
+    fail("model checkpoint '{}' holds half of the whitening", file);
+  }
+  if (whitening_mean.defined()) {
+    impl.whitening.mean() = whitening_mean;
+    impl.whitening.projection() = whitening_projection;
+    impl.whitening.to(impl.device);
+  }
+  if (meta.value("head_initialized", false)) {
+    if (auto* netvlad = dynamic_cast<NetVladHead*>(impl.head.get())) netvlad->set_initialized();
+  }
+  if (impl.lora) impl.lora->unmerge();  // merged weights would hold the old A and B
+  spdlog::info("model: loaded checkpoint {} ({} tensors{})", file, names.size(),
+               whitening_mean.defined() ? ", with whitening" : "");
+}
+
+}  // namespace lidarpr::model

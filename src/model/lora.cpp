@@ -1,0 +1,131 @@
+#include "model/lora.h"
+
+#include <cmath>
+#include <regex>
+
+#include "core/error.h"
+
+namespace lidarpr::model {
+
+namespace {
+
+/// Fills a [rows, cols] float32 tensor with U(-bound, bound) draws from `rng`.
+at::Tensor uniform_tensor(std::int64_t rows, std::int64_t cols, double bound, Rng& rng) {
+  auto out = torch::empty({rows, cols}, torch::kFloat32);
+  float* data = out.data_ptr<float>();
+  for (std::int64_t i = 0; i < rows * cols; ++i) data[i] = static_cast<float>(rng.uniform(-bound, bound));
+  return out;
+}
+
+}  // namespace
+
+LoraAdapters::LoraAdapters(torch::jit::Module module, const LoraConfig& config, Rng rng)
+    : scale_(config.alpha / config.rank), dropout_(config.dropout), dropout_rng_(rng.derive("dropout")) {
+  if (config.rank <= 0) fail("model.lora.rank is {}, expected >= 1", config.rank);
+  std::regex pattern;
+  try {
+    pattern = std::regex(config.targets);
+  } catch (const std::regex_error& error) {
+    fail("model.lora.targets '{}' is not a valid regular expression: {}", config.targets, error.what());
+  }
+  Rng init_rng = rng.derive("A");
+  std::uint64_t index = 0;
+  for (const auto& item : module.named_modules()) {
+    if (item.name.empty() || !std::regex_search(item.name, pattern)) continue;
+    torch::jit::Module sub = item.value;
+    if (!sub.hasattr("weight") || !sub.attr("weight").isTensor()) continue;
+    const at::Tensor weight = sub.attr("weight").toTensor();
+    if (weight.dim() != 2) continue;  // e.g. patch_embed.proj, a convolution
+    Target target;
+    target.name = item.name;
+    target.module = sub;
+    target.w0 = weight.detach().clone();
+    const std::int64_t out = weight.size(0);
+    const std::int64_t in = weight.size(1);
+    const auto options = weight.options().dtype(torch::kFloat32);
+    // Kaiming-uniform with a = sqrt(5), the bound LoRA's reference code uses for A.
+    Rng target_rng = init_rng.derive(index++);
+    target.a = uniform_tensor(config.rank, in, 1.0 / std::sqrt(static_cast<double>(in)), target_rng)
+                   .to(options.device())
+                   .requires_grad_(true);
+    target.b = torch::zeros({out, config.rank}, options).requires_grad_(true);
+    targets_.push_back(std::move(target));
+  }
+  if (targets_.empty()) {
+    fail("model.lora.targets '{}' matches no Linear layer of the backbone (Linear layers are "
+         "named like blocks.0.attn.qkv, blocks.0.attn.proj, blocks.0.mlp.fc1, blocks.0.mlp.fc2)",
+         config.targets);
+  }
+}
+
+at::Tensor LoraAdapters::dropout_mask(std::int64_t in_features, const at::Tensor& like) {
+  // Dropping input features of B A x is the same as zeroing columns of A; the mask is shared
+  // by the tokens of one forward pass. Drawn from the seeded stream, so a seed reproduces it.
+  auto mask = torch::empty({1, in_features}, torch::kFloat32);
+  float* data = mask.data_ptr<float>();
+  const float keep = static_cast<float>(1.0 / (1.0 - dropout_));
+  for (std::int64_t i = 0; i < in_features; ++i) data[i] = dropout_rng_.bernoulli(dropout_) ? 0.0f : keep;
+  return mask.to(like.device());
+}
+
+void LoraAdapters::apply(bool training) {
+  if (merged_) return;
+  for (auto& target : targets_) {
+    at::Tensor a = target.a;
+    if (training && dropout_ > 0.0) a = a * dropout_mask(a.size(1), a);
+    target.module.setattr("weight", target.w0 + scale_ * torch::matmul(target.b, a));
+  }
+}
+
+void LoraAdapters::merge() {
+  torch::NoGradGuard no_grad;
+  for (auto& target : targets_) {
+    target.module.setattr("weight", (target.w0 + scale_ * torch::matmul(target.b, target.a)).detach());
+  }
+  merged_ = true;
+}
+
+std::vector<at::Tensor> LoraAdapters::parameters() const {
+  std::vector<at::Tensor> out;
+  for (const auto& target : targets_) {
+    out.push_back(target.a);
+    out.push_back(target.b);
+  }
+  return out;
+}
+
+std::vector<std::pair<std::string, at::Tensor>> LoraAdapters::named_parameters() const {
+  std::vector<std::pair<std::string, at::Tensor>> out;
+  for (const auto& target : targets_) {
+    out.emplace_back(target.name + ".lora_A", target.a);
+    out.emplace_back(target.name + ".lora_B", target.b);
+  }
+  return out;
+}
+
+std::vector<std::string> LoraAdapters::target_names() const {
+  std::vector<std::string> out;
+  for (const auto& target : targets_) out.push_back(target.name);
+  return out;
+}
+
+const at::Tensor& LoraAdapters::original_weight(const std::string& name) const {
+  for (const auto& target : targets_) {
+    if (target.name == name) return target.w0;
+  }
+  fail("no LoRA target named '{}'", name);
+}
+
+std::int64_t LoraAdapters::parameter_count() const {
+  std::int64_t count = 0;
+  for (const auto& target : targets_) count += target.a.numel() + target.b.numel();
+  return count;
+}
+
+std::int64_t LoraAdapters::adapted_weight_count() const {
+  std::int64_t count = 0;
+  for (const auto& target : targets_) count += target.w0.numel();
+  return count;
+}
+
+}  // namespace lidarpr::model

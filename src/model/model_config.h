@@ -1,0 +1,60 @@
+#pragma once
+/// \file
+/// Configuration of the place-recognition model (YAML section `model`): the TorchScript
+/// DINOv3 backbone, its LoRA adapters, the input adapter and the descriptor head.
+/// Plain structs, no torch: the config library binds them without linking the model.
+
+#include <string>
+
+namespace lidarpr::model {
+
+/// LoRA on the backbone's Linear layers (Hu et al. 2021): W = W0 + (alpha / rank) * B A.
+struct LoraConfig {
+  bool enabled = true;                     ///< Off: the backbone stays entirely frozen
+  int rank = 16;                           ///< r (the paper's code: 16)
+  double alpha = 32.0;                     ///< Scale numerator; the update is scaled by alpha / r
+  double dropout = 0.1;                    ///< Probability of dropping an input feature of B A
+  std::string targets = "qkv|proj|fc1|fc2";  ///< ECMAScript regex searched in submodule names
+};
+
+enum class HeadType {
+  kNetVlad,  ///< NetVLAD over patch tokens, K * C values
+  kMeanStd,  ///< Per-channel spatial mean and standard deviation, 2 C values
+  kGem,      ///< Generalised-mean pooling of patch tokens, C values
+  kCls,      ///< The CLS token, C values
+};
+
+struct NetVladConfig {
+  int clusters = 64;                  ///< K (the paper's code: 32)
+  int kmeans_iterations = 20;         ///< Lloyd iterations of the centroid initialisation
+  int kmeans_samples_per_image = 64;  ///< Patch features drawn from each initialisation image
+};
+
+struct GemConfig {
+  double p = 3.0;       ///< Initial exponent (1 = mean pooling, large = max pooling)
+  bool learn_p = true;  ///< Train p with the head
+};
+
+struct HeadConfig {
+  HeadType type = HeadType::kNetVlad;
+  NetVladConfig netvlad;
+  GemConfig gem;
+  /// PCA-whitening of the descriptor to this many dimensions, fitted on training
+  /// descriptors after training; 0 keeps the head's own dimension.
+  int whitening_dim = 0;
+};
+
+struct ModelConfig {
+  /// TorchScript backbone written by scripts/export_dinov3.py.
+  std::string backbone = "models/dinov3_vitb16.pt";
+  std::string device = "auto";  ///< auto (CUDA when available), cpu, cuda or cuda:N
+  /// Channels of the projection tensors: 1 is replicated to RGB, 3 is used as is, any
+  /// other count goes through a learned 1x1 convolution.
+  int input_channels = 3;
+  int batch_size = 16;   ///< Images per forward pass when computing descriptors
+  bool autocast = false; ///< Mixed precision for descriptors on CUDA (ignored on CPU)
+  LoraConfig lora;
+  HeadConfig head;
+};
+
+}  // namespace lidarpr::model

@@ -1,0 +1,112 @@
+#pragma once
+/// \file
+/// The place-recognition model: projection images -> input adapter -> ImageNet
+/// normalisation -> DINOv3 backbone (+ LoRA) -> head -> (PCA-whitening) -> L2-normalised
+/// descriptor. This is the API the trainer and the evaluation use.
+///
+/// Trainable parameter groups: lora_parameters() (LoRA A and B) and head_parameters()
+/// (head and input adapter); the backbone is frozen. Checkpoints hold only those, plus the
+/// whitening, the backbone's identity and the config keys that shape them.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <ATen/core/Tensor.h>
+#include <c10/core/Device.h>
+
+#include "core/rng.h"
+#include "model/backbone_types.h"
+#include "model/model_config.h"
+
+namespace lidarpr::model {
+
+class Backbone;
+class Head;
+class LoraAdapters;
+
+/// Parameter counts, as reported to users (the paper: LoRA takes 84M trainable to 12M).
+struct ParameterCounts {
+  std::int64_t backbone = 0;        ///< Frozen backbone parameters
+  std::int64_t lora_adapted = 0;    ///< Weights of the Linear layers LoRA adapts
+  std::int64_t lora = 0;            ///< Trainable LoRA parameters, r * (in + out) per layer
+  std::int64_t head = 0;            ///< Trainable head parameters
+  std::int64_t adapter = 0;         ///< Trainable input-adapter parameters (1x1 conv)
+  std::int64_t trainable() const { return lora + head + adapter; }
+};
+
+class PlaceModel {
+ public:
+  /// Loads and checks config.backbone on config.device; LoRA A drawn from `seed`.
+  PlaceModel(const ModelConfig& config, std::uint64_t seed);
+  ~PlaceModel();
+  PlaceModel(PlaceModel&&) noexcept;
+  PlaceModel& operator=(PlaceModel&&) noexcept;
+
+  const ModelConfig& config() const;
+  const BackboneInfo& backbone_info() const;
+  c10::Device device() const;
+  /// "netvlad", "mean_std", "gem" or "cls".
+  std::string head_kind() const;
+  /// D of the descriptors (after whitening when it is fitted).
+  std::int64_t descriptor_dim() const;
+  ParameterCounts parameter_counts() const;
+
+  std::vector<at::Tensor> lora_parameters() const;  ///< Empty when LoRA is off
+  std::vector<at::Tensor> head_parameters() const;  ///< Head and input adapter
+
+  /// Training mode: LoRA dropout on, LoRA weights re-parameterised each forward.
+  void train(bool on = true);
+  void eval() { train(false); }
+  bool is_training() const;
+
+  /// images: [B, C, H, W] float32 in [0, 1], C = config.input_channels, H and W multiples of
+  /// the patch size (16). Returns [B, D] on device() with autograd history (for training).
+  at::Tensor forward(const at::Tensor& images);
+
+  /// Descriptors without gradients, in eval mode with merged LoRA, config.batch_size
+  /// images per pass (autocast on CUDA when config.autocast): [B, D] float32 on the CPU.
+  /// The training mode is restored afterwards.
+  at::Tensor describe(const at::Tensor& images);
+
+  /// Backbone tokens (no gradients, no dropout) of `images` (as forward()), on device().
+  BackboneTokens features(const at::Tensor& images);
+
+  /// Up to config.head.netvlad.kmeans_samples_per_image patch features of each image,
+  /// positions drawn from `rng` without replacement: [B * S, C] float32 on the CPU.
+  at::Tensor sample_patch_features(const at::Tensor& images, Rng& rng);
+
+  /// True while a NetVLAD head waits for initialize_head().
+  bool head_needs_initialization() const;
+  /// NetVLAD: k-means over local features [N, C] (e.g. concatenated
+  /// sample_patch_features() of training frames) sets the clusters and the assignment.
+  /// Other heads need no initialisation and reject the call.
+  void initialize_head(const at::Tensor& local_features);
+
+  /// Fits PCA-whitening to config.head.whitening_dim on training descriptors [N, D0] as
+  /// returned by describe() before whitening; later descriptors are whitened.
+  void fit_whitening(const at::Tensor& descriptors);
+  bool whitening_fitted() const;
+
+  /// Writes the trained parts, the backbone's path and checksum and the shaping config keys
+  /// to `path` atomically (temporary file + rename).
+  void save_checkpoint(const std::filesystem::path& path) const;
+  /// Restores a checkpoint written by save_checkpoint; fails naming the file and the
+  /// difference when it was made for another backbone or another head/LoRA/adapter config.
+  void load_checkpoint(const std::filesystem::path& path);
+
+  /// Parts, for tests and tools.
+  Backbone& backbone();
+  Head& head();
+  LoraAdapters* lora();  ///< nullptr when LoRA is off
+
+  /// Opaque internals (place_model_impl.h), shared by the module's own sources.
+  struct Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lidarpr::model

@@ -17,3 +17,4 @@ target_compile_definitions(model_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_PYTHON_
 lidarpr_add_benchmark(projection_bench projection_bench.cpp LIBS lidarpr::projection)
 lidarpr_add_benchmark(sim_bench sim_bench.cpp LIBS lidarpr::sim lidarpr_test_support)
 lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)
+lidarpr_add_benchmark(eval_bench eval_bench.cpp LIBS lidarpr::eval)

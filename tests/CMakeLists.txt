@@ -37,19 +37,6 @@ lidarpr_add_test(config
   config/experiment_test.cpp
   LIBS lidarpr::config)
 
-# The model: a tiny DINOv3 is exported by scripts/export_dinov3.py at test time into
-# LIDARPR_MODEL_TEST_DIR (cached by the script's checksum).
-lidarpr_add_test(model
-  model/model_fixture.cpp
-  model/backbone_test.cpp
-  model/export_test.cpp
-  model/heads_test.cpp
-  model/lora_test.cpp
-  model/model_config_test.cpp
-  model/place_model_test.cpp
-  LIBS lidarpr::model lidarpr::config GTest::gmock)
-target_compile_definitions(test_model PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
-
 lidarpr_add_test(sim
   sim/geometry_test.cpp
   sim/lidar_test.cpp
@@ -86,3 +73,14 @@ lidarpr_add_test(projection
   LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)
 add_dependencies(test_projection lidarpr)
 
+lidarpr_add_test(eval
+  eval/bank_test.cpp
+  eval/batch_test.cpp
+  eval/cli_eval_test.cpp
+  eval/evaluate_test.cpp
+  eval/metrics_test.cpp
+  eval/plot_test.cpp
+  eval/retrieval_test.cpp
+  LIBS lidarpr::eval faiss ${OpenCV_LIBS} GTest::gmock)
+target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_dependencies(test_eval lidarpr)

@@ -5,6 +5,7 @@
 // One header per module section; each declares SchemaOf<> for that module's structs.
 #include "config/schemas/model_schema.h"
 #include "config/schemas/data_schema.h"
+#include "config/schemas/eval_schema.h"
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/sim_schema.h"
@@ -31,6 +32,7 @@ struct SchemaOf<ExperimentConfig> {
     f.add("projection", &ExperimentConfig::projection, "the four 2-D projections: bev, polar, range, front");
     f.add("cache", &ExperimentConfig::cache, "projection-tensor cache: folder, dtype, build threads");
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
+    f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
   }
 };
 

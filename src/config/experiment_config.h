@@ -9,6 +9,7 @@
 
 #include "core/output_config.h"
 #include "data/dataset_config.h"
+#include "eval/eval_config.h"
 #include "model/model_config.h"
 #include "projection/projection_config.h"
 #include "sim/sim_config.h"
@@ -25,6 +26,7 @@ struct ExperimentConfig {
   projection::CacheConfig cache;            ///< Projection-tensor cache of `lidarpr cache`
   model::ModelConfig model;  ///< Backbone, LoRA and descriptor head
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
+  eval::EvalConfig eval;     ///< Retrieval regimes, metrics, batch evaluation
 };
 
 }  // namespace lidarpr

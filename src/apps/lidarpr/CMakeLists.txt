@@ -6,8 +6,10 @@ add_executable(lidarpr
   dataset_commands.cpp
   simulate_commands.cpp
   cache_commands.cpp
-  model_commands.cpp)
+  model_commands.cpp
+  eval_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::eval
   lidarpr::model
   lidarpr::projection
   lidarpr::sim

@@ -44,6 +44,9 @@ void register_cache_commands(CLI::App& app);
 /// `lidarpr simulate <config>`: writes a synthetic dataset.
 void register_simulate_commands(CLI::App& app);
 
+/// `lidarpr eval --bank` and `lidarpr eval-batch` (descriptor banks).
+void register_eval_commands(CLI::App& app);
+
 /// `lidarpr model info <config>`: backbone contract, parameter counts, descriptor size.
 void register_model_commands(CLI::App& app);
 

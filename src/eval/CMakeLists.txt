@@ -1,0 +1,18 @@
+# eval: retrieval (FAISS, blocked exact search), ground truth, metrics of both protocols,
+# descriptor banks, reports, plots and batch evaluation.
+add_library(lidarpr_eval STATIC
+  bank.cpp
+  batch.cpp
+  descriptors.cpp
+  evaluate.cpp
+  metrics.cpp
+  plot.cpp
+  positives.cpp
+  report.cpp
+  retrieval.cpp)
+target_link_libraries(lidarpr_eval
+  PUBLIC lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
+target_include_directories(lidarpr_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+lidarpr_set_warnings(lidarpr_eval)
+add_library(lidarpr::eval ALIAS lidarpr_eval)

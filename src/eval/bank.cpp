@@ -1,0 +1,245 @@
+#include "eval/bank.h"
+
+#include <faiss/Index.h>
+#include <faiss/IndexFlat.h>
+#include <faiss/impl/FaissException.h>
+#include <faiss/impl/io.h>
+#include <faiss/index_io.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+
+#include "core/atomic_file.h"
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/npy.h"
+#include "core/rng.h"
+#include "core/version.h"
+
+namespace lidarpr::eval {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr int kBankFormat = 1;
+
+/// Streams faiss::write_index into an AtomicFileWriter (temp + fsync + rename).
+class AtomicIndexWriter : public faiss::IOWriter {
+ public:
+  explicit AtomicIndexWriter(AtomicFileWriter& file) : file_(file) {
+    name = file.target().string();
+  }
+  size_t operator()(const void* ptr, size_t size, size_t nitems) override {
+    file_.write(ptr, size * nitems);
+    return nitems;
+  }
+
+ private:
+  AtomicFileWriter& file_;
+};
+
+std::string faiss_version() {
+  return fmt::format("{}.{}.{}", FAISS_VERSION_MAJOR, FAISS_VERSION_MINOR, FAISS_VERSION_PATCH);
+}
+
+nlohmann::json meta_json(const DescriptorBank& bank) {
+  const BankMeta& m = bank.meta;
+  return {{"format", kBankFormat},
+          {"describer", m.describer},
+          {"checkpoint_checksum", m.checkpoint_checksum},
+          {"projection_hash", m.projection_hash},
+          {"dataset", m.dataset},
+          {"sequence", m.sequence},
+          {"frames", bank.size()},
+          {"dimension", bank.descriptors.dim},
+          {"normalized", m.normalized},
+          {"distance", "squared L2 (faiss IndexFlatL2)"},
+          {"lidarpr_version", version_string()},
+          {"faiss_version", faiss_version()}};
+}
+
+/// Reads one .npy of the bank and checks its dtype and leading dimension.
+NpyArray read_member(const fs::path& dir, const std::string& name, DType dtype, std::size_t dims) {
+  const fs::path path = dir / name;
+  if (!fs::exists(path)) fail("descriptor bank {}: missing {}", dir.string(), name);
+  NpyArray array = read_npy(path);
+  if (array.dtype != dtype) {
+    fail("{}: holds {}, expected {}", path.string(), dtype_name(array.dtype), dtype_name(dtype));
+  }
+  if (array.shape.size() != dims) {
+    fail("{}: has {} dimensions, expected {}", path.string(), array.shape.size(), dims);
+  }
+  return array;
+}
+
+std::string string_or_empty(const nlohmann::json& json, const char* key) {
+  auto it = json.find(key);
+  return it != json.end() && it->is_string() ? it->get<std::string>() : std::string();
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> DescriptorBank::positions() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(poses.size());
+  for (const auto& T_world_sensor : poses) out.push_back(T_world_sensor.translation());
+  return out;
+}
+
+void DescriptorBank::validate(const std::string& origin) const {
+  const std::size_t n = descriptors.rows;
+  if (descriptors.values.size() != n * descriptors.dim) {
+    fail("{}: descriptor storage holds {} values, expected {} x {}", origin,
+         descriptors.values.size(), n, descriptors.dim);
+  }
+  if (poses.size() != n || timestamps.size() != n || frame_ids.size() != n) {
+    fail("{}: {} descriptors but {} poses, {} timestamps and {} frame ids (all must match)", origin,
+         n, poses.size(), timestamps.size(), frame_ids.size());
+  }
+}
+
+void write_bank(const fs::path& dir, const DescriptorBank& bank) {
+  bank.validate("descriptor bank " + dir.string());
+  const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
+  fs::create_directories(parent);
+  const std::string tag =
+      hex64(mix64(checksum64(dir.string()) ^ static_cast<std::uint64_t>(::getpid())));
+  const fs::path temp = parent / (dir.filename().string() + ".tmp-" + tag);
+  fs::remove_all(temp);
+  fs::create_directory(temp);
+  try {
+    const auto n = static_cast<std::int64_t>(bank.size());
+    const auto d = static_cast<std::int64_t>(bank.descriptors.dim);
+    write_npy(temp / "descriptors.npy", DType::kFloat32, bank.descriptors.values.data(), {n, d});
+    std::vector<double> poses(bank.size() * 16);
+    for (std::size_t i = 0; i < bank.size(); ++i) {
+      const Eigen::Matrix4d& m = bank.poses[i].matrix();
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) poses[i * 16 + std::size_t(r * 4 + c)] = m(r, c);
+      }
+    }
+    write_npy(temp / "poses.npy", poses, {n, 4, 4});
+    write_npy(temp / "timestamps.npy", bank.timestamps, {n});
+    write_npy(temp / "frame_ids.npy", bank.frame_ids, {n});
+    atomic_write_file(temp / "meta.json", meta_json(bank).dump(2) + "\n");
+    faiss::IndexFlatL2 index(static_cast<faiss::Index::idx_t>(bank.descriptors.dim));
+    index.add(n, bank.descriptors.values.data());
+    atomic_write_file(temp / "index.faiss", [&](AtomicFileWriter& file) {
+      AtomicIndexWriter writer(file);
+      faiss::write_index(&index, &writer);
+    });
+    // Swap the finished folder into place; an old bank is moved aside first because a
+    // directory cannot be renamed over a non-empty one.
+    const fs::path old = parent / (dir.filename().string() + ".old-" + tag);
+    const bool had_old = fs::exists(dir);
+    if (had_old) fs::rename(dir, old);
+    fs::rename(temp, dir);
+    if (had_old) fs::remove_all(old);
+  } catch (const fs::filesystem_error& error) {
+    fs::remove_all(temp);
+    fail("writing descriptor bank {}: {}", dir.string(), error.what());
+  } catch (...) {
+    fs::remove_all(temp);
+    throw;
+  }
+  spdlog::info("wrote descriptor bank {} ({} x {})", dir.string(), bank.size(),
+               bank.descriptors.dim);
+}
+
+DescriptorBank read_bank(const fs::path& dir) {
+  return with_context("reading descriptor bank " + dir.string(), [&] {
+    if (!fs::is_directory(dir)) fail("not a folder (expected a descriptor bank folder)");
+    DescriptorBank bank;
+    const fs::path meta_path = dir / "meta.json";
+    if (!fs::exists(meta_path)) fail("missing meta.json");
+    nlohmann::json meta;
+    try {
+      meta = nlohmann::json::parse(read_file(meta_path));
+    } catch (const nlohmann::json::exception& error) {
+      fail("{}: not valid JSON: {}", meta_path.string(), error.what());
+    }
+    if (!meta.is_object()) fail("{}: expected a JSON object", meta_path.string());
+    bank.meta.describer = string_or_empty(meta, "describer");
+    bank.meta.checkpoint_checksum = string_or_empty(meta, "checkpoint_checksum");
+    bank.meta.projection_hash = string_or_empty(meta, "projection_hash");
+    bank.meta.dataset = string_or_empty(meta, "dataset");
+    bank.meta.sequence = string_or_empty(meta, "sequence");
+    bank.meta.lidarpr_version = string_or_empty(meta, "lidarpr_version");
+    bank.meta.faiss_version = string_or_empty(meta, "faiss_version");
+    bank.meta.normalized = meta.value("normalized", false);
+
+    NpyArray descriptors = read_member(dir, "descriptors.npy", DType::kFloat32, 2);
+    const auto n = descriptors.shape[0];
+    bank.descriptors.rows = std::size_t(n);
+    bank.descriptors.dim = std::size_t(descriptors.shape[1]);
+    if (bank.descriptors.dim == 0) fail("descriptors.npy: descriptor dimension is 0");
+    bank.descriptors.values.resize(std::size_t(descriptors.element_count()));
+    std::copy_n(descriptors.data<float>(), bank.descriptors.values.size(),
+                bank.descriptors.values.data());
+    descriptors = NpyArray();  // release the raw copy before the next read
+
+    auto expect_rows = [&](const NpyArray& array, const char* name) {
+      if (array.shape[0] != n) {
+        fail("{} has {} rows but descriptors.npy has {}", name, array.shape[0], n);
+      }
+    };
+    const NpyArray poses = read_member(dir, "poses.npy", DType::kFloat64, 3);
+    expect_rows(poses, "poses.npy");
+    if (poses.shape[1] != 4 || poses.shape[2] != 4) {
+      fail("poses.npy has shape [{}, {}, {}], expected [{}, 4, 4]", poses.shape[0], poses.shape[1],
+           poses.shape[2], n);
+    }
+    const double* p = poses.data<double>();
+    bank.poses.resize(std::size_t(n));
+    for (std::size_t i = 0; i < bank.poses.size(); ++i) {
+      Eigen::Matrix4d m;
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) m(r, c) = p[i * 16 + std::size_t(r * 4 + c)];
+      }
+      bank.poses[i].matrix() = m;
+    }
+    const NpyArray times = read_member(dir, "timestamps.npy", DType::kFloat64, 1);
+    expect_rows(times, "timestamps.npy");
+    bank.timestamps.assign(times.data<double>(), times.data<double>() + n);
+    const NpyArray ids = read_member(dir, "frame_ids.npy", DType::kInt64, 1);
+    expect_rows(ids, "frame_ids.npy");
+    bank.frame_ids.assign(ids.data<std::int64_t>(), ids.data<std::int64_t>() + n);
+    if (meta.contains("dimension") && meta["dimension"].is_number_unsigned() &&
+        meta["dimension"].get<std::size_t>() != bank.descriptors.dim) {
+      fail("meta.json says dimension {} but descriptors.npy has {}",
+           meta["dimension"].get<std::size_t>(), bank.descriptors.dim);
+    }
+    bank.validate(dir.string());
+    return bank;
+  });
+}
+
+std::unique_ptr<faiss::Index> read_bank_index(const fs::path& dir) {
+  const fs::path path = dir / "index.faiss";
+  if (!fs::exists(path)) fail("descriptor bank {}: missing index.faiss", dir.string());
+  try {
+    return std::unique_ptr<faiss::Index>(faiss::read_index(path.string().c_str()));
+  } catch (const faiss::FaissException& error) {
+    fail("{}: FAISS cannot read it: {}", path.string(), error.msg);
+  }
+}
+
+DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d> poses,
+                             std::vector<double> timestamps, std::vector<std::int64_t> frame_ids,
+                             BankMeta meta, std::size_t batch_size, bool normalize,
+                             ProgressMode progress) {
+  DescriptorBank bank;
+  bank.poses = std::move(poses);
+  bank.timestamps = std::move(timestamps);
+  bank.frame_ids = std::move(frame_ids);
+  bank.meta = std::move(meta);
+  if (bank.meta.describer.empty()) bank.meta.describer = describer.name();
+  bank.descriptors = compute_descriptors(describer, bank.poses.size(), batch_size, progress);
+  if (normalize) l2_normalize(bank.descriptors);
+  bank.meta.normalized = normalize;
+  bank.validate("bank of describer '" + describer.name() + "'");
+  return bank;
+}
+
+}  // namespace lidarpr::eval

@@ -1,0 +1,71 @@
+#pragma once
+/// \file
+/// Descriptor banks: a folder with everything needed to evaluate without recomputing
+/// descriptors, readable from Python with numpy and faiss:
+///   descriptors.npy  [N, D] float32 (row i = frame i)
+///   poses.npy        [N, 4, 4] float64, T_world_sensor (row-major 4x4)
+///   timestamps.npy   [N] float64 [s]
+///   frame_ids.npy    [N] int64 (the dataset's frame ids)
+///   meta.json        describer, checksums, D, normalisation, versions
+///   index.faiss      faiss::write_index of an IndexFlatL2 over descriptors.npy
+/// The folder is written to a temporary sibling and renamed into place, so a reader never
+/// sees half a bank.
+
+#include <Eigen/Geometry>
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "eval/descriptors.h"
+
+namespace faiss {
+struct Index;
+}
+
+namespace lidarpr::eval {
+
+struct BankMeta {
+  std::string describer;            ///< Describer name (model and head)
+  std::string checkpoint_checksum;  ///< hex64 of the checkpoint file; empty for training-free
+  std::string projection_hash;      ///< hex64 of the projection config
+  std::string dataset;              ///< Dataset identity (e.g. "kitti")
+  std::string sequence;             ///< Sequence name ("00", "2012-01-15"), used for splits
+  bool normalized = false;          ///< Rows are L2-normalised
+  std::string lidarpr_version;      ///< Filled by write_bank
+  std::string faiss_version;        ///< Filled by write_bank
+};
+
+struct DescriptorBank {
+  DescriptorMatrix descriptors;
+  std::vector<Eigen::Isometry3d> poses;  ///< T_world_sensor per frame
+  std::vector<double> timestamps;        ///< [s]
+  std::vector<std::int64_t> frame_ids;
+  BankMeta meta;
+
+  std::size_t size() const { return descriptors.rows; }
+  /// Sensor positions in the world frame [m].
+  std::vector<Eigen::Vector3d> positions() const;
+  /// Throws lidarpr::Error (naming `origin`) when the arrays disagree in length.
+  void validate(const std::string& origin) const;
+};
+
+/// Writes `bank` to folder `dir` atomically (replacing an existing bank there).
+void write_bank(const std::filesystem::path& dir, const DescriptorBank& bank);
+
+/// Reads a bank; every error names the file and what was expected.
+DescriptorBank read_bank(const std::filesystem::path& dir);
+
+/// Reads a bank's index.faiss.
+std::unique_ptr<faiss::Index> read_bank_index(const std::filesystem::path& dir);
+
+/// Builds a bank by running `describer` over `frame_count` frames in batches; the
+/// descriptors are L2-normalised when `normalize` (meta.normalized records it). `poses`,
+/// `timestamps` and `frame_ids` describe the same frames, in the same order.
+DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d> poses,
+                             std::vector<double> timestamps, std::vector<std::int64_t> frame_ids,
+                             BankMeta meta, std::size_t batch_size, bool normalize,
+                             ProgressMode progress = ProgressMode::kAuto);
+
+}  // namespace lidarpr::eval

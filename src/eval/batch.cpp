@@ -1,0 +1,272 @@
+#include "eval/batch.h"
+
+#include <spdlog/spdlog.h>
+
+#include <cctype>
+#include <map>
+#include <memory>
+#include <set>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/run_directory.h"
+#include "eval/evaluate.h"
+#include "eval/report.h"
+
+namespace lidarpr::eval {
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Loaded banks, each released after the last entry that uses it.
+class BankCache {
+ public:
+  BankCache(const std::vector<BatchEntry>& entries, const BankLoader& loader) : loader_(loader) {
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+      last_use_[entries[i].bank] = i;
+      if (!entries[i].database_bank.empty()) last_use_[entries[i].database_bank] = i;
+    }
+  }
+
+  DescriptorBank& get(const std::string& path) {
+    auto it = banks_.find(path);
+    if (it == banks_.end()) {
+      it = banks_.emplace(path, std::make_unique<DescriptorBank>(loader_(path))).first;
+    }
+    return *it->second;
+  }
+
+  /// Drops banks no entry after `index` needs.
+  void release_after(std::size_t index) {
+    for (auto it = banks_.begin(); it != banks_.end();) {
+      it = last_use_[it->first] <= index ? banks_.erase(it) : std::next(it);
+    }
+  }
+
+ private:
+  const BankLoader& loader_;
+  std::map<std::string, std::size_t> last_use_;
+  std::map<std::string, std::unique_ptr<DescriptorBank>> banks_;
+};
+
+std::string number(double value) {
+  return fmt::format("{:.3f}", value);
+}
+std::string optional_number(const std::optional<double>& value) {
+  return value ? number(*value) : "";
+}
+
+/// The table as rows of cells; the first row is the header.
+std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& rows,
+                                                  const std::vector<int>& ks) {
+  std::vector<std::string> header = {"entry",        "group",    "regime", "queries",
+                                     "with revisit", "database", "D"};
+  for (int k : ks) header.push_back(fmt::format("R@{}", k));
+  for (const char* name :
+       {"R@1%", "max-F1 paper", "AUC paper", "max-F1 loop_closure", "AUC loop_closure",
+        "published R@1", "published max-F1", "published AUC", "status"}) {
+    header.push_back(name);
+  }
+  std::vector<std::vector<std::string>> cells = {header};
+  for (const BatchRow& row : rows) {
+    std::vector<std::string> line = {row.entry.name, row.entry.group, row.regime};
+    if (row.ok()) {
+      const Metrics& m = *row.metrics;
+      line.push_back(std::to_string(m.queries));
+      line.push_back(std::to_string(m.queries_with_positive));
+      line.push_back(std::to_string(row.database_size));
+      line.push_back(std::to_string(row.dimension));
+      for (int k : ks) {
+        std::string cell;
+        for (const RecallAtK& r : m.recall_at) {
+          if (r.k == k) cell = number(r.recall);
+        }
+        line.push_back(cell);
+      }
+      for (double v : {m.recall_at_1_percent, m.paper.best.f1, m.paper.auc, m.loop_closure.best.f1,
+                       m.loop_closure.auc}) {
+        line.push_back(number(v));
+      }
+    } else {
+      line.resize(line.size() + 4 + ks.size() + 5);
+    }
+    line.push_back(optional_number(row.entry.published.recall_at_1));
+    line.push_back(optional_number(row.entry.published.max_f1));
+    line.push_back(optional_number(row.entry.published.auc));
+    line.push_back(row.ok() ? "ok" : "failed: " + row.error);
+    cells.push_back(std::move(line));
+  }
+  return cells;
+}
+
+std::string csv_cell(const std::string& text) {
+  if (text.find_first_of(",\"\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+std::string markdown_cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    if (c == '|') out += '\\';
+    out += c == '\n' ? ' ' : c;
+  }
+  return out;
+}
+
+std::string latex_cell(const std::string& text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '_':
+      case '%':
+      case '&':
+      case '#':
+      case '$':
+      case '{':
+      case '}':
+        out += '\\';
+        out += c;
+        break;
+      case '\\':
+        out += "\\textbackslash{}";
+        break;
+      case '~':
+        out += "\\textasciitilde{}";
+        break;
+      case '^':
+        out += "\\textasciicircum{}";
+        break;
+      case '\n':
+        out += ' ';
+        break;
+      default:
+        out += c;
+    }
+  }
+  return out;
+}
+
+std::string file_name_for(const std::string& group) {
+  std::string out;
+  for (char c : group) out += std::isalnum(static_cast<unsigned char>(c)) || c == '-' ? c : '_';
+  return out.empty() ? "all" : out;
+}
+
+}  // namespace
+
+std::vector<BatchRow> run_batch(const EvalConfig& config, const fs::path& run_dir,
+                                const BankLoader& loader) {
+  if (config.batch.empty()) fail("eval.batch lists no entries: nothing to evaluate");
+  std::set<std::string> names;
+  for (const BatchEntry& entry : config.batch) {
+    check_path_component(entry.name, "eval.batch entry name");
+    if (!names.insert(entry.name).second)
+      fail("eval.batch: entry name '{}' is used twice", entry.name);
+  }
+  BankCache cache(config.batch, loader);
+  std::vector<BatchRow> rows;
+  for (std::size_t i = 0; i < config.batch.size(); ++i) {
+    const BatchEntry& entry = config.batch[i];
+    BatchRow row;
+    row.entry = entry;
+    EvalConfig entry_config = config;
+    entry_config.batch.clear();
+    if (!entry.regime.empty()) {
+      auto regime = parse_regime(entry.regime);
+      LIDARPR_CHECK(regime.has_value(), "schema admitted regime '{}'", entry.regime);
+      entry_config.regime = *regime;
+    }
+    if (!entry.sequence.empty()) entry_config.sequence = entry.sequence;
+    row.regime = regime_name(entry_config.regime);
+    spdlog::info("batch entry {}/{}: {} ({}, bank {})", i + 1, config.batch.size(), entry.name,
+                 row.regime, entry.bank);
+    try {
+      with_context("eval.batch entry '" + entry.name + "'", [&] {
+        if (entry.bank.empty()) fail("no bank given (key 'bank')");
+        DescriptorBank& queries = cache.get(entry.bank);
+        DescriptorBank* database =
+            entry.database_bank.empty() ? nullptr : &cache.get(entry.database_bank);
+        EvaluationResult result = evaluate(queries, database, entry_config);
+        write_evaluation(run_dir / "entries" / entry.name, result, queries,
+                         database != nullptr ? *database : queries, entry_config);
+        spdlog::info("{}: {}", entry.name, summary_line(result));
+        row.metrics = result.metrics;
+        row.database_size = result.database_size;
+        row.dimension = result.dimension;
+        row.paper_curve = curve_for_plot(entry.name, result.metrics.paper);
+      });
+    } catch (const Error& error) {
+      row.error = error.what();
+      spdlog::error("{}", row.error);
+    }
+    cache.release_after(i);
+    rows.push_back(std::move(row));
+  }
+  return rows;
+}
+
+std::string summary_markdown(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+  const auto cells = table_cells(rows, ks);
+  std::string out;
+  for (std::size_t r = 0; r < cells.size(); ++r) {
+    out += "|";
+    for (const auto& cell : cells[r]) out += " " + markdown_cell(cell) + " |";
+    out += "\n";
+    if (r == 0) {
+      out += "|";
+      for (std::size_t c = 0; c < cells[0].size(); ++c) out += c < 3 ? " --- |" : " ---: |";
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+std::string summary_csv(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+  std::string out;
+  for (const auto& line : table_cells(rows, ks)) {
+    for (std::size_t c = 0; c < line.size(); ++c) out += (c > 0 ? "," : "") + csv_cell(line[c]);
+    out += "\n";
+  }
+  return out;
+}
+
+std::string summary_latex(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+  const auto cells = table_cells(rows, ks);
+  std::string out =
+      "% lidarpr batch evaluation; needs \\usepackage{booktabs}\n\\begin{tabular}{lll";
+  for (std::size_t c = 3; c < cells[0].size(); ++c) out += c + 1 == cells[0].size() ? "l" : "r";
+  out += "}\n\\toprule\n";
+  for (std::size_t r = 0; r < cells.size(); ++r) {
+    for (std::size_t c = 0; c < cells[r].size(); ++c) {
+      out += (c > 0 ? " & " : "") + latex_cell(cells[r][c]);
+    }
+    out += " \\\\\n";
+    if (r == 0) out += "\\midrule\n";
+  }
+  return out + "\\bottomrule\n\\end{tabular}\n";
+}
+
+void write_batch_summary(const fs::path& run_dir, const std::vector<BatchRow>& rows,
+                         const EvalConfig& config) {
+  fs::create_directories(run_dir);
+  atomic_write_file(run_dir / "summary.md", summary_markdown(rows, config.recall_at));
+  atomic_write_file(run_dir / "summary.csv", summary_csv(rows, config.recall_at));
+  atomic_write_file(run_dir / "summary.tex", summary_latex(rows, config.recall_at));
+  if (!config.plots) return;
+  std::map<std::string, std::vector<PlotCurve>> groups;
+  for (const BatchRow& row : rows) {
+    if (row.ok()) groups[row.entry.group].push_back(row.paper_curve);
+  }
+  for (const auto& [group, curves] : groups) {
+    plot_pr_curves(run_dir / ("pr_" + file_name_for(group) + ".png"),
+                   fmt::format("{} (paper protocol)", group.empty() ? "all entries" : group),
+                   curves);
+  }
+}
+
+}  // namespace lidarpr::eval

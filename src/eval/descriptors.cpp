@@ -1,0 +1,53 @@
+#include "eval/descriptors.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/error.h"
+#include "core/progress.h"
+
+namespace lidarpr::eval {
+
+DescriptorMatrix DescriptorMatrix::select(const std::vector<std::size_t>& indices) const {
+  DescriptorMatrix out(indices.size(), dim);
+  for (std::size_t i = 0; i < indices.size(); ++i) {
+    LIDARPR_CHECK(indices[i] < rows, "row {} of {}", indices[i], rows);
+    std::copy_n(row(indices[i]), dim, out.row(i));
+  }
+  return out;
+}
+
+void l2_normalize(DescriptorMatrix& descriptors) {
+  for (std::size_t i = 0; i < descriptors.rows; ++i) {
+    float* values = descriptors.row(i);
+    double sum = 0.0;
+    for (std::size_t j = 0; j < descriptors.dim; ++j) sum += double(values[j]) * values[j];
+    if (!std::isfinite(sum)) fail("descriptor {} holds a NaN or infinite value", i);
+    if (sum <= 0.0) fail("descriptor {} is all zeros and cannot be L2-normalised", i);
+    const float scale = static_cast<float>(1.0 / std::sqrt(sum));
+    for (std::size_t j = 0; j < descriptors.dim; ++j) values[j] *= scale;
+  }
+}
+
+DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_count,
+                                     std::size_t batch_size, ProgressMode progress) {
+  if (batch_size == 0) fail("eval.batch_size must be > 0");
+  const std::size_t dim = describer.dimension();
+  if (dim == 0) fail("describer '{}' reports descriptor dimension 0", describer.name());
+  DescriptorMatrix out(frame_count, dim);
+  ProgressBar bar("describe", frame_count, progress);
+  std::vector<std::size_t> frames;
+  for (std::size_t start = 0; start < frame_count; start += batch_size) {
+    const std::size_t end = std::min(frame_count, start + batch_size);
+    frames.clear();
+    for (std::size_t i = start; i < end; ++i) frames.push_back(i);
+    with_context(
+        fmt::format("describing frames {}..{} with '{}'", start, end - 1, describer.name()),
+        [&] { describer.describe(frames, out.row(start)); });
+    bar.advance(end - start);
+  }
+  bar.finish();
+  return out;
+}
+
+}  // namespace lidarpr::eval

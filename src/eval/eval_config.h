@@ -1,0 +1,113 @@
+#pragma once
+/// \file
+/// Configuration of the evaluator (YAML section `eval`). Plain structs with defaults; the
+/// YAML binding is config/schemas/eval_schema.h. The counting rules behind these keys are
+/// described in docs/evaluation.md.
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace lidarpr::eval {
+
+/// How database and queries are chosen (docs/evaluation.md, "Regimes").
+enum class Regime {
+  kIntra,       ///< One sequence: database = frames before a split, queries = frames after it
+  kInter,       ///< Database = one session's bank, queries = another session's bank
+  kTimeWindow,  ///< Query t searches frames with time in [t - length - gap, t - gap]
+  kMap,         ///< Leave-one-out: every frame searches all others but its temporal neighbours
+};
+
+/// Intra-sequence split. The paper's code splits KITTI at 00:3000, 02:3400, 05:1000,
+/// 06:1000, 08:1000 (database = frames before, queries = frames from the split).
+struct IntraConfig {
+  std::map<std::string, std::int64_t> split = {
+      {"00", 3000}, {"02", 3400}, {"05", 1000}, {"06", 1000}, {"08", 1000}};
+  /// Used when the sequence has no entry in `split`: database = this fraction of the
+  /// frames (HeLiPR in the paper: first 3/4).
+  double split_fraction = 0.75;
+  /// Frames skipped between database and queries (paper text: 200; its code: 0).
+  std::int64_t gap_frames = 0;
+};
+
+/// Inter-sequence (multi-session) evaluation.
+struct InterConfig {
+  std::int64_t database_stride = 1;  ///< Keep every n-th database frame (NCLT in the paper: 2)
+  std::int64_t query_stride = 1;     ///< Keep every n-th query frame
+};
+
+/// Loop-closure style search restricted to the past.
+struct TimeWindowConfig {
+  double length_s = 0.0;  ///< Window length w [s]; 0 = every frame older than the gap
+  double gap_s = 30.0;    ///< Gap delta before the query [s] (recent frames are no loop)
+};
+
+/// Leave-one-out over a whole map (the paper's Figure 3).
+struct MapConfig {
+  std::int64_t exclude_frames = 0;  ///< Frames with |index difference| <= this are excluded
+  double exclude_seconds = 30.0;    ///< Frames with |time difference| <= this are excluded [s]
+};
+
+/// Published numbers of one result, printed beside ours in batch summaries.
+struct PublishedMetrics {
+  std::optional<double> recall_at_1;
+  std::optional<double> max_f1;
+  std::optional<double> auc;
+  std::string source = "paper";  ///< Where the numbers come from (e.g. "Table III")
+};
+
+/// One evaluation of a batch (`eval.batch`).
+struct BatchEntry {
+  std::string name;           ///< Row label and sub-folder name; unique within the batch
+  std::string group;          ///< Entries of a group share one overlaid PR plot (e.g. "kitti/02")
+  std::string bank;           ///< Descriptor bank folder (queries; also database unless inter)
+  std::string database_bank;  ///< Database bank for the inter regime
+  std::string regime;         ///< intra, inter, time_window or map; empty = eval.regime
+  std::string sequence;       ///< Split lookup name; defaults to the bank's meta "sequence"
+  PublishedMetrics published;
+};
+
+struct EvalConfig {
+  Regime regime = Regime::kIntra;
+  double positive_distance = 5.0;           ///< tau: a match is correct when poses are closer [m]
+  bool planar = false;                      ///< Measure pose distance in x,y only (2-D)
+  std::vector<int> recall_at = {1, 5, 10};  ///< k of the reported R@k (R@1% is always added)
+  std::string index = "Flat";  ///< FAISS index_factory string; "Flat" = exact IndexFlatL2
+  bool normalize = true;       ///< L2-normalise descriptors before search (the paper does)
+  int pr_points = 1000;        ///< Thresholds spread over the observed top-1 distance range
+  int batch_size = 32;         ///< Frames per describer call when descriptors are computed
+  bool plots = true;           ///< Write PNG precision-recall curves and trajectory maps
+  std::string sequence;        ///< Split lookup name; empty = the bank's meta "sequence"
+  IntraConfig intra;
+  InterConfig inter;
+  TimeWindowConfig time_window;
+  MapConfig map;
+  std::vector<BatchEntry> batch;  ///< Entries run by `lidarpr eval-batch`
+};
+
+/// "intra", "inter", "time_window", "map".
+inline const char* regime_name(Regime regime) {
+  switch (regime) {
+    case Regime::kIntra:
+      return "intra";
+    case Regime::kInter:
+      return "inter";
+    case Regime::kTimeWindow:
+      return "time_window";
+    case Regime::kMap:
+      return "map";
+  }
+  return "?";
+}
+
+/// The regime named `name` (as regime_name() writes it), or nullopt.
+inline std::optional<Regime> parse_regime(const std::string& name) {
+  for (Regime regime : {Regime::kIntra, Regime::kInter, Regime::kTimeWindow, Regime::kMap}) {
+    if (name == regime_name(regime)) return regime;
+  }
+  return std::nullopt;
+}
+
+}  // namespace lidarpr::eval

@@ -1,0 +1,342 @@
+#include "eval/evaluate.h"
+
+#include <faiss/Index.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <memory>
+
+#include "core/error.h"
+#include "eval/positives.h"
+#include "eval/retrieval.h"
+
+namespace lidarpr::eval {
+namespace {
+
+constexpr std::size_t kNoMatch = std::numeric_limits<std::size_t>::max();
+
+/// The database rows and search results of one regime, before ground truth is applied.
+struct Retrieval {
+  std::vector<std::size_t> query_rows;     // rows of the query bank
+  Neighbours neighbours;                   // labels are rows of the database bank
+  std::vector<std::size_t> database_size;  // rows each query could see
+  /// Whether database row `row` is in the database of the query at query-bank row `query`.
+  std::function<bool(std::size_t query, std::size_t row)> eligible;
+  std::size_t total_database = 0;
+};
+
+MatrixView view(const DescriptorMatrix& m, std::size_t begin = 0, std::size_t end = SIZE_MAX) {
+  end = std::min(end, m.rows);
+  return {m.row(begin), end > begin ? end - begin : 0, m.dim};
+}
+
+std::size_t max_k(const EvalConfig& config) {
+  int k = 1;
+  for (int value : config.recall_at) k = std::max(k, value);
+  return std::size_t(k);
+}
+
+std::size_t search_k(const EvalConfig& config, std::size_t database_rows) {
+  return std::max<std::size_t>(
+      1, std::min(database_rows, std::max(max_k(config), one_percent_k(database_rows))));
+}
+
+void check_sorted_times(const DescriptorBank& bank, const char* regime) {
+  for (std::size_t i = 1; i < bank.timestamps.size(); ++i) {
+    if (bank.timestamps[i] < bank.timestamps[i - 1]) {
+      fail(
+          "the {} regime needs timestamps in ascending order, but frame {} (id {}) at {} s "
+          "comes after {} s",
+          regime, i, bank.frame_ids[i], bank.timestamps[i], bank.timestamps[i - 1]);
+    }
+  }
+}
+
+std::string split_name(const DescriptorBank& bank, const EvalConfig& config) {
+  return config.sequence.empty() ? bank.meta.sequence : config.sequence;
+}
+
+Retrieval retrieve_intra(const DescriptorBank& bank, const EvalConfig& config,
+                         EvaluationResult& result) {
+  const std::size_t n = bank.size();
+  const std::string name = split_name(bank, config);
+  std::int64_t split = 0;
+  std::string source;
+  if (auto it = config.intra.split.find(name); it != config.intra.split.end()) {
+    split = it->second;
+    source = "eval.intra.split." + name;
+  } else {
+    split = static_cast<std::int64_t>(std::floor(config.intra.split_fraction * double(n)));
+    source =
+        fmt::format("eval.intra.split_fraction {} (sequence '{}' has no eval.intra.split entry)",
+                    config.intra.split_fraction, name);
+  }
+  const std::int64_t first_query = split + config.intra.gap_frames;
+  if (split <= 0 || first_query >= static_cast<std::int64_t>(n)) {
+    fail(
+        "intra split {} from {} with gap {} leaves no database or no queries in sequence '{}' "
+        "of {} frames (expected 0 < split and split + eval.intra.gap_frames < {})",
+        split, source, config.intra.gap_frames, name, n, n);
+  }
+  const auto split_rows = std::size_t(split);
+  Retrieval r;
+  r.total_database = split_rows;
+  for (std::size_t q = std::size_t(first_query); q < n; ++q) r.query_rows.push_back(q);
+  const std::size_t k = search_k(config, split_rows);
+  auto index = build_index(view(bank.descriptors, 0, split_rows), config.index);
+  r.neighbours = search_index(*index, view(bank.descriptors, std::size_t(first_query)), k);
+  r.database_size.assign(r.query_rows.size(), split_rows);
+  r.eligible = [split_rows](std::size_t, std::size_t row) { return row < split_rows; };
+  result.parameters = {{"split", std::to_string(split)},
+                       {"split_source", source},
+                       {"gap_frames", std::to_string(config.intra.gap_frames)}};
+  return r;
+}
+
+/// Every stride-th row, as a matrix view (no copy when stride is 1) plus the row list.
+struct Strided {
+  std::vector<std::size_t> rows;
+  DescriptorMatrix copy;
+  MatrixView view;
+};
+
+Strided strided(const DescriptorMatrix& m, std::int64_t stride) {
+  Strided s;
+  for (std::size_t i = 0; i < m.rows; i += std::size_t(stride)) s.rows.push_back(i);
+  if (stride == 1) {
+    s.view = view(m);
+  } else {
+    s.copy = m.select(s.rows);
+    s.view = view(s.copy);
+  }
+  return s;
+}
+
+Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& database,
+                         const EvalConfig& config, EvaluationResult& result) {
+  Strided db = strided(database.descriptors, config.inter.database_stride);
+  Strided q = strided(queries.descriptors, config.inter.query_stride);
+  Retrieval r;
+  r.total_database = db.rows.size();
+  r.query_rows = q.rows;
+  const std::size_t k = search_k(config, db.rows.size());
+  auto index = build_index(db.view, config.index);
+  r.neighbours = search_index(*index, q.view, k);
+  db.copy = DescriptorMatrix();  // the index holds its own copy
+  for (auto& label : r.neighbours.labels) {
+    if (label >= 0) label = static_cast<std::int64_t>(db.rows[std::size_t(label)]);
+  }
+  r.database_size.assign(r.query_rows.size(), db.rows.size());
+  const auto stride = std::size_t(config.inter.database_stride);
+  r.eligible = [stride](std::size_t, std::size_t row) { return row % stride == 0; };
+  result.parameters = {{"database_stride", std::to_string(config.inter.database_stride)},
+                       {"query_stride", std::to_string(config.inter.query_stride)}};
+  return r;
+}
+
+Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& config,
+                               EvaluationResult& result) {
+  check_sorted_times(bank, "time_window");
+  const std::size_t n = bank.size();
+  const auto& t = bank.timestamps;
+  const double gap = config.time_window.gap_s, length = config.time_window.length_s;
+  auto ranges = std::make_shared<std::vector<RowRanges>>(n);
+  std::size_t widest = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    // Database of query q: frames with time in [t_q - length - gap, t_q - gap], older than q.
+    const std::size_t lo =
+        length > 0
+            ? std::size_t(std::lower_bound(t.begin(), t.end(), t[q] - gap - length) - t.begin())
+            : 0;
+    const std::size_t hi =
+        std::min(q, std::size_t(std::upper_bound(t.begin(), t.end(), t[q] - gap) - t.begin()));
+    (*ranges)[q] = RowRanges::one(lo, std::max(lo, hi));
+    widest = std::max(widest, (*ranges)[q].size());
+  }
+  Retrieval r;
+  r.total_database = n;
+  const std::size_t k = search_k(config, widest);
+  Neighbours all = search_ranges(view(bank.descriptors), view(bank.descriptors), *ranges, k);
+  // Keep only queries that had something to search.
+  std::vector<std::size_t> kept;
+  for (std::size_t q = 0; q < n; ++q) {
+    if ((*ranges)[q].size() > 0) kept.push_back(q);
+  }
+  r.neighbours = Neighbours(kept.size(), k);
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    std::copy_n(all.labels.begin() + std::ptrdiff_t(kept[i] * k), k,
+                r.neighbours.labels.begin() + std::ptrdiff_t(i * k));
+    std::copy_n(all.distances.begin() + std::ptrdiff_t(kept[i] * k), k,
+                r.neighbours.distances.begin() + std::ptrdiff_t(i * k));
+    r.database_size.push_back((*ranges)[kept[i]].size());
+  }
+  r.query_rows = std::move(kept);
+  result.skipped_queries = n - r.query_rows.size();
+  r.eligible = [ranges](std::size_t q, std::size_t row) { return (*ranges)[q].contains(row); };
+  result.parameters = {{"length_s", fmt::format("{}", length)}, {"gap_s", fmt::format("{}", gap)}};
+  if (config.index != "Flat") {
+    spdlog::info(
+        "time_window regime: searching exactly (eval.index '{}' applies to whole-database "
+        "search only)",
+        config.index);
+  }
+  return r;
+}
+
+Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
+                       EvaluationResult& result) {
+  check_sorted_times(bank, "map");
+  const std::size_t n = bank.size();
+  const auto& t = bank.timestamps;
+  const auto frames = std::size_t(config.map.exclude_frames);
+  const double seconds = config.map.exclude_seconds;
+  // Excluded neighbours of q form one contiguous block [a_q, b_q) that contains q.
+  auto excluded = std::make_shared<std::vector<std::pair<std::size_t, std::size_t>>>(n);
+  std::size_t widest = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    const std::size_t a_time =
+        std::size_t(std::lower_bound(t.begin(), t.end(), t[q] - seconds) - t.begin());
+    const std::size_t b_time =
+        std::size_t(std::upper_bound(t.begin(), t.end(), t[q] + seconds) - t.begin());
+    const std::size_t a = std::min({a_time, q >= frames ? q - frames : 0, q});
+    const std::size_t b = std::max({b_time, std::min(n, q + frames + 1), q + 1});
+    (*excluded)[q] = {a, b};
+    widest = std::max(widest, b - a);
+  }
+  if (widest >= n) {
+    fail(
+        "map regime: eval.map.exclude_frames {} / exclude_seconds {} exclude every frame of a "
+        "query's {}-frame map",
+        config.map.exclude_frames, seconds, n);
+  }
+  Retrieval r;
+  r.total_database = n;
+  const std::size_t k = search_k(config, n - widest);
+  // Search k + the widest exclusion, then drop excluded rows: exact for a flat index,
+  // and works with any approximate index as well.
+  auto index = build_index(view(bank.descriptors), config.index);
+  const Neighbours wide = search_index(*index, view(bank.descriptors), std::min(n, k + widest));
+  r.neighbours = Neighbours(n, k);
+  for (std::size_t q = 0; q < n; ++q) {
+    const auto [a, b] = (*excluded)[q];
+    std::size_t slot = 0;
+    for (std::size_t rank = 0; rank < wide.k && slot < k; ++rank) {
+      const std::int64_t label = wide.label(q, rank);
+      if (label < 0 || (std::size_t(label) >= a && std::size_t(label) < b)) continue;
+      r.neighbours.labels[q * k + slot] = label;
+      r.neighbours.distances[q * k + slot] = wide.distance(q, rank);
+      ++slot;
+    }
+    r.query_rows.push_back(q);
+    r.database_size.push_back(n - (b - a));
+  }
+  r.eligible = [excluded](std::size_t q, std::size_t row) {
+    return row < (*excluded)[q].first || row >= (*excluded)[q].second;
+  };
+  result.parameters = {{"exclude_frames", std::to_string(config.map.exclude_frames)},
+                       {"exclude_seconds", fmt::format("{}", seconds)}};
+  return r;
+}
+
+void normalize_if_needed(DescriptorBank& bank, const EvalConfig& config) {
+  if (!config.normalize || bank.meta.normalized) return;
+  with_context("L2-normalising bank of sequence '" + bank.meta.sequence + "'",
+               [&] { l2_normalize(bank.descriptors); });
+  bank.meta.normalized = true;
+}
+
+}  // namespace
+
+EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
+                          const EvalConfig& config) {
+  const auto start = std::chrono::steady_clock::now();
+  if (config.regime == Regime::kInter && database == nullptr) {
+    fail(
+        "the inter regime needs a database bank (lidarpr eval --database-bank, or "
+        "database_bank in a batch entry)");
+  }
+  if (config.regime != Regime::kInter && database != nullptr && database != &queries) {
+    fail("a separate database bank is only used by the inter regime, not by '{}'",
+         regime_name(config.regime));
+  }
+  DescriptorBank& db = database != nullptr ? *database : queries;
+  if (queries.size() == 0 || db.size() == 0) fail("cannot evaluate an empty descriptor bank");
+  if (db.descriptors.dim != queries.descriptors.dim) {
+    fail("query descriptors have dimension {} but database descriptors {}", queries.descriptors.dim,
+         db.descriptors.dim);
+  }
+  normalize_if_needed(queries, config);
+  if (&db != &queries) normalize_if_needed(db, config);
+
+  EvaluationResult result;
+  result.regime = config.regime;
+  result.sequence = split_name(queries, config);
+  result.database_sequence = db.meta.sequence;
+  result.describer = queries.meta.describer;
+  result.dimension = queries.descriptors.dim;
+
+  Retrieval r;
+  switch (config.regime) {
+    case Regime::kIntra:
+      r = retrieve_intra(queries, config, result);
+      break;
+    case Regime::kInter:
+      r = retrieve_inter(queries, db, config, result);
+      break;
+    case Regime::kTimeWindow:
+      r = retrieve_time_window(queries, config, result);
+      break;
+    case Regime::kMap:
+      r = retrieve_map(queries, config, result);
+      break;
+  }
+  result.database_size = r.total_database;
+  result.search_k = r.neighbours.k;
+
+  const PositiveFinder finder(db.positions(), config.positive_distance, config.planar);
+  const std::size_t count = r.query_rows.size();
+  result.query_rows = r.query_rows;
+  result.outcomes.resize(count);
+  result.match_rows.assign(count, kNoMatch);
+  const auto k = r.neighbours.k;
+#pragma omp parallel for schedule(dynamic, 64)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(count); ++i) {
+    const auto qi = std::size_t(i);
+    const std::size_t row = r.query_rows[qi];
+    const Eigen::Vector3d position = queries.poses[row].translation();
+    QueryOutcome& o = result.outcomes[qi];
+    o.query_id = queries.frame_ids[row];
+    o.database_size = r.database_size[qi];
+    for (std::size_t rank = 0; rank < k; ++rank) {
+      const std::int64_t label = r.neighbours.label(qi, rank);
+      if (label < 0) break;
+      const double metres = finder.distance(position, std::size_t(label));
+      if (rank == 0) {
+        result.match_rows[qi] = std::size_t(label);
+        o.match_id = db.frame_ids[std::size_t(label)];
+        o.distance = r.neighbours.distance(qi, 0);
+        o.match_distance_m = metres;
+        o.correct = metres < config.positive_distance;
+      }
+      if (metres < config.positive_distance) {
+        o.first_correct_rank = static_cast<int>(rank);
+        break;
+      }
+    }
+    o.nearest_positive_m = finder.nearest_positive(
+        position, [&](std::size_t candidate) { return r.eligible(row, candidate); });
+    o.has_positive = o.nearest_positive_m >= 0;
+  }
+  double searched = 0;
+  for (const auto& o : result.outcomes) searched += double(o.database_size);
+  result.mean_database_size = count > 0 ? searched / double(count) : 0.0;
+  result.metrics = compute_metrics(result.outcomes, config.recall_at, config.pr_points);
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+}  // namespace lidarpr::eval

@@ -1,0 +1,44 @@
+#pragma once
+/// \file
+/// One evaluation: choose database and queries for a regime, retrieve top-k, decide which
+/// matches are true revisits and compute the metrics of both protocols.
+
+#include <cstddef>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "eval/bank.h"
+#include "eval/eval_config.h"
+#include "eval/metrics.h"
+
+namespace lidarpr::eval {
+
+struct EvaluationResult {
+  Regime regime = Regime::kIntra;
+  std::string sequence;           ///< Query sequence name
+  std::string database_sequence;  ///< Database sequence name (inter), else = sequence
+  std::string describer;
+  std::size_t dimension = 0;            ///< Descriptor dimension D
+  std::size_t database_size = 0;        ///< Frames that form the database (all frames for
+                                        ///< time_window and map, where each query sees a part)
+  double mean_database_size = 0;        ///< Database rows a query searched, averaged
+  std::size_t skipped_queries = 0;      ///< Frames that had nothing to search (start of a window)
+  std::size_t search_k = 0;             ///< k of the top-k search (max of R@k and R@1%)
+  double seconds = 0;                   ///< Wall time of retrieval and scoring [s]
+  std::vector<std::size_t> query_rows;  ///< Query bank rows, parallel to `outcomes`
+  std::vector<std::size_t> match_rows;  ///< Database bank rows of the top-1 (SIZE_MAX: none)
+  std::vector<QueryOutcome> outcomes;
+  Metrics metrics;
+  /// Regime parameters for metrics.json ("split" -> "3400", ...), in a stable order.
+  std::vector<std::pair<std::string, std::string>> parameters;
+};
+
+/// Evaluates `queries` against `database` (nullptr: the query bank itself, required for
+/// every regime but inter). Banks are L2-normalised in place when `config.normalize` and
+/// their meta says they are not. Throws lidarpr::Error for unusable input (a split beyond
+/// the sequence, unsorted timestamps for time-based regimes, dimensions that differ).
+EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
+                          const EvalConfig& config);
+
+}  // namespace lidarpr::eval

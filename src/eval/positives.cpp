@@ -1,0 +1,38 @@
+#include "eval/positives.h"
+
+#include "data/ground_truth.h"
+
+namespace lidarpr::eval {
+
+struct PositiveFinder::Index {
+  data::PositionIndex positions;
+};
+
+PositiveFinder::PositiveFinder(std::vector<Eigen::Vector3d> database_positions, double tau,
+                               bool planar)
+    : positions_(std::move(database_positions)),
+      tau_(tau),
+      planar_(planar),
+      index_(std::make_unique<Index>(Index{data::PositionIndex(positions_, planar)})) {}
+
+PositiveFinder::~PositiveFinder() = default;
+
+double PositiveFinder::distance(const Eigen::Vector3d& query, std::size_t row) const {
+  Eigen::Vector3d delta = positions_[row] - query;
+  if (planar_) delta.z() = 0.0;
+  return delta.norm();
+}
+
+double PositiveFinder::nearest_positive(const Eigen::Vector3d& query,
+                                        const std::function<bool(std::size_t)>& eligible) const {
+  double best = -1.0;
+  for (std::size_t row : index_->positions.within(query, tau_)) {
+    const double d = distance(query, row);
+    // The index's radius test may be inclusive; a positive is strictly closer than tau.
+    if (d >= tau_ || !eligible(row)) continue;
+    if (best < 0.0 || d < best) best = d;
+  }
+  return best;
+}
+
+}  // namespace lidarpr::eval

@@ -1,0 +1,206 @@
+#include "eval/bank.h"
+
+#include <faiss/Index.h>
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/npy.h"
+#include "eval/eval_fixtures.h"
+#include "support/test_support.h"
+
+namespace lidarpr::eval {
+namespace {
+
+using ::testing::HasSubstr;
+namespace fs = std::filesystem;
+
+DescriptorBank small_bank() {
+  testing::BankOptions options;
+  options.frames = 50;
+  options.dim = 12;
+  DescriptorBank bank = testing::make_bank(options);
+  bank.meta.checkpoint_checksum = "0123456789abcdef";
+  bank.meta.projection_hash = "fedcba9876543210";
+  bank.poses[3].linear() = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return bank;
+}
+
+TEST(Bank, RoundTripKeepsEveryArray) {
+  lidarpr::testing::TempDir tmp;
+  const DescriptorBank bank = small_bank();
+  write_bank(tmp / "bank", bank);
+  for (const char* name : {"descriptors.npy", "poses.npy", "timestamps.npy", "frame_ids.npy",
+                           "meta.json", "index.faiss"}) {
+    EXPECT_TRUE(fs::exists(tmp / "bank" / name)) << name;
+  }
+  // Nothing is left of the temporary folder.
+  std::size_t entries = 0;
+  for (const auto& entry : fs::directory_iterator(tmp.path())) entries += entry.exists();
+  EXPECT_EQ(entries, 1u);
+
+  const DescriptorBank back = read_bank(tmp / "bank");
+  ASSERT_EQ(back.size(), 50u);
+  EXPECT_EQ(back.descriptors.dim, 12u);
+  EXPECT_EQ(back.descriptors.values, bank.descriptors.values);
+  EXPECT_EQ(back.timestamps, bank.timestamps);
+  EXPECT_EQ(back.frame_ids, bank.frame_ids);
+  for (std::size_t i = 0; i < bank.size(); ++i) {
+    EXPECT_TRUE(back.poses[i].matrix().isApprox(bank.poses[i].matrix(), 0.0)) << i;
+  }
+  EXPECT_EQ(back.meta.sequence, "synthetic");
+  EXPECT_EQ(back.meta.describer, "synthetic");
+  EXPECT_EQ(back.meta.checkpoint_checksum, "0123456789abcdef");
+  EXPECT_EQ(back.meta.projection_hash, "fedcba9876543210");
+  EXPECT_EQ(back.meta.faiss_version, "1.7.3");
+  EXPECT_FALSE(back.meta.lidarpr_version.empty());
+
+  const auto index = read_bank_index(tmp / "bank");
+  EXPECT_EQ(index->ntotal, 50);
+  EXPECT_EQ(index->d, 12);
+}
+
+TEST(Bank, RewritingReplacesTheOldBank) {
+  lidarpr::testing::TempDir tmp;
+  DescriptorBank bank = small_bank();
+  write_bank(tmp / "bank", bank);
+  bank.meta.sequence = "second";
+  write_bank(tmp / "bank", bank);
+  EXPECT_EQ(read_bank(tmp / "bank").meta.sequence, "second");
+}
+
+TEST(Bank, PosesAreRowMajorForNumpy) {
+  lidarpr::testing::TempDir tmp;
+  write_bank(tmp / "bank", small_bank());
+  const NpyArray poses = read_npy(tmp / "bank" / "poses.npy");
+  ASSERT_EQ(poses.shape, (std::vector<std::int64_t>{50, 4, 4}));
+  const double* p = poses.data<double>();
+  // Row-major: element [i, r, 3] is the translation component r.
+  const DescriptorBank bank = small_bank();
+  EXPECT_DOUBLE_EQ(p[7 * 16 + 0 * 4 + 3], bank.poses[7].translation().x());
+  EXPECT_DOUBLE_EQ(p[7 * 16 + 1 * 4 + 3], bank.poses[7].translation().y());
+  EXPECT_DOUBLE_EQ(p[7 * 16 + 15], 1.0);
+}
+
+TEST(Bank, NumpyReadsTheArrays) {
+  if (!lidarpr::testing::python_has("numpy")) GTEST_SKIP() << "python with numpy not available";
+  lidarpr::testing::TempDir tmp;
+  const DescriptorBank bank = small_bank();
+  write_bank(tmp / "bank", bank);
+  const std::string script = tmp.write("check.py",
+                                       "import json, sys, numpy as np\n"
+                                       "d = sys.argv[1]\n"
+                                       "x = np.load(d + '/descriptors.npy')\n"
+                                       "p = np.load(d + '/poses.npy')\n"
+                                       "t = np.load(d + '/timestamps.npy')\n"
+                                       "i = np.load(d + '/frame_ids.npy')\n"
+                                       "m = json.load(open(d + '/meta.json'))\n"
+                                       "print(x.dtype, x.shape, p.dtype, p.shape, t.dtype, i.dtype,"
+                                       " int(i[5]), '%.4f' % t[5], m['dimension'],"
+                                       " '%.3f' % p[3, 0, 3])\n")
+                                 .string();
+  const auto result = lidarpr::testing::run_command(fmt::format(
+      "'{}' '{}' '{}'", lidarpr::testing::python_binary(), script, (tmp / "bank").string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(result.output,
+            fmt::format("float32 (50, 12) float64 (50, 4, 4) float64 int64 20 0.5000 12 {:.3f}\n",
+                        bank.poses[3].translation().x()));
+}
+
+TEST(Bank, MissingFolderAndFilesAreNamed) {
+  lidarpr::testing::TempDir tmp;
+  try {
+    read_bank(tmp / "absent");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("absent"));
+    EXPECT_THAT(error.what(), HasSubstr("not a folder"));
+  }
+  write_bank(tmp / "bank", small_bank());
+  fs::remove(tmp / "bank" / "timestamps.npy");
+  try {
+    read_bank(tmp / "bank");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("missing timestamps.npy"));
+  }
+  fs::remove(tmp / "bank" / "index.faiss");
+  EXPECT_THROW(read_bank_index(tmp / "bank"), Error);
+}
+
+TEST(Bank, InconsistentArraysAreRejected) {
+  lidarpr::testing::TempDir tmp;
+  write_bank(tmp / "bank", small_bank());
+  std::vector<double> short_times(49, 0.0);
+  write_npy(tmp / "bank" / "timestamps.npy", short_times, {49});
+  try {
+    read_bank(tmp / "bank");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("timestamps.npy has 49 rows but descriptors.npy has 50"));
+  }
+  std::vector<float> wrong_type(50, 0.0f);
+  write_npy(tmp / "bank" / "timestamps.npy", wrong_type, {50});
+  try {
+    read_bank(tmp / "bank");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("holds float32, expected float64"));
+  }
+  atomic_write_file(tmp / "bank" / "meta.json", "{not json");
+  try {
+    read_bank(tmp / "bank");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("meta.json: not valid JSON"));
+  }
+}
+
+TEST(Bank, WriteRejectsMismatchedArrays) {
+  lidarpr::testing::TempDir tmp;
+  DescriptorBank bank = small_bank();
+  bank.frame_ids.pop_back();
+  try {
+    write_bank(tmp / "bank", bank);
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(),
+                HasSubstr("50 descriptors but 50 poses, 50 timestamps and 49 frame ids"));
+  }
+  EXPECT_FALSE(fs::exists(tmp / "bank"));
+}
+
+class PositionDescriber : public Describer {
+ public:
+  explicit PositionDescriber(const DescriptorBank& bank) : bank_(bank) {}
+  std::string name() const override { return "position"; }
+  std::size_t dimension() const override { return 3; }
+  void describe(const std::vector<std::size_t>& frames, float* out) override {
+    for (std::size_t i = 0; i < frames.size(); ++i) {
+      const Eigen::Vector3d p = bank_.poses[frames[i]].translation();
+      for (int j = 0; j < 3; ++j) out[i * 3 + std::size_t(j)] = static_cast<float>(p[j]);
+    }
+  }
+
+ private:
+  const DescriptorBank& bank_;
+};
+
+TEST(Bank, DescribeBankNormalisesAndRecordsIt) {
+  const DescriptorBank source = small_bank();
+  PositionDescriber describer(source);
+  const DescriptorBank bank = describe_bank(describer, source.poses, source.timestamps,
+                                            source.frame_ids, {}, 7, true, ProgressMode::kOff);
+  EXPECT_EQ(bank.meta.describer, "position");
+  EXPECT_TRUE(bank.meta.normalized);
+  ASSERT_EQ(bank.size(), 50u);
+  const float* row = bank.descriptors.row(4);
+  EXPECT_NEAR(row[0] * row[0] + row[1] * row[1] + row[2] * row[2], 1.0, 1e-6);
+}
+
+}  // namespace
+}  // namespace lidarpr::eval

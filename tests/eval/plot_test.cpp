@@ -1,0 +1,63 @@
+#include "eval/plot.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/error.h"
+#include "eval/eval_fixtures.h"
+
+namespace lidarpr::eval {
+namespace {
+
+cv::Mat decode(const std::string& png) {
+  const std::vector<unsigned char> bytes(png.begin(), png.end());
+  return cv::imdecode(bytes, cv::IMREAD_COLOR);
+}
+
+std::size_t count_colour(const cv::Mat& image, cv::Vec3b bgr, int tolerance = 30) {
+  std::size_t n = 0;
+  for (int y = 0; y < image.rows; ++y) {
+    for (int x = 0; x < image.cols; ++x) {
+      const cv::Vec3b p = image.at<cv::Vec3b>(y, x);
+      if (std::abs(p[0] - bgr[0]) + std::abs(p[1] - bgr[1]) + std::abs(p[2] - bgr[2]) <= tolerance)
+        ++n;
+    }
+  }
+  return n;
+}
+
+TEST(Plot, PrCurvesAreDrawnInDistinctColours) {
+  PlotCurve a{"a", {0.0, 0.5, 1.0}, {1.0, 0.9, 0.5}};
+  PlotCurve b{"b", {0.0, 1.0}, {1.0, 1.0}};
+  const cv::Mat image = decode(render_pr_curves("test", {a, b}));
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, 900);
+  EXPECT_EQ(image.rows, 700);
+  EXPECT_GT(count_colour(image, {180, 119, 31}), 300u);  // first palette colour
+  EXPECT_GT(count_colour(image, {14, 127, 255}), 300u);  // second
+  EXPECT_EQ(count_colour(decode(render_pr_curves("test", {a})), {14, 127, 255}), 0u);
+  EXPECT_THROW(render_pr_curves("none", {}), Error);
+}
+
+TEST(Plot, TrajectoryColoursQueriesByOutcome) {
+  const DescriptorBank bank = testing::make_bank({});
+  EvaluationResult result;
+  for (std::size_t i = 0; i < 30; ++i) {
+    QueryOutcome o;
+    o.has_positive = i % 3 != 2;
+    o.correct = i % 3 == 0;
+    result.outcomes.push_back(o);
+    result.query_rows.push_back(i * 10);
+  }
+  const cv::Mat image = decode(render_trajectory("map", result, bank, bank));
+  ASSERT_FALSE(image.empty());
+  EXPECT_GT(count_colour(image, {60, 170, 40}), 20u);   // correct
+  EXPECT_GT(count_colour(image, {40, 40, 220}), 20u);   // wrong
+  EXPECT_GT(count_colour(image, {200, 120, 30}), 20u);  // no revisit
+}
+
+}  // namespace
+}  // namespace lidarpr::eval

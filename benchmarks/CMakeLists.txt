@@ -18,3 +18,4 @@ lidarpr_add_benchmark(projection_bench projection_bench.cpp LIBS lidarpr::projec
 lidarpr_add_benchmark(sim_bench sim_bench.cpp LIBS lidarpr::sim lidarpr_test_support)
 lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)
 lidarpr_add_benchmark(eval_bench eval_bench.cpp LIBS lidarpr::eval)
+lidarpr_add_benchmark(train_bench train_bench.cpp LIBS lidarpr::train lidarpr_test_support)

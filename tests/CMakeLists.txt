@@ -73,6 +73,16 @@ lidarpr_add_test(projection
   LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)
 add_dependencies(test_projection lidarpr)
 
+lidarpr_add_test(train
+  train/tuples_test.cpp
+  train/logs_test.cpp
+  train/checkpoint_test.cpp
+  train/trainer_test.cpp
+  train/train_cli_test.cpp
+  LIBS lidarpr::train)
+add_dependencies(test_train lidarpr)
+target_compile_definitions(test_train PRIVATE LIDARPR_TRAIN_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/train_models")
+
 lidarpr_add_test(eval
   eval/bank_test.cpp
   eval/batch_test.cpp
@@ -84,3 +94,4 @@ lidarpr_add_test(eval
   LIBS lidarpr::eval faiss ${OpenCV_LIBS} GTest::gmock)
 target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_eval lidarpr)
+

@@ -9,6 +9,7 @@
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/sim_schema.h"
+#include "config/schemas/train_schema.h"
 #include "core/error.h"
 
 namespace lidarpr::config {
@@ -32,6 +33,7 @@ struct SchemaOf<ExperimentConfig> {
     f.add("projection", &ExperimentConfig::projection, "the four 2-D projections: bev, polar, range, front");
     f.add("cache", &ExperimentConfig::cache, "projection-tensor cache: folder, dtype, build threads");
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
+    f.add("train", &ExperimentConfig::train, "trainer: tuples, mining, AdamW groups, schedule, validation");
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
   }
 };

@@ -13,6 +13,7 @@
 #include "model/model_config.h"
 #include "projection/projection_config.h"
 #include "sim/sim_config.h"
+#include "train/train_config.h"
 
 namespace lidarpr {
 
@@ -25,6 +26,7 @@ struct ExperimentConfig {
   projection::ProjectionConfig projection;  ///< BEV, polar, range and front-view tensors
   projection::CacheConfig cache;            ///< Projection-tensor cache of `lidarpr cache`
   model::ModelConfig model;  ///< Backbone, LoRA and descriptor head
+  train::TrainConfig train;  ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   eval::EvalConfig eval;     ///< Retrieval regimes, metrics, batch evaluation
 };

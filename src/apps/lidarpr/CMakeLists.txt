@@ -7,9 +7,11 @@ add_executable(lidarpr
   simulate_commands.cpp
   cache_commands.cpp
   model_commands.cpp
+  train_commands.cpp
   eval_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
   lidarpr::eval
+  lidarpr::train
   lidarpr::model
   lidarpr::projection
   lidarpr::sim

@@ -50,4 +50,7 @@ void register_eval_commands(CLI::App& app);
 /// `lidarpr model info <config>`: backbone contract, parameter counts, descriptor size.
 void register_model_commands(CLI::App& app);
 
+/// `lidarpr train <config>` and `lidarpr train --resume <run dir>`.
+void register_train_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

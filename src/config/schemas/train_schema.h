@@ -1,0 +1,168 @@
+#pragma once
+/// \file
+/// YAML binding of the trainer's TrainConfig (section `train`).
+
+#include "config/schema.h"
+#include "train/train_config.h"
+
+namespace lidarpr::config {
+
+template <>
+struct SchemaOf<train::TrainDataConfig> {
+  static void describe(Fields<train::TrainDataConfig>& f) {
+    using C = train::TrainDataConfig;
+    f.add("sequence", &C::sequence, "training sequence; must be one of dataset.sequences").non_empty();
+    f.add("frames", &C::frames, "train on the first N frames of the sequence (0 = all)").min(0);
+    f.add("projection", &C::projection, "cached projection the model trains on")
+        .one_of({"bev", "polar", "range", "front"});
+    f.add("workers", &C::workers, "threads assembling tuples ahead of the model").range(1, 256);
+    f.add("prefetch_batches", &C::prefetch_batches, "batches assembled ahead of the model")
+        .range(1, 1024);
+  }
+};
+
+template <>
+struct SchemaOf<train::TupleConfig> {
+  static void describe(Fields<train::TupleConfig>& f) {
+    using C = train::TupleConfig;
+    f.add("positive_distance_m", &C::positive_distance_m, "positive: pose distance below this [m]")
+        .greater_than(0.0);
+    f.add("negative_distance_m", &C::negative_distance_m, "negative: pose distance above this [m]")
+        .greater_than(0.0);
+    f.add("negatives", &C::negatives, "negatives per tuple K").range(1, 1000);
+    f.add("planar", &C::planar, "distances in x, y only (false: 3-D)");
+    f.add("exclude_frames", &C::exclude_frames,
+          "frames this close in frame id to the anchor are not its positives")
+        .min(0);
+    f.check("negative_distance_m",
+            [](const C& c) { return c.negative_distance_m > c.positive_distance_m; },
+            "greater than positive_distance_m (a frame cannot be both positive and negative)");
+  }
+};
+
+template <>
+struct SchemaOf<train::MiningConfig> {
+  static void describe(Fields<train::MiningConfig>& f) {
+    using C = train::MiningConfig;
+    f.add("enabled", &C::enabled, "hard-negative mining on a descriptor bank (off: random negatives)");
+    f.add("first_epoch", &C::first_epoch, "first epoch that mines").min(0);
+    f.add("every", &C::every, "mine again every this many epochs").range(1, 1000000);
+    f.add("random_fraction", &C::random_fraction,
+          "share of the negatives drawn at random instead of mined")
+        .range(0.0, 1.0);
+    f.add_enum("positive", &C::positive,
+               {{"random", train::PositiveChoice::kRandom},
+                {"nearest", train::PositiveChoice::kNearest}},
+               "positive of a mined tuple: random, or nearest in descriptor space");
+  }
+};
+
+template <>
+struct SchemaOf<train::AugmentConfig> {
+  static void describe(Fields<train::AugmentConfig>& f) {
+    using C = train::AugmentConfig;
+    f.add("rotation", &C::rotation, "random yaw rotation through the projection's rotation support");
+    f.add("rotation_min_rad", &C::rotation_min_rad, "lower end of the yaw range [rad]");
+    f.add("rotation_max_rad", &C::rotation_max_rad, "upper end of the yaw range (exclusive) [rad]");
+    f.add("rotate_all", &C::rotate_all, "rotate positive and negatives too (paper: anchor only)");
+    f.check("rotation_max_rad", [](const C& c) { return c.rotation_max_rad > c.rotation_min_rad; },
+            "greater than rotation_min_rad");
+  }
+};
+
+template <>
+struct SchemaOf<train::LossConfig> {
+  static void describe(Fields<train::LossConfig>& f) {
+    using C = train::LossConfig;
+    f.add("margin", &C::margin, "triplet margin in descriptor distance (unit-norm descriptors)")
+        .greater_than(0.0);
+    f.add_enum("reduction", &C::reduction,
+               {{"sum", train::LossReduction::kSum}, {"mean", train::LossReduction::kMean}},
+               "how the K negatives' terms are combined");
+  }
+};
+
+template <>
+struct SchemaOf<train::LoraGroupConfig> {
+  static void describe(Fields<train::LoraGroupConfig>& f) {
+    using C = train::LoraGroupConfig;
+    f.add("lr", &C::lr, "learning rate of the LoRA group").greater_than(0.0);
+    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the LoRA group").min(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<train::HeadGroupConfig> {
+  static void describe(Fields<train::HeadGroupConfig>& f) {
+    using C = train::HeadGroupConfig;
+    f.add("lr", &C::lr, "learning rate of the head group").greater_than(0.0);
+    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the head group").min(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<train::OptimizerConfig> {
+  static void describe(Fields<train::OptimizerConfig>& f) {
+    using C = train::OptimizerConfig;
+    f.add("lora", &C::lora, "AdamW group of the LoRA adapters (paper: lr 1e-5, wd 0.04)");
+    f.add("head", &C::head, "AdamW group of the head and input adapter (paper: lr 1e-3, wd 0.001)");
+    f.add("beta1", &C::beta1, "AdamW beta1").check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
+    f.add("beta2", &C::beta2, "AdamW beta2").check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
+    f.add("eps", &C::eps, "AdamW epsilon").greater_than(0.0);
+    f.add("grad_clip_norm", &C::grad_clip_norm, "clip the gradient L2 norm to this (0 = off)").min(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<train::ScheduleConfig> {
+  static void describe(Fields<train::ScheduleConfig>& f) {
+    using C = train::ScheduleConfig;
+    f.add_enum("type", &C::type,
+               {{"constant", train::ScheduleType::kConstant},
+                {"cosine", train::ScheduleType::kCosine},
+                {"step", train::ScheduleType::kStep}},
+               "learning-rate schedule after the warm-up");
+    f.add("warmup_steps", &C::warmup_steps, "linear warm-up over this many optimiser steps").min(0);
+    f.add("min_factor", &C::min_factor, "cosine: lr factor at the last step").range(0.0, 1.0);
+    f.add("step_epochs", &C::step_epochs, "step: decay every this many epochs").range(1, 1000000);
+    f.add("gamma", &C::gamma, "step: lr factor per decay").greater_than(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<train::ValidationConfig> {
+  static void describe(Fields<train::ValidationConfig>& f) {
+    using C = train::ValidationConfig;
+    f.add("fraction", &C::fraction, "share of the training frames held out for validation (0 = off)")
+        .check([](double v) { return v >= 0.0 && v < 1.0; }, "in [0, 1)");
+    f.add("every", &C::every, "validate every this many epochs").range(1, 1000000);
+    f.add("exclude_frames", &C::exclude_frames,
+          "database frames this close in frame id to a query are not searched")
+        .min(0);
+  }
+};
+
+template <>
+struct SchemaOf<train::TrainConfig> {
+  static void describe(Fields<train::TrainConfig>& f) {
+    using C = train::TrainConfig;
+    f.add("data", &C::data, "training frames: sequence, frame count, projection, loader threads");
+    f.add("tuples", &C::tuples, "pose-aware tuples: positive / negative thresholds, K");
+    f.add("mining", &C::mining, "hard-negative mining schedule");
+    f.add("augment", &C::augment, "rotation augmentation");
+    f.add("loss", &C::loss, "triplet loss");
+    f.add("optimizer", &C::optimizer, "AdamW with two parameter groups");
+    f.add("schedule", &C::schedule, "learning-rate schedule and warm-up");
+    f.add("validation", &C::validation, "Recall@1 on a held-out part of the training frames");
+    f.add("epochs", &C::epochs, "training epochs").range(1, 1000000);
+    f.add("batch_tuples", &C::batch_tuples, "tuples per optimiser step").range(1, 100000);
+    f.add("micro_batch_tuples", &C::micro_batch_tuples,
+          "tuples per forward pass, gradients accumulated (0 = whole batch)")
+        .min(0);
+    f.add("autocast", &C::autocast, "mixed-precision forward on CUDA (ignored on CPU)");
+    f.add("head_init_frames", &C::head_init_frames,
+          "frames whose patch features initialise a NetVLAD head").range(1, 1000000);
+  }
+};
+
+}  // namespace lidarpr::config

@@ -1,0 +1,55 @@
+#include "train/cache_source.h"
+
+#include <algorithm>
+#include <cstring>
+
+#include "core/error.h"
+
+namespace lidarpr::train {
+
+CacheFrameSource::CacheFrameSource(projection::ProjectionCache cache, projection::ProjectionKind kind,
+                                   const projection::CacheSettings& settings, const data::Sequence& sequence,
+                                   std::size_t count)
+    : cache_(std::move(cache)), kind_(kind), sequence_(sequence), count_(count) {
+  if (cache_.size() < count) {
+    fail("projection cache {} holds {} frames, the training needs {}", cache_.path().string(), cache_.size(), count);
+  }
+  const auto dims = cache_.shape();
+  shape_ = {dims[0], dims[1], dims[2]};
+  spec_ = projection::make_spec(kind, settings.projection, sequence.sensor().rings());
+  in_cache_ = kind == projection::ProjectionKind::kRange ||
+              (kind == projection::ProjectionKind::kPolar && spec_.extent == projection::Extent::kFixed);
+  if (!in_cache_) {
+    projector_ = std::make_unique<projection::ScanProjector>(settings.preprocess, settings.projection, sequence.sensor());
+  }
+}
+
+void CacheFrameSource::read(std::size_t index, double yaw_rad, float* out) const {
+  LIDARPR_CHECK(index < count_, "frame {} of {}", index, count_);
+  if (yaw_rad == 0.0) {
+    cache_.read(index, out);
+    return;
+  }
+  projection::Image image;
+  if (in_cache_) {
+    image.channels = shape_.channels;
+    image.height = shape_.height;
+    image.width = shape_.width;
+    image.data = cache_.read(index);
+    image = projection::rotate_projected(image, spec_, yaw_rad);
+  } else {
+    const auto images = with_context(fmt::format("re-projecting frame {} rotated by {:.3f} rad", index, yaw_rad),
+                                     [&] { return projector_->project(sequence_.load_scan(index), yaw_rad); });
+    const auto& kinds = projector_->kinds();
+    const auto it = std::find(kinds.begin(), kinds.end(), kind_);
+    LIDARPR_CHECK(it != kinds.end(), "projection {} not enabled", projection::projection_name(kind_));
+    image = images[static_cast<std::size_t>(it - kinds.begin())];
+  }
+  if (image.channels != shape_.channels || image.height != shape_.height || image.width != shape_.width) {
+    fail("rotated frame {} has shape [{}, {}, {}] but the cache {} holds [{}, {}, {}]", index, image.channels,
+         image.height, image.width, cache_.path().string(), shape_.channels, shape_.height, shape_.width);
+  }
+  std::memcpy(out, image.data.data(), image.data.size() * sizeof(float));
+}
+
+}  // namespace lidarpr::train

@@ -1,0 +1,131 @@
+#pragma once
+/// \file
+/// Configuration of the trainer (YAML section `train`). Plain structs with in-class
+/// defaults: every number of the paper's training protocol (../shared/docs/paper-protocol.md)
+/// is a key here with the paper's value as its default. The YAML binding is
+/// config/schemas/train_schema.h; no torch, so the config library binds it without linking
+/// the trainer.
+
+#include <cstdint>
+#include <string>
+
+namespace lidarpr::train {
+
+/// Which frames the model trains on: the first `frames` frames (after dataset.selection)
+/// of one sequence, read as projection tensors from the cache.
+struct TrainDataConfig {
+  std::string sequence = "00";      ///< Training sequence (must be one of dataset.sequences)
+  std::int64_t frames = 3000;       ///< First N frames of it (paper: 3000 of KITTI 00); 0 = all
+  std::string projection = "bev";   ///< Cached projection to train on: bev, polar, range, front
+  int workers = 2;                  ///< Threads assembling tuples ahead of the model
+  int prefetch_batches = 4;         ///< Batches assembled ahead (bounds loader memory)
+};
+
+/// Pose-aware tuples: anchor, one positive, K negatives.
+struct TupleConfig {
+  double positive_distance_m = 5.0;   ///< Positive: pose distance < this [m]
+  double negative_distance_m = 10.0;  ///< Negative: pose distance > this [m]; must exceed the positive one
+  int negatives = 10;                 ///< K negatives per tuple
+  bool planar = false;                ///< Distances in x, y only (false: 3-D)
+  /// Temporal exclusion of positives: frames whose frame id differs from the anchor's by
+  /// at most this are not positives (the same pass, not a revisit); 0 = only the anchor.
+  int exclude_frames = 0;
+};
+
+/// How the positive of a mined tuple is chosen.
+enum class PositiveChoice {
+  kRandom,   ///< a random true positive (the paper)
+  kNearest,  ///< the true positive nearest in descriptor space (NetVLAD convention)
+};
+
+/// Hard-negative mining on a descriptor bank of the training pool.
+struct MiningConfig {
+  bool enabled = true;         ///< Off: random negatives every epoch
+  int first_epoch = 0;         ///< First epoch that mines (paper: 0)
+  int every = 2;               ///< Mine again every this many epochs (paper: 2)
+  /// Share of the K negatives drawn at random among all negatives instead of mined
+  /// (0 = all hardest, the paper).
+  double random_fraction = 0.0;
+  PositiveChoice positive = PositiveChoice::kRandom;
+};
+
+/// Augmentation through the projections' rotation support (rotate_projected), which
+/// keeps the geometry of BEV / polar / range exact instead of rotating pixels blindly.
+struct AugmentConfig {
+  bool rotation = true;                       ///< Random in-plane (yaw) rotation
+  double rotation_min_rad = 0.0;              ///< [rad] lower end of the yaw range
+  double rotation_max_rad = 6.283185307179586;  ///< [rad] upper end (exclusive; paper: 2 pi)
+  bool rotate_all = false;  ///< Rotate positive and negatives too (paper: the anchor only)
+};
+
+enum class LossReduction { kSum, kMean };
+
+/// Triplet loss on L2-normalised descriptors: max(0, d(a,p) - d(a,n) + margin), with d
+/// the Euclidean distance, summed or averaged over the K negatives, averaged over tuples.
+struct LossConfig {
+  double margin = 0.1;  ///< Margin in descriptor distance (unit-norm descriptors: d in [0, 2])
+  LossReduction reduction = LossReduction::kSum;
+};
+
+/// The AdamW group of the LoRA adapters (A and B). Separate types per group, so that each
+/// carries the paper's values as its own in-class defaults.
+struct LoraGroupConfig {
+  double lr = 1e-5;            ///< Learning rate (paper: 1e-5)
+  double weight_decay = 0.04;  ///< Decoupled weight decay (paper: 0.04)
+};
+
+/// The AdamW group of the head and the input adapter.
+struct HeadGroupConfig {
+  double lr = 1e-3;             ///< Learning rate (paper: 1e-3)
+  double weight_decay = 0.001;  ///< Decoupled weight decay (paper: 0.001)
+};
+
+struct OptimizerConfig {
+  LoraGroupConfig lora;
+  HeadGroupConfig head;
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double eps = 1e-8;
+  double grad_clip_norm = 0.0;  ///< Clip the global gradient L2 norm to this; 0 = off
+};
+
+enum class ScheduleType { kConstant, kCosine, kStep };
+
+/// Learning-rate factor applied to both groups' lr, per optimiser step.
+struct ScheduleConfig {
+  ScheduleType type = ScheduleType::kConstant;
+  int warmup_steps = 0;     ///< Linear warm-up from 0 over this many optimiser steps
+  double min_factor = 0.0;  ///< Cosine: factor at the last step
+  int step_epochs = 10;     ///< Step: multiply by gamma every this many epochs
+  double gamma = 0.1;       ///< Step: factor per decay
+};
+
+/// Validation on a held-out part of the training frames (never a test sequence):
+/// the last `fraction` of the frames are queries against the rest as database.
+struct ValidationConfig {
+  double fraction = 0.1;  ///< Share of the training frames held out (the last ones); 0 = off
+  int every = 1;          ///< Validate every this many epochs (and after the last)
+  /// Database frames whose frame id differs from the query's by at most this are not
+  /// searched (the drive into the held-out block is not a revisit).
+  int exclude_frames = 50;
+};
+
+struct TrainConfig {
+  TrainDataConfig data;
+  TupleConfig tuples;
+  MiningConfig mining;
+  AugmentConfig augment;
+  LossConfig loss;
+  OptimizerConfig optimizer;
+  ScheduleConfig schedule;
+  ValidationConfig validation;
+  int epochs = 50;              ///< Paper: 50
+  int batch_tuples = 6;         ///< Tuples per optimiser step (paper: 6)
+  /// Tuples per forward pass; gradients are accumulated over batch_tuples / micro_batch
+  /// passes, so a batch that does not fit memory still trains. 0 = the whole batch.
+  int micro_batch_tuples = 0;
+  bool autocast = false;        ///< Mixed precision forward on CUDA (ignored on CPU)
+  int head_init_frames = 256;   ///< Frames whose patch features initialise a NetVLAD head
+};
+
+}  // namespace lidarpr::train

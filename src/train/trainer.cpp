@@ -1,0 +1,600 @@
+#include "train/trainer.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include <ATen/autocast_mode.h>
+#include <ATen/core/Generator.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include "core/atomic_file.h"
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "model/place_model.h"
+#include "train/batch_loader.h"
+#include "train/checkpoint_store.h"
+#include "train/curves.h"
+#include "train/epoch_plan.h"
+#include "train/mining.h"
+#include "train/scalar_table.h"
+#include "train/schedule.h"
+#include "train/tensorboard.h"
+#include "train/triplet_loss.h"
+#include "train/tuples.h"
+#include "train/validation.h"
+
+namespace lidarpr::train {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+const std::vector<std::string> kStepColumns = {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
+                                               "lr_lora", "lr_head", "tuples_per_s", "seconds"};
+const std::vector<std::string> kEpochColumns = {"epoch", "step", "loss", "violating_share",
+                                                "mined_violating_share", "recall_at_1",
+                                                "data_wait_share", "tuples_per_s", "seconds"};
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+/// Mixed precision for the training forward on CUDA only (CPU autocast to bfloat16 would
+/// change the numbers the CPU determinism tests rely on).
+class AutocastScope {
+ public:
+  explicit AutocastScope(bool enable) : enabled_(enable) {
+    if (enabled_) at::autocast::set_enabled(true);
+  }
+  ~AutocastScope() {
+    if (enabled_) {
+      at::autocast::clear_cache();
+      at::autocast::set_enabled(false);
+    }
+  }
+  AutocastScope(const AutocastScope&) = delete;
+  AutocastScope& operator=(const AutocastScope&) = delete;
+
+ private:
+  bool enabled_;
+};
+
+data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size_t end) {
+  data::FrameSet out;
+  out.positions.assign(frames.positions.begin() + static_cast<std::ptrdiff_t>(begin),
+                       frames.positions.begin() + static_cast<std::ptrdiff_t>(end));
+  out.times.assign(frames.times.begin() + static_cast<std::ptrdiff_t>(begin),
+                   frames.times.begin() + static_cast<std::ptrdiff_t>(end));
+  out.frame_ids.assign(frames.frame_ids.begin() + static_cast<std::ptrdiff_t>(begin),
+                       frames.frame_ids.begin() + static_cast<std::ptrdiff_t>(end));
+  return out;
+}
+
+void write_table(const fs::path& path, const ScalarTable& table) { atomic_write_file(path, table.to_csv()); }
+
+ScalarTable read_table(const fs::path& path, const std::vector<std::string>& columns) {
+  if (!fs::exists(path)) return ScalarTable(columns);
+  return ScalarTable::from_csv(read_file(path), columns, path.string());
+}
+
+}  // namespace
+
+std::string config_hash(const std::string& config_text) { return hex64(checksum64(config_text)); }
+
+struct Trainer::Impl {
+  Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
+       const FrameSource& frame_source);
+
+  void build_optimizer();
+  std::vector<at::Tensor> trainable() const;
+  void initialize_head();
+  /// Descriptors [frames.size(), D] of `frames` (indices into the source), L2-normalised.
+  std::vector<float> describe(const std::vector<std::size_t>& frames, const std::string& label);
+  void mine(int epoch);
+  double validate();
+  StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps);
+  void save(bool is_best, TrainSummary& summary);
+  void write_logs();
+  void resume_from_checkpoint();
+
+  ExperimentConfig config;
+  const TrainConfig& tc;
+  std::string config_text;
+  std::string hash;
+  fs::path run_dir;
+  data::FrameSet frames;
+  const FrameSource& source;
+  TrainSplit split;
+  std::vector<std::size_t> pool_frames;
+  std::vector<std::size_t> validation_frames;
+  std::unique_ptr<TupleSampler> sampler;
+  ValidationTargets targets;
+  model::PlaceModel model;
+  std::unique_ptr<torch::optim::AdamW> optimizer;
+  bool has_lora_group = false;
+  Rng order_rng;
+  MiningState mining;
+  TrainerState state;
+  ScalarTable steps_table{kStepColumns};
+  ScalarTable epochs_table{kEpochColumns};
+  std::unique_ptr<EventWriter> events;
+  std::unique_ptr<CheckpointStore> store;
+  std::vector<float> bank;  ///< Pool descriptors at global step bank_step
+  std::int64_t bank_step = -1;
+  std::size_t descriptor_dim = 0;
+};
+
+Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
+                    const FrameSource& frame_source)
+    : config(cfg),
+      tc(config.train),
+      config_text(std::move(text)),
+      hash(config_hash(config_text)),
+      run_dir(std::move(dir)),
+      frames(std::move(all)),
+      source(frame_source),
+      model(config.model, config.seed),
+      order_rng(Rng(config.seed).derive("train.order")) {
+  if (source.size() != frames.size()) {
+    fail("the training image source has {} frames but {} poses were given", source.size(), frames.size());
+  }
+  const ImageShape shape = source.shape();
+  if (shape.channels != config.model.input_channels) {
+    fail("train.data.projection '{}' has {} channels but model.input_channels is {}", tc.data.projection,
+         shape.channels, config.model.input_channels);
+  }
+  split = split_frames(frames.size(), tc.validation.fraction);
+  if (tc.validation.fraction > 0 && split.validation() == 0) {
+    fail("train.validation.fraction = {} holds out no frame of {}: raise it or set 0 to train without "
+         "validation", tc.validation.fraction, frames.size());
+  }
+  pool_frames.resize(split.pool);
+  std::iota(pool_frames.begin(), pool_frames.end(), std::size_t{0});
+  for (std::size_t i = split.pool; i < split.total; ++i) validation_frames.push_back(i);
+  const data::FrameSet pool = subset(frames, 0, split.pool);
+  sampler = std::make_unique<TupleSampler>(pool, tc.tuples);
+  if (split.validation() > 0) {
+    targets = validation_targets(subset(frames, split.pool, split.total), pool, tc.tuples.positive_distance_m,
+                                 tc.tuples.planar, tc.validation.exclude_frames);
+    if (targets.with_positive() == 0) {
+      fail("train.validation: none of the {} held-out frames (the last {} of the training frames) has "
+           "a frame of the training part within train.tuples.positive_distance_m = {} m (frame-id gap > "
+           "train.validation.exclude_frames = {}), so Recall@1 is undefined: change "
+           "train.validation.fraction, or set it to 0",
+           split.validation(), tc.validation.fraction, tc.tuples.positive_distance_m,
+           tc.validation.exclude_frames);
+    }
+    spdlog::info("validation: {} held-out frames, {} with a revisit in the {} training frames",
+                 split.validation(), targets.with_positive(), split.pool);
+  } else {
+    spdlog::info("validation off (train.validation.fraction = 0): `best` follows `last`");
+  }
+  descriptor_dim = static_cast<std::size_t>(model.descriptor_dim());
+  state.config_hash = hash;
+  state.negatives = static_cast<std::size_t>(tc.tuples.negatives);
+  build_optimizer();
+}
+
+void Trainer::Impl::build_optimizer() {
+  const auto& o = tc.optimizer;
+  const auto options = [&](double lr, double weight_decay) {
+    auto opts = std::make_unique<torch::optim::AdamWOptions>(lr);
+    opts->weight_decay(weight_decay).betas({o.beta1, o.beta2}).eps(o.eps);
+    return opts;
+  };
+  std::vector<torch::optim::OptimizerParamGroup> groups;
+  const auto lora = model.lora_parameters();
+  has_lora_group = !lora.empty();
+  // Group order is fixed (LoRA first when present): the learning rates are set by index.
+  if (has_lora_group) groups.emplace_back(lora, options(o.lora.lr, o.lora.weight_decay));
+  groups.emplace_back(model.head_parameters(), options(o.head.lr, o.head.weight_decay));
+  optimizer = std::make_unique<torch::optim::AdamW>(std::move(groups), torch::optim::AdamWOptions(o.head.lr));
+}
+
+std::vector<at::Tensor> Trainer::Impl::trainable() const {
+  auto params = model.lora_parameters();
+  for (const auto& p : model.head_parameters()) params.push_back(p);
+  return params;
+}
+
+std::vector<float> Trainer::Impl::describe(const std::vector<std::size_t>& list, const std::string& label) {
+  const ImageShape shape = source.shape();
+  const std::size_t batch_size = static_cast<std::size_t>(std::max(1, config.model.batch_size));
+  BatchLoader loader(source, frame_batches(list, batch_size), 0, tc.data.workers, tc.data.prefetch_batches);
+  std::vector<float> out(list.size() * descriptor_dim);
+  ProgressBar bar(label, list.size(), config.output.progress, config.output.progress_interval);
+  std::size_t row = 0;
+  while (auto batch = loader.next()) {
+    const auto images = torch::from_blob(batch->pixels.data(),
+                                         {static_cast<std::int64_t>(batch->count), shape.channels, shape.height,
+                                          shape.width},
+                                         torch::kFloat32);
+    auto descriptors = model.describe(images.to(model.device()));
+    descriptors = torch::nn::functional::normalize(
+                      descriptors, torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-12))
+                      .contiguous();
+    LIDARPR_CHECK(static_cast<std::size_t>(descriptors.size(1)) == descriptor_dim, "descriptor dim {} vs {}",
+                  descriptors.size(1), descriptor_dim);
+    std::memcpy(out.data() + row * descriptor_dim, descriptors.data_ptr<float>(),
+                batch->count * descriptor_dim * sizeof(float));
+    row += batch->count;
+    bar.advance(batch->count);
+  }
+  bar.finish();
+  return out;
+}
+
+void Trainer::Impl::initialize_head() {
+  if (!model.head_needs_initialization()) return;
+  const std::size_t count = std::min<std::size_t>(pool_frames.size(), static_cast<std::size_t>(tc.head_init_frames));
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * pool_frames.size() / count);
+  spdlog::info("initialising the NetVLAD head: k-means on patch features of {} training frames", count);
+  Rng rng = Rng(config.seed).derive("train.head_init");
+  const ImageShape shape = source.shape();
+  BatchLoader loader(source, frame_batches(chosen, static_cast<std::size_t>(std::max(1, config.model.batch_size))), 0,
+                     tc.data.workers, tc.data.prefetch_batches);
+  std::vector<at::Tensor> features;
+  while (auto batch = loader.next()) {
+    const auto images = torch::from_blob(batch->pixels.data(),
+                                         {static_cast<std::int64_t>(batch->count), shape.channels, shape.height,
+                                          shape.width},
+                                         torch::kFloat32);
+    features.push_back(model.sample_patch_features(images.to(model.device()), rng));
+  }
+  model.initialize_head(torch::cat(features, 0));
+  build_optimizer();  // the head's parameters may have been replaced
+}
+
+void Trainer::Impl::mine(int epoch) {
+  const auto start = Clock::now();
+  if (bank_step != state.global_step) {
+    bank = describe(pool_frames, fmt::format("mining bank (epoch {})", epoch + 1));
+    bank_step = state.global_step;
+  }
+  const DescriptorBankView view{bank.data(), pool_frames.size(), descriptor_dim};
+  mining = mine_tuples(*sampler, view, tc.mining, tc.loss.margin, epoch,
+                       Rng(config.seed).derive("train.mining").derive(static_cast<std::uint64_t>(epoch)));
+  state.mining_epoch = epoch;
+  state.mining_violating = mining.violating;
+  spdlog::info("epoch {}: mined {} tuples in {:.1f} s; {} ({:.1f}%) violate the margin {}", epoch + 1,
+               mining.tuples.size(), seconds_since(start), mining.violating,
+               100.0 * static_cast<double>(mining.violating) / static_cast<double>(std::max<std::size_t>(1, mining.tuples.size())),
+               tc.loss.margin);
+}
+
+double Trainer::Impl::validate() {
+  if (validation_frames.empty()) return -1.0;
+  if (bank_step != state.global_step) {
+    bank = describe(pool_frames, "validation database");
+    bank_step = state.global_step;
+  }
+  const auto queries = describe(validation_frames, "validation queries");
+  return recall_at_1({queries.data(), validation_frames.size(), descriptor_dim},
+                     {bank.data(), pool_frames.size(), descriptor_dim}, targets);
+}
+
+StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps) {
+  const auto start = Clock::now();
+  const ImageShape shape = source.shape();
+  const std::int64_t per_tuple = 2 + tc.tuples.negatives;
+  const std::int64_t tuples = static_cast<std::int64_t>(batch.count) / per_tuple;
+  LIDARPR_CHECK(tuples * per_tuple == static_cast<std::int64_t>(batch.count), "batch of {} images", batch.count);
+  const std::int64_t micro = tc.micro_batch_tuples > 0 ? std::min<std::int64_t>(tc.micro_batch_tuples, tuples) : tuples;
+  const auto images = torch::from_blob(const_cast<float*>(batch.pixels.data()),
+                                       {static_cast<std::int64_t>(batch.count), shape.channels, shape.height,
+                                        shape.width},
+                                       torch::kFloat32)
+                          .to(model.device());
+  const double factor = lr_factor(tc.schedule, state.global_step, total_steps, epoch);
+  auto& groups = optimizer->param_groups();
+  std::size_t g = 0;
+  if (has_lora_group) static_cast<torch::optim::AdamWOptions&>(groups[g++].options()).lr(tc.optimizer.lora.lr * factor);
+  static_cast<torch::optim::AdamWOptions&>(groups[g].options()).lr(tc.optimizer.head.lr * factor);
+
+  model.train(true);
+  optimizer->zero_grad();
+  double loss_sum = 0.0;
+  std::int64_t violating = 0;
+  const bool autocast = tc.autocast && model.device().is_cuda();
+  for (std::int64_t first = 0; first < tuples; first += micro) {
+    const std::int64_t last = std::min(tuples, first + micro);
+    at::Tensor descriptors;
+    {
+      AutocastScope scope(autocast);
+      descriptors = model.forward(images.slice(0, first * per_tuple, last * per_tuple));
+    }
+    const auto per = triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);
+    // Gradient accumulation: each micro-batch contributes its share of the batch mean.
+    (per.sum() / static_cast<double>(tuples)).backward();
+    loss_sum += per.sum().item<double>();
+    violating += (per > 0).sum().item<std::int64_t>();
+  }
+  if (tc.optimizer.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
+  optimizer->step();
+  if (!std::isfinite(loss_sum)) {
+    fail("training diverged at epoch {}, step {}: the loss is {} (lower train.optimizer lr or enable "
+         "train.optimizer.grad_clip_norm)", epoch + 1, state.global_step + 1, loss_sum);
+  }
+
+  StepRecord record;
+  record.epoch = epoch;
+  record.loss = loss_sum / static_cast<double>(tuples);
+  record.tuples = static_cast<std::size_t>(tuples);
+  record.violating = static_cast<std::size_t>(violating);
+  record.lr_factor = factor;
+  record.seconds = seconds_since(start);
+  return record;
+}
+
+void Trainer::Impl::write_logs() {
+  write_table(run_dir / "steps.csv", steps_table);
+  write_table(run_dir / "epochs.csv", epochs_table);
+  if (steps_table.empty()) return;
+  const auto steps = steps_table.column("step");
+  const auto losses = steps_table.column("loss");
+  std::vector<double> epoch_x;
+  for (double e : epochs_table.column("epoch")) epoch_x.push_back(e + 1);
+  write_curves_png(run_dir / "curves.png",
+                   {{"loss per step", {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}}},
+                    {"loss per epoch", {{"loss", epoch_x, epochs_table.column("loss")}}},
+                    {"validation and margin",
+                     {{"val Recall@1", epoch_x, epochs_table.column("recall_at_1")},
+                      {"violating share", epoch_x, epochs_table.column("violating_share")}}}});
+}
+
+void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
+  const auto folder = store->write(state, mining, is_best, [&](const fs::path& dir) {
+    model.save_checkpoint(dir / "model.pt");
+    torch::serialize::OutputArchive archive;
+    optimizer->save(archive);
+    auto generator = at::detail::getDefaultCPUGenerator();
+    {
+      std::lock_guard<std::mutex> lock(generator.mutex());
+      archive.write("cpu_generator_state", generator.get_state());
+    }
+    std::ostringstream bytes;
+    archive.save_to(bytes);
+    atomic_write_file(dir / "optimizer.pt", bytes.str());
+  });
+  summary.last_checkpoint = folder;
+  if (is_best) summary.best_checkpoint = folder;
+  write_logs();
+}
+
+void Trainer::Impl::resume_from_checkpoint() {
+  const auto last = store->link("last");
+  if (!last) {
+    fail("nothing to resume in {}: no checkpoint (expected the link {})", run_dir.string(),
+         (store->folder() / "last").string());
+  }
+  state = CheckpointStore::read_state(*last, &mining);
+  if (state.config_hash != hash) {
+    fail("checkpoint {} was written with config {} but {}/config.yaml now hashes to {}: the run's config was "
+         "edited; resume needs the config it started with",
+         last->string(), state.config_hash, run_dir.string(), hash);
+  }
+  if (!mining.empty() && mining.tuples.size() != sampler->anchors().size()) {
+    fail("checkpoint {} holds {} mined tuples but the training frames give {} anchors: the data changed",
+         last->string(), mining.tuples.size(), sampler->anchors().size());
+  }
+  model.load_checkpoint(*last / "model.pt");
+  build_optimizer();
+  torch::serialize::InputArchive archive;
+  std::istringstream bytes(read_file(*last / "optimizer.pt"));
+  archive.load_from(bytes);
+  optimizer->load(archive);
+  at::Tensor generator_state;
+  if (archive.try_read("cpu_generator_state", generator_state)) {
+    auto generator = at::detail::getDefaultCPUGenerator();
+    std::lock_guard<std::mutex> lock(generator.mutex());
+    generator.set_state(generator_state);
+  }
+  order_rng.set_state(state.order_rng_state);
+  steps_table = read_table(run_dir / "steps.csv", kStepColumns);
+  steps_table.drop_rows_after("step", static_cast<double>(state.global_step));
+  epochs_table = read_table(run_dir / "epochs.csv", kEpochColumns);
+  epochs_table.drop_rows_after("epoch", static_cast<double>(state.epoch - 1));
+  spdlog::info("resuming from {}: epoch {}, step {} of the epoch, {} steps done", last->string(), state.epoch + 1,
+               state.step_in_epoch, state.global_step);
+}
+
+Trainer::Trainer(const ExperimentConfig& config, std::string config_text, fs::path run_dir, data::FrameSet frames,
+                 const FrameSource& source)
+    : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir), std::move(frames), source)) {}
+
+Trainer::~Trainer() = default;
+
+double Trainer::validate() {
+  impl_->initialize_head();  // a NetVLAD head is usable only after its k-means
+  return impl_->validate();
+}
+
+TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const TrainHooks& hooks) {
+  Impl& m = *impl_;
+  const TrainConfig& tc = m.tc;
+  m.store = std::make_unique<CheckpointStore>(m.run_dir);
+  if (resume) {
+    m.resume_from_checkpoint();
+  } else {
+    if (m.store->link("last")) {
+      fail("{} already holds checkpoints: continue it with `lidarpr train --resume {}`", m.run_dir.string(),
+           m.run_dir.string());
+    }
+    m.initialize_head();
+  }
+  m.events = std::make_unique<EventWriter>(m.run_dir / "tensorboard");
+  const std::size_t batch_tuples = static_cast<std::size_t>(tc.batch_tuples);
+  const std::size_t steps_per_epoch = (m.sampler->anchors().size() + batch_tuples - 1) / batch_tuples;
+  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * tc.epochs;
+  TrainSummary summary;
+  summary.best_recall = m.state.best_recall;
+  summary.best_epoch = m.state.best_epoch;
+
+  while (m.state.epoch < tc.epochs) {
+    const int epoch = m.state.epoch;
+    const auto epoch_start = Clock::now();
+    EpochRecord record;
+    record.epoch = epoch;
+    if (m.state.step_in_epoch == 0) {
+      m.state.order_rng_state = m.order_rng.state();
+      if (mining_due(tc.mining, epoch)) {
+        m.mine(epoch);
+        record.mined_violating_share =
+            static_cast<double>(m.mining.violating) / static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
+      }
+    } else {
+      m.order_rng.set_state(m.state.order_rng_state);
+      if (m.state.mining_epoch == epoch) {  // mined before the interruption
+        record.mined_violating_share = static_cast<double>(m.mining.violating) /
+                                       static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
+      }
+    }
+    const EpochPlan plan = plan_epoch(*m.sampler, m.mining, tc.augment, epoch, m.order_rng);
+    const std::size_t steps = plan.steps(batch_tuples);
+    std::vector<std::vector<ImageRequest>> batches;
+    batches.reserve(steps);
+    for (std::size_t s = 0; s < steps; ++s) batches.push_back(plan.step_images(s, batch_tuples));
+
+    // Epoch totals include the steps a resumed run did before its interruption.
+    double loss_sum = 0.0, tuples_done = 0.0, violating_sum = 0.0;
+    for (const auto& row : m.steps_table.rows()) {
+      if (static_cast<int>(row[1]) != epoch) continue;
+      loss_sum += row[3] * row[4];
+      tuples_done += row[4];
+      violating_sum += row[5];
+    }
+
+    const auto train_start = Clock::now();
+    double wait_seconds = 0.0;
+    double session_tuples = 0.0;
+    bool stop_requested = false;
+    {
+      BatchLoader loader(m.source, std::move(batches), m.state.step_in_epoch, tc.data.workers,
+                         tc.data.prefetch_batches);
+      ProgressBar bar(fmt::format("epoch {}/{}", epoch + 1, tc.epochs), steps - m.state.step_in_epoch,
+                      m.config.output.progress, m.config.output.progress_interval);
+      const double session_tuples_before = tuples_done;
+      for (std::size_t s = m.state.step_in_epoch; s < steps; ++s) {
+        const auto step_start = Clock::now();
+        auto batch = loader.next();
+        LIDARPR_CHECK(batch.has_value(), "loader ended at step {} of {}", s, steps);
+        StepRecord step = m.train_step(*batch, epoch, total_steps);
+        step.seconds = seconds_since(step_start);
+        ++m.state.global_step;
+        m.state.step_in_epoch = s + 1;
+        step.global_step = m.state.global_step;
+        step.step_in_epoch = s + 1;
+        step.steps_in_epoch = steps;
+        const double tuples = static_cast<double>(step.tuples);
+        loss_sum += step.loss * tuples;
+        violating_sum += static_cast<double>(step.violating);
+        tuples_done += tuples;
+        const double violating_share = static_cast<double>(step.violating) / tuples;
+        const double rate = tuples / std::max(1e-9, step.seconds);
+        m.steps_table.add_row({static_cast<double>(step.global_step), static_cast<double>(epoch),
+                               static_cast<double>(s + 1), step.loss, tuples, static_cast<double>(step.violating),
+                               m.has_lora_group ? tc.optimizer.lora.lr * step.lr_factor : 0.0,
+                               tc.optimizer.head.lr * step.lr_factor, rate, step.seconds});
+        m.events->add_scalar("train/loss", step.global_step, step.loss);
+        m.events->add_scalar("train/violating_share", step.global_step, violating_share);
+        m.events->add_scalar("train/lr_factor", step.global_step, step.lr_factor);
+        summary.steps.push_back(step);
+        const double elapsed = seconds_since(train_start);
+        bar.set_status(fmt::format("loss {:.4f} | {:.1f} tuples/s | data wait {:.0f}%", step.loss,
+                                   (tuples_done - session_tuples_before) / std::max(1e-9, elapsed),
+                                   100.0 * loader.wait_seconds() / std::max(1e-9, elapsed)));
+        bar.advance();
+        if (hooks.after_step) hooks.after_step(step);
+        if (stop.load()) {
+          stop_requested = true;
+          break;
+        }
+      }
+      bar.finish();
+      wait_seconds = loader.wait_seconds();
+      session_tuples = tuples_done - session_tuples_before;
+    }
+    const double train_seconds = seconds_since(train_start);
+    summary.global_step = m.state.global_step;
+    if (stop_requested && m.state.step_in_epoch < steps) {
+      m.save(false, summary);
+      summary.interrupted = true;
+      spdlog::warn("interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume {}`",
+                   epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(), m.run_dir.string());
+      return summary;
+    }
+
+    record.steps = steps;
+    record.loss = loss_sum / std::max(1.0, tuples_done);
+    record.violating_share = violating_sum / std::max(1.0, tuples_done);
+    record.data_wait_share = wait_seconds / std::max(1e-9, train_seconds);
+    record.tuples_per_second = session_tuples / std::max(1e-9, train_seconds);
+    bool is_best = false;
+    const bool validate_now = (epoch + 1) % tc.validation.every == 0 || epoch + 1 == tc.epochs;
+    if (!m.validation_frames.empty() && validate_now) {
+      record.recall_at_1 = m.validate();
+      if (record.recall_at_1 > m.state.best_recall) {
+        is_best = true;
+        spdlog::info("epoch {}: validation Recall@1 {:.4f} beats the best so far ({}): `best` is now this epoch",
+                     epoch + 1, record.recall_at_1,
+                     m.state.best_recall < 0 ? std::string("none") : fmt::format("{:.4f} at epoch {}", m.state.best_recall, m.state.best_epoch + 1));
+        m.state.best_recall = record.recall_at_1;
+        m.state.best_epoch = epoch;
+      } else {
+        spdlog::info("epoch {}: validation Recall@1 {:.4f}, `best` stays epoch {} ({:.4f})", epoch + 1,
+                     record.recall_at_1, m.state.best_epoch + 1, m.state.best_recall);
+      }
+    } else if (m.validation_frames.empty()) {
+      is_best = true;  // no validation: best follows last
+      m.state.best_epoch = epoch;
+    }
+    record.seconds = seconds_since(epoch_start);
+    m.state.epoch = epoch + 1;
+    m.state.step_in_epoch = 0;
+    m.state.order_rng_state = m.order_rng.state();
+    m.epochs_table.add_row({static_cast<double>(epoch), static_cast<double>(m.state.global_step), record.loss,
+                            record.violating_share, record.mined_violating_share, record.recall_at_1,
+                            record.data_wait_share, record.tuples_per_second, record.seconds});
+    m.events->add_scalar("epoch/loss", m.state.global_step, record.loss);
+    m.events->add_scalar("epoch/violating_share", m.state.global_step, record.violating_share);
+    if (record.mined_violating_share >= 0)
+      m.events->add_scalar("epoch/mined_violating_share", m.state.global_step, record.mined_violating_share);
+    if (record.recall_at_1 >= 0) m.events->add_scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
+    m.events->add_scalar("epoch/data_wait_share", m.state.global_step, record.data_wait_share);
+    m.events->add_scalar("epoch/tuples_per_s", m.state.global_step, record.tuples_per_second);
+    spdlog::info("epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data wait "
+                 "{:.1f}%{}",
+                 epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
+                 100.0 * record.data_wait_share,
+                 record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1) : std::string());
+    m.save(is_best, summary);
+    summary.epochs.push_back(record);
+    summary.epochs_completed = m.state.epoch;
+    summary.best_recall = m.state.best_recall;
+    summary.best_epoch = m.state.best_epoch;
+    if (stop_requested) {
+      summary.interrupted = m.state.epoch < tc.epochs;
+      if (summary.interrupted) {
+        spdlog::warn("interrupted after epoch {}: saved {}; continue with `lidarpr train --resume {}`", epoch + 1,
+                     summary.last_checkpoint.string(), m.run_dir.string());
+      }
+      return summary;
+    }
+  }
+  summary.epochs_completed = m.state.epoch;
+  summary.global_step = m.state.global_step;
+  if (const auto best = m.store->link("best")) summary.best_checkpoint = *best;
+  if (const auto last = m.store->link("last")) summary.last_checkpoint = *last;
+  return summary;
+}
+
+}  // namespace lidarpr::train

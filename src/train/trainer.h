@@ -1,0 +1,101 @@
+#pragma once
+/// \file
+/// The training loop of `lidarpr train`: pose-aware tuples from the training frames,
+/// hard-negative mining every N epochs, AdamW with a LoRA group and a head group, triplet
+/// loss, validation Recall@1 on the held-out frames, checkpoints (`last` every epoch and
+/// on interrupt, `best` on validation) and logs (steps.csv, epochs.csv, TensorBoard events,
+/// curves.png, progress bar) in the run folder.
+///
+/// The trainer holds no global state: everything lives in the Trainer object (model,
+/// optimiser, generators, loader), and the stop request comes in as a flag, so several
+/// trainers (one per rank of a future data-parallel run) can live in one process.
+/// Torch stays behind the pimpl: this header is torch-free.
+
+#include <atomic>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/experiment_config.h"
+#include "data/ground_truth.h"
+#include "train/frame_source.h"
+
+namespace lidarpr::train {
+
+/// What one optimiser step did, for hooks and logs.
+struct StepRecord {
+  int epoch = 0;
+  std::int64_t global_step = 0;   ///< 1-based count of optimiser steps
+  std::size_t step_in_epoch = 0;  ///< 1-based within the epoch
+  std::size_t steps_in_epoch = 0;
+  double loss = 0.0;              ///< Mean triplet loss of the step's tuples
+  std::size_t tuples = 0;
+  std::size_t violating = 0;      ///< Tuples of the step with a positive loss
+  double lr_factor = 1.0;
+  double seconds = 0.0;           ///< Wall time of the step (data wait included)
+};
+
+/// What one epoch did.
+struct EpochRecord {
+  int epoch = 0;
+  std::size_t steps = 0;
+  double loss = 0.0;               ///< Mean over the epoch's tuples
+  double violating_share = 0.0;    ///< Tuples with a positive loss / tuples
+  double mined_violating_share = -1.0;  ///< Of the tuples mined at this epoch's start (-1: none)
+  double recall_at_1 = -1.0;       ///< Validation Recall@1 after the epoch (-1: not validated)
+  double data_wait_share = 0.0;    ///< Time the model waited for batches / epoch time
+  double tuples_per_second = 0.0;
+  double seconds = 0.0;
+};
+
+struct TrainSummary {
+  bool interrupted = false;
+  int epochs_completed = 0;
+  std::int64_t global_step = 0;
+  std::vector<StepRecord> steps;    ///< Steps run in this call
+  std::vector<EpochRecord> epochs;  ///< Epochs finished in this call
+  double best_recall = -1.0;
+  int best_epoch = -1;
+  std::filesystem::path last_checkpoint;
+  std::filesystem::path best_checkpoint;
+};
+
+struct TrainHooks {
+  /// Called after every optimiser step (before an interrupt is honoured).
+  std::function<void(const StepRecord&)> after_step;
+};
+
+class Trainer {
+ public:
+  /// `frames` are the training frames (poses, times, ids) in the order of `source`, which
+  /// must outlive the trainer; the last train.validation.fraction of them are held out.
+  /// `config_text` is the resolved config (its hash goes into checkpoints). Throws
+  /// lidarpr::Error for bad settings (no tuples, thresholds, a source that disagrees with
+  /// the model's input channels).
+  Trainer(const ExperimentConfig& config, std::string config_text, std::filesystem::path run_dir,
+          data::FrameSet frames, const FrameSource& source);
+  ~Trainer();
+  Trainer(const Trainer&) = delete;
+  Trainer& operator=(const Trainer&) = delete;
+
+  /// Trains until train.epochs or until `stop` turns true (then the current step ends, a
+  /// checkpoint is saved and the summary says interrupted). With `resume`, continues from
+  /// run_dir/checkpoints/last (an error when there is none, or when it was written with
+  /// another config); without, an existing checkpoint is an error.
+  TrainSummary run(bool resume, const std::atomic<bool>& stop, const TrainHooks& hooks = {});
+
+  /// Validation Recall@1 of the current model (-1 when validation is off).
+  double validate();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// hex64 of checksum64(config_text).
+std::string config_hash(const std::string& config_text);
+
+}  // namespace lidarpr::train

@@ -1,0 +1,51 @@
+// `lidarpr train` driven as a user would: argument errors and the missing-cache error.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include "support/test_support.h"
+
+namespace lidarpr::train {
+namespace {
+
+using ::testing::HasSubstr;
+using lidarpr::testing::lidarpr_binary;
+using lidarpr::testing::run_command;
+using lidarpr::testing::TempDir;
+
+TEST(TrainCommand, ArgumentErrors) {
+  TempDir dir;
+  auto result = run_command(lidarpr_binary() + " train");
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("needs a config file, or --resume <run dir>"));
+  result = run_command(fmt::format("{} train --resume '{}'", lidarpr_binary(), dir.path().string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("not a run folder (no config.yaml in it)"));
+  const auto config = dir.write("c.yaml", "experiment: t\n");
+  result = run_command(fmt::format("{} train '{}' --resume '{}'", lidarpr_binary(), config.string(), dir.path().string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("give no config file and no --set"));
+  result = run_command(fmt::format("{} train '{}' --set train.tuples.negative_distance_m=4", lidarpr_binary(),
+                                   config.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("train.tuples.negative_distance_m"));
+  EXPECT_THAT(result.output, HasSubstr("greater than positive_distance_m"));
+}
+
+TEST(TrainCommand, MissingCacheIsAClearError) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  TempDir dir;
+  const auto config = dir.write(
+      "c.yaml", fmt::format("experiment: t\noutput: {{root: '{}'}}\ndataset: {{format: kitti, root: '{}', sequences: ['00']}}\n"
+                            "cache: {{root: '{}'}}\ntrain: {{data: {{sequence: '00', frames: 10}}}}\n",
+                            (dir / "runs").string(), (shared / "data" / "kitti").string(), (dir / "cache").string()));
+  const auto result = run_command(fmt::format("{} train '{}'", lidarpr_binary(), config.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("opening the bev cache of kitti/00"));
+  EXPECT_THAT(result.output, HasSubstr("lidarpr cache build"));
+}
+
+}  // namespace
+}  // namespace lidarpr::train

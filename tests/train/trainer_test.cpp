@@ -1,0 +1,279 @@
+#include <csignal>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "support/test_support.h"
+#include "train/checkpoint_store.h"
+#include "train/scalar_table.h"
+#include "train/stop_signal.h"
+#include "train/trainer.h"
+#include "synthetic.h"
+#include "tiny_model.h"
+
+namespace lidarpr::train {
+namespace {
+
+using ::testing::HasSubstr;
+using lidarpr::testing::TempDir;
+
+constexpr ImageShape kShape{3, 32, 64};
+
+data::FrameSet frames() { return testing::loop_frames(3, 32, 25.0); }  // 72 training + 24 held-out frames
+
+std::vector<double> losses(const std::vector<StepRecord>& steps) {
+  std::vector<double> out;
+  for (const auto& s : steps) out.push_back(s.loss);
+  return out;
+}
+
+TEST(Trainer, LossDecreasesAndTheRunFolderHoldsLogsAndCheckpoints) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  TempDir dir;
+  auto config = testing::tiny_experiment(backbone);
+  // The tuples mined at epoch 0 are kept for every epoch and rotation is off, so each
+  // epoch's loss is measured on the same tuples and can only fall by learning.
+  config.train.mining.every = 1000;
+  config.train.augment.rotation = false;
+  config.train.epochs = 4;
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  Trainer trainer(config, "config-a", dir.path(), set, source);
+  const double recall_before = trainer.validate();
+  const std::atomic<bool> stop{false};
+  const TrainSummary summary = trainer.run(false, stop);
+  EXPECT_FALSE(summary.interrupted);
+  ASSERT_EQ(summary.epochs.size(), 4u);
+  EXPECT_LT(summary.epochs[2].loss, summary.epochs[0].loss);
+  EXPECT_LT(summary.epochs.back().loss, 0.7 * summary.epochs.front().loss)
+      << summary.epochs.front().loss << " -> " << summary.epochs.back().loss;
+  EXPECT_GE(summary.best_recall, recall_before);
+  for (const auto& e : summary.epochs) {
+    EXPECT_GE(e.recall_at_1, 0.0);
+    EXPECT_GE(e.data_wait_share, 0.0);
+    EXPECT_LE(e.data_wait_share, 1.0);
+    EXPECT_GT(e.tuples_per_second, 0.0);
+  }
+  const std::size_t steps = summary.steps.size();
+  EXPECT_EQ(steps, 4u * 18u);  // 72 anchors / 4 tuples per step
+  const auto step_table = ScalarTable::from_csv(read_file(dir / "steps.csv"),
+                                                {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
+                                                 "lr_lora", "lr_head", "tuples_per_s", "seconds"},
+                                                "steps.csv");
+  ASSERT_EQ(step_table.size(), steps);
+  EXPECT_DOUBLE_EQ(step_table.rows()[5][3], std::stod(fmt::format("{:.9g}", summary.steps[5].loss)));
+  const auto epoch_table = ScalarTable::from_csv(read_file(dir / "epochs.csv"),
+                                                 {"epoch", "step", "loss", "violating_share", "mined_violating_share",
+                                                  "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"},
+                                                 "epochs.csv");
+  EXPECT_EQ(epoch_table.size(), 4u);
+  EXPECT_EQ(read_file(dir / "curves.png").substr(1, 3), "PNG");
+  std::size_t event_files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "tensorboard")) {
+    EXPECT_THAT(entry.path().filename().string(), HasSubstr("events.out.tfevents."));
+    EXPECT_GT(std::filesystem::file_size(entry.path()), 100u * steps);
+    ++event_files;
+  }
+  EXPECT_EQ(event_files, 1u);
+  CheckpointStore store(dir.path());
+  const auto last = store.link("last");
+  const auto best = store.link("best");
+  ASSERT_TRUE(last && best);
+  for (const char* file : {"model.pt", "optimizer.pt", "state.json"}) EXPECT_TRUE(std::filesystem::exists(*last / file));
+  const TrainerState state = CheckpointStore::read_state(*last, nullptr);
+  EXPECT_EQ(state.epoch, 4);
+  EXPECT_EQ(state.step_in_epoch, 0u);
+  EXPECT_EQ(state.global_step, static_cast<std::int64_t>(steps));
+  EXPECT_EQ(state.config_hash, config_hash("config-a"));
+  EXPECT_DOUBLE_EQ(state.best_recall, summary.best_recall);
+  // Only the checkpoints the links name are kept.
+  std::size_t folders = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(store.folder())) {
+    folders += entry.path().filename().string().rfind("ckpt-", 0) == 0 ? 1 : 0;
+  }
+  EXPECT_EQ(folders, *last == *best ? 1u : 2u);
+
+  // A fresh run must not overwrite these checkpoints.
+  try {
+    Trainer again(config, "config-a", dir.path(), set, source);
+    again.run(false, stop);
+    FAIL();
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("already holds checkpoints"));
+    EXPECT_THAT(error.what(), HasSubstr("--resume"));
+  }
+}
+
+TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  auto config = testing::tiny_experiment(backbone);
+  config.train.epochs = 2;
+  config.train.mining.every = 1;  // mining at epochs 0 and 1
+  config.train.mining.random_fraction = 0.34;
+  config.train.schedule.type = ScheduleType::kCosine;
+  config.train.schedule.warmup_steps = 5;
+  config.train.optimizer.grad_clip_norm = 1.0;
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  const std::atomic<bool> never{false};
+
+  TempDir full_dir;
+  Trainer full(config, "cfg", full_dir.path(), set, source);
+  const auto reference = full.run(false, never);
+  ASSERT_EQ(reference.steps.size(), 36u);
+
+  TempDir dir;
+  std::vector<double> resumed;
+  {
+    // Interrupted inside epoch 2, after the second mining: the mined tuples must come back
+    // from the checkpoint.
+    std::atomic<bool> stop{false};
+    Trainer first(config, "cfg", dir.path(), set, source);
+    TrainHooks hooks;
+    hooks.after_step = [&](const StepRecord& step) {
+      if (step.global_step == 23) stop = true;
+    };
+    const auto part = first.run(false, stop, hooks);
+    EXPECT_TRUE(part.interrupted);
+    EXPECT_EQ(part.global_step, 23);
+    resumed = losses(part.steps);
+  }
+  {
+    const TrainerState state = CheckpointStore::read_state(*CheckpointStore(dir.path()).link("last"), nullptr);
+    EXPECT_EQ(state.epoch, 1);
+    EXPECT_EQ(state.step_in_epoch, 5u);
+    EXPECT_EQ(state.mining_epoch, 1);
+    Trainer second(config, "cfg", dir.path(), set, source);
+    const auto rest = second.run(true, never);
+    EXPECT_FALSE(rest.interrupted);
+    EXPECT_EQ(rest.epochs_completed, 2);
+    for (double l : losses(rest.steps)) resumed.push_back(l);
+    EXPECT_DOUBLE_EQ(rest.best_recall, reference.best_recall);
+  }
+  const auto expected = losses(reference.steps);
+  ASSERT_EQ(resumed.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(resumed[i], expected[i], 1e-6) << "step " << i + 1;
+  // The resumed run's logs are continuous too.
+  const std::string steps_csv = read_file(dir / "steps.csv");
+  EXPECT_EQ(std::count(steps_csv.begin(), steps_csv.end(), '\n'), 37);
+  const std::vector<std::string> columns = {"epoch", "step", "loss", "violating_share", "mined_violating_share",
+                                            "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"};
+  const auto a = ScalarTable::from_csv(read_file(dir / "epochs.csv"), columns, "resumed");
+  const auto b = ScalarTable::from_csv(read_file(full_dir / "epochs.csv"), columns, "full");
+  ASSERT_EQ(a.size(), 2u);
+  for (const char* column : {"step", "loss", "mined_violating_share", "recall_at_1"}) {
+    const auto x = a.column(column), y = b.column(column);
+    for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(x[i], y[i], 1e-6) << column << " epoch " << i;
+  }
+}
+
+TEST(Trainer, FirstInterruptSavesAndReturnsSecondExitsAtOnce) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  TempDir dir;
+  auto config = testing::tiny_experiment(backbone);
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  {
+    StopOnInterrupt interrupt;
+    Trainer trainer(config, "cfg", dir.path(), set, source);
+    TrainHooks hooks;
+    hooks.after_step = [](const StepRecord& step) {
+      if (step.global_step == 3) std::raise(SIGINT);
+    };
+    const auto summary = trainer.run(false, interrupt.requested(), hooks);
+    EXPECT_TRUE(summary.interrupted);
+    EXPECT_EQ(summary.global_step, 3);  // the step in progress finished, no further one began
+  }
+  const auto last = CheckpointStore(dir.path()).link("last");
+  ASSERT_TRUE(last);
+  const TrainerState state = CheckpointStore::read_state(*last, nullptr);
+  EXPECT_EQ(state.global_step, 3);
+  EXPECT_EQ(state.step_in_epoch, 3u);
+  EXPECT_TRUE(std::filesystem::exists(*last / "model.pt"));
+  EXPECT_TRUE(std::filesystem::exists(*last / "mining.npy"));
+
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        StopOnInterrupt interrupt;
+        std::raise(SIGINT);
+        if (!interrupt.requested()) std::_Exit(3);
+        std::raise(SIGINT);
+        std::_Exit(4);  // not reached
+      },
+      ::testing::ExitedWithCode(130), "interrupted twice");
+}
+
+TEST(Trainer, BadSetupsGiveClearErrors) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  TempDir dir;
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  const std::atomic<bool> never{false};
+  auto config = testing::tiny_experiment(backbone);
+  {
+    Trainer trainer(config, "cfg", dir.path(), set, source);
+    try {
+      trainer.run(true, never);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("nothing to resume"));
+    }
+  }
+  {
+    auto wrong = config;
+    wrong.model.input_channels = 1;
+    try {
+      Trainer trainer(wrong, "cfg", dir.path(), set, source);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("has 3 channels but model.input_channels is 1"));
+    }
+  }
+  {
+    auto wrong = config;
+    wrong.train.tuples.negative_distance_m = 3.0;
+    try {
+      Trainer trainer(wrong, "cfg", dir.path(), set, source);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("negative_distance_m (3 m) must be greater than"));
+    }
+  }
+  {
+    // One lap: no positives anywhere.
+    const auto lap = testing::loop_frames(1, 30, 200.0);
+    const testing::BlobSource lap_source(lap, kShape, 5);
+    auto no_val = config;
+    no_val.train.validation.fraction = 0.0;
+    try {
+      Trainer trainer(no_val, "cfg", dir.path(), lap, lap_source);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("no training tuple"));
+    }
+  }
+  {
+    // Resuming with another config is refused.
+    TempDir run;
+    std::atomic<bool> stop{false};
+    Trainer trainer(config, "cfg", run.path(), set, source);
+    TrainHooks hooks;
+    hooks.after_step = [&](const StepRecord&) { stop = true; };
+    trainer.run(false, stop, hooks);
+    Trainer edited(config, "cfg-edited", run.path(), set, source);
+    try {
+      edited.run(true, never);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("was written with config"));
+      EXPECT_THAT(error.what(), HasSubstr("edited"));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace lidarpr::train

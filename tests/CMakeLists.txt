@@ -37,6 +37,19 @@ lidarpr_add_test(config
   config/experiment_test.cpp
   LIBS lidarpr::config)
 
+# The model: a tiny DINOv3 is exported by scripts/export_dinov3.py at test time into
+# LIDARPR_MODEL_TEST_DIR (cached by the script's checksum).
+lidarpr_add_test(model
+  model/model_fixture.cpp
+  model/backbone_test.cpp
+  model/export_test.cpp
+  model/heads_test.cpp
+  model/lora_test.cpp
+  model/model_config_test.cpp
+  model/place_model_test.cpp
+  LIBS lidarpr::model lidarpr::config GTest::gmock)
+target_compile_definitions(test_model PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+
 lidarpr_add_test(sim
   sim/geometry_test.cpp
   sim/lidar_test.cpp
@@ -95,3 +108,14 @@ lidarpr_add_test(eval
 target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_eval lidarpr)
 
+# The place model over the projection cache (module describe): a tiny simulated sequence
+# and the tiny backbone of the model tests (shared fixture folder).
+lidarpr_add_test(describe
+  describe/describe_fixture.cpp
+  describe/describe_test.cpp
+  describe/cli_describe_test.cpp
+  model/model_fixture.cpp
+  LIBS lidarpr::describe lidarpr::sim lidarpr::config GTest::gmock)
+target_include_directories(test_describe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_describe PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+add_dependencies(test_describe lidarpr)

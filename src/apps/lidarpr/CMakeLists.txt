@@ -8,8 +8,10 @@ add_executable(lidarpr
   cache_commands.cpp
   model_commands.cpp
   train_commands.cpp
-  eval_commands.cpp)
+  eval_commands.cpp
+  export_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::describe
   lidarpr::eval
   lidarpr::train
   lidarpr::model

@@ -47,6 +47,9 @@ void register_simulate_commands(CLI::App& app);
 /// `lidarpr eval --bank` and `lidarpr eval-batch` (descriptor banks).
 void register_eval_commands(CLI::App& app);
 
+/// `lidarpr export <config>`: descriptor banks computed with the place model.
+void register_export_commands(CLI::App& app);
+
 /// `lidarpr model info <config>`: backbone contract, parameter counts, descriptor size.
 void register_model_commands(CLI::App& app);
 

@@ -1,16 +1,19 @@
-// `lidarpr eval` and `lidarpr eval-batch`: evaluation from descriptor banks.
-// Computing descriptors with the place model (`lidarpr eval <config>` without --bank, and
-// `lidarpr export`) joins once the describer is wired: see eval::Describer and
-// eval::describe_bank.
+// `lidarpr eval` and `lidarpr eval-batch`: evaluation from descriptor banks, or (`lidarpr
+// eval <config>` without --bank) from descriptors the place model computes over the
+// projection cache (module describe; `lidarpr export` writes such banks).
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
 #include <memory>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
+#include "describe/model_evaluation.h"
+#include "describe/sequence_describer.h"
 #include "eval/bank.h"
 #include "eval/batch.h"
 #include "eval/evaluate.h"
@@ -22,9 +25,57 @@ namespace {
 struct EvalOptions {
   std::string bank;
   std::string database_bank;
+  // Without --bank: descriptors from the place model.
+  std::string checkpoint;
+  std::string projection;
+  std::vector<std::string> sequences;  // empty = dataset.sequences
+  std::string database_sequence;
+  std::string banks;
 };
 
+void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options) {
+  if (!options.database_bank.empty()) {
+    fail("--database-bank {} needs --bank (the query bank); without --bank the banks are computed with the "
+         "model, and --database-sequence picks the inter regime's database session",
+         options.database_bank);
+  }
+  if (arguments.file.empty()) {
+    fail("lidarpr eval needs a config to compute descriptors with the model (lidarpr eval <config>), or "
+         "--bank DIR to evaluate a stored bank");
+  }
+  const auto loaded = load_config(arguments);
+  const ExperimentConfig& config = loaded.config;
+  // Model, checkpoint, sequences and their poses are checked before a run folder exists.
+  const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
+  const auto targets = describe::evaluation_targets(config.eval.regime, names, options.database_sequence);
+  // An untrained NetVLAD takes its k-means clusters from the first database, for all banks.
+  describe::SequenceDescriber describer(config, {options.checkpoint, options.projection, targets.front().database});
+  for (const auto& target : targets) {
+    describer.frames_of(target.queries, describe::Purpose::kEvaluation);
+    if (target.database != target.queries) describer.frames_of(target.database, describe::Purpose::kEvaluation);
+  }
+  const auto run_dir = start_run(config);
+  const auto evaluations =
+      describe::evaluate_model(describer, config, {options.sequences, options.database_sequence, options.banks}, run_dir);
+  for (const auto& evaluation : evaluations) {
+    spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
+                 config.eval.plots ? ", pr_curve.png, trajectory.png" : "", evaluation.folder.string());
+    fmt::print("{}\n", eval::summary_line(evaluation.result));
+  }
+}
+
 void run_eval(const ConfigArguments& arguments, const EvalOptions& options) {
+  if (options.bank.empty()) {
+    run_model_eval(arguments, options);
+    return;
+  }
+  for (const auto& [flag, value] : {std::pair<const char*, bool>{"--checkpoint", !options.checkpoint.empty()},
+                                    {"--projection", !options.projection.empty()},
+                                    {"--sequence", !options.sequences.empty()},
+                                    {"--database-sequence", !options.database_sequence.empty()},
+                                    {"--banks", !options.banks.empty()}}) {
+    if (value) fail("{} is for evaluating the model (without --bank); --bank evaluates a stored bank", flag);
+  }
   const auto loaded = load_config(arguments);
   const eval::EvalConfig& config = loaded.config.eval;
   // Read the banks before creating a run folder, so a wrong path leaves nothing behind.
@@ -68,16 +119,28 @@ void run_batch(const ConfigArguments& arguments) {
 void register_eval_commands(CLI::App& app) {
   auto* eval = app.add_subcommand(
       "eval",
-      "Evaluate a descriptor bank: R@k, R@1%, max-F1 and PR-AUC under the paper and "
-      "loop_closure protocols");
+      "Evaluate the place model on dataset.sequences (or a descriptor bank with --bank): R@k, R@1%, "
+      "max-F1 and PR-AUC under the paper and loop_closure protocols");
   auto arguments = add_config_arguments(*eval, false);
   auto options = std::make_shared<EvalOptions>();
   eval->add_option("--bank", options->bank,
                    "descriptor bank folder (queries; also the database unless eval.regime is "
-                   "inter)")
-      ->required();
+                   "inter); without it the model computes the descriptors");
   eval->add_option("--database-bank", options->database_bank,
-                   "database bank folder (eval.regime inter)");
+                   "database bank folder (eval.regime inter, with --bank)");
+  eval->add_option("--checkpoint", options->checkpoint,
+                   "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
+                   "initialised by k-means on the first sequence)");
+  eval->add_option("--projection", options->projection,
+                   "cached projection fed to the model: bev, polar, range or front (default: "
+                   "train.data.projection)");
+  eval->add_option("--sequence", options->sequences, "sequence name(s) to evaluate (default: dataset.sequences)");
+  eval->add_option("--database-sequence", options->database_sequence,
+                   "database session of eval.regime inter (default: the first sequence; the others "
+                   "are queries)");
+  eval->add_option("--banks", options->banks,
+                   "bank store: reuse <DIR>/<sequence> when it was made by the same model, checkpoint "
+                   "and projection, else compute and write it there");
   eval->callback([arguments, options] { run_eval(*arguments, *options); });
 
   auto* batch = app.add_subcommand(

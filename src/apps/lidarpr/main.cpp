@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   lidarpr::app::register_cache_commands(app);
   lidarpr::app::register_simulate_commands(app);
   lidarpr::app::register_eval_commands(app);
+  lidarpr::app::register_export_commands(app);
   lidarpr::app::register_model_commands(app);
   lidarpr::app::register_train_commands(app);
 

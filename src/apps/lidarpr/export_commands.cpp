@@ -1,0 +1,68 @@
+// `lidarpr export <config>`: descriptor banks of the dataset's sequences from the place
+// model (module describe), for `lidarpr eval --bank`, eval-batch and Python (numpy, faiss).
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "apps/lidarpr/commands.h"
+#include "core/error.h"
+#include "describe/model_evaluation.h"
+#include "describe/sequence_describer.h"
+#include "eval/bank.h"
+
+namespace lidarpr::app {
+namespace {
+
+struct ExportOptions {
+  std::string checkpoint;
+  std::vector<std::string> sequences;  // empty = dataset.sequences
+  std::string projection;
+  std::string out;
+};
+
+void run_export(const ConfigArguments& arguments, const ExportOptions& options) {
+  const auto config = load_config(arguments).config;
+  const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
+  if (names.empty()) fail("dataset.sequences is empty: name the sequences to export (or pass --sequence)");
+  // The model (backbone, checkpoint) is checked before a run folder is created.
+  // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
+  describe::SequenceDescriber describer(config, {options.checkpoint, options.projection, names.front()});
+  std::filesystem::path root = options.out;
+  if (root.empty()) root = start_run(config) / "banks";
+  for (const auto& name : names) {
+    // --out names the bank itself when one sequence is exported, else their parent folder.
+    const auto dir = !options.out.empty() && names.size() == 1 ? root : root / describe::folder_name(name);
+    const auto bank = describer.describe(name, describe::Purpose::kExport);
+    eval::write_bank(dir, bank);
+    fmt::print("{}: {} frames, D = {}, {} -> {}\n", name, bank.size(), bank.descriptors.dim, bank.meta.describer,
+               dir.string());
+  }
+}
+
+}  // namespace
+
+void register_export_commands(CLI::App& app) {
+  auto* command = app.add_subcommand(
+      "export",
+      "Write descriptor banks (descriptors.npy, poses.npy, timestamps.npy, frame_ids.npy, meta.json, "
+      "index.faiss) of the dataset's sequences, computed with the place model");
+  auto arguments = add_config_arguments(*command, true);
+  auto options = std::make_shared<ExportOptions>();
+  command->add_option("--checkpoint", options->checkpoint,
+                      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
+                      "initialised by k-means on the first sequence)");
+  command->add_option("--sequence", options->sequences, "sequence name(s) to export (default: dataset.sequences)");
+  command->add_option("--projection", options->projection,
+                      "cached projection fed to the model: bev, polar, range or front (default: "
+                      "train.data.projection)");
+  command->add_option("--out", options->out,
+                      "bank folder (one sequence) or parent of one folder per sequence (default: "
+                      "<run folder>/banks/<sequence>)");
+  command->callback([arguments, options] { run_export(*arguments, *options); });
+}
+
+}  // namespace lidarpr::app

@@ -1,0 +1,214 @@
+#include "describe/sequence_describer.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "data/open_sequence.h"
+#include "describe/model_describer.h"
+#include "model/place_model.h"
+#include "projection/cache_builder.h"
+#include "projection/cache_key.h"
+#include "projection/sequence_source.h"
+
+namespace lidarpr::describe {
+namespace {
+
+namespace fs = std::filesystem;
+
+/// The cache settings with only `kind` enabled: a cache file's key depends on its own
+/// section alone, so this builds exactly the file the full config would, and no other.
+projection::CacheSettings settings_for(const ExperimentConfig& config, projection::ProjectionKind kind) {
+  projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
+  auto& p = settings.projection;
+  p.bev.enabled = kind == projection::ProjectionKind::kBev;
+  p.polar.enabled = kind == projection::ProjectionKind::kPolar;
+  p.range.enabled = kind == projection::ProjectionKind::kRange;
+  p.front.enabled = kind == projection::ProjectionKind::kFront;
+  return settings;
+}
+
+/// Up to `count` frame indices of [0, total), evenly spread.
+std::vector<std::size_t> spread(std::size_t total, std::size_t count) {
+  count = std::min(total, count);
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * total / count);
+  return chosen;
+}
+
+}  // namespace
+
+std::string projection_hash(const ExperimentConfig& config, projection::ProjectionKind kind) {
+  return hex64(checksum64(projection::canonical_text(config.preprocess) +
+                          projection::canonical_text(kind, config.projection)));
+}
+
+struct SequenceDescriber::Impl {
+  ExperimentConfig config;  // a copy: the describer may outlive the caller's config
+  DescribeOptions options;
+  projection::ProjectionKind kind;
+  model::PlaceModel model;
+  std::string checksum;
+  std::string init_sequence;  ///< Untrained NetVLAD: k-means source (empty: not chosen yet)
+
+  Impl(const ExperimentConfig& c, DescribeOptions o)
+      : config(c),
+        options(std::move(o)),
+        kind(projection::parse_projection(options.projection.empty() ? config.train.data.projection
+                                                                     : options.projection)),
+        model(config.model, config.seed),
+        init_sequence(options.head_init_sequence) {}
+
+  /// NetVLAD of the untrained model: k-means over patch features of `cache`'s frames.
+  void initialize_head(const projection::ProjectionCache& cache, const std::string& sequence_id) {
+    const auto chosen = spread(cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
+    spdlog::info("untrained model: NetVLAD k-means on patch features of {} frames of {}", chosen.size(),
+                 sequence_id);
+    Rng rng = Rng(config.seed).derive("describe.head_init");
+    const auto shape = cache.shape();
+    const std::size_t batch = static_cast<std::size_t>(std::max(1, config.model.batch_size));
+    std::vector<float> pixels;
+    std::vector<at::Tensor> features;
+    for (std::size_t start = 0; start < chosen.size(); start += batch) {
+      const std::size_t count = std::min(batch, chosen.size() - start);
+      pixels.resize(count * cache.values_per_frame());
+      for (std::size_t b = 0; b < count; ++b) {
+        cache.read(chosen[start + b], pixels.data() + b * cache.values_per_frame());
+      }
+      const auto images = torch::from_blob(pixels.data(),
+                                           {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
+                                           torch::kFloat32);
+      features.push_back(model.sample_patch_features(images, rng));
+    }
+    model.initialize_head(torch::cat(features, 0));
+  }
+};
+
+SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOptions options) {
+  auto checkpoint = options.checkpoint;
+  // `lidarpr train` writes checkpoint folders (checkpoints/best -> ckpt-<step>/ holding
+  // model.pt, optimizer.pt, state.json); the model's trained tensors are in model.pt.
+  if (!checkpoint.empty() && fs::is_directory(checkpoint) &&
+      fs::is_regular_file(checkpoint / "model.pt")) {
+    checkpoint /= "model.pt";
+  }
+  if (!checkpoint.empty() && !fs::is_regular_file(checkpoint)) {
+    fail("--checkpoint {}: no such file (expected a checkpoint written by `lidarpr train`, e.g. "
+         "<run>/checkpoints/best)",
+         checkpoint.string());
+  }
+  impl_ = std::make_unique<Impl>(config, std::move(options));
+  if (!checkpoint.empty()) {
+    impl_->model.load_checkpoint(checkpoint);
+    if (impl_->model.head_needs_initialization()) {
+      fail("checkpoint {} holds a NetVLAD head whose clusters were never initialised (not written by "
+           "`lidarpr train`): it cannot describe frames",
+           checkpoint.string());
+    }
+    impl_->checksum = hex64(checksum_file(checkpoint));
+    spdlog::info("model: checkpoint {} ({})", checkpoint.string(), impl_->checksum);
+  }
+  impl_->model.eval();
+}
+
+SequenceDescriber::~SequenceDescriber() = default;
+
+std::string SequenceDescriber::describer_name() const {
+  std::string name = fmt::format("dinov3-{}-{}", impl_->model.head_kind(), projection::projection_name(impl_->kind));
+  if (!impl_->options.checkpoint.empty()) return name;
+  name += "-untrained";
+  if (impl_->model.head_kind() == "netvlad" && !impl_->init_sequence.empty()) {
+    std::string folder = impl_->init_sequence;
+    std::replace(folder.begin(), folder.end(), '/', '-');
+    name += "-kmeans-" + folder;
+  }
+  return name;
+}
+
+projection::ProjectionKind SequenceDescriber::projection() const { return impl_->kind; }
+
+const std::string& SequenceDescriber::checkpoint_checksum() const { return impl_->checksum; }
+
+namespace {
+
+eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
+  eval::DescriptorBank bank;
+  for (const auto& frame : sequence.frames()) {
+    bank.poses.push_back(frame.T_world_sensor);
+    bank.timestamps.push_back(frame.timestamp_s);
+    bank.frame_ids.push_back(frame.frame_id);
+  }
+  return bank;
+}
+
+std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name, Purpose purpose) {
+  auto sequence = data::open_sequence(config.dataset, name);
+  if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
+  if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
+  return sequence;
+}
+
+}  // namespace
+
+eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
+  const ExperimentConfig& config = impl_->config;
+  eval::DescriptorBank bank = frames_bank(*open_for(config, name, purpose));
+  bank.meta.describer = describer_name();
+  bank.meta.checkpoint_checksum = impl_->checksum;
+  bank.meta.projection_hash = projection_hash(config, impl_->kind);
+  bank.meta.dataset = data::format_name(config.dataset.format);
+  bank.meta.sequence = name;
+  bank.meta.normalized = config.eval.normalize;
+  return bank;
+}
+
+eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpose purpose) {
+  const ExperimentConfig& config = impl_->config;
+  const auto sequence = open_for(config, name, purpose);
+  const auto source = projection::frame_source(*sequence);
+  const auto settings = settings_for(config, impl_->kind);
+  const auto report = projection::build_cache(source, settings, config.output.progress);
+  spdlog::info("{} {} cache: {} frames, {} computed, {} reused", sequence->id(),
+               projection::projection_name(impl_->kind), report.frames, report.computed, report.reused);
+  const auto cache = projection::open_cache(source, settings, impl_->kind);
+  LIDARPR_CHECK(cache.size() == sequence->size(), "cache {} holds {} frames, sequence {} has {}",
+                cache.path().string(), cache.size(), sequence->id(), sequence->size());
+  check_channels(impl_->model, cache);  // before the k-means, which would fail less clearly
+
+  if (impl_->model.head_needs_initialization()) {
+    if (impl_->init_sequence.empty() || impl_->init_sequence == name) {
+      impl_->init_sequence = name;
+      impl_->initialize_head(cache, sequence->id());
+    } else {
+      const auto init = open_for(config, impl_->init_sequence, Purpose::kExport);
+      const auto init_source = projection::frame_source(*init);
+      projection::build_cache(init_source, settings, config.output.progress);
+      impl_->initialize_head(projection::open_cache(init_source, settings, impl_->kind), init->id());
+    }
+  }
+
+  eval::DescriptorBank frames = frames_bank(*sequence);
+  eval::BankMeta meta;
+  meta.describer = describer_name();
+  meta.checkpoint_checksum = impl_->checksum;
+  meta.projection_hash = projection_hash(config, impl_->kind);
+  meta.dataset = data::format_name(config.dataset.format);
+  meta.sequence = name;
+
+  ModelDescriber describer(impl_->model, cache, meta.describer);
+  return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
+                             std::move(frames.frame_ids), std::move(meta),
+                             static_cast<std::size_t>(std::max(1, config.eval.batch_size)), config.eval.normalize,
+                             config.output.progress);
+}
+
+}  // namespace lidarpr::describe

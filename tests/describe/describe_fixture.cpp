@@ -1,0 +1,66 @@
+#include "describe/describe_fixture.h"
+
+#include "sim/simulator.h"
+
+namespace lidarpr::describe::testing {
+
+const std::filesystem::path& tiny_dataset() {
+  static const lidarpr::testing::TempDir dir;
+  static const std::filesystem::path root = [] {
+    sim::SimulationConfig config;
+    config.format = sim::DatasetFormat::kKitti;
+    config.root = (dir / "kitti").string();
+    config.sensor = "vlp16";
+    config.threads = 2;
+    config.trajectory.length = 75;
+    config.trajectory.laps = 2;
+    config.trajectory.frame_distance = 5;
+    config.sessions = {sim::SessionConfig{"00", false, 0.0, 0.0, true, true, true, 0.0},
+                       sim::SessionConfig{"01", false, 3.5, 0.3, true, true, true, 0.0}};
+    sim::Simulation(config, 5).write();
+    return std::filesystem::path(config.root);
+  }();
+  return root;
+}
+
+ExperimentConfig tiny_experiment(const std::filesystem::path& backbone, const std::filesystem::path& work) {
+  ExperimentConfig config;
+  config.seed = 7;
+  config.experiment = "describe";
+  config.output.root = (work / "runs").string();
+  config.output.progress = ProgressMode::kOff;
+  config.dataset.format = data::DatasetFormat::kKitti;
+  config.dataset.root = tiny_dataset().string();
+  config.dataset.sequences = {"00"};
+  config.dataset.sensor.model = "vlp16";
+  config.cache.root = (work / "cache").string();
+  config.cache.threads = 2;
+  auto& bev = config.projection.bev;
+  bev.height = 64;
+  bev.width = 64;
+  bev.extent = projection::Extent::kFixed;
+  bev.half_extent = 40.0;
+  config.projection.polar.height = 32;
+  config.projection.polar.width = 128;
+  config.model.backbone = backbone.string();
+  config.model.device = "cpu";
+  config.model.input_channels = 3;
+  config.model.batch_size = 8;
+  config.model.head.netvlad.clusters = 4;
+  config.model.head.netvlad.kmeans_samples_per_image = 8;
+  config.model.lora.rank = 4;
+  config.model.lora.alpha = 8.0;
+  config.model.lora.dropout = 0.0;
+  config.train.data.projection = "bev";
+  config.train.head_init_frames = 16;
+  config.eval.regime = eval::Regime::kIntra;
+  config.eval.intra.split.clear();
+  config.eval.intra.split_fraction = 0.5;  // database = first lap, queries = second lap
+  config.eval.batch_size = 8;
+  config.eval.pr_points = 50;
+  config.eval.map.exclude_seconds = 2.0;
+  config.eval.time_window.gap_s = 2.0;
+  return config;
+}
+
+}  // namespace lidarpr::describe::testing

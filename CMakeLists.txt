@@ -31,11 +31,15 @@ endif()
 
 add_subdirectory(src)
 
-if(LIDARPR_BUILD_BENCHMARKS)
-  add_subdirectory(benchmarks)
-endif()
-
 if(LIDARPR_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+
+if(LIDARPR_BUILD_BENCHMARKS)
+  if(NOT LIDARPR_BUILD_TESTS)
+    message(FATAL_ERROR "LIDARPR_BUILD_BENCHMARKS=ON needs LIDARPR_BUILD_TESTS=ON: some "
+                        "benchmarks reuse the test helpers (temporary folders, fixtures)")
+  endif()
+  add_subdirectory(benchmarks)
 endif()

@@ -1,5 +1,5 @@
 // Evaluation time and peak memory for a 30k-frame map with synthetic descriptors
-// (docs/benchmarks/eval.md). Peak memory is the process's maximum resident set, so run
+// (docs/benchmarks.md (section eval)). Peak memory is the process's maximum resident set, so run
 // one case per process:
 //   build/benchmarks/eval_bench --benchmark_filter='Eval/1536/0$'
 // Arguments: descriptor dimension D, regime (0 intra, 1 inter, 2 time window, 3 map).

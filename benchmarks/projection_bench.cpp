@@ -1,6 +1,6 @@
 // Preprocessing, the four projections and the projection-tensor cache on the real KITTI
 // sample (../shared/data/kitti/sequences/00/velodyne, 34 HDL-64E scans), one thread
-// unless named otherwise. Figures: docs/benchmarks/projection.md.
+// unless named otherwise. Figures: docs/benchmarks.md (section projection).
 //
 //   build-*/benchmarks/projection_bench [--benchmark_filter=...]
 // Environment: LIDARPR_SHARED_DIR (default <source>/../shared).

@@ -1,4 +1,4 @@
-// Trainer figures (docs/benchmarks/train.md): tuples/s of the training loop on the CPU
+// Trainer figures (docs/benchmarks.md (section train)): tuples/s of the training loop on the CPU
 // with the tiny backbone, the share of the loop's time spent waiting for data, and a
 // learning check: Recall@1 of a held-out simulated session against the training session,
 // before and after training.

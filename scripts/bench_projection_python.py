@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Times the paper's Python projection pipeline (numpy + scikit-learn KD-tree) on the real
-KITTI sample, stage by stage, so the C++ figures in docs/benchmarks/projection.md can be
+KITTI sample, stage by stage, so the C++ figures in docs/benchmarks.md (section projection) can be
 set against it in the same run (same scans, same machine, one thread).
 
 Stages, as in the paper's released code (re-implemented here, not copied):

@@ -64,6 +64,7 @@ lidarpr_add_test(sim
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli
   cli/cli_test.cpp
+  cli/experiments_test.cpp
   LIBS lidarpr::core)
 add_dependencies(test_cli lidarpr)
 
@@ -119,3 +120,10 @@ lidarpr_add_test(describe
 target_include_directories(test_describe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_describe PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 add_dependencies(test_describe lidarpr)
+
+# The quickstart (README's main command) in miniature: every stage end to end.
+add_test(NAME Quickstart.Miniature
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quickstart/quickstart_miniature.sh
+                 $<TARGET_FILE:lidarpr> ${LIDARPR_PYTHON_FOR_TOOLS})
+set_tests_properties(Quickstart.Miniature PROPERTIES LABELS quickstart TIMEOUT 900
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")

@@ -3,7 +3,7 @@
 /// Ground-truth revisits: which database frames show the place of a query frame (its
 /// positives), under RevisitCriteria (distance below tau, 2-D or 3-D, temporal exclusion
 /// within one sequence). A KD-tree over positions keeps a 30k-frame sequence well under a
-/// second (docs/benchmarks/data.md).
+/// second (docs/benchmarks.md (section data)).
 
 #include <Eigen/Core>
 #include <cstddef>

@@ -10,7 +10,7 @@
 ///   cells within `fast_row_radius` beam rows and `fast_col_radius` azimuth columns of its
 ///   own cell, closer than `fast_max_distance` in 3-D; when more than K remain, the K
 ///   nearest of them are used. O(window) per point, no tree. Its agreement with the exact
-///   path on real KITTI scans is in docs/benchmarks/projection.md.
+///   path on real KITTI scans is in docs/benchmarks.md (section projection).
 
 #include <vector>
 

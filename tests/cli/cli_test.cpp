@@ -3,6 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <sstream>
+
 #include <fmt/format.h>
 
 #include "support/test_support.h"
@@ -69,6 +72,24 @@ TEST(Cli, ConfigKeysListsEveryKeyAndRendersMarkdown) {
   ASSERT_EQ(markdown.exit_code, 0);
   EXPECT_THAT(markdown.output, HasSubstr("| key | type | default | description |"));
   EXPECT_THAT(markdown.output, HasSubstr("| `seed` | int >= 0 | `1024` |"));
+}
+
+}  // namespace
+}  // namespace lidarpr
+
+namespace lidarpr {
+namespace {
+
+TEST(Cli, CommittedConfigReferenceMatchesTheBinary) {
+  const auto reference = testing::source_dir() / "docs" / "config-reference.md";
+  const auto keys = lidarpr("config keys --format markdown");
+  ASSERT_EQ(keys.exit_code, 0);
+  std::ifstream in(reference);
+  ASSERT_TRUE(in) << reference << " is missing: run scripts/gen_config_reference.sh";
+  std::stringstream content;
+  content << in.rdbuf();
+  EXPECT_THAT(content.str(), HasSubstr(keys.output))
+      << reference << " is out of date: run scripts/gen_config_reference.sh";
 }
 
 }  // namespace

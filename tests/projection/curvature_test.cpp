@@ -144,7 +144,7 @@ TEST(Curvature, FastPathIsFlatOnASyntheticWall) {
 }
 
 // Fast path against the exact path on the real KITTI sample: the agreement figures in
-// docs/benchmarks/projection.md come from this test's output.
+// docs/benchmarks.md (section projection) come from this test's output.
 TEST(Curvature, FastPathAgreesWithExactOnKitti) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 6);

@@ -503,7 +503,7 @@ double occupancy_iou(const Image& a, const Image& b) {
 
 // Per-scan extents rescale the image with the scene's own min/max; a fixed grid does not.
 // Consecutive KITTI frames (~1 m apart) should overlap at least as well on the fixed grid.
-// The figures go to docs/benchmarks/projection.md.
+// The figures go to docs/benchmarks.md (section projection).
 TEST(Projector, ExtentStabilityOnKitti) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 6);

@@ -1,0 +1,44 @@
+# The quickstart (scripts/quickstart.sh): a simulated KITTI-format world driven in three
+# sessions, a tiny random-init DINOv3-architecture backbone, brief training on session 00,
+# and evaluation on the held-out sessions: database 01 (other lane, changed parked cars
+# and vegetation), queries 02 (driven in reverse, changes, moving objects), for all four
+# projections. Sizes are small so it runs in minutes on two
+# CPU cores; the paper's sizes are the defaults (see configs/projections/ and experiments/).
+# Every path below sits under $LIDARPR_QUICKSTART (default data/quickstart), and run
+# folders under $LIDARPR_OUTPUTS (default outputs), so a test can run it all elsewhere.
+experiment: quickstart
+seed: 1024
+output: {root: "${LIDARPR_OUTPUTS:-outputs}"}
+simulation:
+  world: outdoor
+  format: kitti
+  root: ${LIDARPR_QUICKSTART:-data/quickstart}/kitti
+  sensor: hdl64e
+  trajectory: {shape: loop, length: 320, laps: 2, frame_distance: 2.0}
+  sessions:
+    - {name: "00"}
+    - {name: "01", lateral_offset: 3.5, change: 0.3}
+    - {name: "02", reverse: true, change: 0.3, dynamic_density: 1.0}
+dataset:
+  format: kitti
+  root: ${LIDARPR_QUICKSTART:-data/quickstart}/kitti
+  sequences: ["00", "01", "02"]
+preprocess:
+  curvature: {k: 16}
+projection:
+  bev: {height: 128, width: 128}
+  polar: {height: 128, width: 128}
+  range: {height: 32, width: 256, native_width: 256}
+  front: {height: 32, width: 128, native_width: 128}
+cache:
+  root: ${LIDARPR_QUICKSTART:-data/quickstart}/cache
+model:
+  backbone: ${LIDARPR_QUICKSTART:-data/quickstart}/dinov3_tiny.pt
+  lora: {rank: 4, alpha: 8, dropout: 0.0}
+  head:
+    type: netvlad
+    netvlad: {clusters: 16}
+train:
+  epochs: 4
+  data: {sequence: "00", frames: 0}
+  validation: {fraction: 0.1}

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The quickstart's pipeline in miniature (VLP-16, short loop, one epoch, small images):
+# runs scripts/quickstart.sh with the built binary in a temporary folder, then checks that
+# its outputs exist and parse. Usage: quickstart_miniature.sh <lidarpr binary> <python>
+set -euo pipefail
+binary=$1
+python=$2
+source_dir=$(cd "$(dirname "$0")/../.." && pwd)
+work=$(mktemp -d "${TMPDIR:-/tmp}/lidarpr-quickstart-XXXXXX")
+trap 'rm -rf "${work}"' EXIT
+
+if ! "${python}" -c 'import torch' 2>/dev/null; then
+  echo "SKIPPED: ${python} has no torch (the backbone export needs it)"
+  exit 0
+fi
+
+LIDARPR_SKIP_BUILD=1 LIDARPR="${binary}" LIDARPR_PYTHON="${python}" \
+LIDARPR_QUICKSTART="${work}/data" LIDARPR_OUTPUTS="${work}/outputs" \
+  bash "${source_dir}/scripts/quickstart.sh" \
+  --set output.progress=off --set simulation.sensor=vlp16 --set dataset.sensor.model=vlp16 \
+  --set simulation.trajectory.length=80 --set train.epochs=1 --set train.batch_tuples=4 \
+  --set train.tuples.negatives=3 --set train.head_init_frames=32 \
+  --set "projection.bev={height: 32, width: 32}" --set "projection.polar={height: 32, width: 32}" \
+  --set "projection.range={height: 16, width: 64, native_width: 64}" \
+  --set "projection.front={height: 16, width: 32, native_width: 32}" \
+  > "${work}/quickstart.log" 2>&1 || { tail -n 40 "${work}/quickstart.log"; exit 1; }
+
+run=$(ls -td "${work}"/outputs/quickstart_eval/*/ | head -n 1)
+fail() { echo "FAILED: $*"; tail -n 40 "${work}/quickstart.log"; exit 1; }
+[[ -f ${run}summary.md && -f ${run}summary.csv && -f ${run}summary.tex ]] || fail "no summary in ${run}"
+for projection in bev polar range front; do
+  for state in untrained trained; do
+    entry=${run}entries/${projection}_${state}
+    [[ -f ${entry}/metrics.json ]] || fail "missing ${entry}/metrics.json"
+    [[ -f ${entry}/pr_curve.png && -f ${entry}/trajectory.png ]] || fail "missing PNGs in ${entry}"
+    "${python}" - "${entry}/metrics.json" <<'PY' || fail "bad metrics in ${entry}"
+import json, sys
+m = json.load(open(sys.argv[1]))
+text = json.dumps(m)
+assert "paper" in text and "loop_closure" in text, "both protocols must be reported"
+PY
+    for f in descriptors.npy poses.npy timestamps.npy frame_ids.npy meta.json index.faiss; do
+      [[ -f ${work}/data/banks/${state}_${projection}/02/${f} ]] || fail "bank file ${f} missing"
+    done
+  done
+done
+grep -q "polar_trained" "${run}summary.md" || fail "summary lacks the trained polar row"
+echo "quickstart miniature: all outputs present and parsed (${run})"

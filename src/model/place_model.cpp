@@ -2,11 +2,11 @@
 
 #include <torch/torch.h>
 
-#include <ATen/autocast_mode.h>
 
 #include <spdlog/spdlog.h>
 
 #include "core/error.h"
+#include "model/autocast_scope.h"
 #include "model/device.h"
 #include "model/place_model_impl.h"
 
@@ -18,25 +18,6 @@ std::string shape_text(const at::Tensor& tensor) {
   std::vector<std::int64_t> sizes(tensor.sizes().begin(), tensor.sizes().end());
   return fmt::format("[{}]", fmt::join(sizes, ", "));
 }
-
-/// Turns CUDA autocast on for a scope (LibTorch 1.13 API; CPU runs stay in float32).
-class AutocastScope {
- public:
-  explicit AutocastScope(bool enable) : enabled_(enable) {
-    if (enabled_) at::autocast::set_enabled(true);
-  }
-  ~AutocastScope() {
-    if (enabled_) {
-      at::autocast::clear_cache();
-      at::autocast::set_enabled(false);
-    }
-  }
-  AutocastScope(const AutocastScope&) = delete;
-  AutocastScope& operator=(const AutocastScope&) = delete;
-
- private:
-  bool enabled_;
-};
 
 }  // namespace
 

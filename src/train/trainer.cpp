@@ -7,7 +7,6 @@
 #include <numeric>
 #include <sstream>
 
-#include <ATen/autocast_mode.h>
 #include <ATen/core/Generator.h>
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
@@ -16,6 +15,7 @@
 #include "core/checksum.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "model/autocast_scope.h"
 #include "model/place_model.h"
 #include "train/batch_loader.h"
 #include "train/checkpoint_store.h"
@@ -46,26 +46,6 @@ const std::vector<std::string> kEpochColumns = {"epoch", "step", "loss", "violat
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
-
-/// Mixed precision for the training forward on CUDA only (CPU autocast to bfloat16 would
-/// change the numbers the CPU determinism tests rely on).
-class AutocastScope {
- public:
-  explicit AutocastScope(bool enable) : enabled_(enable) {
-    if (enabled_) at::autocast::set_enabled(true);
-  }
-  ~AutocastScope() {
-    if (enabled_) {
-      at::autocast::clear_cache();
-      at::autocast::set_enabled(false);
-    }
-  }
-  AutocastScope(const AutocastScope&) = delete;
-  AutocastScope& operator=(const AutocastScope&) = delete;
-
- private:
-  bool enabled_;
-};
 
 data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size_t end) {
   data::FrameSet out;
@@ -309,7 +289,7 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
     const std::int64_t last = std::min(tuples, first + micro);
     at::Tensor descriptors;
     {
-      AutocastScope scope(autocast);
+      model::AutocastScope scope(autocast);
       descriptors = model.forward(images.slice(0, first * per_tuple, last * per_tuple));
     }
     const auto per = triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);

@@ -35,13 +35,15 @@ LoraAdapters::LoraAdapters(torch::jit::Module module, const LoraConfig& config, 
     torch::jit::Module sub = item.value;
     if (!sub.hasattr("weight") || !sub.attr("weight").isTensor()) continue;
     const at::Tensor weight = sub.attr("weight").toTensor();
-    if (weight.dim() != 2) continue;  // e.g. patch_embed.proj, a convolution
+    // Linear [out, in], or a convolution [out, in, kh, kw] (patch_embed.proj) adapted as the
+    // linear map [out, in * kh * kw] it applies to each patch.
+    if (weight.dim() != 2 && weight.dim() != 4) continue;
     Target target;
     target.name = item.name;
     target.module = sub;
     target.w0 = weight.detach().clone();
     const std::int64_t out = weight.size(0);
-    const std::int64_t in = weight.size(1);
+    const std::int64_t in = weight.numel() / out;
     const auto options = weight.options().dtype(torch::kFloat32);
     // Kaiming-uniform with a = sqrt(5), the bound LoRA's reference code uses for A.
     Rng target_rng = init_rng.derive(index++);
@@ -52,8 +54,9 @@ LoraAdapters::LoraAdapters(torch::jit::Module module, const LoraConfig& config, 
     targets_.push_back(std::move(target));
   }
   if (targets_.empty()) {
-    fail("model.lora.targets '{}' matches no Linear layer of the backbone (Linear layers are "
-         "named like blocks.0.attn.qkv, blocks.0.attn.proj, blocks.0.mlp.fc1, blocks.0.mlp.fc2)",
+    fail("model.lora.targets '{}' matches no Linear or convolution layer of the backbone (they are "
+         "named like blocks.0.attn.qkv, blocks.0.attn.proj, blocks.0.mlp.fc1, blocks.0.mlp.fc2, "
+         "patch_embed.proj)",
          config.targets);
   }
 }
@@ -73,14 +76,15 @@ void LoraAdapters::apply(bool training) {
   for (auto& target : targets_) {
     at::Tensor a = target.a;
     if (training && dropout_ > 0.0) a = a * dropout_mask(a.size(1), a);
-    target.module.setattr("weight", target.w0 + scale_ * torch::matmul(target.b, a));
+    target.module.setattr("weight", target.w0 + scale_ * torch::matmul(target.b, a).view_as(target.w0));
   }
 }
 
 void LoraAdapters::merge() {
   torch::NoGradGuard no_grad;
   for (auto& target : targets_) {
-    target.module.setattr("weight", (target.w0 + scale_ * torch::matmul(target.b, target.a)).detach());
+    target.module.setattr("weight",
+                          (target.w0 + scale_ * torch::matmul(target.b, target.a).view_as(target.w0)).detach());
   }
   merged_ = true;
 }

@@ -14,7 +14,10 @@ struct LoraConfig {
   int rank = 16;                           ///< r (the paper's code: 16)
   double alpha = 32.0;                     ///< Scale numerator; the update is scaled by alpha / r
   double dropout = 0.1;                    ///< Probability of dropping an input feature of B A
-  std::string targets = "qkv|proj|fc1|fc2";  ///< ECMAScript regex searched in submodule names
+  /// ECMAScript regex searched in submodule names: the attention and MLP linears of every
+  /// block (the paper). Adding "patch_embed.proj" adapts the patch embedding too, which a
+  /// random-init backbone (the quickstart) needs: it has no features to re-weight.
+  std::string targets = "attn.(qkv|proj)|mlp.(fc1|fc2)";
 };
 
 enum class HeadType {

@@ -32,7 +32,7 @@ TEST(Lora, TargetsTheLinearLayersAndCountsTheirParameters) {
   PlaceModel model(mean_std_config(path), 1024);
   ASSERT_NE(model.lora(), nullptr);
   const auto names = model.lora()->target_names();
-  // patch_embed.proj matches "proj" but is a convolution: not a target.
+  // The default targets are the blocks' linears: patch_embed.proj is left alone.
   EXPECT_THAT(names, ElementsAre("blocks.0.attn.qkv", "blocks.0.attn.proj", "blocks.0.mlp.fc1", "blocks.0.mlp.fc2",
                                  "blocks.1.attn.qkv", "blocks.1.attn.proj", "blocks.1.mlp.fc1", "blocks.1.mlp.fc2"));
   // r * (in + out): qkv 64+192, proj 64+64, fc1 64+256, fc2 256+64 = 1024 per block, r = 4.
@@ -57,8 +57,36 @@ TEST(Lora, QkvOnlyRegexAndNoMatchError) {
     PlaceModel broken(config, 1);
     FAIL() << "no error";
   } catch (const lidarpr::Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("model.lora.targets 'nothing_here' matches no Linear layer"));
+    EXPECT_THAT(error.what(), HasSubstr("model.lora.targets 'nothing_here' matches no Linear or convolution layer"));
   }
+}
+
+TEST(Lora, PatchEmbeddingConvolutionIsAdaptedAsAPerPatchLinearMap) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(path, 1);
+  auto config = mean_std_config(path);
+  config.lora.targets = "patch_embed.proj";
+  PlaceModel model(config, 1);
+  ASSERT_THAT(model.lora()->target_names(), ElementsAre("patch_embed.proj"));
+  // Conv [64, 3, 16, 16] as [64, 768]: r * (768 + 64).
+  EXPECT_EQ(model.parameter_counts().lora, 4 * (3 * 16 * 16 + 64));
+  const auto x = images(2, 32, 48);
+  const auto before = model.describe(x);
+  torch::optim::SGD optimiser(model.lora_parameters(), torch::optim::SGDOptions(0.5));
+  model.train();
+  optimiser.zero_grad();
+  const auto descriptors = model.forward(x);
+  (descriptors[0] * descriptors[1]).sum().backward();
+  ASSERT_TRUE(model.lora_parameters()[1].grad().defined());
+  EXPECT_GT(model.lora_parameters()[1].grad().abs().sum().item<double>(), 0.0);
+  optimiser.step();
+  EXPECT_GT((model.describe(x) - before).abs().max().item<double>(), 1e-5);
+  // The merged kernel is W0 + (alpha / r) (B A) reshaped to the kernel's shape.
+  const auto params = model.lora()->named_parameters();
+  const auto expected = model.lora()->original_weight("patch_embed.proj") +
+                        2.0 * torch::matmul(params[1].second, params[0].second).view({64, 3, 16, 16});
+  const auto merged = model.backbone().module().attr("patch_embed").toModule().attr("proj").toModule()
+                          .attr("weight").toTensor();
+  EXPECT_TRUE(torch::allclose(merged, expected, 1e-6, 1e-6));
 }
 
 TEST(Lora, ZeroInitialisedAdapterLeavesOutputsUnchanged) {

@@ -23,7 +23,7 @@ TEST(ModelConfig, DefaultsAndOverrides) {
   const auto defaults = load_experiment(std::nullopt, {}).config.model;
   EXPECT_EQ(defaults.device, "auto");
   EXPECT_EQ(defaults.lora.rank, 16);
-  EXPECT_EQ(defaults.lora.targets, "qkv|proj|fc1|fc2");
+  EXPECT_EQ(defaults.lora.targets, "attn.(qkv|proj)|mlp.(fc1|fc2)");
   EXPECT_EQ(defaults.head.type, lidarpr::model::HeadType::kNetVlad);
   EXPECT_EQ(defaults.head.netvlad.clusters, 64);
   const auto loaded = load_experiment(std::nullopt, {"model.head.type=mean_std", "model.device=cuda:1",

@@ -19,7 +19,7 @@ struct SchemaOf<model::LoraConfig> {
     f.add("alpha", &C::alpha, "LoRA scale numerator (update scaled by alpha / rank)").greater_than(0.0);
     f.add("dropout", &C::dropout, "probability of dropping an input feature of the update")
         .check([](double p) { return p >= 0.0 && p < 1.0; }, "in [0, 1)");
-    f.add("targets", &C::targets, "regex searched in backbone submodule names (Linear layers only)")
+    f.add("targets", &C::targets, "regex searched in backbone submodule names (Linear layers and the patch-embedding convolution)")
         .check(
             [](const std::string& pattern) {
               if (pattern.empty()) return false;

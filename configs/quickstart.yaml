@@ -40,5 +40,5 @@ model:
     netvlad: {clusters: 16}
 train:
   epochs: 4
-  data: {sequence: "00", frames: 0}
+  data: {sequences: ["00"], frames: 0}
   validation: {fraction: 0.1}

@@ -12,4 +12,4 @@ dataset:
   sequences: ["00"]
   selection: {first: 0, last: 2999}
 train:
-  data: {sequence: "00"}
+  data: {sequences: ["00"]}

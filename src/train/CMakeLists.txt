@@ -10,6 +10,7 @@ add_library(lidarpr_train STATIC
   mining.cpp
   scalar_table.cpp
   schedule.cpp
+  session_pool.cpp
   stop_signal.cpp
   tensorboard.cpp
   trainer.cpp

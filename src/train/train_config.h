@@ -8,14 +8,21 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 namespace lidarpr::train {
 
 /// Which frames the model trains on: the first `frames` frames (after dataset.selection)
-/// of one sequence, read as projection tensors from the cache.
+/// of each training sequence, read as projection tensors from the cache.
 struct TrainDataConfig {
-  std::string sequence = "00";      ///< Training sequence (must be one of dataset.sequences)
-  std::int64_t frames = 3000;       ///< First N frames of it (paper: 3000 of KITTI 00); 0 = all
+  /// Training sequences (each one of dataset.sequences); the paper trains on KITTI 00 alone.
+  std::vector<std::string> sequences = {"00"};
+  std::int64_t frames = 3000;       ///< First N frames of each (paper: 3000 of KITTI 00); 0 = all
+  /// The sequences' poses share one world frame (sessions of one route: NCLT, HeLiPR,
+  /// simulated sessions), so positives and negatives pair frames across sequences too.
+  /// False (KITTI: every sequence starts at its own origin): frames of different
+  /// sequences are never positives and always negatives of each other.
+  bool shared_frame = false;
   std::string projection = "bev";   ///< Cached projection to train on: bev, polar, range, front
   int workers = 2;                  ///< Threads assembling tuples ahead of the model
   int prefetch_batches = 4;         ///< Batches assembled ahead (bounds loader memory)
@@ -100,10 +107,16 @@ struct ScheduleConfig {
   double gamma = 0.1;       ///< Step: factor per decay
 };
 
-/// Validation on a held-out part of the training frames (never a test sequence):
-/// the last `fraction` of the frames are queries against the rest as database.
+/// Validation (never on a test sequence): by default the last `fraction` of the training
+/// frames are queries against the rest as database; with `sequence`, all frames of that
+/// held-out session are queries against the training frames (another lane, another
+/// direction, other changes: what place recognition is judged on, where the tail of the
+/// training drive only measures re-recognising the same pass).
 struct ValidationConfig {
   double fraction = 0.1;  ///< Share of the training frames held out (the last ones); 0 = off
+  /// Validation session (one of dataset.sequences, not a training sequence, poses in the
+  /// training sequences' frame: train.data.shared_frame). Empty: hold out `fraction`.
+  std::string sequence;
   int every = 1;          ///< Validate every this many epochs (and after the last)
   /// Database frames whose frame id differs from the query's by at most this are not
   /// searched (the drive into the held-out block is not a revisit).

@@ -71,7 +71,7 @@ std::string config_hash(const std::string& config_text) { return hex64(checksum6
 
 struct Trainer::Impl {
   Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
-       const FrameSource& frame_source);
+       const FrameSource& frame_source, std::size_t validation_session_frames);
 
   void build_optimizer();
   std::vector<at::Tensor> trainable() const;
@@ -113,7 +113,7 @@ struct Trainer::Impl {
 };
 
 Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
-                    const FrameSource& frame_source)
+                    const FrameSource& frame_source, std::size_t validation_session_frames)
     : config(cfg),
       tc(config.train),
       config_text(std::move(text)),
@@ -131,8 +131,14 @@ Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir,
     fail("train.data.projection '{}' has {} channels but model.input_channels is {}", tc.data.projection,
          shape.channels, config.model.input_channels);
   }
-  split = split_frames(frames.size(), tc.validation.fraction);
-  if (tc.validation.fraction > 0 && split.validation() == 0) {
+  if (validation_session_frames > 0) {
+    LIDARPR_CHECK(validation_session_frames < frames.size(), "validation session of {} of {} frames",
+                  validation_session_frames, frames.size());
+    split = TrainSplit{frames.size() - validation_session_frames, frames.size()};
+  } else {
+    split = split_frames(frames.size(), tc.validation.fraction);
+  }
+  if (validation_session_frames == 0 && tc.validation.fraction > 0 && split.validation() == 0) {
     fail("train.validation.fraction = {} holds out no frame of {}: raise it or set 0 to train without "
          "validation", tc.validation.fraction, frames.size());
   }
@@ -144,6 +150,12 @@ Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir,
   if (split.validation() > 0) {
     targets = validation_targets(subset(frames, split.pool, split.total), pool, tc.tuples.positive_distance_m,
                                  tc.tuples.planar, tc.validation.exclude_frames);
+    if (targets.with_positive() == 0 && validation_session_frames > 0) {
+      fail("train.validation.sequence '{}': none of its {} frames has a training frame within "
+           "train.tuples.positive_distance_m = {} m, so Recall@1 is undefined: validate on a session of "
+           "the same route (in the training sequences' world frame)",
+           tc.validation.sequence, split.validation(), tc.tuples.positive_distance_m);
+    }
     if (targets.with_positive() == 0) {
       fail("train.validation: none of the {} held-out frames (the last {} of the training frames) has "
            "a frame of the training part within train.tuples.positive_distance_m = {} m (frame-id gap > "
@@ -152,8 +164,10 @@ Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir,
            split.validation(), tc.validation.fraction, tc.tuples.positive_distance_m,
            tc.validation.exclude_frames);
     }
-    spdlog::info("validation: {} held-out frames, {} with a revisit in the {} training frames",
-                 split.validation(), targets.with_positive(), split.pool);
+    spdlog::info("validation: {} {}, {} with a revisit in the {} training frames", split.validation(),
+                 validation_session_frames > 0 ? fmt::format("frames of session {}", tc.validation.sequence)
+                                               : std::string("held-out frames"),
+                 targets.with_positive(), split.pool);
   } else {
     spdlog::info("validation off (train.validation.fraction = 0): `best` follows `last`");
   }
@@ -388,8 +402,9 @@ void Trainer::Impl::resume_from_checkpoint() {
 }
 
 Trainer::Trainer(const ExperimentConfig& config, std::string config_text, fs::path run_dir, data::FrameSet frames,
-                 const FrameSource& source)
-    : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir), std::move(frames), source)) {}
+                 const FrameSource& source, std::size_t validation_session_frames)
+    : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir), std::move(frames), source,
+                                   validation_session_frames)) {}
 
 Trainer::~Trainer() = default;
 

@@ -71,12 +71,14 @@ struct TrainHooks {
 class Trainer {
  public:
   /// `frames` are the training frames (poses, times, ids) in the order of `source`, which
-  /// must outlive the trainer; the last train.validation.fraction of them are held out.
-  /// `config_text` is the resolved config (its hash goes into checkpoints). Throws
-  /// lidarpr::Error for bad settings (no tuples, thresholds, a source that disagrees with
-  /// the model's input channels).
+  /// must outlive the trainer. With `validation_session_frames` = 0, the last
+  /// train.validation.fraction of them are held out; otherwise the last
+  /// `validation_session_frames` are a validation session (train.validation.sequence),
+  /// queried against all the others, and never trained on. `config_text` is the resolved
+  /// config (its hash goes into checkpoints). Throws lidarpr::Error for bad settings (no
+  /// tuples, thresholds, a source that disagrees with the model's input channels).
   Trainer(const ExperimentConfig& config, std::string config_text, std::filesystem::path run_dir,
-          data::FrameSet frames, const FrameSource& source);
+          data::FrameSet frames, const FrameSource& source, std::size_t validation_session_frames = 0);
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;

@@ -39,7 +39,7 @@ TEST(TrainCommand, MissingCacheIsAClearError) {
   TempDir dir;
   const auto config = dir.write(
       "c.yaml", fmt::format("experiment: t\noutput: {{root: '{}'}}\ndataset: {{format: kitti, root: '{}', sequences: ['00']}}\n"
-                            "cache: {{root: '{}'}}\ntrain: {{data: {{sequence: '00', frames: 10}}}}\n",
+                            "cache: {{root: '{}'}}\ntrain: {{data: {{sequences: ['00'], frames: 10}}}}\n",
                             (dir / "runs").string(), (shared / "data" / "kitti").string(), (dir / "cache").string()));
   const auto result = run_command(fmt::format("{} train '{}'", lidarpr_binary(), config.string()));
   EXPECT_EQ(result.exit_code, 1) << result.output;

@@ -288,7 +288,7 @@ TEST(TrainConfig, DefaultsAreThePapersProtocol) {
   const ExperimentConfig config;
   const TrainConfig& t = config.train;
   EXPECT_EQ(config.seed, 1024u);
-  EXPECT_EQ(t.data.sequence, "00");
+  EXPECT_EQ(t.data.sequences, std::vector<std::string>{"00"});
   EXPECT_EQ(t.data.frames, 3000);
   EXPECT_DOUBLE_EQ(t.tuples.positive_distance_m, 5.0);
   EXPECT_DOUBLE_EQ(t.tuples.negative_distance_m, 10.0);

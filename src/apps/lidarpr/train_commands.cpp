@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -17,6 +18,7 @@
 #include "projection/sequence_source.h"
 #include "projection/types.h"
 #include "train/cache_source.h"
+#include "train/session_pool.h"
 #include "train/stop_signal.h"
 #include "train/trainer.h"
 
@@ -27,41 +29,76 @@ struct TrainOptions {
   std::string resume;
 };
 
-/// Opens the training sequence, its first train.data.frames frames and their cached tensors,
-/// then trains into `run_dir`.
-void train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
-  const auto& data_config = config.train.data;
-  const auto& sequences = config.dataset.sequences;
-  if (std::find(sequences.begin(), sequences.end(), data_config.sequence) == sequences.end()) {
-    fail("train.data.sequence '{}' is not one of dataset.sequences [{}]", data_config.sequence,
-         fmt::join(sequences, ", "));
-  }
-  const auto sequence = data::open_sequence(config.dataset, data_config.sequence);
-  sequence->require_poses("training (positives and negatives come from the poses)");
-  std::size_t count = sequence->size();
-  if (data_config.frames > 0) {
-    if (static_cast<std::size_t>(data_config.frames) > sequence->size()) {
-      fail("train.data.frames = {} but sequence {} has {} frames (after dataset.selection)", data_config.frames,
-           sequence->id(), sequence->size());
-    }
-    count = static_cast<std::size_t>(data_config.frames);
-  }
-  data::FrameSet all = data::frame_set_of(*sequence);
-  all.positions.resize(count);
-  all.times.resize(count);
-  all.frame_ids.resize(count);
+/// One sequence's frames and cached tensors for training or validation.
+struct OpenedSequence {
+  std::unique_ptr<data::Sequence> sequence;
+  data::FrameSet frames;
+  std::unique_ptr<train::CacheFrameSource> source;
+};
 
-  const auto kind = projection::parse_projection(data_config.projection);
+/// Opens sequence `name` (one of dataset.sequences), keeps its first `frames` frames (0 =
+/// all) and opens their tensors of train.data.projection in the cache.
+OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name, std::int64_t frames,
+                                 const std::string& key) {
+  const auto& sequences = config.dataset.sequences;
+  if (std::find(sequences.begin(), sequences.end(), name) == sequences.end()) {
+    fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
+  }
+  OpenedSequence opened;
+  opened.sequence = data::open_sequence(config.dataset, name);
+  opened.sequence->require_poses("training (positives and negatives come from the poses)");
+  std::size_t count = opened.sequence->size();
+  if (frames > 0) {
+    if (static_cast<std::size_t>(frames) > count) {
+      fail("train.data.frames = {} but sequence {} has {} frames (after dataset.selection)", frames,
+           opened.sequence->id(), count);
+    }
+    count = static_cast<std::size_t>(frames);
+  }
+  opened.frames = data::frame_set_of(*opened.sequence);
+  opened.frames.positions.resize(count);
+  opened.frames.times.resize(count);
+  opened.frames.frame_ids.resize(count);
+
+  const auto& projection_name = config.train.data.projection;
+  const auto kind = projection::parse_projection(projection_name);
   const projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
   auto cache = with_context(
       fmt::format("opening the {} cache of {} for train.data.projection (build it with `lidarpr cache build`)",
-                  data_config.projection, sequence->id()),
-      [&] { return projection::open_cache(projection::frame_source(*sequence), settings, kind); });
-  const train::CacheFrameSource source(std::move(cache), kind, settings, *sequence, count);
-  spdlog::info("training on {} frames of {} ({} projection, rotation {})", count, sequence->id(),
-               data_config.projection, source.rotates_in_cache() ? "from the cached tensors" : "by re-projection");
+                  projection_name, opened.sequence->id()),
+      [&] { return projection::open_cache(projection::frame_source(*opened.sequence), settings, kind); });
+  opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings, *opened.sequence, count);
+  return opened;
+}
 
-  train::Trainer trainer(config, config::render_experiment(config), run_dir, std::move(all), source);
+/// Opens the training sequences (and the validation session, appended last), their first
+/// train.data.frames frames and their cached tensors, then trains into `run_dir`.
+void train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
+  const auto& data_config = config.train.data;
+  std::vector<OpenedSequence> opened;
+  for (const auto& name : data_config.sequences) {
+    opened.push_back(open_for_training(config, name, data_config.frames, "train.data.sequences"));
+    spdlog::info("training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(), name,
+                 data_config.projection,
+                 opened.back().source->rotates_in_cache() ? "from the cached tensors" : "by re-projection");
+  }
+  std::size_t validation_frames = 0;
+  const auto& validation_sequence = config.train.validation.sequence;
+  if (!validation_sequence.empty()) {
+    // All of the validation session's frames: it is not trained on, so train.data.frames
+    // (a training budget) does not apply to it.
+    opened.push_back(open_for_training(config, validation_sequence, 0, "train.validation.sequence"));
+    validation_frames = opened.back().frames.size();
+  }
+  std::vector<data::FrameSet> frame_sets;
+  std::vector<const train::FrameSource*> sources;
+  for (const auto& o : opened) {
+    frame_sets.push_back(o.frames);
+    sources.push_back(o.source.get());
+  }
+  const train::ConcatFrameSource source(sources);
+  train::Trainer trainer(config, config::render_experiment(config), run_dir,
+                         train::join_sequences(frame_sets, data_config.shared_frame), source, validation_frames);
   train::StopOnInterrupt interrupt;
   const train::TrainSummary summary = trainer.run(resume, interrupt.requested());
   if (summary.interrupted) {

@@ -2,6 +2,8 @@
 /// \file
 /// YAML binding of the trainer's TrainConfig (section `train`).
 
+#include <algorithm>
+
 #include "config/schema.h"
 #include "train/train_config.h"
 
@@ -11,8 +13,19 @@ template <>
 struct SchemaOf<train::TrainDataConfig> {
   static void describe(Fields<train::TrainDataConfig>& f) {
     using C = train::TrainDataConfig;
-    f.add("sequence", &C::sequence, "training sequence; must be one of dataset.sequences").non_empty();
-    f.add("frames", &C::frames, "train on the first N frames of the sequence (0 = all)").min(0);
+    f.add("sequences", &C::sequences, "training sequences; each one of dataset.sequences")
+        .non_empty()
+        .check(
+            [](const std::vector<std::string>& v) {
+              for (std::size_t i = 0; i < v.size(); ++i) {
+                if (std::find(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end(), v[i]) != v.end()) return false;
+              }
+              return true;
+            },
+            "no sequence listed twice");
+    f.add("frames", &C::frames, "train on the first N frames of each sequence (0 = all)").min(0);
+    f.add("shared_frame", &C::shared_frame,
+          "the sequences' poses share one world frame: positives and negatives across sequences");
     f.add("projection", &C::projection, "cached projection the model trains on")
         .one_of({"bev", "polar", "range", "front"});
     f.add("workers", &C::workers, "threads assembling tuples ahead of the model").range(1, 256);
@@ -135,6 +148,8 @@ struct SchemaOf<train::ValidationConfig> {
     using C = train::ValidationConfig;
     f.add("fraction", &C::fraction, "share of the training frames held out for validation (0 = off)")
         .check([](double v) { return v >= 0.0 && v < 1.0; }, "in [0, 1)");
+    f.add("sequence", &C::sequence,
+          "validation session queried against the training frames (empty: hold out fraction)");
     f.add("every", &C::every, "validate every this many epochs").range(1, 1000000);
     f.add("exclude_frames", &C::exclude_frames,
           "database frames this close in frame id to a query are not searched")
@@ -146,14 +161,14 @@ template <>
 struct SchemaOf<train::TrainConfig> {
   static void describe(Fields<train::TrainConfig>& f) {
     using C = train::TrainConfig;
-    f.add("data", &C::data, "training frames: sequence, frame count, projection, loader threads");
+    f.add("data", &C::data, "training frames: sequences, frame count, projection, loader threads");
     f.add("tuples", &C::tuples, "pose-aware tuples: positive / negative thresholds, K");
     f.add("mining", &C::mining, "hard-negative mining schedule");
     f.add("augment", &C::augment, "rotation augmentation");
     f.add("loss", &C::loss, "triplet loss");
     f.add("optimizer", &C::optimizer, "AdamW with two parameter groups");
     f.add("schedule", &C::schedule, "learning-rate schedule and warm-up");
-    f.add("validation", &C::validation, "Recall@1 on a held-out part of the training frames");
+    f.add("validation", &C::validation, "Recall@1 on held-out frames or a held-out session");
     f.add("epochs", &C::epochs, "training epochs").range(1, 1000000);
     f.add("batch_tuples", &C::batch_tuples, "tuples per optimiser step").range(1, 100000);
     f.add("micro_batch_tuples", &C::micro_batch_tuples,
@@ -162,6 +177,18 @@ struct SchemaOf<train::TrainConfig> {
     f.add("autocast", &C::autocast, "mixed-precision forward on CUDA (ignored on CPU)");
     f.add("head_init_frames", &C::head_init_frames,
           "frames whose patch features initialise a NetVLAD head").range(1, 1000000);
+    f.check(
+        "validation",
+        [](const C& c) {
+          const auto& train = c.data.sequences;
+          return std::find(train.begin(), train.end(), c.validation.sequence) == train.end();
+        },
+        "validation.sequence not among data.sequences (validating on training frames measures nothing)");
+    f.check(
+        "validation",
+        [](const C& c) { return c.validation.sequence.empty() || c.data.shared_frame; },
+        "validation.sequence only with data.shared_frame: true (its poses are compared with the "
+        "training frames' poses)");
   }
 };
 

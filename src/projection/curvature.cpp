@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 
 #include <nanoflann.hpp>
@@ -11,6 +12,26 @@
 
 namespace lidarpr::projection {
 namespace {
+
+/// cos(acos(r) / 3 + 2 pi / 3) for r in [-1, 1]: the cosine in the closed form of a
+/// symmetric 3x3 matrix's smallest eigenvalue, without libm. arccos from Abramowitz &
+/// Stegun 4.4.46 (|error| <= 2e-8 rad); the result is -cos(y), y = (pi - acos(r)) / 3 in
+/// [0, pi / 3], from its Taylor series to y^10 (|error| < 4e-9).
+double smallest_root_cosine(double r) {
+  const double x = std::abs(r);
+  const double poly =
+      1.5707963050 +
+      x * (-0.2145988016 +
+           x * (0.0889789874 +
+                x * (-0.0501743046 + x * (0.0308918810 + x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
+  const double acos_x = std::sqrt(1.0 - x) * poly;
+  const double acos_r = r >= 0 ? acos_x : M_PI - acos_x;
+  const double y = (M_PI - acos_r) / 3.0;
+  const double y2 = y * y;
+  const double cos_y =
+      1.0 + y2 * (-1.0 / 2 + y2 * (1.0 / 24 + y2 * (-1.0 / 720 + y2 * (1.0 / 40320 + y2 * (-1.0 / 3628800)))));
+  return -cos_y;
+}
 
 /// Second moments of a neighbourhood accumulated about a reference point (the query),
 /// which keeps the sums small and the covariance well conditioned in float input.
@@ -28,8 +49,10 @@ struct Moments {
     syz += y * z;
     szz += z * z;
   }
-  /// lambda_min / trace of the covariance; 0 when undefined.
-  double kappa() const {
+  /// lambda_min / trace of the covariance; 0 when undefined. The exact path takes the
+  /// closed form's arccos and cosine from libm; the fast path (`approximate_trig`) from
+  /// smallest_root_cosine, several times cheaper and within 1e-8 of libm.
+  double kappa(bool approximate_trig = false) const {
     if (n < 3) return 0.0;
     const double mx = sx / n, my = sy / n, mz = sz / n;
     const double a00 = sxx / n - mx * mx, a01 = sxy / n - mx * my, a02 = sxz / n - mx * mz;
@@ -46,8 +69,14 @@ struct Moments {
     const double det = b00 * (b11 * b22 - a12 * a12) - a01 * (a01 * b22 - a12 * a02) +
                        a02 * (a01 * a12 - b11 * a02);
     const double r = std::clamp(det / (2.0 * p * p * p), -1.0, 1.0);
-    const double phi = std::acos(r) / 3.0;
-    const double smallest = q + 2.0 * p * std::cos(phi + 2.0 * M_PI / 3.0);
+    double cosine = 0;
+    if (approximate_trig) {
+      cosine = smallest_root_cosine(r);
+    } else {
+      const double phi = std::acos(r) / 3.0;
+      cosine = std::cos(phi + 2.0 * M_PI / 3.0);
+    }
+    const double smallest = q + 2.0 * p * cosine;
     return std::clamp(smallest / trace, 0.0, 1.0 / 3.0);
   }
 };
@@ -64,6 +93,101 @@ struct CloudAdaptor {
     return false;
   }
 };
+
+/// Four floats in one SIMD register (GCC/Clang vector extension: SSE on x86-64 without
+/// -march, NEON on ARM, scalar code elsewhere). The window loops below use it explicitly:
+/// their float sums are reductions the compiler will not vectorise by itself without
+/// -ffast-math.
+using Float4 = float __attribute__((vector_size(16)));
+constexpr std::size_t kLanes = 4;
+
+Float4 load4(const float* p) {
+  Float4 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
+}
+
+Float4 splat(float v) { return Float4{v, v, v, v}; }
+
+float sum4(Float4 v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+
+/// Offsets from the query point (px, py, pz) of `cols` consecutive grid cells into the
+/// window arrays: cells beyond the gate (and empty NaN cells) as +inf distance, offset 0.
+void gather_cells(const float* __restrict qx, const float* __restrict qy, const float* __restrict qz,
+                  std::size_t cols, float px, float py, float pz, float gate2, float* __restrict d2,
+                  float* __restrict dx, float* __restrict dy, float* __restrict dz) {
+  constexpr float kFar = std::numeric_limits<float>::infinity();
+  for (std::size_t c = 0; c < cols; ++c) {
+    const float ex = qx[c] - px, ey = qy[c] - py, ez = qz[c] - pz;
+    const float e2 = ex * ex + ey * ey + ez * ez;
+    const bool keep = e2 <= gate2;  // false for empty (NaN) cells
+    d2[c] = keep ? e2 : kFar;
+    dx[c] = keep ? ex : 0.0f;
+    dy[c] = keep ? ey : 0.0f;
+    dz[c] = keep ? ez : 0.0f;
+  }
+}
+
+/// Number of finite distances among d2[0, n) and their maximum (0 when none); n is a
+/// multiple of kLanes.
+void count_finite(const float* d2, std::size_t n, float& count, float& max) {
+  const Float4 far = splat(std::numeric_limits<float>::infinity()), zero = splat(0), one = splat(1);
+  Float4 lane_count = zero, lane_max = zero;
+  for (std::size_t j = 0; j < n; j += kLanes) {
+    const Float4 v = load4(d2 + j);
+    const auto finite = v < far;
+    lane_count += finite ? one : zero;
+    const Float4 kept = finite ? v : zero;
+    lane_max = kept > lane_max ? kept : lane_max;
+  }
+  count = sum4(lane_count);
+  max = std::max(std::max(lane_max[0], lane_max[1]), std::max(lane_max[2], lane_max[3]));
+}
+
+/// Number of distances among d2[0, n) at most `limit`; n is a multiple of kLanes.
+float count_within(const float* d2, std::size_t n, float limit) {
+  const Float4 zero = splat(0), one = splat(1), bound = splat(limit);
+  Float4 lane_count = zero;
+  for (std::size_t j = 0; j < n; j += kLanes) lane_count += load4(d2 + j) <= bound ? one : zero;
+  return sum4(lane_count);
+}
+
+/// Moments (about the query point) of the window offsets whose distance is at most
+/// `limit`; n is a multiple of kLanes. Summed in float per lane: the offsets are small
+/// (within the gate). Offsets of cells beyond the gate are 0 (gather_cells).
+Moments window_moments(const float* d2, const float* dx, const float* dy, const float* dz, std::size_t n,
+                       float limit) {
+  const Float4 zero = splat(0), one = splat(1), bound = splat(limit);
+  Float4 w_sum = zero, sx = zero, sy = zero, sz = zero, sxx = zero, sxy = zero, sxz = zero, syy = zero,
+         syz = zero, szz = zero;
+  for (std::size_t j = 0; j < n; j += kLanes) {
+    const Float4 w = load4(d2 + j) <= bound ? one : zero;
+    const Float4 ox = load4(dx + j), oy = load4(dy + j), oz = load4(dz + j);
+    const Float4 x = w * ox, y = w * oy, z = w * oz;
+    w_sum += w;
+    sx += x;
+    sy += y;
+    sz += z;
+    sxx += x * ox;
+    sxy += x * oy;
+    sxz += x * oz;
+    syy += y * oy;
+    syz += y * oz;
+    szz += z * oz;
+  }
+  Moments m;
+  m.n = sum4(w_sum);
+  m.sx = sum4(sx);
+  m.sy = sum4(sy);
+  m.sz = sum4(sz);
+  m.sxx = sum4(sxx);
+  m.sxy = sum4(sxy);
+  m.sxz = sum4(sxz);
+  m.syy = sum4(syy);
+  m.syz = sum4(syz);
+  m.szz = sum4(szz);
+  return m;
+}
 
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
                                                    CloudAdaptor, 3, std::uint32_t>;
@@ -172,92 +296,65 @@ std::vector<float> curvature_fast(const std::vector<data::Point>& points,
   }
 
   const std::size_t k = static_cast<std::size_t>(config.k);
-  const int window_cols = 2 * col_radius + 1;
-  const std::size_t window = static_cast<std::size_t>(rows_in_window * window_cols) + 1;
+  const std::size_t window_cols = static_cast<std::size_t>(2 * col_radius + 1);
+  // Window cells plus the point itself, rounded up to whole lane blocks.
+  const std::size_t window = (static_cast<std::size_t>(rows_in_window) * window_cols + 1 + kLanes - 1) /
+                             kLanes * kLanes;
   std::vector<float> kappa(points.size(), 0.0f);
-  // Offsets of the window cells: a copy without branches into small arrays, empty cells
-  // and cells beyond the gate as +inf distance, so the counting and summing loops below
-  // vectorise.
+  // Offsets of the window cells: a copy without branches into small arrays (gather_cells),
+  // padded to whole lane blocks with +inf distances, for the vector loops below.
   std::vector<float> d2(window), dx(window), dy(window), dz(window);
+  float* win_d2 = d2.data();
+  float* win_dx = dx.data();
+  float* win_dy = dy.data();
+  float* win_dz = dz.data();
+  const float* grid_x = gx.data();
+  const float* grid_y = gy.data();
+  const float* grid_z = gz.data();
   constexpr float kFar = std::numeric_limits<float>::infinity();
+  const float kf = static_cast<float>(k);
+  const float tolerance = static_cast<float>(k / 15);  // 2 for k = 30: no measurable change in agreement
   float previous_limit = 0;  // neighbouring points have similar k-th distances
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
+    const float px = points[i].x, py = points[i].y, pz = points[i].z;  // locals: the stores below may alias points
     const std::size_t cell = cell_of[i];
     const int row = static_cast<int>(cell / static_cast<std::size_t>(padded));
     const std::size_t col0 = cell % static_cast<std::size_t>(padded) - static_cast<std::size_t>(col_radius);
     std::size_t n = 0;
     for (int r = std::max(0, row - row_radius); r <= std::min(beam_rows - 1, row + row_radius); ++r) {
       const std::size_t base = static_cast<std::size_t>(r) * static_cast<std::size_t>(padded) + col0;
-      for (int c = 0; c < window_cols; ++c) {
-        const std::size_t q = base + static_cast<std::size_t>(c);
-        const float ex = gx[q] - p.x, ey = gy[q] - p.y, ez = gz[q] - p.z;
-        const float e2 = ex * ex + ey * ey + ez * ez;
-        const bool keep = e2 <= gate2;  // false for empty (NaN) cells
-        d2[n] = keep ? e2 : kFar;
-        dx[n] = keep ? ex : 0.0f;
-        dy[n] = keep ? ey : 0.0f;
-        dz[n] = keep ? ez : 0.0f;
-        ++n;
-      }
+      gather_cells(grid_x + base, grid_y + base, grid_z + base, window_cols, px, py, pz, gate2, win_d2 + n,
+                   win_dx + n, win_dy + n, win_dz + n);
+      n += window_cols;
     }
     if (owner[cell] != static_cast<std::int32_t>(i)) {  // the point itself, when another return owns its cell
-      d2[n] = dx[n] = dy[n] = dz[n] = 0;
+      win_d2[n] = win_dx[n] = win_dy[n] = win_dz[n] = 0;
       ++n;
     }
-    std::size_t candidates = 0;
-    float hi = 0;
-    for (std::size_t j = 0; j < n; ++j) {
-      const bool finite = d2[j] < kFar;
-      candidates += finite ? 1 : 0;
-      hi = std::max(hi, finite ? d2[j] : 0.0f);
+    for (; n % kLanes != 0; ++n) {
+      win_d2[n] = kFar;
+      win_dx[n] = win_dy[n] = win_dz[n] = 0;
     }
+    float candidates = 0, hi = 0;
+    count_finite(win_d2, n, candidates, hi);
     // More candidates than k: keep about the k nearest. The k-th distance is found by
     // bisection on a distance threshold (branch-free counts over the window), three times
     // cheaper than a selection algorithm here; it stops when the kept count is within
     // k / 15 of k (or after 12 steps).
     float limit = gate2;
-    if (candidates > k) {
+    if (candidates > kf) {
       float lo = 0;
-      const std::size_t tolerance = k / 15;  // 2 for k = 30: no measurable change in agreement
       limit = previous_limit > 0 && previous_limit < hi ? previous_limit : 0.5f * hi;
       for (int iteration = 0; iteration < 12; ++iteration) {
-        std::size_t count = 0;
-        for (std::size_t j = 0; j < n; ++j) count += d2[j] <= limit ? 1 : 0;
-        if (count + tolerance >= k && count <= k + tolerance) break;
-        (count > k ? hi : lo) = limit;
+        const float count = count_within(win_d2, n, limit);
+        if (count + tolerance >= kf && count <= kf + tolerance) break;
+        (count > kf ? hi : lo) = limit;
         limit = 0.5f * (lo + hi);
       }
       previous_limit = limit;
     }
-    // Moments in float: offsets from the query point are small (within the gate).
-    float w_sum = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
-    for (std::size_t j = 0; j < n; ++j) {
-      const float w = d2[j] <= limit ? 1.0f : 0.0f;
-      const float x = w * dx[j], y = w * dy[j], z = w * dz[j];
-      w_sum += w;
-      sx += x;
-      sy += y;
-      sz += z;
-      sxx += x * dx[j];
-      sxy += x * dy[j];
-      sxz += x * dz[j];
-      syy += y * dy[j];
-      syz += y * dz[j];
-      szz += z * dz[j];
-    }
-    Moments m;
-    m.n = w_sum;
-    m.sx = sx;
-    m.sy = sy;
-    m.sz = sz;
-    m.sxx = sxx;
-    m.sxy = sxy;
-    m.sxz = sxz;
-    m.syy = syy;
-    m.syz = syz;
-    m.szz = szz;
-    kappa[i] = static_cast<float>(m.kappa());
+    const Moments m = window_moments(win_d2, win_dx, win_dy, win_dz, n, limit);
+    kappa[i] = static_cast<float>(m.kappa(/*approximate_trig=*/true));
   }
   return kappa;
 }

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/error.h"
@@ -141,6 +142,56 @@ TEST(Curvature, FastPathIsFlatOnASyntheticWall) {
   config.k = 20;
   const auto kappa = curvature_fast(scan.points, rows, table.rows(), config, sensor.azimuth_samples);
   for (const float k : kappa) EXPECT_LT(k, 1e-4f);
+}
+
+// The fast path against a brute-force reference of its own definition: with k above the
+// window size no K-nearest selection happens, so each point's kappa is that of every grid
+// owner (nearest return of its cell) in its window within the gate, plus the point itself.
+// Points on a ring around the sensor so that windows wrap around azimuth +-pi; several
+// points per cell and empty cells.
+TEST(Curvature, FastPathMatchesBruteForceWindow) {
+  const int rows = 6, bins = 64;
+  CurvatureConfig config;
+  config.k = 1000;
+  config.fast_row_radius = 1;
+  config.fast_col_radius = 3;
+  config.fast_max_distance = 0.8;
+  Rng rng(11);
+  std::vector<data::Point> pts;
+  std::vector<std::uint16_t> row_of;
+  for (int i = 0; i < 900; ++i) {
+    const double a = rng.uniform(-M_PI, M_PI), r = rng.uniform(3.0, 3.6);
+    pts.push_back({static_cast<float>(r * std::cos(a)), static_cast<float>(r * std::sin(a)),
+                   static_cast<float>(rng.uniform(-0.4, 0.4)), 0.5f});
+    row_of.push_back(static_cast<std::uint16_t>(rng.uniform_index(rows)));
+  }
+  const auto kappa = curvature_fast(pts, row_of, rows, config, bins);
+
+  const auto col_of = [&](const data::Point& p) {
+    const double a = std::atan2(static_cast<double>(p.y), static_cast<double>(p.x));
+    return std::clamp(static_cast<int>(std::floor((a + M_PI) * bins / (2 * M_PI))), 0, bins - 1);
+  };
+  std::vector<int> owner(static_cast<std::size_t>(rows * bins), -1);
+  const auto r2 = [](const data::Point& p) { return p.x * p.x + p.y * p.y + p.z * p.z; };
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    auto& o = owner[static_cast<std::size_t>(row_of[i] * bins + col_of(pts[i]))];
+    if (o < 0 || r2(pts[i]) < r2(pts[static_cast<std::size_t>(o)])) o = static_cast<int>(i);
+  }
+  const float gate2 = static_cast<float>(config.fast_max_distance * config.fast_max_distance);
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const auto& p = pts[i];
+    std::vector<data::Point> nn = {p};
+    for (int r = std::max(0, row_of[i] - 1); r <= std::min(rows - 1, row_of[i] + 1); ++r) {
+      for (int dc = -3; dc <= 3; ++dc) {
+        const int o = owner[static_cast<std::size_t>(r * bins + (col_of(p) + dc + bins) % bins)];
+        if (o < 0 || o == static_cast<int>(i)) continue;
+        const auto& q = pts[static_cast<std::size_t>(o)];
+        const float d2 = (q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y) + (q.z - p.z) * (q.z - p.z);
+        if (d2 <= gate2) nn.push_back(q);
+      }
+    }
+    EXPECT_NEAR(kappa[i], covariance_curvature(nn), 1e-6) << "point " << i << ", " << nn.size() << " neighbours";
+  }
 }
 
 // Fast path against the exact path on the real KITTI sample: the agreement figures in

@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/memory.h"
 #include "core/rng.h"
 #include "data/scan_readers.h"
 #include "data/sensor_model.h"
@@ -238,4 +239,12 @@ BENCHMARK(BM_CacheRead)->DenseRange(0, 3)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+// As the lidarpr program does: freed per-scan buffers stay in the process (core/memory.h).
+int main(int argc, char** argv) {
+  lidarpr::retain_freed_memory();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,10 +1,12 @@
-# core: errors, files (atomic write, NPY), checksums, RNG, logging, progress, run folders.
+# core: errors, files (atomic write, NPY), checksums, RNG, logging, allocator settings,
+# progress, run folders.
 # No YAML, no CLI, no torch: every other module may depend on it.
 add_library(lidarpr_core STATIC
   atomic_file.cpp
   checksum.cpp
   error.cpp
   logging.cpp
+  memory.cpp
   npy.cpp
   progress.cpp
   rng.cpp

@@ -12,6 +12,7 @@
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
 #include "core/logging.h"
+#include "core/memory.h"
 #include "core/version.h"
 
 namespace {
@@ -23,6 +24,7 @@ constexpr int kInternalError = 70;
 }  // namespace
 
 int main(int argc, char** argv) {
+  lidarpr::retain_freed_memory();  // per-scan buffers (cache build) stay in the process
   CLI::App app{"lidarpr: LiDAR place recognition with visual foundation models", "lidarpr"};
   app.set_version_flag("--version", lidarpr::version_string());
   app.require_subcommand(1);

@@ -33,22 +33,29 @@ double smallest_root_cosine(double r) {
   return -cos_y;
 }
 
-/// Second moments of a neighbourhood accumulated about a reference point (the query),
-/// which keeps the sums small and the covariance well conditioned in float input.
-struct Moments {
-  double n = 0, sx = 0, sy = 0, sz = 0, sxx = 0, sxy = 0, sxz = 0, syy = 0, syz = 0, szz = 0;
-  void add(double x, double y, double z) {
-    n += 1;
-    sx += x;
-    sy += y;
-    sz += z;
-    sxx += x * x;
-    sxy += x * y;
-    sxz += x * z;
-    syy += y * y;
-    syz += y * z;
-    szz += z * z;
+/// Weighted sums of a neighbourhood's offsets (w, w x, ..., w z z) about a reference point
+/// (the query), which keeps the sums small and the covariance well conditioned in float
+/// input. T is double (one point at a time) or Float4 (four window cells at a time).
+template <typename T>
+struct MomentSums {
+  T n{}, sx{}, sy{}, sz{}, sxx{}, sxy{}, sxz{}, syy{}, syz{}, szz{};
+  /// Adds the offset (x, y, z) with weight w (1 or 0).
+  void add(T x, T y, T z, T w) {
+    const T wx = w * x, wy = w * y, wz = w * z;
+    n += w;
+    sx += wx;
+    sy += wy;
+    sz += wz;
+    sxx += wx * x;
+    sxy += wx * y;
+    sxz += wx * z;
+    syy += wy * y;
+    syz += wy * z;
+    szz += wz * z;
   }
+};
+
+struct Moments : MomentSums<double> {
   /// lambda_min / trace of the covariance; 0 when undefined. The exact path takes the
   /// closed form's arccos and cosine from libm; the fast path (`approximate_trig`) from
   /// smallest_root_cosine, several times cheaper and within 1e-8 of libm.
@@ -158,34 +165,21 @@ float count_within(const float* d2, std::size_t n, float limit) {
 Moments window_moments(const float* d2, const float* dx, const float* dy, const float* dz, std::size_t n,
                        float limit) {
   const Float4 zero = splat(0), one = splat(1), bound = splat(limit);
-  Float4 w_sum = zero, sx = zero, sy = zero, sz = zero, sxx = zero, sxy = zero, sxz = zero, syy = zero,
-         syz = zero, szz = zero;
+  MomentSums<Float4> lanes;
   for (std::size_t j = 0; j < n; j += kLanes) {
-    const Float4 w = load4(d2 + j) <= bound ? one : zero;
-    const Float4 ox = load4(dx + j), oy = load4(dy + j), oz = load4(dz + j);
-    const Float4 x = w * ox, y = w * oy, z = w * oz;
-    w_sum += w;
-    sx += x;
-    sy += y;
-    sz += z;
-    sxx += x * ox;
-    sxy += x * oy;
-    sxz += x * oz;
-    syy += y * oy;
-    syz += y * oz;
-    szz += z * oz;
+    lanes.add(load4(dx + j), load4(dy + j), load4(dz + j), load4(d2 + j) <= bound ? one : zero);
   }
   Moments m;
-  m.n = sum4(w_sum);
-  m.sx = sum4(sx);
-  m.sy = sum4(sy);
-  m.sz = sum4(sz);
-  m.sxx = sum4(sxx);
-  m.sxy = sum4(sxy);
-  m.sxz = sum4(sxz);
-  m.syy = sum4(syy);
-  m.syz = sum4(syz);
-  m.szz = sum4(szz);
+  m.n = sum4(lanes.n);
+  m.sx = sum4(lanes.sx);
+  m.sy = sum4(lanes.sy);
+  m.sz = sum4(lanes.sz);
+  m.sxx = sum4(lanes.sxx);
+  m.sxy = sum4(lanes.sxy);
+  m.sxz = sum4(lanes.sxz);
+  m.syy = sum4(lanes.syy);
+  m.syz = sum4(lanes.syz);
+  m.szz = sum4(lanes.szz);
   return m;
 }
 
@@ -198,7 +192,7 @@ double covariance_curvature(const std::vector<data::Point>& points) {
   if (points.size() < 3) return 0.0;
   Moments m;
   const auto& o = points.front();
-  for (const auto& p : points) m.add(p.x - o.x, p.y - o.y, p.z - o.z);
+  for (const auto& p : points) m.add(p.x - o.x, p.y - o.y, p.z - o.z, 1.0);
   return m.kappa();
 }
 
@@ -218,7 +212,7 @@ std::vector<float> curvature_exact(const std::vector<data::Point>& points, int k
     Moments m;
     for (std::size_t j = 0; j < found; ++j) {
       const auto& q = points[index[j]];
-      m.add(q.x - p.x, q.y - p.y, q.z - p.z);
+      m.add(q.x - p.x, q.y - p.y, q.z - p.z, 1.0);
     }
     kappa[i] = static_cast<float>(m.kappa());
   }

@@ -90,6 +90,7 @@ add_dependencies(test_projection lidarpr)
 lidarpr_add_test(train
   train/tuples_test.cpp
   train/session_pool_test.cpp
+  train/point_perturbation_test.cpp
   train/logs_test.cpp
   train/checkpoint_test.cpp
   train/trainer_test.cpp

@@ -64,6 +64,14 @@ class LoraAdapters {
 
   at::Tensor dropout_mask(std::int64_t in_features, const at::Tensor& like);
 
+ public:
+  /// State of the dropout-mask generator (lidarpr::Rng::state()), for checkpoints: a resumed
+  /// run draws the masks an uninterrupted one would.
+  std::vector<std::uint64_t> dropout_rng_state() const { return dropout_rng_.state(); }
+  void set_dropout_rng_state(const std::vector<std::uint64_t>& state) { dropout_rng_.set_state(state); }
+
+ private:
+
   std::vector<Target> targets_;
   double scale_ = 1.0;
   double dropout_ = 0.0;

@@ -8,6 +8,7 @@ add_library(lidarpr_train STATIC
   curves.cpp
   epoch_plan.cpp
   mining.cpp
+  point_perturbation.cpp
   scalar_table.cpp
   schedule.cpp
   session_pool.cpp

@@ -50,7 +50,8 @@ void BatchLoader::work() {
       batch.pixels.resize(batch.count * shape.elements());
       for (std::size_t i = 0; i < batch.count; ++i) {
         const ImageRequest& request = batches_[index][i];
-        source_.read(request.frame, request.yaw_rad, batch.pixels.data() + i * shape.elements());
+        source_.read_perturbed(request.frame, request.yaw_rad, request.points,
+                               batch.pixels.data() + i * shape.elements());
       }
     } catch (...) {
       std::lock_guard<std::mutex> lock(mutex_);
@@ -89,7 +90,7 @@ std::vector<std::vector<ImageRequest>> frame_batches(const std::vector<std::size
   for (std::size_t begin = 0; begin < frames.size(); begin += batch_size) {
     std::vector<ImageRequest> batch;
     for (std::size_t i = begin; i < std::min(frames.size(), begin + batch_size); ++i) {
-      batch.push_back({frames[i], 0.0});
+      batch.push_back({frames[i], 0.0, {}});
     }
     batches.push_back(std::move(batch));
   }

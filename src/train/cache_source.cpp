@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "train/point_perturbation.h"
 
 namespace lidarpr::train {
 
@@ -19,9 +20,25 @@ CacheFrameSource::CacheFrameSource(projection::ProjectionCache cache, projection
   spec_ = projection::make_spec(kind, settings.projection, sequence.sensor().rings());
   in_cache_ = kind == projection::ProjectionKind::kRange ||
               (kind == projection::ProjectionKind::kPolar && spec_.extent == projection::Extent::kFixed);
-  if (!in_cache_) {
-    projector_ = std::make_unique<projection::ScanProjector>(settings.preprocess, settings.projection, sequence.sensor());
+  // Also needed by in-cache rotations once point augmentation asks for re-projection.
+  projector_ = std::make_unique<projection::ScanProjector>(settings.preprocess, settings.projection, sequence.sensor());
+}
+
+projection::Image CacheFrameSource::reproject(const data::Scan& scan, std::size_t index, double yaw_rad) const {
+  const auto images = with_context(fmt::format("re-projecting frame {} rotated by {:.3f} rad", index, yaw_rad),
+                                   [&] { return projector_->project(scan, yaw_rad); });
+  const auto& kinds = projector_->kinds();
+  const auto it = std::find(kinds.begin(), kinds.end(), kind_);
+  LIDARPR_CHECK(it != kinds.end(), "projection {} not enabled", projection::projection_name(kind_));
+  return images[static_cast<std::size_t>(it - kinds.begin())];
+}
+
+void CacheFrameSource::copy_checked(const projection::Image& image, std::size_t index, float* out) const {
+  if (image.channels != shape_.channels || image.height != shape_.height || image.width != shape_.width) {
+    fail("rotated frame {} has shape [{}, {}, {}] but the cache {} holds [{}, {}, {}]", index, image.channels,
+         image.height, image.width, cache_.path().string(), shape_.channels, shape_.height, shape_.width);
   }
+  std::memcpy(out, image.data.data(), image.data.size() * sizeof(float));
 }
 
 void CacheFrameSource::read(std::size_t index, double yaw_rad, float* out) const {
@@ -38,18 +55,19 @@ void CacheFrameSource::read(std::size_t index, double yaw_rad, float* out) const
     image.data = cache_.read(index);
     image = projection::rotate_projected(image, spec_, yaw_rad);
   } else {
-    const auto images = with_context(fmt::format("re-projecting frame {} rotated by {:.3f} rad", index, yaw_rad),
-                                     [&] { return projector_->project(sequence_.load_scan(index), yaw_rad); });
-    const auto& kinds = projector_->kinds();
-    const auto it = std::find(kinds.begin(), kinds.end(), kind_);
-    LIDARPR_CHECK(it != kinds.end(), "projection {} not enabled", projection::projection_name(kind_));
-    image = images[static_cast<std::size_t>(it - kinds.begin())];
+    image = reproject(sequence_.load_scan(index), index, yaw_rad);
   }
-  if (image.channels != shape_.channels || image.height != shape_.height || image.width != shape_.width) {
-    fail("rotated frame {} has shape [{}, {}, {}] but the cache {} holds [{}, {}, {}]", index, image.channels,
-         image.height, image.width, cache_.path().string(), shape_.channels, shape_.height, shape_.width);
+  copy_checked(image, index, out);
+}
+
+void CacheFrameSource::read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                                      float* out) const {
+  if (!points.active()) {
+    read(index, yaw_rad, out);
+    return;
   }
-  std::memcpy(out, image.data.data(), image.data.size() * sizeof(float));
+  LIDARPR_CHECK(index < count_, "frame {} of {}", index, count_);
+  copy_checked(reproject(perturb_points(sequence_.load_scan(index), points), index, yaw_rad), index, out);
 }
 
 }  // namespace lidarpr::train

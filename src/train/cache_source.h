@@ -35,11 +35,19 @@ class CacheFrameSource : public FrameSource {
   std::size_t size() const override { return count_; }
   ImageShape shape() const override { return shape_; }
   void read(std::size_t index, double yaw_rad, float* out) const override;
+  /// Re-projects the frame's scan, perturbed by `points`, under the yaw (read() when the
+  /// perturbation is off).
+  void read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                      float* out) const override;
 
   /// True when rotations come from the cached tensor (no re-projection).
   bool rotates_in_cache() const { return in_cache_; }
 
  private:
+  /// This source's projection of `scan` under the yaw, checked against the cache's shape.
+  projection::Image reproject(const data::Scan& scan, std::size_t index, double yaw_rad) const;
+  void copy_checked(const projection::Image& image, std::size_t index, float* out) const;
+
   projection::ProjectionCache cache_;
   projection::ProjectionSpec spec_;
   std::unique_ptr<projection::ScanProjector> projector_;

@@ -21,6 +21,7 @@ std::string state_to_json(const TrainerState& state) {
   j["step_in_epoch"] = state.step_in_epoch;
   j["global_step"] = state.global_step;
   j["order_rng_state"] = state.order_rng_state;
+  j["lora_dropout_rng_state"] = state.lora_dropout_rng_state;
   j["config_hash"] = state.config_hash;
   j["best_recall"] = state.best_recall;
   j["best_epoch"] = state.best_epoch;
@@ -53,6 +54,7 @@ TrainerState state_from_json(const std::string& text, const std::string& origin)
   get("step_in_epoch", state.step_in_epoch);
   get("global_step", state.global_step);
   get("order_rng_state", state.order_rng_state);
+  get("lora_dropout_rng_state", state.lora_dropout_rng_state);
   get("config_hash", state.config_hash);
   get("best_recall", state.best_recall);
   get("best_epoch", state.best_epoch);

@@ -30,6 +30,8 @@ struct TrainerState {
   /// lidarpr::Rng::state() of the epoch-order generator at the start of `epoch`: replaying
   /// plan_epoch from it gives the same tuples, yaws and order.
   std::vector<std::uint64_t> order_rng_state;
+  /// State of the LoRA dropout-mask generator (empty without LoRA).
+  std::vector<std::uint64_t> lora_dropout_rng_state;
   std::string config_hash;         ///< hex64 of the resolved config the run was started with
   double best_recall = -1.0;       ///< Best validation Recall@1 so far (-1: none yet)
   int best_epoch = -1;             ///< Epoch (0-based) that reached it

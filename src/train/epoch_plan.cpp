@@ -18,11 +18,14 @@ std::vector<ImageRequest> EpochPlan::step_images(std::size_t step, std::size_t b
   std::vector<ImageRequest> images;
   for (std::size_t t = first; t < last; ++t) {
     const Tuple& tuple = tuples[t];
-    images.push_back({tuple.anchor, yaw_rad[t][0]});
-    images.push_back({tuple.positive, yaw_rad[t][1]});
-    for (std::size_t i = 0; i < tuple.negatives.size(); ++i) {
-      images.push_back({tuple.negatives[i], yaw_rad[t][2 + i]});
-    }
+    const auto request = [&](std::size_t frame, std::size_t i) {
+      ImageRequest r{frame, yaw_rad[t][i], {}};
+      if (!point_seed.empty() && point_seed[t][i] != 0) r.points = {point_dropout, point_jitter_m, point_seed[t][i]};
+      return r;
+    };
+    images.push_back(request(tuple.anchor, 0));
+    images.push_back(request(tuple.positive, 1));
+    for (std::size_t i = 0; i < tuple.negatives.size(); ++i) images.push_back(request(tuple.negatives[i], 2 + i));
   }
   return images;
 }
@@ -31,6 +34,9 @@ EpochPlan plan_epoch(const TupleSampler& sampler, const MiningState& mined,
                      const AugmentConfig& augment, int epoch, Rng& rng) {
   EpochPlan plan;
   plan.epoch = epoch;
+  plan.point_dropout = augment.point_dropout;
+  plan.point_jitter_m = augment.point_jitter_m;
+  const bool perturb = augment.point_dropout > 0.0 || augment.point_jitter_m > 0.0;
   const auto& anchors = sampler.anchors();
   std::vector<std::size_t> order(anchors.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
@@ -47,6 +53,12 @@ EpochPlan plan_epoch(const TupleSampler& sampler, const MiningState& mined,
       for (std::size_t i = 0; i < rotated; ++i) {
         yaw[i] = rng.uniform(augment.rotation_min_rad, augment.rotation_max_rad);
       }
+    }
+    if (perturb) {
+      std::vector<std::uint64_t> seeds(yaw.size(), 0);
+      const std::size_t perturbed = augment.rotate_all ? seeds.size() : 1;
+      for (std::size_t i = 0; i < perturbed; ++i) seeds[i] = rng.next_u64() | 1u;  // never 0 (= none)
+      plan.point_seed.push_back(std::move(seeds));
     }
     plan.yaw_rad.push_back(std::move(yaw));
   }

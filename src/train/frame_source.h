@@ -6,8 +6,20 @@
 /// tensors. Torch-free.
 
 #include <cstddef>
+#include <cstdint>
+
+#include "core/error.h"
 
 namespace lidarpr::train {
+
+/// Point-level augmentation of one image, applied to its scan before projection: each
+/// point dropped with probability `dropout`, its coordinates moved by N(0, jitter_m^2).
+struct PointPerturbation {
+  double dropout = 0.0;     ///< Share of points dropped, in [0, 1)
+  double jitter_m = 0.0;    ///< Standard deviation of the per-coordinate noise [m]
+  std::uint64_t seed = 0;   ///< Seeds the draws: one image, one seed, the same perturbation
+  bool active() const { return dropout > 0.0 || jitter_m > 0.0; }
+};
 
 struct ImageShape {
   int channels = 0;
@@ -29,6 +41,16 @@ class FrameSource {
   /// (shape().elements() floats, [C, H, W] row-major, values in [0, 1]). Must be safe to
   /// call from several threads at once.
   virtual void read(std::size_t index, double yaw_rad, float* out) const = 0;
+  /// As read(), with the frame's scan perturbed by `points` before it is projected. Sources
+  /// without scans (tensors held in memory) refuse an active perturbation.
+  virtual void read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                              float* out) const {
+    if (points.active()) {
+      fail("train.augment.point_dropout / point_jitter_m need the scans, but this image source holds "
+           "only tensors");
+    }
+    read(index, yaw_rad, out);
+  }
 };
 
 }  // namespace lidarpr::train

@@ -38,12 +38,23 @@ ConcatFrameSource::ConcatFrameSource(std::vector<const FrameSource*> parts) : pa
   }
 }
 
-void ConcatFrameSource::read(std::size_t index, double yaw_rad, float* out) const {
+std::pair<const FrameSource*, std::size_t> ConcatFrameSource::locate(std::size_t index) const {
   LIDARPR_CHECK(index < size(), "frame {} of a pool of {}", index, size());
   // offsets_ is ascending: the part is the last one starting at or before index.
   const auto next = std::upper_bound(offsets_.begin(), offsets_.end(), index);
   const std::size_t part = static_cast<std::size_t>(next - offsets_.begin()) - 1;
-  parts_[part]->read(index - offsets_[part], yaw_rad, out);
+  return {parts_[part], index - offsets_[part]};
+}
+
+void ConcatFrameSource::read(std::size_t index, double yaw_rad, float* out) const {
+  const auto [part, local] = locate(index);
+  part->read(local, yaw_rad, out);
+}
+
+void ConcatFrameSource::read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                                       float* out) const {
+  const auto [part, local] = locate(index);
+  part->read_perturbed(local, yaw_rad, points, out);
 }
 
 }  // namespace lidarpr::train

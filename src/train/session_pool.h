@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "data/ground_truth.h"
@@ -37,8 +38,13 @@ class ConcatFrameSource : public FrameSource {
   std::size_t size() const override { return offsets_.back(); }
   ImageShape shape() const override { return shape_; }
   void read(std::size_t index, double yaw_rad, float* out) const override;
+  void read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                      float* out) const override;
 
  private:
+  /// The part holding pool frame `index`, and the frame's index within it.
+  std::pair<const FrameSource*, std::size_t> locate(std::size_t index) const;
+
   std::vector<const FrameSource*> parts_;
   std::vector<std::size_t> offsets_;  ///< offsets_[p] = first index of part p; back() = size
   ImageShape shape_;

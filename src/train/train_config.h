@@ -63,6 +63,11 @@ struct AugmentConfig {
   double rotation_min_rad = 0.0;              ///< [rad] lower end of the yaw range
   double rotation_max_rad = 6.283185307179586;  ///< [rad] upper end (exclusive; paper: 2 pi)
   bool rotate_all = false;  ///< Rotate positive and negatives too (paper: the anchor only)
+  /// Point augmentation of the same images (the anchor; all with rotate_all), re-projected
+  /// from their scans: share of points dropped, and per-coordinate Gaussian noise [m].
+  /// Off by default (the paper has none); on, every augmented image costs a re-projection.
+  double point_dropout = 0.0;
+  double point_jitter_m = 0.0;
 };
 
 enum class LossReduction { kSum, kMean };

@@ -346,6 +346,7 @@ void Trainer::Impl::write_logs() {
 }
 
 void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
+  if (model.lora()) state.lora_dropout_rng_state = model.lora()->dropout_rng_state();
   const auto folder = store->write(state, mining, is_best, [&](const fs::path& dir) {
     model.save_checkpoint(dir / "model.pt");
     torch::serialize::OutputArchive archive;
@@ -393,6 +394,9 @@ void Trainer::Impl::resume_from_checkpoint() {
     generator.set_state(generator_state);
   }
   order_rng.set_state(state.order_rng_state);
+  if (model.lora() && !state.lora_dropout_rng_state.empty()) {
+    model.lora()->set_dropout_rng_state(state.lora_dropout_rng_state);
+  }
   steps_table = read_table(run_dir / "steps.csv", kStepColumns);
   steps_table.drop_rows_after("step", static_cast<double>(state.global_step));
   epochs_table = read_table(run_dir / "epochs.csv", kEpochColumns);

@@ -184,7 +184,7 @@ TEST(BatchLoader, DeliversBatchesInOrderAndPropagatesErrors) {
   const auto frames = testing::loop_frames(1, 40, 10.0);
   testing::BlobSource source(frames, {2, 8, 16}, 1);
   std::vector<std::vector<ImageRequest>> batches;
-  for (std::size_t b = 0; b < 10; ++b) batches.push_back({{b * 4, 0.0}, {b * 4 + 1, M_PI}, {b * 4 + 2, 0.0}});
+  for (std::size_t b = 0; b < 10; ++b) batches.push_back({{b * 4, 0.0, {}}, {b * 4 + 1, M_PI, {}}, {b * 4 + 2, 0.0, {}}});
   BatchLoader loader(source, batches, 2, 3, 2);
   std::vector<float> expected(source.shape().elements());
   for (std::size_t b = 2; b < 10; ++b) {

@@ -116,6 +116,7 @@ TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
   config.train.schedule.type = ScheduleType::kCosine;
   config.train.schedule.warmup_steps = 5;
   config.train.optimizer.grad_clip_norm = 1.0;
+  config.model.lora.dropout = 0.1;  // the dropout masks must continue too
   const auto set = frames();
   const testing::BlobSource source(set, kShape, 5);
   const std::atomic<bool> never{false};

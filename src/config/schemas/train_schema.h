@@ -78,6 +78,12 @@ struct SchemaOf<train::AugmentConfig> {
     f.add("rotation_min_rad", &C::rotation_min_rad, "lower end of the yaw range [rad]");
     f.add("rotation_max_rad", &C::rotation_max_rad, "upper end of the yaw range (exclusive) [rad]");
     f.add("rotate_all", &C::rotate_all, "rotate positive and negatives too (paper: anchor only)");
+    f.add("point_dropout", &C::point_dropout,
+          "share of the augmented images' points dropped before re-projection (0 = off)")
+        .check([](double v) { return v >= 0.0 && v < 1.0; }, "in [0, 1)");
+    f.add("point_jitter_m", &C::point_jitter_m,
+          "std of the Gaussian noise on the augmented images' point coordinates [m] (0 = off)")
+        .min(0.0);
     f.check("rotation_max_rad", [](const C& c) { return c.rotation_max_rad > c.rotation_min_rad; },
             "greater than rotation_min_rad");
   }

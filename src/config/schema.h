@@ -386,6 +386,45 @@ class FieldOptions {
 };
 
 // ---------------------------------------------------------------------------------------
+// EnumNames<E>: the names of an enum's values, for add_enum and add_enum_list.
+
+template <typename E>
+struct EnumNames {
+  explicit EnumNames(std::vector<std::pair<std::string, E>> pairs) : names(std::move(pairs)) {
+    for (const auto& [name, item] : names) choices.push_back(name);
+    expected = fmt::format("one of {}", fmt::join(choices, ", "));
+  }
+
+  std::string name_of(E value) const {
+    for (const auto& [name, item] : names) {
+      if (item == value) return name;
+    }
+    return "?";
+  }
+
+  /// Sets `out` to the value named by scalar `value`, else reports the nearest name.
+  void decode(const Value& value, E& out, const std::string& path, Diagnostics& diag) const {
+    if (!value.is_scalar()) {
+      diag.type_error(value, path, expected);
+      return;
+    }
+    for (const auto& [name, item] : names) {
+      if (name == value.text()) {
+        out = item;
+        return;
+      }
+    }
+    std::string message = fmt::format("got '{}', expected {}", value.text(), expected);
+    if (auto near = nearest_name(value.text(), choices)) message += fmt::format(" (did you mean '{}'?)", *near);
+    diag.add(&value.source(), path, message);
+  }
+
+  std::vector<std::pair<std::string, E>> names;
+  std::vector<std::string> choices;
+  std::string expected;  ///< "one of a, b, c"
+};
+
+// ---------------------------------------------------------------------------------------
 // Fields<T>: the schema of one section.
 
 template <typename T>
@@ -442,43 +481,68 @@ class Fields {
   template <typename E>
   void add_enum(std::string key, E T::*member, std::vector<std::pair<std::string, E>> names,
                 std::string description) {
-    auto name_of = [names](E value) {
-      for (const auto& [name, item] : names) {
-        if (item == value) return name;
-      }
-      return std::string("?");
-    };
-    std::vector<std::string> choices;
-    for (const auto& [name, item] : names) choices.push_back(name);
-    const std::string expected = fmt::format("one of {}", fmt::join(choices, ", "));
+    const EnumNames<E> enum_names(std::move(names));
     Entry entry;
     entry.key = key;
-    entry.decode = [member, names, choices, expected](const Value* value, T& out,
-                                                      const std::string& path, Diagnostics& diag) {
-      if (value == nullptr) return;
-      if (value->is_scalar()) {
-        for (const auto& [name, item] : names) {
-          if (name == value->text()) {
-            out.*member = item;
-            return;
-          }
-        }
-        std::string message = fmt::format("got '{}', expected {}", value->text(), expected);
-        if (auto near = nearest_name(value->text(), choices)) {
-          message += fmt::format(" (did you mean '{}'?)", *near);
-        }
-        diag.add(&value->source(), path, message);
-        return;
-      }
-      diag.type_error(*value, path, expected);
+    entry.decode = [member, enum_names](const Value* value, T& out, const std::string& path, Diagnostics& diag) {
+      if (value != nullptr) enum_names.decode(*value, out.*member, path, diag);
     };
-    entry.encode = [member, name_of](const T& in) { return Value::scalar(name_of(in.*member), {}); };
-    entry.document = [member, name_of, expected, description](const std::string& path,
-                                                             std::vector<KeyDoc>& docs) {
+    entry.encode = [member, enum_names](const T& in) { return Value::scalar(enum_names.name_of(in.*member), {}); };
+    entry.document = [member, enum_names, description](const std::string& path, std::vector<KeyDoc>& docs) {
       const T defaults{};
-      docs.push_back({path, expected, name_of(defaults.*member), description});
+      docs.push_back({path, enum_names.expected, enum_names.name_of(defaults.*member), description});
     };
     entries_.push_back(std::move(entry));
+  }
+
+  /// A key whose value is a list of names of a fixed set, bound to a vector of enums. Each
+  /// bad item is reported at its own position, with the nearest valid name.
+  template <typename E>
+  FieldOptions<std::vector<E>>& add_enum_list(std::string key, std::vector<E> T::*member,
+                                              std::vector<std::pair<std::string, E>> names,
+                                              std::string description) {
+    const EnumNames<E> enum_names(std::move(names));
+    auto options = std::make_shared<FieldOptions<std::vector<E>>>();
+    Entry entry;
+    entry.key = key;
+    entry.decode = [member, enum_names, options](const Value* value, T& out, const std::string& path,
+                                                 Diagnostics& diag) {
+      if (value == nullptr) return;
+      if (!value->is_sequence()) {
+        diag.type_error(*value, path, fmt::format("a list of names, each {} (e.g. [{}])", enum_names.expected,
+                                                  enum_names.choices.front()));
+        return;
+      }
+      const std::size_t errors_before = diag.errors.size();
+      std::vector<E> items(value->items().size());
+      for (std::size_t i = 0; i < items.size(); ++i) {
+        enum_names.decode(value->items()[i], items[i], fmt::format("{}[{}]", path, i), diag);
+      }
+      if (diag.errors.size() != errors_before) return;
+      const std::string violation = options->violation(items);
+      if (!violation.empty()) {
+        diag.add(&value->source(), path, fmt::format("got '{}', expected {}", value->brief(), violation));
+        return;
+      }
+      out.*member = std::move(items);
+    };
+    entry.encode = [member, enum_names](const T& in) {
+      Value list = Value::sequence({});
+      for (E item : in.*member) list.items().push_back(Value::scalar(enum_names.name_of(item), {}));
+      return list;
+    };
+    entry.document = [member, enum_names, options, description](const std::string& path,
+                                                                std::vector<KeyDoc>& docs) {
+      const T defaults{};
+      Value list = Value::sequence({});
+      for (E item : defaults.*member) list.items().push_back(Value::scalar(enum_names.name_of(item), {}));
+      std::string type = "list of " + enum_names.expected;
+      const std::string constraint = options->constraint_text();
+      if (!constraint.empty()) type += ", " + constraint;
+      docs.push_back({path, type, list.brief(), description});
+    };
+    entries_.push_back(std::move(entry));
+    return *options;
   }
 
   /// A rule between keys of this section, reported at `key` when `ok` fails.

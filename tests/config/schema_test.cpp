@@ -36,6 +36,7 @@ struct TrainConfig {
   std::optional<double> clip;
   OptimizerConfig optimizer;
   std::vector<EntryConfig> entries;
+  std::vector<Head> heads = {Head::kNetVlad};
 };
 
 }  // namespace
@@ -71,6 +72,9 @@ struct SchemaOf<TrainConfig> {
     f.add("clip", &TrainConfig::clip, "gradient clipping norm").greater_than(0.0);
     f.add("optimizer", &TrainConfig::optimizer, "optimiser");
     f.add("entries", &TrainConfig::entries, "evaluation entries");
+    f.add_enum_list("heads", &TrainConfig::heads, {{"netvlad", Head::kNetVlad}, {"mean_std", Head::kMeanStd}},
+                    "heads to compare")
+        .non_empty();
     f.check("neg_threshold", [](const TrainConfig& c) { return c.neg_threshold > c.pos_threshold; },
             "greater than pos_threshold");
   }
@@ -161,6 +165,24 @@ TEST(Schema, RangesAndRulesAreChecked) {
   EXPECT_THAT(error_of("name: ''\n"), HasSubstr("name: got '', expected non-empty"));
   EXPECT_EQ(error_of("pos_threshold: 12\nneg_threshold: 10\n"),
             "train.yaml:2:16: neg_threshold: got '10', expected greater than pos_threshold");
+}
+
+TEST(Schema, EnumListsNameEachBadItemWithASuggestion) {
+  EXPECT_THAT(bind_text("heads: [mean_std, netvlad]\n").heads, ElementsAre(Head::kMeanStd, Head::kNetVlad));
+  EXPECT_THAT(bind_text("{}", {"heads=[mean_std]"}).heads, ElementsAre(Head::kMeanStd));
+  EXPECT_EQ(error_of("heads: [netvlad, mean_sdt]\n"),
+            "train.yaml:1:18: heads[1]: got 'mean_sdt', expected one of netvlad, mean_std (did you mean 'mean_std'?)");
+  EXPECT_THAT(error_of("heads: netvlad\n"),
+              HasSubstr("heads: got a scalar 'netvlad', expected a list of names, each one of netvlad, mean_std"));
+  EXPECT_THAT(error_of("heads: []\n"), HasSubstr("heads: got '[]', expected non-empty"));
+  const std::string yaml = to_yaml(encode_config(bind_text("heads: [mean_std]\n")));
+  EXPECT_THAT(yaml, HasSubstr("heads: [mean_std]"));
+  EXPECT_THAT(bind_config<TrainConfig>(parse_yaml(yaml, "again.yaml"), "again.yaml").heads, ElementsAre(Head::kMeanStd));
+  for (const auto& doc : document_config<TrainConfig>()) {
+    if (doc.key != "heads") continue;
+    EXPECT_EQ(doc.type, "list of one of netvlad, mean_std, non-empty");
+    EXPECT_EQ(doc.default_value, "[netvlad]");
+  }
 }
 
 TEST(Schema, MissingRequiredValueIsReported) {

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/lidarpr/commands.h"
+#include "apps/lidarpr/stages.h"
 #include "core/error.h"
 #include "data/open_sequence.h"
 #include "projection/cache_builder.h"
@@ -37,40 +38,27 @@ std::vector<std::string> sequences_of(const ExperimentConfig& config, const Cach
 
 void build(const ConfigArguments& arguments, const CacheOptions& options) {
   const auto config = load_config(arguments).config;
-  const auto settings = settings_of(config);
-  for (const auto& name : sequences_of(config, options)) {
-    const auto sequence = data::open_sequence(config.dataset, name);
-    const auto source = projection::frame_source(*sequence);
-    const auto report = projection::build_cache(source, settings, config.output.progress);
-    fmt::print("{}: {} frames, {} computed, {} reused, {:.1f} s ({:.1f} scans/s)\n", sequence->id(), report.frames,
-               report.computed, report.reused, report.seconds,
-               report.seconds > 0 ? static_cast<double>(report.computed) / report.seconds : 0.0);
-    for (const auto& file : report.files) fmt::print("  {}\n", file.string());
-  }
+  build_caches(config, sequences_of(config, options));
 }
 
 void verify(const ConfigArguments& arguments, const CacheOptions& options) {
   const auto config = load_config(arguments).config;
-  const auto settings = settings_of(config);
   std::size_t bad_files = 0;
-  for (const auto& name : sequences_of(config, options)) {
-    const auto sequence = data::open_sequence(config.dataset, name);
-    for (const auto& status : projection::verify_cache(projection::frame_source(*sequence), settings)) {
-      const std::string label = fmt::format("{} {}", sequence->id(), projection::projection_name(status.kind));
-      if (status.ok()) {
-        fmt::print("ok       {}: {} frames  {}\n", label, status.valid, status.path.string());
-        continue;
-      }
-      ++bad_files;
-      if (!status.problem.empty()) {
-        fmt::print("BAD      {}: {}  {}\n", label, status.problem, status.path.string());
-      } else {
-        std::vector<std::size_t> shown(status.bad_frames.begin(),
-                                       status.bad_frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(status.bad_frames.size(), 10)));
-        fmt::print("BAD      {}: {} valid, {} missing, {} corrupt (indices {}{})  {}\n", label, status.valid,
-                   status.missing, status.corrupt, fmt::join(shown, ", "), status.bad_frames.size() > 10 ? ", ..." : "",
-                   status.path.string());
-      }
+  for (const auto& [sequence, status] : verify_caches(config, sequences_of(config, options))) {
+    const std::string label = fmt::format("{} {}", sequence, projection::projection_name(status.kind));
+    if (status.ok()) {
+      fmt::print("ok       {}: {} frames  {}\n", label, status.valid, status.path.string());
+      continue;
+    }
+    ++bad_files;
+    if (!status.problem.empty()) {
+      fmt::print("BAD      {}: {}  {}\n", label, status.problem, status.path.string());
+    } else {
+      std::vector<std::size_t> shown(status.bad_frames.begin(),
+                                     status.bad_frames.begin() + static_cast<std::ptrdiff_t>(std::min<std::size_t>(status.bad_frames.size(), 10)));
+      fmt::print("BAD      {}: {} valid, {} missing, {} corrupt (indices {}{})  {}\n", label, status.valid,
+                 status.missing, status.corrupt, fmt::join(shown, ", "), status.bad_frames.size() > 10 ? ", ..." : "",
+                 status.path.string());
     }
   }
   if (bad_files > 0) fail("{} cache file(s) are missing or damaged: run `lidarpr cache build` to (re)build them", bad_files);
@@ -100,6 +88,31 @@ void preview(const ConfigArguments& arguments, const CacheOptions& options) {
 }
 
 }  // namespace
+
+void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences) {
+  const auto settings = settings_of(config);
+  for (const auto& name : sequences) {
+    const auto sequence = data::open_sequence(config.dataset, name);
+    const auto source = projection::frame_source(*sequence);
+    const auto report = projection::build_cache(source, settings, config.output.progress);
+    fmt::print("{}: {} frames, {} computed, {} reused, {:.1f} s ({:.1f} scans/s)\n", sequence->id(), report.frames,
+               report.computed, report.reused, report.seconds,
+               report.seconds > 0 ? static_cast<double>(report.computed) / report.seconds : 0.0);
+    for (const auto& file : report.files) fmt::print("  {}\n", file.string());
+  }
+}
+
+std::vector<CacheCheck> verify_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences) {
+  const auto settings = settings_of(config);
+  std::vector<CacheCheck> checks;
+  for (const auto& name : sequences) {
+    const auto sequence = data::open_sequence(config.dataset, name);
+    for (auto& status : projection::verify_cache(projection::frame_source(*sequence), settings)) {
+      checks.push_back({sequence->id(), std::move(status)});
+    }
+  }
+  return checks;
+}
 
 void register_cache_commands(CLI::App& app) {
   auto* cache = app.add_subcommand("cache", "Projection-tensor cache: build, verify, preview");

@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 
 #include "apps/lidarpr/commands.h"
+#include "apps/lidarpr/stages.h"
 #include "core/error.h"
 #include "core/logging.h"
 #include "data/open_sequence.h"
@@ -27,9 +28,25 @@ struct TrainOptions {
   std::string resume;
 };
 
-/// Opens the training sequence, its first train.data.frames frames and their cached tensors,
-/// then trains into `run_dir`.
-void train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
+void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
+  if (options.resume.empty()) {
+    if (arguments.file.empty()) fail("lidarpr train needs a config file, or --resume <run dir>");
+    const auto loaded = load_config(arguments);
+    const auto run_dir = start_run(loaded.config);
+    train_into(loaded.config, run_dir, false);
+    return;
+  }
+  if (!arguments.file.empty() || !arguments.overrides.empty()) {
+    fail("--resume continues a run with the config stored in its folder: give no config file and no --set");
+  }
+  resume_training(options.resume);
+}
+
+}  // namespace
+
+// Opens the training sequence, its first train.data.frames frames and their cached tensors,
+// then trains into `run_dir`.
+train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
   const auto& data_config = config.train.data;
   const auto& sequences = config.dataset.sequences;
   if (std::find(sequences.begin(), sequences.end(), data_config.sequence) == sequences.end()) {
@@ -67,27 +84,17 @@ void train_into(const ExperimentConfig& config, const std::filesystem::path& run
   if (summary.interrupted) {
     fmt::print("interrupted after {} steps; continue with: lidarpr train --resume {}\n", summary.global_step,
                run_dir.string());
-    return;
+    return summary;
   }
   fmt::print("trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} (last)\n",
              summary.epochs_completed, summary.global_step,
              summary.best_recall >= 0 ? fmt::format("{:.4f} at epoch {}", summary.best_recall, summary.best_epoch + 1)
                                       : std::string("n/a (validation off)"),
              summary.best_checkpoint.string(), summary.last_checkpoint.string());
+  return summary;
 }
 
-void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
-  if (options.resume.empty()) {
-    if (arguments.file.empty()) fail("lidarpr train needs a config file, or --resume <run dir>");
-    const auto loaded = load_config(arguments);
-    const auto run_dir = start_run(loaded.config);
-    train_into(loaded.config, run_dir, false);
-    return;
-  }
-  if (!arguments.file.empty() || !arguments.overrides.empty()) {
-    fail("--resume continues a run with the config stored in its folder: give no config file and no --set");
-  }
-  const std::filesystem::path run_dir = options.resume;
+train::TrainSummary resume_training(const std::filesystem::path& run_dir) {
   const auto config_file = run_dir / "config.yaml";
   if (!std::filesystem::exists(config_file)) {
     fail("--resume {}: not a run folder (no config.yaml in it)", run_dir.string());
@@ -97,10 +104,8 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
   const auto loaded = load_config(stored);
   attach_log_file(run_dir / "log.txt");
   spdlog::info("resuming run {}", run_dir.string());
-  train_into(loaded.config, run_dir, true);
+  return train_into(loaded.config, run_dir, true);
 }
-
-}  // namespace
 
 void register_train_commands(CLI::App& app) {
   auto* command = app.add_subcommand(

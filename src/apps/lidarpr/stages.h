@@ -1,0 +1,59 @@
+#pragma once
+/// \file
+/// The work of the pipeline commands as functions: `lidarpr cache build|verify`, `train`,
+/// `export` and `eval <config>` call them, and `lidarpr run` calls the same ones for its
+/// stages, so a stage does exactly what its command does. Each prints what its command
+/// prints and throws lidarpr::Error for user errors.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "config/experiment_config.h"
+#include "describe/model_evaluation.h"
+#include "describe/sequence_describer.h"
+#include "projection/cache_builder.h"
+#include "train/trainer.h"
+
+namespace lidarpr::app {
+
+/// `lidarpr cache build`: builds, resumes or repairs the cache files of `sequences` (names
+/// of dataset.sequences), one report line per sequence.
+void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences);
+
+/// One cache file and what checking every record's checksum found.
+struct CacheCheck {
+  std::string sequence;  ///< The sequence's id
+  projection::CacheFileStatus status;
+};
+
+/// `lidarpr cache verify`: every cache file of `sequences`, every record checked.
+std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
+                                      const std::vector<std::string>& sequences);
+
+/// `lidarpr train`: trains on train.data into `run_dir` (a run folder holding config.yaml);
+/// with `resume`, from its last checkpoint. Prints the summary line.
+train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir,
+                               bool resume);
+
+/// `lidarpr train --resume`: continues the run in `run_dir` with the config stored there.
+train::TrainSummary resume_training(const std::filesystem::path& run_dir);
+
+/// Where one sequence's bank goes.
+struct BankTarget {
+  std::string sequence;       ///< A name of dataset.sequences
+  std::filesystem::path dir;  ///< The bank folder (replaced when it exists)
+};
+
+/// `lidarpr export`: describes each target's sequence and writes its bank, one line each.
+void export_banks(describe::SequenceDescriber& describer, const std::vector<BankTarget>& targets);
+
+/// `lidarpr eval <config>` without --bank: checks the model, checkpoint and sequences,
+/// creates a run folder, evaluates the model there (describe::evaluate_model, banks reused
+/// from options.bank_root when they match) and prints one summary line per evaluation.
+/// Returns the run folder.
+std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
+                                          const describe::DescribeOptions& model,
+                                          const describe::ModelEvaluationOptions& options);
+
+}  // namespace lidarpr::app

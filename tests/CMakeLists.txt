@@ -65,8 +65,13 @@ lidarpr_add_test(sim
 lidarpr_add_test(cli
   cli/cli_test.cpp
   cli/experiments_test.cpp
-  LIBS lidarpr::core)
+  cli/run_test.cpp
+  model/model_fixture.cpp
+  LIBS lidarpr::core GTest::gmock)
 add_dependencies(test_cli lidarpr)
+# `lidarpr run` trains with the tiny backbone of the model tests (shared fixture folder).
+target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_cli PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 
 lidarpr_add_test(data
   data/dataset_config_test.cpp

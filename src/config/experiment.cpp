@@ -1,5 +1,7 @@
 #include "config/experiment.h"
 
+#include <algorithm>
+
 #include "config/loader.h"
 #include "config/schema.h"
 // One header per module section; each declares SchemaOf<> for that module's structs.
@@ -8,6 +10,7 @@
 #include "config/schemas/eval_schema.h"
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
+#include "config/schemas/run_schema.h"
 #include "config/schemas/sim_schema.h"
 #include "config/schemas/train_schema.h"
 #include "core/error.h"
@@ -35,6 +38,7 @@ struct SchemaOf<ExperimentConfig> {
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
     f.add("train", &ExperimentConfig::train, "trainer: tuples, mining, AdamW groups, schedule, validation");
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
+    f.add("run", &ExperimentConfig::run, "the pipeline of `lidarpr run`: stages, sequences, bank store");
   }
 };
 
@@ -50,6 +54,25 @@ LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& fil
 
 std::string render_experiment(const ExperimentConfig& config) {
   return to_yaml(encode_config(config));
+}
+
+std::string render_keys(const ExperimentConfig& config, const std::vector<std::string>& keys) {
+  const Value root = encode_config(config);
+  std::string text;
+  for (const auto& key : keys) {
+    const Value* value = &root;
+    std::size_t start = 0;
+    while (value != nullptr && start <= key.size()) {
+      const std::size_t dot = std::min(key.find('.', start), key.size());
+      value = value->find(key.substr(start, dot - start));
+      start = dot + 1;
+    }
+    LIDARPR_CHECK(value != nullptr, "render_keys: '{}' is not a config key", key);
+    Value single = Value::map({});
+    single.set(key, *value);
+    text += to_yaml(single);
+  }
+  return text;
 }
 
 std::vector<KeyDoc> experiment_keys() { return document_config<ExperimentConfig>(); }

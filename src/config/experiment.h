@@ -28,6 +28,12 @@ LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& fil
 /// The fully resolved config as YAML (every key, defaults included).
 std::string render_experiment(const ExperimentConfig& config);
 
+/// The resolved values of `keys` (dotted paths such as "train" or "eval.normalize"), one
+/// "key: value" block each, in the order given: the text a stage's up-to-date check
+/// compares, so only the keys that shape a stage's output decide whether it reruns.
+/// Throws InternalError for a path that names no key.
+std::string render_keys(const ExperimentConfig& config, const std::vector<std::string>& keys);
+
 /// Every key with type, default and description, in schema order.
 std::vector<KeyDoc> experiment_keys();
 

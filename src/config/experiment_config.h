@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "config/run_config.h"
 #include "core/output_config.h"
 #include "data/dataset_config.h"
 #include "eval/eval_config.h"
@@ -28,6 +29,9 @@ struct ExperimentConfig {
   model::ModelConfig model;  ///< Backbone, LoRA and descriptor head
   train::TrainConfig train;  ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
+  RunConfig run;             ///< Stages of `lidarpr run` and their shared outputs
+  // eval stays last: with a member after it GCC 12 reports a false -Wmaybe-uninitialized
+  // on eval.intra.split when a default ExperimentConfig is built.
   eval::EvalConfig eval;     ///< Retrieval regimes, metrics, batch evaluation
 };
 

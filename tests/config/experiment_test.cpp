@@ -34,6 +34,19 @@ TEST(Experiment, RenderedConfigLoadsBackToTheSameConfig) {
   EXPECT_EQ(render_experiment(again.config), rendered);
 }
 
+TEST(Experiment, RenderKeysShowsOnlyTheNamedKeys) {
+  ExperimentConfig config;
+  config.seed = 7;
+  config.eval.normalize = false;
+  EXPECT_EQ(render_keys(config, {"seed", "eval.normalize"}), "seed: 7\neval.normalize: false\n");
+  const std::string train = render_keys(config, {"train"});
+  EXPECT_THAT(train, HasSubstr("epochs: 50"));
+  EXPECT_THAT(train, ::testing::Not(HasSubstr("normalize")));
+  config.eval.recall_at = {1};
+  EXPECT_EQ(render_keys(config, {"train"}), train);  // other sections do not show
+  EXPECT_THROW(render_keys(config, {"train.no_such_key"}), std::logic_error);
+}
+
 TEST(Experiment, ErrorsNameFileKeyValueAndExpectation) {
   testing::TempDir dir;
   const auto file = dir.write("e.yaml", "output:\n  log_level: loud\n");

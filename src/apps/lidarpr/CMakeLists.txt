@@ -9,7 +9,9 @@ add_executable(lidarpr
   model_commands.cpp
   train_commands.cpp
   eval_commands.cpp
-  export_commands.cpp)
+  export_commands.cpp
+  pipeline.cpp
+  run_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
   lidarpr::describe
   lidarpr::eval
@@ -20,6 +22,7 @@ target_link_libraries(lidarpr PRIVATE
   lidarpr::data
   lidarpr::config
   lidarpr::core
-  CLI11::CLI11)
+  CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr)
 set_target_properties(lidarpr PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})

@@ -56,4 +56,7 @@ void register_model_commands(CLI::App& app);
 /// `lidarpr train <config>` and `lidarpr train --resume <run dir>`.
 void register_train_commands(CLI::App& app);
 
+/// `lidarpr run <config>`: the stages of run.stages, skipping those that are up to date.
+void register_run_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

@@ -1,0 +1,227 @@
+// `lidarpr run`, driven as a user would: a tiny simulated KITTI world (VLP-16, two sessions
+// of 30 frames), the tiny random-init backbone, 32 x 32 BEV tensors and one epoch, so the
+// whole pipeline runs in seconds. Checks what runs, what is skipped and why, and the exit
+// codes.
+
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "model/model_fixture.h"
+#include "support/test_support.h"
+
+namespace lidarpr {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using ::testing::Not;
+using testing::TempDir;
+
+testing::CommandResult lidarpr(const std::string& arguments) {
+  return testing::run_command(fmt::format("'{}' {}", testing::lidarpr_binary(), arguments));
+}
+
+/// The experiment: every path under `work`, only the BEV projection, 1 epoch.
+std::string tiny_experiment(const fs::path& work, const fs::path& backbone) {
+  return fmt::format(R"(experiment: tiny
+seed: 7
+output: {{root: "{0}/runs", progress: "off"}}
+simulation:
+  format: kitti
+  root: "{0}/kitti"
+  sensor: vlp16
+  threads: 2
+  trajectory: {{shape: loop, length: 75, laps: 2, frame_distance: 5.0}}
+  sessions: [{{name: "00"}}, {{name: "01", lateral_offset: 3.5, change: 0.3}}]
+dataset: {{format: kitti, root: "{0}/kitti", sequences: ["00", "01"], sensor: {{model: vlp16}}}}
+projection:
+  bev: {{height: 32, width: 32, extent: fixed, half_extent: 40.0}}
+  polar: {{enabled: false}}
+  range: {{enabled: false}}
+  front: {{enabled: false}}
+cache: {{root: "{0}/cache", threads: 2}}
+model:
+  backbone: "{1}"
+  device: cpu
+  batch_size: 8
+  lora: {{rank: 4, alpha: 8, dropout: 0.0}}
+  head: {{type: netvlad, netvlad: {{clusters: 4, kmeans_samples_per_image: 8}}}}
+train:
+  epochs: 1
+  batch_tuples: 4
+  head_init_frames: 16
+  tuples: {{negatives: 3}}
+  validation: {{fraction: 0.3, exclude_frames: 5}}
+  data: {{sequence: "00", projection: bev, frames: 0}}
+eval:
+  regime: inter
+  batch_size: 8
+  pr_points: 50
+run: {{sequences: ["01", "00"]}}
+)",
+                     work.string(), backbone.string());
+}
+
+/// The line `lidarpr run` printed for `stage`.
+std::string stage_line(const std::string& output, const std::string& stage) {
+  const auto at = output.find("] " + stage + ": ");
+  if (at == std::string::npos) return "(no line for " + stage + ")";
+  const auto begin = output.rfind('[', at);
+  return output.substr(begin, output.find('\n', at) - begin);
+}
+
+std::size_t count_runs(const fs::path& folder) {
+  std::size_t count = 0;
+  if (!fs::is_directory(folder)) return 0;
+  for (const auto& entry : fs::directory_iterator(folder))
+    count += fs::is_regular_file(entry.path() / "config.yaml");
+  return count;
+}
+
+TEST(RunCommand, StageNamesAreCheckedWithSuggestions) {
+  TempDir dir;
+  const auto file = dir.write("exp.yaml", "run: {stages: [cache, trian]}\n");
+  auto result = lidarpr(fmt::format("run '{}'", file.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output,
+              HasSubstr("run.stages[1]: got 'trian', expected one of cache, train, export, eval "
+                        "(did you mean 'train'?)"));
+  const auto order = dir.write("order.yaml", "run: {stages: [train, cache]}\n");
+  result = lidarpr(fmt::format("run '{}'", order.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output,
+              HasSubstr("expected each stage once, in the order cache, train, export, eval"));
+  const auto no_export = dir.write("eval.yaml", "run: {stages: [cache, eval]}\n");
+  result = lidarpr(fmt::format("run '{}'", no_export.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("export before eval"));
+
+  const auto good = dir.write("good.yaml", "run: {stages: [cache]}\n");
+  result = lidarpr(fmt::format("run '{}' --only evl", good.string()));
+  EXPECT_EQ(result.exit_code, 2) << result.output;
+  EXPECT_THAT(
+      result.output,
+      HasSubstr("'evl' is not a stage (one of cache, train, export, eval); did you mean 'eval'?"));
+  result = lidarpr(fmt::format("run '{}' --only train", good.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("--only train: not among the stages of"));
+  EXPECT_EQ(lidarpr("run").exit_code, 2);  // the config file is required
+  EXPECT_THAT(lidarpr("config keys").output, HasSubstr("run.stages"));
+}
+
+TEST(RunCommand, RunsOnceThenSkipsAndRerunsWhatAChangeAffects) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const auto file = work.write("tiny.yaml", tiny_experiment(work.path(), backbone));
+  const std::string run = fmt::format("run '{}'", file.string());
+  const auto simulated = lidarpr(fmt::format("simulate '{}'", file.string()));
+  ASSERT_EQ(simulated.exit_code, 0) << simulated.output;
+  const fs::path runs = work / "runs" / "tiny";
+  const std::size_t simulation_runs = count_runs(runs);  // simulate's own run folder
+
+  // First run: every stage runs.
+  auto result = lidarpr(run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* stage : {"cache", "train", "export", "eval"}) {
+    EXPECT_THAT(stage_line(result.output, stage), HasSubstr(": running (")) << result.output;
+  }
+  EXPECT_THAT(result.output, HasSubstr("inter 00: R@1 "));
+  const fs::path store = runs / "banks";
+  for (const char* sequence : {"00", "01"})
+    EXPECT_TRUE(fs::is_regular_file(store / sequence / "meta.json"));
+  EXPECT_EQ(count_runs(runs), simulation_runs + 2);  // one training run, one evaluation
+
+  // Second run: nothing to do.
+  result = lidarpr(run);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "cache"),
+              HasSubstr("skipped (up to date: 2 cache files of 2 sequences verified)"));
+  EXPECT_THAT(stage_line(result.output, "train"), HasSubstr("skipped (up to date: run "));
+  EXPECT_THAT(stage_line(result.output, "export"), HasSubstr("skipped (up to date: 2 banks in "));
+  EXPECT_THAT(stage_line(result.output, "eval"),
+              HasSubstr("skipped (up to date: metrics of these banks"));
+  EXPECT_THAT(result.output, HasSubstr("run finished: 0 stage(s) ran, 4 skipped as up to date"));
+  EXPECT_EQ(count_runs(runs), simulation_runs + 2);
+
+  // An eval setting reruns eval only; a dry run says so and does nothing.
+  const std::string recall = " --set eval.recall_at=[1,2]";
+  result = lidarpr(run + recall + " --dry-run");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "eval"),
+              HasSubstr("would run (no evaluation of these banks"));
+  EXPECT_EQ(count_runs(runs), simulation_runs + 2);
+  result = lidarpr(run + recall);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* stage : {"cache", "train", "export"}) {
+    EXPECT_THAT(stage_line(result.output, stage), HasSubstr("skipped (up to date"))
+        << result.output;
+  }
+  EXPECT_THAT(stage_line(result.output, "eval"),
+              HasSubstr("running (no evaluation of these banks"));
+  EXPECT_EQ(count_runs(runs), simulation_runs + 3);
+
+  // A training setting reruns training and, with the new checkpoint, export and eval (a
+  // checkpoint that came out byte-identical would leave them up to date).
+  const std::string head_lr = recall + " --set train.optimizer.head.lr=0.01";
+  result =
+      lidarpr(run + head_lr + " --only export");  // export needs a finished run of these inputs
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output,
+              HasSubstr("the train stage is not up to date (no finished run of tiny with these "
+                        "training inputs) and --only leaves it out"));
+  result = lidarpr(run + head_lr + " --dry-run");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "train"), HasSubstr("would run (no finished run of tiny"));
+  EXPECT_THAT(stage_line(result.output, "export"),
+              HasSubstr("pending (decided once train has run)"));
+  result = lidarpr(run + head_lr);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "cache"), HasSubstr("skipped (up to date"));
+  EXPECT_THAT(stage_line(result.output, "train"), HasSubstr("running (no finished run of tiny"));
+  EXPECT_THAT(stage_line(result.output, "export"),
+              HasSubstr("running (the bank of 01 was made from other inputs"));
+  EXPECT_THAT(stage_line(result.output, "eval"), HasSubstr("running"));
+  result = lidarpr(run + head_lr);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("0 stage(s) ran, 4 skipped"));
+  // The first training run still stands for the first config.
+  result = lidarpr(run + recall + " --only train");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "train"), HasSubstr("skipped (up to date"));
+  EXPECT_THAT(result.output, Not(HasSubstr("] eval: ")));
+
+  // A damaged cache record is repaired; the training inputs did not change.
+  fs::path cache_file;
+  for (const auto& entry : fs::directory_iterator(work / "cache" / "kitti-00"))
+    cache_file = entry.path();
+  {
+    std::fstream damage(cache_file, std::ios::in | std::ios::out | std::ios::binary);
+    damage.seekp(
+        static_cast<std::streamoff>(fs::file_size(cache_file) / 2));  // inside a record's payload
+    damage.write("XXXXXXXX", 8);
+  }
+  result = lidarpr(run + head_lr + " --only cache train");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "cache"), HasSubstr("running (kitti/00 bev cache"));
+  EXPECT_THAT(stage_line(result.output, "train"), HasSubstr("skipped (up to date"));
+
+  // A bank that changed on disk is exported again; --force reruns what it is given.
+  fs::remove(store / "00" / "descriptors.npy");
+  result = lidarpr(run + head_lr + " --only export");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "export"), HasSubstr("running (the bank files in"));
+  EXPECT_THAT(result.output, HasSubstr("00: 30 frames"));
+  EXPECT_THAT(result.output, Not(HasSubstr("01: 30 frames")));  // 01 was up to date
+  result = lidarpr(run + head_lr + " --only eval --force");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(stage_line(result.output, "eval"), HasSubstr("running (--force)"));
+  EXPECT_THAT(result.output, Not(HasSubstr("] train: ")));
+}
+
+}  // namespace
+}  // namespace lidarpr

@@ -1,9 +1,13 @@
-# The quickstart (scripts/quickstart.sh): a simulated KITTI-format world driven in three
-# sessions, a tiny random-init DINOv3-architecture backbone, brief training on session 00,
-# and evaluation on the held-out sessions: database 01 (other lane, changed parked cars
-# and vegetation), queries 02 (driven in reverse, changes, moving objects), for all four
-# projections. Sizes are small so it runs in minutes on two
-# CPU cores; the paper's sizes are the defaults (see configs/projections/ and experiments/).
+# The quickstart (scripts/quickstart.sh): a simulated KITTI-format world driven in five
+# sessions, a tiny random-init DINOv3-architecture backbone, brief training, and
+# evaluation on held-out sessions for all four projections. Training: sessions 00 (the
+# base drive) and 03 (reverse, other lane, changes) in one world frame, so a revisit in
+# the other direction or lane is a positive; validation (which picks `best`): session 04
+# (another lane offset, heavier changes, moving objects). Evaluation, never seen in
+# training or validation: database 01 (other lane, changed parked cars and vegetation),
+# queries 02 (driven in reverse, changes, moving objects). Sizes are small so it runs in
+# minutes on two CPU cores; the paper's sizes are the defaults (see configs/projections/
+# and experiments/).
 # Every path below sits under $LIDARPR_QUICKSTART (default data/quickstart), and run
 # folders under $LIDARPR_OUTPUTS (default outputs), so a test can run it all elsewhere.
 experiment: quickstart
@@ -19,10 +23,12 @@ simulation:
     - {name: "00"}
     - {name: "01", lateral_offset: 3.5, change: 0.3}
     - {name: "02", reverse: true, change: 0.3, dynamic_density: 1.0}
+    - {name: "03", reverse: true, lateral_offset: 3.5, change: 0.3}
+    - {name: "04", lateral_offset: 1.5, change: 0.5, dynamic_density: 0.5}
 dataset:
   format: kitti
   root: ${LIDARPR_QUICKSTART:-data/quickstart}/kitti
-  sequences: ["00", "01", "02"]
+  sequences: ["00", "01", "02", "03", "04"]
 preprocess:
   curvature: {k: 16}
 projection:
@@ -40,5 +46,5 @@ model:
     netvlad: {clusters: 16}
 train:
   epochs: 4
-  data: {sequences: ["00"], frames: 0}
-  validation: {fraction: 0.1}
+  data: {sequences: ["00", "03"], frames: 0, shared_frame: true}
+  validation: {sequence: "04"}

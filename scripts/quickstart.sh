@@ -27,15 +27,15 @@ echo "== 1/5 tiny random-init DINOv3 backbone (no weights are downloaded)"
 mkdir -p "${WORK}"
 "${PYTHON}" scripts/export_dinov3.py --random-init --preset tiny --seed 1024 \
   --output "${WORK}/dinov3_tiny.pt"
-echo "== 2/5 simulated KITTI-format sessions: 00 (training), 01 and 02 (held out)"
+echo "== 2/5 simulated KITTI-format sessions: 00 and 03 (training), 04 (validation), 01 and 02 (held out)"
 "${LIDARPR}" simulate "${CONFIG}" "${SETS[@]}"
 echo "== 3/5 projection-tensor caches (bev, polar, range, front)"
 "${LIDARPR}" cache build "${CONFIG}" "${SETS[@]}"
 echo "== 4/5 per projection: untrained descriptors, brief training, trained descriptors"
 for projection in bev polar range front; do
   rm -rf "${WORK}/banks/untrained_${projection}" "${WORK}/banks/trained_${projection}"
-  # Listing 00 first makes the untrained head's k-means run on the training session, as
-  # the trained model's does: the two differ only by training.
+  # Listing 00 first makes the untrained head's k-means run on a training session, as the
+  # trained model's does (on frames of 00 and 03): the two differ only by training.
   "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 00 01 02 \
     --out "${WORK}/banks/untrained_${projection}"
   experiment=quickstart_train_${projection}

@@ -57,7 +57,7 @@ train:
   head_init_frames: 16
   tuples: {{negatives: 3}}
   validation: {{fraction: 0.3, exclude_frames: 5}}
-  data: {{sequence: "00", projection: bev, frames: 0}}
+  data: {{sequences: ["00"], projection: bev, frames: 0}}
 eval:
   regime: inter
   batch_size: 8

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 #include "model/autocast_scope.h"
+#include "model/lora.h"
 #include "model/place_model.h"
 #include "train/batch_loader.h"
 #include "train/checkpoint_store.h"

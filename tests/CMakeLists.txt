@@ -25,6 +25,7 @@ lidarpr_add_test(core
   core/atomic_file_test.cpp
   core/checksum_test.cpp
   core/error_test.cpp
+  core/float_buffer_test.cpp
   core/npy_test.cpp
   core/progress_test.cpp
   core/rng_test.cpp

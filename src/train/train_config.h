@@ -54,6 +54,9 @@ struct MiningConfig {
   /// (0 = all hardest, the paper).
   double random_fraction = 0.0;
   PositiveChoice positive = PositiveChoice::kRandom;
+  /// Descriptor banks (mining, validation) larger than this [MiB] are kept in a
+  /// memory-mapped scratch file in the run folder instead of the heap; 0 = always on disk.
+  int bank_memory_mb = 4096;
 };
 
 /// Augmentation through the projections' rotation support (rotate_projected), which

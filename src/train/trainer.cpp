@@ -14,6 +14,7 @@
 #include "core/atomic_file.h"
 #include "core/checksum.h"
 #include "core/error.h"
+#include "core/float_buffer.h"
 #include "core/progress.h"
 #include "model/autocast_scope.h"
 #include "model/lora.h"
@@ -37,6 +38,9 @@ namespace fs = std::filesystem;
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+/// Scratch file of the pool's descriptor bank in the run folder, when it is too large for memory.
+const char* const kBankScratch = "descriptor_bank.f32";
 
 const std::vector<std::string> kStepColumns = {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
                                                "lr_lora", "lr_head", "tuples_per_s", "seconds"};
@@ -77,8 +81,11 @@ struct Trainer::Impl {
   void build_optimizer();
   std::vector<at::Tensor> trainable() const;
   void initialize_head();
-  /// Descriptors [frames.size(), D] of `frames` (indices into the source), L2-normalised.
-  std::vector<float> describe(const std::vector<std::size_t>& frames, const std::string& label);
+  /// Descriptors [frames.size(), D] of `frames` (indices into the source), L2-normalised;
+  /// in the run folder's scratch file `scratch_name` when larger than
+  /// train.mining.bank_memory_mb.
+  FloatBuffer describe(const std::vector<std::size_t>& frames, const std::string& label,
+                       const std::string& scratch_name);
   void mine(int epoch);
   double validate();
   StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps);
@@ -108,7 +115,7 @@ struct Trainer::Impl {
   ScalarTable epochs_table{kEpochColumns};
   std::unique_ptr<EventWriter> events;
   std::unique_ptr<CheckpointStore> store;
-  std::vector<float> bank;  ///< Pool descriptors at global step bank_step
+  FloatBuffer bank;  ///< Pool descriptors at global step bank_step
   std::int64_t bank_step = -1;
   std::size_t descriptor_dim = 0;
 };
@@ -200,11 +207,18 @@ std::vector<at::Tensor> Trainer::Impl::trainable() const {
   return params;
 }
 
-std::vector<float> Trainer::Impl::describe(const std::vector<std::size_t>& list, const std::string& label) {
+FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const std::string& label,
+                                    const std::string& scratch_name) {
   const ImageShape shape = source.shape();
   const std::size_t batch_size = static_cast<std::size_t>(std::max(1, config.model.batch_size));
   BatchLoader loader(source, frame_batches(list, batch_size), 0, tc.data.workers, tc.data.prefetch_batches);
-  std::vector<float> out(list.size() * descriptor_dim);
+  FloatBuffer out(list.size() * descriptor_dim, static_cast<std::size_t>(tc.mining.bank_memory_mb) << 20,
+                  run_dir / scratch_name);
+  if (out.on_disk()) {
+    spdlog::info("{}: {:.1f} MiB of descriptors, above train.mining.bank_memory_mb = {}: kept in {}", label,
+                 static_cast<double>(out.size() * sizeof(float)) / (1 << 20), tc.mining.bank_memory_mb,
+                 out.file().string());
+  }
   ProgressBar bar(label, list.size(), config.output.progress, config.output.progress_interval);
   std::size_t row = 0;
   while (auto batch = loader.next()) {
@@ -252,7 +266,8 @@ void Trainer::Impl::initialize_head() {
 void Trainer::Impl::mine(int epoch) {
   const auto start = Clock::now();
   if (bank_step != state.global_step) {
-    bank = describe(pool_frames, fmt::format("mining bank (epoch {})", epoch + 1));
+    bank = FloatBuffer();  // free the old bank (and its scratch file) before the new one
+    bank = describe(pool_frames, fmt::format("mining bank (epoch {})", epoch + 1), kBankScratch);
     bank_step = state.global_step;
   }
   const DescriptorBankView view{bank.data(), pool_frames.size(), descriptor_dim};
@@ -269,10 +284,11 @@ void Trainer::Impl::mine(int epoch) {
 double Trainer::Impl::validate() {
   if (validation_frames.empty()) return -1.0;
   if (bank_step != state.global_step) {
-    bank = describe(pool_frames, "validation database");
+    bank = FloatBuffer();
+    bank = describe(pool_frames, "validation database", kBankScratch);
     bank_step = state.global_step;
   }
-  const auto queries = describe(validation_frames, "validation queries");
+  const auto queries = describe(validation_frames, "validation queries", "validation_queries.f32");
   return recall_at_1({queries.data(), validation_frames.size(), descriptor_dim},
                      {bank.data(), pool_frames.size(), descriptor_dim}, targets);
 }

@@ -126,13 +126,17 @@ TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
   const auto reference = full.run(false, never);
   ASSERT_EQ(reference.steps.size(), 36u);
 
+  // The interrupted and resumed runs keep their descriptor banks in a scratch file: the
+  // same losses show that the on-disk bank is the in-memory one.
+  auto on_disk = config;
+  on_disk.train.mining.bank_memory_mb = 0;
   TempDir dir;
   std::vector<double> resumed;
   {
     // Interrupted inside epoch 2, after the second mining: the mined tuples must come back
     // from the checkpoint.
     std::atomic<bool> stop{false};
-    Trainer first(config, "cfg", dir.path(), set, source);
+    Trainer first(on_disk, "cfg", dir.path(), set, source);
     TrainHooks hooks;
     hooks.after_step = [&](const StepRecord& step) {
       if (step.global_step == 23) stop = true;
@@ -147,13 +151,15 @@ TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
     EXPECT_EQ(state.epoch, 1);
     EXPECT_EQ(state.step_in_epoch, 5u);
     EXPECT_EQ(state.mining_epoch, 1);
-    Trainer second(config, "cfg", dir.path(), set, source);
+    Trainer second(on_disk, "cfg", dir.path(), set, source);
     const auto rest = second.run(true, never);
     EXPECT_FALSE(rest.interrupted);
     EXPECT_EQ(rest.epochs_completed, 2);
     for (double l : losses(rest.steps)) resumed.push_back(l);
     EXPECT_DOUBLE_EQ(rest.best_recall, reference.best_recall);
+    EXPECT_TRUE(std::filesystem::exists(dir / "descriptor_bank.f32"));
   }
+  EXPECT_FALSE(std::filesystem::exists(dir / "descriptor_bank.f32")) << "the scratch file outlived its trainer";
   const auto expected = losses(reference.steps);
   ASSERT_EQ(resumed.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(resumed[i], expected[i], 1e-6) << "step " << i + 1;

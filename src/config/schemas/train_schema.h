@@ -67,6 +67,10 @@ struct SchemaOf<train::MiningConfig> {
                {{"random", train::PositiveChoice::kRandom},
                 {"nearest", train::PositiveChoice::kNearest}},
                "positive of a mined tuple: random, or nearest in descriptor space");
+    f.add("bank_memory_mb", &C::bank_memory_mb,
+          "descriptor banks above this [MiB] go to a memory-mapped scratch file in the run folder "
+          "(0 = always)")
+        .min(0);
   }
 };
 

@@ -92,8 +92,8 @@ TEST(SessionPool, ValidationSessionFindsRevisitsAcrossSessionsDespiteEqualFrameI
     to.times.push_back(pool.times[i]);
     to.frame_ids.push_back(pool.frame_ids[i]);
   }
-  EXPECT_EQ(validation_targets(queries, database, 5.0, false, 50).with_positive(), 120u);
-  EXPECT_EQ(validation_targets(held_out, train_frames, 5.0, false, 50).with_positive(), 0u)
+  EXPECT_EQ(validation_targets(queries, database, 5.0, false, 120).with_positive(), 120u);
+  EXPECT_EQ(validation_targets(held_out, train_frames, 5.0, false, 120).with_positive(), 0u)
       << "equal ids hide every revisit: the reason for kSequenceIdStride";
 }
 

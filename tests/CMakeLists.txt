@@ -118,13 +118,15 @@ target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_dependencies(test_eval lidarpr)
 
 # The place model over the projection cache (module describe): a tiny simulated sequence
-# and the tiny backbone of the model tests (shared fixture folder).
+# and the tiny backbone of the model tests (shared fixture folder). The trainer's cache
+# image source is tested here too, on the same simulated sequence.
 lidarpr_add_test(describe
   describe/describe_fixture.cpp
   describe/describe_test.cpp
   describe/cli_describe_test.cpp
+  describe/cache_source_test.cpp
   model/model_fixture.cpp
-  LIBS lidarpr::describe lidarpr::sim lidarpr::config GTest::gmock)
+  LIBS lidarpr::describe lidarpr::train lidarpr::sim lidarpr::config GTest::gmock)
 target_include_directories(test_describe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_describe PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 add_dependencies(test_describe lidarpr)

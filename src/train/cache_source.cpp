@@ -1,6 +1,5 @@
 #include "train/cache_source.h"
 
-#include <algorithm>
 #include <cstring>
 
 #include "core/error.h"
@@ -25,12 +24,10 @@ CacheFrameSource::CacheFrameSource(projection::ProjectionCache cache, projection
 }
 
 projection::Image CacheFrameSource::reproject(const data::Scan& scan, std::size_t index, double yaw_rad) const {
-  const auto images = with_context(fmt::format("re-projecting frame {} rotated by {:.3f} rad", index, yaw_rad),
-                                   [&] { return projector_->project(scan, yaw_rad); });
-  const auto& kinds = projector_->kinds();
-  const auto it = std::find(kinds.begin(), kinds.end(), kind_);
-  LIDARPR_CHECK(it != kinds.end(), "projection {} not enabled", projection::projection_name(kind_));
-  return images[static_cast<std::size_t>(it - kinds.begin())];
+  // Only this source's projection: the other enabled ones would be thrown away.
+  return with_context(fmt::format("re-projecting frame {} rotated by {:.3f} rad", index, yaw_rad), [&] {
+    return projector_->projector(kind_).project(projector_->preprocess(scan), yaw_rad);
+  });
 }
 
 void CacheFrameSource::copy_checked(const projection::Image& image, std::size_t index, float* out) const {

@@ -195,6 +195,8 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
     impl.whitening.mean() = whitening_mean;
     impl.whitening.projection() = whitening_projection;
     impl.whitening.to(impl.device);
+  } else {
+    impl.whitening = Whitening();  // a checkpoint without whitening gives an unwhitened model
   }
   if (meta.value("head_initialized", false)) {
     if (auto* netvlad = dynamic_cast<NetVladHead*>(impl.head.get())) netvlad->set_initialized();

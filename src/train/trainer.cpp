@@ -92,6 +92,9 @@ struct Trainer::Impl {
   void save(bool is_best, TrainSummary& summary);
   void write_logs();
   void resume_from_checkpoint();
+  /// model.head.whitening_dim > 0: fits PCA-whitening on the pool's descriptors with the
+  /// weights of each of `best` and `last`, and stores it in their model.pt.
+  void fit_whitening_into_checkpoints();
 
   ExperimentConfig config;
   const TrainConfig& tc;
@@ -382,6 +385,31 @@ void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
   write_logs();
 }
 
+void Trainer::Impl::fit_whitening_into_checkpoints() {
+  if (config.model.head.whitening_dim <= 0) return;
+  std::vector<fs::path> folders;
+  for (const char* link : {"last", "best"}) {
+    const auto folder = store->link(link);
+    if (folder && std::find(folders.begin(), folders.end(), *folder) == folders.end()) folders.push_back(*folder);
+  }
+  // Whitening is fitted once, after training (as NetVLAD's PCA-whitening is): training
+  // through a whitening that moves with the weights would change what the loss sees.
+  for (const auto& folder : folders) {
+    model.load_checkpoint(folder / "model.pt");  // without whitening: unwhitened descriptors
+    if (model.whitening_fitted()) continue;        // a finished run resumed again
+    bank = FloatBuffer();
+    bank = describe(pool_frames, fmt::format("whitening descriptors ({})", folder.filename().string()), kBankScratch);
+    bank_step = -1;  // not the descriptors of the live weights any more
+    const auto descriptors =
+        torch::from_blob(bank.data(), {static_cast<std::int64_t>(pool_frames.size()),
+                                       static_cast<std::int64_t>(descriptor_dim)}, torch::kFloat32);
+    model.fit_whitening(descriptors);
+    model.save_checkpoint(folder / "model.pt");
+    spdlog::info("{}: PCA-whitening {} -> {} fitted on the {} training frames and stored", folder.string(),
+                 descriptor_dim, config.model.head.whitening_dim, pool_frames.size());
+  }
+}
+
 void Trainer::Impl::resume_from_checkpoint() {
   const auto last = store->link("last");
   if (!last) {
@@ -608,6 +636,7 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
   }
   summary.epochs_completed = m.state.epoch;
   summary.global_step = m.state.global_step;
+  m.fit_whitening_into_checkpoints();
   if (const auto best = m.store->link("best")) summary.best_checkpoint = *best;
   if (const auto last = m.store->link("last")) summary.last_checkpoint = *last;
   return summary;

@@ -3,6 +3,7 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -10,6 +11,7 @@
 #include "train/checkpoint_store.h"
 #include "train/scalar_table.h"
 #include "train/stop_signal.h"
+#include "model/place_model.h"
 #include "train/trainer.h"
 #include "synthetic.h"
 #include "tiny_model.h"
@@ -212,6 +214,33 @@ TEST(Trainer, FirstInterruptSavesAndReturnsSecondExitsAtOnce) {
         std::_Exit(4);  // not reached
       },
       ::testing::ExitedWithCode(130), "interrupted twice");
+}
+
+TEST(Trainer, WhiteningIsFittedAfterTrainingIntoBestAndLast) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  auto config = testing::tiny_experiment(backbone);
+  config.train.epochs = 2;
+  config.model.head.whitening_dim = 16;  // NetVLAD 4 x 64 = 256 -> 16, fitted on 72 pool frames
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  TempDir dir;
+  const std::atomic<bool> never{false};
+  Trainer trainer(config, "cfg", dir.path(), set, source);
+  const auto summary = trainer.run(false, never);
+  for (const auto& folder : {summary.best_checkpoint, summary.last_checkpoint}) {
+    model::PlaceModel loaded(config.model, config.seed);
+    EXPECT_FALSE(loaded.whitening_fitted());
+    loaded.load_checkpoint(folder / "model.pt");
+    EXPECT_TRUE(loaded.whitening_fitted()) << folder;
+    EXPECT_EQ(loaded.descriptor_dim(), 16);
+    std::vector<float> pixels(kShape.elements());
+    source.read(0, 0.0, pixels.data());
+    const auto image = torch::from_blob(pixels.data(), {1, kShape.channels, kShape.height, kShape.width});
+    EXPECT_EQ(loaded.describe(image).size(1), 16);
+  }
+  // Both links were fitted from their own weights (each load starts unwhitened: a
+  // checkpoint without whitening resets it), so `best` and `last` differ when they are two
+  // checkpoints.
 }
 
 TEST(Trainer, BadSetupsGiveClearErrors) {

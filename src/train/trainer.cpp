@@ -86,6 +86,9 @@ struct Trainer::Impl {
   /// train.mining.bank_memory_mb.
   FloatBuffer describe(const std::vector<std::size_t>& frames, const std::string& label,
                        const std::string& scratch_name);
+  /// Replaces `bank` by the pool's descriptors with the current weights (the old bank and
+  /// its scratch file go first, so two never coexist); `step` is the bank_step to record.
+  void describe_pool(const std::string& label, std::int64_t step);
   void mine(int epoch);
   double validate();
   StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps);
@@ -266,12 +269,16 @@ void Trainer::Impl::initialize_head() {
   build_optimizer();  // the head's parameters may have been replaced
 }
 
+void Trainer::Impl::describe_pool(const std::string& label, std::int64_t step) {
+  bank = FloatBuffer();
+  bank = describe(pool_frames, label, kBankScratch);
+  bank_step = step;
+}
+
 void Trainer::Impl::mine(int epoch) {
   const auto start = Clock::now();
   if (bank_step != state.global_step) {
-    bank = FloatBuffer();  // free the old bank (and its scratch file) before the new one
-    bank = describe(pool_frames, fmt::format("mining bank (epoch {})", epoch + 1), kBankScratch);
-    bank_step = state.global_step;
+    describe_pool(fmt::format("mining bank (epoch {})", epoch + 1), state.global_step);
   }
   const DescriptorBankView view{bank.data(), pool_frames.size(), descriptor_dim};
   mining = mine_tuples(*sampler, view, tc.mining, tc.loss.margin, epoch,
@@ -287,9 +294,7 @@ void Trainer::Impl::mine(int epoch) {
 double Trainer::Impl::validate() {
   if (validation_frames.empty()) return -1.0;
   if (bank_step != state.global_step) {
-    bank = FloatBuffer();
-    bank = describe(pool_frames, "validation database", kBankScratch);
-    bank_step = state.global_step;
+    describe_pool("validation database", state.global_step);
   }
   const auto queries = describe(validation_frames, "validation queries", "validation_queries.f32");
   return recall_at_1({queries.data(), validation_frames.size(), descriptor_dim},
@@ -397,9 +402,8 @@ void Trainer::Impl::fit_whitening_into_checkpoints() {
   for (const auto& folder : folders) {
     model.load_checkpoint(folder / "model.pt");  // without whitening: unwhitened descriptors
     if (model.whitening_fitted()) continue;        // a finished run resumed again
-    bank = FloatBuffer();
-    bank = describe(pool_frames, fmt::format("whitening descriptors ({})", folder.filename().string()), kBankScratch);
-    bank_step = -1;  // not the descriptors of the live weights any more
+    // bank_step -1: the bank is not the live weights' any more.
+    describe_pool(fmt::format("whitening descriptors ({})", folder.filename().string()), -1);
     const auto descriptors =
         torch::from_blob(bank.data(), {static_cast<std::int64_t>(pool_frames.size()),
                                        static_cast<std::int64_t>(descriptor_dim)}, torch::kFloat32);

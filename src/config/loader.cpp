@@ -129,7 +129,7 @@ std::vector<PathStep> parse_key_path(const std::string& path, const std::string&
     std::smatch match;
     if (!std::regex_match(part, match, step_re)) {
       fail("--set {}: '{}' is not a valid key path (expected names separated by dots, e.g. "
-           "train.optimizer.lr, optionally with [index])",
+           "train.optimizer.head.lr, optionally with [index])",
            assignment, path);
     }
     steps.push_back({match[1].str(), match[3].matched ? std::stoi(match[3].str()) : -1});

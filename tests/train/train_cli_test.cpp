@@ -32,6 +32,29 @@ TEST(TrainCommand, ArgumentErrors) {
   EXPECT_EQ(result.exit_code, 1) << result.output;
   EXPECT_THAT(result.output, HasSubstr("train.tuples.negative_distance_m"));
   EXPECT_THAT(result.output, HasSubstr("greater than positive_distance_m"));
+
+  // The keys of several training sequences, the validation session and point augmentation.
+  const auto fails_with = [&](const std::string& sets, const std::string& message) {
+    const auto r = run_command(fmt::format("{} train '{}' {}", lidarpr_binary(), config.string(), sets));
+    EXPECT_EQ(r.exit_code, 1) << sets << "\n" << r.output;
+    EXPECT_THAT(r.output, HasSubstr(message)) << sets;
+  };
+  fails_with("--set 'train.data.sequences=[\"00\", \"00\"]'", "no sequence listed twice");
+  fails_with("--set 'train.data.sequences=[]'", "non-empty");
+  fails_with("--set train.validation.sequence=00",
+             "validation.sequence not among data.sequences (validating on training frames measures nothing)");
+  fails_with("--set train.validation.sequence=01", "validation.sequence only with data.shared_frame: true");
+  fails_with("--set train.augment.point_dropout=1", "train.augment.point_dropout");
+  fails_with("--set train.augment.point_jitter_m=-0.1", "train.augment.point_jitter_m");
+  fails_with("--set train.mining.bank_memory_mb=-1", "train.mining.bank_memory_mb");
+  // A training sequence the dataset does not list is named before anything is opened.
+  const auto listed = dir.write("l.yaml", fmt::format("experiment: t\noutput: {{root: '{}'}}\n"
+                                                      "dataset: {{root: '{}', sequences: ['00']}}\n"
+                                                      "train: {{data: {{sequences: ['00', '07']}}}}\n",
+                                                      (dir / "runs").string(), dir.path().string()));
+  result = run_command(fmt::format("{} train '{}'", lidarpr_binary(), listed.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("train.data.sequences: '07' is not one of dataset.sequences [00]"));
 }
 
 TEST(TrainCommand, MissingCacheIsAClearError) {

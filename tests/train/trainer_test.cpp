@@ -238,9 +238,6 @@ TEST(Trainer, WhiteningIsFittedAfterTrainingIntoBestAndLast) {
     const auto image = torch::from_blob(pixels.data(), {1, kShape.channels, kShape.height, kShape.width});
     EXPECT_EQ(loaded.describe(image).size(1), 16);
   }
-  // Both links were fitted from their own weights (each load starts unwhitened: a
-  // checkpoint without whitening resets it), so `best` and `last` differ when they are two
-  // checkpoints.
 }
 
 TEST(Trainer, BadSetupsGiveClearErrors) {
@@ -257,6 +254,20 @@ TEST(Trainer, BadSetupsGiveClearErrors) {
       FAIL();
     } catch (const Error& error) {
       EXPECT_THAT(error.what(), HasSubstr("nothing to resume"));
+    }
+  }
+  {
+    // A validation session that never comes near the training frames: Recall@1 undefined.
+    auto away = set;
+    for (std::size_t i = 72; i < away.size(); ++i) away.positions[i].x() += 1000.0;
+    auto wrong = config;
+    wrong.train.validation.sequence = "04";
+    try {
+      Trainer trainer(wrong, "cfg", dir.path(), away, source, 24);
+      FAIL();
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr("train.validation.sequence '04': none of its 24 frames has a training "
+                                          "frame within train.tuples.positive_distance_m = 5 m"));
     }
   }
   {

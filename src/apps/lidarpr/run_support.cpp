@@ -16,7 +16,7 @@ std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool fi
   if (file_required) file->required();
   command
       .add_option("--set", arguments->overrides,
-                  "Override a key, e.g. --set train.optimizer.lr=1e-4 (repeatable; values in "
+                  "Override a key, e.g. --set train.optimizer.head.lr=1e-4 (repeatable; values in "
                   "YAML flow syntax: [1, 2], {a: 1})")
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll);

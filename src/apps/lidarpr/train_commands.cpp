@@ -37,14 +37,17 @@ struct OpenedSequence {
   std::unique_ptr<train::CacheFrameSource> source;
 };
 
-/// Opens sequence `name` (one of dataset.sequences), keeps its first `frames` frames (0 =
-/// all) and opens their tensors of train.data.projection in the cache.
-OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name, std::int64_t frames,
-                                 const std::string& key) {
+/// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
+void require_listed(const ExperimentConfig& config, const std::string& name, const std::string& key) {
   const auto& sequences = config.dataset.sequences;
   if (std::find(sequences.begin(), sequences.end(), name) == sequences.end()) {
     fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
   }
+}
+
+/// Opens sequence `name`, keeps its first `frames` frames (0 = all) and opens their tensors
+/// of train.data.projection in the cache.
+OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name, std::int64_t frames) {
   OpenedSequence opened;
   opened.sequence = data::open_sequence(config.dataset, name);
   opened.sequence->require_poses("training (positives and negatives come from the poses)");
@@ -92,19 +95,22 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
 // train.data.frames frames and their cached tensors, then trains into `run_dir`.
 train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
   const auto& data_config = config.train.data;
+  const auto& validation_sequence = config.train.validation.sequence;
+  // Every name is checked before any sequence is opened: a typo is reported as such.
+  for (const auto& name : data_config.sequences) require_listed(config, name, "train.data.sequences");
+  if (!validation_sequence.empty()) require_listed(config, validation_sequence, "train.validation.sequence");
   std::vector<OpenedSequence> opened;
   for (const auto& name : data_config.sequences) {
-    opened.push_back(open_for_training(config, name, data_config.frames, "train.data.sequences"));
+    opened.push_back(open_for_training(config, name, data_config.frames));
     spdlog::info("training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(), name,
                  data_config.projection,
                  opened.back().source->rotates_in_cache() ? "from the cached tensors" : "by re-projection");
   }
   std::size_t validation_frames = 0;
-  const auto& validation_sequence = config.train.validation.sequence;
   if (!validation_sequence.empty()) {
     // All of the validation session's frames: it is not trained on, so train.data.frames
     // (a training budget) does not apply to it.
-    opened.push_back(open_for_training(config, validation_sequence, 0, "train.validation.sequence"));
+    opened.push_back(open_for_training(config, validation_sequence, 0));
     validation_frames = opened.back().frames.size();
   }
   std::vector<data::FrameSet> frame_sets;

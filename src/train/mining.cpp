@@ -96,9 +96,26 @@ MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& b
       const auto closer = [&](std::size_t x, std::size_t y) {
         return d2[x] < d2[y] || (d2[x] == d2[y] && x < y);
       };
-      std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard),
-                        candidates.end(), closer);
-      tuple.negatives.assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard));
+      if (config.negative == NegativeChoice::kSemiHard) {
+        // Those farther than the positive first, nearest first; then the ones below it,
+        // nearest to the positive's distance first.
+        const float d_pos = d2[tuple.positive];
+        const auto below = std::partition(candidates.begin(), candidates.end(),
+                                          [&](std::size_t j) { return d2[j] > d_pos; });
+        const auto above_count = static_cast<std::size_t>(below - candidates.begin());
+        const auto take_above = std::min(k_hard, above_count);
+        std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(take_above), below,
+                          closer);
+        const auto take_below = k_hard - take_above;
+        std::partial_sort(below, below + static_cast<std::ptrdiff_t>(take_below), candidates.end(),
+                          [&](std::size_t x, std::size_t y) { return closer(y, x); });
+        tuple.negatives.assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(take_above));
+        tuple.negatives.insert(tuple.negatives.end(), below, below + static_cast<std::ptrdiff_t>(take_below));
+      } else {
+        std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard),
+                          candidates.end(), closer);
+        tuple.negatives.assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard));
+      }
       if (k_random > 0) {
         const auto extra = sampler.random_negatives(anchor, k_random, anchor_rng, tuple.negatives);
         tuple.negatives.insert(tuple.negatives.end(), extra.begin(), extra.end());

@@ -2,7 +2,8 @@
 /// \file
 /// Hard-negative mining on a descriptor bank of the training pool (NetVLAD, Arandjelovic
 /// et al. 2016; the paper rebuilds the bank at epoch 0 and every 2nd epoch): per anchor,
-/// the negatives nearest in descriptor space among frames beyond the negative threshold,
+/// the negatives nearest in descriptor space among frames beyond the negative threshold
+/// (or, semi-hard, the nearest of those farther than the positive),
 /// optionally mixed with random ones, and a random or nearest true positive. Torch-free.
 
 #include <cstddef>

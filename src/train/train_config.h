@@ -45,6 +45,16 @@ enum class PositiveChoice {
   kNearest,  ///< the true positive nearest in descriptor space (NetVLAD convention)
 };
 
+/// Which negatives a mined tuple takes from the bank.
+enum class NegativeChoice {
+  kHardest,   ///< the K nearest in descriptor space (the paper, NetVLAD)
+  /// The K nearest among those farther than the tuple's positive (FaceNet's semi-hard
+  /// negatives), completed by the next ones below it when there are fewer. Hardest
+  /// negatives that already look closer than every positive (look-alike places, a weak
+  /// start model) otherwise pull all descriptors together: the loss settles at K x margin.
+  kSemiHard,
+};
+
 /// Hard-negative mining on a descriptor bank of the training pool.
 struct MiningConfig {
   bool enabled = true;         ///< Off: random negatives every epoch
@@ -54,6 +64,7 @@ struct MiningConfig {
   /// (0 = all hardest, the paper).
   double random_fraction = 0.0;
   PositiveChoice positive = PositiveChoice::kRandom;
+  NegativeChoice negative = NegativeChoice::kHardest;
   /// Descriptor banks (mining, validation) larger than this [MiB] are kept in a
   /// memory-mapped scratch file in the run folder instead of the heap; 0 = always on disk.
   int bank_memory_mb = 4096;

@@ -192,6 +192,59 @@ TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
   EXPECT_EQ(a.epoch, 2);
 }
 
+TEST(Mining, SemiHardNegativesAreTheNearestFartherThanThePositive) {
+  const auto pool = testing::loop_frames(2, 150, 50.0);
+  TupleConfig tuples;
+  tuples.exclude_frames = 30;
+  const TupleSampler sampler(pool, tuples);
+  const std::size_t dim = 32;
+  auto values = position_bank(pool, dim, 3);
+  const DescriptorBankView bank{values.data(), pool.size(), dim};
+  MiningConfig config;
+  // Random positives do not depend on the bank: the positives of the first anchors are
+  // moved opposite them (distance 2, the largest), so that every negative lies below
+  // the positive and the selection is completed from below alone.
+  const MiningState before = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
+  for (std::size_t slot = 0; slot < 3; ++slot) {
+    const Tuple& t = before.tuples[slot * 40];
+    for (std::size_t j = 0; j < dim; ++j) values[t.positive * dim + j] = -values[t.anchor * dim + j];
+  }
+  config.negative = NegativeChoice::kSemiHard;
+  const MiningState semi = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
+  config.negative = NegativeChoice::kHardest;
+  const MiningState hardest = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
+  ASSERT_EQ(semi.tuples.size(), sampler.anchors().size());
+  std::size_t completed_from_below = 0;
+  for (std::size_t slot = 0; slot < semi.tuples.size(); ++slot) {
+    const Tuple& t = semi.tuples[slot];
+    // The same random positive as hardest mining draws (same per-anchor stream).
+    ASSERT_EQ(t.positive, hardest.tuples[slot].positive);
+    const double d_pos = descriptor_distance(bank.row(t.anchor), bank.row(t.positive), dim);
+    // Brute-force reference: negatives beyond d_pos ascending, then the rest descending.
+    std::vector<std::pair<double, std::size_t>> above, below;
+    for (std::size_t j = 0; j < pool.size(); ++j) {
+      if (!sampler.is_negative(t.anchor, j)) continue;
+      const double d = descriptor_distance(bank.row(t.anchor), bank.row(j), dim);
+      (d > d_pos ? above : below).emplace_back(d, j);
+    }
+    std::sort(above.begin(), above.end());
+    std::sort(below.rbegin(), below.rend());
+    if (above.size() < 10) ++completed_from_below;
+    above.insert(above.end(), below.begin(), below.end());
+    ASSERT_EQ(t.negatives.size(), 10u);
+    for (std::size_t n = 0; n < 10; ++n) {
+      EXPECT_TRUE(sampler.is_negative(t.anchor, t.negatives[n]));
+      EXPECT_NEAR(descriptor_distance(bank.row(t.anchor), bank.row(t.negatives[n]), dim), above[n].first, 1e-5)
+          << "anchor " << t.anchor << ", negative " << n;
+    }
+  }
+  // Both kinds of anchor were checked: enough negatives beyond the positive, and too few.
+  EXPECT_GT(completed_from_below, 0u);
+  EXPECT_LT(completed_from_below, semi.tuples.size());
+  // Semi-hard tuples are easier than the hardest ones: fewer violate the margin.
+  EXPECT_LT(semi.violating, hardest.violating);
+}
+
 TEST(Mining, Schedule) {
   MiningConfig config;  // paper: epoch 0 and every 2nd
   EXPECT_TRUE(mining_due(config, 0));

@@ -67,6 +67,11 @@ struct SchemaOf<train::MiningConfig> {
                {{"random", train::PositiveChoice::kRandom},
                 {"nearest", train::PositiveChoice::kNearest}},
                "positive of a mined tuple: random, or nearest in descriptor space");
+    f.add_enum("negative", &C::negative,
+               {{"hardest", train::NegativeChoice::kHardest},
+                {"semi_hard", train::NegativeChoice::kSemiHard}},
+               "mined negatives: the nearest in descriptor space, or the nearest farther than the "
+               "positive (semi-hard; avoids the collapse a weak start model gets from hardest)");
     f.add("bank_memory_mb", &C::bank_memory_mb,
           "descriptor banks above this [MiB] go to a memory-mapped scratch file in the run folder "
           "(0 = always)")

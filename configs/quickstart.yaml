@@ -1,13 +1,19 @@
 # The quickstart (scripts/quickstart.sh): a simulated KITTI-format world driven in five
 # sessions, a tiny random-init DINOv3-architecture backbone, brief training, and
 # evaluation on held-out sessions for all four projections. Training: sessions 00 (the
-# base drive) and 03 (reverse, other lane, changes) in one world frame, so a revisit in
+# base drive) and 03 (reverse, on 00's line, changes) in one world frame, so a revisit in
 # the other direction or lane is a positive; validation (which picks `best`): session 04
 # (another lane offset, heavier changes, moving objects). Evaluation, never seen in
 # training or validation: database 01 (other lane, changed parked cars and vegetation),
 # queries 02 (driven in reverse, changes, moving objects). Sizes are small so it runs in
 # minutes on two CPU cores; the paper's sizes are the defaults (see configs/projections/
 # and experiments/).
+# Lanes (road 7 m, lateral_offset is to the left of the right-hand lane in each session's
+# direction of travel): 00 and 03 drive one line (03 in reverse), 01 and 02 the other lane
+# 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. So training (00 + 03) and
+# evaluation (02 vs 01) both pair a drive with its reverse on the same line; the pairs
+# across lanes, which the untrained model does not recognise, are what
+# configs/learning_check.yaml trains and evaluates on.
 # Every path below sits under $LIDARPR_QUICKSTART (default data/quickstart), and run
 # folders under $LIDARPR_OUTPUTS (default outputs), so a test can run it all elsewhere.
 experiment: quickstart

@@ -1,6 +1,6 @@
 # The quickstart's evaluation: each projection's untrained model (zero LoRA, k-means
 # initialised head) beside the briefly trained one, on the held-out sessions: database =
-# session 01 (other lane, changes), queries = session 02 (driven in reverse, changes,
+# session 01 (other lane, changes), queries = session 02 (01's line driven in reverse, changes,
 # moving objects), inter-sequence. scripts/quickstart.sh writes the banks with
 # `lidarpr export`, then runs
 #   lidarpr eval-batch configs/quickstart_eval.yaml

@@ -4,7 +4,8 @@
 # queries against a database session), with the same config and overrides for all three.
 #
 #   bash scripts/learning_check.sh <config> <projection> <queries> <database> <kmeans> [--set k=v ...]
-#   e.g. bash scripts/learning_check.sh configs/quickstart.yaml range 02 01 00 \
+#   e.g. bash scripts/learning_check.sh configs/learning_check.yaml range 01 03 00
+#        bash scripts/learning_check.sh configs/quickstart.yaml range 02 01 00 \
 #          --set train.optimizer.lora.lr=1e-4
 #
 # <kmeans>: a training sequence, listed first in the exports so that an untrained NetVLAD

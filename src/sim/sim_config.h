@@ -44,7 +44,10 @@ struct SensorNoiseConfig {
 struct SessionConfig {
   std::string name = "00";       ///< Sequence name (KITTI: two digits; NCLT: a date folder)
   bool reverse = false;          ///< Drive the trajectory backwards (reverse-direction revisits)
-  double lateral_offset = 0.0;   ///< Extra offset to the left of the driving lane [m] (other lane: 3.5)
+  /// Extra offset to the left of the session's own driving lane [m]: the right-hand lane in
+  /// its direction of travel, so a reverse session at 0 drives the opposite lane, and a
+  /// reverse session at 3.5 drives the line the forward sessions at 0 drive.
+  double lateral_offset = 0.0;
   double change = 0.0;           ///< Amount of change w.r.t. the base world, 0 (none) .. 1 (heavy)
   bool parked = true;            ///< Apply `change` to parked cars / movable goods (moved, removed)
   bool vegetation = true;        ///< Apply `change` to tree crowns (grown, thinned, bare)

@@ -53,7 +53,7 @@ struct SchemaOf<sim::SessionConfig> {
     using T = sim::SessionConfig;
     f.add("name", &T::name, "sequence name (KITTI: e.g. '00'; NCLT: a date folder such as '2012-01-15')").non_empty();
     f.add("reverse", &T::reverse, "drive the trajectory backwards");
-    f.add("lateral_offset", &T::lateral_offset, "extra offset to the left of the right lane [m] (other lane: 3.5)")
+    f.add("lateral_offset", &T::lateral_offset, "extra offset to the left of the right-hand lane in the direction of travel [m] (forward: 3.5 = the opposite lane; reverse: 0 = the opposite lane, 3.5 = the forward sessions' line)")
         .range(-10.0, 10.0);
     f.add("change", &T::change, "amount of change w.r.t. the base world, 0 (none) .. 1 (heavy)").range(0.0, 1.0);
     f.add("parked", &T::parked, "change moves/removes parked cars and movable goods");

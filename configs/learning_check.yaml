@@ -1,0 +1,29 @@
+# The trainer's learning check (docs/benchmarks.md, section train): does training teach the
+# model something that carries over to sessions it never saw? The quickstart's simulated
+# world and sessions (run scripts/quickstart.sh first, or `lidarpr simulate` and
+# `lidarpr cache build` with configs/quickstart.yaml), paired across lanes:
+#   training    00 (forward, right lane) + 02 (reverse, the other lane 3.5 m away, changes,
+#               moving objects), one world frame: every positive across the two is a
+#               3.5 m lateral shift and a reversal;
+#   validation  04 (a line 1.5 m from 00's, heavier changes, moving objects);
+#   evaluation  held out, the same kind of pair: queries 01 (forward, other lane, changes)
+#               against database 03 (reverse, 00's line, changes), inter-sequence.
+# The untrained model barely recognises places across lanes (range R@1 0.13), so a rise
+# measures learning; the quickstart's own pairs (a drive and its reverse on one line) start
+# near 0.8 for range and leave little to learn.
+#   bash scripts/learning_check.sh configs/learning_check.yaml range 01 03 00
+# Against the quickstart: the mean+std head (a NetVLAD head on 32 tokens of a frozen
+# 64-D random backbone learns little), semi-hard negatives (the hardest ones collapse the
+# descriptors of a weak start model: loss K x margin, every tuple violating), LoRA lr 1e-3
+# (a random backbone has no features to preserve); 50 epochs, the paper's.
+base: quickstart.yaml
+experiment: learning_check
+model:
+  head: {type: mean_std}
+train:
+  epochs: 50
+  data: {sequences: ["00", "02"]}
+  validation: {sequence: "04"}
+  mining: {negative: semi_hard}
+  optimizer:
+    lora: {lr: 1.0e-3}

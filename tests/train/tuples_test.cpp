@@ -123,14 +123,25 @@ std::vector<float> position_bank(const data::FrameSet& pool, std::size_t dim, st
   return bank;
 }
 
-TEST(Mining, MinedNegativesAreBeyondTheThresholdAndCloserThanRandomOnes) {
-  const auto pool = testing::loop_frames(2, 150, 50.0);
+TupleConfig tuples_excluding(int frames) {
   TupleConfig tuples;
-  tuples.exclude_frames = 30;
-  const TupleSampler sampler(pool, tuples);
-  const std::size_t dim = 32;
-  const auto values = position_bank(pool, dim, 3);
-  const DescriptorBankView bank{values.data(), pool.size(), dim};
+  tuples.exclude_frames = frames;
+  return tuples;
+}
+
+/// Two laps of 150 frames, their sampler and a 32-D position bank, shared by the mining tests.
+struct LoopBank {
+  data::FrameSet pool = testing::loop_frames(2, 150, 50.0);
+  TupleSampler sampler{pool, tuples_excluding(30)};
+  std::size_t dim = 32;
+  std::vector<float> values = position_bank(pool, dim, 3);
+  DescriptorBankView view() const { return {values.data(), pool.size(), dim}; }
+};
+
+TEST(Mining, MinedNegativesAreBeyondTheThresholdAndCloserThanRandomOnes) {
+  const LoopBank loop;
+  const auto& [pool, sampler, dim, values] = loop;
+  const DescriptorBankView bank = loop.view();
   MiningConfig config;
   const MiningState mined = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
   ASSERT_EQ(mined.tuples.size(), sampler.anchors().size());
@@ -193,13 +204,9 @@ TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
 }
 
 TEST(Mining, SemiHardNegativesAreTheNearestFartherThanThePositive) {
-  const auto pool = testing::loop_frames(2, 150, 50.0);
-  TupleConfig tuples;
-  tuples.exclude_frames = 30;
-  const TupleSampler sampler(pool, tuples);
-  const std::size_t dim = 32;
-  auto values = position_bank(pool, dim, 3);
-  const DescriptorBankView bank{values.data(), pool.size(), dim};
+  LoopBank loop;
+  auto& [pool, sampler, dim, values] = loop;
+  const DescriptorBankView bank = loop.view();
   MiningConfig config;
   // Random positives do not depend on the bank: the positives of the first anchors are
   // moved opposite them (distance 2, the largest), so that every negative lies below

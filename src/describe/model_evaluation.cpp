@@ -22,6 +22,9 @@ std::string mismatch(const eval::DescriptorBank& stored, const eval::DescriptorB
   if (a.describer != b.describer) return "describer '" + a.describer + "', expected '" + b.describer + "'";
   if (a.checkpoint_checksum != b.checkpoint_checksum) return "it was made from another checkpoint";
   if (a.projection_hash != b.projection_hash) return "it was made with other projection settings";
+  if (a.model_hash.empty() || a.model_hash != b.model_hash) {
+    return "it was made with other model settings, another backbone or seed";
+  }
   if (a.dataset != b.dataset || a.sequence != b.sequence) return "it holds another sequence";
   if (a.normalized != b.normalized) return "its normalisation differs from eval.normalize";
   if (stored.frame_ids != expected.frame_ids) return "its frame ids differ from the sequence's";

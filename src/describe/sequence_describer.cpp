@@ -10,6 +10,7 @@
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
+#include "config/experiment.h"
 #include "core/checksum.h"
 #include "core/error.h"
 #include "core/rng.h"
@@ -58,6 +59,7 @@ struct SequenceDescriber::Impl {
   projection::ProjectionKind kind;
   model::PlaceModel model;
   std::string checksum;
+  std::string model_hash;     ///< eval::BankMeta::model_hash of every bank this describer writes
   std::string init_sequence;  ///< Untrained NetVLAD: k-means source (empty: not chosen yet)
 
   Impl(const ExperimentConfig& c, DescribeOptions o)
@@ -66,7 +68,23 @@ struct SequenceDescriber::Impl {
         kind(projection::parse_projection(options.projection.empty() ? config.train.data.projection
                                                                      : options.projection)),
         model(config.model, config.seed),
+        model_hash(hex64(checksum64(
+            config::render_keys(config, {"seed", "model.input_channels", "model.lora", "model.head",
+                                         "train.head_init_frames"}) +
+            "backbone: " + hex64(model.backbone_info().checksum) + "\n"))),
         init_sequence(options.head_init_sequence) {}
+
+  /// Identity of a bank of `sequence` made by this describer (its rows aside).
+  eval::BankMeta bank_meta(const std::string& describer, const std::string& sequence) const {
+    eval::BankMeta meta;
+    meta.describer = describer;
+    meta.checkpoint_checksum = checksum;
+    meta.projection_hash = projection_hash(config, kind);
+    meta.model_hash = model_hash;
+    meta.dataset = data::format_name(config.dataset.format);
+    meta.sequence = sequence;
+    return meta;
+  }
 
   /// NetVLAD of the untrained model: k-means over patch features of `cache`'s frames.
   void initialize_head(const projection::ProjectionCache& cache, const std::string& sequence_id) {
@@ -162,11 +180,7 @@ std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const s
 eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
   const ExperimentConfig& config = impl_->config;
   eval::DescriptorBank bank = frames_bank(*open_for(config, name, purpose));
-  bank.meta.describer = describer_name();
-  bank.meta.checkpoint_checksum = impl_->checksum;
-  bank.meta.projection_hash = projection_hash(config, impl_->kind);
-  bank.meta.dataset = data::format_name(config.dataset.format);
-  bank.meta.sequence = name;
+  bank.meta = impl_->bank_meta(describer_name(), name);
   bank.meta.normalized = config.eval.normalize;
   return bank;
 }
@@ -197,12 +211,7 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   }
 
   eval::DescriptorBank frames = frames_bank(*sequence);
-  eval::BankMeta meta;
-  meta.describer = describer_name();
-  meta.checkpoint_checksum = impl_->checksum;
-  meta.projection_hash = projection_hash(config, impl_->kind);
-  meta.dataset = data::format_name(config.dataset.format);
-  meta.sequence = name;
+  eval::BankMeta meta = impl_->bank_meta(describer_name(), name);
 
   ModelDescriber describer(impl_->model, cache, meta.describer);
   return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),

@@ -49,6 +49,7 @@ nlohmann::json meta_json(const DescriptorBank& bank) {
           {"describer", m.describer},
           {"checkpoint_checksum", m.checkpoint_checksum},
           {"projection_hash", m.projection_hash},
+          {"model_hash", m.model_hash},
           {"dataset", m.dataset},
           {"sequence", m.sequence},
           {"frames", bank.size()},
@@ -163,6 +164,7 @@ DescriptorBank read_bank(const fs::path& dir) {
     bank.meta.describer = string_or_empty(meta, "describer");
     bank.meta.checkpoint_checksum = string_or_empty(meta, "checkpoint_checksum");
     bank.meta.projection_hash = string_or_empty(meta, "projection_hash");
+    bank.meta.model_hash = string_or_empty(meta, "model_hash");
     bank.meta.dataset = string_or_empty(meta, "dataset");
     bank.meta.sequence = string_or_empty(meta, "sequence");
     bank.meta.lidarpr_version = string_or_empty(meta, "lidarpr_version");

@@ -30,6 +30,11 @@ struct BankMeta {
   std::string describer;            ///< Describer name (model and head)
   std::string checkpoint_checksum;  ///< hex64 of the checkpoint file; empty for training-free
   std::string projection_hash;      ///< hex64 of the projection config
+  /// hex64 of what else fixes the descriptors: the seed, the model settings (backbone file
+  /// checksum, LoRA, head, input channels) and the head-initialisation frame count. An
+  /// untrained model has no checkpoint, so without it banks of differently configured
+  /// untrained models looked alike. Empty in banks written before it (never reused).
+  std::string model_hash;
   std::string dataset;              ///< Dataset identity (e.g. "kitti")
   std::string sequence;             ///< Sequence name ("00", "2012-01-15"), used for splits
   bool normalized = false;          ///< Rows are L2-normalised

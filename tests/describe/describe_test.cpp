@@ -222,6 +222,31 @@ TEST(ModelEvaluation, ReusesAMatchingBankAndRecomputesAStaleOne) {
   EXPECT_NE(read_file(work / "banks" / "00" / "descriptors.npy"), before);
 }
 
+TEST(ModelEvaluation, UntrainedBankOfOtherModelSettingsIsNotReused) {
+  // No checkpoint tells these models apart: the bank's model_hash must.
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  auto config = testing::tiny_experiment(backbone, work.path());
+  const fs::path root = work / "banks";
+  const DescribeOptions init_on_00{"", "", "00"};
+  std::string first_hash;
+  {
+    SequenceDescriber describer(config, init_on_00);
+    first_hash = bank_of(describer, "00", Purpose::kEvaluation, root).meta.model_hash;
+  }
+  EXPECT_EQ(first_hash.size(), 16u);
+  const std::string before = read_file(root / "00" / "descriptors.npy");
+  config.model.head.netvlad.clusters += 2;  // another D, the same describer name
+  SequenceDescriber describer(config, init_on_00);
+  const auto bank = bank_of(describer, "00", Purpose::kEvaluation, root);
+  EXPECT_NE(bank.meta.model_hash, first_hash);
+  EXPECT_EQ(eval::read_bank(root / "00").meta.model_hash, bank.meta.model_hash);
+  EXPECT_NE(read_file(root / "00" / "descriptors.npy"), before);
+  // Another seed changes the k-means and LoRA draws: not reused either.
+  config.seed += 1;
+  SequenceDescriber reseeded(config, init_on_00);
+  EXPECT_NE(bank_of(reseeded, "00", Purpose::kEvaluation, root).meta.model_hash, bank.meta.model_hash);
+}
 TEST(ModelEvaluation, InterRegimeSearchesTheDatabaseSession) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;

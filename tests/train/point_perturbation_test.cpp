@@ -61,9 +61,7 @@ TEST(PointPerturbation, JitterHasTheRequestedSpreadAndTheSeedDecides) {
 
 TEST(PointPerturbation, EpochPlanSeedsOnlyTheAugmentedImagesAndOnlyWhenOn) {
   const auto pool = testing::loop_frames(2, 100, 40.0);
-  TupleConfig tuples;
-  tuples.exclude_frames = 20;
-  const TupleSampler sampler(pool, tuples);
+  const TupleSampler sampler(pool, testing::tuples_excluding(20));
   AugmentConfig augment;
   Rng off_rng(3);
   const EpochPlan off = plan_epoch(sampler, MiningState{}, augment, 0, off_rng);

@@ -13,8 +13,17 @@
 #include "core/rng.h"
 #include "data/ground_truth.h"
 #include "train/frame_source.h"
+#include "train/train_config.h"
 
 namespace lidarpr::train::testing {
+
+/// The paper's tuple thresholds with frames this close in id excluded as positives (the
+/// same pass), so that positives come from later laps.
+inline TupleConfig tuples_excluding(int frames) {
+  TupleConfig tuples;
+  tuples.exclude_frames = frames;
+  return tuples;
+}
 
 /// `laps` laps of a circle of `radius` [m], `per_lap` frames each, with a little noise.
 inline data::FrameSet loop_frames(int laps, int per_lap, double radius, std::uint64_t seed = 7) {

@@ -123,16 +123,10 @@ std::vector<float> position_bank(const data::FrameSet& pool, std::size_t dim, st
   return bank;
 }
 
-TupleConfig tuples_excluding(int frames) {
-  TupleConfig tuples;
-  tuples.exclude_frames = frames;
-  return tuples;
-}
-
 /// Two laps of 150 frames, their sampler and a 32-D position bank, shared by the mining tests.
 struct LoopBank {
   data::FrameSet pool = testing::loop_frames(2, 150, 50.0);
-  TupleSampler sampler{pool, tuples_excluding(30)};
+  TupleSampler sampler{pool, testing::tuples_excluding(30)};
   std::size_t dim = 32;
   std::vector<float> values = position_bank(pool, dim, 3);
   DescriptorBankView view() const { return {values.data(), pool.size(), dim}; }
@@ -179,9 +173,7 @@ TEST(Mining, MinedNegativesAreBeyondTheThresholdAndCloserThanRandomOnes) {
 
 TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
   const auto pool = testing::loop_frames(2, 100, 40.0);
-  TupleConfig tuples;
-  tuples.exclude_frames = 20;
-  const TupleSampler sampler(pool, tuples);
+  const TupleSampler sampler(pool, testing::tuples_excluding(20));
   const auto values = position_bank(pool, 16, 4);
   const DescriptorBankView bank{values.data(), pool.size(), 16};
   MiningConfig config;
@@ -269,9 +261,7 @@ TEST(Mining, Schedule) {
 
 TEST(EpochPlan, ShufflesAnchorsAndRotatesOnlyTheAnchor) {
   const auto pool = testing::loop_frames(2, 100, 40.0);
-  TupleConfig tuples;
-  tuples.exclude_frames = 20;
-  const TupleSampler sampler(pool, tuples);
+  const TupleSampler sampler(pool, testing::tuples_excluding(20));
   AugmentConfig augment;
   Rng rng(3);
   const EpochPlan plan = plan_epoch(sampler, MiningState{}, augment, 0, rng);

@@ -5,7 +5,7 @@
 // Environment: LIDARPR_BENCH_DEVICE (default auto), LIDARPR_BENCH_DIR (where the exported
 // backbones are cached; default the system temp folder).
 #include <benchmark/benchmark.h>
-
+#include <fmt/format.h>
 #include <torch/torch.h>
 
 #include <cstdlib>
@@ -13,8 +13,6 @@
 #include <map>
 #include <memory>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "core/rng.h"
 #include "model/place_model.h"
@@ -36,9 +34,10 @@ std::string backbone_file(const std::string& preset) {
   const std::string folder = dir ? dir : std::filesystem::temp_directory_path().string();
   const std::string path = fmt::format("{}/lidarpr-bench-{}.pt", folder, preset);
   if (!std::filesystem::exists(path)) {
-    const std::string command =
-        fmt::format("'{}' '{}/scripts/export_dinov3.py' --random-init --preset {} --seed 1024 -o '{}' > /dev/null",
-                    LIDARPR_PYTHON, LIDARPR_SOURCE_DIR, preset, path);
+    const std::string command = fmt::format(
+        "'{}' '{}/scripts/export_dinov3.py' --random-init --preset {} --seed 1024 -o '{}' > "
+        "/dev/null",
+        LIDARPR_PYTHON, LIDARPR_SOURCE_DIR, preset, path);
     if (std::system(command.c_str()) != 0) throw std::runtime_error("export failed: " + command);
   }
   return path;
@@ -76,15 +75,25 @@ void describe(benchmark::State& state, const std::string& preset) {
   state.SetItemsProcessed(state.iterations() * batch);
   state.counters["peak_rss_MiB"] = peak_rss_mib();
   state.counters["descriptor_dim"] = static_cast<double>(model.descriptor_dim());
-  state.SetLabel(fmt::format("{} on {}, {} threads", preset, model.device().str(), torch::get_num_threads()));
+  state.SetLabel(
+      fmt::format("{} on {}, {} threads", preset, model.device().str(), torch::get_num_threads()));
 }
 
-void BM_DescribeTiny(benchmark::State& state) { describe(state, "tiny"); }
-void BM_DescribeVitB16(benchmark::State& state) { describe(state, "vitb16"); }
+void BM_DescribeTiny(benchmark::State& state) {
+  describe(state, "tiny");
+}
+void BM_DescribeVitB16(benchmark::State& state) {
+  describe(state, "vitb16");
+}
 
 // Tiny first: peak memory is per process and only grows.
 BENCHMARK(BM_DescribeTiny)->Arg(1)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_DescribeVitB16)->Arg(1)->Arg(16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
+BENCHMARK(BM_DescribeVitB16)
+    ->Arg(1)
+    ->Arg(16)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->MinTime(5.0);
 
 }  // namespace
 

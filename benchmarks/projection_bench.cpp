@@ -9,7 +9,6 @@
 
 #include <algorithm>
 #include <cmath>
-
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -32,7 +31,8 @@ namespace fs = std::filesystem;
 
 fs::path kitti_folder() {
   const char* env = std::getenv("LIDARPR_SHARED_DIR");
-  const fs::path shared = env ? fs::path(env) : fs::path(LIDARPR_SOURCE_DIR).parent_path() / "shared";
+  const fs::path shared =
+      env ? fs::path(env) : fs::path(LIDARPR_SOURCE_DIR).parent_path() / "shared";
   return shared / "data/kitti/sequences/00/velodyne";
 }
 
@@ -81,7 +81,8 @@ pr::PreprocessConfig preprocess_config(pr::CurvatureMethod method) {
 const std::vector<pr::ProcessedScan>& processed() {
   static const std::vector<pr::ProcessedScan> out = [] {
     std::vector<pr::ProcessedScan> v;
-    for (const auto& scan : scans()) v.push_back(pr::preprocess(scan, pr::PreprocessConfig{}, sensor()));
+    for (const auto& scan : scans())
+      v.push_back(pr::preprocess(scan, pr::PreprocessConfig{}, sensor()));
     return v;
   }();
   return out;
@@ -117,8 +118,8 @@ void BM_CurvatureFast(benchmark::State& state) {
   std::size_t i = 0, points = 0;
   for (auto _ : state) {
     const auto& scan = processed()[i++ % processed().size()];
-    auto kappa = pr::curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config, sensor().azimuth_samples,
-                                    &scan.azimuth);
+    auto kappa = pr::curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config,
+                                    sensor().azimuth_samples, &scan.azimuth);
     points += scan.size();
     benchmark::DoNotOptimize(kappa);
   }
@@ -153,7 +154,8 @@ BENCHMARK(BM_Project)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
 /// Preprocessing (ROI, curvature) + all four projections, from a scan in memory.
 void BM_EndToEnd(benchmark::State& state) {
   if (!have_scans(state)) return;
-  const auto method = state.range(0) == 0 ? pr::CurvatureMethod::kFast : pr::CurvatureMethod::kExact;
+  const auto method =
+      state.range(0) == 0 ? pr::CurvatureMethod::kFast : pr::CurvatureMethod::kExact;
   state.SetLabel(method == pr::CurvatureMethod::kFast ? "fast curvature" : "exact curvature");
   const pr::ScanProjector pipeline(preprocess_config(method), pr::ProjectionConfig{}, sensor());
   std::size_t i = 0;

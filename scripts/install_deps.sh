@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   # toolchain and test frameworks
   build-essential cmake git ccache pkg-config libgtest-dev libgmock-dev libbenchmark-dev
+  clang-format
   # core libraries
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
   libeigen3-dev libnanoflann-dev

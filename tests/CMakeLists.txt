@@ -137,3 +137,7 @@ add_test(NAME Quickstart.Miniature
                  $<TARGET_FILE:lidarpr> ${LIDARPR_PYTHON_FOR_TOOLS})
 set_tests_properties(Quickstart.Miniature PROPERTIES LABELS quickstart TIMEOUT 900
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
+
+# The committed .clang-format is the code's style: every C++ file must follow it.
+add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
+set_tests_properties(Style.ClangFormat PROPERTIES LABELS style SKIP_RETURN_CODE 77)

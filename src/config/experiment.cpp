@@ -5,9 +5,9 @@
 #include "config/loader.h"
 #include "config/schema.h"
 // One header per module section; each declares SchemaOf<> for that module's structs.
-#include "config/schemas/model_schema.h"
 #include "config/schemas/data_schema.h"
 #include "config/schemas/eval_schema.h"
+#include "config/schemas/model_schema.h"
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/run_schema.h"
@@ -23,9 +23,13 @@ struct SchemaOf<ExperimentConfig> {
     f.add("experiment", &ExperimentConfig::experiment,
           "experiment name; runs go to <output.root>/<experiment>/<YYYYmmdd-HHMMSS>/")
         .non_empty()
-        .check([](const std::string& name) { return name.find('/') == std::string::npos && name != "." && name != ".."; },
-               "a plain name without '/'");
-    f.add("seed", &ExperimentConfig::seed, "seed of every random draw (simulation, sampling, init)");
+        .check(
+            [](const std::string& name) {
+              return name.find('/') == std::string::npos && name != "." && name != "..";
+            },
+            "a plain name without '/'");
+    f.add("seed", &ExperimentConfig::seed,
+          "seed of every random draw (simulation, sampling, init)");
     f.add("output", &ExperimentConfig::output, "where runs are written and how progress is shown");
     f.add("dataset", &ExperimentConfig::dataset,
           "scan source: format, root, sequences, sensor model, frame selection, ground truth");
@@ -33,12 +37,16 @@ struct SchemaOf<ExperimentConfig> {
           "synthetic multi-session LiDAR datasets (world, trajectory, sensor, sessions, format)");
     f.add("preprocess", &ExperimentConfig::preprocess,
           "scan preprocessing: range limits, ground removal, ROI box, voxels, curvature");
-    f.add("projection", &ExperimentConfig::projection, "the four 2-D projections: bev, polar, range, front");
-    f.add("cache", &ExperimentConfig::cache, "projection-tensor cache: folder, dtype, build threads");
+    f.add("projection", &ExperimentConfig::projection,
+          "the four 2-D projections: bev, polar, range, front");
+    f.add("cache", &ExperimentConfig::cache,
+          "projection-tensor cache: folder, dtype, build threads");
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
-    f.add("train", &ExperimentConfig::train, "trainer: tuples, mining, AdamW groups, schedule, validation");
+    f.add("train", &ExperimentConfig::train,
+          "trainer: tuples, mining, AdamW groups, schedule, validation");
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
-    f.add("run", &ExperimentConfig::run, "the pipeline of `lidarpr run`: stages, sequences, bank store");
+    f.add("run", &ExperimentConfig::run,
+          "the pipeline of `lidarpr run`: stages, sequences, bank store");
   }
 };
 
@@ -75,6 +83,8 @@ std::string render_keys(const ExperimentConfig& config, const std::vector<std::s
   return text;
 }
 
-std::vector<KeyDoc> experiment_keys() { return document_config<ExperimentConfig>(); }
+std::vector<KeyDoc> experiment_keys() {
+  return document_config<ExperimentConfig>();
+}
 
 }  // namespace lidarpr::config

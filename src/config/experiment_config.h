@@ -26,13 +26,13 @@ struct ExperimentConfig {
   projection::PreprocessConfig preprocess;  ///< ROI, ground removal, voxels, curvature
   projection::ProjectionConfig projection;  ///< BEV, polar, range and front-view tensors
   projection::CacheConfig cache;            ///< Projection-tensor cache of `lidarpr cache`
-  model::ModelConfig model;  ///< Backbone, LoRA and descriptor head
-  train::TrainConfig train;  ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
+  model::ModelConfig model;                 ///< Backbone, LoRA and descriptor head
+  train::TrainConfig train;          ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
-  RunConfig run;             ///< Stages of `lidarpr run` and their shared outputs
+  RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs
   // eval stays last: with a member after it GCC 12 reports a false -Wmaybe-uninitialized
   // on eval.intra.split when a default ExperimentConfig is built.
-  eval::EvalConfig eval;     ///< Retrieval regimes, metrics, batch evaluation
+  eval::EvalConfig eval;  ///< Retrieval regimes, metrics, batch evaluation
 };
 
 }  // namespace lidarpr

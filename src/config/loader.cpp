@@ -38,9 +38,10 @@ void expand_environment(Value& value) {
     } else if (match[2].matched) {
       result += match[3].str();
     } else {
-      fail("{}: environment variable {} is not set (used in '{}'; write ${{{}:-default}} to "
-           "give a fallback)",
-           value.source().describe(), match[1].str(), value.text(), match[1].str());
+      fail(
+          "{}: environment variable {} is not set (used in '{}'; write ${{{}:-default}} to "
+          "give a fallback)",
+          value.source().describe(), match[1].str(), value.text(), match[1].str());
     }
     text = match.suffix().str();
   }
@@ -52,8 +53,7 @@ std::vector<fs::path> base_paths(const Value& base, const fs::path& dir) {
   std::vector<fs::path> paths;
   auto add = [&](const Value& item) {
     if (!item.is_scalar() || item.text().empty()) {
-      fail("{}: 'base' entries must be file paths, got {}", item.source().describe(),
-           item.brief());
+      fail("{}: 'base' entries must be file paths, got {}", item.source().describe(), item.brief());
     }
     paths.push_back(dir / item.text());
   };
@@ -125,12 +125,14 @@ std::vector<PathStep> parse_key_path(const std::string& path, const std::string&
   std::size_t start = 0;
   while (start <= path.size()) {
     std::size_t dot = path.find('.', start);
-    std::string part = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    std::string part =
+        path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     std::smatch match;
     if (!std::regex_match(part, match, step_re)) {
-      fail("--set {}: '{}' is not a valid key path (expected names separated by dots, e.g. "
-           "train.optimizer.head.lr, optionally with [index])",
-           assignment, path);
+      fail(
+          "--set {}: '{}' is not a valid key path (expected names separated by dots, e.g. "
+          "train.optimizer.head.lr, optionally with [index])",
+          assignment, path);
     }
     steps.push_back({match[1].str(), match[3].matched ? std::stoi(match[3].str()) : -1});
     if (dot == std::string::npos) break;

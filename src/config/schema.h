@@ -15,6 +15,8 @@
 /// config printed by `lidarpr config show`, and the key reference of `lidarpr config keys`.
 /// Defaults come from the struct's in-class initialisers, so they are written only once.
 
+#include <fmt/format.h>
+
 #include <charconv>
 #include <cmath>
 #include <cstdint>
@@ -27,8 +29,6 @@
 #include <type_traits>
 #include <utility>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "config/suggest.h"
 #include "config/value.h"
@@ -43,7 +43,8 @@ struct Diagnostics {
 
   void add(const Source* source, const std::string& path, const std::string& message) {
     const std::string where = source != nullptr ? source->describe() : origin;
-    errors.push_back(fmt::format("{}: {}: {}", where, path.empty() ? "(top level)" : path, message));
+    errors.push_back(
+        fmt::format("{}: {}: {}", where, path.empty() ? "(top level)" : path, message));
   }
   void type_error(const Value& value, const std::string& path, const std::string& expected) {
     add(&value.source(), path,
@@ -99,7 +100,9 @@ struct Codec;
 
 namespace detail {
 
-inline bool is_plain_scalar(const Value& value) { return value.is_scalar(); }
+inline bool is_plain_scalar(const Value& value) {
+  return value.is_scalar();
+}
 
 template <typename Int>
 bool parse_integer(const std::string& text, Int& out) {
@@ -307,8 +310,12 @@ class FieldOptions {
     required_ = true;
     return *this;
   }
-  FieldOptions& min(double low) { return add_rule([low](double v) { return v >= low; }, fmt::format(">= {}", low)); }
-  FieldOptions& max(double high) { return add_rule([high](double v) { return v <= high; }, fmt::format("<= {}", high)); }
+  FieldOptions& min(double low) {
+    return add_rule([low](double v) { return v >= low; }, fmt::format(">= {}", low));
+  }
+  FieldOptions& max(double high) {
+    return add_rule([high](double v) { return v <= high; }, fmt::format("<= {}", high));
+  }
   FieldOptions& greater_than(double low) {
     return add_rule([low](double v) { return v > low; }, fmt::format("> {}", low));
   }
@@ -364,7 +371,8 @@ class FieldOptions {
   FieldOptions& add_rule(std::function<bool(double)> ok, std::string text) {
     if constexpr (std::is_arithmetic_v<V>) {
       checks_.push_back({[ok](const V& v) { return ok(static_cast<double>(v)); }, std::move(text)});
-    } else if constexpr (std::is_same_v<V, std::vector<double>> || std::is_same_v<V, std::vector<int>> ||
+    } else if constexpr (std::is_same_v<V, std::vector<double>> ||
+                         std::is_same_v<V, std::vector<int>> ||
                          std::is_same_v<V, std::vector<float>>) {
       checks_.push_back({[ok](const V& v) {
                            for (auto item : v) {
@@ -373,8 +381,10 @@ class FieldOptions {
                            return true;
                          },
                          "each " + text});
-    } else if constexpr (std::is_same_v<V, std::optional<double>> || std::is_same_v<V, std::optional<int>>) {
-      checks_.push_back({[ok](const V& v) { return !v || ok(static_cast<double>(*v)); }, std::move(text)});
+    } else if constexpr (std::is_same_v<V, std::optional<double>> ||
+                         std::is_same_v<V, std::optional<int>>) {
+      checks_.push_back(
+          {[ok](const V& v) { return !v || ok(static_cast<double>(*v)); }, std::move(text)});
     } else {
       static_assert(std::is_arithmetic_v<V>, "numeric constraints need a numeric field");
     }
@@ -415,7 +425,8 @@ struct EnumNames {
       }
     }
     std::string message = fmt::format("got '{}', expected {}", value.text(), expected);
-    if (auto near = nearest_name(value.text(), choices)) message += fmt::format(" (did you mean '{}'?)", *near);
+    if (auto near = nearest_name(value.text(), choices))
+      message += fmt::format(" (did you mean '{}'?)", *near);
     diag.add(&value.source(), path, message);
   }
 
@@ -440,7 +451,8 @@ class Fields {
                                      Diagnostics& diag) {
       if (value == nullptr) {
         if (options->is_required()) {
-          diag.add(nullptr, path, fmt::format("missing required value ({})", Codec<V>::type_name()));
+          diag.add(nullptr, path,
+                   fmt::format("missing required value ({})", Codec<V>::type_name()));
         }
         return;
       }
@@ -467,10 +479,10 @@ class Fields {
         std::string type = Codec<V>::type_name();
         const std::string constraint = options->constraint_text();
         if (!constraint.empty()) type += ", " + constraint;
-        docs.push_back({path, type,
-                        options->is_required() ? "(required)"
-                                               : Codec<V>::encode(defaults.*member).brief(),
-                        description});
+        docs.push_back(
+            {path, type,
+             options->is_required() ? "(required)" : Codec<V>::encode(defaults.*member).brief(),
+             description});
       }
     };
     entries_.push_back(std::move(entry));
@@ -484,13 +496,18 @@ class Fields {
     const EnumNames<E> enum_names(std::move(names));
     Entry entry;
     entry.key = key;
-    entry.decode = [member, enum_names](const Value* value, T& out, const std::string& path, Diagnostics& diag) {
+    entry.decode = [member, enum_names](const Value* value, T& out, const std::string& path,
+                                        Diagnostics& diag) {
       if (value != nullptr) enum_names.decode(*value, out.*member, path, diag);
     };
-    entry.encode = [member, enum_names](const T& in) { return Value::scalar(enum_names.name_of(in.*member), {}); };
-    entry.document = [member, enum_names, description](const std::string& path, std::vector<KeyDoc>& docs) {
+    entry.encode = [member, enum_names](const T& in) {
+      return Value::scalar(enum_names.name_of(in.*member), {});
+    };
+    entry.document = [member, enum_names, description](const std::string& path,
+                                                       std::vector<KeyDoc>& docs) {
       const T defaults{};
-      docs.push_back({path, enum_names.expected, enum_names.name_of(defaults.*member), description});
+      docs.push_back(
+          {path, enum_names.expected, enum_names.name_of(defaults.*member), description});
     };
     entries_.push_back(std::move(entry));
   }
@@ -505,12 +522,13 @@ class Fields {
     auto options = std::make_shared<FieldOptions<std::vector<E>>>();
     Entry entry;
     entry.key = key;
-    entry.decode = [member, enum_names, options](const Value* value, T& out, const std::string& path,
-                                                 Diagnostics& diag) {
+    entry.decode = [member, enum_names, options](const Value* value, T& out,
+                                                 const std::string& path, Diagnostics& diag) {
       if (value == nullptr) return;
       if (!value->is_sequence()) {
-        diag.type_error(*value, path, fmt::format("a list of names, each {} (e.g. [{}])", enum_names.expected,
-                                                  enum_names.choices.front()));
+        diag.type_error(*value, path,
+                        fmt::format("a list of names, each {} (e.g. [{}])", enum_names.expected,
+                                    enum_names.choices.front()));
         return;
       }
       const std::size_t errors_before = diag.errors.size();
@@ -521,7 +539,8 @@ class Fields {
       if (diag.errors.size() != errors_before) return;
       const std::string violation = options->violation(items);
       if (!violation.empty()) {
-        diag.add(&value->source(), path, fmt::format("got '{}', expected {}", value->brief(), violation));
+        diag.add(&value->source(), path,
+                 fmt::format("got '{}', expected {}", value->brief(), violation));
         return;
       }
       out.*member = std::move(items);
@@ -535,7 +554,8 @@ class Fields {
                                                                 std::vector<KeyDoc>& docs) {
       const T defaults{};
       Value list = Value::sequence({});
-      for (E item : defaults.*member) list.items().push_back(Value::scalar(enum_names.name_of(item), {}));
+      for (E item : defaults.*member)
+        list.items().push_back(Value::scalar(enum_names.name_of(item), {}));
       std::string type = "list of " + enum_names.expected;
       const std::string constraint = options->constraint_text();
       if (!constraint.empty()) type += ", " + constraint;
@@ -575,7 +595,8 @@ class Fields {
       const Entry* entry = find_entry(rule.key);
       const std::string shown = entry != nullptr ? entry->encode(out).brief() : "?";
       diag.add(at != nullptr ? &at->source() : (value != nullptr ? &value->source() : nullptr),
-               join_path(path, rule.key), fmt::format("got '{}', expected {}", shown, rule.expectation));
+               join_path(path, rule.key),
+               fmt::format("got '{}', expected {}", shown, rule.expectation));
     }
   }
 

@@ -42,10 +42,14 @@ Value Value::map(Source source) {
 
 const char* Value::kind_name(Kind kind) {
   switch (kind) {
-    case Kind::kNull: return "null";
-    case Kind::kScalar: return "a scalar";
-    case Kind::kSequence: return "a list";
-    case Kind::kMap: return "a mapping";
+    case Kind::kNull:
+      return "null";
+    case Kind::kScalar:
+      return "a scalar";
+    case Kind::kSequence:
+      return "a list";
+    case Kind::kMap:
+      return "a mapping";
   }
   return "?";
 }
@@ -114,8 +118,10 @@ void Value::merge(const Value& overlay) {
 
 std::string Value::brief() const {
   switch (kind_) {
-    case Kind::kNull: return "null";
-    case Kind::kScalar: return text_;
+    case Kind::kNull:
+      return "null";
+    case Kind::kScalar:
+      return text_;
     case Kind::kSequence: {
       std::vector<std::string> parts;
       for (const auto& item : items_) parts.push_back(item.brief());

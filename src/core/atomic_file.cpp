@@ -16,12 +16,14 @@ namespace {
 
 constexpr std::size_t kBufferSize = 1 << 20;
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 std::filesystem::path make_temp_path(const std::filesystem::path& target) {
   static std::atomic<unsigned> counter{0};
-  auto name = fmt::format(".{}.tmp.{}.{}", target.filename().string(), ::getpid(),
-                          counter.fetch_add(1));
+  auto name =
+      fmt::format(".{}.tmp.{}.{}", target.filename().string(), ::getpid(), counter.fetch_add(1));
   return target.parent_path() / name;
 }
 
@@ -39,8 +41,8 @@ AtomicFileWriter::AtomicFileWriter(std::filesystem::path target)
     : target_(std::move(target)), temp_path_(make_temp_path(target_)) {
   fd_ = ::open(temp_path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
   if (fd_ < 0) {
-    fail("cannot create '{}' (temporary file for '{}'): {}", temp_path_.string(),
-         target_.string(), errno_text());
+    fail("cannot create '{}' (temporary file for '{}'): {}", temp_path_.string(), target_.string(),
+         errno_text());
   }
   buffer_.reserve(kBufferSize);
 }

@@ -1,9 +1,9 @@
 #include "core/checksum.h"
 
+#include <xxhash.h>
+
 #include <fstream>
 #include <vector>
-
-#include <xxhash.h>
 
 #include "core/error.h"
 
@@ -13,14 +13,18 @@ std::uint64_t checksum64(const void* data, std::size_t size, std::uint64_t seed)
   return XXH3_64bits_withSeed(data, size, seed);
 }
 
-std::string hex64(std::uint64_t value) { return fmt::format("{:016x}", value); }
+std::string hex64(std::uint64_t value) {
+  return fmt::format("{:016x}", value);
+}
 
 Checksum64::Checksum64() : state_(XXH3_createState()) {
   if (state_ == nullptr) throw std::bad_alloc();
   XXH3_64bits_reset(static_cast<XXH3_state_t*>(state_));
 }
 
-Checksum64::~Checksum64() { XXH3_freeState(static_cast<XXH3_state_t*>(state_)); }
+Checksum64::~Checksum64() {
+  XXH3_freeState(static_cast<XXH3_state_t*>(state_));
+}
 
 Checksum64& Checksum64::update(const void* data, std::size_t size) {
   XXH3_64bits_update(static_cast<XXH3_state_t*>(state_), data, size);

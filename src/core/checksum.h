@@ -13,7 +13,9 @@
 namespace lidarpr {
 
 std::uint64_t checksum64(const void* data, std::size_t size, std::uint64_t seed = 0);
-inline std::uint64_t checksum64(std::string_view text) { return checksum64(text.data(), text.size()); }
+inline std::uint64_t checksum64(std::string_view text) {
+  return checksum64(text.data(), text.size());
+}
 
 /// Checksum of a whole file, streamed.
 std::uint64_t checksum_file(const std::filesystem::path& path);

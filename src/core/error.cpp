@@ -2,8 +2,7 @@
 
 namespace lidarpr {
 
-Error::Error(std::string message)
-    : std::runtime_error(message), message_(std::move(message)) {
+Error::Error(std::string message) : std::runtime_error(message), message_(std::move(message)) {
   rebuild();
 }
 

@@ -6,11 +6,11 @@
 /// Anything else that escapes to `main` (std::logic_error, a failed LIDARPR_CHECK) is an
 /// internal bug and is reported as such.
 
+#include <fmt/format.h>
+
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 namespace lidarpr {
 
@@ -63,11 +63,10 @@ decltype(auto) with_context(const std::string& context, Body&& body) {
 }  // namespace lidarpr
 
 /// Checks an internal invariant (not user input: use lidarpr::fail for that).
-#define LIDARPR_CHECK(condition, ...)                                                    \
-  do {                                                                                   \
-    if (!(condition)) {                                                                  \
-      throw ::lidarpr::InternalError(fmt::format("{}:{}: check '{}' failed: {}", __FILE__, \
-                                                 __LINE__, #condition,                   \
-                                                 fmt::format(__VA_ARGS__)));             \
-    }                                                                                    \
+#define LIDARPR_CHECK(condition, ...)                                                              \
+  do {                                                                                             \
+    if (!(condition)) {                                                                            \
+      throw ::lidarpr::InternalError(fmt::format("{}:{}: check '{}' failed: {}", __FILE__,         \
+                                                 __LINE__, #condition, fmt::format(__VA_ARGS__))); \
+    }                                                                                              \
   } while (false)

@@ -1,18 +1,19 @@
 #include "core/float_buffer.h"
 
-#include <cerrno>
-#include <cstring>
-#include <utility>
-
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <utility>
 
 #include "core/error.h"
 
 namespace lidarpr {
 
-FloatBuffer::FloatBuffer(std::size_t count, std::size_t memory_limit_bytes, const std::filesystem::path& scratch_file)
+FloatBuffer::FloatBuffer(std::size_t count, std::size_t memory_limit_bytes,
+                         const std::filesystem::path& scratch_file)
     : count_(count) {
   const std::size_t bytes = count * sizeof(float);
   if (bytes <= memory_limit_bytes || count == 0) {
@@ -21,20 +22,23 @@ FloatBuffer::FloatBuffer(std::size_t count, std::size_t memory_limit_bytes, cons
     return;
   }
   const int fd = ::open(scratch_file.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
-  if (fd < 0) fail("cannot create the scratch file {}: {}", scratch_file.string(), std::strerror(errno));
+  if (fd < 0)
+    fail("cannot create the scratch file {}: {}", scratch_file.string(), std::strerror(errno));
   // ftruncate makes a sparse, zero-filled file: pages take disk space as they are written.
   if (::ftruncate(fd, static_cast<off_t>(bytes)) != 0) {
     const int error = errno;
     ::close(fd);
     std::filesystem::remove(scratch_file);
-    fail("cannot size the scratch file {} to {} bytes: {}", scratch_file.string(), bytes, std::strerror(error));
+    fail("cannot size the scratch file {} to {} bytes: {}", scratch_file.string(), bytes,
+         std::strerror(error));
   }
   void* map = ::mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_SHARED, fd, 0);
   const int error = errno;
   ::close(fd);  // the mapping keeps the file open
   if (map == MAP_FAILED) {
     std::filesystem::remove(scratch_file);
-    fail("cannot map the scratch file {} ({} bytes): {}", scratch_file.string(), bytes, std::strerror(error));
+    fail("cannot map the scratch file {} ({} bytes): {}", scratch_file.string(), bytes,
+         std::strerror(error));
   }
   mapped_ = map;
   mapped_bytes_ = bytes;
@@ -42,9 +46,13 @@ FloatBuffer::FloatBuffer(std::size_t count, std::size_t memory_limit_bytes, cons
   data_ = static_cast<float*>(map);
 }
 
-FloatBuffer::~FloatBuffer() { release(); }
+FloatBuffer::~FloatBuffer() {
+  release();
+}
 
-FloatBuffer::FloatBuffer(FloatBuffer&& other) noexcept { *this = std::move(other); }
+FloatBuffer::FloatBuffer(FloatBuffer&& other) noexcept {
+  *this = std::move(other);
+}
 
 FloatBuffer& FloatBuffer::operator=(FloatBuffer&& other) noexcept {
   if (this == &other) return *this;

@@ -17,7 +17,8 @@ class FloatBuffer {
   /// else in a new file `scratch_file` (its folder must exist), mapped read-write and deleted
   /// again when the buffer goes. Throws lidarpr::Error naming the file when it cannot be
   /// created or mapped.
-  FloatBuffer(std::size_t count, std::size_t memory_limit_bytes, const std::filesystem::path& scratch_file);
+  FloatBuffer(std::size_t count, std::size_t memory_limit_bytes,
+              const std::filesystem::path& scratch_file);
   ~FloatBuffer();
   FloatBuffer(FloatBuffer&& other) noexcept;
   FloatBuffer& operator=(FloatBuffer&& other) noexcept;

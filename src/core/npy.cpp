@@ -60,11 +60,19 @@ DType parse_descr(const std::string& descr, const std::string& origin) {
 
 }  // namespace
 
-std::size_t dtype_size(DType dtype) { return info(dtype).size; }
-std::string dtype_descr(DType dtype) { return info(dtype).descr; }
-std::string dtype_name(DType dtype) { return info(dtype).name; }
+std::size_t dtype_size(DType dtype) {
+  return info(dtype).size;
+}
+std::string dtype_descr(DType dtype) {
+  return info(dtype).descr;
+}
+std::string dtype_name(DType dtype) {
+  return info(dtype).name;
+}
 
-std::int64_t NpyArray::element_count() const { return product(shape); }
+std::int64_t NpyArray::element_count() const {
+  return product(shape);
+}
 
 std::string encode_npy(DType dtype, const void* data, const std::vector<std::int64_t>& shape) {
   for (auto extent : shape) {
@@ -75,7 +83,8 @@ std::string encode_npy(DType dtype, const void* data, const std::vector<std::int
   // Version 1.0 stores the header length in 2 bytes; 2.0 in 4.
   const bool wide = header.size() + 1 + kMagicSize + 4 > 65535;
   const std::size_t prefix = kMagicSize + 2 + (wide ? 4 : 2);
-  const std::size_t padded = (prefix + header.size() + 1 + kAlignment - 1) / kAlignment * kAlignment;
+  const std::size_t padded =
+      (prefix + header.size() + 1 + kAlignment - 1) / kAlignment * kAlignment;
   header.append(padded - prefix - header.size() - 1, ' ');
   header.push_back('\n');
 
@@ -104,7 +113,9 @@ NpyArray decode_npy(const std::string& bytes, const std::string& origin) {
   const auto major = static_cast<unsigned char>(bytes[6]);
   std::size_t header_length = 0;
   std::size_t header_start = 0;
-  auto byte = [&](std::size_t i) { return static_cast<std::size_t>(static_cast<unsigned char>(bytes[i])); };
+  auto byte = [&](std::size_t i) {
+    return static_cast<std::size_t>(static_cast<unsigned char>(bytes[i]));
+  };
   if (major == 1) {
     header_length = byte(8) | (byte(9) << 8);
     header_start = 10;
@@ -129,7 +140,8 @@ NpyArray decode_npy(const std::string& bytes, const std::string& origin) {
     fail("{}: npy header has no 'fortran_order'", origin);
   }
   if (match[1].str() == "True") {
-    fail("{}: Fortran-ordered npy arrays are not supported; save with np.ascontiguousarray", origin);
+    fail("{}: Fortran-ordered npy arrays are not supported; save with np.ascontiguousarray",
+         origin);
   }
   if (!std::regex_search(header, match, shape_re)) fail("{}: npy header has no 'shape'", origin);
   const std::string dims = match[1].str();
@@ -140,7 +152,8 @@ NpyArray decode_npy(const std::string& bytes, const std::string& origin) {
   }
 
   const std::size_t data_start = header_start + header_length;
-  const std::size_t expected = static_cast<std::size_t>(product(array.shape)) * dtype_size(array.dtype);
+  const std::size_t expected =
+      static_cast<std::size_t>(product(array.shape)) * dtype_size(array.dtype);
   if (bytes.size() - data_start != expected) {
     fail("{}: npy data holds {} bytes, but shape {} of {} needs {}", origin,
          bytes.size() - data_start, shape_text(array.shape), dtype_name(array.dtype), expected);

@@ -1,8 +1,7 @@
 #include "core/progress.h"
 
-#include <unistd.h>
-
 #include <fmt/format.h>
+#include <unistd.h>
 
 namespace lidarpr {
 
@@ -18,7 +17,9 @@ ProgressBar::ProgressBar(std::string label, std::uint64_t total, ProgressMode mo
       start_(std::chrono::steady_clock::now()),
       last_render_(start_) {}
 
-ProgressBar::~ProgressBar() { finish(); }
+ProgressBar::~ProgressBar() {
+  finish();
+}
 
 std::string ProgressBar::format_duration(double seconds) {
   if (!(seconds >= 0) || seconds > 1e7) return "?";
@@ -60,7 +61,8 @@ void ProgressBar::render(bool final_line) {
   std::string counts = total_ > 0 ? fmt::format("{}/{}", done, total_) : fmt::format("{}", done);
   std::string timing = fmt::format("{:.1f}/s {}", rate, format_duration(elapsed));
   if (total_ > 0 && !final_line && rate > 0) {
-    timing += " ETA " + format_duration(static_cast<double>(total_ - std::min(done, total_)) / rate);
+    timing +=
+        " ETA " + format_duration(static_cast<double>(total_ - std::min(done, total_)) / rate);
   }
   std::string bar;
   if (total_ > 0) {

@@ -9,7 +9,9 @@
 namespace lidarpr {
 namespace {
 
-std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+std::uint64_t rotl(std::uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
 
 }  // namespace
 
@@ -29,7 +31,9 @@ Rng Rng::derive(std::string_view stream) const {
   return Rng(mix64(seed_ ^ checksum64(stream.data(), stream.size(), 0x6c696461727072ULL)));
 }
 
-Rng Rng::derive(std::uint64_t index) const { return Rng(mix64(seed_ ^ mix64(index + 1))); }
+Rng Rng::derive(std::uint64_t index) const {
+  return Rng(mix64(seed_ ^ mix64(index + 1)));
+}
 
 std::uint64_t Rng::next_u64() {
   const std::uint64_t result = rotl(s_[1] * 5, 7) * 9;
@@ -43,9 +47,13 @@ std::uint64_t Rng::next_u64() {
   return result;
 }
 
-double Rng::uniform() { return static_cast<double>(next_u64() >> 11) * 0x1.0p-53; }
+double Rng::uniform() {
+  return static_cast<double>(next_u64() >> 11) * 0x1.0p-53;
+}
 
-double Rng::uniform(double low, double high) { return low + (high - low) * uniform(); }
+double Rng::uniform(double low, double high) {
+  return low + (high - low) * uniform();
+}
 
 std::uint64_t Rng::uniform_index(std::uint64_t n) {
   if (n == 0) throw InternalError("Rng::uniform_index(0)");

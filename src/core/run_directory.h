@@ -12,10 +12,9 @@ namespace lidarpr {
 
 /// Creates and returns a new, empty run directory. Throws lidarpr::Error when `root`
 /// cannot be created or `experiment` is not a plain name.
-std::filesystem::path create_run_directory(const std::filesystem::path& root,
-                                           const std::string& experiment,
-                                           std::chrono::system_clock::time_point when =
-                                               std::chrono::system_clock::now());
+std::filesystem::path create_run_directory(
+    const std::filesystem::path& root, const std::string& experiment,
+    std::chrono::system_clock::time_point when = std::chrono::system_clock::now());
 
 /// "20261213-065100" in local time.
 std::string timestamp_for_run(std::chrono::system_clock::time_point when);

@@ -22,9 +22,10 @@ double SensorModel::fov_down_deg() const {
 std::vector<int> SensorModel::rows_top_down() const {
   std::vector<int> order(elevations_deg.size());
   std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](int a, int b) { return elevations_deg[static_cast<std::size_t>(a)] >
-                                              elevations_deg[static_cast<std::size_t>(b)]; });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return elevations_deg[static_cast<std::size_t>(a)] >
+           elevations_deg[static_cast<std::size_t>(b)];
+  });
   return order;
 }
 
@@ -33,7 +34,8 @@ int SensorModel::nearest_row(double elevation_deg) const {
   int best = 0;
   double best_gap = INFINITY;
   for (std::size_t row = 0; row < order.size(); ++row) {
-    const double gap = std::abs(elevations_deg[static_cast<std::size_t>(order[row])] - elevation_deg);
+    const double gap =
+        std::abs(elevations_deg[static_cast<std::size_t>(order[row])] - elevation_deg);
     if (gap < best_gap) {
       best_gap = gap;
       best = static_cast<int>(row);
@@ -104,12 +106,14 @@ SensorModel sensor_model_preset(const std::string& name) {
     model.azimuth_samples = 2000;
     return model;
   }
-  fail("unknown sensor model '{}' (expected one of: hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, "
-       "xt32m2x, or a custom table)",
-       name);
+  fail(
+      "unknown sensor model '{}' (expected one of: hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, "
+      "xt32m2x, or a custom table)",
+      name);
 }
 
-SensorModel sensor_model_from_config(const SensorConfig& config, const std::string& dataset_default) {
+SensorModel sensor_model_from_config(const SensorConfig& config,
+                                     const std::string& dataset_default) {
   SensorModel model;
   if (!config.elevations_deg.empty()) {
     model.name = "custom";
@@ -125,9 +129,10 @@ SensorModel sensor_model_from_config(const SensorConfig& config, const std::stri
   } else if (!dataset_default.empty()) {
     model = sensor_model_preset(dataset_default);
   } else {
-    fail("dataset.sensor: this dataset format has no default sensor; set dataset.sensor.model "
-         "(one of hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, xt32m2x) or a custom table "
-         "(elevations_deg, or fov_up_deg/fov_down_deg/rings)");
+    fail(
+        "dataset.sensor: this dataset format has no default sensor; set dataset.sensor.model "
+        "(one of hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, xt32m2x) or a custom table "
+        "(elevations_deg, or fov_up_deg/fov_down_deg/rings)");
   }
   if (config.max_range) model.max_range = *config.max_range;
   if (config.min_range) model.min_range = *config.min_range;

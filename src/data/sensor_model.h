@@ -15,13 +15,13 @@ struct SensorModel {
   std::string name;
   /// Elevation of each laser [deg], indexed by laser id (ring) as the format stores it.
   std::vector<double> elevations_deg;
-  double max_range = 120.0;      ///< [m]
-  double min_range = 0.5;        ///< [m] returns closer than this are not produced
-  int azimuth_samples = 2000;    ///< Firings per laser per revolution (simulation resolution)
+  double max_range = 120.0;    ///< [m]
+  double min_range = 0.5;      ///< [m] returns closer than this are not produced
+  int azimuth_samples = 2000;  ///< Firings per laser per revolution (simulation resolution)
 
   int rings() const { return static_cast<int>(elevations_deg.size()); }
-  double fov_up_deg() const;     ///< Highest elevation
-  double fov_down_deg() const;   ///< Lowest elevation
+  double fov_up_deg() const;    ///< Highest elevation
+  double fov_down_deg() const;  ///< Lowest elevation
   /// Laser ids ordered from the highest beam to the lowest: image row r holds beam
   /// rows_top_down()[r].
   std::vector<int> rows_top_down() const;
@@ -45,6 +45,7 @@ SensorModel uniform_sensor_model(std::string name, double fov_up_deg, double fov
 /// (fov_up_deg/fov_down_deg/rings), the preset `config.model`, or else the preset
 /// `dataset_default` (empty = none: then the config must name one); then max_range /
 /// min_range overrides. Throws lidarpr::Error naming the dataset.sensor key at fault.
-SensorModel sensor_model_from_config(const SensorConfig& config, const std::string& dataset_default);
+SensorModel sensor_model_from_config(const SensorConfig& config,
+                                     const std::string& dataset_default);
 
 }  // namespace lidarpr::data

@@ -1,8 +1,8 @@
 #include "data/sequence.h"
 
-#include <algorithm>
-
 #include <spdlog/spdlog.h>
+
+#include <algorithm>
 
 #include "core/error.h"
 

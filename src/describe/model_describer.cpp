@@ -1,9 +1,9 @@
 #include "describe/model_describer.h"
 
+#include <torch/torch.h>
+
 #include <cstring>
 #include <utility>
-
-#include <torch/torch.h>
 
 #include "core/error.h"
 #include "model/place_model.h"
@@ -13,10 +13,11 @@ namespace lidarpr::describe {
 void check_channels(const model::PlaceModel& model, const projection::ProjectionCache& cache) {
   const int channels = cache.shape()[0];
   if (channels != model.config().input_channels) {
-    fail("{}: the cached projection has {} channels but model.input_channels is {} (set "
-         "model.input_channels to {} or choose a projection with {} channels)",
-         cache.path().string(), channels, model.config().input_channels, channels,
-         model.config().input_channels);
+    fail(
+        "{}: the cached projection has {} channels but model.input_channels is {} (set "
+        "model.input_channels to {} or choose a projection with {} channels)",
+        cache.path().string(), channels, model.config().input_channels, channels,
+        model.config().input_channels);
   }
 }
 
@@ -24,8 +25,8 @@ ModelDescriber::ModelDescriber(model::PlaceModel& model, const projection::Proje
                                std::string name)
     : model_(model), cache_(cache), name_(std::move(name)) {
   check_channels(model_, cache_);
-  LIDARPR_CHECK(!model_.head_needs_initialization(), "ModelDescriber: the NetVLAD head of '{}' is not initialised",
-                name_);
+  LIDARPR_CHECK(!model_.head_needs_initialization(),
+                "ModelDescriber: the NetVLAD head of '{}' is not initialised", name_);
   dimension_ = static_cast<std::size_t>(model_.descriptor_dim());
 }
 
@@ -34,15 +35,17 @@ void ModelDescriber::describe(const std::vector<std::size_t>& frames, float* out
   const auto shape = cache_.shape();
   const std::size_t per_frame = cache_.values_per_frame();
   pixels_.resize(frames.size() * per_frame);
-  for (std::size_t b = 0; b < frames.size(); ++b) cache_.read(frames[b], pixels_.data() + b * per_frame);
-  const auto images = torch::from_blob(pixels_.data(),
-                                       {static_cast<std::int64_t>(frames.size()), shape[0], shape[1], shape[2]},
-                                       torch::kFloat32);
+  for (std::size_t b = 0; b < frames.size(); ++b)
+    cache_.read(frames[b], pixels_.data() + b * per_frame);
+  const auto images = torch::from_blob(
+      pixels_.data(), {static_cast<std::int64_t>(frames.size()), shape[0], shape[1], shape[2]},
+      torch::kFloat32);
   const auto descriptors = model_.describe(images).contiguous();
-  LIDARPR_CHECK(descriptors.dim() == 2 && descriptors.size(0) == static_cast<std::int64_t>(frames.size()) &&
-                    descriptors.size(1) == static_cast<std::int64_t>(dimension_),
-                "PlaceModel::describe returned shape [{}, {}] for {} frames of D = {}", descriptors.size(0),
-                descriptors.dim() > 1 ? descriptors.size(1) : 0, frames.size(), dimension_);
+  LIDARPR_CHECK(
+      descriptors.dim() == 2 && descriptors.size(0) == static_cast<std::int64_t>(frames.size()) &&
+          descriptors.size(1) == static_cast<std::int64_t>(dimension_),
+      "PlaceModel::describe returned shape [{}, {}] for {} frames of D = {}", descriptors.size(0),
+      descriptors.dim() > 1 ? descriptors.size(1) : 0, frames.size(), dimension_);
   std::memcpy(out, descriptors.data_ptr<float>(), frames.size() * dimension_ * sizeof(float));
 }
 

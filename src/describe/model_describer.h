@@ -25,7 +25,8 @@ class ModelDescriber : public eval::Describer {
   /// Describes the frames of `cache` (row i = cache record i) with `model`; both must
   /// outlive this. Throws lidarpr::Error naming the cache file when its channel count is
   /// not model.input_channels.
-  ModelDescriber(model::PlaceModel& model, const projection::ProjectionCache& cache, std::string name);
+  ModelDescriber(model::PlaceModel& model, const projection::ProjectionCache& cache,
+                 std::string name);
 
   std::string name() const override { return name_; }
   std::size_t dimension() const override { return dimension_; }

@@ -1,10 +1,10 @@
 #include "describe/model_evaluation.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <map>
 #include <utility>
-
-#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 #include "eval/report.h"
@@ -19,7 +19,8 @@ namespace fs = std::filesystem;
 std::string mismatch(const eval::DescriptorBank& stored, const eval::DescriptorBank& expected) {
   const auto& a = stored.meta;
   const auto& b = expected.meta;
-  if (a.describer != b.describer) return "describer '" + a.describer + "', expected '" + b.describer + "'";
+  if (a.describer != b.describer)
+    return "describer '" + a.describer + "', expected '" + b.describer + "'";
   if (a.checkpoint_checksum != b.checkpoint_checksum) return "it was made from another checkpoint";
   if (a.projection_hash != b.projection_hash) return "it was made with other projection settings";
   if (a.model_hash.empty() || a.model_hash != b.model_hash) {
@@ -31,7 +32,8 @@ std::string mismatch(const eval::DescriptorBank& stored, const eval::DescriptorB
   if (stored.timestamps != expected.timestamps) return "its timestamps differ from the sequence's";
   for (std::size_t i = 0; i < stored.poses.size(); ++i) {
     if (stored.poses[i].matrix() != expected.poses[i].matrix()) {
-      return "its pose of frame " + std::to_string(stored.frame_ids[i]) + " differs from the sequence's";
+      return "its pose of frame " + std::to_string(stored.frame_ids[i]) +
+             " differs from the sequence's";
     }
   }
   return {};
@@ -45,9 +47,11 @@ std::string folder_name(const std::string& sequence) {
   return name;
 }
 
-std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime, const std::vector<std::string>& sequences,
+std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime,
+                                                 const std::vector<std::string>& sequences,
                                                  const std::string& database_sequence) {
-  if (sequences.empty()) fail("dataset.sequences is empty: name the sequences to evaluate (or pass --sequence)");
+  if (sequences.empty())
+    fail("dataset.sequences is empty: name the sequences to evaluate (or pass --sequence)");
   std::vector<EvaluationTarget> targets;
   if (regime != eval::Regime::kInter) {
     for (const auto& name : sequences) targets.push_back({name, name});
@@ -55,21 +59,24 @@ std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime, const std:
   }
   const std::string database = database_sequence.empty() ? sequences.front() : database_sequence;
   if (std::find(sequences.begin(), sequences.end(), database) == sequences.end()) {
-    fail("--database-sequence {}: not among the evaluated sequences ({})", database, fmt::join(sequences, ", "));
+    fail("--database-sequence {}: not among the evaluated sequences ({})", database,
+         fmt::join(sequences, ", "));
   }
   for (const auto& name : sequences) {
     if (name != database) targets.push_back({name, database});
   }
   if (targets.empty()) {
-    fail("eval.regime inter needs a database session and at least one query session, but only {} is listed "
-         "(list several in dataset.sequences or --sequence)",
-         database);
+    fail(
+        "eval.regime inter needs a database session and at least one query session, but only {} is "
+        "listed "
+        "(list several in dataset.sequences or --sequence)",
+        database);
   }
   return targets;
 }
 
-eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence, Purpose purpose,
-                             const fs::path& bank_root) {
+eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence,
+                             Purpose purpose, const fs::path& bank_root) {
   const fs::path dir = bank_root.empty() ? fs::path() : bank_root / folder_name(sequence);
   if (!dir.empty() && fs::exists(dir / "meta.json")) {
     eval::DescriptorBank stored = eval::read_bank(dir);
@@ -79,7 +86,8 @@ eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& se
       spdlog::info("{}: reusing the descriptor bank {}", sequence, dir.string());
       return stored;
     }
-    spdlog::info("{}: the bank in {} is not reused ({}): recomputing it", sequence, dir.string(), why);
+    spdlog::info("{}: the bank in {} is not reused ({}): recomputing it", sequence, dir.string(),
+                 why);
   }
   eval::DescriptorBank bank = describer.describe(sequence, purpose);
   if (!dir.empty()) {
@@ -89,15 +97,18 @@ eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& se
   return bank;
 }
 
-std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer, const ExperimentConfig& config,
-                                            const ModelEvaluationOptions& options, const fs::path& out_dir) {
+std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer,
+                                            const ExperimentConfig& config,
+                                            const ModelEvaluationOptions& options,
+                                            const fs::path& out_dir) {
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
   const auto targets = evaluation_targets(config.eval.regime, names, options.database_sequence);
   std::map<std::string, eval::DescriptorBank> banks;  // each sequence is described once
   const auto bank = [&](const std::string& name) -> eval::DescriptorBank& {
     auto it = banks.find(name);
     if (it == banks.end()) {
-      it = banks.emplace(name, bank_of(describer, name, Purpose::kEvaluation, options.bank_root)).first;
+      it = banks.emplace(name, bank_of(describer, name, Purpose::kEvaluation, options.bank_root))
+               .first;
     }
     return it->second;
   };
@@ -108,10 +119,11 @@ std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer, const 
     const bool inter = config.eval.regime == eval::Regime::kInter;
     eval::DescriptorBank* database = inter ? &bank(target.database) : nullptr;
     eval::DescriptorBank& queries = bank(target.queries);
-    ModelEvaluation evaluation{target, eval::evaluate(queries, database, config.eval),
-                               targets.size() == 1 ? out_dir : out_dir / folder_name(target.queries)};
-    eval::write_evaluation(evaluation.folder, evaluation.result, queries, database ? *database : queries,
-                           config.eval);
+    ModelEvaluation evaluation{
+        target, eval::evaluate(queries, database, config.eval),
+        targets.size() == 1 ? out_dir : out_dir / folder_name(target.queries)};
+    eval::write_evaluation(evaluation.folder, evaluation.result, queries,
+                           database ? *database : queries, config.eval);
     evaluations.push_back(std::move(evaluation));
   }
   return evaluations;

@@ -26,7 +26,8 @@ struct EvaluationTarget {
 
 /// The evaluations of `regime` over `sequences` (non-empty). Throws lidarpr::Error for an
 /// inter regime with fewer than two sequences or a database session not among them.
-std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime, const std::vector<std::string>& sequences,
+std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime,
+                                                 const std::vector<std::string>& sequences,
                                                  const std::string& database_sequence);
 
 struct ModelEvaluationOptions {
@@ -48,15 +49,16 @@ struct ModelEvaluation {
 /// Computes (or reuses) the banks, evaluates every target and writes each one's files with
 /// eval::write_evaluation: to `out_dir` itself when there is one evaluation, else to
 /// <out_dir>/<query sequence>.
-std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer, const ExperimentConfig& config,
+std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer,
+                                            const ExperimentConfig& config,
                                             const ModelEvaluationOptions& options,
                                             const std::filesystem::path& out_dir);
 
 /// The bank of `sequence` from `bank_root` when it exists and matches `describer` (see
 /// ModelEvaluationOptions::bank_root), else computed (and written there when bank_root is
 /// set).
-eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence, Purpose purpose,
-                             const std::filesystem::path& bank_root);
+eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence,
+                             Purpose purpose, const std::filesystem::path& bank_root);
 
 /// A sequence name as one path component ('/' becomes '-').
 std::string folder_name(const std::string& sequence);

@@ -1,14 +1,14 @@
 #include "describe/sequence_describer.h"
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <utility>
 #include <vector>
-
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
-#include <torch/torch.h>
 
 #include "config/experiment.h"
 #include "core/checksum.h"
@@ -28,7 +28,8 @@ namespace fs = std::filesystem;
 
 /// The cache settings with only `kind` enabled: a cache file's key depends on its own
 /// section alone, so this builds exactly the file the full config would, and no other.
-projection::CacheSettings settings_for(const ExperimentConfig& config, projection::ProjectionKind kind) {
+projection::CacheSettings settings_for(const ExperimentConfig& config,
+                                       projection::ProjectionKind kind) {
   projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
   auto& p = settings.projection;
   p.bev.enabled = kind == projection::ProjectionKind::kBev;
@@ -68,10 +69,10 @@ struct SequenceDescriber::Impl {
         kind(projection::parse_projection(options.projection.empty() ? config.train.data.projection
                                                                      : options.projection)),
         model(config.model, config.seed),
-        model_hash(hex64(checksum64(
-            config::render_keys(config, {"seed", "model.input_channels", "model.lora", "model.head",
-                                         "train.head_init_frames"}) +
-            "backbone: " + hex64(model.backbone_info().checksum) + "\n"))),
+        model_hash(hex64(
+            checksum64(config::render_keys(config, {"seed", "model.input_channels", "model.lora",
+                                                    "model.head", "train.head_init_frames"}) +
+                       "backbone: " + hex64(model.backbone_info().checksum) + "\n"))),
         init_sequence(options.head_init_sequence) {}
 
   /// Identity of a bank of `sequence` made by this describer (its rows aside).
@@ -88,9 +89,10 @@ struct SequenceDescriber::Impl {
 
   /// NetVLAD of the untrained model: k-means over patch features of `cache`'s frames.
   void initialize_head(const projection::ProjectionCache& cache, const std::string& sequence_id) {
-    const auto chosen = spread(cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
-    spdlog::info("untrained model: NetVLAD k-means on patch features of {} frames of {}", chosen.size(),
-                 sequence_id);
+    const auto chosen =
+        spread(cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
+    spdlog::info("untrained model: NetVLAD k-means on patch features of {} frames of {}",
+                 chosen.size(), sequence_id);
     Rng rng = Rng(config.seed).derive("describe.head_init");
     const auto shape = cache.shape();
     const std::size_t batch = static_cast<std::size_t>(std::max(1, config.model.batch_size));
@@ -102,9 +104,9 @@ struct SequenceDescriber::Impl {
       for (std::size_t b = 0; b < count; ++b) {
         cache.read(chosen[start + b], pixels.data() + b * cache.values_per_frame());
       }
-      const auto images = torch::from_blob(pixels.data(),
-                                           {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
-                                           torch::kFloat32);
+      const auto images = torch::from_blob(
+          pixels.data(), {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
+          torch::kFloat32);
       features.push_back(model.sample_patch_features(images, rng));
     }
     model.initialize_head(torch::cat(features, 0));
@@ -120,17 +122,20 @@ SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOpt
     checkpoint /= "model.pt";
   }
   if (!checkpoint.empty() && !fs::is_regular_file(checkpoint)) {
-    fail("--checkpoint {}: no such file (expected a checkpoint written by `lidarpr train`, e.g. "
-         "<run>/checkpoints/best)",
-         checkpoint.string());
+    fail(
+        "--checkpoint {}: no such file (expected a checkpoint written by `lidarpr train`, e.g. "
+        "<run>/checkpoints/best)",
+        checkpoint.string());
   }
   impl_ = std::make_unique<Impl>(config, std::move(options));
   if (!checkpoint.empty()) {
     impl_->model.load_checkpoint(checkpoint);
     if (impl_->model.head_needs_initialization()) {
-      fail("checkpoint {} holds a NetVLAD head whose clusters were never initialised (not written by "
-           "`lidarpr train`): it cannot describe frames",
-           checkpoint.string());
+      fail(
+          "checkpoint {} holds a NetVLAD head whose clusters were never initialised (not written "
+          "by "
+          "`lidarpr train`): it cannot describe frames",
+          checkpoint.string());
     }
     impl_->checksum = hex64(checksum_file(checkpoint));
     spdlog::info("model: checkpoint {} ({})", checkpoint.string(), impl_->checksum);
@@ -141,7 +146,8 @@ SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOpt
 SequenceDescriber::~SequenceDescriber() = default;
 
 std::string SequenceDescriber::describer_name() const {
-  std::string name = fmt::format("dinov3-{}-{}", impl_->model.head_kind(), projection::projection_name(impl_->kind));
+  std::string name = fmt::format("dinov3-{}-{}", impl_->model.head_kind(),
+                                 projection::projection_name(impl_->kind));
   if (!impl_->options.checkpoint.empty()) return name;
   name += "-untrained";
   if (impl_->model.head_kind() == "netvlad" && !impl_->init_sequence.empty()) {
@@ -152,9 +158,13 @@ std::string SequenceDescriber::describer_name() const {
   return name;
 }
 
-projection::ProjectionKind SequenceDescriber::projection() const { return impl_->kind; }
+projection::ProjectionKind SequenceDescriber::projection() const {
+  return impl_->kind;
+}
 
-const std::string& SequenceDescriber::checkpoint_checksum() const { return impl_->checksum; }
+const std::string& SequenceDescriber::checkpoint_checksum() const {
+  return impl_->checksum;
+}
 
 namespace {
 
@@ -168,7 +178,8 @@ eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
   return bank;
 }
 
-std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name, Purpose purpose) {
+std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name,
+                                         Purpose purpose) {
   auto sequence = data::open_sequence(config.dataset, name);
   if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
   if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
@@ -192,7 +203,8 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   const auto settings = settings_for(config, impl_->kind);
   const auto report = projection::build_cache(source, settings, config.output.progress);
   spdlog::info("{} {} cache: {} frames, {} computed, {} reused", sequence->id(),
-               projection::projection_name(impl_->kind), report.frames, report.computed, report.reused);
+               projection::projection_name(impl_->kind), report.frames, report.computed,
+               report.reused);
   const auto cache = projection::open_cache(source, settings, impl_->kind);
   LIDARPR_CHECK(cache.size() == sequence->size(), "cache {} holds {} frames, sequence {} has {}",
                 cache.path().string(), cache.size(), sequence->id(), sequence->size());
@@ -206,7 +218,8 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
       const auto init = open_for(config, impl_->init_sequence, Purpose::kExport);
       const auto init_source = projection::frame_source(*init);
       projection::build_cache(init_source, settings, config.output.progress);
-      impl_->initialize_head(projection::open_cache(init_source, settings, impl_->kind), init->id());
+      impl_->initialize_head(projection::open_cache(init_source, settings, impl_->kind),
+                             init->id());
     }
   }
 
@@ -216,8 +229,8 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   ModelDescriber describer(impl_->model, cache, meta.describer);
   return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
                              std::move(frames.frame_ids), std::move(meta),
-                             static_cast<std::size_t>(std::max(1, config.eval.batch_size)), config.eval.normalize,
-                             config.output.progress);
+                             static_cast<std::size_t>(std::max(1, config.eval.batch_size)),
+                             config.eval.normalize, config.output.progress);
 }
 
 }  // namespace lidarpr::describe

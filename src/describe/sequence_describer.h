@@ -56,8 +56,8 @@ class SequenceDescriber {
   eval::DescriptorBank describe(const std::string& sequence, Purpose purpose);
 
   /// The bank of `sequence` without descriptors (descriptors.rows = 0): poses, timestamps,
-  /// frame ids and the meta (normalized included) describe() gives it. Opens the sequence (file lists, poses), no
-  /// scans; refuses a sequence without poses for evaluation.
+  /// frame ids and the meta (normalized included) describe() gives it. Opens the sequence (file
+  /// lists, poses), no scans; refuses a sequence without poses for evaluation.
   eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const;
 
   /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint, and

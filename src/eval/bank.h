@@ -35,11 +35,11 @@ struct BankMeta {
   /// untrained model has no checkpoint, so without it banks of differently configured
   /// untrained models looked alike. Empty in banks written before it (never reused).
   std::string model_hash;
-  std::string dataset;              ///< Dataset identity (e.g. "kitti")
-  std::string sequence;             ///< Sequence name ("00", "2012-01-15"), used for splits
-  bool normalized = false;          ///< Rows are L2-normalised
-  std::string lidarpr_version;      ///< Filled by write_bank
-  std::string faiss_version;        ///< Filled by write_bank
+  std::string dataset;          ///< Dataset identity (e.g. "kitti")
+  std::string sequence;         ///< Sequence name ("00", "2012-01-15"), used for splits
+  bool normalized = false;      ///< Rows are L2-normalised
+  std::string lidarpr_version;  ///< Filled by write_bank
+  std::string faiss_version;    ///< Filled by write_bank
 };
 
 struct DescriptorBank {

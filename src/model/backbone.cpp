@@ -21,13 +21,15 @@ std::string last_line(const std::string& text) {
   auto end = text.find_last_not_of("\n ");
   if (end == std::string::npos) return text;
   const auto start = text.rfind('\n', end);
-  return text.substr(start == std::string::npos ? 0 : start + 1, end + 1 - (start == std::string::npos ? 0 : start + 1));
+  return text.substr(start == std::string::npos ? 0 : start + 1,
+                     end + 1 - (start == std::string::npos ? 0 : start + 1));
 }
 
 [[noreturn]] void contract_error(const std::filesystem::path& path, const std::string& what) {
-  fail("backbone '{}' breaks the lidarpr backbone contract: {} (write it with "
-       "scripts/export_dinov3.py)",
-       path.string(), what);
+  fail(
+      "backbone '{}' breaks the lidarpr backbone contract: {} (write it with "
+      "scripts/export_dinov3.py)",
+      path.string(), what);
 }
 
 std::int64_t int_attribute(const torch::jit::Module& module, const std::filesystem::path& path,
@@ -39,14 +41,17 @@ std::int64_t int_attribute(const torch::jit::Module& module, const std::filesyst
 }
 
 std::vector<double> float_list_attribute(const torch::jit::Module& module,
-                                         const std::filesystem::path& path, const std::string& name) {
+                                         const std::filesystem::path& path,
+                                         const std::string& name) {
   if (!module.hasattr(name)) contract_error(path, fmt::format("it has no attribute '{}'", name));
   const auto value = module.attr(name);
-  if (!value.isDoubleList()) contract_error(path, fmt::format("attribute '{}' is not a list of floats", name));
+  if (!value.isDoubleList())
+    contract_error(path, fmt::format("attribute '{}' is not a list of floats", name));
   std::vector<double> out;
   for (double item : value.toDoubleList()) out.push_back(item);
   if (out.size() != 3) {
-    contract_error(path, fmt::format("attribute '{}' has {} values, expected 3 (RGB)", name, out.size()));
+    contract_error(path,
+                   fmt::format("attribute '{}' has {} values, expected 3 (RGB)", name, out.size()));
   }
   return out;
 }
@@ -66,15 +71,17 @@ c10::Device resolve_device(const std::string& spec) {
     fail("model.device is '{}', expected auto, cpu, cuda or cuda:N", spec);
   }
   if (!cuda) {
-    fail("model.device is '{}' but this LibTorch sees no CUDA device (a CPU-only build, or no "
-         "driver); use 'cpu' or 'auto'",
-         spec);
+    fail(
+        "model.device is '{}' but this LibTorch sees no CUDA device (a CPU-only build, or no "
+        "driver); use 'cpu' or 'auto'",
+        spec);
   }
   long index = 0;
   if (spec.size() > 5) {
     const std::string digits = spec.substr(5);
     for (char c : digits) {
-      if (!std::isdigit(static_cast<unsigned char>(c))) fail("model.device is '{}', expected cuda:N", spec);
+      if (!std::isdigit(static_cast<unsigned char>(c)))
+        fail("model.device is '{}', expected cuda:N", spec);
     }
     index = std::stol(digits);
   }
@@ -86,16 +93,18 @@ c10::Device resolve_device(const std::string& spec) {
 Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device) : device_(device) {
   info_.path = path;
   if (!std::filesystem::is_regular_file(path)) {
-    fail("backbone file '{}' does not exist (model.backbone); export one with "
-         "scripts/export_dinov3.py --weights <dinov3.pth> or --random-init --preset vitb16",
-         path.string());
+    fail(
+        "backbone file '{}' does not exist (model.backbone); export one with "
+        "scripts/export_dinov3.py --weights <dinov3.pth> or --random-init --preset vitb16",
+        path.string());
   }
   try {
     module_ = torch::jit::load(path.string(), device);
   } catch (const c10::Error& error) {
-    fail("backbone '{}' is not a TorchScript file ({}); an official DINOv3 state_dict (.pth) "
-         "must first be exported with scripts/export_dinov3.py",
-         path.string(), first_line(error.what_without_backtrace()));
+    fail(
+        "backbone '{}' is not a TorchScript file ({}); an official DINOv3 state_dict (.pth) "
+        "must first be exported with scripts/export_dinov3.py",
+        path.string(), first_line(error.what_without_backtrace()));
   }
   info_.checksum = checksum_file(path);
   info_.patch_size = int_attribute(module_, path, "patch_size");
@@ -142,15 +151,18 @@ Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device)
   }
   const std::int64_t c = info_.embed_dim;
   if (tokens.cls.dim() != 2 || tokens.cls.size(0) != 1 || tokens.cls.size(1) != c) {
-    contract_error(path, fmt::format("the CLS token of a [1, 3, {}, {}] input has shape {}, expected "
-                                     "[1, {}]",
-                                     2 * p, 3 * p, shape_text(tokens.cls), c));
+    contract_error(path,
+                   fmt::format("the CLS token of a [1, 3, {}, {}] input has shape {}, expected "
+                               "[1, {}]",
+                               2 * p, 3 * p, shape_text(tokens.cls), c));
   }
-  if (tokens.patch_map.dim() != 4 || tokens.patch_map.size(0) != 1 || tokens.patch_map.size(1) != c ||
-      tokens.patch_map.size(2) != 2 || tokens.patch_map.size(3) != 3) {
-    contract_error(path, fmt::format("the patch map of a [1, 3, {}, {}] input has shape {}, expected "
-                                     "[1, {}, 2, 3] (embed_dim, input / patch_size)",
-                                     2 * p, 3 * p, shape_text(tokens.patch_map), c));
+  if (tokens.patch_map.dim() != 4 || tokens.patch_map.size(0) != 1 ||
+      tokens.patch_map.size(1) != c || tokens.patch_map.size(2) != 2 ||
+      tokens.patch_map.size(3) != 3) {
+    contract_error(path,
+                   fmt::format("the patch map of a [1, 3, {}, {}] input has shape {}, expected "
+                               "[1, {}, 2, 3] (embed_dim, input / patch_size)",
+                               2 * p, 3 * p, shape_text(tokens.patch_map), c));
   }
   if (tokens.patch_map.scalar_type() != at::kFloat) {
     contract_error(path, "the patch map is not float32");

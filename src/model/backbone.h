@@ -3,12 +3,12 @@
 /// The frozen DINOv3 backbone: a TorchScript file written by scripts/export_dinov3.py,
 /// loaded and checked against the contract the rest of the model relies on.
 
+#include <torch/script.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <torch/script.h>
 
 #include "model/backbone_types.h"
 

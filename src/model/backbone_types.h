@@ -2,12 +2,12 @@
 /// \file
 /// What a backbone declares about itself and what it hands to a descriptor head.
 
+#include <ATen/core/Tensor.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <ATen/core/Tensor.h>
 
 namespace lidarpr::model {
 

@@ -1,13 +1,12 @@
 // PlaceModel checkpoints: a LibTorch archive (torch::serialize) holding a JSON header
 // ("meta") and the trained tensors t0, t1, ... in the order the header lists their names.
 // Format in docs/model.md.
+#include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
 #include <map>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
-#include <spdlog/spdlog.h>
+#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -23,10 +22,14 @@ constexpr int kVersion = 1;
 
 std::string head_name(HeadType type) {
   switch (type) {
-    case HeadType::kNetVlad: return "netvlad";
-    case HeadType::kMeanStd: return "mean_std";
-    case HeadType::kGem: return "gem";
-    case HeadType::kCls: return "cls";
+    case HeadType::kNetVlad:
+      return "netvlad";
+    case HeadType::kMeanStd:
+      return "mean_std";
+    case HeadType::kGem:
+      return "gem";
+    case HeadType::kCls:
+      return "cls";
   }
   return "?";
 }
@@ -42,7 +45,8 @@ nlohmann::json shaping_config(const ModelConfig& config) {
     out["model.lora.targets"] = config.lora.targets;
   }
   out["model.head.type"] = head_name(config.head.type);
-  if (config.head.type == HeadType::kNetVlad) out["model.head.netvlad.clusters"] = config.head.netvlad.clusters;
+  if (config.head.type == HeadType::kNetVlad)
+    out["model.head.netvlad.clusters"] = config.head.netvlad.clusters;
   if (config.head.type == HeadType::kGem) out["model.head.gem.learn_p"] = config.head.gem.learn_p;
   out["model.head.whitening_dim"] = config.head.whitening_dim;
   return out;
@@ -52,12 +56,16 @@ nlohmann::json shaping_config(const ModelConfig& config) {
 std::vector<std::pair<std::string, at::Tensor>> trained_tensors(PlaceModel::Impl& impl) {
   std::vector<std::pair<std::string, at::Tensor>> out;
   if (impl.lora) {
-    for (auto& [name, tensor] : impl.lora->named_parameters()) out.emplace_back("lora." + name, tensor);
+    for (auto& [name, tensor] : impl.lora->named_parameters())
+      out.emplace_back("lora." + name, tensor);
   }
-  for (auto& item : impl.head->named_parameters()) out.emplace_back("head." + item.key(), item.value());
-  for (auto& item : impl.head->named_buffers()) out.emplace_back("head." + item.key(), item.value());
+  for (auto& item : impl.head->named_parameters())
+    out.emplace_back("head." + item.key(), item.value());
+  for (auto& item : impl.head->named_buffers())
+    out.emplace_back("head." + item.key(), item.value());
   if (impl.adapter) {
-    for (auto& item : (*impl.adapter)->named_parameters()) out.emplace_back("adapter." + item.key(), item.value());
+    for (auto& item : (*impl.adapter)->named_parameters())
+      out.emplace_back("adapter." + item.key(), item.value());
   }
   return out;
 }
@@ -130,10 +138,11 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
   const auto& info = impl.backbone->info();
   const std::string saved_checksum = meta["backbone"].value("checksum", "");
   if (saved_checksum != hex64(info.checksum)) {
-    fail("model checkpoint '{}' was trained on backbone '{}' ({}, checksum {}) but model.backbone "
-         "is '{}' ({}, checksum {}): load it with the backbone it was trained on",
-         file, meta["backbone"].value("path", "?"), meta["backbone"].value("arch", "?"), saved_checksum,
-         info.path.string(), info.arch, hex64(info.checksum));
+    fail(
+        "model checkpoint '{}' was trained on backbone '{}' ({}, checksum {}) but model.backbone "
+        "is '{}' ({}, checksum {}): load it with the backbone it was trained on",
+        file, meta["backbone"].value("path", "?"), meta["backbone"].value("arch", "?"),
+        saved_checksum, info.path.string(), info.arch, hex64(info.checksum));
   }
   const auto expected = shaping_config(impl.config);
   const auto& saved = meta["config"];
@@ -148,11 +157,13 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
   }
   for (auto it = saved.begin(); it != saved.end(); ++it) {
     if (!expected.contains(it.key())) {
-      differences.push_back(fmt::format("{} is {} in the checkpoint but unused by the config", it.key(), it.value().dump()));
+      differences.push_back(fmt::format("{} is {} in the checkpoint but unused by the config",
+                                        it.key(), it.value().dump()));
     }
   }
   if (!differences.empty()) {
-    fail("model checkpoint '{}' does not match the model config: {}", file, fmt::join(differences, "; "));
+    fail("model checkpoint '{}' does not match the model config: {}", file,
+         fmt::join(differences, "; "));
   }
 
   std::map<std::string, at::Tensor> live;
@@ -177,16 +188,18 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
       continue;
     }
     auto target = live.find(names[i]);
-    if (target == live.end()) fail("model checkpoint '{}' holds '{}', which this model does not have", file, names[i]);
+    if (target == live.end())
+      fail("model checkpoint '{}' holds '{}', which this model does not have", file, names[i]);
     if (!target->second.sizes().equals(stored.sizes())) {
-      fail("model checkpoint '{}': '{}' has shape {}, the model expects {}", file, names[i], shape_text(stored),
-           shape_text(target->second));
+      fail("model checkpoint '{}': '{}' has shape {}, the model expects {}", file, names[i],
+           shape_text(stored), shape_text(target->second));
     }
     target->second.copy_(stored);
     ++restored;
   }
   if (restored != live.size()) {
-    fail("model checkpoint '{}' holds {} of the model's {} trained tensors", file, restored, live.size());
+    fail("model checkpoint '{}' holds {} of the model's {} trained tensors", file, restored,
+         live.size());
   }
   if (whitening_mean.defined() != whitening_projection.defined()) {
     fail("model checkpoint '{}' holds half of the whitening", file);

@@ -2,9 +2,9 @@
 /// \file
 /// The torch device named by `model.device`.
 
-#include <string>
-
 #include <c10/core/Device.h>
+
+#include <string>
 
 namespace lidarpr::model {
 

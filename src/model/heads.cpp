@@ -13,7 +13,9 @@ namespace F = torch::nn::functional;
 
 namespace {
 
-at::Tensor l2_rows(const at::Tensor& x) { return F::normalize(x, F::NormalizeFuncOptions().p(2).dim(1)); }
+at::Tensor l2_rows(const at::Tensor& x) {
+  return F::normalize(x, F::NormalizeFuncOptions().p(2).dim(1));
+}
 
 void check_map(const at::Tensor& map, std::int64_t channels, const char* head) {
   if (map.dim() != 4 || map.size(1) != channels) {
@@ -24,7 +26,8 @@ void check_map(const at::Tensor& map, std::int64_t channels, const char* head) {
 
 }  // namespace
 
-NetVladHead::NetVladHead(std::int64_t channels, int clusters) : channels_(channels), clusters_(clusters) {
+NetVladHead::NetVladHead(std::int64_t channels, int clusters)
+    : channels_(channels), clusters_(clusters) {
   if (clusters <= 0) fail("model.head.netvlad.clusters is {}, expected >= 1", clusters);
   centroids_ = register_parameter("centroids", torch::zeros({clusters_, channels_}));
   assign_weight_ = register_parameter("assign_weight", torch::zeros({clusters_, channels_}));
@@ -33,13 +36,16 @@ NetVladHead::NetVladHead(std::int64_t channels, int clusters) : channels_(channe
 
 at::Tensor NetVladHead::forward(const BackboneTokens& tokens) {
   if (!initialized_) {
-    fail("the NetVLAD head has not been initialised: its {} clusters come from k-means over "
-         "backbone features of training frames (PlaceModel::initialize_head) or from a checkpoint",
-         clusters_);
+    fail(
+        "the NetVLAD head has not been initialised: its {} clusters come from k-means over "
+        "backbone features of training frames (PlaceModel::initialize_head) or from a checkpoint",
+        clusters_);
   }
   check_map(tokens.patch_map, channels_, "NetVLAD");
-  const auto x = F::normalize(tokens.patch_map.flatten(2), F::NormalizeFuncOptions().p(2).dim(1));  // [B, C, N]
-  const auto logits = torch::einsum("kc,bcn->bkn", {assign_weight_, x}) + assign_bias_.view({1, -1, 1});
+  const auto x = F::normalize(tokens.patch_map.flatten(2),
+                              F::NormalizeFuncOptions().p(2).dim(1));  // [B, C, N]
+  const auto logits =
+      torch::einsum("kc,bcn->bkn", {assign_weight_, x}) + assign_bias_.view({1, -1, 1});
   const auto a = torch::softmax(logits, 1);  // [B, K, N]
   auto vlad = torch::matmul(a, x.transpose(1, 2)) - a.sum(2).unsqueeze(2) * centroids_.unsqueeze(0);
   vlad = F::normalize(vlad, F::NormalizeFuncOptions().p(2).dim(2));  // intra-normalisation
@@ -85,7 +91,9 @@ GemHead::GemHead(std::int64_t channels, const GemConfig& config) : channels_(cha
   p_ = config.learn_p ? register_parameter("p", p) : register_buffer("p", p);
 }
 
-double GemHead::p() const { return p_.item<double>(); }
+double GemHead::p() const {
+  return p_.item<double>();
+}
 
 at::Tensor GemHead::forward(const BackboneTokens& tokens) {
   check_map(tokens.patch_map, channels_, "GeM");
@@ -96,7 +104,8 @@ at::Tensor GemHead::forward(const BackboneTokens& tokens) {
 
 at::Tensor ClsHead::forward(const BackboneTokens& tokens) {
   if (tokens.cls.dim() != 2 || tokens.cls.size(1) != channels_) {
-    fail("the CLS head expects a CLS token [B, {}], got {} dimensions", channels_, tokens.cls.dim());
+    fail("the CLS head expects a CLS token [B, {}], got {} dimensions", channels_,
+         tokens.cls.dim());
   }
   return l2_rows(tokens.cls);
 }
@@ -116,10 +125,12 @@ std::shared_ptr<Head> make_head(const HeadConfig& config, std::int64_t channels)
 }
 
 void Whitening::fit(const at::Tensor& descriptors, std::int64_t dim) {
-  if (descriptors.dim() != 2) fail("whitening needs descriptors [N, D], got {} dimensions", descriptors.dim());
+  if (descriptors.dim() != 2)
+    fail("whitening needs descriptors [N, D], got {} dimensions", descriptors.dim());
   const std::int64_t n = descriptors.size(0);
   const std::int64_t d = descriptors.size(1);
-  if (dim <= 0 || dim > d) fail("model.head.whitening_dim is {}, expected 1..{} (the head's dimension)", dim, d);
+  if (dim <= 0 || dim > d)
+    fail("model.head.whitening_dim is {}, expected 1..{} (the head's dimension)", dim, d);
   if (n <= dim) {
     fail("whitening to {} dimensions needs more than {} training descriptors, got {}", dim, dim, n);
   }

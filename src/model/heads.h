@@ -3,16 +3,16 @@
 /// Descriptor heads: backbone tokens -> one L2-normalised descriptor per image, and the
 /// optional PCA-whitening that follows any head.
 
+#include <torch/nn/module.h>
+#include <torch/types.h>
+
 #include <cstdint>
 #include <memory>
 #include <string>
 
-#include <torch/nn/module.h>
-#include <torch/types.h>
-
 #include "core/rng.h"
-#include "model/model_config.h"
 #include "model/backbone_types.h"
+#include "model/model_config.h"
 
 namespace lidarpr::model {
 
@@ -48,9 +48,9 @@ class NetVladHead : public Head {
   void set_initialized() { initialized_ = true; }
 
   double alpha() const { return alpha_; }
-  const at::Tensor& centroids() const { return centroids_; }         ///< [K, C]
-  const at::Tensor& assign_weight() const { return assign_weight_; } ///< [K, C]
-  const at::Tensor& assign_bias() const { return assign_bias_; }     ///< [K]
+  const at::Tensor& centroids() const { return centroids_; }          ///< [K, C]
+  const at::Tensor& assign_weight() const { return assign_weight_; }  ///< [K, C]
+  const at::Tensor& assign_bias() const { return assign_bias_; }      ///< [K]
 
  private:
   std::int64_t channels_;

@@ -28,16 +28,18 @@ at::Tensor kmeans(const at::Tensor& input, int k, int iterations, Rng& rng) {
   const std::int64_t n = input.size(0);
   if (k <= 0) fail("k-means needs k >= 1, got {}", k);
   if (n < k) {
-    fail("k-means needs at least as many points as clusters: got {} points for {} clusters "
-         "(use more images or more samples per image)",
-         n, k);
+    fail(
+        "k-means needs at least as many points as clusters: got {} points for {} clusters "
+        "(use more images or more samples per image)",
+        n, k);
   }
   torch::NoGradGuard no_grad;
   const auto points = input.detach().to(torch::kFloat32).contiguous();
 
   // k-means++ seeding (Arthur & Vassilvitskii 2007): each new centre is drawn with
   // probability proportional to the squared distance to the nearest chosen one.
-  std::vector<std::int64_t> chosen{static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint64_t>(n)))};
+  std::vector<std::int64_t> chosen{
+      static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint64_t>(n)))};
   auto nearest = squared_distances(points, points.index({chosen[0]}).unsqueeze(0)).squeeze(1);
   while (static_cast<int>(chosen.size()) < k) {
     const auto weights = nearest.to(torch::kCPU, torch::kFloat64).contiguous();
@@ -55,10 +57,12 @@ at::Tensor kmeans(const at::Tensor& input, int k, int iterations, Rng& rng) {
         }
       }
     } else {
-      pick = static_cast<std::int64_t>(rng.uniform_index(static_cast<std::uint64_t>(n)));  // all points equal
+      pick = static_cast<std::int64_t>(
+          rng.uniform_index(static_cast<std::uint64_t>(n)));  // all points equal
     }
     chosen.push_back(pick);
-    nearest = torch::minimum(nearest, squared_distances(points, points.index({pick}).unsqueeze(0)).squeeze(1));
+    nearest = torch::minimum(
+        nearest, squared_distances(points, points.index({pick}).unsqueeze(0)).squeeze(1));
   }
   auto centroids = points.index({torch::tensor(chosen, torch::kLong).to(points.device())}).clone();
 
@@ -66,7 +70,8 @@ at::Tensor kmeans(const at::Tensor& input, int k, int iterations, Rng& rng) {
     const auto distances = squared_distances(points, centroids);
     const auto assignment = distances.argmin(1);
     auto sums = torch::zeros_like(centroids).index_add_(0, assignment, points);
-    auto counts = torch::zeros({k}, points.options()).index_add_(0, assignment, torch::ones({n}, points.options()));
+    auto counts = torch::zeros({k}, points.options())
+                      .index_add_(0, assignment, torch::ones({n}, points.options()));
     const auto empty = (counts == 0).to(torch::kCPU);
     auto updated = sums / counts.clamp_min(1.0).unsqueeze(1);
     if (empty.any().item<bool>()) {

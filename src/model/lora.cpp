@@ -13,20 +13,24 @@ namespace {
 at::Tensor uniform_tensor(std::int64_t rows, std::int64_t cols, double bound, Rng& rng) {
   auto out = torch::empty({rows, cols}, torch::kFloat32);
   float* data = out.data_ptr<float>();
-  for (std::int64_t i = 0; i < rows * cols; ++i) data[i] = static_cast<float>(rng.uniform(-bound, bound));
+  for (std::int64_t i = 0; i < rows * cols; ++i)
+    data[i] = static_cast<float>(rng.uniform(-bound, bound));
   return out;
 }
 
 }  // namespace
 
 LoraAdapters::LoraAdapters(torch::jit::Module module, const LoraConfig& config, Rng rng)
-    : scale_(config.alpha / config.rank), dropout_(config.dropout), dropout_rng_(rng.derive("dropout")) {
+    : scale_(config.alpha / config.rank),
+      dropout_(config.dropout),
+      dropout_rng_(rng.derive("dropout")) {
   if (config.rank <= 0) fail("model.lora.rank is {}, expected >= 1", config.rank);
   std::regex pattern;
   try {
     pattern = std::regex(config.targets);
   } catch (const std::regex_error& error) {
-    fail("model.lora.targets '{}' is not a valid regular expression: {}", config.targets, error.what());
+    fail("model.lora.targets '{}' is not a valid regular expression: {}", config.targets,
+         error.what());
   }
   Rng init_rng = rng.derive("A");
   std::uint64_t index = 0;
@@ -54,10 +58,11 @@ LoraAdapters::LoraAdapters(torch::jit::Module module, const LoraConfig& config, 
     targets_.push_back(std::move(target));
   }
   if (targets_.empty()) {
-    fail("model.lora.targets '{}' matches no Linear or convolution layer of the backbone (they are "
-         "named like blocks.0.attn.qkv, blocks.0.attn.proj, blocks.0.mlp.fc1, blocks.0.mlp.fc2, "
-         "patch_embed.proj)",
-         config.targets);
+    fail(
+        "model.lora.targets '{}' matches no Linear or convolution layer of the backbone (they are "
+        "named like blocks.0.attn.qkv, blocks.0.attn.proj, blocks.0.mlp.fc1, blocks.0.mlp.fc2, "
+        "patch_embed.proj)",
+        config.targets);
   }
 }
 
@@ -67,7 +72,8 @@ at::Tensor LoraAdapters::dropout_mask(std::int64_t in_features, const at::Tensor
   auto mask = torch::empty({1, in_features}, torch::kFloat32);
   float* data = mask.data_ptr<float>();
   const float keep = static_cast<float>(1.0 / (1.0 - dropout_));
-  for (std::int64_t i = 0; i < in_features; ++i) data[i] = dropout_rng_.bernoulli(dropout_) ? 0.0f : keep;
+  for (std::int64_t i = 0; i < in_features; ++i)
+    data[i] = dropout_rng_.bernoulli(dropout_) ? 0.0f : keep;
   return mask.to(like.device());
 }
 
@@ -76,15 +82,17 @@ void LoraAdapters::apply(bool training) {
   for (auto& target : targets_) {
     at::Tensor a = target.a;
     if (training && dropout_ > 0.0) a = a * dropout_mask(a.size(1), a);
-    target.module.setattr("weight", target.w0 + scale_ * torch::matmul(target.b, a).view_as(target.w0));
+    target.module.setattr("weight",
+                          target.w0 + scale_ * torch::matmul(target.b, a).view_as(target.w0));
   }
 }
 
 void LoraAdapters::merge() {
   torch::NoGradGuard no_grad;
   for (auto& target : targets_) {
-    target.module.setattr("weight",
-                          (target.w0 + scale_ * torch::matmul(target.b, target.a).view_as(target.w0)).detach());
+    target.module.setattr(
+        "weight",
+        (target.w0 + scale_ * torch::matmul(target.b, target.a).view_as(target.w0)).detach());
   }
   merged_ = true;
 }

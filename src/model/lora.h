@@ -6,12 +6,12 @@
 /// to A and B. This trains under LibTorch 1.13, where scripted modules cannot be rewired.
 /// For inference the update is merged once into the weight and left there.
 
+#include <torch/script.h>
+
 #include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <torch/script.h>
 
 #include "core/rng.h"
 #include "model/model_config.h"
@@ -68,10 +68,11 @@ class LoraAdapters {
   /// State of the dropout-mask generator (lidarpr::Rng::state()), for checkpoints: a resumed
   /// run draws the masks an uninterrupted one would.
   std::vector<std::uint64_t> dropout_rng_state() const { return dropout_rng_.state(); }
-  void set_dropout_rng_state(const std::vector<std::uint64_t>& state) { dropout_rng_.set_state(state); }
+  void set_dropout_rng_state(const std::vector<std::uint64_t>& state) {
+    dropout_rng_.set_state(state);
+  }
 
  private:
-
   std::vector<Target> targets_;
   double scale_ = 1.0;
   double dropout_ = 0.0;

@@ -10,10 +10,10 @@ namespace lidarpr::model {
 
 /// LoRA on the backbone's Linear layers (Hu et al. 2021): W = W0 + (alpha / rank) * B A.
 struct LoraConfig {
-  bool enabled = true;                     ///< Off: the backbone stays entirely frozen
-  int rank = 16;                           ///< r (the paper's code: 16)
-  double alpha = 32.0;                     ///< Scale numerator; the update is scaled by alpha / r
-  double dropout = 0.1;                    ///< Probability of dropping an input feature of B A
+  bool enabled = true;   ///< Off: the backbone stays entirely frozen
+  int rank = 16;         ///< r (the paper's code: 16)
+  double alpha = 32.0;   ///< Scale numerator; the update is scaled by alpha / r
+  double dropout = 0.1;  ///< Probability of dropping an input feature of B A
   /// ECMAScript regex searched in submodule names: the attention and MLP linears of every
   /// block (the paper). Adding "patch_embed.proj" adapts the patch embedding too, which a
   /// random-init backbone (the quickstart) needs: it has no features to re-weight.
@@ -54,8 +54,8 @@ struct ModelConfig {
   /// Channels of the projection tensors: 1 is replicated to RGB, 3 is used as is, any
   /// other count goes through a learned 1x1 convolution.
   int input_channels = 3;
-  int batch_size = 16;   ///< Images per forward pass when computing descriptors
-  bool autocast = false; ///< Mixed precision for descriptors on CUDA (ignored on CPU)
+  int batch_size = 16;    ///< Images per forward pass when computing descriptors
+  bool autocast = false;  ///< Mixed precision for descriptors on CUDA (ignored on CPU)
   LoraConfig lora;
   HeadConfig head;
 };

@@ -1,9 +1,7 @@
 #include "model/place_model.h"
 
-#include <torch/torch.h>
-
-
 #include <spdlog/spdlog.h>
+#include <torch/torch.h>
 
 #include "core/error.h"
 #include "model/autocast_scope.h"
@@ -23,11 +21,11 @@ std::string shape_text(const at::Tensor& tensor) {
 
 PlaceModel::Impl::Impl(const ModelConfig& cfg, std::uint64_t seed)
     : config(cfg), rng(Rng(seed).derive("model")), device(resolve_device(cfg.device)) {
-  if (config.input_channels <= 0) fail("model.input_channels is {}, expected >= 1", config.input_channels);
+  if (config.input_channels <= 0)
+    fail("model.input_channels is {}, expected >= 1", config.input_channels);
   if (config.batch_size <= 0) fail("model.batch_size is {}, expected >= 1", config.batch_size);
-  backbone = with_context("loading model.backbone", [&] {
-    return std::make_unique<Backbone>(config.backbone, device);
-  });
+  backbone = with_context("loading model.backbone",
+                          [&] { return std::make_unique<Backbone>(config.backbone, device); });
   const auto& info = backbone->info();
   if (config.lora.enabled) {
     lora = std::make_unique<LoraAdapters>(backbone->module(), config.lora, rng.derive("lora"));
@@ -47,8 +45,12 @@ PlaceModel::Impl::Impl(const ModelConfig& cfg, std::uint64_t seed)
     adapter = conv;
   }
   auto options = torch::TensorOptions().dtype(torch::kFloat32);
-  mean = torch::tensor(std::vector<float>(info.mean.begin(), info.mean.end()), options).view({1, 3, 1, 1}).to(device);
-  std = torch::tensor(std::vector<float>(info.std.begin(), info.std.end()), options).view({1, 3, 1, 1}).to(device);
+  mean = torch::tensor(std::vector<float>(info.mean.begin(), info.mean.end()), options)
+             .view({1, 3, 1, 1})
+             .to(device);
+  std = torch::tensor(std::vector<float>(info.std.begin(), info.std.end()), options)
+            .view({1, 3, 1, 1})
+            .to(device);
   head->train(false);
   if (adapter) (*adapter)->train(false);
 }
@@ -56,19 +58,21 @@ PlaceModel::Impl::Impl(const ModelConfig& cfg, std::uint64_t seed)
 at::Tensor PlaceModel::Impl::prepare(const at::Tensor& images) {
   const std::int64_t p = backbone->info().patch_size;
   if (!images.defined() || images.dim() != 4) {
-    fail("model input must be [B, C, H, W], got {}", images.defined() ? shape_text(images) : "no tensor");
+    fail("model input must be [B, C, H, W], got {}",
+         images.defined() ? shape_text(images) : "no tensor");
   }
   if (images.size(0) == 0) fail("model input is an empty batch {}", shape_text(images));
   if (images.size(1) != config.input_channels) {
-    fail("model.input_channels is {} but the images have {} channels (shape {})", config.input_channels,
-         images.size(1), shape_text(images));
+    fail("model.input_channels is {} but the images have {} channels (shape {})",
+         config.input_channels, images.size(1), shape_text(images));
   }
   const std::int64_t h = images.size(2);
   const std::int64_t w = images.size(3);
   if (h < p || w < p || h % p != 0 || w % p != 0) {
-    fail("image size {}x{} is not a multiple of the backbone's patch size {} (shape {}); the "
-         "projection's height and width must be multiples of {}",
-         h, w, p, shape_text(images), p);
+    fail(
+        "image size {}x{} is not a multiple of the backbone's patch size {} (shape {}); the "
+        "projection's height and width must be multiples of {}",
+        h, w, p, shape_text(images), p);
   }
   auto x = images.to(device, torch::kFloat32);
   if (config.input_channels == 1) {
@@ -93,9 +97,11 @@ PlaceModel::PlaceModel(const ModelConfig& config, std::uint64_t seed)
                impl_->backbone->info().embed_dim, counts.backbone / 1e6, impl_->device.str(),
                impl_->head->kind(), impl_->head->output_dim());
   if (impl_->lora) {
-    spdlog::info("model: LoRA r {} alpha {} on {} layers: {:.3f}M trainable parameters adapt {:.2f}M weights",
-                 config.lora.rank, config.lora.alpha, impl_->lora->target_names().size(), counts.lora / 1e6,
-                 counts.lora_adapted / 1e6);
+    spdlog::info(
+        "model: LoRA r {} alpha {} on {} layers: {:.3f}M trainable parameters adapt {:.2f}M "
+        "weights",
+        config.lora.rank, config.lora.alpha, impl_->lora->target_names().size(), counts.lora / 1e6,
+        counts.lora_adapted / 1e6);
   }
   spdlog::info("model: {:.3f}M trainable parameters in all (LoRA {}, head {}, adapter {})",
                counts.trainable() / 1e6, counts.lora, counts.head, counts.adapter);
@@ -105,16 +111,36 @@ PlaceModel::~PlaceModel() = default;
 PlaceModel::PlaceModel(PlaceModel&&) noexcept = default;
 PlaceModel& PlaceModel::operator=(PlaceModel&&) noexcept = default;
 
-const ModelConfig& PlaceModel::config() const { return impl_->config; }
-const BackboneInfo& PlaceModel::backbone_info() const { return impl_->backbone->info(); }
-c10::Device PlaceModel::device() const { return impl_->device; }
-Backbone& PlaceModel::backbone() { return *impl_->backbone; }
-Head& PlaceModel::head() { return *impl_->head; }
-LoraAdapters* PlaceModel::lora() { return impl_->lora.get(); }
-std::string PlaceModel::head_kind() const { return impl_->head->kind(); }
-bool PlaceModel::is_training() const { return impl_->training; }
-bool PlaceModel::whitening_fitted() const { return impl_->whitening.fitted(); }
-bool PlaceModel::head_needs_initialization() const { return impl_->head->needs_initialization(); }
+const ModelConfig& PlaceModel::config() const {
+  return impl_->config;
+}
+const BackboneInfo& PlaceModel::backbone_info() const {
+  return impl_->backbone->info();
+}
+c10::Device PlaceModel::device() const {
+  return impl_->device;
+}
+Backbone& PlaceModel::backbone() {
+  return *impl_->backbone;
+}
+Head& PlaceModel::head() {
+  return *impl_->head;
+}
+LoraAdapters* PlaceModel::lora() {
+  return impl_->lora.get();
+}
+std::string PlaceModel::head_kind() const {
+  return impl_->head->kind();
+}
+bool PlaceModel::is_training() const {
+  return impl_->training;
+}
+bool PlaceModel::whitening_fitted() const {
+  return impl_->whitening.fitted();
+}
+bool PlaceModel::head_needs_initialization() const {
+  return impl_->head->needs_initialization();
+}
 
 std::int64_t PlaceModel::descriptor_dim() const {
   return impl_->whitening.fitted() ? impl_->whitening.output_dim() : impl_->head->output_dim();
@@ -198,7 +224,8 @@ at::Tensor PlaceModel::sample_patch_features(const at::Tensor& images, Rng& rng)
   for (std::int64_t i = 0; i < b; ++i) {
     for (std::int64_t j = 0; j < positions; ++j) order[static_cast<std::size_t>(j)] = j;
     rng.shuffle(order);
-    const auto index = torch::tensor(std::vector<std::int64_t>(order.begin(), order.begin() + per_image), torch::kLong);
+    const auto index = torch::tensor(
+        std::vector<std::int64_t>(order.begin(), order.begin() + per_image), torch::kLong);
     samples.push_back(flat[i].index_select(1, index).t());  // [S, C]
   }
   return torch::cat(samples, 0).contiguous();
@@ -207,7 +234,8 @@ at::Tensor PlaceModel::sample_patch_features(const at::Tensor& images, Rng& rng)
 void PlaceModel::initialize_head(const at::Tensor& local_features) {
   auto* netvlad = dynamic_cast<NetVladHead*>(impl_->head.get());
   if (netvlad == nullptr) {
-    fail("model.head.type '{}' needs no initialisation from features (only netvlad does)", impl_->head->kind());
+    fail("model.head.type '{}' needs no initialisation from features (only netvlad does)",
+         impl_->head->kind());
   }
   Rng kmeans_rng = impl_->rng.derive("kmeans");
   netvlad->initialize(local_features, impl_->config.head.netvlad.kmeans_iterations, kmeans_rng);
@@ -217,7 +245,8 @@ void PlaceModel::initialize_head(const at::Tensor& local_features) {
 
 void PlaceModel::fit_whitening(const at::Tensor& descriptors) {
   const int dim = impl_->config.head.whitening_dim;
-  if (dim <= 0) fail("model.head.whitening_dim is 0: set it to the whitened dimension to fit whitening");
+  if (dim <= 0)
+    fail("model.head.whitening_dim is 0: set it to the whitened dimension to fit whitening");
   if (descriptors.dim() != 2 || descriptors.size(1) != impl_->head->output_dim()) {
     fail("whitening is fitted on head descriptors [N, {}], got {}", impl_->head->output_dim(),
          shape_text(descriptors));

@@ -8,14 +8,14 @@
 /// (head and input adapter); the backbone is frozen. Checkpoints hold only those, plus the
 /// whitening, the backbone's identity and the config keys that shape them.
 
+#include <ATen/core/Tensor.h>
+#include <c10/core/Device.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <ATen/core/Tensor.h>
-#include <c10/core/Device.h>
 
 #include "core/rng.h"
 #include "model/backbone_types.h"
@@ -29,11 +29,11 @@ class LoraAdapters;
 
 /// Parameter counts, as reported to users (the paper: LoRA takes 84M trainable to 12M).
 struct ParameterCounts {
-  std::int64_t backbone = 0;        ///< Frozen backbone parameters
-  std::int64_t lora_adapted = 0;    ///< Weights of the Linear layers LoRA adapts
-  std::int64_t lora = 0;            ///< Trainable LoRA parameters, r * (in + out) per layer
-  std::int64_t head = 0;            ///< Trainable head parameters
-  std::int64_t adapter = 0;         ///< Trainable input-adapter parameters (1x1 conv)
+  std::int64_t backbone = 0;      ///< Frozen backbone parameters
+  std::int64_t lora_adapted = 0;  ///< Weights of the Linear layers LoRA adapts
+  std::int64_t lora = 0;          ///< Trainable LoRA parameters, r * (in + out) per layer
+  std::int64_t head = 0;          ///< Trainable head parameters
+  std::int64_t adapter = 0;       ///< Trainable input-adapter parameters (1x1 conv)
   std::int64_t trainable() const { return lora + head + adapter; }
 };
 

@@ -2,10 +2,10 @@
 /// \file
 /// PlaceModel's internals, shared by place_model.cpp and checkpoint.cpp.
 
+#include <torch/nn/modules/conv.h>
+
 #include <memory>
 #include <optional>
-
-#include <torch/nn/modules/conv.h>
 
 #include "model/backbone.h"
 #include "model/heads.h"

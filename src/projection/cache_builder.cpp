@@ -1,12 +1,12 @@
 #include "projection/cache_builder.h"
 
+#include <spdlog/spdlog.h>
+
 #include <atomic>
 #include <chrono>
 #include <exception>
 #include <mutex>
 #include <thread>
-
-#include <spdlog/spdlog.h>
 
 #include "core/checksum.h"
 #include "core/error.h"
@@ -26,20 +26,23 @@ std::filesystem::path partial_path(const std::filesystem::path& path) {
 void check_source(const FrameSource& source) {
   check_path_component(source.sequence_id, "sequence id");
   if (!source.load_scan) fail("cache: sequence '{}' has no scan loader", source.sequence_id);
-  if (source.sensor.rings() < 1) fail("cache: sequence '{}': sensor model has no beams", source.sequence_id);
+  if (source.sensor.rings() < 1)
+    fail("cache: sequence '{}': sensor model has no beams", source.sequence_id);
 }
 
 }  // namespace
 
-CacheLayout expected_layout(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind) {
+CacheLayout expected_layout(const FrameSource& source, const CacheSettings& settings,
+                            ProjectionKind kind) {
   const auto spec = make_spec(kind, settings.projection, source.sensor.rings());
   CacheLayout layout;
   layout.dtype = settings.cache.dtype;
   layout.channels = static_cast<int>(spec.channels.size());
   layout.height = spec.height;
   layout.width = spec.width;
-  layout.key_text = cache_key_text(source.dataset_identity, source.sequence_id, source.sensor, settings.preprocess,
-                                   kind, settings.projection, settings.cache.dtype);
+  layout.key_text =
+      cache_key_text(source.dataset_identity, source.sequence_id, source.sensor,
+                     settings.preprocess, kind, settings.projection, settings.cache.dtype);
   layout.key = cache_key(layout.key_text);
   layout.frame_ids = source.frame_ids;
   return layout;
@@ -53,7 +56,8 @@ std::filesystem::path cache_file_path(const FrameSource& source, const CacheSett
          (projection_name(kind) + "-" + hex64(layout.key) + ".lpc");
 }
 
-CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& settings, ProgressMode progress) {
+CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& settings,
+                             ProgressMode progress) {
   check_source(source);
   const auto start = std::chrono::steady_clock::now();
   const ScanProjector pipeline(settings.preprocess, settings.projection, source.sensor);
@@ -74,7 +78,8 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
     if (std::filesystem::exists(path) && !std::filesystem::exists(partial)) {
       std::filesystem::rename(path, partial);
     }
-    writers.push_back(std::make_unique<CacheWriter>(partial, expected_layout(source, settings, kind)));
+    writers.push_back(
+        std::make_unique<CacheWriter>(partial, expected_layout(source, settings, kind)));
     finals.push_back(path);
   }
 
@@ -87,13 +92,15 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
   report.computed = todo.size();
   report.reused = frames - todo.size();
   if (report.reused > 0) {
-    spdlog::info("cache {}: {} of {} frames already built, computing {}", source.sequence_id, report.reused, frames,
-                 todo.size());
+    spdlog::info("cache {}: {} of {} frames already built, computing {}", source.sequence_id,
+                 report.reused, frames, todo.size());
   }
 
-  int threads = settings.cache.threads > 0 ? settings.cache.threads
-                                           : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(todo.size(), 1)));
+  int threads = settings.cache.threads > 0
+                    ? settings.cache.threads
+                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads),
+                                                   std::max<std::size_t>(todo.size(), 1)));
   ProgressBar bar("cache " + source.sequence_id, todo.size(), progress);
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stop{false};
@@ -105,7 +112,8 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
       if (t >= todo.size()) return;
       const std::size_t i = todo[t];
       try {
-        with_context(fmt::format("frame '{}' (index {}) of sequence '{}'", source.frame_ids[i], i, source.sequence_id),
+        with_context(fmt::format("frame '{}' (index {}) of sequence '{}'", source.frame_ids[i], i,
+                                 source.sequence_id),
                      [&] {
                        const auto scan = source.load_scan(i);
                        const auto images = pipeline.project(pipeline.preprocess(scan));
@@ -139,7 +147,8 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
   return report;
 }
 
-std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const CacheSettings& settings) {
+std::vector<CacheFileStatus> verify_cache(const FrameSource& source,
+                                          const CacheSettings& settings) {
   check_source(source);
   std::vector<CacheFileStatus> statuses;
   for (const auto kind : enabled_projections(settings.projection)) {
@@ -148,8 +157,9 @@ std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const Cache
     status.path = cache_file_path(source, settings, kind);
     status.exists = std::filesystem::exists(status.path);
     if (!status.exists) {
-      status.problem = std::filesystem::exists(partial_path(status.path)) ? "build interrupted (.partial exists)"
-                                                                          : "not built";
+      status.problem = std::filesystem::exists(partial_path(status.path))
+                           ? "build interrupted (.partial exists)"
+                           : "not built";
       statuses.push_back(std::move(status));
       continue;
     }
@@ -157,13 +167,22 @@ std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const Cache
       const auto layout = expected_layout(source, settings, kind);
       const auto cache = ProjectionCache::open(status.path, layout.key);
       if (cache.frame_ids() != layout.frame_ids) {
-        fail("its frame ids differ from the sequence's ({} cached, {} now)", cache.size(), layout.frame_ids.size());
+        fail("its frame ids differ from the sequence's ({} cached, {} now)", cache.size(),
+             layout.frame_ids.size());
       }
       for (std::size_t i = 0; i < cache.size(); ++i) {
         switch (cache.check(i)) {
-          case RecordState::kValid: ++status.valid; break;
-          case RecordState::kMissing: ++status.missing; status.bad_frames.push_back(i); break;
-          case RecordState::kCorrupt: ++status.corrupt; status.bad_frames.push_back(i); break;
+          case RecordState::kValid:
+            ++status.valid;
+            break;
+          case RecordState::kMissing:
+            ++status.missing;
+            status.bad_frames.push_back(i);
+            break;
+          case RecordState::kCorrupt:
+            ++status.corrupt;
+            status.bad_frames.push_back(i);
+            break;
         }
       }
     } catch (const Error& e) {
@@ -174,13 +193,16 @@ std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const Cache
   return statuses;
 }
 
-ProjectionCache open_cache(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind) {
+ProjectionCache open_cache(const FrameSource& source, const CacheSettings& settings,
+                           ProjectionKind kind) {
   const auto layout = expected_layout(source, settings, kind);
   auto cache = ProjectionCache::open(cache_file_path(source, settings, kind), layout.key);
   if (cache.frame_ids() != layout.frame_ids) {
-    fail("cache file {}: its frame ids differ from sequence '{}' ({} cached, {} now): rebuild it with "
-         "`lidarpr cache build`",
-         cache.path().string(), source.sequence_id, cache.size(), layout.frame_ids.size());
+    fail(
+        "cache file {}: its frame ids differ from sequence '{}' ({} cached, {} now): rebuild it "
+        "with "
+        "`lidarpr cache build`",
+        cache.path().string(), source.sequence_id, cache.size(), layout.frame_ids.size());
   }
   return cache;
 }

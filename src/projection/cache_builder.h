@@ -43,7 +43,8 @@ struct CacheSettings {
 };
 
 /// The layout (shape, dtype, key, frame ids) the cache file of `kind` must have.
-CacheLayout expected_layout(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind);
+CacheLayout expected_layout(const FrameSource& source, const CacheSettings& settings,
+                            ProjectionKind kind);
 
 /// <root>/<sequence>/<projection>-<16 hex digits of the key>.lpc
 std::filesystem::path cache_file_path(const FrameSource& source, const CacheSettings& settings,
@@ -78,6 +79,7 @@ std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const Cache
 
 /// Opens the cache of `kind` for reading, checking that it was built with this config
 /// (throws lidarpr::Error for a missing or stale file).
-ProjectionCache open_cache(const FrameSource& source, const CacheSettings& settings, ProjectionKind kind);
+ProjectionCache open_cache(const FrameSource& source, const CacheSettings& settings,
+                           ProjectionKind kind);
 
 }  // namespace lidarpr::projection

@@ -39,7 +39,9 @@ struct FileHeader {
 };
 static_assert(sizeof(FileHeader) == 88, "FileHeader is a fixed on-disk layout");
 
-std::size_t round_up(std::size_t v, std::size_t m) { return (v + m - 1) / m * m; }
+std::size_t round_up(std::size_t v, std::size_t m) {
+  return (v + m - 1) / m * m;
+}
 
 std::size_t record_size_of(const CacheLayout& layout) {
   return round_up(kRecordHeader + layout.values() * dtype_size(layout.dtype), 64);
@@ -88,29 +90,35 @@ std::string encode_header(const CacheLayout& layout) {
 
 /// Parses a header region; `available` is how many bytes of the file exist from `data`.
 /// Throws lidarpr::Error describing the first problem.
-CacheLayout decode_header(const std::uint8_t* data, std::size_t available, const std::filesystem::path& path,
-                          std::size_t& records_offset, std::size_t& record_size) {
+CacheLayout decode_header(const std::uint8_t* data, std::size_t available,
+                          const std::filesystem::path& path, std::size_t& records_offset,
+                          std::size_t& record_size) {
   if (available < sizeof(FileHeader)) {
-    fail("cache file {} is truncated: {} bytes, smaller than its {}-byte header", path.string(), available,
-         sizeof(FileHeader));
+    fail("cache file {} is truncated: {} bytes, smaller than its {}-byte header", path.string(),
+         available, sizeof(FileHeader));
   }
   FileHeader h;
   std::memcpy(&h, data, sizeof(h));
-  if (std::memcmp(h.magic, kMagic, 8) != 0) fail("{} is not a lidarpr projection cache (bad magic)", path.string());
+  if (std::memcmp(h.magic, kMagic, 8) != 0)
+    fail("{} is not a lidarpr projection cache (bad magic)", path.string());
   if (h.version != kCacheFormatVersion) {
-    fail("cache file {} has format version {}, this lidarpr reads version {}: rebuild it with "
-         "`lidarpr cache build`",
-         path.string(), h.version, kCacheFormatVersion);
+    fail(
+        "cache file {} has format version {}, this lidarpr reads version {}: rebuild it with "
+        "`lidarpr cache build`",
+        path.string(), h.version, kCacheFormatVersion);
   }
   if (sizeof(FileHeader) + h.key_text_size + h.frame_ids_size > available ||
       h.records_offset < sizeof(FileHeader) + h.key_text_size + h.frame_ids_size) {
     fail("cache file {} is truncated or corrupt: its header does not fit", path.string());
   }
   const std::string_view key_text(reinterpret_cast<const char*>(data + sizeof(h)), h.key_text_size);
-  const std::string_view ids(reinterpret_cast<const char*>(data + sizeof(h) + h.key_text_size), h.frame_ids_size);
+  const std::string_view ids(reinterpret_cast<const char*>(data + sizeof(h) + h.key_text_size),
+                             h.frame_ids_size);
   if (header_checksum(h, key_text, ids) != h.header_checksum) {
-    fail("cache file {} has a corrupt header (checksum mismatch): rebuild it with `lidarpr cache build`",
-         path.string());
+    fail(
+        "cache file {} has a corrupt header (checksum mismatch): rebuild it with `lidarpr cache "
+        "build`",
+        path.string());
   }
   if (h.dtype > static_cast<std::uint32_t>(CacheDtype::kFloat32)) {
     fail("cache file {}: unknown dtype code {}", path.string(), h.dtype);
@@ -135,8 +143,8 @@ CacheLayout decode_header(const std::uint8_t* data, std::size_t available, const
     fail("cache file {}: corrupt frame id table", path.string());
   }
   if (h.record_size != record_size_of(layout)) {
-    fail("cache file {}: record size {} does not match its shape {}x{}x{} {}", path.string(), h.record_size,
-         layout.channels, layout.height, layout.width, dtype_name(layout.dtype));
+    fail("cache file {}: record size {} does not match its shape {}x{}x{} {}", path.string(),
+         h.record_size, layout.channels, layout.height, layout.width, dtype_name(layout.dtype));
   }
   records_offset = h.records_offset;
   record_size = h.record_size;
@@ -156,7 +164,9 @@ void encode_payload(CacheDtype dtype, const float* in, std::size_t n, std::uint8
         out[i] = static_cast<std::uint8_t>(std::lround(std::clamp(in[i], 0.0f, 1.0f) * 255.0f));
       }
       return;
-    case CacheDtype::kFloat32: std::memcpy(out, in, n * 4); return;
+    case CacheDtype::kFloat32:
+      std::memcpy(out, in, n * 4);
+      return;
   }
 }
 
@@ -169,7 +179,9 @@ void decode_payload(CacheDtype dtype, const std::uint8_t* in, std::size_t n, flo
     case CacheDtype::kUint8:
       for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<float>(in[i]) * (1.0f / 255.0f);
       return;
-    case CacheDtype::kFloat32: std::memcpy(out, in, n * 4); return;
+    case CacheDtype::kFloat32:
+      std::memcpy(out, in, n * 4);
+      return;
   }
 }
 
@@ -180,9 +192,11 @@ RecordState check_record(const std::uint8_t* record, std::size_t index, const Ca
   std::memcpy(&marker, record + 8, 4);
   std::memcpy(&stored_index, record + 12, 4);
   if (marker == 0 && checksum == 0) return RecordState::kMissing;
-  if (marker != kRecordMarker || stored_index != static_cast<std::uint32_t>(index)) return RecordState::kCorrupt;
+  if (marker != kRecordMarker || stored_index != static_cast<std::uint32_t>(index))
+    return RecordState::kCorrupt;
   const std::size_t bytes = layout.values() * dtype_size(layout.dtype);
-  if (checksum64(record + kRecordHeader, bytes, layout.key ^ index) != checksum) return RecordState::kCorrupt;
+  if (checksum64(record + kRecordHeader, bytes, layout.key ^ index) != checksum)
+    return RecordState::kCorrupt;
   return RecordState::kValid;
 }
 
@@ -190,7 +204,8 @@ RecordState check_record(const std::uint8_t* record, std::size_t index, const Ca
   fail("{} {}: {}", what, path.string(), std::strerror(errno));
 }
 
-void pwrite_all(int fd, const void* data, std::size_t size, std::size_t offset, const std::filesystem::path& path) {
+void pwrite_all(int fd, const void* data, std::size_t size, std::size_t offset,
+                const std::filesystem::path& path) {
   const auto* p = static_cast<const std::uint8_t*>(data);
   while (size > 0) {
     const ssize_t n = ::pwrite(fd, p, size, static_cast<off_t>(offset));
@@ -220,28 +235,36 @@ std::size_t pread_some(int fd, void* data, std::size_t size, std::size_t offset)
 
 std::size_t dtype_size(CacheDtype dtype) {
   switch (dtype) {
-    case CacheDtype::kFloat16: return 2;
-    case CacheDtype::kUint8: return 1;
-    case CacheDtype::kFloat32: return 4;
+    case CacheDtype::kFloat16:
+      return 2;
+    case CacheDtype::kUint8:
+      return 1;
+    case CacheDtype::kFloat32:
+      return 4;
   }
   LIDARPR_CHECK(false, "unknown dtype {}", static_cast<int>(dtype));
 }
 
 std::string dtype_name(CacheDtype dtype) {
   switch (dtype) {
-    case CacheDtype::kFloat16: return "float16";
-    case CacheDtype::kUint8: return "uint8";
-    case CacheDtype::kFloat32: return "float32";
+    case CacheDtype::kFloat16:
+      return "float16";
+    case CacheDtype::kUint8:
+      return "uint8";
+    case CacheDtype::kFloat32:
+      return "float32";
   }
   LIDARPR_CHECK(false, "unknown dtype {}", static_cast<int>(dtype));
 }
 
 // --- ProjectionCache ------------------------------------------------------------------
 
-ProjectionCache ProjectionCache::open(const std::filesystem::path& path, std::uint64_t expected_key) {
+ProjectionCache ProjectionCache::open(const std::filesystem::path& path,
+                                      std::uint64_t expected_key) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd < 0) {
-    if (errno == ENOENT) fail("cache file {} does not exist: build it with `lidarpr cache build`", path.string());
+    if (errno == ENOENT)
+      fail("cache file {} does not exist: build it with `lidarpr cache build`", path.string());
     fail_errno("cannot open cache file", path);
   }
   struct stat st {};
@@ -260,21 +283,28 @@ ProjectionCache ProjectionCache::open(const std::filesystem::path& path, std::ui
   } else {
     ::close(fd);
   }
-  cache.layout_ = decode_header(cache.base_, cache.mapped_size_, path, cache.records_offset_, cache.record_size_);
-  const std::size_t needed = cache.records_offset_ + cache.layout_.frame_ids.size() * cache.record_size_;
+  cache.layout_ = decode_header(cache.base_, cache.mapped_size_, path, cache.records_offset_,
+                                cache.record_size_);
+  const std::size_t needed =
+      cache.records_offset_ + cache.layout_.frame_ids.size() * cache.record_size_;
   if (cache.mapped_size_ < needed) {
-    fail("cache file {} is truncated: {} bytes, {} frames need {}: repair it with `lidarpr cache build`",
-         path.string(), cache.mapped_size_, cache.layout_.frame_ids.size(), needed);
+    fail(
+        "cache file {} is truncated: {} bytes, {} frames need {}: repair it with `lidarpr cache "
+        "build`",
+        path.string(), cache.mapped_size_, cache.layout_.frame_ids.size(), needed);
   }
   if (expected_key != 0 && cache.layout_.key != expected_key) {
-    fail("cache file {} is stale: built for key {}, the current config has key {}: rebuild it with "
-         "`lidarpr cache build`",
-         path.string(), hex64(cache.layout_.key), hex64(expected_key));
+    fail(
+        "cache file {} is stale: built for key {}, the current config has key {}: rebuild it with "
+        "`lidarpr cache build`",
+        path.string(), hex64(cache.layout_.key), hex64(expected_key));
   }
   return cache;
 }
 
-ProjectionCache::ProjectionCache(ProjectionCache&& other) noexcept { *this = std::move(other); }
+ProjectionCache::ProjectionCache(ProjectionCache&& other) noexcept {
+  *this = std::move(other);
+}
 
 ProjectionCache& ProjectionCache::operator=(ProjectionCache&& other) noexcept {
   if (this != &other) {
@@ -296,17 +326,22 @@ ProjectionCache::~ProjectionCache() {
 }
 
 RecordState ProjectionCache::check(std::size_t index) const {
-  if (index >= size()) fail("cache file {}: frame index {} out of range [0, {})", path_.string(), index, size());
+  if (index >= size())
+    fail("cache file {}: frame index {} out of range [0, {})", path_.string(), index, size());
   return check_record(base_ + records_offset_ + index * record_size_, index, layout_);
 }
 
 void ProjectionCache::read(std::size_t index, float* out) const {
   const RecordState state = check(index);
   if (state != RecordState::kValid) {
-    fail("cache file {}: the record of frame '{}' (index {}) is {}: repair it with `lidarpr cache build`",
-         path_.string(), layout_.frame_ids[index], index, state == RecordState::kMissing ? "missing" : "corrupt");
+    fail(
+        "cache file {}: the record of frame '{}' (index {}) is {}: repair it with `lidarpr cache "
+        "build`",
+        path_.string(), layout_.frame_ids[index], index,
+        state == RecordState::kMissing ? "missing" : "corrupt");
   }
-  decode_payload(layout_.dtype, base_ + records_offset_ + index * record_size_ + kRecordHeader, layout_.values(), out);
+  decode_payload(layout_.dtype, base_ + records_offset_ + index * record_size_ + kRecordHeader,
+                 layout_.values(), out);
 }
 
 std::vector<float> ProjectionCache::read(std::size_t index) const {
@@ -344,14 +379,17 @@ CacheWriter::CacheWriter(const std::filesystem::path& path, CacheLayout layout)
   // A truncated file grows back to full size; the lost records read as missing (zeros).
   struct stat st {};
   if (::fstat(fd_, &st) != 0) fail_errno("cannot stat", path);
-  if (static_cast<std::size_t>(st.st_size) != full_size && ::ftruncate(fd_, static_cast<off_t>(full_size)) != 0) {
+  if (static_cast<std::size_t>(st.st_size) != full_size &&
+      ::ftruncate(fd_, static_cast<off_t>(full_size)) != 0) {
     fail_errno("cannot resize cache file", path);
   }
   if (resumed_) {
     std::vector<std::uint8_t> record(record_size_);
     for (std::size_t i = 0; i < valid_.size(); ++i) {
-      const std::size_t got = pread_some(fd_, record.data(), record_size_, records_offset_ + i * record_size_);
-      valid_[i] = got == record_size_ && check_record(record.data(), i, layout_) == RecordState::kValid;
+      const std::size_t got =
+          pread_some(fd_, record.data(), record_size_, records_offset_ + i * record_size_);
+      valid_[i] =
+          got == record_size_ && check_record(record.data(), i, layout_) == RecordState::kValid;
     }
   }
 }

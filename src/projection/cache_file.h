@@ -29,12 +29,13 @@ inline constexpr std::uint32_t kCacheFormatVersion = 1;
 struct CacheLayout {
   CacheDtype dtype = CacheDtype::kFloat16;
   int channels = 0, height = 0, width = 0;
-  std::uint64_t key = 0;      ///< Hash of key_text (config + dataset identity + version)
-  std::string key_text;       ///< Human-readable text the key hashes
+  std::uint64_t key = 0;  ///< Hash of key_text (config + dataset identity + version)
+  std::string key_text;   ///< Human-readable text the key hashes
   std::vector<std::string> frame_ids;
 
   std::size_t values() const {
-    return static_cast<std::size_t>(channels) * static_cast<std::size_t>(height) * static_cast<std::size_t>(width);
+    return static_cast<std::size_t>(channels) * static_cast<std::size_t>(height) *
+           static_cast<std::size_t>(width);
   }
 };
 

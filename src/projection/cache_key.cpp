@@ -18,8 +18,8 @@ std::string image_text(const Section& s) {
   return fmt::format(
       "enabled: {}\nchannels: [{}]\nheight: {}\nwidth: {}\ncollision: {}\nnormalisation: {}\n"
       "z_min: {}\nz_max: {}\nintensity_max: {}\nmax_range: {}\ndensity_max: {}\n",
-      s.enabled, fmt::join(s.channels, ", "), s.height, s.width, code(s.collision), code(s.normalisation),
-      s.z_min, s.z_max, s.intensity_max, s.max_range, s.density_max);
+      s.enabled, fmt::join(s.channels, ", "), s.height, s.width, code(s.collision),
+      code(s.normalisation), s.z_min, s.z_max, s.intensity_max, s.max_range, s.density_max);
 }
 
 }  // namespace
@@ -32,28 +32,32 @@ std::string canonical_text(const PreprocessConfig& c) {
       "min_range: {}\nmax_range: {}\nground.method: {}\nground.height_threshold: {}\n"
       "ground.ransac_distance: {}\nground.ransac_iterations: {}\nground.ransac_max_tilt_deg: {}\n"
       "roi: [{}, {}] [{}, {}] [{}, {}]\nvoxel_size: {}\ncurvature.method: {}\ncurvature.k: {}\n"
-      "curvature.fast_row_radius: {}\ncurvature.fast_col_radius: {}\ncurvature.fast_azimuth_bins: {}\n"
+      "curvature.fast_row_radius: {}\ncurvature.fast_col_radius: {}\ncurvature.fast_azimuth_bins: "
+      "{}\n"
       "curvature.fast_max_distance: {}\n",
-      c.min_range, c.max_range, code(g.method), g.height_threshold, g.ransac_distance, g.ransac_iterations,
-      g.ransac_max_tilt_deg, r.x_min, r.x_max, r.y_min, r.y_max, r.z_min, r.z_max, c.voxel_size, code(k.method),
-      k.k, k.fast_row_radius, k.fast_col_radius, k.fast_azimuth_bins, k.fast_max_distance);
+      c.min_range, c.max_range, code(g.method), g.height_threshold, g.ransac_distance,
+      g.ransac_iterations, g.ransac_max_tilt_deg, r.x_min, r.x_max, r.y_min, r.y_max, r.z_min,
+      r.z_max, c.voxel_size, code(k.method), k.k, k.fast_row_radius, k.fast_col_radius,
+      k.fast_azimuth_bins, k.fast_max_distance);
 }
 
 std::string canonical_text(ProjectionKind kind, const ProjectionConfig& config) {
   switch (kind) {
     case ProjectionKind::kBev:
-      return image_text(config.bev) +
-             fmt::format("extent: {}\nhalf_extent: {}\n", code(config.bev.extent), config.bev.half_extent);
+      return image_text(config.bev) + fmt::format("extent: {}\nhalf_extent: {}\n",
+                                                  code(config.bev.extent), config.bev.half_extent);
     case ProjectionKind::kPolar:
-      return image_text(config.polar) +
-             fmt::format("extent: {}\nmax_radius: {}\n", code(config.polar.extent), config.polar.max_radius);
+      return image_text(config.polar) + fmt::format("extent: {}\nmax_radius: {}\n",
+                                                    code(config.polar.extent),
+                                                    config.polar.max_radius);
     case ProjectionKind::kRange:
-      return image_text(config.range) + fmt::format("native_width: {}\n", config.range.native_width);
+      return image_text(config.range) +
+             fmt::format("native_width: {}\n", config.range.native_width);
     case ProjectionKind::kFront:
       return image_text(config.front) +
              fmt::format("native_width: {}\nfov_min_deg: {}\nfov_max_deg: {}\nmin_range: {}\n",
-                         config.front.native_width, config.front.fov_min_deg, config.front.fov_max_deg,
-                         config.front.min_range);
+                         config.front.native_width, config.front.fov_min_deg,
+                         config.front.fov_max_deg, config.front.min_range);
   }
   return {};
 }
@@ -65,12 +69,15 @@ std::string canonical_text(const data::SensorModel& s) {
 
 std::string cache_key_text(const std::string& dataset_identity, const std::string& sequence_id,
                            const data::SensorModel& sensor, const PreprocessConfig& preprocess,
-                           ProjectionKind kind, const ProjectionConfig& projection, CacheDtype dtype) {
+                           ProjectionKind kind, const ProjectionConfig& projection,
+                           CacheDtype dtype) {
   return fmt::format(
-      "lidarpr projection cache, format {}\ndataset: {}\nsequence: {}\n{}--- preprocess\n{}--- projection {}\n{}"
+      "lidarpr projection cache, format {}\ndataset: {}\nsequence: {}\n{}--- preprocess\n{}--- "
+      "projection {}\n{}"
       "dtype: {}\n",
-      kCacheFormatVersion, dataset_identity, sequence_id, canonical_text(sensor), canonical_text(preprocess),
-      projection_name(kind), canonical_text(kind, projection), dtype_name(dtype));
+      kCacheFormatVersion, dataset_identity, sequence_id, canonical_text(sensor),
+      canonical_text(preprocess), projection_name(kind), canonical_text(kind, projection),
+      dtype_name(dtype));
 }
 
 std::uint64_t cache_key(const std::string& key_text) {

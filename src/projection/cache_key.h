@@ -23,7 +23,8 @@ std::string canonical_text(const data::SensorModel& sensor);
 /// preprocessing, the projection's section, dtype).
 std::string cache_key_text(const std::string& dataset_identity, const std::string& sequence_id,
                            const data::SensorModel& sensor, const PreprocessConfig& preprocess,
-                           ProjectionKind kind, const ProjectionConfig& projection, CacheDtype dtype);
+                           ProjectionKind kind, const ProjectionConfig& projection,
+                           CacheDtype dtype);
 
 /// checksum64 of the key text, never 0 (0 means "no expectation" to the reader).
 std::uint64_t cache_key(const std::string& key_text);

@@ -5,7 +5,6 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-
 #include <nanoflann.hpp>
 
 #include "core/error.h"
@@ -23,13 +22,16 @@ double smallest_root_cosine(double r) {
       1.5707963050 +
       x * (-0.2145988016 +
            x * (0.0889789874 +
-                x * (-0.0501743046 + x * (0.0308918810 + x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
+                x * (-0.0501743046 +
+                     x * (0.0308918810 +
+                          x * (-0.0170881256 + x * (0.0066700901 + x * -0.0012624911))))));
   const double acos_x = std::sqrt(1.0 - x) * poly;
   const double acos_r = r >= 0 ? acos_x : M_PI - acos_x;
   const double y = (M_PI - acos_r) / 3.0;
   const double y2 = y * y;
   const double cos_y =
-      1.0 + y2 * (-1.0 / 2 + y2 * (1.0 / 24 + y2 * (-1.0 / 720 + y2 * (1.0 / 40320 + y2 * (-1.0 / 3628800)))));
+      1.0 + y2 * (-1.0 / 2 +
+                  y2 * (1.0 / 24 + y2 * (-1.0 / 720 + y2 * (1.0 / 40320 + y2 * (-1.0 / 3628800)))));
   return -cos_y;
 }
 
@@ -114,15 +116,20 @@ Float4 load4(const float* p) {
   return v;
 }
 
-Float4 splat(float v) { return Float4{v, v, v, v}; }
+Float4 splat(float v) {
+  return Float4{v, v, v, v};
+}
 
-float sum4(Float4 v) { return (v[0] + v[1]) + (v[2] + v[3]); }
+float sum4(Float4 v) {
+  return (v[0] + v[1]) + (v[2] + v[3]);
+}
 
 /// Offsets from the query point (px, py, pz) of `cols` consecutive grid cells into the
 /// window arrays: cells beyond the gate (and empty NaN cells) as +inf distance, offset 0.
-void gather_cells(const float* __restrict qx, const float* __restrict qy, const float* __restrict qz,
-                  std::size_t cols, float px, float py, float pz, float gate2, float* __restrict d2,
-                  float* __restrict dx, float* __restrict dy, float* __restrict dz) {
+void gather_cells(const float* __restrict qx, const float* __restrict qy,
+                  const float* __restrict qz, std::size_t cols, float px, float py, float pz,
+                  float gate2, float* __restrict d2, float* __restrict dx, float* __restrict dy,
+                  float* __restrict dz) {
   constexpr float kFar = std::numeric_limits<float>::infinity();
   for (std::size_t c = 0; c < cols; ++c) {
     const float ex = qx[c] - px, ey = qy[c] - py, ez = qz[c] - pz;
@@ -162,8 +169,8 @@ float count_within(const float* d2, std::size_t n, float limit) {
 /// Moments (about the query point) of the window offsets whose distance is at most
 /// `limit`; n is a multiple of kLanes. Summed in float per lane: the offsets are small
 /// (within the gate). Offsets of cells beyond the gate are 0 (gather_cells).
-Moments window_moments(const float* d2, const float* dx, const float* dy, const float* dz, std::size_t n,
-                       float limit) {
+Moments window_moments(const float* d2, const float* dx, const float* dy, const float* dz,
+                       std::size_t n, float limit) {
   const Float4 zero = splat(0), one = splat(1), bound = splat(limit);
   MomentSums<Float4> lanes;
   for (std::size_t j = 0; j < n; j += kLanes) {
@@ -183,8 +190,9 @@ Moments window_moments(const float* d2, const float* dx, const float* dy, const 
   return m;
 }
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
-                                                   CloudAdaptor, 3, std::uint32_t>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
+                                        CloudAdaptor, 3, std::uint32_t>;
 
 }  // namespace
 
@@ -236,9 +244,10 @@ std::vector<float> curvature_fast(const std::vector<data::Point>& points,
   // Auto width: a window of about 2k cells, so that k neighbours remain after holes and
   // the distance gate.
   const int rows_in_window = 2 * row_radius + 1;
-  const int col_radius = config.fast_col_radius > 0
-                             ? config.fast_col_radius
-                             : std::max(1, (2 * config.k + rows_in_window - 1) / rows_in_window / 2);
+  const int col_radius =
+      config.fast_col_radius > 0
+          ? config.fast_col_radius
+          : std::max(1, (2 * config.k + rows_in_window - 1) / rows_in_window / 2);
   if (2 * col_radius + 1 > azimuth_bins) {
     fail("preprocess.curvature.fast_col_radius {} spans more than the {} azimuth bins", col_radius,
          azimuth_bins);
@@ -258,11 +267,14 @@ std::vector<float> curvature_fast(const std::vector<data::Point>& points,
   const bool have_azimuth = azimuth != nullptr && azimuth->size() == points.size();
   for (std::size_t i = 0; i < points.size(); ++i) {
     const auto& p = points[i];
-    const double a = have_azimuth ? (*azimuth)[i] : std::atan2(static_cast<double>(p.y), static_cast<double>(p.x));
+    const double a = have_azimuth ? (*azimuth)[i]
+                                  : std::atan2(static_cast<double>(p.y), static_cast<double>(p.x));
     auto col = static_cast<std::int64_t>(std::floor((a + M_PI) * bin_scale));
     col = std::clamp<std::int64_t>(col, 0, azimuth_bins - 1);
-    const std::size_t row = std::min<std::size_t>(beam_row[i], static_cast<std::size_t>(beam_rows - 1));
-    const std::size_t cell = row * static_cast<std::size_t>(padded) + static_cast<std::size_t>(col + col_radius);
+    const std::size_t row =
+        std::min<std::size_t>(beam_row[i], static_cast<std::size_t>(beam_rows - 1));
+    const std::size_t cell =
+        row * static_cast<std::size_t>(padded) + static_cast<std::size_t>(col + col_radius);
     cell_of[i] = static_cast<std::uint32_t>(cell);
     const float r2 = p.x * p.x + p.y * p.y + p.z * p.z;
     if (owner[cell] < 0 || r2 < gr[cell]) {
@@ -292,8 +304,8 @@ std::vector<float> curvature_fast(const std::vector<data::Point>& points,
   const std::size_t k = static_cast<std::size_t>(config.k);
   const std::size_t window_cols = static_cast<std::size_t>(2 * col_radius + 1);
   // Window cells plus the point itself, rounded up to whole lane blocks.
-  const std::size_t window = (static_cast<std::size_t>(rows_in_window) * window_cols + 1 + kLanes - 1) /
-                             kLanes * kLanes;
+  const std::size_t window =
+      (static_cast<std::size_t>(rows_in_window) * window_cols + 1 + kLanes - 1) / kLanes * kLanes;
   std::vector<float> kappa(points.size(), 0.0f);
   // Offsets of the window cells: a copy without branches into small arrays (gather_cells),
   // padded to whole lane blocks with +inf distances, for the vector loops below.
@@ -307,21 +319,27 @@ std::vector<float> curvature_fast(const std::vector<data::Point>& points,
   const float* grid_z = gz.data();
   constexpr float kFar = std::numeric_limits<float>::infinity();
   const float kf = static_cast<float>(k);
-  const float tolerance = static_cast<float>(k / 15);  // 2 for k = 30: no measurable change in agreement
-  float previous_limit = 0;  // neighbouring points have similar k-th distances
+  const float tolerance =
+      static_cast<float>(k / 15);  // 2 for k = 30: no measurable change in agreement
+  float previous_limit = 0;        // neighbouring points have similar k-th distances
   for (std::size_t i = 0; i < points.size(); ++i) {
-    const float px = points[i].x, py = points[i].y, pz = points[i].z;  // locals: the stores below may alias points
+    const float px = points[i].x, py = points[i].y,
+                pz = points[i].z;  // locals: the stores below may alias points
     const std::size_t cell = cell_of[i];
     const int row = static_cast<int>(cell / static_cast<std::size_t>(padded));
-    const std::size_t col0 = cell % static_cast<std::size_t>(padded) - static_cast<std::size_t>(col_radius);
+    const std::size_t col0 =
+        cell % static_cast<std::size_t>(padded) - static_cast<std::size_t>(col_radius);
     std::size_t n = 0;
-    for (int r = std::max(0, row - row_radius); r <= std::min(beam_rows - 1, row + row_radius); ++r) {
-      const std::size_t base = static_cast<std::size_t>(r) * static_cast<std::size_t>(padded) + col0;
-      gather_cells(grid_x + base, grid_y + base, grid_z + base, window_cols, px, py, pz, gate2, win_d2 + n,
-                   win_dx + n, win_dy + n, win_dz + n);
+    for (int r = std::max(0, row - row_radius); r <= std::min(beam_rows - 1, row + row_radius);
+         ++r) {
+      const std::size_t base =
+          static_cast<std::size_t>(r) * static_cast<std::size_t>(padded) + col0;
+      gather_cells(grid_x + base, grid_y + base, grid_z + base, window_cols, px, py, pz, gate2,
+                   win_d2 + n, win_dx + n, win_dy + n, win_dz + n);
       n += window_cols;
     }
-    if (owner[cell] != static_cast<std::int32_t>(i)) {  // the point itself, when another return owns its cell
+    if (owner[cell] !=
+        static_cast<std::int32_t>(i)) {  // the point itself, when another return owns its cell
       win_d2[n] = win_dx[n] = win_dy[n] = win_dz[n] = 0;
       ++n;
     }
@@ -365,12 +383,15 @@ void min_max_normalise(std::vector<float>& values) {
   for (auto& v : values) v = (v - low) * inv;
 }
 
-void add_curvature(ProcessedScan& scan, const CurvatureConfig& config, const data::SensorModel& sensor) {
+void add_curvature(ProcessedScan& scan, const CurvatureConfig& config,
+                   const data::SensorModel& sensor) {
   if (config.method == CurvatureMethod::kExact) {
     scan.curvature = curvature_exact(scan.points, config.k);
   } else {
-    const int bins = config.fast_azimuth_bins > 0 ? config.fast_azimuth_bins : sensor.azimuth_samples;
-    scan.curvature = curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config, bins, &scan.azimuth);
+    const int bins =
+        config.fast_azimuth_bins > 0 ? config.fast_azimuth_bins : sensor.azimuth_samples;
+    scan.curvature =
+        curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config, bins, &scan.azimuth);
   }
   min_max_normalise(scan.curvature);
 }

@@ -39,6 +39,7 @@ void min_max_normalise(std::vector<float>& values);
 
 /// Fills scan.curvature with the configured path, min-max normalised. Throws
 /// lidarpr::Error for k < 3 or a bad fast-path window.
-void add_curvature(ProcessedScan& scan, const CurvatureConfig& config, const data::SensorModel& sensor);
+void add_curvature(ProcessedScan& scan, const CurvatureConfig& config,
+                   const data::SensorModel& sensor);
 
 }  // namespace lidarpr::projection

@@ -1,10 +1,10 @@
 // The only translation unit of lidarpr that includes PCL (its headers are heavy).
-#include <cmath>
-
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>
 #include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
+
+#include <cmath>
 
 #include "core/error.h"
 #include "projection/preprocess.h"
@@ -32,7 +32,8 @@ std::vector<std::uint8_t> ransac_ground_mask(const std::vector<data::Point>& poi
   if (cloud->size() < 3) return mask;
   // PCL seeds its sampler with a fixed value (random = false): the same cloud always gives
   // the same plane.
-  auto model = std::make_shared<pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>>(cloud, false);
+  auto model =
+      std::make_shared<pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>>(cloud, false);
   model->setAxis(Eigen::Vector3f(0, 0, 1));
   model->setEpsAngle(config.ransac_max_tilt_deg * M_PI / 180.0);
   pcl::RandomSampleConsensus<pcl::PointXYZ> ransac(model, config.ransac_distance);

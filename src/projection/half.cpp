@@ -18,7 +18,7 @@ std::uint16_t float_to_half(float value) {
     return static_cast<std::uint16_t>(sign | 0x7C00u | (abs > 0x7F800000u ? 0x200u : 0u));
   }
   if (abs >= 0x477FF000u) return static_cast<std::uint16_t>(sign | 0x7C00u);  // rounds to inf
-  if (abs < 0x38800000u) {  // subnormal half (or zero)
+  if (abs < 0x38800000u) {                                           // subnormal half (or zero)
     if (abs < 0x33000000u) return static_cast<std::uint16_t>(sign);  // below half the smallest
     const std::uint32_t exponent = abs >> 23;
     const std::uint32_t mantissa = (abs & 0x7FFFFFu) | 0x800000u;

@@ -1,6 +1,5 @@
 // Image operations on projection tensors that use OpenCV (resize, rotation).
 #include <cmath>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -17,7 +16,8 @@ Image resize_image(const Image& image, int height, int width) {
     const cv::Mat src(image.height, image.width, CV_32F, const_cast<float*>(image.plane(c)));
     cv::Mat dst(height, width, CV_32F, out.plane(c));
     cv::resize(src, dst, cv::Size(width, height), 0, 0, cv::INTER_LINEAR);
-    LIDARPR_CHECK(dst.data == reinterpret_cast<uchar*>(out.plane(c)), "cv::resize reallocated its output");
+    LIDARPR_CHECK(dst.data == reinterpret_cast<uchar*>(out.plane(c)),
+                  "cv::resize reallocated its output");
   }
   return out;
 }
@@ -49,10 +49,11 @@ Image rotate_projected(const Image& image, const ProjectionSpec& spec, double ya
       if (spec.extent != Extent::kFixed) break;
       // Columns run along +x and rows along -y, so a counter-clockwise yaw in the sensor
       // frame is counter-clockwise on screen: OpenCV's positive angle.
-      const cv::Point2f centre(static_cast<float>(image.width) / 2.0f, static_cast<float>(image.height) / 2.0f);
+      const cv::Point2f centre(static_cast<float>(image.width) / 2.0f,
+                               static_cast<float>(image.height) / 2.0f);
       // Pixel centres sit at +0.5; the sensor is the corner at (W/2, H/2).
-      const cv::Mat rotation = cv::getRotationMatrix2D(centre - cv::Point2f(0.5f, 0.5f),
-                                                       yaw_rad * 180.0 / M_PI, 1.0);
+      const cv::Mat rotation =
+          cv::getRotationMatrix2D(centre - cv::Point2f(0.5f, 0.5f), yaw_rad * 180.0 / M_PI, 1.0);
       Image out(image.channels, image.height, image.width);
       for (int c = 0; c < image.channels; ++c) {
         const cv::Mat src(image.height, image.width, CV_32F, const_cast<float*>(image.plane(c)));
@@ -61,12 +62,14 @@ Image rotate_projected(const Image& image, const ProjectionSpec& spec, double ya
       }
       return out;
     }
-    case ProjectionKind::kFront: break;
+    case ProjectionKind::kFront:
+      break;
   }
-  fail("projection.{}: a projected {} image cannot be rotated in place (needs a fixed extent "
-       "for bev/polar; the front view's azimuth window moves): re-project the scan with "
-       "Projector::project(scan, yaw)",
-       projection_name(spec.kind), spec.extent == Extent::kFixed ? "fixed-extent" : "per-scan");
+  fail(
+      "projection.{}: a projected {} image cannot be rotated in place (needs a fixed extent "
+      "for bev/polar; the front view's azimuth window moves): re-project the scan with "
+      "Projector::project(scan, yaw)",
+      projection_name(spec.kind), spec.extent == Extent::kFixed ? "fixed-extent" : "per-scan");
 }
 
 }  // namespace lidarpr::projection

@@ -7,10 +7,14 @@ namespace lidarpr::projection {
 
 std::string projection_name(ProjectionKind kind) {
   switch (kind) {
-    case ProjectionKind::kBev: return "bev";
-    case ProjectionKind::kPolar: return "polar";
-    case ProjectionKind::kRange: return "range";
-    case ProjectionKind::kFront: return "front";
+    case ProjectionKind::kBev:
+      return "bev";
+    case ProjectionKind::kPolar:
+      return "polar";
+    case ProjectionKind::kRange:
+      return "range";
+    case ProjectionKind::kFront:
+      return "front";
   }
   LIDARPR_CHECK(false, "unknown projection kind {}", static_cast<int>(kind));
 }
@@ -22,15 +26,22 @@ ProjectionKind parse_projection(const std::string& name) {
   fail("unknown projection '{}' (expected one of: bev, polar, range, front)", name);
 }
 
-std::vector<std::string> channel_names() { return {"z", "range", "intensity", "curvature", "density"}; }
+std::vector<std::string> channel_names() {
+  return {"z", "range", "intensity", "curvature", "density"};
+}
 
 std::string channel_name(Channel channel) {
   switch (channel) {
-    case Channel::kZ: return "z";
-    case Channel::kRange: return "range";
-    case Channel::kIntensity: return "intensity";
-    case Channel::kCurvature: return "curvature";
-    case Channel::kDensity: return "density";
+    case Channel::kZ:
+      return "z";
+    case Channel::kRange:
+      return "range";
+    case Channel::kIntensity:
+      return "intensity";
+    case Channel::kCurvature:
+      return "curvature";
+    case Channel::kDensity:
+      return "density";
   }
   LIDARPR_CHECK(false, "unknown channel {}", static_cast<int>(channel));
 }

@@ -7,9 +7,12 @@ namespace lidarpr::projection {
 
 ScanProjector::ScanProjector(PreprocessConfig preprocess, const ProjectionConfig& projection,
                              data::SensorModel sensor)
-    : preprocess_(std::move(preprocess)), sensor_(std::move(sensor)),
-      curvature_(needs_curvature(projection)), kinds_(enabled_projections(projection)) {
-  if (kinds_.empty()) fail("projection: every projection is disabled (set projection.<name>.enabled: true)");
+    : preprocess_(std::move(preprocess)),
+      sensor_(std::move(sensor)),
+      curvature_(needs_curvature(projection)),
+      kinds_(enabled_projections(projection)) {
+  if (kinds_.empty())
+    fail("projection: every projection is disabled (set projection.<name>.enabled: true)");
   for (const auto kind : kinds_) projectors_.emplace_back(kind, projection, sensor_);
 }
 

@@ -15,7 +15,8 @@ namespace lidarpr::projection {
 class ScanProjector {
  public:
   /// Validates every enabled projection's section (throws lidarpr::Error naming the key).
-  ScanProjector(PreprocessConfig preprocess, const ProjectionConfig& projection, data::SensorModel sensor);
+  ScanProjector(PreprocessConfig preprocess, const ProjectionConfig& projection,
+                data::SensorModel sensor);
 
   /// The enabled projections, in the order bev, polar, range, front.
   const std::vector<ProjectionKind>& kinds() const { return kinds_; }

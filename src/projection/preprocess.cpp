@@ -13,7 +13,8 @@ namespace {
 constexpr double kRadToDeg = 180.0 / M_PI;
 
 bool finite(const data::Point& p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(p.intensity);
+  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) &&
+         std::isfinite(p.intensity);
 }
 
 }  // namespace
@@ -84,7 +85,8 @@ ProcessedScan select_points(const data::Scan& scan, const PreprocessConfig& conf
     if (!finite(p)) continue;
     const float range = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
     if (range < config.min_range || range > config.max_range) continue;
-    if (config.ground.method == GroundRemoval::kHeight && p.z < config.ground.height_threshold) continue;
+    if (config.ground.method == GroundRemoval::kHeight && p.z < config.ground.height_threshold)
+      continue;
     if (!ground.empty() && ground[i] != 0) continue;
     // The paper's ROI is an open box: x, y in (-40, 40), z in (-1.5, 1.5).
     if (!(p.x > roi.x_min && p.x < roi.x_max && p.y > roi.y_min && p.y < roi.y_max &&
@@ -127,7 +129,8 @@ void voxel_downsample(ProcessedScan& scan, double voxel_size) {
     const auto& p = scan.points[i];
     // 21 bits per axis: +-2^20 voxels, i.e. +-10 km at 1 cm voxels.
     const auto cell = [inv](float v) {
-      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv)) + (1 << 20)) &
+      return static_cast<std::uint64_t>(static_cast<std::int64_t>(std::floor(v * inv)) +
+                                        (1 << 20)) &
              0x1FFFFF;
     };
     const std::uint64_t key = cell(p.x) | (cell(p.y) << 21) | (cell(p.z) << 42);
@@ -150,8 +153,8 @@ void voxel_downsample(ProcessedScan& scan, double voxel_size) {
     const auto& acc = voxels[v];
     const double n = acc.count;
     auto& p = scan.points[v];
-    p = {static_cast<float>(acc.x / n), static_cast<float>(acc.y / n), static_cast<float>(acc.z / n),
-         static_cast<float>(acc.intensity / n)};
+    p = {static_cast<float>(acc.x / n), static_cast<float>(acc.y / n),
+         static_cast<float>(acc.z / n), static_cast<float>(acc.intensity / n)};
     scan.range[v] = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
     scan.beam_row[v] = acc.row;
   }

@@ -1,11 +1,10 @@
 #include "projection/preview.h"
 
 #include <algorithm>
-#include <string>
-
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -13,8 +12,8 @@
 namespace lidarpr::projection {
 namespace {
 
-constexpr int kLabel = 22;   // label band height [px]
-constexpr int kGap = 8;      // space between tiles [px]
+constexpr int kLabel = 22;  // label band height [px]
+constexpr int kGap = 8;     // space between tiles [px]
 
 cv::Mat to_u8(const Image& image, int c) {
   const cv::Mat plane(image.height, image.width, CV_32F, const_cast<float*>(image.plane(c)));
@@ -30,7 +29,8 @@ cv::Mat composite(const Image& image) {
     return bgr;
   }
   std::vector<cv::Mat> bgr(3, cv::Mat::zeros(image.height, image.width, CV_8U));
-  for (int c = 0; c < std::min(3, image.channels); ++c) bgr[static_cast<std::size_t>(2 - c)] = to_u8(image, c);
+  for (int c = 0; c < std::min(3, image.channels); ++c)
+    bgr[static_cast<std::size_t>(2 - c)] = to_u8(image, c);
   cv::Mat out;
   cv::merge(bgr, out);
   return out;
@@ -49,7 +49,8 @@ void write_preview_png(const std::vector<PreviewTile>& tiles, const std::filesys
     for (int c = 0; c < tile.image.channels; ++c) {
       cv::Mat bgr;
       cv::cvtColor(to_u8(tile.image, c), bgr, cv::COLOR_GRAY2BGR);
-      row.emplace_back(name + ": " + channel_name(tile.spec.channels[static_cast<std::size_t>(c)]), bgr);
+      row.emplace_back(name + ": " + channel_name(tile.spec.channels[static_cast<std::size_t>(c)]),
+                       bgr);
     }
     row.emplace_back(name + ": composite", composite(tile.image));
     int row_width = kGap, row_height = 0;
@@ -75,7 +76,8 @@ void write_preview_png(const std::vector<PreviewTile>& tiles, const std::filesys
     y += kLabel + row_height + kGap;
   }
   std::vector<uchar> png;
-  if (!cv::imencode(".png", canvas, png)) fail("preview: OpenCV could not encode {} as PNG", path.string());
+  if (!cv::imencode(".png", canvas, png))
+    fail("preview: OpenCV could not encode {} as PNG", path.string());
   atomic_write_file(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 

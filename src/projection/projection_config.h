@@ -33,9 +33,9 @@ enum class GroundRemoval {
 /// already have cut the ground the plane fit needs).
 struct GroundConfig {
   GroundRemoval method = GroundRemoval::kNone;
-  double height_threshold = -1.5;  ///< [m] kHeight: points with z < this are ground
-  double ransac_distance = 0.2;    ///< [m] kRansac: inlier distance to the plane
-  int ransac_iterations = 200;     ///< kRansac: RANSAC iterations
+  double height_threshold = -1.5;     ///< [m] kHeight: points with z < this are ground
+  double ransac_distance = 0.2;       ///< [m] kRansac: inlier distance to the plane
+  int ransac_iterations = 200;        ///< kRansac: RANSAC iterations
   double ransac_max_tilt_deg = 20.0;  ///< [deg] kRansac: plane normal at most this far from +z
 };
 
@@ -49,20 +49,20 @@ enum class CurvatureMethod {
 struct CurvatureConfig {
   CurvatureMethod method = CurvatureMethod::kFast;
   int k = 30;  ///< Neighbours including the point itself (paper: 30 KITTI, 20 NCLT, 50 HeLiPR)
-  int fast_row_radius = 2;      ///< kFast: beam rows searched on each side
-  int fast_col_radius = 0;      ///< kFast: azimuth columns on each side; 0 = from k
-  int fast_azimuth_bins = 0;    ///< kFast: grid columns; 0 = the sensor's azimuth_samples
+  int fast_row_radius = 2;         ///< kFast: beam rows searched on each side
+  int fast_col_radius = 0;         ///< kFast: azimuth columns on each side; 0 = from k
+  int fast_azimuth_bins = 0;       ///< kFast: grid columns; 0 = the sensor's azimuth_samples
   double fast_max_distance = 1.0;  ///< [m] kFast: candidates farther than this are ignored
 };
 
 /// Point-cloud preprocessing, in this order: range limits, ground removal, ROI box, voxel
 /// downsampling, curvature.
 struct PreprocessConfig {
-  double min_range = 0.0;     ///< [m] points closer than this (3-D range) are dropped
-  double max_range = 200.0;   ///< [m] points farther than this are dropped
+  double min_range = 0.0;    ///< [m] points closer than this (3-D range) are dropped
+  double max_range = 200.0;  ///< [m] points farther than this are dropped
   GroundConfig ground;
   RoiConfig roi;
-  double voxel_size = 0.0;    ///< [m] voxel-grid downsampling edge; 0 = off
+  double voxel_size = 0.0;  ///< [m] voxel-grid downsampling edge; 0 = off
   CurvatureConfig curvature;
 };
 

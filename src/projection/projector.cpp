@@ -34,7 +34,8 @@ ProjectionSpec common_spec(ProjectionKind kind, const Section& s) {
   for (const auto& name : s.channels) {
     spec.channels.push_back(with_context(key + ".channels", [&] { return parse_channel(name); }));
   }
-  if (s.height < 1 || s.width < 1) fail("{}: height and width must be >= 1, got {}x{}", key, s.height, s.width);
+  if (s.height < 1 || s.width < 1)
+    fail("{}: height and width must be >= 1, got {}x{}", key, s.height, s.width);
   spec.height = s.height;
   spec.width = s.width;
   spec.native_height = s.height;
@@ -47,7 +48,8 @@ ProjectionSpec common_spec(ProjectionKind kind, const Section& s) {
   spec.max_range = s.max_range;
   spec.density_max = s.density_max;
   if (s.normalisation == Normalisation::kFixed) {
-    if (!(s.z_max > s.z_min)) fail("{}: z_max ({}) must be above z_min ({})", key, s.z_max, s.z_min);
+    if (!(s.z_max > s.z_min))
+      fail("{}: z_max ({}) must be above z_min ({})", key, s.z_max, s.z_min);
     if (!(s.intensity_max > 0)) fail("{}.intensity_max must be > 0, got {}", key, s.intensity_max);
     if (!(s.max_range > 0)) fail("{}.max_range must be > 0 [m], got {}", key, s.max_range);
     if (!(s.density_max > 0)) fail("{}.density_max must be > 0, got {}", key, s.density_max);
@@ -89,7 +91,8 @@ ProjectionSpec make_spec(ProjectionKind kind, const ProjectionConfig& config, in
     case ProjectionKind::kFront: {
       const auto& f = config.front;
       auto spec = common_spec(kind, f);
-      if (f.native_width < 1) fail("projection.front.native_width must be >= 1, got {}", f.native_width);
+      if (f.native_width < 1)
+        fail("projection.front.native_width must be >= 1, got {}", f.native_width);
       if (!(f.fov_max_deg > f.fov_min_deg) || f.fov_min_deg < -180 || f.fov_max_deg > 180) {
         fail("projection.front: expected -180 <= fov_min_deg < fov_max_deg <= 180, got [{}, {}]",
              f.fov_min_deg, f.fov_max_deg);
@@ -107,10 +110,14 @@ ProjectionSpec make_spec(ProjectionKind kind, const ProjectionConfig& config, in
 
 bool projection_enabled(ProjectionKind kind, const ProjectionConfig& config) {
   switch (kind) {
-    case ProjectionKind::kBev: return config.bev.enabled;
-    case ProjectionKind::kPolar: return config.polar.enabled;
-    case ProjectionKind::kRange: return config.range.enabled;
-    case ProjectionKind::kFront: return config.front.enabled;
+    case ProjectionKind::kBev:
+      return config.bev.enabled;
+    case ProjectionKind::kPolar:
+      return config.polar.enabled;
+    case ProjectionKind::kRange:
+      return config.range.enabled;
+    case ProjectionKind::kFront:
+      return config.front.enabled;
   }
   return false;
 }
@@ -133,7 +140,8 @@ bool needs_curvature(const ProjectionConfig& config) {
          (config.front.enabled && has(config.front.channels));
 }
 
-Projector::Projector(ProjectionKind kind, const ProjectionConfig& config, const data::SensorModel& sensor)
+Projector::Projector(ProjectionKind kind, const ProjectionConfig& config,
+                     const data::SensorModel& sensor)
     : spec_(make_spec(kind, config, sensor.rings())), beams_(sensor) {}
 
 std::vector<std::int32_t> Projector::pixels(const ProcessedScan& scan, double yaw_rad) const {
@@ -250,7 +258,8 @@ std::vector<std::int32_t> Projector::pixels(const ProcessedScan& scan, double ya
 Image Projector::project_native(const ProcessedScan& scan, double yaw_rad) const {
   const auto& s = spec_;
   const auto pix = pixels(scan, yaw_rad);
-  const std::size_t npix = static_cast<std::size_t>(s.native_height) * static_cast<std::size_t>(s.native_width);
+  const std::size_t npix =
+      static_cast<std::size_t>(s.native_height) * static_cast<std::size_t>(s.native_width);
   const bool uses_curvature =
       std::find(s.channels.begin(), s.channels.end(), Channel::kCurvature) != s.channels.end();
   if (uses_curvature && scan.curvature.size() != scan.size()) {
@@ -275,11 +284,16 @@ Image Projector::project_native(const ProcessedScan& scan, double yaw_rad) const
   }
   const auto value = [&](Channel ch, std::size_t i) -> float {
     switch (ch) {
-      case Channel::kZ: return scan.points[i].z;
-      case Channel::kRange: return scan.range[i];
-      case Channel::kIntensity: return scan.points[i].intensity;
-      case Channel::kCurvature: return scan.curvature[i];
-      case Channel::kDensity: return 1.0f;
+      case Channel::kZ:
+        return scan.points[i].z;
+      case Channel::kRange:
+        return scan.range[i];
+      case Channel::kIntensity:
+        return scan.points[i].intensity;
+      case Channel::kCurvature:
+        return scan.curvature[i];
+      case Channel::kDensity:
+        return 1.0f;
     }
     return 0.0f;
   };
@@ -298,7 +312,8 @@ Image Projector::project_native(const ProcessedScan& scan, double yaw_rad) const
         if (winner[k] >= 0) out[k] = value(ch, static_cast<std::size_t>(winner[k]));
       }
     } else {
-      std::vector<float> acc(npix, rule == Collision::kMax ? -std::numeric_limits<float>::infinity() : 0.0f);
+      std::vector<float> acc(
+          npix, rule == Collision::kMax ? -std::numeric_limits<float>::infinity() : 0.0f);
       for (std::size_t i = 0; i < pix.size(); ++i) {
         if (pix[i] < 0) continue;
         auto& a = acc[static_cast<std::size_t>(pix[i])];
@@ -306,7 +321,8 @@ Image Projector::project_native(const ProcessedScan& scan, double yaw_rad) const
         a = rule == Collision::kMax ? std::max(a, v) : a + v;
       }
       for (std::size_t k = 0; k < npix; ++k) {
-        if (count[k] > 0) out[k] = rule == Collision::kMax ? acc[k] : acc[k] / static_cast<float>(count[k]);
+        if (count[k] > 0)
+          out[k] = rule == Collision::kMax ? acc[k] : acc[k] / static_cast<float>(count[k]);
       }
     }
 
@@ -318,10 +334,17 @@ Image Projector::project_native(const ProcessedScan& scan, double yaw_rad) const
           offset = static_cast<float>(s.z_min);
           scale = static_cast<float>(1.0 / (s.z_max - s.z_min));
           break;
-        case Channel::kRange: scale = static_cast<float>(1.0 / s.max_range); break;
-        case Channel::kIntensity: scale = static_cast<float>(1.0 / s.intensity_max); break;
-        case Channel::kCurvature: break;  // already min-max normalised per scan
-        case Channel::kDensity: scale = static_cast<float>(1.0 / s.density_max); break;
+        case Channel::kRange:
+          scale = static_cast<float>(1.0 / s.max_range);
+          break;
+        case Channel::kIntensity:
+          scale = static_cast<float>(1.0 / s.intensity_max);
+          break;
+        case Channel::kCurvature:
+          break;  // already min-max normalised per scan
+        case Channel::kDensity:
+          scale = static_cast<float>(1.0 / s.density_max);
+          break;
       }
     } else if (ch == Channel::kRange) {
       scale = scan.max_range > 0 ? 1.0f / scan.max_range : 0.0f;  // the paper: / per-scan r_max

@@ -18,7 +18,8 @@ FrameSource frame_source(const data::Sequence& sequence) {
   source.dataset_identity = data::dataset_identity(sequence);
   source.sensor = sequence.sensor();
   source.frame_ids.reserve(sequence.size());
-  for (const auto& frame : sequence.frames()) source.frame_ids.push_back(std::to_string(frame.frame_id));
+  for (const auto& frame : sequence.frames())
+    source.frame_ids.push_back(std::to_string(frame.frame_id));
   source.load_scan = [&sequence](std::size_t i) { return sequence.load_scan(i); };
   return source;
 }

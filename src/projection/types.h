@@ -34,16 +34,16 @@ std::vector<std::string> channel_names();
 /// entries, except `curvature`, which is empty when no enabled projection uses it.
 struct ProcessedScan {
   std::vector<data::Point> points;
-  std::vector<float> range;            ///< 3-D range sqrt(x^2 + y^2 + z^2) [m]
-  std::vector<std::uint16_t> beam_row; ///< Beam row, 0 = highest beam (see preprocess.h)
-  int beam_rows = 0;                   ///< Number of beam rows
-  std::vector<float> curvature;        ///< Min-max normalised curvature in [0, 1]
+  std::vector<float> range;             ///< 3-D range sqrt(x^2 + y^2 + z^2) [m]
+  std::vector<std::uint16_t> beam_row;  ///< Beam row, 0 = highest beam (see preprocess.h)
+  int beam_rows = 0;                    ///< Number of beam rows
+  std::vector<float> curvature;         ///< Min-max normalised curvature in [0, 1]
   /// atan2(y, x) [rad] and atan2(z, sqrt(x^2 + y^2)) [deg] per point, computed once for the
   /// polar, range and front views and the fast curvature grid (see compute_angles); empty
   /// when not computed, then each user computes its own.
   std::vector<double> azimuth;
   std::vector<double> elevation_deg;
-  float max_range = 0;                 ///< Largest `range` of the scan [m] (0 when empty)
+  float max_range = 0;  ///< Largest `range` of the scan [m] (0 when empty)
 
   std::size_t size() const { return points.size(); }
 };
@@ -58,14 +58,28 @@ struct Image {
 
   Image() = default;
   Image(int c, int h, int w)
-      : channels(c), height(h), width(w),
-        data(static_cast<std::size_t>(c) * static_cast<std::size_t>(h) * static_cast<std::size_t>(w), 0.0f) {}
+      : channels(c),
+        height(h),
+        width(w),
+        data(
+            static_cast<std::size_t>(c) * static_cast<std::size_t>(h) * static_cast<std::size_t>(w),
+            0.0f) {}
 
-  std::size_t plane_size() const { return static_cast<std::size_t>(height) * static_cast<std::size_t>(width); }
+  std::size_t plane_size() const {
+    return static_cast<std::size_t>(height) * static_cast<std::size_t>(width);
+  }
   float* plane(int c) { return data.data() + static_cast<std::size_t>(c) * plane_size(); }
-  const float* plane(int c) const { return data.data() + static_cast<std::size_t>(c) * plane_size(); }
-  float& at(int c, int y, int x) { return plane(c)[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)]; }
-  float at(int c, int y, int x) const { return plane(c)[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)]; }
+  const float* plane(int c) const {
+    return data.data() + static_cast<std::size_t>(c) * plane_size();
+  }
+  float& at(int c, int y, int x) {
+    return plane(c)[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                    static_cast<std::size_t>(x)];
+  }
+  float at(int c, int y, int x) const {
+    return plane(c)[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                    static_cast<std::size_t>(x)];
+  }
 };
 
 }  // namespace lidarpr::projection

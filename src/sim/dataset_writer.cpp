@@ -1,9 +1,9 @@
 #include "sim/dataset_writer.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -19,7 +19,8 @@ constexpr double kPi = 3.14159265358979323846;
 std::string pose_line(const Eigen::Isometry3d& T) {
   std::string line;
   for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) line += fmt::format("{}{:.12e}", line.empty() ? "" : " ", T.matrix()(r, c));
+    for (int c = 0; c < 4; ++c)
+      line += fmt::format("{}{:.12e}", line.empty() ? "" : " ", T.matrix()(r, c));
   }
   return line + "\n";
 }
@@ -55,9 +56,10 @@ class KittiWriter : public DatasetWriter {
     atomic_write_file(root_ / "poses" / (name_ + ".txt"), poses);
     atomic_write_file(root_ / "sequences" / name_ / "times.txt", times);
     // KITTI 00's camera matrices (the simulator has no cameras; readers expect the lines).
-    const std::string p0 = "7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 0.000000000000e+00 "
-                           "0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00 "
-                           "0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 0.000000000000e+00";
+    const std::string p0 =
+        "7.188560000000e+02 0.000000000000e+00 6.071928000000e+02 0.000000000000e+00 "
+        "0.000000000000e+00 7.188560000000e+02 1.852157000000e+02 0.000000000000e+00 "
+        "0.000000000000e+00 0.000000000000e+00 1.000000000000e+00 0.000000000000e+00";
     std::string calib;
     for (int i = 0; i < 4; ++i) calib += fmt::format("P{}: {}\n", i, p0);
     std::string tr_line = pose_line(tr);
@@ -80,7 +82,9 @@ class NcltWriter : public DatasetWriter {
     fs::create_directories(root_ / name / "velodyne_sync");
     fs::create_directories(root_ / "ground_truth");
   }
-  std::uint64_t utime(double time) const { return start_ + static_cast<std::uint64_t>(std::llround(time * 1e6)); }
+  std::uint64_t utime(double time) const {
+    return start_ + static_cast<std::uint64_t>(std::llround(time * 1e6));
+  }
   fs::path scan_path(std::size_t, double time) const override {
     return root_ / name_ / "velodyne_sync" / fmt::format("{}.bin", utime(time));
   }
@@ -97,8 +101,8 @@ class NcltWriter : public DatasetWriter {
       const double roll = std::atan2(R(2, 1), R(2, 2));
       const double heading = std::atan2(R(1, 0), R(0, 0));
       const Eigen::Vector3d t = body.translation();
-      csv += fmt::format("{},{:.9f},{:.9f},{:.9f},{:.12f},{:.12f},{:.12f}\n", utime(frame.time), t.x(), t.y(),
-                         t.z(), roll, pitch, heading);
+      csv += fmt::format("{},{:.9f},{:.9f},{:.9f},{:.12f},{:.12f},{:.12f}\n", utime(frame.time),
+                         t.x(), t.y(), t.z(), roll, pitch, heading);
     }
     atomic_write_file(root_ / "ground_truth" / fmt::format("groundtruth_{}.csv", name_), csv);
   }
@@ -119,7 +123,9 @@ class HeliprWriter : public DatasetWriter {
     fs::create_directories(root_ / name / "LiDAR" / "Velodyne");
     fs::create_directories(root_ / name / "LiDAR_GT");
   }
-  std::uint64_t stamp(double time) const { return start_ + static_cast<std::uint64_t>(std::llround(time * 1e9)); }
+  std::uint64_t stamp(double time) const {
+    return start_ + static_cast<std::uint64_t>(std::llround(time * 1e9));
+  }
   fs::path scan_path(std::size_t, double time) const override {
     return root_ / name_ / "LiDAR" / "Velodyne" / fmt::format("{}.bin", stamp(time));
   }
@@ -131,8 +137,8 @@ class HeliprWriter : public DatasetWriter {
     for (const auto& frame : frames) {
       const Eigen::Quaterniond q(frame.T_world_sensor.linear());
       const Eigen::Vector3d t = frame.T_world_sensor.translation();
-      gt += fmt::format("{} {:.9f} {:.9f} {:.9f} {:.12f} {:.12f} {:.12f} {:.12f}\n", stamp(frame.time), t.x(), t.y(),
-                        t.z(), q.x(), q.y(), q.z(), q.w());
+      gt += fmt::format("{} {:.9f} {:.9f} {:.9f} {:.12f} {:.12f} {:.12f} {:.12f}\n",
+                        stamp(frame.time), t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
     }
     atomic_write_file(root_ / name_ / "LiDAR_GT" / "Velodyne_gt.txt", gt);
   }
@@ -162,8 +168,8 @@ class GenericWriter : public DatasetWriter {
     for (const auto& frame : frames) {
       const Eigen::Quaterniond q(frame.T_world_sensor.linear());
       const Eigen::Vector3d t = frame.T_world_sensor.translation();
-      tum += fmt::format("{:.6f} {:.9f} {:.9f} {:.9f} {:.12f} {:.12f} {:.12f} {:.12f}\n", frame.time, t.x(), t.y(),
-                         t.z(), q.x(), q.y(), q.z(), q.w());
+      tum += fmt::format("{:.6f} {:.9f} {:.9f} {:.9f} {:.12f} {:.12f} {:.12f} {:.12f}\n",
+                         frame.time, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
     }
     atomic_write_file(root_ / name_ / "poses.txt", tum);
   }
@@ -199,7 +205,8 @@ static_assert(sizeof(HeliprRecord) == 22, "HeLiPR Velodyne record is 22 bytes");
 
 std::uint16_t nclt_raw(float value, const fs::path& path) {
   const double raw = std::round((static_cast<double>(value) + 100.0) / 0.005);
-  if (raw < 0 || raw > 65535) fail("'{}': coordinate {} m is outside NCLT's +-100/+227 m range", path.string(), value);
+  if (raw < 0 || raw > 65535)
+    fail("'{}': coordinate {} m is outside NCLT's +-100/+227 m range", path.string(), value);
   return static_cast<std::uint16_t>(raw);
 }
 
@@ -216,15 +223,17 @@ void write_nclt_scan(const fs::path& path, const data::Scan& scan) {
     const auto& p = scan.points[i];
     // As the real upside-down HDL-32E: file axes are (x, -y, -z) of the z-up sensor frame,
     // and the file origin sits kNcltOriginOffset from the optical centre along the spin axis.
-    return NcltRecord{nclt_raw(p.x, path), nclt_raw(-p.y, path),
-                      nclt_raw(static_cast<float>(-p.z - kNcltOriginOffset), path),
-                      static_cast<std::uint8_t>(std::lround(std::clamp(p.intensity, 0.0f, 1.0f) * 255.0f)),
-                      static_cast<std::uint8_t>(scan.ring[i])};
+    return NcltRecord{
+        nclt_raw(p.x, path), nclt_raw(-p.y, path),
+        nclt_raw(static_cast<float>(-p.z - kNcltOriginOffset), path),
+        static_cast<std::uint8_t>(std::lround(std::clamp(p.intensity, 0.0f, 1.0f) * 255.0f)),
+        static_cast<std::uint8_t>(scan.ring[i])};
   });
 }
 
 void write_helipr_scan(const fs::path& path, const data::Scan& scan) {
-  if (!scan.has_ring() || !scan.has_time()) fail("'{}': HeLiPR records need ring and time per point", path.string());
+  if (!scan.has_ring() || !scan.has_time())
+    fail("'{}': HeLiPR records need ring and time per point", path.string());
   write_records<HeliprRecord>(path, scan.size(), [&](std::size_t i) {
     const auto& p = scan.points[i];
     return HeliprRecord{p.x, p.y, p.z, p.intensity, scan.ring[i], scan.time[i]};
@@ -250,11 +259,13 @@ Eigen::Isometry3d nclt_sensor_to_file() {
 
 Eigen::Isometry3d nclt_body_pose(const Eigen::Isometry3d& T_world_sensor) {
   // T_ned_file = Rx(pi) * T_world_sensor * T_sensor_file; T_ned_body = T_ned_file * H^-1.
-  return rx_pi() * T_world_sensor * nclt_sensor_to_file().inverse() * nclt_body_to_velodyne().inverse();
+  return rx_pi() * T_world_sensor * nclt_sensor_to_file().inverse() *
+         nclt_body_to_velodyne().inverse();
 }
 
 std::uint64_t nclt_start_utime(std::size_t index) {
-  return 1326585600000000ULL + static_cast<std::uint64_t>(index) * 86400000000ULL;  // 2012-01-15, + 1 day each
+  return 1326585600000000ULL +
+         static_cast<std::uint64_t>(index) * 86400000000ULL;  // 2012-01-15, + 1 day each
 }
 
 std::uint64_t helipr_start_ns(std::size_t index) {
@@ -263,10 +274,14 @@ std::uint64_t helipr_start_ns(std::size_t index) {
 
 std::unique_ptr<DatasetWriter> make_dataset_writer(DatasetFormat format, const fs::path& root) {
   switch (format) {
-    case DatasetFormat::kKitti: return std::make_unique<KittiWriter>(root);
-    case DatasetFormat::kNclt: return std::make_unique<NcltWriter>(root);
-    case DatasetFormat::kHelipr: return std::make_unique<HeliprWriter>(root);
-    case DatasetFormat::kGeneric: return std::make_unique<GenericWriter>(root);
+    case DatasetFormat::kKitti:
+      return std::make_unique<KittiWriter>(root);
+    case DatasetFormat::kNclt:
+      return std::make_unique<NcltWriter>(root);
+    case DatasetFormat::kHelipr:
+      return std::make_unique<HeliprWriter>(root);
+    case DatasetFormat::kGeneric:
+      return std::make_unique<GenericWriter>(root);
   }
   LIDARPR_CHECK(false, "unknown dataset format {}", static_cast<int>(format));
 }

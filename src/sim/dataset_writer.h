@@ -6,21 +6,21 @@
 ///            <root>/poses/<name>.txt (3x4 T_w_cam0 = Tr * T_w_velo * Tr^-1, Tr of 00-02).
 /// - NCLT:    <root>/<name>/velodyne_sync/<utime>.bin (<HHHBB, raw = (v + 100) / 0.005; the
 ///            real sensor is upside down, so the file holds (x, -y, -z - 1.03 m) of the z-up
-///            sensor frame, as the real files do), <root>/ground_truth/groundtruth_<name>.csv (utime, x, y, z, roll,
-///            pitch, heading of the body in NED with the body -> Velodyne extrinsic H).
+///            sensor frame, as the real files do), <root>/ground_truth/groundtruth_<name>.csv
+///            (utime, x, y, z, roll, pitch, heading of the body in NED with the body -> Velodyne
+///            extrinsic H).
 /// - HeLiPR:  <root>/<name>/LiDAR/Velodyne/<t_ns>.bin (22-byte records),
 ///            <root>/<name>/LiDAR_GT/Velodyne_gt.txt (t_ns x y z qx qy qz qw).
 /// - generic: <root>/<name>/scans/NNNNNN.pcd (PCL, x y z intensity),
 ///            <root>/<name>/poses.txt (TUM: t x y z qx qy qz qw).
 /// The world frame of the simulator is x, y horizontal, z up.
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "data/scan.h"
 #include "sim/sim_config.h"
@@ -42,7 +42,8 @@ class DatasetWriter {
   virtual std::filesystem::path scan_path(std::size_t frame, double time) const = 0;
 };
 
-std::unique_ptr<DatasetWriter> make_dataset_writer(DatasetFormat format, const std::filesystem::path& root);
+std::unique_ptr<DatasetWriter> make_dataset_writer(DatasetFormat format,
+                                                   const std::filesystem::path& root);
 
 /// Record writers, one file each (atomic).
 void write_kitti_scan(const std::filesystem::path& path, const data::Scan& scan);

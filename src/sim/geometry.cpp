@@ -58,8 +58,8 @@ std::optional<Intersection> intersect_box(const Primitive& box, const Ray& ray, 
   return Intersection{t, normal};
 }
 
-std::optional<Intersection> intersect_cylinder(const Primitive& cyl, const Ray& ray,
-                                               double t_min, double t_max) {
+std::optional<Intersection> intersect_cylinder(const Primitive& cyl, const Ray& ray, double t_min,
+                                               double t_max) {
   const double r = cyl.half.x();
   const double z_low = cyl.center.z() - cyl.half.z(), z_high = cyl.center.z() + cyl.half.z();
   const double ox = ray.origin.x() - cyl.center.x(), oy = ray.origin.y() - cyl.center.y();
@@ -101,8 +101,8 @@ std::optional<Intersection> intersect_cylinder(const Primitive& cyl, const Ray& 
 }
 
 // Scales space so the ellipsoid becomes the unit sphere, solves there.
-std::optional<Intersection> intersect_ellipsoid(const Primitive& ell, const Ray& ray,
-                                                double t_min, double t_max) {
+std::optional<Intersection> intersect_ellipsoid(const Primitive& ell, const Ray& ray, double t_min,
+                                                double t_max) {
   const Eigen::Vector3d o = (ray.origin - ell.center).cwiseQuotient(ell.half);
   const Eigen::Vector3d d = ray.direction.cwiseQuotient(ell.half);
   const double a = d.squaredNorm();
@@ -130,9 +130,12 @@ std::optional<Intersection> intersect(const Primitive& primitive, const Ray& ray
 std::optional<Intersection> intersect(const Primitive& primitive, const Ray& ray, double t_min,
                                       double t_max, double cos_yaw, double sin_yaw) {
   switch (primitive.shape) {
-    case Shape::kBox: return intersect_box(primitive, ray, t_min, t_max, cos_yaw, sin_yaw);
-    case Shape::kCylinder: return intersect_cylinder(primitive, ray, t_min, t_max);
-    case Shape::kEllipsoid: return intersect_ellipsoid(primitive, ray, t_min, t_max);
+    case Shape::kBox:
+      return intersect_box(primitive, ray, t_min, t_max, cos_yaw, sin_yaw);
+    case Shape::kCylinder:
+      return intersect_cylinder(primitive, ray, t_min, t_max);
+    case Shape::kEllipsoid:
+      return intersect_ellipsoid(primitive, ray, t_min, t_max);
   }
   return std::nullopt;
 }

@@ -4,10 +4,9 @@
 /// triangle soups): yaw-oriented boxes, vertical cylinders and axis-aligned ellipsoids,
 /// all in the world frame (x, y horizontal, z up, metres).
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <optional>
-
-#include <Eigen/Core>
 
 namespace lidarpr::sim {
 
@@ -21,9 +20,9 @@ enum class Category : std::uint8_t {
   kPole,
   kSign,
   kFence,
-  kParked,    ///< Parked cars, forklifts, pallets: moved or removed between sessions
-  kDynamic,   ///< Moving pedestrians and vehicles
-  kRack,      ///< Warehouse shelving
+  kParked,   ///< Parked cars, forklifts, pallets: moved or removed between sessions
+  kDynamic,  ///< Moving pedestrians and vehicles
+  kRack,     ///< Warehouse shelving
   kWall,
   kColumn,
   kRoof,
@@ -35,11 +34,11 @@ enum class Category : std::uint8_t {
 struct Primitive {
   Shape shape = Shape::kBox;
   Category category = Category::kBuilding;
-  float reflectivity = 0.3f;      ///< Diffuse reflectivity [0, 1] (sets intensity)
-  std::uint32_t object = 0;       ///< Parts of one object (trunk + crown) share this id
+  float reflectivity = 0.3f;  ///< Diffuse reflectivity [0, 1] (sets intensity)
+  std::uint32_t object = 0;   ///< Parts of one object (trunk + crown) share this id
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   Eigen::Vector3d half = Eigen::Vector3d::Ones();
-  double yaw = 0.0;               ///< [rad], boxes only
+  double yaw = 0.0;  ///< [rad], boxes only
 };
 
 /// A ray `origin + t * direction`, direction of unit length, t in metres.
@@ -49,8 +48,8 @@ struct Ray {
 };
 
 struct Intersection {
-  double t = 0.0;                 ///< Distance along the ray [m]
-  Eigen::Vector3d normal;         ///< Unit surface normal at the hit (world frame)
+  double t = 0.0;          ///< Distance along the ray [m]
+  Eigen::Vector3d normal;  ///< Unit surface normal at the hit (world frame)
 };
 
 /// The first intersection with t in (t_min, t_max), if any. A ray starting inside a

@@ -15,11 +15,12 @@ LidarSimulator::LidarSimulator(data::SensorModel model, SensorNoiseConfig noise)
     : model_(std::move(model)), noise_(noise) {
   if (model_.rings() < 1) fail("sensor model '{}' has no beams", model_.name);
   if (model_.azimuth_samples < 1) {
-    fail("sensor model '{}': azimuth_samples must be >= 1, got {}", model_.name, model_.azimuth_samples);
+    fail("sensor model '{}': azimuth_samples must be >= 1, got {}", model_.name,
+         model_.azimuth_samples);
   }
   if (!(model_.max_range > model_.min_range)) {
-    fail("sensor model '{}': max_range ({}) must exceed min_range ({})", model_.name, model_.max_range,
-         model_.min_range);
+    fail("sensor model '{}': max_range ({}) must exceed min_range ({})", model_.name,
+         model_.max_range, model_.min_range);
   }
   order_ = model_.rows_top_down();
   const auto steps = static_cast<std::size_t>(model_.azimuth_samples);
@@ -29,19 +30,20 @@ LidarSimulator::LidarSimulator(data::SensorModel model, SensorNoiseConfig noise)
     for (std::size_t j = 0; j < steps; ++j) {
       const double azimuth = kPi - 2 * kPi * static_cast<double>(j) / static_cast<double>(steps);
       directions_[static_cast<std::size_t>(laser) * steps + j] =
-          Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth), std::cos(elevation) * std::sin(azimuth),
-                          std::sin(elevation));
+          Eigen::Vector3d(std::cos(elevation) * std::cos(azimuth),
+                          std::cos(elevation) * std::sin(azimuth), std::sin(elevation));
     }
   }
 }
 
 float LidarSimulator::intensity(float reflectivity, double cos_incidence, double range) {
-  const double value = reflectivity * (0.2 + 0.8 * std::abs(cos_incidence)) * std::exp(-range / 150.0);
+  const double value =
+      reflectivity * (0.2 + 0.8 * std::abs(cos_incidence)) * std::exp(-range / 150.0);
   return static_cast<float>(std::clamp(value, 0.0, 1.0));
 }
 
-data::Scan LidarSimulator::scan(const World& world, const Eigen::Isometry3d& T_world_sensor, Rng& rng,
-                                const std::vector<Primitive>* dynamic,
+data::Scan LidarSimulator::scan(const World& world, const Eigen::Isometry3d& T_world_sensor,
+                                Rng& rng, const std::vector<Primitive>* dynamic,
                                 std::vector<std::int32_t>* hit_primitive) const {
   data::Scan scan;
   const auto steps = static_cast<std::size_t>(model_.azimuth_samples);
@@ -64,13 +66,16 @@ data::Scan LidarSimulator::scan(const World& world, const Eigen::Isometry3d& T_w
       const double range = hit->t + noise;
       if (range < model_.min_range || range > model_.max_range) continue;
       const double ratio = hit->t / model_.max_range;
-      if (drop < noise_.dropout * (1.0 + 2.0 * ratio * ratio)) continue;  // weak far returns drop more
+      if (drop < noise_.dropout * (1.0 + 2.0 * ratio * ratio))
+        continue;  // weak far returns drop more
       const Eigen::Vector3d p = range * d;
       const double cos_incidence = -ray.direction.dot(hit->normal);
-      scan.points.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()),
+      scan.points.push_back({static_cast<float>(p.x()), static_cast<float>(p.y()),
+                             static_cast<float>(p.z()),
                              intensity(hit->reflectivity, cos_incidence, hit->t)});
       scan.ring.push_back(static_cast<std::uint16_t>(laser));
-      scan.time.push_back(static_cast<float>(noise_.sweep_period * static_cast<double>(j) / static_cast<double>(steps)));
+      scan.time.push_back(static_cast<float>(noise_.sweep_period * static_cast<double>(j) /
+                                             static_cast<double>(steps)));
       if (hit_primitive != nullptr) hit_primitive->push_back(hit->primitive);
     }
   }

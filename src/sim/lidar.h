@@ -4,10 +4,9 @@
 /// beam table, range noise, dropout, and intensity from material reflectivity, incidence
 /// angle and range.
 
+#include <Eigen/Geometry>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/rng.h"
 #include "data/scan.h"
@@ -34,17 +33,19 @@ class LidarSimulator {
   const data::SensorModel& model() const { return model_; }
   /// Unit direction of (laser, azimuth step) in the sensor frame.
   const Eigen::Vector3d& direction(int laser, int step) const {
-    return directions_[static_cast<std::size_t>(laser) * static_cast<std::size_t>(model_.azimuth_samples) +
+    return directions_[static_cast<std::size_t>(laser) *
+                           static_cast<std::size_t>(model_.azimuth_samples) +
                        static_cast<std::size_t>(step)];
   }
 
-  /// Intensity in [0, 1] of a return: reflectivity * (0.2 + 0.8 cos(incidence)) * exp(-range / 150 m).
+  /// Intensity in [0, 1] of a return: reflectivity * (0.2 + 0.8 cos(incidence)) * exp(-range / 150
+  /// m).
   static float intensity(float reflectivity, double cos_incidence, double range);
 
  private:
   data::SensorModel model_;
   SensorNoiseConfig noise_;
-  std::vector<int> order_;                    // laser ids, highest beam first
+  std::vector<int> order_;                   // laser ids, highest beam first
   std::vector<Eigen::Vector3d> directions_;  // [laser][step]
 };
 

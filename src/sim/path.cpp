@@ -7,11 +7,13 @@
 
 namespace lidarpr::sim {
 
-Path::Path(std::vector<Eigen::Vector2d> points, bool closed) : points_(std::move(points)), closed_(closed) {
+Path::Path(std::vector<Eigen::Vector2d> points, bool closed)
+    : points_(std::move(points)), closed_(closed) {
   LIDARPR_CHECK(points_.size() >= 2, "a path needs two points, got {}", points_.size());
   if (closed_) points_.push_back(points_.front());
   s_.assign(points_.size(), 0.0);
-  for (std::size_t i = 1; i < points_.size(); ++i) s_[i] = s_[i - 1] + (points_[i] - points_[i - 1]).norm();
+  for (std::size_t i = 1; i < points_.size(); ++i)
+    s_[i] = s_[i - 1] + (points_[i] - points_[i - 1]).norm();
   LIDARPR_CHECK(length() > 0, "path of zero length");
 
   Eigen::Vector2d low = points_[0], high = points_[0];

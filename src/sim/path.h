@@ -4,10 +4,9 @@
 /// or the drive of a session) with arc length, heading and a grid index for
 /// nearest-distance queries.
 
+#include <Eigen/Core>
 #include <limits>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace lidarpr::sim {
 
@@ -28,8 +27,8 @@ class Path {
 
   struct Nearest {
     double distance = std::numeric_limits<double>::infinity();  ///< [m]
-    double s = 0;             ///< Arc length of the closest point
-    double lateral = 0;       ///< Signed offset, positive to the left of travel [m]
+    double s = 0;                                               ///< Arc length of the closest point
+    double lateral = 0;  ///< Signed offset, positive to the left of travel [m]
   };
   /// The closest point of the path, searched only within `radius` [m] (<= grid cell).
   Nearest nearest(const Eigen::Vector2d& xy, double radius) const;

@@ -1,9 +1,8 @@
 // PCL is confined to this file (its headers drag in Boost and heavy templates).
 #include <fcntl.h>
-#include <unistd.h>
-
 #include <pcl/io/pcd_io.h>
 #include <pcl/point_types.h>
+#include <unistd.h>
 
 #include "core/error.h"
 #include "sim/dataset_writer.h"
@@ -24,7 +23,8 @@ void write_pcd_scan(const std::filesystem::path& path, const data::Scan& scan) {
   // Same crash safety as atomic_write_file: temp file beside the target, fsync, rename.
   const std::filesystem::path temp = path.string() + ".tmp";
   pcl::PCDWriter writer;
-  if (writer.writeBinary(temp.string(), cloud) != 0) fail("cannot write PCD file '{}'", temp.string());
+  if (writer.writeBinary(temp.string(), cloud) != 0)
+    fail("cannot write PCD file '{}'", temp.string());
   const int fd = ::open(temp.c_str(), O_RDONLY);
   if (fd < 0 || ::fsync(fd) != 0) {
     if (fd >= 0) ::close(fd);

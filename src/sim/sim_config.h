@@ -18,32 +18,33 @@ enum class FrameSpacing { kDistance, kTime };
 struct TrajectoryConfig {
   TrajectorySource source = TrajectorySource::kGenerated;
   TrajectoryShape shape = TrajectoryShape::kLoop;  ///< Generated path shape
-  double length = 400.0;         ///< Generated: path length of one lap (one way) [m]
-  int laps = 2;                  ///< Generated: loops driven (loop, figure-eight); revisits need >= 2
-  double speed = 10.0;           ///< Generated: driving speed [m/s], sets timestamps
-  /// File source: KITTI-style 3x4 poses (cam0 frame, as ../shared/data/trajectories/kitti_XX_poses.txt);
-  /// converted to LiDAR poses with KITTI's Tr of sequences 00-02.
+  double length = 400.0;  ///< Generated: path length of one lap (one way) [m]
+  int laps = 2;           ///< Generated: loops driven (loop, figure-eight); revisits need >= 2
+  double speed = 10.0;    ///< Generated: driving speed [m/s], sets timestamps
+  /// File source: KITTI-style 3x4 poses (cam0 frame, as
+  /// ../shared/data/trajectories/kitti_XX_poses.txt); converted to LiDAR poses with KITTI's Tr of
+  /// sequences 00-02.
   std::string poses_file;
-  std::string times_file;        ///< File source: seconds per pose line; empty = 10 Hz
+  std::string times_file;  ///< File source: seconds per pose line; empty = 10 Hz
   FrameSpacing spacing = FrameSpacing::kDistance;
-  double frame_distance = 2.0;   ///< Spacing kDistance: path length between frames [m]
-  double frame_interval = 0.1;   ///< Spacing kTime: time between frames [s]
-  int max_frames = 0;            ///< Frames per session at most; 0 = the whole trajectory
+  double frame_distance = 2.0;  ///< Spacing kDistance: path length between frames [m]
+  double frame_interval = 0.1;  ///< Spacing kTime: time between frames [s]
+  int max_frames = 0;           ///< Frames per session at most; 0 = the whole trajectory
 };
 
 /// Sensor placement and measurement errors (the beam table comes from `sensor`).
 struct SensorNoiseConfig {
-  double mount_height = 1.73;    ///< Optical centre above the ground [m] (KITTI)
-  double range_noise = 0.02;     ///< Standard deviation of the range error [m]
-  double dropout = 0.02;         ///< Probability that a return is lost
-  double sweep_period = 0.1;     ///< One revolution [s]; sets per-point time
+  double mount_height = 1.73;  ///< Optical centre above the ground [m] (KITTI)
+  double range_noise = 0.02;   ///< Standard deviation of the range error [m]
+  double dropout = 0.02;       ///< Probability that a return is lost
+  double sweep_period = 0.1;   ///< One revolution [s]; sets per-point time
 };
 
 /// One traversal of the world. Changes are drawn relative to the base world, so two
 /// sessions with `change: 0` and the same trajectory settings see identical geometry.
 struct SessionConfig {
-  std::string name = "00";       ///< Sequence name (KITTI: two digits; NCLT: a date folder)
-  bool reverse = false;          ///< Drive the trajectory backwards (reverse-direction revisits)
+  std::string name = "00";  ///< Sequence name (KITTI: two digits; NCLT: a date folder)
+  bool reverse = false;     ///< Drive the trajectory backwards (reverse-direction revisits)
   /// Extra offset to the left of the session's own driving lane [m]: the right-hand lane in
   /// its direction of travel, so a reverse session at 0 drives the opposite lane, and a
   /// reverse session at 3.5 drives the line the forward sessions at 0 drive.

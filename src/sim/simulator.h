@@ -23,15 +23,15 @@ namespace lidarpr::sim {
 
 struct Session {
   SessionConfig config;
-  World world;                        ///< Static geometry with this session's changes
-  std::vector<DynamicAgent> agents;   ///< Moving objects
+  World world;                       ///< Static geometry with this session's changes
+  std::vector<DynamicAgent> agents;  ///< Moving objects
   std::vector<FramePose> frames;
 };
 
 struct SimulationSummary {
   std::size_t frames = 0;
   std::size_t points = 0;
-  double seconds = 0;                 ///< Wall time of casting and writing
+  double seconds = 0;  ///< Wall time of casting and writing
 };
 
 class Simulation {
@@ -46,11 +46,13 @@ class Simulation {
   const std::vector<Session>& sessions() const { return sessions_; }
 
   /// Casts frame `frame` of session `session` (deterministic: the frame's own stream).
-  data::Scan scan(std::size_t session, std::size_t frame, std::vector<std::int32_t>* hit_primitive = nullptr) const;
+  data::Scan scan(std::size_t session, std::size_t frame,
+                  std::vector<std::int32_t>* hit_primitive = nullptr) const;
 
   /// Writes every session under config().root in config().format with config().threads
   /// workers (0 = all hardware threads); one progress bar per session.
-  SimulationSummary write(ProgressMode progress = ProgressMode::kOff, double progress_interval = 5.0) const;
+  SimulationSummary write(ProgressMode progress = ProgressMode::kOff,
+                          double progress_interval = 5.0) const;
 
  private:
   SimulationConfig config_;

@@ -4,7 +4,9 @@
 
 namespace lidarpr::sim {
 
-Terrain Terrain::flat(double height) { return Terrain(height, Eigen::Vector2d::Zero(), {}); }
+Terrain Terrain::flat(double height) {
+  return Terrain(height, Eigen::Vector2d::Zero(), {});
+}
 
 Terrain::Terrain(double base, Eigen::Vector2d slope, std::vector<Wave> waves)
     : base_(base), slope_(slope), waves_(std::move(waves)) {
@@ -39,7 +41,9 @@ std::optional<Intersection> Terrain::intersect(const Ray& ray, double t_max) con
   // gap(t) = z(t) - h(xy(t)) falls at most this fast per metre along the ray.
   const double fall_rate = lipschitz_ * horizontal - d.z();
   if (fall_rate <= 0) return std::nullopt;
-  auto gap_at = [&](double t) { return o.z() + t * d.z() - height(o.x() + t * d.x(), o.y() + t * d.y()); };
+  auto gap_at = [&](double t) {
+    return o.z() + t * d.z() - height(o.x() + t * d.x(), o.y() + t * d.y());
+  };
   double t = 0;
   double gap = gap_at(t);
   if (gap <= 0) return std::nullopt;  // Origin below the surface: no visible ground.

@@ -5,10 +5,9 @@
 /// (|grad h| <= L gives a safe step), then Newton refinement, so a flat plane is hit
 /// exactly in one step.
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "sim/geometry.h"
 
@@ -17,9 +16,9 @@ namespace lidarpr::sim {
 class Terrain {
  public:
   struct Wave {
-    double kx = 0, ky = 0;   ///< Wave vector [rad/m]
-    double amplitude = 0;    ///< [m]
-    double phase = 0;        ///< [rad]
+    double kx = 0, ky = 0;  ///< Wave vector [rad/m]
+    double amplitude = 0;   ///< [m]
+    double phase = 0;       ///< [rad]
   };
 
   /// A flat plane z = height.

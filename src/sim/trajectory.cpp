@@ -14,7 +14,8 @@ constexpr double kPi = 3.14159265358979323846;
 
 // Rescales a densely sampled curve to `length` and resamples it every ~1 m: nearest-point
 // queries on the road (ground paint, placement) cost in proportion to segments per cell.
-std::vector<Eigen::Vector2d> scaled(std::vector<Eigen::Vector2d> points, bool closed, double length) {
+std::vector<Eigen::Vector2d> scaled(std::vector<Eigen::Vector2d> points, bool closed,
+                                    double length) {
   if (closed) points.push_back(points.front());
   double current = 0;
   for (std::size_t i = 1; i < points.size(); ++i) current += (points[i] - points[i - 1]).norm();
@@ -98,9 +99,10 @@ BaseTrajectory from_points(std::vector<Eigen::Vector2d> road_points, bool closed
 }  // namespace
 
 Eigen::Isometry3d kitti_tr_00_02() {
-  const double tr[12] = {4.276802385584e-04, -9.999672484946e-01, -8.084491683471e-03, -1.198459927713e-02,
-                         -7.210626507497e-03, 8.081198471645e-03, -9.999413164504e-01, -5.403984729748e-02,
-                         9.999738645903e-01, 4.859485810390e-04, -7.206933692422e-03, -2.921968648686e-01};
+  const double tr[12] = {4.276802385584e-04,  -9.999672484946e-01, -8.084491683471e-03,
+                         -1.198459927713e-02, -7.210626507497e-03, 8.081198471645e-03,
+                         -9.999413164504e-01, -5.403984729748e-02, 9.999738645903e-01,
+                         4.859485810390e-04,  -7.206933692422e-03, -2.921968648686e-01};
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 4; ++c) T.matrix()(r, c) = tr[r * 4 + c];
@@ -126,17 +128,20 @@ std::vector<Eigen::Isometry3d> read_kitti_camera_poses(const std::string& path) 
       ++count;
     }
     if (count != 12 || !fields.eof()) {
-      fail("poses file '{}' line {}: expected 12 numbers (a 3x4 row-major pose), got '{}'", path, number, line);
+      fail("poses file '{}' line {}: expected 12 numbers (a 3x4 row-major pose), got '{}'", path,
+           number, line);
     }
     poses.push_back(tr_inv * P * tr);
   }
-  if (poses.size() < 2) fail("poses file '{}': expected at least 2 poses, got {}", path, poses.size());
+  if (poses.size() < 2)
+    fail("poses file '{}': expected at least 2 poses, got {}", path, poses.size());
   return poses;
 }
 
 BaseTrajectory make_base_trajectory(const TrajectoryConfig& config, Rng rng) {
   if (config.source == TrajectorySource::kFile) {
-    if (config.poses_file.empty()) fail("simulation.trajectory.poses_file must be set when source is 'file'");
+    if (config.poses_file.empty())
+      fail("simulation.trajectory.poses_file must be set when source is 'file'");
     const auto poses = read_kitti_camera_poses(config.poses_file);
     std::vector<double> times;
     if (!config.times_file.empty()) {
@@ -146,11 +151,12 @@ BaseTrajectory make_base_trajectory(const TrajectoryConfig& config, Rng rng) {
       while (in >> t) times.push_back(t);
       if (!in.eof()) fail("times file '{}': expected one number per line", config.times_file);
       if (times.size() != poses.size()) {
-        fail("times file '{}' has {} entries but poses file '{}' has {} poses", config.times_file, times.size(),
-             config.poses_file, poses.size());
+        fail("times file '{}' has {} entries but poses file '{}' has {} poses", config.times_file,
+             times.size(), config.poses_file, poses.size());
       }
       for (std::size_t i = 1; i < times.size(); ++i) {
-        if (times[i] < times[i - 1]) fail("times file '{}': time decreases at line {}", config.times_file, i + 1);
+        if (times[i] < times[i - 1])
+          fail("times file '{}': time decreases at line {}", config.times_file, i + 1);
       }
     } else {
       for (std::size_t i = 0; i < poses.size(); ++i) times.push_back(0.1 * static_cast<double>(i));
@@ -168,12 +174,17 @@ BaseTrajectory make_base_trajectory(const TrajectoryConfig& config, Rng rng) {
     return from_points(points, false, points, kept_times);
   }
 
-  if (!(config.length > 20)) fail("simulation.trajectory.length must be > 20 m, got {}", config.length);
+  if (!(config.length > 20))
+    fail("simulation.trajectory.length must be > 20 m, got {}", config.length);
   std::vector<Eigen::Vector2d> road;
   bool closed = true;
   switch (config.shape) {
-    case TrajectoryShape::kLoop: road = rounded_rectangle(rng, config.length); break;
-    case TrajectoryShape::kFigureEight: road = figure_eight(config.length); break;
+    case TrajectoryShape::kLoop:
+      road = rounded_rectangle(rng, config.length);
+      break;
+    case TrajectoryShape::kFigureEight:
+      road = figure_eight(config.length);
+      break;
     case TrajectoryShape::kOutAndBack:
       road = winding_route(rng, config.length);
       closed = false;
@@ -194,13 +205,15 @@ BaseTrajectory make_base_trajectory(const TrajectoryConfig& config, Rng rng) {
     if (unique.empty() || (p - unique.back()).norm() > 1e-9) unique.push_back(p);
   }
   std::vector<double> times(unique.size(), 0.0);
-  for (std::size_t i = 1; i < unique.size(); ++i) times[i] = times[i - 1] + (unique[i] - unique[i - 1]).norm() / config.speed;
+  for (std::size_t i = 1; i < unique.size(); ++i)
+    times[i] = times[i - 1] + (unique[i] - unique[i - 1]).norm() / config.speed;
   return from_points(road, closed, unique, times);
 }
 
 std::vector<FramePose> session_frames(const BaseTrajectory& base, const TrajectoryConfig& config,
                                       const SessionConfig& session, const Terrain& terrain,
-                                      double mount_height, double road_width, bool first_session, Rng rng) {
+                                      double mount_height, double road_width, bool first_session,
+                                      Rng rng) {
   const double length = base.drive.length();
   const double duration = base.drive_t.back() - base.drive_t.front();
   // Later sessions start at a random phase, so their frames do not sit exactly where
@@ -213,7 +226,8 @@ std::vector<FramePose> session_frames(const BaseTrajectory& base, const Trajecto
       samples_s.push_back(s);
     }
     // Time at a distance: the first time the drive reaches it.
-    for (double s : samples_s) samples_t.push_back(interpolate(base.drive_s, base.drive_t, s) - base.drive_t.front());
+    for (double s : samples_s)
+      samples_t.push_back(interpolate(base.drive_s, base.drive_t, s) - base.drive_t.front());
   } else {
     for (double t = phase * config.frame_interval; t <= duration; t += config.frame_interval) {
       samples_t.push_back(t);
@@ -246,10 +260,12 @@ std::vector<FramePose> session_frames(const BaseTrajectory& base, const Trajecto
                                      Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitY()) *
                                      Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitX()))
                                         .toRotationMatrix();
-    frame.T_world_sensor.translation() = Eigen::Vector3d(xy.x(), xy.y(), terrain.height(xy.x(), xy.y()) + mount_height);
+    frame.T_world_sensor.translation() =
+        Eigen::Vector3d(xy.x(), xy.y(), terrain.height(xy.x(), xy.y()) + mount_height);
     frames.push_back(frame);
   }
-  if (frames.empty()) fail("simulation.trajectory: the spacing leaves no frames (trajectory of {} m)", length);
+  if (frames.empty())
+    fail("simulation.trajectory: the spacing leaves no frames (trajectory of {} m)", length);
   return frames;
 }
 

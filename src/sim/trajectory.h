@@ -4,10 +4,9 @@
 /// figure-eights and out-and-back routes, or a real KITTI poses file), sampled into the
 /// LiDAR poses of each session.
 
+#include <Eigen/Geometry>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "core/rng.h"
 #include "sim/path.h"
@@ -27,9 +26,9 @@ struct BaseTrajectory {
 
 /// One LiDAR frame of a session.
 struct FramePose {
-  double time = 0;                     ///< From the session start [s]
+  double time = 0;  ///< From the session start [s]
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();
-  double s = 0;                        ///< Arc length along the drive [m]
+  double s = 0;  ///< Arc length along the drive [m]
 };
 
 /// Builds the base trajectory from `config` (generated shapes use `rng`).
@@ -47,6 +46,7 @@ Eigen::Isometry3d kitti_tr_00_02();
 /// terrain's pitch and roll. `rng` sets the sampling phase and a small lateral wander.
 std::vector<FramePose> session_frames(const BaseTrajectory& base, const TrajectoryConfig& config,
                                       const SessionConfig& session, const Terrain& terrain,
-                                      double mount_height, double road_width, bool first_session, Rng rng);
+                                      double mount_height, double road_width, bool first_session,
+                                      Rng rng);
 
 }  // namespace lidarpr::sim

@@ -26,7 +26,8 @@ void GroundStyle::build_field() {
     for (int x = 0; x < f->width; ++x) {
       const auto near = road.nearest(f->origin + RoadField::kStep * Eigen::Vector2d(x, y), 10.0);
       if (!std::isfinite(near.distance)) continue;
-      const auto i = static_cast<std::size_t>(y) * static_cast<std::size_t>(f->width) + static_cast<std::size_t>(x);
+      const auto i = static_cast<std::size_t>(y) * static_cast<std::size_t>(f->width) +
+                     static_cast<std::size_t>(x);
       f->lateral[i] = static_cast<float>(near.lateral);
       f->s[i] = static_cast<float>(near.s);
     }
@@ -86,11 +87,13 @@ float World::ground_reflectivity(double x, double y) const {
     const int ix = static_cast<int>(std::floor(gx)), iy = static_cast<int>(std::floor(gy));
     if (ix >= 0 && iy >= 0 && ix + 1 < f.width && iy + 1 < f.height) {
       const double fx = gx - ix, fy = gy - iy;
-      const auto i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(f.width) + static_cast<std::size_t>(ix);
+      const auto i = static_cast<std::size_t>(iy) * static_cast<std::size_t>(f.width) +
+                     static_cast<std::size_t>(ix);
       const std::size_t w = static_cast<std::size_t>(f.width);
       const double l = (1 - fy) * ((1 - fx) * f.lateral[i] + fx * f.lateral[i + 1]) +
                        fy * ((1 - fx) * f.lateral[i + w] + fx * f.lateral[i + w + 1]);
-      const double s = (1 - fy) * ((1 - fx) * f.s[i] + fx * f.s[i + 1]) + fy * ((1 - fx) * f.s[i + w] + fx * f.s[i + w + 1]);
+      const double s = (1 - fy) * ((1 - fx) * f.s[i] + fx * f.s[i + 1]) +
+                       fy * ((1 - fx) * f.s[i + w] + fx * f.s[i + w + 1]);
       if (std::isfinite(l)) near = Path::Nearest{std::abs(l), s, l};  // NaN when a node is far
     }
   } else {
@@ -126,7 +129,8 @@ std::optional<Hit> World::cast(const Ray& ray, double t_max,
     for (std::size_t i = 0; i < extra->size(); ++i) {
       if (auto hit = intersect((*extra)[i], ray, 1e-6, best_t)) {
         best_t = hit->t;
-        best = Hit{hit->t, hit->normal, (*extra)[i].reflectivity, -2 - static_cast<std::int32_t>(i)};
+        best =
+            Hit{hit->t, hit->normal, (*extra)[i].reflectivity, -2 - static_cast<std::int32_t>(i)};
       }
     }
   }
@@ -165,7 +169,8 @@ std::optional<Hit> World::cast(const Ray& ray, double t_max,
   const double inf = std::numeric_limits<double>::infinity();
   auto boundary_t = [&](int cell, int step, int axis) {
     if (std::abs(d[axis]) < 1e-12) return inf;
-    const double edge = (axis == 0 ? origin_.x() : origin_.y()) + (cell + (step > 0 ? 1 : 0)) * kCell;
+    const double edge =
+        (axis == 0 ? origin_.x() : origin_.y()) + (cell + (step > 0 ? 1 : 0)) * kCell;
     return (edge - o[axis]) / d[axis];
   };
   double next_x = boundary_t(cx, step_x, 0), next_y = boundary_t(cy, step_y, 1);

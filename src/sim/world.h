@@ -29,7 +29,7 @@ struct GroundStyle {
     static constexpr double kStep = 0.5;  ///< [m]
     Eigen::Vector2d origin = Eigen::Vector2d::Zero();
     int width = 0, height = 0;
-    std::vector<float> lateral, s;        ///< NaN beyond 10 m from the road
+    std::vector<float> lateral, s;  ///< NaN beyond 10 m from the road
   };
   std::shared_ptr<const RoadField> field;
 
@@ -39,10 +39,10 @@ struct GroundStyle {
 
 /// Closest hit of a ray.
 struct Hit {
-  double t = 0;                  ///< Range along the ray [m]
-  Eigen::Vector3d normal;        ///< Unit surface normal (world)
+  double t = 0;            ///< Range along the ray [m]
+  Eigen::Vector3d normal;  ///< Unit surface normal (world)
   float reflectivity = 0;
-  std::int32_t primitive = -1;   ///< Index into primitives(), kGround, or kExtra - i for extras
+  std::int32_t primitive = -1;  ///< Index into primitives(), kGround, or kExtra - i for extras
 };
 
 class World {
@@ -70,7 +70,7 @@ class World {
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
   int width_ = 0, height_ = 0;
   std::vector<std::uint32_t> cell_start_, cell_items_;
-  std::vector<float> cell_top_;  // highest z of any primitive in the cell
+  std::vector<float> cell_top_;               // highest z of any primitive in the cell
   std::vector<Eigen::Vector2d> yaw_cos_sin_;  // per primitive, saves a sincos per box test
 };
 

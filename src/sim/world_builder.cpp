@@ -20,12 +20,15 @@ struct Footprint {
 
 // Separating-axis test between two oriented rectangles.
 bool overlap(const Footprint& a, const Footprint& b) {
-  const Eigen::Vector2d axes[4] = {{std::cos(a.yaw), std::sin(a.yaw)}, {-std::sin(a.yaw), std::cos(a.yaw)},
-                                   {std::cos(b.yaw), std::sin(b.yaw)}, {-std::sin(b.yaw), std::cos(b.yaw)}};
+  const Eigen::Vector2d axes[4] = {{std::cos(a.yaw), std::sin(a.yaw)},
+                                   {-std::sin(a.yaw), std::cos(a.yaw)},
+                                   {std::cos(b.yaw), std::sin(b.yaw)},
+                                   {-std::sin(b.yaw), std::cos(b.yaw)}};
   const Eigen::Vector2d delta = b.center - a.center;
   for (const auto& axis : axes) {
     auto radius = [&](const Footprint& f) {
-      const Eigen::Vector2d u(std::cos(f.yaw), std::sin(f.yaw)), v(-std::sin(f.yaw), std::cos(f.yaw));
+      const Eigen::Vector2d u(std::cos(f.yaw), std::sin(f.yaw)),
+          v(-std::sin(f.yaw), std::cos(f.yaw));
       return f.half.x() * std::abs(u.dot(axis)) + f.half.y() * std::abs(v.dot(axis));
     };
     if (std::abs(delta.dot(axis)) > radius(a) + radius(b)) return false;
@@ -44,7 +47,8 @@ class Placer {
   const Terrain& terrain() const { return terrain_; }
 
   /// Object frame at arc length s, `lateral` to the left of the road [m].
-  Footprint frame(double s, double lateral, double along, double across, double yaw_offset = 0) const {
+  Footprint frame(double s, double lateral, double along, double across,
+                  double yaw_offset = 0) const {
     const double heading = road_.heading(s);
     const Eigen::Vector2d left(-std::sin(heading), std::cos(heading));
     return {road_.point(s) + lateral * left, {along, across}, heading + yaw_offset};
@@ -118,7 +122,18 @@ class Placer {
   std::uint32_t next_object_ = 1;
 };
 
-enum class Kind { kBuilding, kTree, kPole, kSign, kFence, kCar, kRack, kPallet, kForklift, kContainer };
+enum class Kind {
+  kBuilding,
+  kTree,
+  kPole,
+  kSign,
+  kFence,
+  kCar,
+  kRack,
+  kPallet,
+  kForklift,
+  kContainer
+};
 
 /// One object of a street-block template, in block coordinates.
 struct Spec {
@@ -208,7 +223,8 @@ bool add_fence(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp
   const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, sp.c > 1.8 ? 0.15 : 0.04);
   if (!pl.free(f, pl.road_half() + 2.0)) return false;
   pl.occupy(f);
-  pl.box(out, sp.c > 1.8 ? Category::kWall : Category::kFence, sp.reflectivity, pl.new_object(), f, 0, sp.c);
+  pl.box(out, sp.c > 1.8 ? Category::kWall : Category::kFence, sp.reflectivity, pl.new_object(), f,
+         0, sp.c);
   return true;
 }
 
@@ -235,8 +251,10 @@ bool add_rack(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp,
   const int bays = std::max(1, static_cast<int>(sp.a / 2.7));
   for (int i = 0; i <= bays; ++i) {
     for (int side : {-1, 1}) {
-      Footprint post{f.center + (-0.5 * sp.a + sp.a * i / bays) * u + side * (0.5 * sp.b - 0.05) * v,
-                     {0.05, 0.05}, f.yaw};
+      Footprint post{
+          f.center + (-0.5 * sp.a + sp.a * i / bays) * u + side * (0.5 * sp.b - 0.05) * v,
+          {0.05, 0.05},
+          f.yaw};
       pl.box(out, Category::kRack, 0.55f, object, post, 0, sp.c);
     }
   }
@@ -248,16 +266,18 @@ bool add_rack(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp,
     for (int bay = 0; bay < bays; ++bay) {
       if (!rng.bernoulli(0.65)) continue;
       Footprint goods{f.center + (-0.5 * sp.a + sp.a * (bay + 0.5) / bays) * u,
-                      {0.5 * sp.a / bays - 0.15, 0.5 * sp.b - 0.1}, f.yaw};
+                      {0.5 * sp.a / bays - 0.15, 0.5 * sp.b - 0.1},
+                      f.yaw};
       const double height = rng.uniform(0.5, std::min(1.3, sp.c / levels - 0.2));
-      pl.box(out, Category::kParked, static_cast<float>(rng.uniform(0.2, 0.6)), pl.new_object(), goods,
-             z + 0.08, z + 0.08 + height);
+      pl.box(out, Category::kParked, static_cast<float>(rng.uniform(0.2, 0.6)), pl.new_object(),
+             goods, z + 0.08, z + 0.08 + height);
     }
   }
   return true;
 }
 
-bool add_stack(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp, Category category) {
+bool add_stack(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp,
+               Category category) {
   // Pallet stacks and containers: a = length, b = width, c = height.
   const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, 0.5 * sp.b);
   if (!pl.free(f, pl.road_half() + 0.2)) return false;
@@ -284,16 +304,26 @@ bool add_forklift(Placer& pl, std::vector<Primitive>& out, double s, const Spec&
 
 bool place(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp, Rng& rng) {
   switch (sp.kind) {
-    case Kind::kBuilding: return add_building(pl, out, s, sp);
-    case Kind::kTree: return add_tree(pl, out, s, sp);
-    case Kind::kPole: return add_pole(pl, out, s, sp, false);
-    case Kind::kSign: return add_pole(pl, out, s, sp, true);
-    case Kind::kFence: return add_fence(pl, out, s, sp);
-    case Kind::kCar: return add_car(pl, out, s, sp, Category::kParked);
-    case Kind::kRack: return add_rack(pl, out, s, sp, rng);
-    case Kind::kPallet: return add_stack(pl, out, s, sp, Category::kParked);
-    case Kind::kForklift: return add_forklift(pl, out, s, sp);
-    case Kind::kContainer: return add_stack(pl, out, s, sp, Category::kBuilding);
+    case Kind::kBuilding:
+      return add_building(pl, out, s, sp);
+    case Kind::kTree:
+      return add_tree(pl, out, s, sp);
+    case Kind::kPole:
+      return add_pole(pl, out, s, sp, false);
+    case Kind::kSign:
+      return add_pole(pl, out, s, sp, true);
+    case Kind::kFence:
+      return add_fence(pl, out, s, sp);
+    case Kind::kCar:
+      return add_car(pl, out, s, sp, Category::kParked);
+    case Kind::kRack:
+      return add_rack(pl, out, s, sp, rng);
+    case Kind::kPallet:
+      return add_stack(pl, out, s, sp, Category::kParked);
+    case Kind::kForklift:
+      return add_forklift(pl, out, s, sp);
+    case Kind::kContainer:
+      return add_stack(pl, out, s, sp, Category::kBuilding);
   }
   return false;
 }
@@ -312,8 +342,9 @@ Block outdoor_block(Rng& rng, double road_half) {
       if (u + width > block.length + 4) break;
       const double depth = rng.uniform(8, 16);
       const double height = rng.bernoulli(0.1) ? rng.uniform(20, 35) : rng.uniform(5, 18);
-      block.specs.push_back({Kind::kBuilding, u + 0.5 * width, side * (sidewalk + setback + 0.5 * depth), width,
-                             depth, height, static_cast<float>(rng.uniform(0.15, 0.55))});
+      block.specs.push_back({Kind::kBuilding, u + 0.5 * width,
+                             side * (sidewalk + setback + 0.5 * depth), width, depth, height,
+                             static_cast<float>(rng.uniform(0.15, 0.55))});
       u += width;
       if (rng.bernoulli(0.35)) {
         const double gap = rng.uniform(4, 12);
@@ -330,21 +361,24 @@ Block outdoor_block(Rng& rng, double road_half) {
     if (rng.bernoulli(0.65)) {
       const double crown = rng.uniform(1.5, 3.2);
       for (double u = rng.uniform(2, 6); u < block.length; u += rng.uniform(7, 13)) {
-        block.specs.push_back({Kind::kTree, u, side * (road_half + 1.4), rng.uniform(1.8, 3.0), crown,
-                               crown * rng.uniform(0.8, 1.3), static_cast<float>(rng.uniform(0.3, 0.5))});
+        block.specs.push_back({Kind::kTree, u, side * (road_half + 1.4), rng.uniform(1.8, 3.0),
+                               crown, crown * rng.uniform(0.8, 1.3),
+                               static_cast<float>(rng.uniform(0.3, 0.5))});
       }
     }
     for (double u = rng.uniform(3, 20); u < block.length; u += rng.uniform(20, 30)) {
       const bool sign = rng.bernoulli(0.3);
       block.specs.push_back({sign ? Kind::kSign : Kind::kPole, u, side * (road_half + 0.6),
-                             sign ? rng.uniform(2.5, 3.5) : rng.uniform(6, 9), rng.uniform(0.6, 1.2), 0, 0.5f});
+                             sign ? rng.uniform(2.5, 3.5) : rng.uniform(6, 9),
+                             rng.uniform(0.6, 1.2), 0, 0.5f});
     }
     if (parking) {
       for (double u = rng.uniform(1, 5); u < block.length; u += rng.uniform(5.5, 7.5)) {
         if (!rng.bernoulli(0.6)) continue;
         const bool van = rng.bernoulli(0.15);
-        block.specs.push_back({Kind::kCar, u, side * (road_half - 1.1), van ? 5.2 : rng.uniform(3.9, 4.7),
-                               van ? 2.0 : rng.uniform(1.7, 1.9), van ? 2.3 : rng.uniform(1.4, 1.6),
+        block.specs.push_back({Kind::kCar, u, side * (road_half - 1.1),
+                               van ? 5.2 : rng.uniform(3.9, 4.7), van ? 2.0 : rng.uniform(1.7, 1.9),
+                               van ? 2.3 : rng.uniform(1.4, 1.6),
                                static_cast<float>(rng.uniform(0.2, 0.8))});
       }
     }
@@ -361,14 +395,14 @@ Block indoor_block(Rng& rng, double road_half) {
     for (double u = rng.uniform(0, 2); u < block.length;) {
       const double length = rng.uniform(8, 20);
       if (u + length > block.length + 3) break;
-      block.specs.push_back({Kind::kRack, u + 0.5 * length, side * (road_half + 0.6 + 0.5 * depth), length, depth,
-                             height, 0.55f});
+      block.specs.push_back({Kind::kRack, u + 0.5 * length, side * (road_half + 0.6 + 0.5 * depth),
+                             length, depth, height, 0.55f});
       u += length + (rng.bernoulli(0.4) ? rng.uniform(2.5, 5) : 0.3);
     }
     for (double u = rng.uniform(2, 8); u < block.length; u += rng.uniform(6, 14)) {
       if (rng.bernoulli(0.5)) {
-        block.specs.push_back({Kind::kPallet, u, side * (road_half - 0.3), 1.2, 1.0, rng.uniform(0.15, 1.6),
-                               static_cast<float>(rng.uniform(0.25, 0.6))});
+        block.specs.push_back({Kind::kPallet, u, side * (road_half - 0.3), 1.2, 1.0,
+                               rng.uniform(0.15, 1.6), static_cast<float>(rng.uniform(0.25, 0.6))});
       } else if (rng.bernoulli(0.3)) {
         block.specs.push_back({Kind::kForklift, u, side * (road_half - 0.4), 0, 0, 0, 0.7f});
       }
@@ -384,22 +418,23 @@ Block yard_block(Rng& rng, double road_half) {
     for (double u = rng.uniform(0, 5); u < block.length;) {
       const double length = rng.bernoulli(0.5) ? 6.06 : 12.19;
       const double height = rng.bernoulli(0.3) ? 5.2 : 2.6;  // stacked two high
-      block.specs.push_back({Kind::kContainer, u + 0.5 * length, side * (road_half + 3.0 + 1.22), length, 2.44,
-                             height, static_cast<float>(rng.uniform(0.3, 0.7))});
+      block.specs.push_back({Kind::kContainer, u + 0.5 * length, side * (road_half + 3.0 + 1.22),
+                             length, 2.44, height, static_cast<float>(rng.uniform(0.3, 0.7))});
       u += length + (rng.bernoulli(0.4) ? rng.uniform(3, 8) : 0.4);
     }
     for (double u = rng.uniform(2, 6); u < block.length; u += rng.uniform(4, 10)) {
       if (rng.bernoulli(0.5)) {
-        block.specs.push_back({Kind::kPallet, u, side * (road_half + 1.2), 1.2, 1.0, rng.uniform(0.15, 1.8),
-                               static_cast<float>(rng.uniform(0.25, 0.6))});
+        block.specs.push_back({Kind::kPallet, u, side * (road_half + 1.2), 1.2, 1.0,
+                               rng.uniform(0.15, 1.8), static_cast<float>(rng.uniform(0.25, 0.6))});
       }
     }
     for (double u = rng.uniform(5, 25); u < block.length; u += rng.uniform(25, 35)) {
-      block.specs.push_back({Kind::kPole, u, side * (road_half + 0.5), rng.uniform(8, 11), 0, 0, 0.5f});
+      block.specs.push_back(
+          {Kind::kPole, u, side * (road_half + 0.5), rng.uniform(8, 11), 0, 0, 0.5f});
     }
     if (rng.bernoulli(0.5)) {
-      block.specs.push_back({Kind::kFence, 0.5 * block.length, side * (road_half + 9.0), block.length - 2, 0,
-                             rng.uniform(1.8, 2.4), 0.3f});
+      block.specs.push_back({Kind::kFence, 0.5 * block.length, side * (road_half + 9.0),
+                             block.length - 2, 0, rng.uniform(1.8, 2.4), 0.3f});
     }
   }
   return block;
@@ -426,7 +461,8 @@ struct Hall {
 // Walls of the hall with a door wherever the road crosses them, a lintel above each door,
 // a roof and a grid of columns.
 void add_hall(Placer& pl, std::vector<Primitive>& out, const Path& road, const Hall& hall) {
-  const Eigen::Vector2d corners[4] = {hall.low, {hall.high.x(), hall.low.y()}, hall.high, {hall.low.x(), hall.high.y()}};
+  const Eigen::Vector2d corners[4] = {
+      hall.low, {hall.high.x(), hall.low.y()}, hall.high, {hall.low.x(), hall.high.y()}};
   const auto object = pl.new_object();
   const auto& pts = road.points();
   for (int side = 0; side < 4; ++side) {
@@ -477,14 +513,17 @@ Terrain outdoor_terrain(Rng& rng) {
   for (int i = 0; i < 2; ++i) {
     const double wavelength = rng.uniform(90, 220), angle = rng.uniform(0, 2 * kPi);
     const double k = 2 * kPi / wavelength;
-    waves.push_back({k * std::cos(angle), k * std::sin(angle), rng.uniform(0.2, 0.6), rng.uniform(0, 2 * kPi)});
+    waves.push_back(
+        {k * std::cos(angle), k * std::sin(angle), rng.uniform(0.2, 0.6), rng.uniform(0, 2 * kPi)});
   }
-  return Terrain(0.0, slope * Eigen::Vector2d(std::cos(direction), std::sin(direction)), std::move(waves));
+  return Terrain(0.0, slope * Eigen::Vector2d(std::cos(direction), std::sin(direction)),
+                 std::move(waves));
 }
 
 }  // namespace
 
-WorldModel build_world(WorldPreset preset, const Path& road, double road_width, int variety, Rng rng) {
+WorldModel build_world(WorldPreset preset, const Path& road, double road_width, int variety,
+                       Rng rng) {
   if (variety < 1) fail("simulation.block_variety must be >= 1, got {}", variety);
   WorldModel world;
   world.road_half_width = 0.5 * road_width;
@@ -542,7 +581,8 @@ WorldModel build_world(WorldPreset preset, const Path& road, double road_width, 
     } else {
       const double depth = reserve_rng.uniform(6, 12);
       spec.a = reserve_rng.uniform(6, 12), spec.b = depth, spec.c = reserve_rng.uniform(4, 12);
-      spec.lateral = side * (world.road_half_width + 3.0 + reserve_rng.uniform(0.5, 3) + 0.5 * depth);
+      spec.lateral =
+          side * (world.road_half_width + 3.0 + reserve_rng.uniform(0.5, 3) + 0.5 * depth);
     }
     std::vector<Primitive> site;
     if (place(placer, site, s, spec, reserve_rng)) {

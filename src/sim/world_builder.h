@@ -29,6 +29,7 @@ struct WorldModel {
 
 /// Builds the base world of `preset` along `road` (`road_width` in metres; `variety`
 /// street-block templates).
-WorldModel build_world(WorldPreset preset, const Path& road, double road_width, int variety, Rng rng);
+WorldModel build_world(WorldPreset preset, const Path& road, double road_width, int variety,
+                       Rng rng);
 
 }  // namespace lidarpr::sim

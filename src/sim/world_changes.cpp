@@ -4,7 +4,8 @@
 
 namespace lidarpr::sim {
 
-std::vector<Primitive> apply_session_changes(const WorldModel& world, const SessionConfig& session, Rng rng) {
+std::vector<Primitive> apply_session_changes(const WorldModel& world, const SessionConfig& session,
+                                             Rng rng) {
   const double change = session.change;
   const Rng parked_rng = rng.derive("parked"), vegetation_rng = rng.derive("vegetation"),
             construction_rng = rng.derive("construction");
@@ -50,8 +51,8 @@ std::vector<Primitive> apply_session_changes(const WorldModel& world, const Sess
       }
       begin = end;
       continue;
-    } else if ((category == Category::kBuilding || category == Category::kRack) && session.construction &&
-               change > 0) {
+    } else if ((category == Category::kBuilding || category == Category::kRack) &&
+               session.construction && change > 0) {
       Rng r = construction_rng.derive(object);
       if (r.uniform() < 0.2 * change) {
         begin = end;  // demolished
@@ -78,10 +79,12 @@ std::vector<Primitive> apply_session_changes(const WorldModel& world, const Sess
   return out;
 }
 
-std::vector<DynamicAgent> make_dynamic_agents(const WorldModel& world, const SessionConfig& session, Rng rng) {
+std::vector<DynamicAgent> make_dynamic_agents(const WorldModel& world, const SessionConfig& session,
+                                              Rng rng) {
   std::vector<DynamicAgent> agents;
   const Path& road = world.ground.road;
-  const auto count = static_cast<std::size_t>(std::llround(session.dynamic_density * road.length() / 100.0));
+  const auto count =
+      static_cast<std::size_t>(std::llround(session.dynamic_density * road.length() / 100.0));
   const double half = world.road_half_width;
   for (std::size_t i = 0; i < count; ++i) {
     DynamicAgent agent;
@@ -95,7 +98,8 @@ std::vector<DynamicAgent> make_dynamic_agents(const WorldModel& world, const Ses
       agent.reflectivity = static_cast<float>(rng.uniform(0.2, 0.8));
     } else {
       const bool indoor = world.ground.indoor;
-      agent.lateral = (rng.bernoulli(0.5) ? 1 : -1) * (indoor ? rng.uniform(0.3, half - 0.3) : half + rng.uniform(0.6, 2.6));
+      agent.lateral = (rng.bernoulli(0.5) ? 1 : -1) *
+                      (indoor ? rng.uniform(0.3, half - 0.3) : half + rng.uniform(0.6, 2.6));
       agent.speed = (forward ? 1 : -1) * rng.uniform(0.7, 1.7);
       agent.reflectivity = static_cast<float>(rng.uniform(0.2, 0.5));
     }
@@ -104,8 +108,9 @@ std::vector<DynamicAgent> make_dynamic_agents(const WorldModel& world, const Ses
   return agents;
 }
 
-std::vector<Primitive> dynamic_primitives(const std::vector<DynamicAgent>& agents, const WorldModel& world,
-                                          double time, const Eigen::Vector2d& sensor_xy, double min_radius,
+std::vector<Primitive> dynamic_primitives(const std::vector<DynamicAgent>& agents,
+                                          const WorldModel& world, double time,
+                                          const Eigen::Vector2d& sensor_xy, double min_radius,
                                           double max_radius) {
   std::vector<Primitive> out;
   const Path& road = world.ground.road;
@@ -118,7 +123,8 @@ std::vector<Primitive> dynamic_primitives(const std::vector<DynamicAgent>& agent
       if (s > length) s = 2 * length - s;
     }
     const double heading = road.heading(s);
-    const Eigen::Vector2d xy = road.point(s) + agent.lateral * Eigen::Vector2d(-std::sin(heading), std::cos(heading));
+    const Eigen::Vector2d xy =
+        road.point(s) + agent.lateral * Eigen::Vector2d(-std::sin(heading), std::cos(heading));
     const double distance = (xy - sensor_xy).norm();
     if (distance < min_radius || distance > max_radius) continue;
     const double ground = world.terrain.height(xy.x(), xy.y());

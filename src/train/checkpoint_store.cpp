@@ -1,8 +1,8 @@
 #include "train/checkpoint_store.h"
 
-#include <cstdio>
-
 #include <fmt/format.h>
+
+#include <cstdio>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -39,7 +39,8 @@ TrainerState state_from_json(const std::string& text, const std::string& origin)
     fail("{}: not valid JSON: {}", origin, error.what());
   }
   if (!j.is_object() || j.value("format", "") != "lidarpr-trainer-state") {
-    fail("{}: not a lidarpr trainer state (expected \"format\": \"lidarpr-trainer-state\")", origin);
+    fail("{}: not a lidarpr trainer state (expected \"format\": \"lidarpr-trainer-state\")",
+         origin);
   }
   const auto get = [&](const char* key, auto& out) {
     if (!j.contains(key)) fail("{}: missing key '{}'", origin, key);
@@ -141,11 +142,14 @@ TrainerState CheckpointStore::read_state(const fs::path& dir, MiningState* minin
     *mining = MiningState{};
     if (state.mining_epoch >= 0) {
       const fs::path npy = dir / "mining.npy";
-      if (!fs::exists(npy)) fail("checkpoint {} says it mined at epoch {} but has no mining.npy", dir.string(), state.mining_epoch);
+      if (!fs::exists(npy))
+        fail("checkpoint {} says it mined at epoch {} but has no mining.npy", dir.string(),
+             state.mining_epoch);
       const NpyArray array = read_npy(npy);
       const std::size_t width = 2 + state.negatives;
       if (array.shape.size() != 2 || static_cast<std::size_t>(array.shape[1]) != width) {
-        fail("{}: expected shape [anchors, {}], got {} dimensions", npy.string(), width, array.shape.size());
+        fail("{}: expected shape [anchors, {}], got {} dimensions", npy.string(), width,
+             array.shape.size());
       }
       const std::int64_t* values = array.data<std::int64_t>();
       for (std::int64_t r = 0; r < array.shape[0]; ++r) {
@@ -153,7 +157,8 @@ TrainerState CheckpointStore::read_state(const fs::path& dir, MiningState* minin
         Tuple tuple;
         tuple.anchor = static_cast<std::size_t>(row[0]);
         tuple.positive = static_cast<std::size_t>(row[1]);
-        for (std::size_t k = 0; k < state.negatives; ++k) tuple.negatives.push_back(static_cast<std::size_t>(row[2 + k]));
+        for (std::size_t k = 0; k < state.negatives; ++k)
+          tuple.negatives.push_back(static_cast<std::size_t>(row[2 + k]));
         mining->tuples.push_back(std::move(tuple));
       }
       mining->epoch = state.mining_epoch;

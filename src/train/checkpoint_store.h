@@ -24,20 +24,20 @@ namespace lidarpr::train {
 
 /// Everything besides tensors a resumed run needs to continue exactly.
 struct TrainerState {
-  int epoch = 0;                   ///< Epoch in progress (or the next one when step_in_epoch is 0)
-  std::size_t step_in_epoch = 0;   ///< Optimiser steps of `epoch` already done
-  std::int64_t global_step = 0;    ///< Optimiser steps done in total
+  int epoch = 0;                  ///< Epoch in progress (or the next one when step_in_epoch is 0)
+  std::size_t step_in_epoch = 0;  ///< Optimiser steps of `epoch` already done
+  std::int64_t global_step = 0;   ///< Optimiser steps done in total
   /// lidarpr::Rng::state() of the epoch-order generator at the start of `epoch`: replaying
   /// plan_epoch from it gives the same tuples, yaws and order.
   std::vector<std::uint64_t> order_rng_state;
   /// State of the LoRA dropout-mask generator (empty without LoRA).
   std::vector<std::uint64_t> lora_dropout_rng_state;
-  std::string config_hash;         ///< hex64 of the resolved config the run was started with
-  double best_recall = -1.0;       ///< Best validation Recall@1 so far (-1: none yet)
-  int best_epoch = -1;             ///< Epoch (0-based) that reached it
-  int mining_epoch = -1;           ///< Epoch of the mined tuples in use (-1: none)
+  std::string config_hash;    ///< hex64 of the resolved config the run was started with
+  double best_recall = -1.0;  ///< Best validation Recall@1 so far (-1: none yet)
+  int best_epoch = -1;        ///< Epoch (0-based) that reached it
+  int mining_epoch = -1;      ///< Epoch of the mined tuples in use (-1: none)
   std::size_t mining_violating = 0;
-  std::size_t negatives = 0;       ///< K, to read mining.npy back
+  std::size_t negatives = 0;  ///< K, to read mining.npy back
 };
 
 std::string state_to_json(const TrainerState& state);
@@ -55,8 +55,9 @@ class CheckpointStore {
   /// temporary folder, then state.json and mining.npy are added, the folder renamed to
   /// ckpt-<global_step> and `last` (and `best` when `is_best`) pointed at it. Older
   /// checkpoints that neither link names are removed. Returns the folder.
-  std::filesystem::path write(const TrainerState& state, const MiningState& mining, bool is_best,
-                              const std::function<void(const std::filesystem::path&)>& write_tensors);
+  std::filesystem::path write(
+      const TrainerState& state, const MiningState& mining, bool is_best,
+      const std::function<void(const std::filesystem::path&)>& write_tensors);
 
   /// The folder `last` (or `best`) points at; nothing when there is none.
   std::optional<std::filesystem::path> link(const std::string& name) const;

@@ -1,10 +1,10 @@
 #include "train/curves.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include <fmt/format.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -20,8 +20,8 @@ constexpr int kPanelWidth = 480;
 constexpr int kPanelHeight = 360;
 constexpr int kMargin = 50;
 
-const cv::Scalar kColours[] = {cv::Scalar(200, 120, 40), cv::Scalar(40, 40, 220), cv::Scalar(40, 160, 40),
-                               cv::Scalar(160, 40, 160)};
+const cv::Scalar kColours[] = {cv::Scalar(200, 120, 40), cv::Scalar(40, 40, 220),
+                               cv::Scalar(40, 160, 40), cv::Scalar(160, 40, 160)};
 
 void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
@@ -35,10 +35,11 @@ void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
       y_max = std::max(y_max, curve.y[i]);
     }
   }
-  const cv::Rect area(x0 + kMargin, kMargin, kPanelWidth - 2 * kMargin + 20, kPanelHeight - 2 * kMargin);
+  const cv::Rect area(x0 + kMargin, kMargin, kPanelWidth - 2 * kMargin + 20,
+                      kPanelHeight - 2 * kMargin);
   cv::rectangle(canvas, area, cv::Scalar(0, 0, 0), 1);
-  cv::putText(canvas, panel.title, {x0 + kMargin, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1,
-              cv::LINE_AA);
+  cv::putText(canvas, panel.title, {x0 + kMargin, 30}, cv::FONT_HERSHEY_SIMPLEX, 0.55,
+              cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
   if (!std::isfinite(x_min)) return;
   if (x_max <= x_min) x_max = x_min + 1.0;
   if (y_max <= y_min) {
@@ -46,12 +47,14 @@ void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
     y_max += 0.5;
   }
   const auto to_pixel = [&](double x, double y) {
-    return cv::Point(area.x + static_cast<int>(std::lround((x - x_min) / (x_max - x_min) * area.width)),
-                     area.y + area.height -
-                         static_cast<int>(std::lround((y - y_min) / (y_max - y_min) * area.height)));
+    return cv::Point(
+        area.x + static_cast<int>(std::lround((x - x_min) / (x_max - x_min) * area.width)),
+        area.y + area.height -
+            static_cast<int>(std::lround((y - y_min) / (y_max - y_min) * area.height)));
   };
   const auto label = [&](const std::string& text, cv::Point at) {
-    cv::putText(canvas, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60), 1, cv::LINE_AA);
+    cv::putText(canvas, text, at, cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(60, 60, 60), 1,
+                cv::LINE_AA);
   };
   label(fmt::format("{:.3g}", y_max), {x0 + 4, area.y + 10});
   label(fmt::format("{:.3g}", y_min), {x0 + 4, area.y + area.height});
@@ -62,7 +65,8 @@ void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
     const cv::Scalar colour = kColours[c % 4];
     std::vector<cv::Point> points;
     for (std::size_t i = 0; i < curve.x.size() && i < curve.y.size(); ++i) {
-      if (std::isfinite(curve.y[i]) && std::isfinite(curve.x[i])) points.push_back(to_pixel(curve.x[i], curve.y[i]));
+      if (std::isfinite(curve.y[i]) && std::isfinite(curve.x[i]))
+        points.push_back(to_pixel(curve.x[i], curve.y[i]));
     }
     if (points.size() == 1) cv::circle(canvas, points[0], 3, colour, cv::FILLED, cv::LINE_AA);
     if (points.size() > 1) cv::polylines(canvas, points, false, colour, 1, cv::LINE_AA);
@@ -88,9 +92,11 @@ void write_curves_png(const std::filesystem::path& path, const std::vector<Curve
   LIDARPR_CHECK(!panels.empty(), "no panels");
   cv::Mat canvas(kPanelHeight, kPanelWidth * static_cast<int>(panels.size()), CV_8UC3,
                  cv::Scalar(255, 255, 255));
-  for (std::size_t p = 0; p < panels.size(); ++p) draw_panel(canvas, static_cast<int>(p) * kPanelWidth, panels[p]);
+  for (std::size_t p = 0; p < panels.size(); ++p)
+    draw_panel(canvas, static_cast<int>(p) * kPanelWidth, panels[p]);
   std::vector<unsigned char> png;
-  if (!cv::imencode(".png", canvas, png)) fail("cannot encode the training curves for {}", path.string());
+  if (!cv::imencode(".png", canvas, png))
+    fail("cannot encode the training curves for {}", path.string());
   atomic_write_file(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
 }
 

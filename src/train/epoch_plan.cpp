@@ -7,7 +7,8 @@
 
 namespace lidarpr::train {
 
-std::pair<std::size_t, std::size_t> EpochPlan::step_range(std::size_t step, std::size_t batch_tuples) const {
+std::pair<std::size_t, std::size_t> EpochPlan::step_range(std::size_t step,
+                                                          std::size_t batch_tuples) const {
   const std::size_t first = step * batch_tuples;
   LIDARPR_CHECK(first < tuples.size(), "step {} beyond the epoch's {} tuples", step, tuples.size());
   return {first, std::min(tuples.size(), first + batch_tuples)};
@@ -20,12 +21,14 @@ std::vector<ImageRequest> EpochPlan::step_images(std::size_t step, std::size_t b
     const Tuple& tuple = tuples[t];
     const auto request = [&](std::size_t frame, std::size_t i) {
       ImageRequest r{frame, yaw_rad[t][i], {}};
-      if (!point_seed.empty() && point_seed[t][i] != 0) r.points = {point_dropout, point_jitter_m, point_seed[t][i]};
+      if (!point_seed.empty() && point_seed[t][i] != 0)
+        r.points = {point_dropout, point_jitter_m, point_seed[t][i]};
       return r;
     };
     images.push_back(request(tuple.anchor, 0));
     images.push_back(request(tuple.positive, 1));
-    for (std::size_t i = 0; i < tuple.negatives.size(); ++i) images.push_back(request(tuple.negatives[i], 2 + i));
+    for (std::size_t i = 0; i < tuple.negatives.size(); ++i)
+      images.push_back(request(tuple.negatives[i], 2 + i));
   }
   return images;
 }
@@ -46,7 +49,8 @@ EpochPlan plan_epoch(const TupleSampler& sampler, const MiningState& mined,
                   mined.tuples.size(), anchors.size());
   }
   for (std::size_t slot : order) {
-    plan.tuples.push_back(mined.empty() ? sampler.random_tuple(anchors[slot], rng) : mined.tuples[slot]);
+    plan.tuples.push_back(mined.empty() ? sampler.random_tuple(anchors[slot], rng)
+                                        : mined.tuples[slot]);
     std::vector<double> yaw(2 + plan.tuples.back().negatives.size(), 0.0);
     if (augment.rotation) {
       const std::size_t rotated = augment.rotate_all ? yaw.size() : 1;
@@ -57,7 +61,8 @@ EpochPlan plan_epoch(const TupleSampler& sampler, const MiningState& mined,
     if (perturb) {
       std::vector<std::uint64_t> seeds(yaw.size(), 0);
       const std::size_t perturbed = augment.rotate_all ? seeds.size() : 1;
-      for (std::size_t i = 0; i < perturbed; ++i) seeds[i] = rng.next_u64() | 1u;  // never 0 (= none)
+      for (std::size_t i = 0; i < perturbed; ++i)
+        seeds[i] = rng.next_u64() | 1u;  // never 0 (= none)
       plan.point_seed.push_back(std::move(seeds));
     }
     plan.yaw_rad.push_back(std::move(yaw));

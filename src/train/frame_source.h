@@ -15,9 +15,9 @@ namespace lidarpr::train {
 /// Point-level augmentation of one image, applied to its scan before projection: each
 /// point dropped with probability `dropout`, its coordinates moved by N(0, jitter_m^2).
 struct PointPerturbation {
-  double dropout = 0.0;     ///< Share of points dropped, in [0, 1)
-  double jitter_m = 0.0;    ///< Standard deviation of the per-coordinate noise [m]
-  std::uint64_t seed = 0;   ///< Seeds the draws: one image, one seed, the same perturbation
+  double dropout = 0.0;    ///< Share of points dropped, in [0, 1)
+  double jitter_m = 0.0;   ///< Standard deviation of the per-coordinate noise [m]
+  std::uint64_t seed = 0;  ///< Seeds the draws: one image, one seed, the same perturbation
   bool active() const { return dropout > 0.0 || jitter_m > 0.0; }
 };
 
@@ -46,8 +46,10 @@ class FrameSource {
   virtual void read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
                               float* out) const {
     if (points.active()) {
-      fail("train.augment.point_dropout / point_jitter_m need the scans, but this image source holds "
-           "only tensors");
+      fail(
+          "train.augment.point_dropout / point_jitter_m need the scans, but this image source "
+          "holds "
+          "only tensors");
     }
     read(index, yaw_rad, out);
   }

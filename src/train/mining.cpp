@@ -1,11 +1,10 @@
 #include "train/mining.h"
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
-
-#include <Eigen/Core>
 
 #include "core/error.h"
 
@@ -34,7 +33,8 @@ bool mining_due(const MiningConfig& config, int epoch) {
 }
 
 bool violates_margin(const Tuple& tuple, const DescriptorBankView& bank, double margin) {
-  const double d_pos = descriptor_distance(bank.row(tuple.anchor), bank.row(tuple.positive), bank.dim);
+  const double d_pos =
+      descriptor_distance(bank.row(tuple.anchor), bank.row(tuple.positive), bank.dim);
   double d_neg = std::numeric_limits<double>::infinity();
   for (std::size_t n : tuple.negatives) {
     d_neg = std::min(d_neg, descriptor_distance(bank.row(tuple.anchor), bank.row(n), bank.dim));
@@ -45,7 +45,8 @@ bool violates_margin(const Tuple& tuple, const DescriptorBankView& bank, double 
 MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& bank,
                         const MiningConfig& config, double margin, int epoch, const Rng& rng) {
   if (bank.rows != sampler.pool_size()) {
-    fail("descriptor bank has {} rows but the training pool {} frames", bank.rows, sampler.pool_size());
+    fail("descriptor bank has {} rows but the training pool {} frames", bank.rows,
+         sampler.pool_size());
   }
   const auto& anchors = sampler.anchors();
   const std::size_t k = static_cast<std::size_t>(sampler.config().negatives);
@@ -64,7 +65,8 @@ MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& b
     const std::size_t end = std::min(anchors.size(), begin + kAnchorBlock);
     RowMatrix queries(static_cast<Eigen::Index>(end - begin), all.cols());
     for (std::size_t a = begin; a < end; ++a) {
-      queries.row(static_cast<Eigen::Index>(a - begin)) = all.row(static_cast<Eigen::Index>(anchors[a]));
+      queries.row(static_cast<Eigen::Index>(a - begin)) =
+          all.row(static_cast<Eigen::Index>(anchors[a]));
     }
     // Squared distances |q|^2 + |x|^2 - 2 q.x for the whole block in one product.
     block.noalias() = queries * all.transpose();
@@ -75,7 +77,8 @@ MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& b
       const auto row = block.row(local);
       std::vector<float> d2(bank.rows);
       for (std::size_t j = 0; j < bank.rows; ++j) {
-        d2[j] = std::max(0.0f, norms[static_cast<Eigen::Index>(anchor)] + norms[static_cast<Eigen::Index>(j)] -
+        d2[j] = std::max(0.0f, norms[static_cast<Eigen::Index>(anchor)] +
+                                   norms[static_cast<Eigen::Index>(j)] -
                                    2.0f * row[static_cast<Eigen::Index>(j)]);
       }
       Rng anchor_rng = rng.derive(static_cast<std::uint64_t>(anchor));
@@ -83,8 +86,9 @@ MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& b
       tuple.anchor = anchor;
       const auto& positives = sampler.positives(anchor);
       if (config.positive == PositiveChoice::kNearest) {
-        tuple.positive = *std::min_element(positives.begin(), positives.end(),
-                                           [&](std::size_t x, std::size_t y) { return d2[x] < d2[y]; });
+        tuple.positive =
+            *std::min_element(positives.begin(), positives.end(),
+                              [&](std::size_t x, std::size_t y) { return d2[x] < d2[y]; });
       } else {
         tuple.positive = sampler.random_positive(anchor, anchor_rng);
       }
@@ -104,17 +108,22 @@ MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& b
                                           [&](std::size_t j) { return d2[j] > d_pos; });
         const auto above_count = static_cast<std::size_t>(below - candidates.begin());
         const auto take_above = std::min(k_hard, above_count);
-        std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(take_above), below,
+        std::partial_sort(candidates.begin(),
+                          candidates.begin() + static_cast<std::ptrdiff_t>(take_above), below,
                           closer);
         const auto take_below = k_hard - take_above;
         std::partial_sort(below, below + static_cast<std::ptrdiff_t>(take_below), candidates.end(),
                           [&](std::size_t x, std::size_t y) { return closer(y, x); });
-        tuple.negatives.assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(take_above));
-        tuple.negatives.insert(tuple.negatives.end(), below, below + static_cast<std::ptrdiff_t>(take_below));
+        tuple.negatives.assign(candidates.begin(),
+                               candidates.begin() + static_cast<std::ptrdiff_t>(take_above));
+        tuple.negatives.insert(tuple.negatives.end(), below,
+                               below + static_cast<std::ptrdiff_t>(take_below));
       } else {
-        std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard),
+        std::partial_sort(candidates.begin(),
+                          candidates.begin() + static_cast<std::ptrdiff_t>(k_hard),
                           candidates.end(), closer);
-        tuple.negatives.assign(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(k_hard));
+        tuple.negatives.assign(candidates.begin(),
+                               candidates.begin() + static_cast<std::ptrdiff_t>(k_hard));
       }
       if (k_random > 0) {
         const auto extra = sampler.random_negatives(anchor, k_random, anchor_rng, tuple.negatives);

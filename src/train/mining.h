@@ -30,9 +30,9 @@ double descriptor_distance(const float* a, const float* b, std::size_t dim);
 
 /// Tuples mined at one epoch: tuples[i] belongs to sampler.anchors()[i].
 struct MiningState {
-  int epoch = -1;              ///< Epoch whose bank they come from; -1 = never mined
+  int epoch = -1;  ///< Epoch whose bank they come from; -1 = never mined
   std::vector<Tuple> tuples;
-  std::size_t violating = 0;   ///< Mined tuples with d(a,p) + margin > d(a, nearest negative)
+  std::size_t violating = 0;  ///< Mined tuples with d(a,p) + margin > d(a, nearest negative)
   bool empty() const { return epoch < 0; }
 };
 

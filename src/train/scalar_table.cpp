@@ -1,12 +1,12 @@
 #include "train/scalar_table.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 
@@ -49,8 +49,9 @@ std::vector<double> ScalarTable::column(const std::string& name) const {
 
 void ScalarTable::drop_rows_after(const std::string& name, double limit) {
   const std::size_t c = index_of(name);
-  rows_.erase(std::remove_if(rows_.begin(), rows_.end(), [&](const auto& row) { return row[c] > limit; }),
-              rows_.end());
+  rows_.erase(
+      std::remove_if(rows_.begin(), rows_.end(), [&](const auto& row) { return row[c] > limit; }),
+      rows_.end());
 }
 
 std::string ScalarTable::to_csv() const {
@@ -75,7 +76,8 @@ ScalarTable ScalarTable::from_csv(const std::string& text, const std::vector<std
     ++number;
     if (number == 1) {
       if (split_line(line) != columns) {
-        fail("{}:1: header '{}' differs from the expected '{}'", origin, line, fmt::join(columns, ","));
+        fail("{}:1: header '{}' differs from the expected '{}'", origin, line,
+             fmt::join(columns, ","));
       }
       continue;
     }
@@ -99,7 +101,8 @@ ScalarTable ScalarTable::from_csv(const std::string& text, const std::vector<std
     }
     table.add_row(std::move(values));
   }
-  if (number == 0) fail("{}: empty file, expected the header '{}'", origin, fmt::join(columns, ","));
+  if (number == 0)
+    fail("{}: empty file, expected the header '{}'", origin, fmt::join(columns, ","));
   return table;
 }
 

@@ -10,6 +10,7 @@
 namespace lidarpr::train {
 
 /// Factor for optimiser step `step` (0-based) of `total_steps`, during epoch `epoch`.
-double lr_factor(const ScheduleConfig& config, std::int64_t step, std::int64_t total_steps, int epoch);
+double lr_factor(const ScheduleConfig& config, std::int64_t step, std::int64_t total_steps,
+                 int epoch);
 
 }  // namespace lidarpr::train

@@ -11,28 +11,36 @@ data::FrameSet join_sequences(const std::vector<data::FrameSet>& sequences, bool
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     const data::FrameSet& part = sequences[s];
     if (part.times.size() != part.size() || part.frame_ids.size() != part.size()) {
-      fail("training sequence {} of {}: {} poses, {} timestamps, {} frame ids (expected equal counts)", s + 1,
-           sequences.size(), part.size(), part.times.size(), part.frame_ids.size());
+      fail(
+          "training sequence {} of {}: {} poses, {} timestamps, {} frame ids (expected equal "
+          "counts)",
+          s + 1, sequences.size(), part.size(), part.times.size(), part.frame_ids.size());
     }
-    const Eigen::Vector3d shift(shared_frame ? 0.0 : static_cast<double>(s) * kSequenceSeparationM, 0.0, 0.0);
+    const Eigen::Vector3d shift(shared_frame ? 0.0 : static_cast<double>(s) * kSequenceSeparationM,
+                                0.0, 0.0);
     for (std::size_t i = 0; i < part.size(); ++i) {
       pool.positions.push_back(part.positions[i] + shift);
       pool.times.push_back(part.times[i]);
-      pool.frame_ids.push_back(part.frame_ids[i] + static_cast<std::int64_t>(s) * kSequenceIdStride);
+      pool.frame_ids.push_back(part.frame_ids[i] +
+                               static_cast<std::int64_t>(s) * kSequenceIdStride);
     }
   }
   return pool;
 }
 
-ConcatFrameSource::ConcatFrameSource(std::vector<const FrameSource*> parts) : parts_(std::move(parts)) {
+ConcatFrameSource::ConcatFrameSource(std::vector<const FrameSource*> parts)
+    : parts_(std::move(parts)) {
   LIDARPR_CHECK(!parts_.empty(), "ConcatFrameSource needs at least one part");
   shape_ = parts_.front()->shape();
   offsets_.push_back(0);
   for (std::size_t p = 0; p < parts_.size(); ++p) {
     const ImageShape s = parts_[p]->shape();
     if (s.channels != shape_.channels || s.height != shape_.height || s.width != shape_.width) {
-      fail("training sequence {} has images [{}, {}, {}] but the first has [{}, {}, {}] (one projection "
-           "config for all)", p + 1, s.channels, s.height, s.width, shape_.channels, shape_.height, shape_.width);
+      fail(
+          "training sequence {} has images [{}, {}, {}] but the first has [{}, {}, {}] (one "
+          "projection "
+          "config for all)",
+          p + 1, s.channels, s.height, s.width, shape_.channels, shape_.height, shape_.width);
     }
     offsets_.push_back(offsets_.back() + parts_[p]->size());
   }
@@ -51,8 +59,8 @@ void ConcatFrameSource::read(std::size_t index, double yaw_rad, float* out) cons
   part->read(local, yaw_rad, out);
 }
 
-void ConcatFrameSource::read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
-                                       float* out) const {
+void ConcatFrameSource::read_perturbed(std::size_t index, double yaw_rad,
+                                       const PointPerturbation& points, float* out) const {
   const auto [part, local] = locate(index);
   part->read_perturbed(local, yaw_rad, points, out);
 }

@@ -18,7 +18,8 @@ extern "C" void on_interrupt(int) {
     (void)ignored;
     ::_exit(130);
   }
-  constexpr char kMessage[] = "\ninterrupt: finishing the current step and saving (again to quit now)\n";
+  constexpr char kMessage[] =
+      "\ninterrupt: finishing the current step and saving (again to quit now)\n";
   const auto ignored = ::write(STDERR_FILENO, kMessage, sizeof(kMessage) - 1);
   (void)ignored;
 }
@@ -40,6 +41,8 @@ StopOnInterrupt::~StopOnInterrupt() {
   g_installed = false;
 }
 
-const std::atomic<bool>& StopOnInterrupt::requested() const { return g_stop_requested; }
+const std::atomic<bool>& StopOnInterrupt::requested() const {
+  return g_stop_requested;
+}
 
 }  // namespace lidarpr::train

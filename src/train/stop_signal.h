@@ -24,7 +24,7 @@ class StopOnInterrupt {
   const std::atomic<bool>& requested() const;
 
  private:
-  struct sigaction previous_{};
+  struct sigaction previous_ {};
 };
 
 }  // namespace lidarpr::train

@@ -1,13 +1,12 @@
 #include "train/tensorboard.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <array>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
-
-#include <fmt/format.h>
 
 #include "core/error.h"
 
@@ -112,8 +111,8 @@ EventWriter::EventWriter(const std::filesystem::path& folder) {
   const double now = now_seconds();
   // A new file per training session: TensorBoard reads every events file of the folder.
   for (int attempt = 0; attempt < 1000 && file_ == nullptr; ++attempt) {
-    path_ = folder / fmt::format("events.out.tfevents.{}.{}{}", static_cast<std::int64_t>(now), host,
-                                 attempt == 0 ? std::string() : fmt::format(".{}", attempt));
+    path_ = folder / fmt::format("events.out.tfevents.{}.{}{}", static_cast<std::int64_t>(now),
+                                 host, attempt == 0 ? std::string() : fmt::format(".{}", attempt));
     if (std::filesystem::exists(path_)) continue;
     file_ = std::fopen(path_.c_str(), "wbx");
     if (file_ == nullptr && errno != EEXIST) {
@@ -134,7 +133,8 @@ void EventWriter::add_scalar(std::string_view tag, std::int64_t step, double val
 
 void EventWriter::write_record(const std::string& payload) {
   const std::string record = tfrecord(payload);
-  if (std::fwrite(record.data(), 1, record.size(), file_) != record.size() || std::fflush(file_) != 0) {
+  if (std::fwrite(record.data(), 1, record.size(), file_) != record.size() ||
+      std::fflush(file_) != 0) {
     fail("cannot write TensorBoard event file {}: {}", path_.string(), std::strerror(errno));
   }
 }

@@ -17,23 +17,24 @@ namespace lidarpr::train {
 struct TrainDataConfig {
   /// Training sequences (each one of dataset.sequences); the paper trains on KITTI 00 alone.
   std::vector<std::string> sequences = {"00"};
-  std::int64_t frames = 3000;       ///< First N frames of each (paper: 3000 of KITTI 00); 0 = all
+  std::int64_t frames = 3000;  ///< First N frames of each (paper: 3000 of KITTI 00); 0 = all
   /// The sequences' poses share one world frame (sessions of one route: NCLT, HeLiPR,
   /// simulated sessions), so positives and negatives pair frames across sequences too.
   /// False (KITTI: every sequence starts at its own origin): frames of different
   /// sequences are never positives and always negatives of each other.
   bool shared_frame = false;
-  std::string projection = "bev";   ///< Cached projection to train on: bev, polar, range, front
-  int workers = 2;                  ///< Threads assembling tuples ahead of the model
-  int prefetch_batches = 4;         ///< Batches assembled ahead (bounds loader memory)
+  std::string projection = "bev";  ///< Cached projection to train on: bev, polar, range, front
+  int workers = 2;                 ///< Threads assembling tuples ahead of the model
+  int prefetch_batches = 4;        ///< Batches assembled ahead (bounds loader memory)
 };
 
 /// Pose-aware tuples: anchor, one positive, K negatives.
 struct TupleConfig {
-  double positive_distance_m = 5.0;   ///< Positive: pose distance < this [m]
-  double negative_distance_m = 10.0;  ///< Negative: pose distance > this [m]; must exceed the positive one
-  int negatives = 10;                 ///< K negatives per tuple
-  bool planar = false;                ///< Distances in x, y only (false: 3-D)
+  double positive_distance_m = 5.0;  ///< Positive: pose distance < this [m]
+  double negative_distance_m =
+      10.0;             ///< Negative: pose distance > this [m]; must exceed the positive one
+  int negatives = 10;   ///< K negatives per tuple
+  bool planar = false;  ///< Distances in x, y only (false: 3-D)
   /// Temporal exclusion of positives: frames whose frame id differs from the anchor's by
   /// at most this are not positives (the same pass, not a revisit); 0 = only the anchor.
   int exclude_frames = 0;
@@ -47,7 +48,7 @@ enum class PositiveChoice {
 
 /// Which negatives a mined tuple takes from the bank.
 enum class NegativeChoice {
-  kHardest,   ///< the K nearest in descriptor space (the paper, NetVLAD)
+  kHardest,  ///< the K nearest in descriptor space (the paper, NetVLAD)
   /// The K nearest among those farther than the tuple's positive (FaceNet's semi-hard
   /// negatives), completed by the next ones below it when there are fewer. Hardest
   /// negatives that already look closer than every positive (look-alike places, a weak
@@ -57,9 +58,9 @@ enum class NegativeChoice {
 
 /// Hard-negative mining on a descriptor bank of the training pool.
 struct MiningConfig {
-  bool enabled = true;         ///< Off: random negatives every epoch
-  int first_epoch = 0;         ///< First epoch that mines (paper: 0)
-  int every = 2;               ///< Mine again every this many epochs (paper: 2)
+  bool enabled = true;  ///< Off: random negatives every epoch
+  int first_epoch = 0;  ///< First epoch that mines (paper: 0)
+  int every = 2;        ///< Mine again every this many epochs (paper: 2)
   /// Share of the K negatives drawn at random among all negatives instead of mined
   /// (0 = all hardest, the paper).
   double random_fraction = 0.0;
@@ -73,8 +74,8 @@ struct MiningConfig {
 /// Augmentation through the projections' rotation support (rotate_projected), which
 /// keeps the geometry of BEV / polar / range exact instead of rotating pixels blindly.
 struct AugmentConfig {
-  bool rotation = true;                       ///< Random in-plane (yaw) rotation
-  double rotation_min_rad = 0.0;              ///< [rad] lower end of the yaw range
+  bool rotation = true;                         ///< Random in-plane (yaw) rotation
+  double rotation_min_rad = 0.0;                ///< [rad] lower end of the yaw range
   double rotation_max_rad = 6.283185307179586;  ///< [rad] upper end (exclusive; paper: 2 pi)
   bool rotate_all = false;  ///< Rotate positive and negatives too (paper: the anchor only)
   /// Point augmentation of the same images (the anchor; all with rotate_all), re-projected
@@ -136,7 +137,7 @@ struct ValidationConfig {
   /// Validation session (one of dataset.sequences, not a training sequence, poses in the
   /// training sequences' frame: train.data.shared_frame). Empty: hold out `fraction`.
   std::string sequence;
-  int every = 1;          ///< Validate every this many epochs (and after the last)
+  int every = 1;  ///< Validate every this many epochs (and after the last)
   /// Database frames whose frame id differs from the query's by at most this are not
   /// searched (the drive into the held-out block is not a revisit).
   int exclude_frames = 50;
@@ -151,13 +152,13 @@ struct TrainConfig {
   OptimizerConfig optimizer;
   ScheduleConfig schedule;
   ValidationConfig validation;
-  int epochs = 50;              ///< Paper: 50
-  int batch_tuples = 6;         ///< Tuples per optimiser step (paper: 6)
+  int epochs = 50;       ///< Paper: 50
+  int batch_tuples = 6;  ///< Tuples per optimiser step (paper: 6)
   /// Tuples per forward pass; gradients are accumulated over batch_tuples / micro_batch
   /// passes, so a batch that does not fit memory still trains. 0 = the whole batch.
   int micro_batch_tuples = 0;
-  bool autocast = false;        ///< Mixed precision forward on CUDA (ignored on CPU)
-  int head_init_frames = 256;   ///< Frames whose patch features initialise a NetVLAD head
+  bool autocast = false;       ///< Mixed precision forward on CUDA (ignored on CPU)
+  int head_init_frames = 256;  ///< Frames whose patch features initialise a NetVLAD head
 };
 
 }  // namespace lidarpr::train

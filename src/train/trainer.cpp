@@ -1,15 +1,15 @@
 #include "train/trainer.h"
 
+#include <ATen/core/Generator.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <sstream>
-
-#include <ATen/core/Generator.h>
-#include <spdlog/spdlog.h>
-#include <torch/torch.h>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -42,11 +42,18 @@ using Clock = std::chrono::steady_clock;
 /// Scratch file of the pool's descriptor bank in the run folder, when it is too large for memory.
 const char* const kBankScratch = "descriptor_bank.f32";
 
-const std::vector<std::string> kStepColumns = {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
-                                               "lr_lora", "lr_head", "tuples_per_s", "seconds"};
-const std::vector<std::string> kEpochColumns = {"epoch", "step", "loss", "violating_share",
-                                                "mined_violating_share", "recall_at_1",
-                                                "data_wait_share", "tuples_per_s", "seconds"};
+const std::vector<std::string> kStepColumns = {
+    "step",      "epoch",   "step_in_epoch", "loss",         "tuples",
+    "violating", "lr_lora", "lr_head",       "tuples_per_s", "seconds"};
+const std::vector<std::string> kEpochColumns = {"epoch",
+                                                "step",
+                                                "loss",
+                                                "violating_share",
+                                                "mined_violating_share",
+                                                "recall_at_1",
+                                                "data_wait_share",
+                                                "tuples_per_s",
+                                                "seconds"};
 
 double seconds_since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
@@ -63,7 +70,9 @@ data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size
   return out;
 }
 
-void write_table(const fs::path& path, const ScalarTable& table) { atomic_write_file(path, table.to_csv()); }
+void write_table(const fs::path& path, const ScalarTable& table) {
+  atomic_write_file(path, table.to_csv());
+}
 
 ScalarTable read_table(const fs::path& path, const std::vector<std::string>& columns) {
   if (!fs::exists(path)) return ScalarTable(columns);
@@ -72,7 +81,9 @@ ScalarTable read_table(const fs::path& path, const std::vector<std::string>& col
 
 }  // namespace
 
-std::string config_hash(const std::string& config_text) { return hex64(checksum64(config_text)); }
+std::string config_hash(const std::string& config_text) {
+  return hex64(checksum64(config_text));
+}
 
 struct Trainer::Impl {
   Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
@@ -138,23 +149,28 @@ Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir,
       model(config.model, config.seed),
       order_rng(Rng(config.seed).derive("train.order")) {
   if (source.size() != frames.size()) {
-    fail("the training image source has {} frames but {} poses were given", source.size(), frames.size());
+    fail("the training image source has {} frames but {} poses were given", source.size(),
+         frames.size());
   }
   const ImageShape shape = source.shape();
   if (shape.channels != config.model.input_channels) {
-    fail("train.data.projection '{}' has {} channels but model.input_channels is {}", tc.data.projection,
-         shape.channels, config.model.input_channels);
+    fail("train.data.projection '{}' has {} channels but model.input_channels is {}",
+         tc.data.projection, shape.channels, config.model.input_channels);
   }
   if (validation_session_frames > 0) {
-    LIDARPR_CHECK(validation_session_frames < frames.size(), "validation session of {} of {} frames",
-                  validation_session_frames, frames.size());
+    LIDARPR_CHECK(validation_session_frames < frames.size(),
+                  "validation session of {} of {} frames", validation_session_frames,
+                  frames.size());
     split = TrainSplit{frames.size() - validation_session_frames, frames.size()};
   } else {
     split = split_frames(frames.size(), tc.validation.fraction);
   }
   if (validation_session_frames == 0 && tc.validation.fraction > 0 && split.validation() == 0) {
-    fail("train.validation.fraction = {} holds out no frame of {}: raise it or set 0 to train without "
-         "validation", tc.validation.fraction, frames.size());
+    fail(
+        "train.validation.fraction = {} holds out no frame of {}: raise it or set 0 to train "
+        "without "
+        "validation",
+        tc.validation.fraction, frames.size());
   }
   pool_frames.resize(split.pool);
   std::iota(pool_frames.begin(), pool_frames.end(), std::size_t{0});
@@ -162,26 +178,33 @@ Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir,
   const data::FrameSet pool = subset(frames, 0, split.pool);
   sampler = std::make_unique<TupleSampler>(pool, tc.tuples);
   if (split.validation() > 0) {
-    targets = validation_targets(subset(frames, split.pool, split.total), pool, tc.tuples.positive_distance_m,
-                                 tc.tuples.planar, tc.validation.exclude_frames);
+    targets = validation_targets(subset(frames, split.pool, split.total), pool,
+                                 tc.tuples.positive_distance_m, tc.tuples.planar,
+                                 tc.validation.exclude_frames);
     if (targets.with_positive() == 0 && validation_session_frames > 0) {
-      fail("train.validation.sequence '{}': none of its {} frames has a training frame within "
-           "train.tuples.positive_distance_m = {} m, so Recall@1 is undefined: validate on a session of "
-           "the same route (in the training sequences' world frame)",
-           tc.validation.sequence, split.validation(), tc.tuples.positive_distance_m);
+      fail(
+          "train.validation.sequence '{}': none of its {} frames has a training frame within "
+          "train.tuples.positive_distance_m = {} m, so Recall@1 is undefined: validate on a "
+          "session of "
+          "the same route (in the training sequences' world frame)",
+          tc.validation.sequence, split.validation(), tc.tuples.positive_distance_m);
     }
     if (targets.with_positive() == 0) {
-      fail("train.validation: none of the {} held-out frames (the last {} of the training frames) has "
-           "a frame of the training part within train.tuples.positive_distance_m = {} m (frame-id gap > "
-           "train.validation.exclude_frames = {}), so Recall@1 is undefined: change "
-           "train.validation.fraction, or set it to 0",
-           split.validation(), tc.validation.fraction, tc.tuples.positive_distance_m,
-           tc.validation.exclude_frames);
+      fail(
+          "train.validation: none of the {} held-out frames (the last {} of the training frames) "
+          "has "
+          "a frame of the training part within train.tuples.positive_distance_m = {} m (frame-id "
+          "gap > "
+          "train.validation.exclude_frames = {}), so Recall@1 is undefined: change "
+          "train.validation.fraction, or set it to 0",
+          split.validation(), tc.validation.fraction, tc.tuples.positive_distance_m,
+          tc.validation.exclude_frames);
     }
-    spdlog::info("validation: {} {}, {} with a revisit in the {} training frames", split.validation(),
-                 validation_session_frames > 0 ? fmt::format("frames of session {}", tc.validation.sequence)
-                                               : std::string("held-out frames"),
-                 targets.with_positive(), split.pool);
+    spdlog::info(
+        "validation: {} {}, {} with a revisit in the {} training frames", split.validation(),
+        validation_session_frames > 0 ? fmt::format("frames of session {}", tc.validation.sequence)
+                                      : std::string("held-out frames"),
+        targets.with_positive(), split.pool);
   } else {
     spdlog::info("validation off (train.validation.fraction = 0): `best` follows `last`");
   }
@@ -204,7 +227,8 @@ void Trainer::Impl::build_optimizer() {
   // Group order is fixed (LoRA first when present): the learning rates are set by index.
   if (has_lora_group) groups.emplace_back(lora, options(o.lora.lr, o.lora.weight_decay));
   groups.emplace_back(model.head_parameters(), options(o.head.lr, o.head.weight_decay));
-  optimizer = std::make_unique<torch::optim::AdamW>(std::move(groups), torch::optim::AdamWOptions(o.head.lr));
+  optimizer = std::make_unique<torch::optim::AdamW>(std::move(groups),
+                                                    torch::optim::AdamWOptions(o.head.lr));
 }
 
 std::vector<at::Tensor> Trainer::Impl::trainable() const {
@@ -217,27 +241,29 @@ FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const 
                                     const std::string& scratch_name) {
   const ImageShape shape = source.shape();
   const std::size_t batch_size = static_cast<std::size_t>(std::max(1, config.model.batch_size));
-  BatchLoader loader(source, frame_batches(list, batch_size), 0, tc.data.workers, tc.data.prefetch_batches);
-  FloatBuffer out(list.size() * descriptor_dim, static_cast<std::size_t>(tc.mining.bank_memory_mb) << 20,
-                  run_dir / scratch_name);
+  BatchLoader loader(source, frame_batches(list, batch_size), 0, tc.data.workers,
+                     tc.data.prefetch_batches);
+  FloatBuffer out(list.size() * descriptor_dim,
+                  static_cast<std::size_t>(tc.mining.bank_memory_mb) << 20, run_dir / scratch_name);
   if (out.on_disk()) {
-    spdlog::info("{}: {:.1f} MiB of descriptors, above train.mining.bank_memory_mb = {}: kept in {}", label,
-                 static_cast<double>(out.size() * sizeof(float)) / (1 << 20), tc.mining.bank_memory_mb,
-                 out.file().string());
+    spdlog::info(
+        "{}: {:.1f} MiB of descriptors, above train.mining.bank_memory_mb = {}: kept in {}", label,
+        static_cast<double>(out.size() * sizeof(float)) / (1 << 20), tc.mining.bank_memory_mb,
+        out.file().string());
   }
   ProgressBar bar(label, list.size(), config.output.progress, config.output.progress_interval);
   std::size_t row = 0;
   while (auto batch = loader.next()) {
-    const auto images = torch::from_blob(batch->pixels.data(),
-                                         {static_cast<std::int64_t>(batch->count), shape.channels, shape.height,
-                                          shape.width},
-                                         torch::kFloat32);
+    const auto images = torch::from_blob(
+        batch->pixels.data(),
+        {static_cast<std::int64_t>(batch->count), shape.channels, shape.height, shape.width},
+        torch::kFloat32);
     auto descriptors = model.describe(images.to(model.device()));
     descriptors = torch::nn::functional::normalize(
                       descriptors, torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-12))
                       .contiguous();
-    LIDARPR_CHECK(static_cast<std::size_t>(descriptors.size(1)) == descriptor_dim, "descriptor dim {} vs {}",
-                  descriptors.size(1), descriptor_dim);
+    LIDARPR_CHECK(static_cast<std::size_t>(descriptors.size(1)) == descriptor_dim,
+                  "descriptor dim {} vs {}", descriptors.size(1), descriptor_dim);
     std::memcpy(out.data() + row * descriptor_dim, descriptors.data_ptr<float>(),
                 batch->count * descriptor_dim * sizeof(float));
     row += batch->count;
@@ -249,20 +275,23 @@ FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const 
 
 void Trainer::Impl::initialize_head() {
   if (!model.head_needs_initialization()) return;
-  const std::size_t count = std::min<std::size_t>(pool_frames.size(), static_cast<std::size_t>(tc.head_init_frames));
+  const std::size_t count =
+      std::min<std::size_t>(pool_frames.size(), static_cast<std::size_t>(tc.head_init_frames));
   std::vector<std::size_t> chosen;
   for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * pool_frames.size() / count);
-  spdlog::info("initialising the NetVLAD head: k-means on patch features of {} training frames", count);
+  spdlog::info("initialising the NetVLAD head: k-means on patch features of {} training frames",
+               count);
   Rng rng = Rng(config.seed).derive("train.head_init");
   const ImageShape shape = source.shape();
-  BatchLoader loader(source, frame_batches(chosen, static_cast<std::size_t>(std::max(1, config.model.batch_size))), 0,
-                     tc.data.workers, tc.data.prefetch_batches);
+  BatchLoader loader(
+      source, frame_batches(chosen, static_cast<std::size_t>(std::max(1, config.model.batch_size))),
+      0, tc.data.workers, tc.data.prefetch_batches);
   std::vector<at::Tensor> features;
   while (auto batch = loader.next()) {
-    const auto images = torch::from_blob(batch->pixels.data(),
-                                         {static_cast<std::int64_t>(batch->count), shape.channels, shape.height,
-                                          shape.width},
-                                         torch::kFloat32);
+    const auto images = torch::from_blob(
+        batch->pixels.data(),
+        {static_cast<std::int64_t>(batch->count), shape.channels, shape.height, shape.width},
+        torch::kFloat32);
     features.push_back(model.sample_patch_features(images.to(model.device()), rng));
   }
   model.initialize_head(torch::cat(features, 0));
@@ -281,13 +310,15 @@ void Trainer::Impl::mine(int epoch) {
     describe_pool(fmt::format("mining bank (epoch {})", epoch + 1), state.global_step);
   }
   const DescriptorBankView view{bank.data(), pool_frames.size(), descriptor_dim};
-  mining = mine_tuples(*sampler, view, tc.mining, tc.loss.margin, epoch,
-                       Rng(config.seed).derive("train.mining").derive(static_cast<std::uint64_t>(epoch)));
+  mining = mine_tuples(
+      *sampler, view, tc.mining, tc.loss.margin, epoch,
+      Rng(config.seed).derive("train.mining").derive(static_cast<std::uint64_t>(epoch)));
   state.mining_epoch = epoch;
   state.mining_violating = mining.violating;
-  spdlog::info("epoch {}: mined {} tuples in {:.1f} s; {} ({:.1f}%) violate the margin {}", epoch + 1,
-               mining.tuples.size(), seconds_since(start), mining.violating,
-               100.0 * static_cast<double>(mining.violating) / static_cast<double>(std::max<std::size_t>(1, mining.tuples.size())),
+  spdlog::info("epoch {}: mined {} tuples in {:.1f} s; {} ({:.1f}%) violate the margin {}",
+               epoch + 1, mining.tuples.size(), seconds_since(start), mining.violating,
+               100.0 * static_cast<double>(mining.violating) /
+                   static_cast<double>(std::max<std::size_t>(1, mining.tuples.size())),
                tc.loss.margin);
 }
 
@@ -306,17 +337,21 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
   const ImageShape shape = source.shape();
   const std::int64_t per_tuple = 2 + tc.tuples.negatives;
   const std::int64_t tuples = static_cast<std::int64_t>(batch.count) / per_tuple;
-  LIDARPR_CHECK(tuples * per_tuple == static_cast<std::int64_t>(batch.count), "batch of {} images", batch.count);
-  const std::int64_t micro = tc.micro_batch_tuples > 0 ? std::min<std::int64_t>(tc.micro_batch_tuples, tuples) : tuples;
+  LIDARPR_CHECK(tuples * per_tuple == static_cast<std::int64_t>(batch.count), "batch of {} images",
+                batch.count);
+  const std::int64_t micro =
+      tc.micro_batch_tuples > 0 ? std::min<std::int64_t>(tc.micro_batch_tuples, tuples) : tuples;
   const auto images = torch::from_blob(const_cast<float*>(batch.pixels.data()),
-                                       {static_cast<std::int64_t>(batch.count), shape.channels, shape.height,
-                                        shape.width},
+                                       {static_cast<std::int64_t>(batch.count), shape.channels,
+                                        shape.height, shape.width},
                                        torch::kFloat32)
                           .to(model.device());
   const double factor = lr_factor(tc.schedule, state.global_step, total_steps, epoch);
   auto& groups = optimizer->param_groups();
   std::size_t g = 0;
-  if (has_lora_group) static_cast<torch::optim::AdamWOptions&>(groups[g++].options()).lr(tc.optimizer.lora.lr * factor);
+  if (has_lora_group)
+    static_cast<torch::optim::AdamWOptions&>(groups[g++].options())
+        .lr(tc.optimizer.lora.lr * factor);
   static_cast<torch::optim::AdamWOptions&>(groups[g].options()).lr(tc.optimizer.head.lr * factor);
 
   model.train(true);
@@ -331,17 +366,22 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
       model::AutocastScope scope(autocast);
       descriptors = model.forward(images.slice(0, first * per_tuple, last * per_tuple));
     }
-    const auto per = triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);
+    const auto per =
+        triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);
     // Gradient accumulation: each micro-batch contributes its share of the batch mean.
     (per.sum() / static_cast<double>(tuples)).backward();
     loss_sum += per.sum().item<double>();
     violating += (per > 0).sum().item<std::int64_t>();
   }
-  if (tc.optimizer.grad_clip_norm > 0) torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
+  if (tc.optimizer.grad_clip_norm > 0)
+    torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
   optimizer->step();
   if (!std::isfinite(loss_sum)) {
-    fail("training diverged at epoch {}, step {}: the loss is {} (lower train.optimizer lr or enable "
-         "train.optimizer.grad_clip_norm)", epoch + 1, state.global_step + 1, loss_sum);
+    fail(
+        "training diverged at epoch {}, step {}: the loss is {} (lower train.optimizer lr or "
+        "enable "
+        "train.optimizer.grad_clip_norm)",
+        epoch + 1, state.global_step + 1, loss_sum);
   }
 
   StepRecord record;
@@ -362,12 +402,14 @@ void Trainer::Impl::write_logs() {
   const auto losses = steps_table.column("loss");
   std::vector<double> epoch_x;
   for (double e : epochs_table.column("epoch")) epoch_x.push_back(e + 1);
-  write_curves_png(run_dir / "curves.png",
-                   {{"loss per step", {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}}},
-                    {"loss per epoch", {{"loss", epoch_x, epochs_table.column("loss")}}},
-                    {"validation and margin",
-                     {{"val Recall@1", epoch_x, epochs_table.column("recall_at_1")},
-                      {"violating share", epoch_x, epochs_table.column("violating_share")}}}});
+  write_curves_png(
+      run_dir / "curves.png",
+      {{"loss per step",
+        {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}}},
+       {"loss per epoch", {{"loss", epoch_x, epochs_table.column("loss")}}},
+       {"validation and margin",
+        {{"val Recall@1", epoch_x, epochs_table.column("recall_at_1")},
+         {"violating share", epoch_x, epochs_table.column("violating_share")}}}});
 }
 
 void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
@@ -395,22 +437,25 @@ void Trainer::Impl::fit_whitening_into_checkpoints() {
   std::vector<fs::path> folders;
   for (const char* link : {"last", "best"}) {
     const auto folder = store->link(link);
-    if (folder && std::find(folders.begin(), folders.end(), *folder) == folders.end()) folders.push_back(*folder);
+    if (folder && std::find(folders.begin(), folders.end(), *folder) == folders.end())
+      folders.push_back(*folder);
   }
   // Whitening is fitted once, after training (as NetVLAD's PCA-whitening is): training
   // through a whitening that moves with the weights would change what the loss sees.
   for (const auto& folder : folders) {
     model.load_checkpoint(folder / "model.pt");  // without whitening: unwhitened descriptors
-    if (model.whitening_fitted()) continue;        // a finished run resumed again
+    if (model.whitening_fitted()) continue;      // a finished run resumed again
     // bank_step -1: the bank is not the live weights' any more.
     describe_pool(fmt::format("whitening descriptors ({})", folder.filename().string()), -1);
-    const auto descriptors =
-        torch::from_blob(bank.data(), {static_cast<std::int64_t>(pool_frames.size()),
-                                       static_cast<std::int64_t>(descriptor_dim)}, torch::kFloat32);
+    const auto descriptors = torch::from_blob(
+        bank.data(),
+        {static_cast<std::int64_t>(pool_frames.size()), static_cast<std::int64_t>(descriptor_dim)},
+        torch::kFloat32);
     model.fit_whitening(descriptors);
     model.save_checkpoint(folder / "model.pt");
-    spdlog::info("{}: PCA-whitening {} -> {} fitted on the {} training frames and stored", folder.string(),
-                 descriptor_dim, config.model.head.whitening_dim, pool_frames.size());
+    spdlog::info("{}: PCA-whitening {} -> {} fitted on the {} training frames and stored",
+                 folder.string(), descriptor_dim, config.model.head.whitening_dim,
+                 pool_frames.size());
   }
 }
 
@@ -422,13 +467,17 @@ void Trainer::Impl::resume_from_checkpoint() {
   }
   state = CheckpointStore::read_state(*last, &mining);
   if (state.config_hash != hash) {
-    fail("checkpoint {} was written with config {} but {}/config.yaml now hashes to {}: the run's config was "
-         "edited; resume needs the config it started with",
-         last->string(), state.config_hash, run_dir.string(), hash);
+    fail(
+        "checkpoint {} was written with config {} but {}/config.yaml now hashes to {}: the run's "
+        "config was "
+        "edited; resume needs the config it started with",
+        last->string(), state.config_hash, run_dir.string(), hash);
   }
   if (!mining.empty() && mining.tuples.size() != sampler->anchors().size()) {
-    fail("checkpoint {} holds {} mined tuples but the training frames give {} anchors: the data changed",
-         last->string(), mining.tuples.size(), sampler->anchors().size());
+    fail(
+        "checkpoint {} holds {} mined tuples but the training frames give {} anchors: the data "
+        "changed",
+        last->string(), mining.tuples.size(), sampler->anchors().size());
   }
   model.load_checkpoint(*last / "model.pt");
   build_optimizer();
@@ -450,14 +499,15 @@ void Trainer::Impl::resume_from_checkpoint() {
   steps_table.drop_rows_after("step", static_cast<double>(state.global_step));
   epochs_table = read_table(run_dir / "epochs.csv", kEpochColumns);
   epochs_table.drop_rows_after("epoch", static_cast<double>(state.epoch - 1));
-  spdlog::info("resuming from {}: epoch {}, step {} of the epoch, {} steps done", last->string(), state.epoch + 1,
-               state.step_in_epoch, state.global_step);
+  spdlog::info("resuming from {}: epoch {}, step {} of the epoch, {} steps done", last->string(),
+               state.epoch + 1, state.step_in_epoch, state.global_step);
 }
 
-Trainer::Trainer(const ExperimentConfig& config, std::string config_text, fs::path run_dir, data::FrameSet frames,
-                 const FrameSource& source, std::size_t validation_session_frames)
-    : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir), std::move(frames), source,
-                                   validation_session_frames)) {}
+Trainer::Trainer(const ExperimentConfig& config, std::string config_text, fs::path run_dir,
+                 data::FrameSet frames, const FrameSource& source,
+                 std::size_t validation_session_frames)
+    : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir),
+                                   std::move(frames), source, validation_session_frames)) {}
 
 Trainer::~Trainer() = default;
 
@@ -474,14 +524,15 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     m.resume_from_checkpoint();
   } else {
     if (m.store->link("last")) {
-      fail("{} already holds checkpoints: continue it with `lidarpr train --resume {}`", m.run_dir.string(),
-           m.run_dir.string());
+      fail("{} already holds checkpoints: continue it with `lidarpr train --resume {}`",
+           m.run_dir.string(), m.run_dir.string());
     }
     m.initialize_head();
   }
   m.events = std::make_unique<EventWriter>(m.run_dir / "tensorboard");
   const std::size_t batch_tuples = static_cast<std::size_t>(tc.batch_tuples);
-  const std::size_t steps_per_epoch = (m.sampler->anchors().size() + batch_tuples - 1) / batch_tuples;
+  const std::size_t steps_per_epoch =
+      (m.sampler->anchors().size() + batch_tuples - 1) / batch_tuples;
   const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * tc.epochs;
   TrainSummary summary;
   summary.best_recall = m.state.best_recall;
@@ -497,13 +548,15 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
       if (mining_due(tc.mining, epoch)) {
         m.mine(epoch);
         record.mined_violating_share =
-            static_cast<double>(m.mining.violating) / static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
+            static_cast<double>(m.mining.violating) /
+            static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
       }
     } else {
       m.order_rng.set_state(m.state.order_rng_state);
       if (m.state.mining_epoch == epoch) {  // mined before the interruption
-        record.mined_violating_share = static_cast<double>(m.mining.violating) /
-                                       static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
+        record.mined_violating_share =
+            static_cast<double>(m.mining.violating) /
+            static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
       }
     }
     const EpochPlan plan = plan_epoch(*m.sampler, m.mining, tc.augment, epoch, m.order_rng);
@@ -528,8 +581,9 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     {
       BatchLoader loader(m.source, std::move(batches), m.state.step_in_epoch, tc.data.workers,
                          tc.data.prefetch_batches);
-      ProgressBar bar(fmt::format("epoch {}/{}", epoch + 1, tc.epochs), steps - m.state.step_in_epoch,
-                      m.config.output.progress, m.config.output.progress_interval);
+      ProgressBar bar(fmt::format("epoch {}/{}", epoch + 1, tc.epochs),
+                      steps - m.state.step_in_epoch, m.config.output.progress,
+                      m.config.output.progress_interval);
       const double session_tuples_before = tuples_done;
       for (std::size_t s = m.state.step_in_epoch; s < steps; ++s) {
         const auto step_start = Clock::now();
@@ -549,7 +603,8 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
         const double violating_share = static_cast<double>(step.violating) / tuples;
         const double rate = tuples / std::max(1e-9, step.seconds);
         m.steps_table.add_row({static_cast<double>(step.global_step), static_cast<double>(epoch),
-                               static_cast<double>(s + 1), step.loss, tuples, static_cast<double>(step.violating),
+                               static_cast<double>(s + 1), step.loss, tuples,
+                               static_cast<double>(step.violating),
                                m.has_lora_group ? tc.optimizer.lora.lr * step.lr_factor : 0.0,
                                tc.optimizer.head.lr * step.lr_factor, rate, step.seconds});
         m.events->add_scalar("train/loss", step.global_step, step.loss);
@@ -576,8 +631,11 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     if (stop_requested && m.state.step_in_epoch < steps) {
       m.save(false, summary);
       summary.interrupted = true;
-      spdlog::warn("interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume {}`",
-                   epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(), m.run_dir.string());
+      spdlog::warn(
+          "interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume "
+          "{}`",
+          epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(),
+          m.run_dir.string());
       return summary;
     }
 
@@ -592,14 +650,18 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
       record.recall_at_1 = m.validate();
       if (record.recall_at_1 > m.state.best_recall) {
         is_best = true;
-        spdlog::info("epoch {}: validation Recall@1 {:.4f} beats the best so far ({}): `best` is now this epoch",
-                     epoch + 1, record.recall_at_1,
-                     m.state.best_recall < 0 ? std::string("none") : fmt::format("{:.4f} at epoch {}", m.state.best_recall, m.state.best_epoch + 1));
+        spdlog::info(
+            "epoch {}: validation Recall@1 {:.4f} beats the best so far ({}): `best` is now this "
+            "epoch",
+            epoch + 1, record.recall_at_1,
+            m.state.best_recall < 0
+                ? std::string("none")
+                : fmt::format("{:.4f} at epoch {}", m.state.best_recall, m.state.best_epoch + 1));
         m.state.best_recall = record.recall_at_1;
         m.state.best_epoch = epoch;
       } else {
-        spdlog::info("epoch {}: validation Recall@1 {:.4f}, `best` stays epoch {} ({:.4f})", epoch + 1,
-                     record.recall_at_1, m.state.best_epoch + 1, m.state.best_recall);
+        spdlog::info("epoch {}: validation Recall@1 {:.4f}, `best` stays epoch {} ({:.4f})",
+                     epoch + 1, record.recall_at_1, m.state.best_epoch + 1, m.state.best_recall);
       }
     } else if (m.validation_frames.empty()) {
       is_best = true;  // no validation: best follows last
@@ -609,21 +671,27 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     m.state.epoch = epoch + 1;
     m.state.step_in_epoch = 0;
     m.state.order_rng_state = m.order_rng.state();
-    m.epochs_table.add_row({static_cast<double>(epoch), static_cast<double>(m.state.global_step), record.loss,
-                            record.violating_share, record.mined_violating_share, record.recall_at_1,
-                            record.data_wait_share, record.tuples_per_second, record.seconds});
+    m.epochs_table.add_row({static_cast<double>(epoch), static_cast<double>(m.state.global_step),
+                            record.loss, record.violating_share, record.mined_violating_share,
+                            record.recall_at_1, record.data_wait_share, record.tuples_per_second,
+                            record.seconds});
     m.events->add_scalar("epoch/loss", m.state.global_step, record.loss);
     m.events->add_scalar("epoch/violating_share", m.state.global_step, record.violating_share);
     if (record.mined_violating_share >= 0)
-      m.events->add_scalar("epoch/mined_violating_share", m.state.global_step, record.mined_violating_share);
-    if (record.recall_at_1 >= 0) m.events->add_scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
+      m.events->add_scalar("epoch/mined_violating_share", m.state.global_step,
+                           record.mined_violating_share);
+    if (record.recall_at_1 >= 0)
+      m.events->add_scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
     m.events->add_scalar("epoch/data_wait_share", m.state.global_step, record.data_wait_share);
     m.events->add_scalar("epoch/tuples_per_s", m.state.global_step, record.tuples_per_second);
-    spdlog::info("epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data wait "
-                 "{:.1f}%{}",
-                 epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
-                 100.0 * record.data_wait_share,
-                 record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1) : std::string());
+    spdlog::info(
+        "epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data "
+        "wait "
+        "{:.1f}%{}",
+        epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
+        100.0 * record.data_wait_share,
+        record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1)
+                                : std::string());
     m.save(is_best, summary);
     summary.epochs.push_back(record);
     summary.epochs_completed = m.state.epoch;
@@ -632,8 +700,9 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     if (stop_requested) {
       summary.interrupted = m.state.epoch < tc.epochs;
       if (summary.interrupted) {
-        spdlog::warn("interrupted after epoch {}: saved {}; continue with `lidarpr train --resume {}`", epoch + 1,
-                     summary.last_checkpoint.string(), m.run_dir.string());
+        spdlog::warn(
+            "interrupted after epoch {}: saved {}; continue with `lidarpr train --resume {}`",
+            epoch + 1, summary.last_checkpoint.string(), m.run_dir.string());
       }
       return summary;
     }

@@ -31,22 +31,22 @@ struct StepRecord {
   std::int64_t global_step = 0;   ///< 1-based count of optimiser steps
   std::size_t step_in_epoch = 0;  ///< 1-based within the epoch
   std::size_t steps_in_epoch = 0;
-  double loss = 0.0;              ///< Mean triplet loss of the step's tuples
+  double loss = 0.0;  ///< Mean triplet loss of the step's tuples
   std::size_t tuples = 0;
-  std::size_t violating = 0;      ///< Tuples of the step with a positive loss
+  std::size_t violating = 0;  ///< Tuples of the step with a positive loss
   double lr_factor = 1.0;
-  double seconds = 0.0;           ///< Wall time of the step (data wait included)
+  double seconds = 0.0;  ///< Wall time of the step (data wait included)
 };
 
 /// What one epoch did.
 struct EpochRecord {
   int epoch = 0;
   std::size_t steps = 0;
-  double loss = 0.0;               ///< Mean over the epoch's tuples
-  double violating_share = 0.0;    ///< Tuples with a positive loss / tuples
+  double loss = 0.0;                    ///< Mean over the epoch's tuples
+  double violating_share = 0.0;         ///< Tuples with a positive loss / tuples
   double mined_violating_share = -1.0;  ///< Of the tuples mined at this epoch's start (-1: none)
-  double recall_at_1 = -1.0;       ///< Validation Recall@1 after the epoch (-1: not validated)
-  double data_wait_share = 0.0;    ///< Time the model waited for batches / epoch time
+  double recall_at_1 = -1.0;            ///< Validation Recall@1 after the epoch (-1: not validated)
+  double data_wait_share = 0.0;         ///< Time the model waited for batches / epoch time
   double tuples_per_second = 0.0;
   double seconds = 0.0;
 };
@@ -78,7 +78,8 @@ class Trainer {
   /// config (its hash goes into checkpoints). Throws lidarpr::Error for bad settings (no
   /// tuples, thresholds, a source that disagrees with the model's input channels).
   Trainer(const ExperimentConfig& config, std::string config_text, std::filesystem::path run_dir,
-          data::FrameSet frames, const FrameSource& source, std::size_t validation_session_frames = 0);
+          data::FrameSet frames, const FrameSource& source,
+          std::size_t validation_session_frames = 0);
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;

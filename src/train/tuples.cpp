@@ -1,9 +1,9 @@
 #include "train/tuples.h"
 
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <spdlog/spdlog.h>
 
 #include "core/error.h"
 
@@ -12,13 +12,15 @@ namespace lidarpr::train {
 TupleSampler::TupleSampler(const data::FrameSet& pool, const TupleConfig& config)
     : config_(config), positions_(pool.positions) {
   if (!(config.negative_distance_m > config.positive_distance_m)) {
-    fail("train.tuples.negative_distance_m ({} m) must be greater than "
-         "train.tuples.positive_distance_m ({} m): a frame cannot be both positive and negative",
-         config.negative_distance_m, config.positive_distance_m);
+    fail(
+        "train.tuples.negative_distance_m ({} m) must be greater than "
+        "train.tuples.positive_distance_m ({} m): a frame cannot be both positive and negative",
+        config.negative_distance_m, config.positive_distance_m);
   }
   if (config.negatives < 1) fail("train.tuples.negatives must be >= 1, got {}", config.negatives);
   if (pool.frame_ids.size() != pool.positions.size()) {
-    fail("training pool: {} positions but {} frame ids", pool.positions.size(), pool.frame_ids.size());
+    fail("training pool: {} positions but {} frame ids", pool.positions.size(),
+         pool.frame_ids.size());
   }
   std::vector<Eigen::Vector3d> index_positions = positions_;
   if (config.planar) {
@@ -45,16 +47,18 @@ TupleSampler::TupleSampler(const data::FrameSet& pool, const TupleConfig& config
     }
   }
   if (anchors_.empty()) {
-    fail("no training tuple: none of the {} training frames has a positive closer than "
-         "train.tuples.positive_distance_m = {} m (frame-id gap > train.tuples.exclude_frames = {}) "
-         "and {} negatives farther than train.tuples.negative_distance_m = {} m "
-         "({} frames without positive, {} without enough negatives)",
-         n, config.positive_distance_m, config.exclude_frames, k, config.negative_distance_m,
-         skipped_without_positive_, skipped_without_negatives_);
+    fail(
+        "no training tuple: none of the {} training frames has a positive closer than "
+        "train.tuples.positive_distance_m = {} m (frame-id gap > train.tuples.exclude_frames = {}) "
+        "and {} negatives farther than train.tuples.negative_distance_m = {} m "
+        "({} frames without positive, {} without enough negatives)",
+        n, config.positive_distance_m, config.exclude_frames, k, config.negative_distance_m,
+        skipped_without_positive_, skipped_without_negatives_);
   }
-  spdlog::info("training tuples: {} anchors of {} frames ({} skipped without positive, {} without "
-               "{} negatives)",
-               anchors_.size(), n, skipped_without_positive_, skipped_without_negatives_, k);
+  spdlog::info(
+      "training tuples: {} anchors of {} frames ({} skipped without positive, {} without "
+      "{} negatives)",
+      anchors_.size(), n, skipped_without_positive_, skipped_without_negatives_, k);
 }
 
 bool TupleSampler::is_negative(std::size_t frame, std::size_t candidate) const {
@@ -73,8 +77,9 @@ std::size_t TupleSampler::random_positive(std::size_t anchor, Rng& rng) const {
   return list[rng.uniform_index(list.size())];
 }
 
-std::vector<std::size_t> TupleSampler::random_negatives(std::size_t anchor, std::size_t count, Rng& rng,
-                                                        const std::vector<std::size_t>& exclude) const {
+std::vector<std::size_t> TupleSampler::random_negatives(
+    std::size_t anchor, std::size_t count, Rng& rng,
+    const std::vector<std::size_t>& exclude) const {
   LIDARPR_CHECK(negative_count(anchor) >= count + exclude.size(),
                 "frame {} has {} negatives, {} requested besides {} excluded", anchor,
                 negative_count(anchor), count, exclude.size());

@@ -42,7 +42,9 @@ class TupleSampler {
   /// True when `candidate` is farther than negative_distance_m from `frame`.
   bool is_negative(std::size_t frame, std::size_t candidate) const;
   /// Number of negatives of `frame`.
-  std::size_t negative_count(std::size_t frame) const { return positions_.size() - near_[frame].size(); }
+  std::size_t negative_count(std::size_t frame) const {
+    return positions_.size() - near_[frame].size();
+  }
   /// Pose distance between two pool frames [m] (2-D when planar).
   double distance(std::size_t a, std::size_t b) const;
 

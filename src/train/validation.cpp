@@ -17,8 +17,8 @@ TrainSplit split_frames(std::size_t total, double fraction) {
 }
 
 std::size_t ValidationTargets::with_positive() const {
-  return static_cast<std::size_t>(std::count_if(positives.begin(), positives.end(),
-                                                [](const auto& p) { return !p.empty(); }));
+  return static_cast<std::size_t>(
+      std::count_if(positives.begin(), positives.end(), [](const auto& p) { return !p.empty(); }));
 }
 
 ValidationTargets validation_targets(const data::FrameSet& queries, const data::FrameSet& database,
@@ -47,7 +47,8 @@ double recall_at_1(const DescriptorBankView& queries, const DescriptorBankView& 
                    const ValidationTargets& targets) {
   LIDARPR_CHECK(queries.rows == targets.positives.size(), "{} query rows, {} targets", queries.rows,
                 targets.positives.size());
-  LIDARPR_CHECK(queries.dim == database.dim, "query dim {} vs database dim {}", queries.dim, database.dim);
+  LIDARPR_CHECK(queries.dim == database.dim, "query dim {} vs database dim {}", queries.dim,
+                database.dim);
   std::size_t counted = 0;
   std::size_t correct = 0;
   for (std::size_t q = 0; q < queries.rows; ++q) {

@@ -28,8 +28,9 @@ TrainSplit split_frames(std::size_t total, double fraction);
 /// Which database rows each validation query may retrieve, and which of those are true
 /// positives (pose distance < tau).
 struct ValidationTargets {
-  std::vector<std::vector<std::size_t>> candidates_excluded;  ///< per query: excluded rows, ascending
-  std::vector<std::vector<std::size_t>> positives;            ///< per query: positive rows
+  std::vector<std::vector<std::size_t>>
+      candidates_excluded;                          ///< per query: excluded rows, ascending
+  std::vector<std::vector<std::size_t>> positives;  ///< per query: positive rows
   std::size_t with_positive() const;
 };
 

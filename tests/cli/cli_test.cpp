@@ -1,12 +1,11 @@
 // Drives the `lidarpr` executable as a user would: exit codes and the messages printed.
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <sstream>
-
-#include <fmt/format.h>
 
 #include "support/test_support.h"
 
@@ -51,8 +50,9 @@ TEST(Cli, UserErrorsAreOneClearLineAndExitOne) {
   const auto file = dir.write("exp.yaml", "outptu: {root: x}\n");
   const auto result = lidarpr(fmt::format("config show '{}'", file.string()));
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_EQ(result.output, fmt::format("error: {}:1:1: outptu: unknown key; did you mean 'output'?\n",
-                                       file.string()));
+  EXPECT_EQ(
+      result.output,
+      fmt::format("error: {}:1:1: outptu: unknown key; did you mean 'output'?\n", file.string()));
   const auto missing = lidarpr("config show /no/such/file.yaml");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_THAT(missing.output, HasSubstr("error: config file '/no/such/file.yaml' does not exist"));

@@ -1,12 +1,11 @@
 // Every shipped config resolves: configs/ and experiments/ parse, their `base:` files
 // exist, and every key is valid (what `lidarpr config show` checks).
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "support/test_support.h"
 
@@ -29,8 +28,8 @@ TEST(ShippedConfigs, EveryConfigResolves) {
   ASSERT_GE(files.size(), 20u);  // quickstart, datasets, projections, heads, paper experiments
   for (const auto& file : files) {
     for (const char* variant : {"PROJECTION=bev HEAD=netvlad", "PROJECTION=front HEAD=mean_std"}) {
-      const auto result = testing::run_command(
-          fmt::format("env {} '{}' config show '{}'", variant, testing::lidarpr_binary(), file.string()));
+      const auto result = testing::run_command(fmt::format(
+          "env {} '{}' config show '{}'", variant, testing::lidarpr_binary(), file.string()));
       EXPECT_EQ(result.exit_code, 0) << file << " (" << variant << "):\n" << result.output;
     }
   }

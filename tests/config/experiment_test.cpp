@@ -54,14 +54,16 @@ TEST(Experiment, ErrorsNameFileKeyValueAndExpectation) {
     load_experiment(file, {});
     FAIL() << "expected an error";
   } catch (const Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("e.yaml:2:14: output.log_level: got 'loud', expected one of "
-                                        "trace, debug, info, warn, error"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("e.yaml:2:14: output.log_level: got 'loud', expected one of "
+                          "trace, debug, info, warn, error"));
   }
   try {
     load_experiment(std::nullopt, {"experiment=a/b"});
     FAIL() << "expected an error";
   } catch (const Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("experiment: got 'a/b', expected a plain name without '/'"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("experiment: got 'a/b', expected a plain name without '/'"));
   }
 }
 

@@ -18,7 +18,8 @@ std::string at(const Value& root, const std::string& dotted) {
   std::size_t start = 0;
   while (cursor != nullptr && start <= dotted.size()) {
     const auto dot = dotted.find('.', start);
-    cursor = cursor->find(dotted.substr(start, dot == std::string::npos ? dotted.npos : dot - start));
+    cursor =
+        cursor->find(dotted.substr(start, dot == std::string::npos ? dotted.npos : dot - start));
     if (dot == std::string::npos) break;
     start = dot + 1;
   }
@@ -42,10 +43,10 @@ TEST(Loader, BasesMergeInOrderAndTheIncludingFileWins) {
                              "base: [../configs/a.yaml, ../configs/b.yaml]\n"
                              "train:\n  groups: [3]\n");
   const Value root = load_config_file(top);
-  EXPECT_EQ(at(root, "seed"), "2");              // later base wins
-  EXPECT_EQ(at(root, "train.lr"), "0.2");        // nested keys merge
-  EXPECT_EQ(at(root, "train.epochs"), "50");     // untouched keys survive
-  EXPECT_EQ(at(root, "train.groups"), "[3]");    // lists are replaced, not appended
+  EXPECT_EQ(at(root, "seed"), "2");            // later base wins
+  EXPECT_EQ(at(root, "train.lr"), "0.2");      // nested keys merge
+  EXPECT_EQ(at(root, "train.epochs"), "50");   // untouched keys survive
+  EXPECT_EQ(at(root, "train.groups"), "[3]");  // lists are replaced, not appended
   EXPECT_EQ(root.find("base"), nullptr);
   // Sources point at the file and line that set each value.
   EXPECT_THAT(root.find("train")->find("groups")->source().describe(), HasSubstr("top.yaml:3"));
@@ -108,7 +109,8 @@ TEST(Loader, EmptyFileIsAnEmptyConfig) {
 
 TEST(Loader, ScalarsKeepTheirTextSoSequenceNamesSurvive) {
   testing::TempDir dir;
-  const Value root = load_config_file(dir.write("s.yaml", "splits: {00: 3000, 02: 3400}\nname: 007\n"));
+  const Value root =
+      load_config_file(dir.write("s.yaml", "splits: {00: 3000, 02: 3400}\nname: 007\n"));
   EXPECT_EQ(root.find("splits")->entries()[0].first, "00");
   EXPECT_EQ(at(root, "name"), "007");
 }
@@ -128,9 +130,9 @@ TEST(Loader, EnvironmentVariablesExpandWithFallbacks) {
 
 TEST(Overrides, SetNestedKeysListsAndMaps) {
   Value root = parse_yaml("train: {optimizer: {lr: 0.1, wd: 0.04}, ks: [1, 5]}\n", "f.yaml");
-  apply_overrides(root, {"train.optimizer.lr=1e-5", "train.ks=[1, 5, 10]",
-                         "eval.splits={00: 3000, 02: 3400}", "train.ks[1]=7",
-                         "train.optimizer={wd: 0.5}"});
+  apply_overrides(
+      root, {"train.optimizer.lr=1e-5", "train.ks=[1, 5, 10]", "eval.splits={00: 3000, 02: 3400}",
+             "train.ks[1]=7", "train.optimizer={wd: 0.5}"});
   EXPECT_EQ(at(root, "train.optimizer.lr"), "1e-5");
   EXPECT_EQ(at(root, "train.optimizer.wd"), "0.5");  // a map value merges into the map
   EXPECT_EQ(at(root, "train.ks"), "[1, 7, 10]");
@@ -141,7 +143,8 @@ TEST(Overrides, SetNestedKeysListsAndMaps) {
 
 TEST(Overrides, MalformedOverridesAreExplained) {
   Value root = parse_yaml("train: {epochs: 5, ks: [1]}\n", "f.yaml");
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs"); }), HasSubstr("expected key=value"));
+  EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs"); }),
+              HasSubstr("expected key=value"));
   EXPECT_THAT(error_of([&] { apply_override(root, "train..epochs=1"); }),
               HasSubstr("is not a valid key path"));
   EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs.x=1"); }),

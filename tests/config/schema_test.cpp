@@ -65,18 +65,19 @@ struct SchemaOf<TrainConfig> {
     f.add("neg_threshold", &TrainConfig::neg_threshold, "negative radius [m]").greater_than(0.0);
     f.add("augment", &TrainConfig::augment, "rotate anchors");
     f.add("name", &TrainConfig::name, "a name").non_empty();
-    f.add_enum("head", &TrainConfig::head, {{"netvlad", Head::kNetVlad}, {"mean_std", Head::kMeanStd}},
-               "aggregation head");
+    f.add_enum("head", &TrainConfig::head,
+               {{"netvlad", Head::kNetVlad}, {"mean_std", Head::kMeanStd}}, "aggregation head");
     f.add("milestones", &TrainConfig::milestones, "lr steps").min(0.0);
     f.add("splits", &TrainConfig::splits, "database/query split per sequence");
     f.add("clip", &TrainConfig::clip, "gradient clipping norm").greater_than(0.0);
     f.add("optimizer", &TrainConfig::optimizer, "optimiser");
     f.add("entries", &TrainConfig::entries, "evaluation entries");
-    f.add_enum_list("heads", &TrainConfig::heads, {{"netvlad", Head::kNetVlad}, {"mean_std", Head::kMeanStd}},
-                    "heads to compare")
+    f.add_enum_list("heads", &TrainConfig::heads,
+                    {{"netvlad", Head::kNetVlad}, {"mean_std", Head::kMeanStd}}, "heads to compare")
         .non_empty();
-    f.check("neg_threshold", [](const TrainConfig& c) { return c.neg_threshold > c.pos_threshold; },
-            "greater than pos_threshold");
+    f.check(
+        "neg_threshold", [](const TrainConfig& c) { return c.neg_threshold > c.pos_threshold; },
+        "greater than pos_threshold");
   }
 };
 
@@ -139,22 +140,31 @@ TEST(Schema, UnknownKeySuggestsTheNearestValidKey) {
             "train.yaml:2:3: optimizer.lrr: unknown key; did you mean 'optimizer.lr'?");
   EXPECT_THAT(error_of("optimiser: {}\n"), HasSubstr("did you mean 'optimizer'?"));
   EXPECT_THAT(error_of("zzzzzz: 1\n"), HasSubstr("unknown key; valid keys here: epochs, "));
-  EXPECT_THAT(error_of("{}", {"optimizer.l_r=1"}),
-              HasSubstr("--set optimizer.l_r=1: optimizer.l_r: unknown key; did you mean 'optimizer.lr'?"));
+  EXPECT_THAT(
+      error_of("{}", {"optimizer.l_r=1"}),
+      HasSubstr("--set optimizer.l_r=1: optimizer.l_r: unknown key; did you mean 'optimizer.lr'?"));
 }
 
 TEST(Schema, WrongTypesNameKeyValueAndExpectation) {
   EXPECT_EQ(error_of("optimizer:\n  lr: fast\n"),
             "train.yaml:2:7: optimizer.lr: got a scalar 'fast', expected a number");
-  EXPECT_THAT(error_of("epochs: 2.5\n"), HasSubstr("epochs: got a scalar '2.5', expected an integer"));
-  EXPECT_THAT(error_of("augment: maybe\n"), HasSubstr("augment: got a scalar 'maybe', expected a bool"));
-  EXPECT_THAT(error_of("milestones: 3\n"), HasSubstr("milestones: got a scalar '3', expected a list of float"));
-  EXPECT_THAT(error_of("milestones: [1, x]\n"), HasSubstr("milestones[1]: got a scalar 'x', expected a number"));
-  EXPECT_THAT(error_of("optimizer: 3\n"), HasSubstr("optimizer: got a scalar '3', expected a mapping"));
+  EXPECT_THAT(error_of("epochs: 2.5\n"),
+              HasSubstr("epochs: got a scalar '2.5', expected an integer"));
+  EXPECT_THAT(error_of("augment: maybe\n"),
+              HasSubstr("augment: got a scalar 'maybe', expected a bool"));
+  EXPECT_THAT(error_of("milestones: 3\n"),
+              HasSubstr("milestones: got a scalar '3', expected a list of float"));
+  EXPECT_THAT(error_of("milestones: [1, x]\n"),
+              HasSubstr("milestones[1]: got a scalar 'x', expected a number"));
+  EXPECT_THAT(error_of("optimizer: 3\n"),
+              HasSubstr("optimizer: got a scalar '3', expected a mapping"));
   EXPECT_THAT(error_of("name: [a]\n"), HasSubstr("name: got a list '[a]', expected a string"));
-  EXPECT_THAT(error_of("splits: {00: many}\n"), HasSubstr("splits.00: got a scalar 'many', expected an integer"));
-  EXPECT_THAT(error_of("head: netvald\n"),
-              HasSubstr("head: got 'netvald', expected one of netvlad, mean_std (did you mean 'netvlad'?)"));
+  EXPECT_THAT(error_of("splits: {00: many}\n"),
+              HasSubstr("splits.00: got a scalar 'many', expected an integer"));
+  EXPECT_THAT(
+      error_of("head: netvald\n"),
+      HasSubstr(
+          "head: got 'netvald', expected one of netvlad, mean_std (did you mean 'netvlad'?)"));
 }
 
 TEST(Schema, RangesAndRulesAreChecked) {
@@ -168,16 +178,20 @@ TEST(Schema, RangesAndRulesAreChecked) {
 }
 
 TEST(Schema, EnumListsNameEachBadItemWithASuggestion) {
-  EXPECT_THAT(bind_text("heads: [mean_std, netvlad]\n").heads, ElementsAre(Head::kMeanStd, Head::kNetVlad));
+  EXPECT_THAT(bind_text("heads: [mean_std, netvlad]\n").heads,
+              ElementsAre(Head::kMeanStd, Head::kNetVlad));
   EXPECT_THAT(bind_text("{}", {"heads=[mean_std]"}).heads, ElementsAre(Head::kMeanStd));
   EXPECT_EQ(error_of("heads: [netvlad, mean_sdt]\n"),
-            "train.yaml:1:18: heads[1]: got 'mean_sdt', expected one of netvlad, mean_std (did you mean 'mean_std'?)");
+            "train.yaml:1:18: heads[1]: got 'mean_sdt', expected one of netvlad, mean_std (did you "
+            "mean 'mean_std'?)");
   EXPECT_THAT(error_of("heads: netvlad\n"),
-              HasSubstr("heads: got a scalar 'netvlad', expected a list of names, each one of netvlad, mean_std"));
+              HasSubstr("heads: got a scalar 'netvlad', expected a list of names, each one of "
+                        "netvlad, mean_std"));
   EXPECT_THAT(error_of("heads: []\n"), HasSubstr("heads: got '[]', expected non-empty"));
   const std::string yaml = to_yaml(encode_config(bind_text("heads: [mean_std]\n")));
   EXPECT_THAT(yaml, HasSubstr("heads: [mean_std]"));
-  EXPECT_THAT(bind_config<TrainConfig>(parse_yaml(yaml, "again.yaml"), "again.yaml").heads, ElementsAre(Head::kMeanStd));
+  EXPECT_THAT(bind_config<TrainConfig>(parse_yaml(yaml, "again.yaml"), "again.yaml").heads,
+              ElementsAre(Head::kMeanStd));
   for (const auto& doc : document_config<TrainConfig>()) {
     if (doc.key != "heads") continue;
     EXPECT_EQ(doc.type, "list of one of netvlad, mean_std, non-empty");

@@ -1,9 +1,9 @@
 #include "core/float_buffer.h"
 
-#include <filesystem>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "core/error.h"
 #include "support/test_support.h"

@@ -31,7 +31,7 @@ TEST(Npy, RoundTripsEveryDtype) {
   expect_round_trip<std::uint8_t>({0, 127, 255, 1}, {1, 2, 2});
   expect_round_trip<std::uint16_t>({65535, 0, 42}, {3});
   expect_round_trip<std::int32_t>({-7}, {});  // 0-d array
-  expect_round_trip<float>({}, {0, 4});        // empty
+  expect_round_trip<float>({}, {0, 4});       // empty
 }
 
 TEST(Npy, HeaderIsAlignedAndParsableByNumpyRules) {
@@ -67,8 +67,10 @@ TEST(Npy, CorruptFilesGiveClearErrors) {
     return std::string("no error");
   };
   EXPECT_THAT(message_of("hello"), HasSubstr("not a .npy file"));
-  EXPECT_THAT(message_of(good.substr(0, good.size() - 3)),
-              HasSubstr("bank/descriptors.npy: npy data holds 13 bytes, but shape (4,) of float32 needs 16"));
+  EXPECT_THAT(
+      message_of(good.substr(0, good.size() - 3)),
+      HasSubstr(
+          "bank/descriptors.npy: npy data holds 13 bytes, but shape (4,) of float32 needs 16"));
   std::string fortran = good;
   fortran.replace(fortran.find("False"), 5, "True ");
   EXPECT_THAT(message_of(fortran), HasSubstr("Fortran-ordered"));
@@ -98,8 +100,8 @@ TEST(Npy, NumpyReadsOurFilesAndWeReadNumpys) {
       "np.save('{0}/u.npy', np.array([7, 200], dtype=np.uint8))\n",
       dir.path().string());
   const auto script_path = dir.write("check.py", script);
-  const auto result =
-      testing::run_command(fmt::format("'{}' '{}'", testing::python_binary(), script_path.string()));
+  const auto result = testing::run_command(
+      fmt::format("'{}' '{}'", testing::python_binary(), script_path.string()));
   ASSERT_EQ(result.exit_code, 0) << result.output;
 
   const NpyArray poses = read_npy(dir / "p.npy");

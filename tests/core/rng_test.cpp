@@ -1,11 +1,12 @@
 #include "core/rng.h"
-#include "core/error.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numeric>
 #include <set>
+
+#include "core/error.h"
 
 namespace lidarpr {
 namespace {

@@ -2,6 +2,8 @@
 // reads are the cached tensors, rotated BEV frames are re-projections of the scan (one
 // projection, not all enabled ones), and point augmentation perturbs the scan before that.
 
+#include "train/cache_source.h"
+
 #include <gtest/gtest.h>
 
 #include "data/open_sequence.h"
@@ -10,14 +12,14 @@
 #include "projection/pipeline.h"
 #include "projection/sequence_source.h"
 #include "support/test_support.h"
-#include "train/cache_source.h"
 
 namespace lidarpr::train {
 namespace {
 
 double max_difference(const std::vector<float>& a, const std::vector<float>& b) {
   double worst = 0.0;
-  for (std::size_t i = 0; i < a.size(); ++i) worst = std::max(worst, static_cast<double>(std::abs(a[i] - b[i])));
+  for (std::size_t i = 0; i < a.size(); ++i)
+    worst = std::max(worst, static_cast<double>(std::abs(a[i] - b[i])));
   return worst;
 }
 
@@ -29,15 +31,18 @@ TEST(CacheFrameSource, ReadsRotatesAndPerturbsTheCachedSequence) {
   const auto frames = projection::frame_source(*sequence);
   projection::build_cache(frames, settings);
   const auto kind = projection::ProjectionKind::kBev;
-  const CacheFrameSource source(projection::open_cache(frames, settings, kind), kind, settings, *sequence, 10);
+  const CacheFrameSource source(projection::open_cache(frames, settings, kind), kind, settings,
+                                *sequence, 10);
   ASSERT_EQ(source.size(), 10u);
   EXPECT_FALSE(source.rotates_in_cache()) << "BEV is re-projected";
   const ImageShape shape = source.shape();
   ASSERT_EQ(shape.height, 64);
 
-  std::vector<float> cached(shape.elements()), rotated(shape.elements()), reference(shape.elements());
+  std::vector<float> cached(shape.elements()), rotated(shape.elements()),
+      reference(shape.elements());
   source.read(3, 0.0, cached.data());
-  const projection::ScanProjector projector(config.preprocess, config.projection, sequence->sensor());
+  const projection::ScanProjector projector(config.preprocess, config.projection,
+                                            sequence->sensor());
   const auto scan = sequence->load_scan(3);
   // The unrotated read is the cache (float16: within half a unit in the last place).
   const auto direct = projector.projector(kind).project(projector.preprocess(scan), 0.0);

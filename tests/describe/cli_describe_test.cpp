@@ -1,10 +1,10 @@
 // `lidarpr export` and `lidarpr eval <config>` without --bank, driven as a user would.
 
-#include <filesystem>
-
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "config/experiment.h"
@@ -20,9 +20,9 @@ namespace lidarpr::describe {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using lidarpr::testing::run_command;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 /// The only run folder under root/experiment.
 fs::path only_run(const fs::path& root, const std::string& experiment) {
@@ -46,18 +46,20 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
   const auto config = testing::tiny_experiment(backbone, work.path());
   const auto yaml = work.write("describe.yaml", config::render_experiment(config));
 
-  const auto exported = run_command(lidarpr(fmt::format("export '{}' --out '{}'", yaml.string(),
-                                                        (work / "bank").string())));
+  const auto exported = run_command(
+      lidarpr(fmt::format("export '{}' --out '{}'", yaml.string(), (work / "bank").string())));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_THAT(exported.output, HasSubstr("00: 30 frames"));
   const auto bank = eval::read_bank(work / "bank");
   EXPECT_EQ(bank.meta.describer, "dinov3-netvlad-bev-untrained-kmeans-00");
 
-  const auto from_bank = run_command(lidarpr(fmt::format("eval '{}' --bank '{}' --set experiment=from_bank",
-                                                         yaml.string(), (work / "bank").string())));
+  const auto from_bank =
+      run_command(lidarpr(fmt::format("eval '{}' --bank '{}' --set experiment=from_bank",
+                                      yaml.string(), (work / "bank").string())));
   ASSERT_EQ(from_bank.exit_code, 0) << from_bank.output;
-  const auto from_model = run_command(lidarpr(fmt::format("eval '{}' --set experiment=from_model --banks '{}'",
-                                                          yaml.string(), (work / "store").string())));
+  const auto from_model =
+      run_command(lidarpr(fmt::format("eval '{}' --set experiment=from_model --banks '{}'",
+                                      yaml.string(), (work / "store").string())));
   ASSERT_EQ(from_model.exit_code, 0) << from_model.output;
   EXPECT_THAT(from_model.output, HasSubstr("intra 00: R@1 "));
 
@@ -66,7 +68,8 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
   for (const char* name : {"matches.csv", "pr_curve.csv"}) {
     EXPECT_EQ(read_file(a / name), read_file(b / name)) << name;
   }
-  for (const char* name : {"metrics.json", "pr_curve.png", "trajectory.png", "config.yaml", "log.txt"}) {
+  for (const char* name :
+       {"metrics.json", "pr_curve.png", "trajectory.png", "config.yaml", "log.txt"}) {
     EXPECT_TRUE(fs::is_regular_file(b / name)) << name;
   }
   auto ma = nlohmann::json::parse(read_file(a / "metrics.json"));
@@ -78,8 +81,8 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
   EXPECT_EQ(eval::read_bank(work / "store" / "00").descriptors.values, bank.descriptors.values);
 
   // Default export target: <run>/banks/<sequence>.
-  const auto default_out = run_command(lidarpr(fmt::format("export '{}' --set experiment=exported --projection polar",
-                                                           yaml.string())));
+  const auto default_out = run_command(lidarpr(
+      fmt::format("export '{}' --set experiment=exported --projection polar", yaml.string())));
   ASSERT_EQ(default_out.exit_code, 0) << default_out.output;
   const auto polar = eval::read_bank(only_run(work / "runs", "exported") / "banks" / "00");
   EXPECT_EQ(polar.meta.describer, "dinov3-netvlad-polar-untrained-kmeans-00");
@@ -91,8 +94,8 @@ TEST(DescribeCli, MissingCheckpointIsAUserErrorAndLeavesNoRun) {
   const auto config = testing::tiny_experiment(backbone, work.path());
   const auto yaml = work.write("describe.yaml", config::render_experiment(config));
   for (const char* command : {"export", "eval"}) {
-    const auto result = run_command(lidarpr(fmt::format("{} '{}' --checkpoint '{}'", command, yaml.string(),
-                                                        (work / "missing.ckpt").string())));
+    const auto result = run_command(lidarpr(fmt::format(
+        "{} '{}' --checkpoint '{}'", command, yaml.string(), (work / "missing.ckpt").string())));
     EXPECT_EQ(result.exit_code, 1) << result.output;
     EXPECT_THAT(result.output, HasSubstr("missing.ckpt: no such file")) << command;
   }
@@ -109,9 +112,10 @@ TEST(DescribeCli, EveryModelFlagWorks) {
   const auto yaml = work.write("describe.yaml", config::render_experiment(config));
 
   // Two sequences into one parent folder, from a checkpoint.
-  const auto exported = run_command(lidarpr(fmt::format("export '{}' --sequence 00 --sequence 01 --checkpoint '{}' "
-                                                        "--out '{}'",
-                                                        yaml.string(), checkpoint.string(), (work / "banks").string())));
+  const auto exported = run_command(
+      lidarpr(fmt::format("export '{}' --sequence 00 --sequence 01 --checkpoint '{}' "
+                          "--out '{}'",
+                          yaml.string(), checkpoint.string(), (work / "banks").string())));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   for (const char* name : {"00", "01"}) {
     const auto bank = eval::read_bank(work / "banks" / name);
@@ -121,12 +125,14 @@ TEST(DescribeCli, EveryModelFlagWorks) {
   }
 
   // Inter regime from the model, database = 01, on the polar projection.
-  const auto inter = run_command(lidarpr(fmt::format(
-      "eval '{}' --set experiment=inter --set eval.regime=inter --sequence 00 --sequence 01 --database-sequence 01 "
-      "--projection polar --checkpoint '{}'",
-      yaml.string(), checkpoint.string())));
+  const auto inter =
+      run_command(lidarpr(fmt::format("eval '{}' --set experiment=inter --set eval.regime=inter "
+                                      "--sequence 00 --sequence 01 --database-sequence 01 "
+                                      "--projection polar --checkpoint '{}'",
+                                      yaml.string(), checkpoint.string())));
   ASSERT_EQ(inter.exit_code, 0) << inter.output;
-  const auto metrics = nlohmann::json::parse(read_file(only_run(work / "runs", "inter") / "metrics.json"));
+  const auto metrics =
+      nlohmann::json::parse(read_file(only_run(work / "runs", "inter") / "metrics.json"));
   EXPECT_EQ(metrics["sequence"], "00");
   EXPECT_EQ(metrics["database_sequence"], "01");
   EXPECT_EQ(metrics["describer"], "dinov3-gem-polar");
@@ -134,7 +140,8 @@ TEST(DescribeCli, EveryModelFlagWorks) {
 
 TEST(DescribeCli, ContradictoryFlagsAreUserErrors) {
   TempDir work;
-  const auto yaml = work.write("e.yaml", fmt::format("output: {{root: {}}}\n", (work / "runs").string()));
+  const auto yaml =
+      work.write("e.yaml", fmt::format("output: {{root: {}}}\n", (work / "runs").string()));
   const struct {
     std::string arguments;
     std::string message;
@@ -163,8 +170,8 @@ TEST(DescribeCli, HelpListsTheFlags) {
   }
   const auto evaluated = run_command(lidarpr("eval --help"));
   EXPECT_EQ(evaluated.exit_code, 0);
-  for (const char* flag : {"--bank", "--database-bank", "--checkpoint", "--projection", "--sequence",
-                           "--database-sequence", "--banks"}) {
+  for (const char* flag : {"--bank", "--database-bank", "--checkpoint", "--projection",
+                           "--sequence", "--database-sequence", "--banks"}) {
     EXPECT_THAT(evaluated.output, HasSubstr(flag));
   }
 }

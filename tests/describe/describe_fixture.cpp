@@ -23,7 +23,8 @@ const std::filesystem::path& tiny_dataset() {
   return root;
 }
 
-ExperimentConfig tiny_experiment(const std::filesystem::path& backbone, const std::filesystem::path& work) {
+ExperimentConfig tiny_experiment(const std::filesystem::path& backbone,
+                                 const std::filesystem::path& work) {
   ExperimentConfig config;
   config.seed = 7;
   config.experiment = "describe";

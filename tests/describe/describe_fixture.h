@@ -17,6 +17,7 @@ const std::filesystem::path& tiny_dataset();
 
 /// The config over tiny_dataset() with `backbone`, its cache under `work`/cache and its
 /// runs under `work`/runs.
-ExperimentConfig tiny_experiment(const std::filesystem::path& backbone, const std::filesystem::path& work);
+ExperimentConfig tiny_experiment(const std::filesystem::path& backbone,
+                                 const std::filesystem::path& work);
 
 }  // namespace lidarpr::describe::testing

@@ -1,14 +1,14 @@
 // The place model over the projection cache: banks of a tiny simulated sequence, their
 // export, and evaluation from the model against evaluation from the exported bank.
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <sstream>
-
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -27,8 +27,8 @@ namespace lidarpr::describe {
 namespace {
 
 namespace fs = std::filesystem;
-using ::testing::HasSubstr;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 /// metrics.json without its wall time.
 nlohmann::json metrics_without_time(const fs::path& dir) {
@@ -53,7 +53,8 @@ TEST(SequenceDescriber, BankHoldsUnitNormDescriptorsOfEveryFrame) {
   EXPECT_EQ(bank.descriptors.dim % 4, 0u);
   for (std::size_t i = 0; i < bank.size(); ++i) {
     double norm = 0;
-    for (std::size_t j = 0; j < bank.descriptors.dim; ++j) norm += std::pow(bank.descriptors.row(i)[j], 2);
+    for (std::size_t j = 0; j < bank.descriptors.dim; ++j)
+      norm += std::pow(bank.descriptors.row(i)[j], 2);
     EXPECT_NEAR(std::sqrt(norm), 1.0, 1e-5) << "row " << i;
     EXPECT_EQ(bank.frame_ids[i], sequence->frame(i).frame_id);
     EXPECT_EQ(bank.timestamps[i], sequence->frame(i).timestamp_s);
@@ -131,8 +132,8 @@ TEST(SequenceDescriber, ExportedBankRoundTripsAndNumpyReadsIt) {
   const auto bank = describer.describe("00", Purpose::kExport);
   const auto dir = work / "bank";
   eval::write_bank(dir, bank);
-  for (const char* name :
-       {"descriptors.npy", "poses.npy", "timestamps.npy", "frame_ids.npy", "meta.json", "index.faiss"}) {
+  for (const char* name : {"descriptors.npy", "poses.npy", "timestamps.npy", "frame_ids.npy",
+                           "meta.json", "index.faiss"}) {
     EXPECT_TRUE(fs::is_regular_file(dir / name)) << name;
   }
   const auto read = eval::read_bank(dir);
@@ -143,9 +144,11 @@ TEST(SequenceDescriber, ExportedBankRoundTripsAndNumpyReadsIt) {
   EXPECT_EQ(read.meta.describer, bank.meta.describer);
   EXPECT_EQ(read.meta.projection_hash, bank.meta.projection_hash);
   EXPECT_EQ(read.meta.sequence, "00");
-  for (std::size_t i = 0; i < bank.size(); ++i) EXPECT_TRUE(read.poses[i].matrix() == bank.poses[i].matrix());
+  for (std::size_t i = 0; i < bank.size(); ++i)
+    EXPECT_TRUE(read.poses[i].matrix() == bank.poses[i].matrix());
 
-  if (!lidarpr::testing::python_has("numpy")) GTEST_SKIP() << "no numpy: the Python check is skipped";
+  if (!lidarpr::testing::python_has("numpy"))
+    GTEST_SKIP() << "no numpy: the Python check is skipped";
   const auto script = work.write("check.py", fmt::format(R"(import json, numpy as np, sys
 d = sys.argv[1]
 x = np.load(d + "/descriptors.npy"); p = np.load(d + "/poses.npy")
@@ -158,12 +161,13 @@ assert np.allclose(np.linalg.norm(x, axis=1), 1, atol=1e-5)
 assert np.allclose(p[:, 3], [0, 0, 0, 1])
 print("ok", f[0], f[-1])
 )",
-                                                         bank.size(), bank.descriptors.dim, bank.size(),
-                                                         bank.size(), bank.size()));
-  const auto result = lidarpr::testing::run_command(
-      fmt::format("'{}' '{}' '{}'", lidarpr::testing::python_binary(), script.string(), dir.string()));
+                                                         bank.size(), bank.descriptors.dim,
+                                                         bank.size(), bank.size(), bank.size()));
+  const auto result = lidarpr::testing::run_command(fmt::format(
+      "'{}' '{}' '{}'", lidarpr::testing::python_binary(), script.string(), dir.string()));
   EXPECT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_THAT(result.output, HasSubstr(fmt::format("ok {} {}", bank.frame_ids.front(), bank.frame_ids.back())));
+  EXPECT_THAT(result.output,
+              HasSubstr(fmt::format("ok {} {}", bank.frame_ids.front(), bank.frame_ids.back())));
 }
 
 TEST(ModelEvaluation, EqualsEvaluationOfTheExportedBank) {
@@ -217,7 +221,8 @@ TEST(ModelEvaluation, ReusesAMatchingBankAndRecomputesAStaleOne) {
   config.preprocess.max_range = 30.0;  // another projection hash
   SequenceDescriber describer(config, init_on_00);
   const auto bank = bank_of(describer, "00", Purpose::kEvaluation, options.bank_root);
-  EXPECT_EQ(eval::read_bank(work / "banks" / "00").meta.projection_hash, projection_hash(config, describer.projection()));
+  EXPECT_EQ(eval::read_bank(work / "banks" / "00").meta.projection_hash,
+            projection_hash(config, describer.projection()));
   EXPECT_EQ(bank.meta.projection_hash, projection_hash(config, describer.projection()));
   EXPECT_NE(read_file(work / "banks" / "00" / "descriptors.npy"), before);
 }
@@ -245,7 +250,8 @@ TEST(ModelEvaluation, UntrainedBankOfOtherModelSettingsIsNotReused) {
   // Another seed changes the k-means and LoRA draws: not reused either.
   config.seed += 1;
   SequenceDescriber reseeded(config, init_on_00);
-  EXPECT_NE(bank_of(reseeded, "00", Purpose::kEvaluation, root).meta.model_hash, bank.meta.model_hash);
+  EXPECT_NE(bank_of(reseeded, "00", Purpose::kEvaluation, root).meta.model_hash,
+            bank.meta.model_hash);
 }
 TEST(ModelEvaluation, InterRegimeSearchesTheDatabaseSession) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
@@ -291,7 +297,8 @@ TEST(ModelEvaluation, TargetsOfEachRegime) {
     evaluation_targets(eval::Regime::kInter, {"a", "b"}, "z");
     FAIL();
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--database-sequence z: not among the evaluated sequences (a, b)"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("--database-sequence z: not among the evaluated sequences (a, b)"));
   }
   try {
     evaluation_targets(eval::Regime::kMap, {}, "");
@@ -328,7 +335,8 @@ TEST(SequenceDescriber, MissingCheckpointIsAClearError) {
     SequenceDescriber describer(config, {work / "nowhere" / "best", "", ""});
     FAIL() << "a missing checkpoint was accepted";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--checkpoint " + (work / "nowhere" / "best").string() + ": no such file"));
+    EXPECT_THAT(e.what(), HasSubstr("--checkpoint " + (work / "nowhere" / "best").string() +
+                                    ": no such file"));
   }
 }
 
@@ -360,7 +368,8 @@ TEST(SequenceDescriber, ChannelMismatchNamesTheCacheAndTheKey) {
     describer.describe("00", Purpose::kEvaluation);
     FAIL() << "2 channels were fed to a 3-channel model";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("the cached projection has 2 channels but model.input_channels is 3"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("the cached projection has 2 channels but model.input_channels is 3"));
     EXPECT_THAT(e.what(), HasSubstr(".lpc"));
   }
 }
@@ -371,7 +380,8 @@ TEST(SequenceDescriber, SequenceWithoutPosesIsExportedButNotEvaluated) {
   // KITTI 11-21 style: scans and times, no poses file.
   const auto root = work / "kitti";
   fs::create_directories(root / "sequences");
-  fs::copy(testing::tiny_dataset() / "sequences" / "00", root / "sequences" / "11", fs::copy_options::recursive);
+  fs::copy(testing::tiny_dataset() / "sequences" / "00", root / "sequences" / "11",
+           fs::copy_options::recursive);
   auto config = testing::tiny_experiment(backbone, work.path());
   config.dataset.root = root.string();
   config.dataset.sequences = {"11"};

@@ -1,24 +1,23 @@
 // Backbone loading and its contract checks; device selection.
-#include <gtest/gtest.h>
-#include <gmock/gmock.h>
-
-#include <torch/torch.h>
+#include "model/backbone.h"
 
 #include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include "core/checksum.h"
 #include "core/error.h"
-#include "model/backbone.h"
 #include "model/device.h"
 #include "model/model_fixture.h"
 #include "support/test_support.h"
 
 namespace {
 
-using ::testing::HasSubstr;
 using lidarpr::Error;
 using lidarpr::model::Backbone;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 std::string load_error(const std::filesystem::path& path) {
   try {
@@ -85,16 +84,20 @@ os.replace(temp, os.path.join(folder, 'state_dict.pth'))  # written last: marks 
 )";
 
 std::filesystem::path broken_folder() {
-  return std::filesystem::path(LIDARPR_MODEL_TEST_DIR) / ("broken-" + lidarpr::hex64(lidarpr::checksum64(kBrokenModules)));
+  return std::filesystem::path(LIDARPR_MODEL_TEST_DIR) /
+         ("broken-" + lidarpr::hex64(lidarpr::checksum64(kBrokenModules)));
 }
 
 /// Python is only needed (and its torch import paid) when the cached set is absent.
 bool broken_modules_available() {
-  return std::filesystem::exists(broken_folder() / "state_dict.pth") || lidarpr::testing::python_has("torch");
+  return std::filesystem::exists(broken_folder() / "state_dict.pth") ||
+         lidarpr::testing::python_has("torch");
 }
 
-#define LIDARPR_REQUIRE_BROKEN_MODULES() \
-  if (!broken_modules_available()) GTEST_SKIP() << "no torch in Python to script the broken modules"
+#define LIDARPR_REQUIRE_BROKEN_MODULES()                     \
+  if (!broken_modules_available())                           \
+  GTEST_SKIP() << "no torch in Python to script the broken " \
+                  "modules"
 
 std::filesystem::path broken_module(const std::string& name) {
   const auto folder = broken_folder();
@@ -102,8 +105,8 @@ std::filesystem::path broken_module(const std::string& name) {
     std::filesystem::create_directories(folder);
     TempDir dir;
     const auto script = dir.write("broken.py", kBrokenModules);
-    const auto result = lidarpr::testing::run_command(
-        fmt::format("'{}' '{}' '{}'", lidarpr::testing::python_binary(), script.string(), folder.string()));
+    const auto result = lidarpr::testing::run_command(fmt::format(
+        "'{}' '{}' '{}'", lidarpr::testing::python_binary(), script.string(), folder.string()));
     EXPECT_EQ(result.exit_code, 0) << result.output;
   }
   return folder / name;
@@ -149,7 +152,8 @@ TEST(Backbone, FileThatIsNotTorchScriptIsReported) {
 
 TEST(Backbone, StateDictInsteadOfTorchScriptIsReported) {
   LIDARPR_REQUIRE_BROKEN_MODULES();
-  EXPECT_THAT(load_error(broken_module("state_dict.pth")), HasSubstr("state_dict.pth' is not a TorchScript file"));
+  EXPECT_THAT(load_error(broken_module("state_dict.pth")),
+              HasSubstr("state_dict.pth' is not a TorchScript file"));
 }
 
 TEST(Backbone, ModuleWithoutContractAttributesIsReported) {
@@ -168,11 +172,14 @@ TEST(Backbone, WrongPatchMapSizeIsReported) {
 
 TEST(Backbone, WrongChannelCountAndFailingForwardAreReported) {
   LIDARPR_REQUIRE_BROKEN_MODULES();
-  EXPECT_THAT(load_error(broken_module("channels.pt")),
-              HasSubstr("the CLS token of a [1, 3, 32, 48] input has shape [1, 7], expected [1, 8]"));
+  EXPECT_THAT(
+      load_error(broken_module("channels.pt")),
+      HasSubstr("the CLS token of a [1, 3, 32, 48] input has shape [1, 7], expected [1, 8]"));
   const auto message = load_error(broken_module("raises.pt"));
-  EXPECT_THAT(message, HasSubstr("forward_tokens on a [1, 3, 32, 48] input failed: RuntimeError: shape '[-1, 5]' "
-                                 "is invalid"));
+  EXPECT_THAT(
+      message,
+      HasSubstr("forward_tokens on a [1, 3, 32, 48] input failed: RuntimeError: shape '[-1, 5]' "
+                "is invalid"));
 }
 
 TEST(Device, ResolvesNamesAndRejectsUnavailableOnes) {
@@ -184,14 +191,16 @@ TEST(Device, ResolvesNamesAndRejectsUnavailableOnes) {
     resolve_device("gpu");
     FAIL() << "no error";
   } catch (const Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("model.device is 'gpu', expected auto, cpu, cuda or cuda:N"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("model.device is 'gpu', expected auto, cpu, cuda or cuda:N"));
   }
   if (!cuda) {
     try {
       resolve_device("cuda:0");
       FAIL() << "no error";
     } catch (const Error& error) {
-      EXPECT_THAT(error.what(), HasSubstr("model.device is 'cuda:0' but this LibTorch sees no CUDA device"));
+      EXPECT_THAT(error.what(),
+                  HasSubstr("model.device is 'cuda:0' but this LibTorch sees no CUDA device"));
     }
   } else {
     EXPECT_TRUE(resolve_device("cuda").is_cuda());

@@ -1,17 +1,14 @@
 // scripts/export_dinov3.py: scripted-vs-eager parity and its argument checks.
-#include <gtest/gtest.h>
+#include <fmt/format.h>
 #include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <torch/script.h>
+#include <torch/torch.h>
 
 #include <cstdlib>
 #include <regex>
 
-#include <torch/script.h>
-#include <torch/torch.h>
-
-#include <fmt/format.h>
-
 #include "model/model_fixture.h"
-
 #include "support/test_support.h"
 
 namespace {
@@ -20,16 +17,16 @@ using ::testing::HasSubstr;
 using namespace lidarpr::testing;
 
 std::string export_command(const std::string& arguments) {
-  return fmt::format("'{}' '{}' {}", python_binary(), (source_dir() / "scripts" / "export_dinov3.py").string(),
-                     arguments);
+  return fmt::format("'{}' '{}' {}", python_binary(),
+                     (source_dir() / "scripts" / "export_dinov3.py").string(), arguments);
 }
 
 TEST(ExportScript, ScriptedMatchesEagerAtTwoSizesOneNonSquare) {
   if (!python_has("torch")) GTEST_SKIP() << python_binary() << " has no torch";
   TempDir dir;
   const auto out = dir / "tiny.pt";
-  const auto result = run_command(export_command(
-      fmt::format("--random-init --preset tiny --seed 3 --check-sizes 32x48 96x64 -o '{}'", out.string())));
+  const auto result = run_command(export_command(fmt::format(
+      "--random-init --preset tiny --seed 3 --check-sizes 32x48 96x64 -o '{}'", out.string())));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_THAT(result.output, HasSubstr("scripted vs eager at 32x48"));
   EXPECT_THAT(result.output, HasSubstr("scripted vs eager at 96x64"));
@@ -45,7 +42,8 @@ TEST(ExportScript, SameSeedGivesTheSameWeights) {
   LIDARPR_REQUIRE_TINY_BACKBONE(cached, 1);
   TempDir dir;
   const auto again = dir / "again.pt";
-  const auto result = run_command(export_command(fmt::format("--random-init --preset tiny --seed 1 -o '{}'", again.string())));
+  const auto result = run_command(
+      export_command(fmt::format("--random-init --preset tiny --seed 1 -o '{}'", again.string())));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   // The zip container may differ (timestamps), the weights may not.
   auto a = torch::jit::load(cached.string());
@@ -62,15 +60,16 @@ TEST(ExportScript, SameSeedGivesTheSameWeights) {
 TEST(ExportScript, RejectsBadArguments) {
   if (!python_has("torch")) GTEST_SKIP() << python_binary() << " has no torch";
   TempDir dir;
-  const auto no_preset = run_command(export_command(fmt::format("--random-init -o '{}'", (dir / "x.pt").string())));
+  const auto no_preset =
+      run_command(export_command(fmt::format("--random-init -o '{}'", (dir / "x.pt").string())));
   EXPECT_NE(no_preset.exit_code, 0);
   EXPECT_THAT(no_preset.output, HasSubstr("--random-init needs --preset"));
-  const auto bad_size = run_command(
-      export_command(fmt::format("--random-init --preset tiny --check-sizes 50x64 -o '{}'", (dir / "x.pt").string())));
+  const auto bad_size = run_command(export_command(fmt::format(
+      "--random-init --preset tiny --check-sizes 50x64 -o '{}'", (dir / "x.pt").string())));
   EXPECT_NE(bad_size.exit_code, 0);
   EXPECT_THAT(bad_size.output, HasSubstr("must be positive multiples of 16"));
-  const auto missing = run_command(export_command(fmt::format("--weights '{}' -o '{}'", (dir / "none.pth").string(),
-                                                              (dir / "x.pt").string())));
+  const auto missing = run_command(export_command(
+      fmt::format("--weights '{}' -o '{}'", (dir / "none.pth").string(), (dir / "x.pt").string())));
   EXPECT_NE(missing.exit_code, 0);
   EXPECT_THAT(missing.output, HasSubstr("does not exist"));
   EXPECT_FALSE(std::filesystem::exists(dir / "x.pt"));
@@ -84,21 +83,25 @@ TEST(ExportScript, LoadsAStateDictStrictlyAndChecksBiasMask) {
   const auto script_dir = (source_dir() / "scripts").string();
   const auto made = run_command(fmt::format(
       "cd '{}' && '{}' -c \"import torch, export_dinov3 as e; m = e.DinoVisionTransformer('tiny'); "
-      "e.random_init(m, 1); sd = m.state_dict(); sd['rope_embed.periods'] = sd['rope_embed.periods'] * 1.5; "
-      "torch.save(sd, '{}'); sd['blocks.1.attn.qkv.bias_mask'][:] = float('nan'); torch.save(sd, '{}')\"",
+      "e.random_init(m, 1); sd = m.state_dict(); sd['rope_embed.periods'] = "
+      "sd['rope_embed.periods'] * 1.5; "
+      "torch.save(sd, '{}'); sd['blocks.1.attn.qkv.bias_mask'][:] = float('nan'); torch.save(sd, "
+      "'{}')\"",
       script_dir, python_binary(), (dir / "good.pth").string(), (dir / "nan.pth").string()));
   ASSERT_EQ(made.exit_code, 0) << made.output;
-  const auto good = run_command(
-      export_command(fmt::format("--weights '{}' -o '{}'", (dir / "good.pth").string(), (dir / "good.pt").string())));
+  const auto good = run_command(export_command(fmt::format(
+      "--weights '{}' -o '{}'", (dir / "good.pth").string(), (dir / "good.pt").string())));
   ASSERT_EQ(good.exit_code, 0) << good.output;
   EXPECT_THAT(good.output, HasSubstr("arch tiny"));
   EXPECT_THAT(good.output, HasSubstr("RoPE periods [1.5, "));  // taken from the checkpoint
-  const auto nan = run_command(
-      export_command(fmt::format("--weights '{}' -o '{}'", (dir / "nan.pth").string(), (dir / "nan.pt").string())));
+  const auto nan = run_command(export_command(fmt::format(
+      "--weights '{}' -o '{}'", (dir / "nan.pth").string(), (dir / "nan.pt").string())));
   EXPECT_NE(nan.exit_code, 0);
-  EXPECT_THAT(nan.output, HasSubstr("blocks.1.attn.qkv.bias_mask holds 192 values that are not 0/1"));
-  const auto wrong_preset = run_command(export_command(
-      fmt::format("--weights '{}' --preset vitb16 -o '{}'", (dir / "good.pth").string(), (dir / "w.pt").string())));
+  EXPECT_THAT(nan.output,
+              HasSubstr("blocks.1.attn.qkv.bias_mask holds 192 values that are not 0/1"));
+  const auto wrong_preset = run_command(
+      export_command(fmt::format("--weights '{}' --preset vitb16 -o '{}'",
+                                 (dir / "good.pth").string(), (dir / "w.pt").string())));
   EXPECT_NE(wrong_preset.exit_code, 0);
   EXPECT_THAT(wrong_preset.output, HasSubstr("--preset vitb16 but the weights are tiny"));
 }

@@ -1,7 +1,8 @@
 // Heads against straightforward reference implementations; k-means; whitening.
-#include <gtest/gtest.h>
-#include <gmock/gmock.h>
+#include "model/heads.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <cmath>
@@ -9,7 +10,6 @@
 
 #include "core/error.h"
 #include "core/rng.h"
-#include "model/heads.h"
 #include "model/kmeans.h"
 
 namespace {
@@ -19,8 +19,8 @@ using namespace lidarpr::model;
 using lidarpr::Rng;
 
 /// Plain loops over a [C, h, w] map, in double precision.
-std::vector<double> reference_netvlad(const at::Tensor& map, const at::Tensor& weight, const at::Tensor& bias,
-                                      const at::Tensor& centroids) {
+std::vector<double> reference_netvlad(const at::Tensor& map, const at::Tensor& weight,
+                                      const at::Tensor& bias, const at::Tensor& centroids) {
   const auto m = map.to(torch::kFloat64);
   const auto w = weight.to(torch::kFloat64);
   const auto b = bias.to(torch::kFloat64);
@@ -54,7 +54,8 @@ std::vector<double> reference_netvlad(const at::Tensor& map, const at::Tensor& w
   }
   for (std::int64_t j = 0; j < k; ++j) {
     double norm = 0;
-    for (std::int64_t d = 0; d < channels; ++d) norm += vlad[j * channels + d] * vlad[j * channels + d];
+    for (std::int64_t d = 0; d < channels; ++d)
+      norm += vlad[j * channels + d] * vlad[j * channels + d];
     for (std::int64_t d = 0; d < channels; ++d) vlad[j * channels + d] /= std::sqrt(norm);
   }
   double total = 0;
@@ -85,8 +86,9 @@ TEST(NetVlad, MatchesAReferenceImplementation) {
   ASSERT_EQ(out.sizes(), (std::vector<int64_t>{2, 24}));
   EXPECT_EQ(head.output_dim(), 24);
   for (int b = 0; b < 2; ++b) {
-    expect_near(out[b], reference_netvlad(tokens.patch_map[b], head.assign_weight(), head.assign_bias(),
-                                          head.centroids()),
+    expect_near(out[b],
+                reference_netvlad(tokens.patch_map[b], head.assign_weight(), head.assign_bias(),
+                                  head.centroids()),
                 1e-5);
   }
 }
@@ -106,10 +108,11 @@ TEST(NetVlad, RefusesToRunBeforeInitialisation) {
 TEST(NetVlad, KmeansInitialisationSetsCentroidsAndAssignment) {
   // Four well separated directions with noise: k-means must find them.
   torch::manual_seed(2);
-  const auto centres = torch::nn::functional::normalize(torch::randn({4, 8}),
-                                                        torch::nn::functional::NormalizeFuncOptions().dim(1));
+  const auto centres = torch::nn::functional::normalize(
+      torch::randn({4, 8}), torch::nn::functional::NormalizeFuncOptions().dim(1));
   const auto labels = torch::arange(400) % 4;
-  const auto features = (centres.index({labels}) + 0.02 * torch::randn({400, 8})) * 5.0;  // scale is normalised away
+  const auto features =
+      (centres.index({labels}) + 0.02 * torch::randn({400, 8})) * 5.0;  // scale is normalised away
   NetVladHead head(8, 4);
   Rng rng(1024);
   head.initialize(features, 20, rng);
@@ -183,7 +186,8 @@ TEST(MeanStd, IsTheSpatialMeanAndStdOfEachChannel) {
       }
       const double mean = sum / 15;
       for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 5; ++j) sq += std::pow(tokens.patch_map[b][c][i][j].item<double>() - mean, 2);
+        for (int j = 0; j < 5; ++j)
+          sq += std::pow(tokens.patch_map[b][c][i][j].item<double>() - mean, 2);
       }
       expected.push_back(mean);
       sigmas.push_back(std::sqrt(sq / 15));
@@ -208,7 +212,8 @@ TEST(Gem, MatchesTheGeneralisedMean) {
   config.p = 3.0;
   GemHead head(3, config);
   BackboneTokens tokens;
-  tokens.patch_map = torch::tensor({1.0f, 2.0f, -1.0f, 4.0f}).view({1, 1, 2, 2}).repeat({1, 3, 1, 1});
+  tokens.patch_map =
+      torch::tensor({1.0f, 2.0f, -1.0f, 4.0f}).view({1, 1, 2, 2}).repeat({1, 3, 1, 1});
   tokens.patch_map.index_put_({0, 2}, 0.5);
   const auto out = head.forward(tokens);
   const double g = std::cbrt((1 + 8 + 1e-18 + 64) / 4.0);  // -1 is clamped to eps
@@ -230,7 +235,8 @@ TEST(Cls, IsTheNormalisedClsToken) {
 TEST(Whitening, DecorrelatesTrainingDescriptors) {
   torch::manual_seed(6);
   const auto mixing = torch::randn({6, 6});
-  const auto x = torch::matmul(torch::randn({500, 6}) * torch::tensor({5.0f, 3.0f, 2.0f, 1.0f, 0.5f, 0.1f}), mixing);
+  const auto x = torch::matmul(
+      torch::randn({500, 6}) * torch::tensor({5.0f, 3.0f, 2.0f, 1.0f, 0.5f, 0.1f}), mixing);
   Whitening whitening;
   whitening.fit(x, 3);
   ASSERT_TRUE(whitening.fitted());

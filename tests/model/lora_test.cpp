@@ -1,12 +1,12 @@
 // LoRA by weight re-parameterisation on the TorchScript backbone.
-#include <gtest/gtest.h>
-#include <gmock/gmock.h>
+#include "model/lora.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include "core/error.h"
 #include "model/backbone.h"
-#include "model/lora.h"
 #include "model/model_fixture.h"
 #include "model/place_model.h"
 
@@ -33,8 +33,9 @@ TEST(Lora, TargetsTheLinearLayersAndCountsTheirParameters) {
   ASSERT_NE(model.lora(), nullptr);
   const auto names = model.lora()->target_names();
   // The default targets are the blocks' linears: patch_embed.proj is left alone.
-  EXPECT_THAT(names, ElementsAre("blocks.0.attn.qkv", "blocks.0.attn.proj", "blocks.0.mlp.fc1", "blocks.0.mlp.fc2",
-                                 "blocks.1.attn.qkv", "blocks.1.attn.proj", "blocks.1.mlp.fc1", "blocks.1.mlp.fc2"));
+  EXPECT_THAT(names, ElementsAre("blocks.0.attn.qkv", "blocks.0.attn.proj", "blocks.0.mlp.fc1",
+                                 "blocks.0.mlp.fc2", "blocks.1.attn.qkv", "blocks.1.attn.proj",
+                                 "blocks.1.mlp.fc1", "blocks.1.mlp.fc2"));
   // r * (in + out): qkv 64+192, proj 64+64, fc1 64+256, fc2 256+64 = 1024 per block, r = 4.
   const auto counts = model.parameter_counts();
   EXPECT_EQ(counts.lora, 2 * 4 * 1024);
@@ -57,7 +58,9 @@ TEST(Lora, QkvOnlyRegexAndNoMatchError) {
     PlaceModel broken(config, 1);
     FAIL() << "no error";
   } catch (const lidarpr::Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("model.lora.targets 'nothing_here' matches no Linear or convolution layer"));
+    EXPECT_THAT(
+        error.what(),
+        HasSubstr("model.lora.targets 'nothing_here' matches no Linear or convolution layer"));
   }
 }
 
@@ -82,10 +85,17 @@ TEST(Lora, PatchEmbeddingConvolutionIsAdaptedAsAPerPatchLinearMap) {
   EXPECT_GT((model.describe(x) - before).abs().max().item<double>(), 1e-5);
   // The merged kernel is W0 + (alpha / r) (B A) reshaped to the kernel's shape.
   const auto params = model.lora()->named_parameters();
-  const auto expected = model.lora()->original_weight("patch_embed.proj") +
-                        2.0 * torch::matmul(params[1].second, params[0].second).view({64, 3, 16, 16});
-  const auto merged = model.backbone().module().attr("patch_embed").toModule().attr("proj").toModule()
-                          .attr("weight").toTensor();
+  const auto expected =
+      model.lora()->original_weight("patch_embed.proj") +
+      2.0 * torch::matmul(params[1].second, params[0].second).view({64, 3, 16, 16});
+  const auto merged = model.backbone()
+                          .module()
+                          .attr("patch_embed")
+                          .toModule()
+                          .attr("proj")
+                          .toModule()
+                          .attr("weight")
+                          .toTensor();
   EXPECT_TRUE(torch::allclose(merged, expected, 1e-6, 1e-6));
 }
 
@@ -111,8 +121,15 @@ TEST(Lora, OneOptimiserStepChangesOutputsAndLeavesW0Untouched) {
   const auto x = images(2, 32, 48);
   const auto before = model.describe(x);
   const auto w0 = model.lora()->original_weight("blocks.1.mlp.fc1").clone();
-  const auto backbone_before = model.backbone().module().attr("patch_embed").toModule().attr("proj").toModule()
-                                   .attr("weight").toTensor().clone();
+  const auto backbone_before = model.backbone()
+                                   .module()
+                                   .attr("patch_embed")
+                                   .toModule()
+                                   .attr("proj")
+                                   .toModule()
+                                   .attr("weight")
+                                   .toTensor()
+                                   .clone();
 
   torch::optim::SGD optimiser(model.lora_parameters(), torch::optim::SGDOptions(0.5));
   model.train();
@@ -129,8 +146,14 @@ TEST(Lora, OneOptimiserStepChangesOutputsAndLeavesW0Untouched) {
   const auto after = model.describe(x);
   EXPECT_GT((after - before).abs().max().item<double>(), 1e-5);
   EXPECT_TRUE(torch::equal(model.lora()->original_weight("blocks.1.mlp.fc1"), w0));
-  const auto backbone_after = model.backbone().module().attr("patch_embed").toModule().attr("proj").toModule()
-                                  .attr("weight").toTensor();
+  const auto backbone_after = model.backbone()
+                                  .module()
+                                  .attr("patch_embed")
+                                  .toModule()
+                                  .attr("proj")
+                                  .toModule()
+                                  .attr("weight")
+                                  .toTensor();
   EXPECT_TRUE(torch::equal(backbone_after, backbone_before));
   // After describe() the weight in the module is the merged W0 + (alpha / r) B A.
   const auto& lora = *model.lora();
@@ -138,8 +161,18 @@ TEST(Lora, OneOptimiserStepChangesOutputsAndLeavesW0Untouched) {
   const auto a = params[4 * 1 * 2 + 2 * 2].second;  // blocks.1.mlp.fc1.lora_A
   const auto b = params[4 * 1 * 2 + 2 * 2 + 1].second;
   ASSERT_EQ(params[4 * 1 * 2 + 2 * 2].first, "blocks.1.mlp.fc1.lora_A");
-  const auto merged = model.backbone().module().attr("blocks").toModule().attr("1").toModule().attr("mlp")
-                          .toModule().attr("fc1").toModule().attr("weight").toTensor();
+  const auto merged = model.backbone()
+                          .module()
+                          .attr("blocks")
+                          .toModule()
+                          .attr("1")
+                          .toModule()
+                          .attr("mlp")
+                          .toModule()
+                          .attr("fc1")
+                          .toModule()
+                          .attr("weight")
+                          .toTensor();
   EXPECT_TRUE(torch::allclose(merged, w0 + lora.scale() * torch::matmul(b, a), 1e-6, 1e-7));
 }
 

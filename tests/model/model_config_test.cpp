@@ -1,14 +1,14 @@
 // The `model` config section: defaults, overrides and validation messages.
-#include <gtest/gtest.h>
 #include <gmock/gmock.h>
+#include <gtest/gtest.h>
 
 #include "config/experiment.h"
 #include "core/error.h"
 
 namespace {
 
-using ::testing::HasSubstr;
 using lidarpr::config::load_experiment;
+using ::testing::HasSubstr;
 
 std::string error_of(const std::vector<std::string>& overrides) {
   try {
@@ -26,9 +26,11 @@ TEST(ModelConfig, DefaultsAndOverrides) {
   EXPECT_EQ(defaults.lora.targets, "attn.(qkv|proj)|mlp.(fc1|fc2)");
   EXPECT_EQ(defaults.head.type, lidarpr::model::HeadType::kNetVlad);
   EXPECT_EQ(defaults.head.netvlad.clusters, 64);
-  const auto loaded = load_experiment(std::nullopt, {"model.head.type=mean_std", "model.device=cuda:1",
-                                                     "model.lora.targets=attn\\.(qkv|proj)$", "model.input_channels=1"})
-                          .config.model;
+  const auto loaded =
+      load_experiment(std::nullopt,
+                      {"model.head.type=mean_std", "model.device=cuda:1",
+                       "model.lora.targets=attn\\.(qkv|proj)$", "model.input_channels=1"})
+          .config.model;
   EXPECT_EQ(loaded.head.type, lidarpr::model::HeadType::kMeanStd);
   EXPECT_EQ(loaded.device, "cuda:1");
   EXPECT_EQ(loaded.lora.targets, "attn\\.(qkv|proj)$");
@@ -36,14 +38,19 @@ TEST(ModelConfig, DefaultsAndOverrides) {
 }
 
 TEST(ModelConfig, BadValuesAreReportedWithTheKey) {
-  EXPECT_THAT(error_of({"model.device=gpu"}), HasSubstr("model.device: got 'gpu', expected auto, cpu, cuda or cuda:N"));
+  EXPECT_THAT(error_of({"model.device=gpu"}),
+              HasSubstr("model.device: got 'gpu', expected auto, cpu, cuda or cuda:N"));
   EXPECT_THAT(error_of({"model.device=cuda:x"}), HasSubstr("model.device: got 'cuda:x'"));
   EXPECT_THAT(error_of({"model.lora.targets=(qkv"}),
-              HasSubstr("model.lora.targets: got '(qkv', expected a non-empty valid ECMAScript regular expression"));
-  EXPECT_THAT(error_of({"model.lora.dropout=1"}), HasSubstr("model.lora.dropout: got '1', expected in [0, 1)"));
+              HasSubstr("model.lora.targets: got '(qkv', expected a non-empty valid ECMAScript "
+                        "regular expression"));
+  EXPECT_THAT(error_of({"model.lora.dropout=1"}),
+              HasSubstr("model.lora.dropout: got '1', expected in [0, 1)"));
   EXPECT_THAT(error_of({"model.lora.rank=0"}), HasSubstr("model.lora.rank: got '0'"));
-  EXPECT_THAT(error_of({"model.head.type=vlad"}), HasSubstr("model.head.type: got 'vlad', expected one of netvlad"));
-  EXPECT_THAT(error_of({"model.head.netvlad.clusters=0"}), HasSubstr("model.head.netvlad.clusters: got '0'"));
+  EXPECT_THAT(error_of({"model.head.type=vlad"}),
+              HasSubstr("model.head.type: got 'vlad', expected one of netvlad"));
+  EXPECT_THAT(error_of({"model.head.netvlad.clusters=0"}),
+              HasSubstr("model.head.netvlad.clusters: got '0'"));
   EXPECT_THAT(error_of({"model.input_channels=0"}), HasSubstr("model.input_channels: got '0'"));
 }
 

@@ -1,8 +1,7 @@
 #include "model/model_fixture.h"
 
-#include <gtest/gtest.h>
-
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -22,12 +21,14 @@ std::optional<std::filesystem::path> tiny_backbone(int seed, std::string* why) {
   // Checked before Python: importing torch costs seconds in every test process.
   if (std::filesystem::exists(target)) return target;
   if (!lidarpr::testing::python_has("torch")) {
-    *why = fmt::format("'{}' cannot import torch: the export script cannot run, skipped", python_binary());
+    *why = fmt::format("'{}' cannot import torch: the export script cannot run, skipped",
+                       python_binary());
     return std::nullopt;
   }
   // The script writes through a temporary file and a rename, so parallel tests are safe.
-  const auto result = run_command(fmt::format("'{}' '{}' --random-init --preset tiny --seed {} -o '{}'",
-                                              python_binary(), script.string(), seed, target.string()));
+  const auto result =
+      run_command(fmt::format("'{}' '{}' --random-init --preset tiny --seed {} -o '{}'",
+                              python_binary(), script.string(), seed, target.string()));
   if (result.exit_code != 0) {
     ADD_FAILURE() << "export_dinov3.py failed:\n" << result.output;
     *why = "export failed";

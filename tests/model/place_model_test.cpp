@@ -1,8 +1,9 @@
 // The place model: shapes for the projection sizes, input checks, head initialisation,
 // whitening, checkpoints.
-#include <gtest/gtest.h>
-#include <gmock/gmock.h>
+#include "model/place_model.h"
 
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include "core/error.h"
@@ -10,7 +11,6 @@
 #include "model/backbone.h"
 #include "model/heads.h"
 #include "model/model_fixture.h"
-#include "model/place_model.h"
 #include "support/test_support.h"
 
 namespace {
@@ -67,13 +67,16 @@ TEST_P(PlaceModelShapes, DescriptorsForEveryProjectionSize) {
     EXPECT_TRUE(d.device().is_cpu());
     EXPECT_TRUE(torch::allclose(d.norm(2, 1), torch::ones({4}), 1e-5));
     // Batching does not change a descriptor.
-    EXPECT_TRUE(torch::allclose(model.describe(images(4, 3, h, w).slice(0, 3, 4)), d.slice(0, 3, 4), 1e-5, 1e-6));
+    EXPECT_TRUE(torch::allclose(model.describe(images(4, 3, h, w).slice(0, 3, 4)), d.slice(0, 3, 4),
+                                1e-5, 1e-6));
   }
 }
 
 INSTANTIATE_TEST_SUITE_P(Heads, PlaceModelShapes,
-                         ::testing::Values(HeadCase{HeadType::kNetVlad, 8 * 64}, HeadCase{HeadType::kMeanStd, 128},
-                                           HeadCase{HeadType::kGem, 64}, HeadCase{HeadType::kCls, 64}),
+                         ::testing::Values(HeadCase{HeadType::kNetVlad, 8 * 64},
+                                           HeadCase{HeadType::kMeanStd, 128},
+                                           HeadCase{HeadType::kGem, 64},
+                                           HeadCase{HeadType::kCls, 64}),
                          head_case_name);
 
 TEST(PlaceModel, OneChannelIsReplicatedAndOtherCountsGoThroughA1x1Conv) {
@@ -93,7 +96,8 @@ TEST(PlaceModel, OneChannelIsReplicatedAndOtherCountsGoThroughA1x1Conv) {
   EXPECT_EQ(five.head_parameters().size(), 2u);
   // Starts as the channel mean replicated to RGB.
   const auto x = images(2, 5, 32, 64);
-  EXPECT_TRUE(torch::allclose(five.describe(x), rgb.describe(x.mean(1, true).repeat({1, 3, 1, 1})), 1e-5, 1e-6));
+  EXPECT_TRUE(torch::allclose(five.describe(x), rgb.describe(x.mean(1, true).repeat({1, 3, 1, 1})),
+                              1e-5, 1e-6));
 }
 
 TEST(PlaceModel, RejectsBadInputWithTheShape) {
@@ -101,18 +105,27 @@ TEST(PlaceModel, RejectsBadInputWithTheShape) {
   auto config = lidarpr::model::testing::tiny_config(path);
   config.head.type = HeadType::kCls;
   PlaceModel model(config, 1);
-  EXPECT_THAT(error_of([&] { model.describe(images(1, 1, 32, 32)); }),
-              HasSubstr("model.input_channels is 3 but the images have 1 channels (shape [1, 1, 32, 32])"));
+  EXPECT_THAT(
+      error_of([&] { model.describe(images(1, 1, 32, 32)); }),
+      HasSubstr("model.input_channels is 3 but the images have 1 channels (shape [1, 1, 32, 32])"));
   EXPECT_THAT(error_of([&] { model.describe(images(1, 3, 30, 32)); }),
               HasSubstr("image size 30x32 is not a multiple of the backbone's patch size 16"));
-  EXPECT_THAT(error_of([&] { model.forward(torch::rand({3, 32, 32})); }),
+  EXPECT_THAT(error_of([&] {
+                model.forward(torch::rand({3, 32, 32}));
+              }),
               HasSubstr("model input must be [B, C, H, W], got [3, 32, 32]"));
-  EXPECT_THAT(error_of([&] { model.describe(torch::rand({0, 3, 32, 32})); }), HasSubstr("empty batch"));
-  EXPECT_THAT(error_of([&] { model.initialize_head(torch::rand({10, 64})); }),
+  EXPECT_THAT(error_of([&] {
+                model.describe(torch::rand({0, 3, 32, 32}));
+              }),
+              HasSubstr("empty batch"));
+  EXPECT_THAT(error_of([&] {
+                model.initialize_head(torch::rand({10, 64}));
+              }),
               HasSubstr("model.head.type 'cls' needs no initialisation"));
   config.backbone = "/nonexistent/backbone.pt";
-  EXPECT_THAT(error_of([&] { PlaceModel missing(config, 1); }),
-              HasSubstr("loading model.backbone: backbone file '/nonexistent/backbone.pt' does not exist"));
+  EXPECT_THAT(
+      error_of([&] { PlaceModel missing(config, 1); }),
+      HasSubstr("loading model.backbone: backbone file '/nonexistent/backbone.pt' does not exist"));
 }
 
 TEST(PlaceModel, SameSeedSameDescriptorsAndTrainableGroups) {
@@ -162,7 +175,9 @@ TEST(PlaceModel, WhiteningReducesTheDescriptor) {
   EXPECT_EQ(model.descriptor_dim(), 4);
   const auto d = model.describe(images(2, 3, 32, 32, 10));
   EXPECT_EQ(d.sizes(), (std::vector<int64_t>{2, 4}));
-  EXPECT_THAT(error_of([&] { model.fit_whitening(torch::rand({8, 5})); }),
+  EXPECT_THAT(error_of([&] {
+                model.fit_whitening(torch::rand({8, 5}));
+              }),
               HasSubstr("whitening is fitted on head descriptors [N, 128], got [8, 5]"));
 }
 
@@ -225,14 +240,17 @@ TEST(Checkpoint, MismatchesAreReportedClearly) {
   PlaceModel with_other_head(other_head, 1);
   const auto config_error = error_of([&] { with_other_head.load_checkpoint(file); });
   EXPECT_THAT(config_error, HasSubstr("does not match the model config"));
-  EXPECT_THAT(config_error, HasSubstr("model.head.netvlad.clusters is 4 in the config but 8 in the checkpoint"));
-  EXPECT_THAT(config_error, HasSubstr("model.lora.rank is 2 in the config but 4 in the checkpoint"));
+  EXPECT_THAT(config_error,
+              HasSubstr("model.head.netvlad.clusters is 4 in the config but 8 in the checkpoint"));
+  EXPECT_THAT(config_error,
+              HasSubstr("model.lora.rank is 2 in the config but 4 in the checkpoint"));
 
   auto mean_std = config;
   mean_std.head.type = HeadType::kMeanStd;
   PlaceModel with_mean_std(mean_std, 1);
-  EXPECT_THAT(error_of([&] { with_mean_std.load_checkpoint(file); }),
-              HasSubstr("model.head.type is \"mean_std\" in the config but \"netvlad\" in the checkpoint"));
+  EXPECT_THAT(
+      error_of([&] { with_mean_std.load_checkpoint(file); }),
+      HasSubstr("model.head.type is \"mean_std\" in the config but \"netvlad\" in the checkpoint"));
 
   EXPECT_THAT(error_of([&] { model.load_checkpoint(dir.write("junk.ckpt", "not a checkpoint")); }),
               HasSubstr("junk.ckpt' is not a lidarpr model checkpoint"));

@@ -26,12 +26,17 @@ class CacheCli : public ::testing::Test {
       times += std::to_string(0.1 * i) + "\n";
     }
     dir_.write("kitti/sequences/00/times.txt", times);
-    config_ = dir_.write("cache.yaml",
-                         "dataset:\n  format: kitti\n  root: " + (dir_.path() / "kitti").string() +
-                             "\n  sequences: [\"00\"]\n"
-                             "cache:\n  root: " + (dir_.path() / "cache").string() + "\n"
-                             "output:\n  root: " + (dir_.path() / "runs").string() + "\n  progress: off\n"
-                             "projection:\n  bev: {height: 64, width: 64}\n  polar: {height: 64, width: 64}\n");
+    config_ = dir_.write(
+        "cache.yaml",
+        "dataset:\n  format: kitti\n  root: " + (dir_.path() / "kitti").string() +
+            "\n  sequences: [\"00\"]\n"
+            "cache:\n  root: " +
+            (dir_.path() / "cache").string() +
+            "\n"
+            "output:\n  root: " +
+            (dir_.path() / "runs").string() +
+            "\n  progress: off\n"
+            "projection:\n  bev: {height: 64, width: 64}\n  polar: {height: 64, width: 64}\n");
   }
 
   static std::string fmt_id(int i) {
@@ -94,7 +99,8 @@ TEST_F(CacheCli, BuildVerifyPreview) {
   }
   result = lidarpr("cache verify " + config_.string());
   EXPECT_EQ(result.exit_code, 1);
-  EXPECT_THAT(result.output, HasSubstr("BAD      kitti/00 bev: 2 valid, 0 missing, 1 corrupt (indices 2)"));
+  EXPECT_THAT(result.output,
+              HasSubstr("BAD      kitti/00 bev: 2 valid, 0 missing, 1 corrupt (indices 2)"));
   result = lidarpr("cache build " + config_.string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_THAT(result.output, HasSubstr("1 computed, 2 reused"));

@@ -1,10 +1,7 @@
-#include "projection/cache_builder.h"
-
 #include <fcntl.h>
-#include <unistd.h>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
@@ -13,6 +10,7 @@
 
 #include "core/checksum.h"
 #include "core/error.h"
+#include "projection/cache_builder.h"
 #include "projection/cache_key.h"
 #include "projection/half.h"
 #include "projection/pipeline.h"
@@ -24,7 +22,8 @@ namespace {
 using ::testing::HasSubstr;
 
 TEST(Half, RoundTripAndRounding) {
-  for (const float v : {0.0f, 1.0f, 0.5f, 0.333251953125f, 65504.0f, -2.0f, 6.103515625e-05f, 5.9604645e-08f}) {
+  for (const float v :
+       {0.0f, 1.0f, 0.5f, 0.333251953125f, 65504.0f, -2.0f, 6.103515625e-05f, 5.9604645e-08f}) {
     EXPECT_EQ(half_to_float(float_to_half(v)), v) << v;
   }
   EXPECT_EQ(float_to_half(1.0f), 0x3C00);
@@ -84,9 +83,12 @@ struct Fixture {
 
 float max_error(CacheDtype dtype) {
   switch (dtype) {
-    case CacheDtype::kFloat32: return 0;
-    case CacheDtype::kFloat16: return 2.5e-4f;
-    case CacheDtype::kUint8: return 0.5f / 255 + 1e-6f;
+    case CacheDtype::kFloat32:
+      return 0;
+    case CacheDtype::kFloat16:
+      return 2.5e-4f;
+    case CacheDtype::kUint8:
+      return 0.5f / 255 + 1e-6f;
   }
   return 0;
 }
@@ -110,8 +112,10 @@ TEST(Cache, RoundTripEveryDtype) {
         const auto got = cache.read(i);
         ASSERT_EQ(got.size(), want.data.size());
         float worst = 0;
-        for (std::size_t j = 0; j < got.size(); ++j) worst = std::max(worst, std::abs(got[j] - want.data[j]));
-        EXPECT_LE(worst, max_error(dtype)) << dtype_name(dtype) << " " << projection_name(kind) << " frame " << i;
+        for (std::size_t j = 0; j < got.size(); ++j)
+          worst = std::max(worst, std::abs(got[j] - want.data[j]));
+        EXPECT_LE(worst, max_error(dtype))
+            << dtype_name(dtype) << " " << projection_name(kind) << " frame " << i;
       }
     }
     // A second build reuses everything.
@@ -136,8 +140,9 @@ TEST(Cache, ChangedConfigNeverServesStaleTensors) {
   changed = f.settings;
   changed.projection.bev.channels = {"z"};
   EXPECT_NE(cache_file_path(f.source, changed, ProjectionKind::kBev), old_path);
-  EXPECT_EQ(cache_file_path(f.source, changed, ProjectionKind::kPolar),
-            cache_file_path(f.source, f.settings, ProjectionKind::kPolar));  // other sections unaffected
+  EXPECT_EQ(
+      cache_file_path(f.source, changed, ProjectionKind::kPolar),
+      cache_file_path(f.source, f.settings, ProjectionKind::kPolar));  // other sections unaffected
   changed = f.settings;
   changed.preprocess.curvature.method = CurvatureMethod::kExact;
   EXPECT_NE(cache_file_path(f.source, changed, ProjectionKind::kBev), old_path);
@@ -209,7 +214,8 @@ TEST(Cache, CorruptRecordIsDetectedNeverServedAndRebuilt) {
       cache.read(3);
       FAIL();
     } catch (const Error& e) {
-      EXPECT_THAT(e.what(), HasSubstr("the record of frame '103' (index 3) is corrupt: repair it with `lidarpr cache build`"));
+      EXPECT_THAT(e.what(), HasSubstr("the record of frame '103' (index 3) is corrupt: repair it "
+                                      "with `lidarpr cache build`"));
     }
   }
   const auto statuses = verify_cache(f.source, f.settings);
@@ -248,8 +254,9 @@ TEST(Cache, TruncatedFileIsRefusedThenRepaired) {
   for (std::size_t i = 0; i < cache.size(); ++i) EXPECT_EQ(cache.check(i), RecordState::kValid);
 
   // A file that is not a cache at all.
-  std::ofstream(path, std::ios::trunc) << "hello, I am not a cache file, just a long enough line of text for the header..."
-                                          "......................................................";
+  std::ofstream(path, std::ios::trunc)
+      << "hello, I am not a cache file, just a long enough line of text for the header..."
+         "......................................................";
   try {
     ProjectionCache::open(path);
     FAIL();
@@ -266,7 +273,8 @@ TEST(Cache, InterruptedBuildResumes) {
     build_cache(f.source, f.settings);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("frame '106' (index 6) of sequence 'synthetic': cannot read scan 6"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("frame '106' (index 6) of sequence 'synthetic': cannot read scan 6"));
   }
   const auto path = cache_file_path(f.source, f.settings, ProjectionKind::kBev);
   EXPECT_FALSE(std::filesystem::exists(path));
@@ -329,8 +337,9 @@ TEST(Cache, ReaderBoundsAndBadSource) {
 TEST(Cache, KeyTextNamesEverything) {
   const Fixture f;
   const auto text = expected_layout(f.source, f.settings, ProjectionKind::kFront).key_text;
-  for (const char* part : {"format 1", "dataset: test-dataset-1", "sequence: synthetic", "sensor: vlp16",
-                           "curvature.k: 30", "roi: [-40, 40]", "projection front", "fov_min_deg: -45", "dtype: float16"}) {
+  for (const char* part : {"format 1", "dataset: test-dataset-1", "sequence: synthetic",
+                           "sensor: vlp16", "curvature.k: 30", "roi: [-40, 40]", "projection front",
+                           "fov_min_deg: -45", "dtype: float16"}) {
     EXPECT_THAT(text, HasSubstr(part));
   }
 }

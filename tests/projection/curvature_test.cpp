@@ -23,7 +23,8 @@ std::vector<data::Point> plane_points(std::uint64_t seed, std::size_t n) {
   std::vector<data::Point> pts;
   for (std::size_t i = 0; i < n; ++i) {
     const double x = rng.uniform(-5, 5), y = rng.uniform(-5, 5);
-    pts.push_back({static_cast<float>(x), static_cast<float>(y), static_cast<float>(0.3 * x - 0.2 * y + 1), 0.5f});
+    pts.push_back({static_cast<float>(x), static_cast<float>(y),
+                   static_cast<float>(0.3 * x - 0.2 * y + 1), 0.5f});
   }
   return pts;
 }
@@ -62,7 +63,8 @@ TEST(Curvature, CornerMatchesClosedForm) {
 }
 
 TEST(Curvature, IsotropicScatterIsOneThird) {
-  std::vector<data::Point> pts = {{1, 0, 0, 0}, {-1, 0, 0, 0}, {0, 1, 0, 0}, {0, -1, 0, 0}, {0, 0, 1, 0}, {0, 0, -1, 0}};
+  std::vector<data::Point> pts = {{1, 0, 0, 0},  {-1, 0, 0, 0}, {0, 1, 0, 0},
+                                  {0, -1, 0, 0}, {0, 0, 1, 0},  {0, 0, -1, 0}};
   EXPECT_NEAR(covariance_curvature(pts), 1.0 / 3.0, 1e-9);
 }
 
@@ -75,7 +77,8 @@ TEST(Curvature, ExactMatchesBruteForceNeighbours) {
     const auto& p = scan.points[i];
     for (std::size_t j = 0; j < scan.size(); ++j) {
       const auto& q = scan.points[j];
-      d.push_back({(q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y) + (q.z - p.z) * (q.z - p.z), j});
+      d.push_back(
+          {(q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y) + (q.z - p.z) * (q.z - p.z), j});
     }
     std::sort(d.begin(), d.end());
     std::vector<data::Point> nn;
@@ -132,7 +135,8 @@ TEST(Curvature, FastPathIsFlatOnASyntheticWall) {
     for (int a = -200; a <= 200; ++a) {
       const double az = a * 2 * M_PI / sensor.azimuth_samples;
       const double r = 10.0 / (std::cos(el) * std::cos(az));
-      scan.points.push_back({static_cast<float>(10.0), static_cast<float>(r * std::cos(el) * std::sin(az)),
+      scan.points.push_back({static_cast<float>(10.0),
+                             static_cast<float>(r * std::cos(el) * std::sin(az)),
                              static_cast<float>(r * std::sin(el)), 0.5f});
       scan.ring.push_back(static_cast<std::uint16_t>(laser_of_row[static_cast<std::size_t>(row)]));
     }
@@ -140,7 +144,8 @@ TEST(Curvature, FastPathIsFlatOnASyntheticWall) {
   const auto rows = beam_rows(scan, sensor);
   CurvatureConfig config;
   config.k = 20;
-  const auto kappa = curvature_fast(scan.points, rows, table.rows(), config, sensor.azimuth_samples);
+  const auto kappa =
+      curvature_fast(scan.points, rows, table.rows(), config, sensor.azimuth_samples);
   for (const float k : kappa) EXPECT_LT(k, 1e-4f);
 }
 
@@ -186,11 +191,13 @@ TEST(Curvature, FastPathMatchesBruteForceWindow) {
         const int o = owner[static_cast<std::size_t>(r * bins + (col_of(p) + dc + bins) % bins)];
         if (o < 0 || o == static_cast<int>(i)) continue;
         const auto& q = pts[static_cast<std::size_t>(o)];
-        const float d2 = (q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y) + (q.z - p.z) * (q.z - p.z);
+        const float d2 =
+            (q.x - p.x) * (q.x - p.x) + (q.y - p.y) * (q.y - p.y) + (q.z - p.z) * (q.z - p.z);
         if (d2 <= gate2) nn.push_back(q);
       }
     }
-    EXPECT_NEAR(kappa[i], covariance_curvature(nn), 1e-6) << "point " << i << ", " << nn.size() << " neighbours";
+    EXPECT_NEAR(kappa[i], covariance_curvature(nn), 1e-6)
+        << "point " << i << ", " << nn.size() << " neighbours";
   }
 }
 
@@ -206,19 +213,21 @@ TEST(Curvature, FastPathAgreesWithExactOnKitti) {
   for (const auto& file : files) {
     auto scan = select_points(data::read_kitti_scan(file), config, sensor);
     auto exact = curvature_exact(scan.points, 30);
-    auto fast = curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config.curvature, sensor.azimuth_samples);
+    auto fast = curvature_fast(scan.points, scan.beam_row, scan.beam_rows, config.curvature,
+                               sensor.azimuth_samples);
     min_max_normalise(exact);
     min_max_normalise(fast);
     const double rho = test::spearman(exact, fast), mad = test::mean_abs_diff(exact, fast);
-    std::printf("[ agreement ] %s: %zu points, Spearman %.3f, mean |diff| %.4f\n", file.filename().c_str(),
-                scan.size(), rho, mad);
+    std::printf("[ agreement ] %s: %zu points, Spearman %.3f, mean |diff| %.4f\n",
+                file.filename().c_str(), scan.size(), rho, mad);
     EXPECT_GT(rho, 0.7) << file;
     EXPECT_LT(mad, 0.1) << file;
     rho_sum += rho;
     mad_sum += mad;
   }
   std::printf("[ agreement ] mean over %zu scans: Spearman %.3f, mean |diff| %.4f\n", files.size(),
-              rho_sum / static_cast<double>(files.size()), mad_sum / static_cast<double>(files.size()));
+              rho_sum / static_cast<double>(files.size()),
+              mad_sum / static_cast<double>(files.size()));
 }
 
 }  // namespace

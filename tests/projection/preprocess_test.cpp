@@ -40,9 +40,9 @@ TEST(BeamTable, RejectsEmptySensor) {
 TEST(Preprocess, RoiRangeAndNonFinitePoints) {
   data::Scan scan;
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  scan.points = {{1, 1, 0, 0.5f},   {39.9f, 0, 0, 0.1f}, {40, 0, 0, 0.1f},  {0, -41, 0, 0},
-                 {5, 5, 1.5f, 0},   {5, 5, -1.49f, 0.2f}, {nan, 0, 0, 0},   {0.2f, 0.1f, 0, 0},
-                 {20, 20, 0, 0.7f}};
+  scan.points = {{1, 1, 0, 0.5f}, {39.9f, 0, 0, 0.1f}, {40, 0, 0, 0.1f},
+                 {0, -41, 0, 0},  {5, 5, 1.5f, 0},     {5, 5, -1.49f, 0.2f},
+                 {nan, 0, 0, 0},  {0.2f, 0.1f, 0, 0},  {20, 20, 0, 0.7f}};
   PreprocessConfig config;
   config.min_range = 0.5;
   config.max_range = 28.0;
@@ -79,7 +79,8 @@ TEST(Preprocess, RansacRemovesTheGroundPlaneOnly) {
                            static_cast<float>(-1.7 + 0.02 * x + rng.normal(0, 0.02)), 0});
   }
   for (int i = 0; i < 500; ++i) {
-    scan.points.push_back({static_cast<float>(rng.uniform(5, 8)), static_cast<float>(rng.uniform(-2, 2)),
+    scan.points.push_back({static_cast<float>(rng.uniform(5, 8)),
+                           static_cast<float>(rng.uniform(-2, 2)),
                            static_cast<float>(rng.uniform(-1.0, 1.0)), 1});
   }
   GroundConfig ground;
@@ -109,7 +110,10 @@ TEST(Preprocess, RansacRemovesTheGroundPlaneOnly) {
 
 TEST(Preprocess, VoxelDownsampleAveragesPerVoxel) {
   ProcessedScan scan;
-  scan.points = {{0.1f, 0.1f, 0.1f, 0.2f}, {0.3f, 0.3f, 0.3f, 0.4f}, {1.2f, 0.1f, 0.1f, 1.0f}, {-0.1f, 0.1f, 0.1f, 0}};
+  scan.points = {{0.1f, 0.1f, 0.1f, 0.2f},
+                 {0.3f, 0.3f, 0.3f, 0.4f},
+                 {1.2f, 0.1f, 0.1f, 1.0f},
+                 {-0.1f, 0.1f, 0.1f, 0}};
   scan.range.assign(4, 0);
   scan.beam_row = {5, 6, 7, 8};
   voxel_downsample(scan, 0.5);

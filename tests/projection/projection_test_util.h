@@ -17,19 +17,22 @@
 namespace lidarpr::projection::test {
 
 /// Points uniform in a box, intensity uniform in [0, 1].
-inline data::Scan random_scan(std::uint64_t seed, std::size_t n, double half_xy = 30.0, double half_z = 1.4) {
+inline data::Scan random_scan(std::uint64_t seed, std::size_t n, double half_xy = 30.0,
+                              double half_z = 1.4) {
   Rng rng(seed);
   data::Scan scan;
   for (std::size_t i = 0; i < n; ++i) {
     scan.points.push_back({static_cast<float>(rng.uniform(-half_xy, half_xy)),
                            static_cast<float>(rng.uniform(-half_xy, half_xy)),
-                           static_cast<float>(rng.uniform(-half_z, half_z)), static_cast<float>(rng.uniform())});
+                           static_cast<float>(rng.uniform(-half_z, half_z)),
+                           static_cast<float>(rng.uniform())});
   }
   return scan;
 }
 
 /// The KITTI 00 sample scans present in ../shared (sorted by frame id), at most `limit`.
-inline std::vector<std::filesystem::path> kitti_scans(const std::filesystem::path& shared, std::size_t limit = 100) {
+inline std::vector<std::filesystem::path> kitti_scans(const std::filesystem::path& shared,
+                                                      std::size_t limit = 100) {
   std::vector<std::filesystem::path> files;
   const auto dir = shared / "data/kitti/sequences/00/velodyne";
   if (!std::filesystem::exists(dir)) return files;

@@ -29,17 +29,24 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
   const std::size_t n = s.size();
   ref.pixel.assign(n, -1);
   auto elevation_row = [&](const data::Point& p) {
-    return sensor.nearest_row(std::atan2(static_cast<double>(p.z), std::hypot(static_cast<double>(p.x), static_cast<double>(p.y))) * 180.0 / M_PI);
+    return sensor.nearest_row(
+        std::atan2(static_cast<double>(p.z),
+                   std::hypot(static_cast<double>(p.x), static_cast<double>(p.y))) *
+        180.0 / M_PI);
   };
-  auto az = [](const data::Point& p) { return std::atan2(static_cast<double>(p.y), static_cast<double>(p.x)); };
+  auto az = [](const data::Point& p) {
+    return std::atan2(static_cast<double>(p.y), static_cast<double>(p.x));
+  };
   if (kind == ProjectionKind::kBev) {
     ref.H = c.bev.height;
     ref.W = c.bev.width;
     if (c.bev.extent == Extent::kFixed) {
       const double R = c.bev.half_extent;
       for (std::size_t i = 0; i < n; ++i) {
-        const double u = (s.points[i].x + R) / (2 * R) * ref.W, v = (R - s.points[i].y) / (2 * R) * ref.H;
-        if (u >= 0 && u < ref.W && v >= 0 && v < ref.H) ref.pixel[i] = static_cast<int>(v) * ref.W + static_cast<int>(u);
+        const double u = (s.points[i].x + R) / (2 * R) * ref.W,
+                     v = (R - s.points[i].y) / (2 * R) * ref.H;
+        if (u >= 0 && u < ref.W && v >= 0 && v < ref.H)
+          ref.pixel[i] = static_cast<int>(v) * ref.W + static_cast<int>(u);
       }
     } else {
       double xmin = 1e30, xmax = -1e30, ymin = 1e30, ymax = -1e30;
@@ -60,10 +67,12 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
     ref.W = c.polar.width;
     if (c.polar.extent == Extent::kFixed) {
       for (std::size_t i = 0; i < n; ++i) {
-        const double r = std::hypot(static_cast<double>(s.points[i].x), static_cast<double>(s.points[i].y));
+        const double r =
+            std::hypot(static_cast<double>(s.points[i].x), static_cast<double>(s.points[i].y));
         if (r >= c.polar.max_radius) continue;
         const int row = static_cast<int>(r / c.polar.max_radius * ref.H);
-        const int col = static_cast<int>(std::floor((az(s.points[i]) + M_PI) / (2 * M_PI) * ref.W)) % ref.W;
+        const int col =
+            static_cast<int>(std::floor((az(s.points[i]) + M_PI) / (2 * M_PI) * ref.W)) % ref.W;
         ref.pixel[i] = row * ref.W + col;
       }
     } else {
@@ -74,7 +83,8 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
         amax = std::max(amax, az(p));
       }
       for (std::size_t i = 0; i < n; ++i) {
-        const double r = std::hypot(static_cast<double>(s.points[i].x), static_cast<double>(s.points[i].y));
+        const double r =
+            std::hypot(static_cast<double>(s.points[i].x), static_cast<double>(s.points[i].y));
         const int row = static_cast<int>(r / rmax * (ref.H - 1));
         const int col = static_cast<int>((az(s.points[i]) - amin) / (amax - amin) * (ref.W - 1));
         ref.pixel[i] = row * ref.W + col;
@@ -84,7 +94,8 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
     ref.H = sensor.rings();
     ref.W = c.range.native_width;
     for (std::size_t i = 0; i < n; ++i) {
-      const int col = static_cast<int>(std::floor(0.5 * (1 - az(s.points[i]) / M_PI) * ref.W)) % ref.W;
+      const int col =
+          static_cast<int>(std::floor(0.5 * (1 - az(s.points[i]) / M_PI) * ref.W)) % ref.W;
       ref.pixel[i] = elevation_row(s.points[i]) * ref.W + col;
     }
   } else {
@@ -94,7 +105,9 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
     for (std::size_t i = 0; i < n; ++i) {
       const double a = az(s.points[i]) * 180.0 / M_PI;
       if (a < f.fov_min_deg || a > f.fov_max_deg || s.range[i] < f.min_range) continue;
-      const int col = std::min(static_cast<int>((f.fov_max_deg - a) / (f.fov_max_deg - f.fov_min_deg) * ref.W), ref.W - 1);
+      const int col =
+          std::min(static_cast<int>((f.fov_max_deg - a) / (f.fov_max_deg - f.fov_min_deg) * ref.W),
+                   ref.W - 1);
       ref.pixel[i] = elevation_row(s.points[i]) * ref.W + col;
     }
   }
@@ -112,7 +125,8 @@ Image reference_image(const ProcessedScan& s, ProjectionKind kind, const Project
     const int q = ref.pixel[i];
     if (q < 0) continue;
     auto& o = owner[static_cast<std::size_t>(q)];
-    if (!nearest || o < 0 || s.range[i] < s.range[static_cast<std::size_t>(o)]) o = static_cast<int>(i);
+    if (!nearest || o < 0 || s.range[i] < s.range[static_cast<std::size_t>(o)])
+      o = static_cast<int>(i);
   }
   Image img(static_cast<int>(channels.size()), ref.H, ref.W);
   for (std::size_t c_i = 0; c_i < channels.size(); ++c_i) {
@@ -132,8 +146,8 @@ Image reference_image(const ProcessedScan& s, ProjectionKind kind, const Project
     for (std::size_t k = 0; k < owner.size(); ++k) {
       if (owner[k] < 0) continue;
       const double v = value(static_cast<std::size_t>(owner[k]));
-      img.plane(static_cast<int>(c_i))[k] =
-          static_cast<float>(ch == "range" ? v / s.max_range : (hi > lo ? (v - lo) / (hi - lo) : 0.0));
+      img.plane(static_cast<int>(c_i))[k] = static_cast<float>(
+          ch == "range" ? v / s.max_range : (hi > lo ? (v - lo) / (hi - lo) : 0.0));
     }
   }
   return img;
@@ -141,10 +155,14 @@ Image reference_image(const ProcessedScan& s, ProjectionKind kind, const Project
 
 const std::vector<std::string>& section_channels(ProjectionKind kind, const ProjectionConfig& c) {
   switch (kind) {
-    case ProjectionKind::kBev: return c.bev.channels;
-    case ProjectionKind::kPolar: return c.polar.channels;
-    case ProjectionKind::kRange: return c.range.channels;
-    case ProjectionKind::kFront: return c.front.channels;
+    case ProjectionKind::kBev:
+      return c.bev.channels;
+    case ProjectionKind::kPolar:
+      return c.polar.channels;
+    case ProjectionKind::kRange:
+      return c.range.channels;
+    case ProjectionKind::kFront:
+      return c.front.channels;
   }
   return c.bev.channels;
 }
@@ -154,7 +172,8 @@ void expect_images_near(const Image& a, const Image& b, float tolerance, const s
   ASSERT_EQ(a.height, b.height) << what;
   ASSERT_EQ(a.width, b.width) << what;
   std::size_t bad = 0;
-  for (std::size_t i = 0; i < a.data.size(); ++i) bad += std::abs(a.data[i] - b.data[i]) > tolerance;
+  for (std::size_t i = 0; i < a.data.size(); ++i)
+    bad += std::abs(a.data[i] - b.data[i]) > tolerance;
   EXPECT_EQ(bad, 0u) << what << ": " << bad << " of " << a.data.size() << " values differ";
 }
 
@@ -237,7 +256,8 @@ TEST(Projector, CollisionRules) {
   const auto sensor = data::sensor_model_preset("hdl64e");
   ProcessedScan scan;
   scan.points = {{10.01f, 0.01f, 0.5f, 0.2f}, {10.02f, 0.02f, 0.45f, 0.8f}, {-5, -5, 0.0f, 0.4f}};
-  for (const auto& p : scan.points) scan.range.push_back(std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z));
+  for (const auto& p : scan.points)
+    scan.range.push_back(std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z));
   scan.beam_row.assign(3, 0);
   scan.beam_rows = 64;
   scan.max_range = *std::max_element(scan.range.begin(), scan.range.end());
@@ -258,8 +278,9 @@ TEST(Projector, CollisionRules) {
     Collision rule;
     float z, intensity;
   };
-  for (const auto& c : {Case{Collision::kLast, 0.725f, 0.8f}, Case{Collision::kMax, 0.75f, 0.8f},
-                        Case{Collision::kMean, 0.7375f, 0.5f}, Case{Collision::kNearest, 0.75f, 0.2f}}) {
+  for (const auto& c :
+       {Case{Collision::kLast, 0.725f, 0.8f}, Case{Collision::kMax, 0.75f, 0.8f},
+        Case{Collision::kMean, 0.7375f, 0.5f}, Case{Collision::kNearest, 0.75f, 0.2f}}) {
     config.bev.collision = c.rule;
     const auto img = Projector(ProjectionKind::kBev, config, sensor).project(scan);
     EXPECT_FLOAT_EQ(img.at(0, row, col), c.z) << static_cast<int>(c.rule);
@@ -290,7 +311,8 @@ TEST(Projector, PerFrameNormalisationAndEmptyPixels) {
   const auto sensor = data::sensor_model_preset("hdl64e");
   ProcessedScan scan;
   scan.points = {{1, 1, -1.0f, 0.1f}, {5, -3, 0.5f, 0.6f}, {-7, 2, 1.0f, 0.3f}};
-  for (const auto& p : scan.points) scan.range.push_back(std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z));
+  for (const auto& p : scan.points)
+    scan.range.push_back(std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z));
   scan.beam_row.assign(3, 0);
   scan.beam_rows = 64;
   scan.max_range = *std::max_element(scan.range.begin(), scan.range.end());
@@ -324,13 +346,14 @@ TEST(Projector, BeamAssignmentAndFrontViewMask) {
   auto add = [&](double az_deg, double el_deg, double r) {
     const double az = az_deg * M_PI / 180, el = el_deg * M_PI / 180;
     scan.points.push_back({static_cast<float>(r * std::cos(el) * std::cos(az)),
-                           static_cast<float>(r * std::cos(el) * std::sin(az)), static_cast<float>(r * std::sin(el)), 0.5f});
+                           static_cast<float>(r * std::cos(el) * std::sin(az)),
+                           static_cast<float>(r * std::sin(el)), 0.5f});
     scan.range.push_back(static_cast<float>(r));
   };
   for (int row = 0; row < 64; ++row) add(10, table.elevation_deg(row), 20);  // one point per beam
-  add(44, -5, 10);   // inside the front window
-  add(46, -5, 10);   // outside: azimuth beyond 45 deg
-  add(0, -5, 1.5);   // outside: closer than 2 m
+  add(44, -5, 10);  // inside the front window
+  add(46, -5, 10);  // outside: azimuth beyond 45 deg
+  add(0, -5, 1.5);  // outside: closer than 2 m
   add(-44.9, -5, 10);
   scan.beam_row.assign(scan.size(), 0);
   scan.beam_rows = 64;
@@ -389,9 +412,11 @@ TEST(Projector, RotationIsAColumnShiftForPolarAndRange) {
       const auto shifted = roll_columns(base, kind == ProjectionKind::kPolar ? k : -k);
       // Exact: rotation enters as a column offset before flooring.
       expect_images_near(projector.project(scan, yaw), shifted, 0, projection_name(kind) + " yaw");
-      expect_images_near(rotate_projected(base, projector.spec(), yaw), shifted, 0, "rotate_projected");
+      expect_images_near(rotate_projected(base, projector.spec(), yaw), shifted, 0,
+                         "rotate_projected");
       // The really rotated cloud agrees up to float rounding at pixel borders.
-      EXPECT_GT(fraction_equal(projector.project(rotated(scan, yaw)), shifted), 0.995) << projection_name(kind) << " k=" << k;
+      EXPECT_GT(fraction_equal(projector.project(rotated(scan, yaw)), shifted), 0.995)
+          << projection_name(kind) << " k=" << k;
     }
   }
 }
@@ -404,13 +429,16 @@ TEST(Projector, RotationOfBevAndFrontViewMatchesRotatedCloud) {
   for (const auto kind : {ProjectionKind::kBev, ProjectionKind::kFront}) {
     const Projector projector(kind, config, sensor);
     for (const double yaw : {0.3, -2.0, 3.1}) {
-      EXPECT_GT(fraction_equal(projector.project(scan, yaw), projector.project(rotated(scan, yaw))), 0.995)
+      EXPECT_GT(fraction_equal(projector.project(scan, yaw), projector.project(rotated(scan, yaw))),
+                0.995)
           << projection_name(kind) << " yaw " << yaw;
     }
   }
   // Rotating a projected fixed BEV about the sensor pixel: a quarter turn is exact.
   const Projector bev(ProjectionKind::kBev, config, sensor);
-  EXPECT_GT(fraction_equal(rotate_projected(bev.project(scan), bev.spec(), M_PI / 2), bev.project(scan, M_PI / 2)), 0.995);
+  EXPECT_GT(fraction_equal(rotate_projected(bev.project(scan), bev.spec(), M_PI / 2),
+                           bev.project(scan, M_PI / 2)),
+            0.995);
 }
 
 TEST(Projector, RotatingUnrotatableImagesFails) {
@@ -423,7 +451,8 @@ TEST(Projector, RotatingUnrotatableImagesFails) {
     rotate_projected(img, bev.spec(), 1.0);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("projection.bev: a projected per-scan image cannot be rotated"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("projection.bev: a projected per-scan image cannot be rotated"));
   }
   EXPECT_THROW(rotate_projected(img, front.spec(), 1.0), Error);
 }
@@ -457,7 +486,8 @@ TEST(Projector, RejectsBadSections) {
   config.bev.enabled = config.polar.enabled = config.range.enabled = config.front.enabled = false;
   EXPECT_THROW(ScanProjector(PreprocessConfig{}, config, sensor), Error);
   // A curvature channel needs curvature.
-  ProcessedScan no_curvature = preprocess(test::random_scan(1, 100), PreprocessConfig{}, sensor, false);
+  ProcessedScan no_curvature =
+      preprocess(test::random_scan(1, 100), PreprocessConfig{}, sensor, false);
   try {
     Projector(ProjectionKind::kBev, ProjectionConfig{}, sensor).project(no_curvature);
     FAIL();
@@ -525,8 +555,9 @@ TEST(Projector, ExtentStabilityOnKitti) {
       }
       iou[extent == Extent::kFixed] = sum / static_cast<double>(scans.size() - 1);
     }
-    std::printf("[ extent ] %s: mean occupancy IoU of consecutive frames 0-5: per_scan %.3f, fixed %.3f\n",
-                projection_name(kind).c_str(), iou[0], iou[1]);
+    std::printf(
+        "[ extent ] %s: mean occupancy IoU of consecutive frames 0-5: per_scan %.3f, fixed %.3f\n",
+        projection_name(kind).c_str(), iou[0], iou[1]);
     EXPECT_GT(iou[0], 0.05);
     EXPECT_GT(iou[1], 0.05);
   }

@@ -18,7 +18,8 @@ TEST(ProjectionSchema, DefaultsAreThePapers) {
   EXPECT_EQ(c.preprocess.roi.z_max, 1.5);
   EXPECT_EQ(c.preprocess.curvature.k, 30);
   EXPECT_EQ(c.projection.bev.channels, (std::vector<std::string>{"z", "intensity", "curvature"}));
-  EXPECT_EQ(c.projection.range.channels, (std::vector<std::string>{"range", "intensity", "curvature"}));
+  EXPECT_EQ(c.projection.range.channels,
+            (std::vector<std::string>{"range", "intensity", "curvature"}));
   EXPECT_EQ(c.projection.range.height, 96);
   EXPECT_EQ(c.projection.range.width, 512);
   EXPECT_EQ(c.projection.front.width, 256);
@@ -30,8 +31,8 @@ TEST(ProjectionSchema, DefaultsAreThePapers) {
 TEST(ProjectionSchema, BindsOverrides) {
   const auto loaded = config::load_experiment(
       std::nullopt, {"preprocess.curvature.method=exact", "preprocess.ground.method=ransac",
-                     "projection.polar.extent=fixed", "projection.bev.channels=[density]", "cache.dtype=uint8",
-                     "projection.range.collision=mean"});
+                     "projection.polar.extent=fixed", "projection.bev.channels=[density]",
+                     "cache.dtype=uint8", "projection.range.collision=mean"});
   const auto& c = loaded.config;
   EXPECT_EQ(c.preprocess.curvature.method, CurvatureMethod::kExact);
   EXPECT_EQ(c.preprocess.ground.method, GroundRemoval::kRansac);
@@ -63,10 +64,16 @@ TEST(ProjectionSchema, ReportsBadValuesWithTheirKey) {
     const std::string what = e.what();
     EXPECT_THAT(what, HasSubstr("projection.bev.channels: got"));
     EXPECT_THAT(what, HasSubstr("a list of z, range, intensity, curvature, density"));
-    EXPECT_THAT(what, HasSubstr("bad.yaml:4:12: projection.bev.width: got '250', expected a positive multiple of 16"));
-    EXPECT_THAT(what, HasSubstr("projection.front.fov_max_deg: got '45', expected fov_max_deg > fov_min_deg"));
+    EXPECT_THAT(
+        what,
+        HasSubstr(
+            "bad.yaml:4:12: projection.bev.width: got '250', expected a positive multiple of 16"));
+    EXPECT_THAT(
+        what,
+        HasSubstr("projection.front.fov_max_deg: got '45', expected fov_max_deg > fov_min_deg"));
     EXPECT_THAT(what, HasSubstr("preprocess.roi.x_max: got '40', expected x_max > x_min"));
-    EXPECT_THAT(what, HasSubstr("preprocess.curvature.methd: unknown key; did you mean 'preprocess.curvature.method'?"));
+    EXPECT_THAT(what, HasSubstr("preprocess.curvature.methd: unknown key; did you mean "
+                                "'preprocess.curvature.method'?"));
   }
 }
 

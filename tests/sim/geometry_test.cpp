@@ -1,10 +1,11 @@
-#include <cmath>
+#include "sim/geometry.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/rng.h"
-#include "sim/geometry.h"
 #include "sim/terrain.h"
 
 namespace lidarpr::sim {
@@ -19,7 +20,9 @@ Primitive make(Shape shape, Eigen::Vector3d center, Eigen::Vector3d half, double
   return p;
 }
 
-Ray ray(Eigen::Vector3d origin, Eigen::Vector3d direction) { return {origin, direction.normalized()}; }
+Ray ray(Eigen::Vector3d origin, Eigen::Vector3d direction) {
+  return {origin, direction.normalized()};
+}
 
 TEST(Geometry, BoxFrontFaceAtKnownDistance) {
   const auto box = make(Shape::kBox, {10, 0, 1}, {0.5, 2, 1});
@@ -27,7 +30,7 @@ TEST(Geometry, BoxFrontFaceAtKnownDistance) {
   ASSERT_TRUE(hit);
   EXPECT_DOUBLE_EQ(hit->t, 9.5);
   EXPECT_TRUE(hit->normal.isApprox(Eigen::Vector3d(-1, 0, 0)));
-  EXPECT_FALSE(intersect(box, ray({0, 0, 1}, {1, 0, 0}), 0, 9.0));  // beyond t_max
+  EXPECT_FALSE(intersect(box, ray({0, 0, 1}, {1, 0, 0}), 0, 9.0));   // beyond t_max
   EXPECT_FALSE(intersect(box, ray({0, 0, 1}, {-1, 0, 0}), 0, 100));  // behind
   EXPECT_FALSE(intersect(box, ray({0, 0, 3}, {1, 0, 0}), 0, 100));   // above
 }
@@ -95,7 +98,9 @@ TEST(Terrain, UndulatingSurfaceHitLiesOnIt) {
   Rng rng(7);
   int hits = 0;
   for (int i = 0; i < 200; ++i) {
-    const Eigen::Vector3d d = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.5, -0.02)).normalized();
+    const Eigen::Vector3d d =
+        Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.5, -0.02))
+            .normalized();
     const Eigen::Vector3d o(rng.uniform(-50, 50), rng.uniform(-50, 50), 2.0 + terrain.height(0, 0));
     if (o.z() <= terrain.height(o.x(), o.y())) continue;
     const auto hit = terrain.intersect({o, d}, 500);

@@ -1,13 +1,14 @@
-#include <cmath>
-#include <set>
+#include "sim/lidar.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <set>
+
 #include "core/error.h"
 #include "core/rng.h"
 #include "data/sensor_model.h"
-#include "sim/lidar.h"
 #include "sim/world.h"
 
 namespace lidarpr::sim {
@@ -53,14 +54,16 @@ TEST(Lidar, PlaneAtKnownHeightGivesExactRanges) {
   }
   // Every downward beam whose ground range is within 120 m: 1.73/sin(e) <= 120 -> e <= -0.83 deg.
   int expected = 0;
-  for (double e : model.elevations_deg) expected += 1.73 / std::sin(-e * M_PI / 180) <= 120.0 && e < 0;
+  for (double e : model.elevations_deg)
+    expected += 1.73 / std::sin(-e * M_PI / 180) <= 120.0 && e < 0;
   EXPECT_EQ(static_cast<int>(rings.size()), expected);
   EXPECT_EQ(scan.size(), static_cast<std::size_t>(expected) * 2000);
 }
 
 TEST(Lidar, BoxAtKnownDistanceAndOcclusion) {
   // A wall 20 m ahead, and a small box 10 m ahead hiding part of it.
-  std::vector<Primitive> primitives{box({20.5, 0, 0}, {0.5, 30, 10}), box({10.5, 0, 0}, {0.5, 1, 1}, 0.9f)};
+  std::vector<Primitive> primitives{box({20.5, 0, 0}, {0.5, 30, 10}),
+                                    box({10.5, 0, 0}, {0.5, 1, 1}, 0.9f)};
   const World world(Terrain::flat(-100.0), GroundStyle{}, primitives);
   const LidarSimulator lidar(data::sensor_model_preset("vlp16"), no_noise());
   Rng rng(1);
@@ -72,12 +75,14 @@ TEST(Lidar, BoxAtKnownDistanceAndOcclusion) {
     if (p.x <= 0) continue;
     const double a = std::atan2(p.y, p.x), e = std::atan2(p.z, std::hypot(p.x, p.y));
     // Rays through the front face of the occluder: |y/x| < 1/10, |z/x| < 1/10.
-    const bool behind_occluder = std::abs(std::tan(a)) < 0.1 - 1e-6 && std::abs(std::tan(e)) / std::cos(a) < 0.1 - 1e-6;
+    const bool behind_occluder =
+        std::abs(std::tan(a)) < 0.1 - 1e-6 && std::abs(std::tan(e)) / std::cos(a) < 0.1 - 1e-6;
     if (behind_occluder) {
       EXPECT_EQ(ids[i], 1);
       EXPECT_NEAR(p.x, 10.0, 1e-5);
       ++occluder;
-    } else if (std::abs(std::tan(a)) > 0.1 + 1e-3 || std::abs(std::tan(e)) / std::cos(a) > 0.1 + 1e-3) {
+    } else if (std::abs(std::tan(a)) > 0.1 + 1e-3 ||
+               std::abs(std::tan(e)) / std::cos(a) > 0.1 + 1e-3) {
       if (std::abs(std::tan(a)) < 1.0) {  // within the wall's extent
         EXPECT_EQ(ids[i], 0);
         EXPECT_NEAR(p.x, 20.0, 1e-5);
@@ -90,7 +95,8 @@ TEST(Lidar, BoxAtKnownDistanceAndOcclusion) {
 }
 
 TEST(Lidar, BeamElevationsMatchTheTableAndMetadataIsComplete) {
-  const World world(Terrain::flat(0.0), GroundStyle{}, {box({0, 0, 5}, {30, 30, 0.1})});  // a ceiling
+  const World world(Terrain::flat(0.0), GroundStyle{},
+                    {box({0, 0, 5}, {30, 30, 0.1})});  // a ceiling
   for (const std::string name : {"hdl64e", "hdl32e", "vlp16", "xt32"}) {
     const auto model = data::sensor_model_preset(name);
     SensorNoiseConfig noise;  // with range noise: elevation must still hold exactly

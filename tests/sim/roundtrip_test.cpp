@@ -1,7 +1,7 @@
 // Written files read back with the data module's readers give the same points and poses.
-#include <cmath>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 #include "core/error.h"
 #include "data/open_sequence.h"
@@ -54,12 +54,14 @@ TEST_P(RoundTrip, ReadersSeeWhatWasSimulated) {
 
   // NCLT's world is NED: the simulator's z-up world turned by pi about x.
   Eigen::Isometry3d world_to_reader = Eigen::Isometry3d::Identity();
-  if (c.format == DatasetFormat::kNclt) world_to_reader.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  if (c.format == DatasetFormat::kNclt)
+    world_to_reader.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
   for (std::size_t i = 0; i < frames.size(); ++i) {
     const Eigen::Isometry3d expected = world_to_reader * frames[i].T_world_sensor;
     const auto& got = sequence->frame(i).T_world_sensor;
-    EXPECT_TRUE(got.matrix().isApprox(expected.matrix(), 1e-6))
-        << c.name << " frame " << i << "\n" << got.matrix() << "\nvs\n" << expected.matrix();
+    EXPECT_TRUE(got.matrix().isApprox(expected.matrix(), 1e-6)) << c.name << " frame " << i << "\n"
+                                                                << got.matrix() << "\nvs\n"
+                                                                << expected.matrix();
     if (c.format == DatasetFormat::kKitti || c.format == DatasetFormat::kGeneric) {
       EXPECT_NEAR(sequence->frame(i).timestamp_s, frames[i].time, 1e-5);
     }
@@ -71,8 +73,10 @@ TEST_P(RoundTrip, ReadersSeeWhatWasSimulated) {
     double worst = 0;
     for (std::size_t k = 0; k < read.size(); ++k) {
       const auto &a = read.points[k], &b = simulated.points[k];
-      worst = std::max({worst, std::abs(double(a.x) - b.x), std::abs(double(a.y) - b.y), std::abs(double(a.z) - b.z)});
-      ASSERT_NEAR(a.intensity, b.intensity, c.format == DatasetFormat::kNclt ? 0.5 / 255 + 1e-6 : 1e-6);
+      worst = std::max({worst, std::abs(double(a.x) - b.x), std::abs(double(a.y) - b.y),
+                        std::abs(double(a.z) - b.z)});
+      ASSERT_NEAR(a.intensity, b.intensity,
+                  c.format == DatasetFormat::kNclt ? 0.5 / 255 + 1e-6 : 1e-6);
       if (read.has_ring()) {
         ASSERT_EQ(read.ring[k], simulated.ring[k]);
       }
@@ -89,13 +93,14 @@ TEST_P(RoundTrip, ReadersSeeWhatWasSimulated) {
 
 INSTANTIATE_TEST_SUITE_P(
     Formats, RoundTrip,
-    ::testing::Values(FormatCase{"kitti", DatasetFormat::kKitti, data::DatasetFormat::kKitti, "hdl64e", "00", 0},
-                      FormatCase{"nclt", DatasetFormat::kNclt, data::DatasetFormat::kNclt, "hdl32e", "2012-01-15",
-                                 0.0025 + 1e-5},
-                      FormatCase{"helipr", DatasetFormat::kHelipr, data::DatasetFormat::kHelipr, "vlp16",
-                                 "Roundabout01", 0},
-                      FormatCase{"generic", DatasetFormat::kGeneric, data::DatasetFormat::kGeneric, "xt32",
-                                 "warehouse01", 0}),
+    ::testing::Values(FormatCase{"kitti", DatasetFormat::kKitti, data::DatasetFormat::kKitti,
+                                 "hdl64e", "00", 0},
+                      FormatCase{"nclt", DatasetFormat::kNclt, data::DatasetFormat::kNclt, "hdl32e",
+                                 "2012-01-15", 0.0025 + 1e-5},
+                      FormatCase{"helipr", DatasetFormat::kHelipr, data::DatasetFormat::kHelipr,
+                                 "vlp16", "Roundabout01", 0},
+                      FormatCase{"generic", DatasetFormat::kGeneric, data::DatasetFormat::kGeneric,
+                                 "xt32", "warehouse01", 0}),
     [](const auto& test_case) { return std::string(test_case.param.name); });
 
 TEST(DatasetWriter, NcltFilesUseTheUpsideDownAxes) {

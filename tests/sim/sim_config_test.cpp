@@ -45,7 +45,8 @@ simulation:
 TEST(SimConfig, ResolvedConfigReadsBackTheSame) {
   testing::TempDir dir;
   ExperimentConfig config;
-  config.simulation.sessions.push_back(SessionConfig{"02", true, -2.0, 0.7, false, true, false, 3.0});
+  config.simulation.sessions.push_back(
+      SessionConfig{"02", true, -2.0, 0.7, false, true, false, 3.0});
   const auto file = dir.write("resolved.yaml", config::render_experiment(config));
   const auto again = config::load_experiment(file, {}).config.simulation;
   ASSERT_EQ(again.sessions.size(), 3u);
@@ -70,9 +71,12 @@ TEST(SimConfig, BadValuesNameKeyAndExpectation) {
   };
   EXPECT_THAT(message("simulation: {world: forest}\n"), HasSubstr("simulation.world"));
   EXPECT_THAT(message("simulation: {world: forest}\n"), HasSubstr("outdoor, warehouse"));
-  EXPECT_THAT(message("simulation: {sessions: [{name: a}, {name: a}]}\n"), HasSubstr("distinct session names"));
-  EXPECT_THAT(message("simulation: {sessions: [{name: a, change: 2}]}\n"), HasSubstr("simulation.sessions"));
-  EXPECT_THAT(message("simulation: {trajectory: {source: file}}\n"), HasSubstr("a poses file when source is 'file'"));
+  EXPECT_THAT(message("simulation: {sessions: [{name: a}, {name: a}]}\n"),
+              HasSubstr("distinct session names"));
+  EXPECT_THAT(message("simulation: {sessions: [{name: a, change: 2}]}\n"),
+              HasSubstr("simulation.sessions"));
+  EXPECT_THAT(message("simulation: {trajectory: {source: file}}\n"),
+              HasSubstr("a poses file when source is 'file'"));
   EXPECT_THAT(message("simulation: {trajectory: {lenght: 3}}\n"), HasSubstr("lenght"));
 }
 

@@ -1,10 +1,10 @@
 // `lidarpr simulate` driven as a user would. Skipped when the lidarpr binary has not been
 // built (test_sim does not depend on the whole app).
-#include <filesystem>
-
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <filesystem>
 
 #include "support/test_support.h"
 
@@ -23,9 +23,11 @@ simulation:
   root: {0}/kitti
   sensor: vlp16
   trajectory: {{length: 100, laps: 1, max_frames: 3}}
-)", dir.path().string()));
-  const auto result = testing::run_command(testing::lidarpr_binary() + " simulate " + config.string() +
-                                           " --preview " + (dir / "preview").string());
+)",
+                                                        dir.path().string()));
+  const auto result =
+      testing::run_command(testing::lidarpr_binary() + " simulate " + config.string() +
+                           " --preview " + (dir / "preview").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_TRUE(fs::exists(dir / "kitti/sequences/00/velodyne/000002.bin"));
   EXPECT_TRUE(fs::exists(dir / "kitti/sequences/01/velodyne/000002.bin"));

@@ -1,14 +1,15 @@
+#include "sim/simulator.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <map>
 #include <set>
 #include <unordered_set>
 
-#include <gmock/gmock.h>
-#include <gtest/gtest.h>
-
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "sim/simulator.h"
 #include "support/test_support.h"
 
 namespace lidarpr::sim {
@@ -32,7 +33,8 @@ SimulationConfig small_config(const fs::path& root) {
 std::map<std::string, std::string> folder_contents(const fs::path& root) {
   std::map<std::string, std::string> files;
   for (const auto& entry : fs::recursive_directory_iterator(root)) {
-    if (entry.is_regular_file()) files[fs::relative(entry.path(), root).string()] = read_file(entry.path());
+    if (entry.is_regular_file())
+      files[fs::relative(entry.path(), root).string()] = read_file(entry.path());
   }
   return files;
 }
@@ -61,18 +63,21 @@ TEST(Simulator, SameSeedGivesByteIdenticalOutputWhateverTheThreads) {
 }
 
 // World-frame points of a scan, keyed by 0.5 m voxel.
-std::unordered_set<std::int64_t> voxels(const data::Scan& scan, const Eigen::Isometry3d& T, double size) {
+std::unordered_set<std::int64_t> voxels(const data::Scan& scan, const Eigen::Isometry3d& T,
+                                        double size) {
   std::unordered_set<std::int64_t> out;
   for (const auto& p : scan.points) {
     const Eigen::Vector3d w = T * Eigen::Vector3d(p.x, p.y, p.z);
-    const auto x = static_cast<std::int64_t>(std::floor(w.x() / size)), y = static_cast<std::int64_t>(std::floor(w.y() / size)),
+    const auto x = static_cast<std::int64_t>(std::floor(w.x() / size)),
+               y = static_cast<std::int64_t>(std::floor(w.y() / size)),
                z = static_cast<std::int64_t>(std::floor(w.z() / size));
     out.insert((x * 73856093) ^ (y * 19349663) ^ (z * 83492791));
   }
   return out;
 }
 
-double overlap(const data::Scan& a, const Eigen::Isometry3d& Ta, const data::Scan& b, const Eigen::Isometry3d& Tb) {
+double overlap(const data::Scan& a, const Eigen::Isometry3d& Ta, const data::Scan& b,
+               const Eigen::Isometry3d& Tb) {
   const auto va = voxels(a, Ta, 0.5), vb = voxels(b, Tb, 0.5);
   std::size_t common = 0;
   for (auto v : va) common += vb.count(v);
@@ -92,7 +97,8 @@ TEST(Simulator, RevisitsSeeTheSameStructures) {
   double best = 1e9;
   for (std::size_t k = 0; k < frames.size(); ++k) {
     if (frames[k].s < lap) continue;
-    const double d = (frames[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
+    const double d =
+        (frames[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
     if (d < best) best = d, j = k;
   }
   ASSERT_LT(best, 8.0);
@@ -103,20 +109,24 @@ TEST(Simulator, RevisitsSeeTheSameStructures) {
   std::size_t far = 0;
   double farthest = 0;
   for (std::size_t k = 0; k < frames.size(); ++k) {
-    const double d = (frames[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
+    const double d =
+        (frames[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
     if (d > farthest) farthest = d, far = k;
   }
   const auto c = sim.scan(0, far);
-  EXPECT_LT(overlap(a, frames[i].T_world_sensor, c, frames[far].T_world_sensor), 0.3 * revisit) << farthest;
+  EXPECT_LT(overlap(a, frames[i].T_world_sensor, c, frames[far].T_world_sensor), 0.3 * revisit)
+      << farthest;
   // Reverse session: the frame nearest to frame i faces the other way and still overlaps.
   const auto& reverse = sim.sessions()[1].frames;
   std::size_t r = 0;
   best = 1e9;
   for (std::size_t k = 0; k < reverse.size(); ++k) {
-    const double d = (reverse[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
+    const double d =
+        (reverse[k].T_world_sensor.translation() - frames[i].T_world_sensor.translation()).norm();
     if (d < best) best = d, r = k;
   }
-  const Eigen::Vector3d fa = frames[i].T_world_sensor.linear().col(0), fr = reverse[r].T_world_sensor.linear().col(0);
+  const Eigen::Vector3d fa = frames[i].T_world_sensor.linear().col(0),
+                        fr = reverse[r].T_world_sensor.linear().col(0);
   EXPECT_LT(fa.dot(fr), -0.9);
   EXPECT_GT(overlap(a, frames[i].T_world_sensor, sim.scan(1, r), reverse[r].T_world_sensor), 0.4);
 }
@@ -131,7 +141,8 @@ class SessionChanges : public ::testing::TestWithParam<ChangeCase> {};
 
 // The primitives of a session that are not in the base world, and those of the base
 // world the session lacks.
-std::vector<Primitive> difference(const std::vector<Primitive>& a, const std::vector<Primitive>& b) {
+std::vector<Primitive> difference(const std::vector<Primitive>& a,
+                                  const std::vector<Primitive>& b) {
   std::vector<Primitive> out;
   for (const auto& p : a) {
     bool found = false;
@@ -151,14 +162,16 @@ TEST_P(SessionChanges, DifferOnlyWhereConfigured) {
   testing::TempDir dir;
   auto config = small_config(dir.path());
   config.trajectory.laps = 1;
-  config.sessions = {SessionConfig{}, SessionConfig{"01", false, 0.0, 1.0, c.parked, c.vegetation, c.construction, 0.0}};
+  config.sessions = {SessionConfig{}, SessionConfig{"01", false, 0.0, 1.0, c.parked, c.vegetation,
+                                                    c.construction, 0.0}};
   const Simulation sim(config, 9);
   const auto& base = sim.sessions()[0].world.primitives();
   const auto& changed = sim.sessions()[1].world.primitives();
   auto removed = difference(base, changed), added = difference(changed, base);
   EXPECT_GE(removed.size() + added.size(), 3u) << c.name;
   for (const auto* set : {&removed, &added}) {
-    for (const auto& p : *set) EXPECT_TRUE(c.allowed.count(p.category)) << c.name << ": category " << int(p.category);
+    for (const auto& p : *set)
+      EXPECT_TRUE(c.allowed.count(p.category)) << c.name << ": category " << int(p.category);
   }
   // Ray by ray: where the two sessions' returns differ, the ray passes through a changed object.
   std::vector<Primitive> changed_objects = removed;
@@ -171,33 +184,40 @@ TEST_P(SessionChanges, DifferOnlyWhereConfigured) {
     for (int laser = 0; laser < sim.sensor().rings(); ++laser) {
       for (int step = 0; step < sim.sensor().azimuth_samples; step += 3) {
         const Ray ray{T.translation(), T.linear() * lidar.direction(laser, step)};
-        const auto h0 = sim.sessions()[0].world.cast(ray, 100), h1 = sim.sessions()[1].world.cast(ray, 100);
-        const bool same = h0.has_value() == h1.has_value() && (!h0 || std::abs(h0->t - h1->t) < 1e-9);
+        const auto h0 = sim.sessions()[0].world.cast(ray, 100),
+                   h1 = sim.sessions()[1].world.cast(ray, 100);
+        const bool same =
+            h0.has_value() == h1.has_value() && (!h0 || std::abs(h0->t - h1->t) < 1e-9);
         if (same) continue;
         ++differing;
         const double reach = std::max(h0 ? h0->t : 100.0, h1 ? h1->t : 100.0) + 1e-6;
         bool explained = false;
-        for (const auto& p : changed_objects) explained = explained || intersect(p, ray, 0, reach).has_value();
-        ASSERT_TRUE(explained) << c.name << ": frame " << f << " laser " << laser << " step " << step;
+        for (const auto& p : changed_objects)
+          explained = explained || intersect(p, ray, 0, reach).has_value();
+        ASSERT_TRUE(explained) << c.name << ": frame " << f << " laser " << laser << " step "
+                               << step;
       }
     }
   }
   EXPECT_GT(differing, 10u) << c.name;
 }
 
-INSTANTIATE_TEST_SUITE_P(Kinds, SessionChanges,
-                         ::testing::Values(ChangeCase{"parked", true, false, false, {Category::kParked}},
-                                           ChangeCase{"vegetation", false, true, false, {Category::kCrown}},
-                                           ChangeCase{"construction", false, false, true, {Category::kBuilding}}),
-                         [](const auto& test_case) { return std::string(test_case.param.name); });
+INSTANTIATE_TEST_SUITE_P(
+    Kinds, SessionChanges,
+    ::testing::Values(ChangeCase{"parked", true, false, false, {Category::kParked}},
+                      ChangeCase{"vegetation", false, true, false, {Category::kCrown}},
+                      ChangeCase{"construction", false, false, true, {Category::kBuilding}}),
+    [](const auto& test_case) { return std::string(test_case.param.name); });
 
 TEST(Simulator, NoChangeMeansTheSameWorld) {
   testing::TempDir dir;
   auto config = small_config(dir.path());
   config.sessions = {SessionConfig{}, SessionConfig{"01", false, 0.0, 0.0, true, true, true, 0.0}};
   const Simulation sim(config, 9);
-  EXPECT_EQ(sim.sessions()[0].world.primitives().size(), sim.sessions()[1].world.primitives().size());
-  EXPECT_TRUE(difference(sim.sessions()[0].world.primitives(), sim.sessions()[1].world.primitives()).empty());
+  EXPECT_EQ(sim.sessions()[0].world.primitives().size(),
+            sim.sessions()[1].world.primitives().size());
+  EXPECT_TRUE(difference(sim.sessions()[0].world.primitives(), sim.sessions()[1].world.primitives())
+                  .empty());
   EXPECT_TRUE(sim.sessions()[1].agents.empty());
 }
 
@@ -264,11 +284,13 @@ TEST(Simulator, RejectsBadConfigs) {
 
 TEST(Trajectory, RealKittiTrajectoryBecomesLidarPoses) {
   LIDARPR_REQUIRE_SHARED(shared);
-  const auto poses = read_kitti_camera_poses((shared / "data/trajectories/kitti_00_poses.txt").string());
+  const auto poses =
+      read_kitti_camera_poses((shared / "data/trajectories/kitti_00_poses.txt").string());
   ASSERT_EQ(poses.size(), 4541u);
   // T_w_velo = Tr^-1 P Tr: the LiDAR moves in its own x-y plane (z up), about 3.7 km in total.
   double length = 0;
-  for (std::size_t i = 1; i < poses.size(); ++i) length += (poses[i].translation() - poses[i - 1].translation()).norm();
+  for (std::size_t i = 1; i < poses.size(); ++i)
+    length += (poses[i].translation() - poses[i - 1].translation()).norm();
   EXPECT_NEAR(length, 3724, 50);
   EXPECT_GT(poses[100].linear()(2, 2), 0.99);
   testing::TempDir dir;

@@ -1,16 +1,18 @@
-#include <cmath>
+#include "sim/trajectory.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/error.h"
-#include "sim/trajectory.h"
 
 namespace lidarpr::sim {
 namespace {
 
 TEST(Trajectory, GeneratedShapesHaveTheConfiguredLength) {
-  for (auto shape : {TrajectoryShape::kLoop, TrajectoryShape::kFigureEight, TrajectoryShape::kOutAndBack}) {
+  for (auto shape :
+       {TrajectoryShape::kLoop, TrajectoryShape::kFigureEight, TrajectoryShape::kOutAndBack}) {
     TrajectoryConfig config;
     config.shape = shape;
     config.length = 500;
@@ -18,7 +20,8 @@ TEST(Trajectory, GeneratedShapesHaveTheConfiguredLength) {
     const auto base = make_base_trajectory(config, Rng(1));
     EXPECT_NEAR(base.road.length(), 500, 2.0) << int(shape);
     // Two laps, or out and back twice.
-    EXPECT_NEAR(base.drive.length(), shape == TrajectoryShape::kOutAndBack ? 2000 : 1000, 4.0) << int(shape);
+    EXPECT_NEAR(base.drive.length(), shape == TrajectoryShape::kOutAndBack ? 2000 : 1000, 4.0)
+        << int(shape);
     EXPECT_NEAR(base.drive_t.back(), base.drive.length() / config.speed, 1e-6);
   }
 }

@@ -1,11 +1,12 @@
-#include <cmath>
-#include <set>
+#include "sim/world.h"
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <set>
+
 #include "core/rng.h"
 #include "sim/trajectory.h"
-#include "sim/world.h"
 #include "sim/world_builder.h"
 
 namespace lidarpr::sim {
@@ -39,8 +40,11 @@ TEST(World, GridTraversalMatchesBruteForce) {
   int agree = 0, hits = 0;
   for (int i = 0; i < 4000; ++i) {
     const Eigen::Vector2d xy = base.road.point(rng.uniform(0, base.road.length()));
-    const Eigen::Vector3d origin(xy.x(), xy.y(), model.terrain.height(xy.x(), xy.y()) + rng.uniform(0.5, 6.0));
-    const Eigen::Vector3d d = Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.4, 0.3)).normalized();
+    const Eigen::Vector3d origin(xy.x(), xy.y(),
+                                 model.terrain.height(xy.x(), xy.y()) + rng.uniform(0.5, 6.0));
+    const Eigen::Vector3d d =
+        Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-0.4, 0.3))
+            .normalized();
     const Ray ray{origin, d};
     const auto fast = world.cast(ray, 120.0);
     const auto slow = brute_force(world, ray, 120.0);
@@ -83,7 +87,8 @@ TEST(World, GroundIsPaintedLikeARoad) {
 }
 
 TEST(WorldBuilder, ObjectsStayOffTheRoadAndFollowIt) {
-  for (auto shape : {TrajectoryShape::kLoop, TrajectoryShape::kFigureEight, TrajectoryShape::kOutAndBack}) {
+  for (auto shape :
+       {TrajectoryShape::kLoop, TrajectoryShape::kFigureEight, TrajectoryShape::kOutAndBack}) {
     TrajectoryConfig config;
     config.shape = shape;
     config.length = 500;
@@ -123,7 +128,8 @@ TEST(WorldBuilder, SameSeedSameWorldOtherSeedOtherWorld) {
   // A world has every kind of outdoor object.
   std::set<Category> kinds;
   for (const auto& p : a.primitives) kinds.insert(p.category);
-  for (auto k : {Category::kBuilding, Category::kTrunk, Category::kCrown, Category::kPole, Category::kParked}) {
+  for (auto k : {Category::kBuilding, Category::kTrunk, Category::kCrown, Category::kPole,
+                 Category::kParked}) {
     EXPECT_TRUE(kinds.count(k)) << int(k);
   }
 }

@@ -1,13 +1,12 @@
 #include "support/test_support.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <array>
 #include <atomic>
 #include <cstdio>
 #include <fstream>
-
-#include <fmt/format.h>
 
 namespace lidarpr::testing {
 
@@ -32,7 +31,9 @@ std::filesystem::path TempDir::write(const std::string& name, const std::string&
   return target;
 }
 
-std::filesystem::path source_dir() { return LIDARPR_SOURCE_DIR; }
+std::filesystem::path source_dir() {
+  return LIDARPR_SOURCE_DIR;
+}
 
 std::optional<std::filesystem::path> shared_dir() {
   if (const char* env = std::getenv("LIDARPR_SHARED_DIR")) {
@@ -57,7 +58,9 @@ CommandResult run_command(const std::string& command) {
   return result;
 }
 
-std::string python_binary() { return LIDARPR_PYTHON; }
+std::string python_binary() {
+  return LIDARPR_PYTHON;
+}
 
 bool python_has(const std::string& modules) {
   std::string imports;
@@ -70,6 +73,8 @@ bool python_has(const std::string& modules) {
   return run_command(fmt::format("'{}' -c '{}'", python_binary(), imports)).exit_code == 0;
 }
 
-std::string lidarpr_binary() { return LIDARPR_BINARY; }
+std::string lidarpr_binary() {
+  return LIDARPR_BINARY;
+}
 
 }  // namespace lidarpr::testing

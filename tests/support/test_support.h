@@ -52,7 +52,7 @@ std::string python_binary();
 }  // namespace lidarpr::testing
 
 /// Skips the current test when ../shared is absent.
-#define LIDARPR_REQUIRE_SHARED(var)                                         \
-  auto var##_optional = ::lidarpr::testing::shared_dir();                   \
-  if (!var##_optional) GTEST_SKIP() << "../shared not present: skipped";    \
+#define LIDARPR_REQUIRE_SHARED(var)                                      \
+  auto var##_optional = ::lidarpr::testing::shared_dir();                \
+  if (!var##_optional) GTEST_SKIP() << "../shared not present: skipped"; \
   const std::filesystem::path var = *var##_optional

@@ -1,7 +1,6 @@
-#include <torch/torch.h>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <torch/torch.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -12,8 +11,8 @@
 namespace lidarpr::train {
 namespace {
 
-using ::testing::HasSubstr;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 TrainerState sample_state(std::int64_t step) {
   TrainerState state;
@@ -42,7 +41,9 @@ TEST(CheckpointStore, StateRoundTripsAndLinksMoveAtomically) {
   TempDir dir;
   CheckpointStore store(dir.path());
   EXPECT_FALSE(store.link("last"));
-  const auto write_tensors = [](const std::filesystem::path& d) { atomic_write_file(d / "model.pt", "m"); };
+  const auto write_tensors = [](const std::filesystem::path& d) {
+    atomic_write_file(d / "model.pt", "m");
+  };
   const auto first = store.write(sample_state(10), sample_mining(), true, write_tensors);
   EXPECT_EQ(first.filename(), "ckpt-000000010");
   const auto second = store.write(sample_state(20), sample_mining(), false, write_tensors);
@@ -70,8 +71,9 @@ TEST(CheckpointStore, StateRoundTripsAndLinksMoveAtomically) {
 TEST(CheckpointStore, MiningStateRoundTripsAndBadFilesAreNamed) {
   TempDir dir;
   CheckpointStore store(dir.path());
-  const auto folder = store.write(sample_state(5), sample_mining(), false,
-                                  [](const std::filesystem::path& d) { atomic_write_file(d / "model.pt", "m"); });
+  const auto folder =
+      store.write(sample_state(5), sample_mining(), false,
+                  [](const std::filesystem::path& d) { atomic_write_file(d / "model.pt", "m"); });
   MiningState mining;
   CheckpointStore::read_state(folder, &mining);
   ASSERT_EQ(mining.tuples.size(), 2u);
@@ -124,14 +126,16 @@ TEST(TripletLoss, MatchesAHandComputation) {
   config.reduction = LossReduction::kMean;
   EXPECT_NEAR(triplet_loss(d, config).item<double>(), expected / 2, 1e-6);
   // Identical anchor and positive: a finite gradient.
-  auto same = torch::tensor({1.0f, 0.0f, 1.0f, 0.0f, 0.0f, 1.0f}).view({1, 3, 2}).requires_grad_(true);
+  auto same =
+      torch::tensor({1.0f, 0.0f, 1.0f, 0.0f, 0.0f, 1.0f}).view({1, 3, 2}).requires_grad_(true);
   triplet_loss(same, config).sum().backward();
   EXPECT_TRUE(torch::isfinite(same.grad()).all().item<bool>());
   try {
     triplet_loss(torch::zeros({2, 2, 4}), config);
     FAIL();
   } catch (const Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("expects descriptors [T, 2 + K, D] with K >= 1, got 2, 2, 4"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("expects descriptors [T, 2 + K, D] with K >= 1, got 2, 2, 4"));
   }
 }
 

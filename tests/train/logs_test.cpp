@@ -1,24 +1,24 @@
-#include <cmath>
-#include <fstream>
-
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "support/test_support.h"
+#include "synthetic.h"
 #include "train/batch_loader.h"
 #include "train/curves.h"
 #include "train/scalar_table.h"
 #include "train/schedule.h"
 #include "train/tensorboard.h"
-#include "synthetic.h"
 
 namespace lidarpr::train {
 namespace {
 
-using ::testing::HasSubstr;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 TEST(Crc32c, KnownValues) {
   // RFC 3720 B.4 test vectors.
@@ -142,8 +142,9 @@ TEST(Curves, WritesAPng) {
     x.push_back(i);
     y.push_back(1.0 / (1 + i));
   }
-  write_curves_png(dir / "curves.png", {{"loss", {{"step", x, y}, {"avg", x, moving_average(y, 5)}}},
-                                         {"recall", {{"R@1", {0}, {0.5}}}}});
+  write_curves_png(dir / "curves.png",
+                   {{"loss", {{"step", x, y}, {"avg", x, moving_average(y, 5)}}},
+                    {"recall", {{"R@1", {0}, {0.5}}}}});
   const std::string png = read_file(dir / "curves.png");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
@@ -184,7 +185,8 @@ TEST(BatchLoader, DeliversBatchesInOrderAndPropagatesErrors) {
   const auto frames = testing::loop_frames(1, 40, 10.0);
   testing::BlobSource source(frames, {2, 8, 16}, 1);
   std::vector<std::vector<ImageRequest>> batches;
-  for (std::size_t b = 0; b < 10; ++b) batches.push_back({{b * 4, 0.0, {}}, {b * 4 + 1, M_PI, {}}, {b * 4 + 2, 0.0, {}}});
+  for (std::size_t b = 0; b < 10; ++b)
+    batches.push_back({{b * 4, 0.0, {}}, {b * 4 + 1, M_PI, {}}, {b * 4 + 2, 0.0, {}}});
   BatchLoader loader(source, batches, 2, 3, 2);
   std::vector<float> expected(source.shape().elements());
   for (std::size_t b = 2; b < 10; ++b) {
@@ -193,7 +195,8 @@ TEST(BatchLoader, DeliversBatchesInOrderAndPropagatesErrors) {
     EXPECT_EQ(batch->index, b);
     ASSERT_EQ(batch->count, 3u);
     source.read(b * 4 + 1, M_PI, expected.data());
-    EXPECT_TRUE(std::equal(expected.begin(), expected.end(), batch->pixels.begin() + static_cast<std::ptrdiff_t>(expected.size())));
+    EXPECT_TRUE(std::equal(expected.begin(), expected.end(),
+                           batch->pixels.begin() + static_cast<std::ptrdiff_t>(expected.size())));
   }
   EXPECT_FALSE(loader.next().has_value());
   EXPECT_GE(loader.wait_seconds(), 0.0);

@@ -1,13 +1,14 @@
-#include <cmath>
+#include "train/point_perturbation.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/error.h"
 #include "core/rng.h"
-#include "train/epoch_plan.h"
-#include "train/point_perturbation.h"
 #include "synthetic.h"
+#include "train/epoch_plan.h"
 
 namespace lidarpr::train {
 namespace {
@@ -84,7 +85,8 @@ TEST(PointPerturbation, EpochPlanSeedsOnlyTheAugmentedImagesAndOnlyWhenOn) {
   EXPECT_NE(images[0].points.seed, images[12].points.seed);
   augment.rotate_all = true;
   Rng all_rng(3);
-  for (const auto& image : plan_epoch(sampler, MiningState{}, augment, 0, all_rng).step_images(0, 6)) {
+  for (const auto& image :
+       plan_epoch(sampler, MiningState{}, augment, 0, all_rng).step_images(0, 6)) {
     EXPECT_TRUE(image.points.active());
   }
 }

@@ -1,11 +1,12 @@
+#include "train/session_pool.h"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "core/error.h"
-#include "train/session_pool.h"
+#include "synthetic.h"
 #include "train/tuples.h"
 #include "train/validation.h"
-#include "synthetic.h"
 
 namespace lidarpr::train {
 namespace {
@@ -15,11 +16,13 @@ using ::testing::HasSubstr;
 /// A source whose every pixel holds its frame index plus `base`, to see which part a read hits.
 class IndexSource : public FrameSource {
  public:
-  IndexSource(std::size_t size, float base, ImageShape shape = {1, 2, 2}) : size_(size), base_(base), shape_(shape) {}
+  IndexSource(std::size_t size, float base, ImageShape shape = {1, 2, 2})
+      : size_(size), base_(base), shape_(shape) {}
   std::size_t size() const override { return size_; }
   ImageShape shape() const override { return shape_; }
   void read(std::size_t index, double yaw_rad, float* out) const override {
-    for (std::size_t i = 0; i < shape_.elements(); ++i) out[i] = base_ + static_cast<float>(index + yaw_rad);
+    for (std::size_t i = 0; i < shape_.elements(); ++i)
+      out[i] = base_ + static_cast<float>(index + yaw_rad);
   }
 
  private:
@@ -48,7 +51,8 @@ TEST(SessionPool, PartsOfAnotherShapeAreRefused) {
     const ConcatFrameSource pool({&a, &b});
     FAIL() << "no error";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("training sequence 2 has images [3, 2, 2] but the first has [1, 2, 2]"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("training sequence 2 has images [3, 2, 2] but the first has [1, 2, 2]"));
   }
 }
 
@@ -62,15 +66,18 @@ TEST(SessionPool, SharedFramePairsSessionsAndSeparateFramesNever) {
   config.exclude_frames = 1000;  // no positive from the own session
   const data::FrameSet shared = join_sequences({first, second}, true);
   ASSERT_EQ(shared.size(), 240u);
-  EXPECT_EQ(shared.frame_ids[120] - shared.frame_ids[0], kSequenceIdStride + second.frame_ids[0] - first.frame_ids[0]);
+  EXPECT_EQ(shared.frame_ids[120] - shared.frame_ids[0],
+            kSequenceIdStride + second.frame_ids[0] - first.frame_ids[0]);
   EXPECT_EQ(shared.positions[130], second.positions[10]);
   const TupleSampler across(shared, config);
   EXPECT_EQ(across.anchors().size(), 240u);
-  for (std::size_t p : across.positives(130)) EXPECT_LT(p, 120u) << "positives of a second-session frame";
+  for (std::size_t p : across.positives(130))
+    EXPECT_LT(p, 120u) << "positives of a second-session frame";
 
   const data::FrameSet separate = join_sequences({first, second}, false);
   EXPECT_NEAR(separate.positions[130].x() - second.positions[10].x(), kSequenceSeparationM, 1e-6);
-  for (std::size_t j = 0; j < 120; ++j) EXPECT_TRUE(TupleSampler(separate, TupleConfig{}).is_negative(130, j));
+  for (std::size_t j = 0; j < 120; ++j)
+    EXPECT_TRUE(TupleSampler(separate, TupleConfig{}).is_negative(130, j));
   try {
     const TupleSampler none(separate, config);
     FAIL() << "no error";

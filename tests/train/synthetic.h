@@ -3,12 +3,11 @@
 // later lap) and images whose content is a smooth function of the position, so that a
 // model can learn places from them.
 
+#include <Eigen/Core>
 #include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/rng.h"
 #include "data/ground_truth.h"
@@ -52,7 +51,10 @@ class BlobSource : public FrameSource {
   /// two sessions of one world differ in noise.
   BlobSource(data::FrameSet frames, ImageShape shape, std::uint64_t seed, double noise = 0.05,
              double window_m = 16.0, std::uint64_t noise_seed = 0)
-      : frames_(std::move(frames)), shape_(shape), noise_(noise), window_m_(window_m),
+      : frames_(std::move(frames)),
+        shape_(shape),
+        noise_(noise),
+        window_m_(window_m),
         seed_(noise_seed != 0 ? noise_seed : seed) {
     Rng rng(seed);
     for (int b = 0; b < 3000; ++b) {
@@ -68,7 +70,9 @@ class BlobSource : public FrameSource {
     Rng rng = Rng(seed_).derive(index);
     std::vector<std::size_t> near;
     for (std::size_t b = 0; b < blobs_.size(); ++b) {
-      if (std::abs(blobs_[b].x() - p.x()) < window_m_ && std::abs(blobs_[b].y() - p.y()) < window_m_) near.push_back(b);
+      if (std::abs(blobs_[b].x() - p.x()) < window_m_ &&
+          std::abs(blobs_[b].y() - p.y()) < window_m_)
+        near.push_back(b);
     }
     const double pixel = window_m_ / shape_.width;
     const int shift = static_cast<int>(std::lround(yaw_rad * shape_.width / (2 * M_PI)));
@@ -85,7 +89,8 @@ class BlobSource : public FrameSource {
           }
           v = std::min(1.0, std::max(0.0, v + noise_ * rng.normal()));
           const int xs = ((x + shift) % shape_.width + shape_.width) % shape_.width;
-          out[(static_cast<std::size_t>(c) * shape_.height + y) * shape_.width + xs] = static_cast<float>(v);
+          out[(static_cast<std::size_t>(c) * shape_.height + y) * shape_.width + xs] =
+              static_cast<float>(v);
         }
       }
     }

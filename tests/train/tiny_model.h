@@ -3,11 +3,11 @@
 // scripts/export_dinov3.py into the build folder (keyed by the script's checksum), and an
 // ExperimentConfig that trains it on small synthetic images in a few seconds.
 
+#include <fmt/format.h>
+
 #include <filesystem>
 #include <optional>
 #include <string>
-
-#include <fmt/format.h>
 
 #include "config/experiment_config.h"
 #include "core/checksum.h"
@@ -27,8 +27,8 @@ inline std::optional<std::filesystem::path> tiny_backbone(std::string* why) {
   const auto target = folder / fmt::format("tiny-seed3-{}.pt", hex64(checksum_file(script)));
   if (std::filesystem::exists(target)) return target;
   const auto result = lidarpr::testing::run_command(
-      fmt::format("'{}' '{}' --random-init --preset tiny --seed 3 -o '{}'", lidarpr::testing::python_binary(),
-                  script.string(), target.string()));
+      fmt::format("'{}' '{}' --random-init --preset tiny --seed 3 -o '{}'",
+                  lidarpr::testing::python_binary(), script.string(), target.string()));
   if (result.exit_code != 0) {
     *why = "export_dinov3.py failed: " + result.output;
     return std::nullopt;
@@ -69,8 +69,8 @@ inline ExperimentConfig tiny_experiment(const std::filesystem::path& backbone) {
 
 }  // namespace lidarpr::train::testing
 
-#define LIDARPR_REQUIRE_TINY_BACKBONE(var)                                   \
-  std::string var##_why;                                                    \
+#define LIDARPR_REQUIRE_TINY_BACKBONE(var)                                    \
+  std::string var##_why;                                                      \
   auto var##_optional = ::lidarpr::train::testing::tiny_backbone(&var##_why); \
-  if (!var##_optional) GTEST_SKIP() << var##_why;                           \
+  if (!var##_optional) GTEST_SKIP() << var##_why;                             \
   const std::filesystem::path var = *var##_optional

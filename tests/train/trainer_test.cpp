@@ -1,30 +1,33 @@
-#include <csignal>
-#include <fstream>
+#include "train/trainer.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <csignal>
+#include <fstream>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "model/place_model.h"
 #include "support/test_support.h"
+#include "synthetic.h"
+#include "tiny_model.h"
 #include "train/checkpoint_store.h"
 #include "train/scalar_table.h"
 #include "train/stop_signal.h"
-#include "model/place_model.h"
-#include "train/trainer.h"
-#include "synthetic.h"
-#include "tiny_model.h"
 
 namespace lidarpr::train {
 namespace {
 
-using ::testing::HasSubstr;
 using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
 
 constexpr ImageShape kShape{3, 32, 64};
 
-data::FrameSet frames() { return testing::loop_frames(3, 32, 25.0); }  // 72 training + 24 held-out frames
+data::FrameSet frames() {
+  return testing::loop_frames(3, 32, 25.0);
+}  // 72 training + 24 held-out frames
 
 std::vector<double> losses(const std::vector<StepRecord>& steps) {
   std::vector<double> out;
@@ -61,16 +64,19 @@ TEST(Trainer, LossDecreasesAndTheRunFolderHoldsLogsAndCheckpoints) {
   }
   const std::size_t steps = summary.steps.size();
   EXPECT_EQ(steps, 4u * 18u);  // 72 anchors / 4 tuples per step
-  const auto step_table = ScalarTable::from_csv(read_file(dir / "steps.csv"),
-                                                {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
-                                                 "lr_lora", "lr_head", "tuples_per_s", "seconds"},
-                                                "steps.csv");
+  const auto step_table =
+      ScalarTable::from_csv(read_file(dir / "steps.csv"),
+                            {"step", "epoch", "step_in_epoch", "loss", "tuples", "violating",
+                             "lr_lora", "lr_head", "tuples_per_s", "seconds"},
+                            "steps.csv");
   ASSERT_EQ(step_table.size(), steps);
-  EXPECT_DOUBLE_EQ(step_table.rows()[5][3], std::stod(fmt::format("{:.9g}", summary.steps[5].loss)));
-  const auto epoch_table = ScalarTable::from_csv(read_file(dir / "epochs.csv"),
-                                                 {"epoch", "step", "loss", "violating_share", "mined_violating_share",
-                                                  "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"},
-                                                 "epochs.csv");
+  EXPECT_DOUBLE_EQ(step_table.rows()[5][3],
+                   std::stod(fmt::format("{:.9g}", summary.steps[5].loss)));
+  const auto epoch_table =
+      ScalarTable::from_csv(read_file(dir / "epochs.csv"),
+                            {"epoch", "step", "loss", "violating_share", "mined_violating_share",
+                             "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"},
+                            "epochs.csv");
   EXPECT_EQ(epoch_table.size(), 4u);
   EXPECT_EQ(read_file(dir / "curves.png").substr(1, 3), "PNG");
   std::size_t event_files = 0;
@@ -84,7 +90,8 @@ TEST(Trainer, LossDecreasesAndTheRunFolderHoldsLogsAndCheckpoints) {
   const auto last = store.link("last");
   const auto best = store.link("best");
   ASSERT_TRUE(last && best);
-  for (const char* file : {"model.pt", "optimizer.pt", "state.json"}) EXPECT_TRUE(std::filesystem::exists(*last / file));
+  for (const char* file : {"model.pt", "optimizer.pt", "state.json"})
+    EXPECT_TRUE(std::filesystem::exists(*last / file));
   const TrainerState state = CheckpointStore::read_state(*last, nullptr);
   EXPECT_EQ(state.epoch, 4);
   EXPECT_EQ(state.step_in_epoch, 0u);
@@ -149,7 +156,8 @@ TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
     resumed = losses(part.steps);
   }
   {
-    const TrainerState state = CheckpointStore::read_state(*CheckpointStore(dir.path()).link("last"), nullptr);
+    const TrainerState state =
+        CheckpointStore::read_state(*CheckpointStore(dir.path()).link("last"), nullptr);
     EXPECT_EQ(state.epoch, 1);
     EXPECT_EQ(state.step_in_epoch, 5u);
     EXPECT_EQ(state.mining_epoch, 1);
@@ -161,21 +169,31 @@ TEST(Trainer, ResumedRunGivesTheSameLossesAsAnUninterruptedOne) {
     EXPECT_DOUBLE_EQ(rest.best_recall, reference.best_recall);
     EXPECT_TRUE(std::filesystem::exists(dir / "descriptor_bank.f32"));
   }
-  EXPECT_FALSE(std::filesystem::exists(dir / "descriptor_bank.f32")) << "the scratch file outlived its trainer";
+  EXPECT_FALSE(std::filesystem::exists(dir / "descriptor_bank.f32"))
+      << "the scratch file outlived its trainer";
   const auto expected = losses(reference.steps);
   ASSERT_EQ(resumed.size(), expected.size());
-  for (std::size_t i = 0; i < expected.size(); ++i) EXPECT_NEAR(resumed[i], expected[i], 1e-6) << "step " << i + 1;
+  for (std::size_t i = 0; i < expected.size(); ++i)
+    EXPECT_NEAR(resumed[i], expected[i], 1e-6) << "step " << i + 1;
   // The resumed run's logs are continuous too.
   const std::string steps_csv = read_file(dir / "steps.csv");
   EXPECT_EQ(std::count(steps_csv.begin(), steps_csv.end(), '\n'), 37);
-  const std::vector<std::string> columns = {"epoch", "step", "loss", "violating_share", "mined_violating_share",
-                                            "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"};
+  const std::vector<std::string> columns = {"epoch",
+                                            "step",
+                                            "loss",
+                                            "violating_share",
+                                            "mined_violating_share",
+                                            "recall_at_1",
+                                            "data_wait_share",
+                                            "tuples_per_s",
+                                            "seconds"};
   const auto a = ScalarTable::from_csv(read_file(dir / "epochs.csv"), columns, "resumed");
   const auto b = ScalarTable::from_csv(read_file(full_dir / "epochs.csv"), columns, "full");
   ASSERT_EQ(a.size(), 2u);
   for (const char* column : {"step", "loss", "mined_violating_share", "recall_at_1"}) {
     const auto x = a.column(column), y = b.column(column);
-    for (std::size_t i = 0; i < x.size(); ++i) EXPECT_NEAR(x[i], y[i], 1e-6) << column << " epoch " << i;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      EXPECT_NEAR(x[i], y[i], 1e-6) << column << " epoch " << i;
   }
 }
 
@@ -235,7 +253,8 @@ TEST(Trainer, WhiteningIsFittedAfterTrainingIntoBestAndLast) {
     EXPECT_EQ(loaded.descriptor_dim(), 16);
     std::vector<float> pixels(kShape.elements());
     source.read(0, 0.0, pixels.data());
-    const auto image = torch::from_blob(pixels.data(), {1, kShape.channels, kShape.height, kShape.width});
+    const auto image =
+        torch::from_blob(pixels.data(), {1, kShape.channels, kShape.height, kShape.width});
     EXPECT_EQ(loaded.describe(image).size(1), 16);
   }
 }
@@ -266,8 +285,9 @@ TEST(Trainer, BadSetupsGiveClearErrors) {
       Trainer trainer(wrong, "cfg", dir.path(), away, source, 24);
       FAIL();
     } catch (const Error& error) {
-      EXPECT_THAT(error.what(), HasSubstr("train.validation.sequence '04': none of its 24 frames has a training "
-                                          "frame within train.tuples.positive_distance_m = 5 m"));
+      EXPECT_THAT(error.what(),
+                  HasSubstr("train.validation.sequence '04': none of its 24 frames has a training "
+                            "frame within train.tuples.positive_distance_m = 5 m"));
     }
   }
   {

@@ -1,22 +1,25 @@
-#include <algorithm>
-#include <set>
+#include "train/tuples.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <set>
+
 #include "core/error.h"
+#include "synthetic.h"
 #include "train/epoch_plan.h"
 #include "train/mining.h"
-#include "train/tuples.h"
 #include "train/validation.h"
-#include "synthetic.h"
 
 namespace lidarpr::train {
 namespace {
 
 using ::testing::HasSubstr;
 
-TupleConfig paper_tuples() { return TupleConfig{}; }
+TupleConfig paper_tuples() {
+  return TupleConfig{};
+}
 
 TEST(TupleSampler, PositivesAndNegativesFollowThePoseThresholds) {
   const auto pool = testing::loop_frames(2, 120, 40.0);  // ~2.1 m between frames
@@ -101,7 +104,8 @@ TEST(TupleSampler, NegativeThresholdBelowPositiveThresholdIsAnError) {
     TupleSampler sampler(pool, config);
     FAIL() << "expected an error";
   } catch (const Error& error) {
-    EXPECT_THAT(error.what(), HasSubstr("train.tuples.negative_distance_m (4 m) must be greater than"));
+    EXPECT_THAT(error.what(),
+                HasSubstr("train.tuples.negative_distance_m (4 m) must be greater than"));
   }
 }
 
@@ -113,7 +117,8 @@ std::vector<float> position_bank(const data::FrameSet& pool, std::size_t dim, st
   for (std::size_t i = 0; i < pool.size(); ++i) {
     double norm = 0;
     for (std::size_t j = 0; j < dim; ++j) {
-      const double v = std::sin(0.05 * pool.positions[i].x() * (1 + j % 3) + 0.07 * pool.positions[i].y() * (j % 5)) +
+      const double v = std::sin(0.05 * pool.positions[i].x() * (1 + j % 3) +
+                                0.07 * pool.positions[i].y() * (j % 5)) +
                        0.3 * rng.normal();
       bank[i * dim + j] = static_cast<float>(v);
       norm += v * v;
@@ -155,7 +160,8 @@ TEST(Mining, MinedNegativesAreBeyondTheThresholdAndCloserThanRandomOnes) {
     std::sort(all.begin(), all.end());
     for (std::size_t n = 0; n < 10; ++n) {
       EXPECT_GT(sampler.distance(t.anchor, t.negatives[n]), 10.0);
-      EXPECT_NEAR(descriptor_distance(bank.row(t.anchor), bank.row(t.negatives[n]), dim), all[n].first, 1e-5);
+      EXPECT_NEAR(descriptor_distance(bank.row(t.anchor), bank.row(t.negatives[n]), dim),
+                  all[n].first, 1e-5);
       mined_sum += all[n].first;
     }
     for (std::size_t n : sampler.random_negatives(t.anchor, 10, rng)) {
@@ -185,7 +191,8 @@ TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
     const Tuple& t = a.tuples[slot];
     EXPECT_EQ(t.negatives, b.tuples[slot].negatives);
     double best = 1e9;
-    for (std::size_t p : sampler.positives(t.anchor)) best = std::min(best, descriptor_distance(bank.row(t.anchor), bank.row(p), 16));
+    for (std::size_t p : sampler.positives(t.anchor))
+      best = std::min(best, descriptor_distance(bank.row(t.anchor), bank.row(p), 16));
     EXPECT_DOUBLE_EQ(descriptor_distance(bank.row(t.anchor), bank.row(t.positive), 16), best);
     ASSERT_EQ(t.negatives.size(), 10u);
     const std::set<std::size_t> unique(t.negatives.begin(), t.negatives.end());
@@ -206,7 +213,8 @@ TEST(Mining, SemiHardNegativesAreTheNearestFartherThanThePositive) {
   const MiningState before = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
   for (std::size_t slot = 0; slot < 3; ++slot) {
     const Tuple& t = before.tuples[slot * 40];
-    for (std::size_t j = 0; j < dim; ++j) values[t.positive * dim + j] = -values[t.anchor * dim + j];
+    for (std::size_t j = 0; j < dim; ++j)
+      values[t.positive * dim + j] = -values[t.anchor * dim + j];
   }
   config.negative = NegativeChoice::kSemiHard;
   const MiningState semi = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
@@ -233,7 +241,8 @@ TEST(Mining, SemiHardNegativesAreTheNearestFartherThanThePositive) {
     ASSERT_EQ(t.negatives.size(), 10u);
     for (std::size_t n = 0; n < 10; ++n) {
       EXPECT_TRUE(sampler.is_negative(t.anchor, t.negatives[n]));
-      EXPECT_NEAR(descriptor_distance(bank.row(t.anchor), bank.row(t.negatives[n]), dim), above[n].first, 1e-5)
+      EXPECT_NEAR(descriptor_distance(bank.row(t.anchor), bank.row(t.negatives[n]), dim),
+                  above[n].first, 1e-5)
           << "anchor " << t.anchor << ", negative " << n;
     }
   }

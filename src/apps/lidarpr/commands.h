@@ -5,12 +5,11 @@
 /// for user errors; main() reports them. Shared plumbing (config arguments, run folders)
 /// is declared here so every command behaves the same way.
 
+#include <CLI/CLI.hpp>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
 
 #include "config/experiment.h"
 

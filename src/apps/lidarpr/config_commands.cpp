@@ -1,10 +1,10 @@
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
 
 #include "apps/lidarpr/commands.h"
 #include "config/experiment.h"
@@ -61,7 +61,8 @@ void keys(const KeysOptions& options) {
 }  // namespace
 
 void register_config_commands(CLI::App& app) {
-  auto* group = app.add_subcommand("config", "Inspect configurations: resolved values and every key");
+  auto* group =
+      app.add_subcommand("config", "Inspect configurations: resolved values and every key");
   group->require_subcommand(1);
 
   auto* show_command = group->add_subcommand(

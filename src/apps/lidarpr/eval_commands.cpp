@@ -36,13 +36,17 @@ struct EvalOptions {
 
 void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options) {
   if (!options.database_bank.empty()) {
-    fail("--database-bank {} needs --bank (the query bank); without --bank the banks are computed with the "
-         "model, and --database-sequence picks the inter regime's database session",
-         options.database_bank);
+    fail(
+        "--database-bank {} needs --bank (the query bank); without --bank the banks are computed "
+        "with the "
+        "model, and --database-sequence picks the inter regime's database session",
+        options.database_bank);
   }
   if (arguments.file.empty()) {
-    fail("lidarpr eval needs a config to compute descriptors with the model (lidarpr eval <config>), or "
-         "--bank DIR to evaluate a stored bank");
+    fail(
+        "lidarpr eval needs a config to compute descriptors with the model (lidarpr eval "
+        "<config>), or "
+        "--bank DIR to evaluate a stored bank");
   }
   const auto loaded = load_config(arguments);
   evaluate_with_model(loaded.config, {options.checkpoint, options.projection, ""},
@@ -54,12 +58,14 @@ void run_eval(const ConfigArguments& arguments, const EvalOptions& options) {
     run_model_eval(arguments, options);
     return;
   }
-  for (const auto& [flag, value] : {std::pair<const char*, bool>{"--checkpoint", !options.checkpoint.empty()},
-                                    {"--projection", !options.projection.empty()},
-                                    {"--sequence", !options.sequences.empty()},
-                                    {"--database-sequence", !options.database_sequence.empty()},
-                                    {"--banks", !options.banks.empty()}}) {
-    if (value) fail("{} is for evaluating the model (without --bank); --bank evaluates a stored bank", flag);
+  for (const auto& [flag, value] :
+       {std::pair<const char*, bool>{"--checkpoint", !options.checkpoint.empty()},
+        {"--projection", !options.projection.empty()},
+        {"--sequence", !options.sequences.empty()},
+        {"--database-sequence", !options.database_sequence.empty()},
+        {"--banks", !options.banks.empty()}}) {
+    if (value)
+      fail("{} is for evaluating the model (without --bank); --bank evaluates a stored bank", flag);
   }
   const auto loaded = load_config(arguments);
   const eval::EvalConfig& config = loaded.config.eval;
@@ -101,34 +107,39 @@ void run_batch(const ConfigArguments& arguments) {
 
 }  // namespace
 
-std::filesystem::path evaluate_with_model(const ExperimentConfig& config, const describe::DescribeOptions& model,
+std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
+                                          const describe::DescribeOptions& model,
                                           const describe::ModelEvaluationOptions& options) {
   // Model, checkpoint, sequences and their poses are checked before a run folder exists.
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
-  const auto targets = describe::evaluation_targets(config.eval.regime, names, options.database_sequence);
+  const auto targets =
+      describe::evaluation_targets(config.eval.regime, names, options.database_sequence);
   // An untrained NetVLAD takes its k-means clusters from the first database, for all banks.
   describe::DescribeOptions describe_options = model;
-  if (describe_options.head_init_sequence.empty()) describe_options.head_init_sequence = targets.front().database;
+  if (describe_options.head_init_sequence.empty())
+    describe_options.head_init_sequence = targets.front().database;
   describe::SequenceDescriber describer(config, describe_options);
   for (const auto& target : targets) {
     describer.frames_of(target.queries, describe::Purpose::kEvaluation);
-    if (target.database != target.queries) describer.frames_of(target.database, describe::Purpose::kEvaluation);
+    if (target.database != target.queries)
+      describer.frames_of(target.database, describe::Purpose::kEvaluation);
   }
   const auto run_dir = start_run(config);
   const auto evaluations = describe::evaluate_model(describer, config, options, run_dir);
   for (const auto& evaluation : evaluations) {
     spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
-                 config.eval.plots ? ", pr_curve.png, trajectory.png" : "", evaluation.folder.string());
+                 config.eval.plots ? ", pr_curve.png, trajectory.png" : "",
+                 evaluation.folder.string());
     fmt::print("{}\n", eval::summary_line(evaluation.result));
   }
   return run_dir;
 }
 
 void register_eval_commands(CLI::App& app) {
-  auto* eval = app.add_subcommand(
-      "eval",
-      "Evaluate the place model on dataset.sequences (or a descriptor bank with --bank): R@k, R@1%, "
-      "max-F1 and PR-AUC under the paper and loop_closure protocols");
+  auto* eval = app.add_subcommand("eval",
+                                  "Evaluate the place model on dataset.sequences (or a descriptor "
+                                  "bank with --bank): R@k, R@1%, "
+                                  "max-F1 and PR-AUC under the paper and loop_closure protocols");
   auto arguments = add_config_arguments(*eval, false);
   auto options = std::make_shared<EvalOptions>();
   eval->add_option("--bank", options->bank,
@@ -136,19 +147,22 @@ void register_eval_commands(CLI::App& app) {
                    "inter); without it the model computes the descriptors");
   eval->add_option("--database-bank", options->database_bank,
                    "database bank folder (eval.regime inter, with --bank)");
-  eval->add_option("--checkpoint", options->checkpoint,
-                   "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
-                   "initialised by k-means on the first sequence)");
+  eval->add_option(
+      "--checkpoint", options->checkpoint,
+      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
+      "initialised by k-means on the first sequence)");
   eval->add_option("--projection", options->projection,
                    "cached projection fed to the model: bev, polar, range or front (default: "
                    "train.data.projection)");
-  eval->add_option("--sequence", options->sequences, "sequence name(s) to evaluate (default: dataset.sequences)");
+  eval->add_option("--sequence", options->sequences,
+                   "sequence name(s) to evaluate (default: dataset.sequences)");
   eval->add_option("--database-sequence", options->database_sequence,
                    "database session of eval.regime inter (default: the first sequence; the others "
                    "are queries)");
-  eval->add_option("--banks", options->banks,
-                   "bank store: reuse <DIR>/<sequence> when it was made by the same model, checkpoint "
-                   "and projection, else compute and write it there");
+  eval->add_option(
+      "--banks", options->banks,
+      "bank store: reuse <DIR>/<sequence> when it was made by the same model, checkpoint "
+      "and projection, else compute and write it there");
   eval->callback([arguments, options] { run_eval(*arguments, *options); });
 
   auto* batch = app.add_subcommand(

@@ -1,12 +1,12 @@
 // `lidarpr export <config>`: descriptor banks of the dataset's sequences from the place
 // model (module describe), for `lidarpr eval --bank`, eval-batch and Python (numpy, faiss).
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
 
 #include "apps/lidarpr/commands.h"
 #include "apps/lidarpr/stages.h"
@@ -28,16 +28,20 @@ struct ExportOptions {
 void run_export(const ConfigArguments& arguments, const ExportOptions& options) {
   const auto config = load_config(arguments).config;
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
-  if (names.empty()) fail("dataset.sequences is empty: name the sequences to export (or pass --sequence)");
+  if (names.empty())
+    fail("dataset.sequences is empty: name the sequences to export (or pass --sequence)");
   // The model (backbone, checkpoint) is checked before a run folder is created.
   // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
-  describe::SequenceDescriber describer(config, {options.checkpoint, options.projection, names.front()});
+  describe::SequenceDescriber describer(config,
+                                        {options.checkpoint, options.projection, names.front()});
   std::filesystem::path root = options.out;
   if (root.empty()) root = start_run(config) / "banks";
   std::vector<BankTarget> targets;
   for (const auto& name : names) {
     // --out names the bank itself when one sequence is exported, else their parent folder.
-    targets.push_back({name, !options.out.empty() && names.size() == 1 ? root : root / describe::folder_name(name)});
+    targets.push_back({name, !options.out.empty() && names.size() == 1
+                                 ? root
+                                 : root / describe::folder_name(name)});
   }
   export_banks(describer, targets);
 }
@@ -48,22 +52,25 @@ void export_banks(describe::SequenceDescriber& describer, const std::vector<Bank
   for (const auto& target : targets) {
     const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
     eval::write_bank(target.dir, bank);
-    fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(), bank.descriptors.dim,
-               bank.meta.describer, target.dir.string());
+    fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(),
+               bank.descriptors.dim, bank.meta.describer, target.dir.string());
   }
 }
 
 void register_export_commands(CLI::App& app) {
-  auto* command = app.add_subcommand(
-      "export",
-      "Write descriptor banks (descriptors.npy, poses.npy, timestamps.npy, frame_ids.npy, meta.json, "
-      "index.faiss) of the dataset's sequences, computed with the place model");
+  auto* command =
+      app.add_subcommand("export",
+                         "Write descriptor banks (descriptors.npy, poses.npy, timestamps.npy, "
+                         "frame_ids.npy, meta.json, "
+                         "index.faiss) of the dataset's sequences, computed with the place model");
   auto arguments = add_config_arguments(*command, true);
   auto options = std::make_shared<ExportOptions>();
-  command->add_option("--checkpoint", options->checkpoint,
-                      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
-                      "initialised by k-means on the first sequence)");
-  command->add_option("--sequence", options->sequences, "sequence name(s) to export (default: dataset.sequences)");
+  command->add_option(
+      "--checkpoint", options->checkpoint,
+      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
+      "initialised by k-means on the first sequence)");
+  command->add_option("--sequence", options->sequences,
+                      "sequence name(s) to export (default: dataset.sequences)");
   command->add_option("--projection", options->projection,
                       "cached projection fed to the model: bev, polar, range or front (default: "
                       "train.data.projection)");

@@ -3,11 +3,11 @@
 //   0 success, 1 user error (bad input, config, files), 2 bad command line,
 //   70 internal error (a bug: please report it).
 
-#include <cstdio>
-#include <exception>
+#include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
-#include <fmt/format.h>
+#include <cstdio>
+#include <exception>
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"

@@ -10,9 +10,9 @@ namespace lidarpr::app {
 
 std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool file_required) {
   auto arguments = std::make_shared<ConfigArguments>();
-  auto* file = command.add_option("config", arguments->file,
-                                  file_required ? "YAML config file"
-                                                : "YAML config file (omit to use the defaults)");
+  auto* file = command.add_option(
+      "config", arguments->file,
+      file_required ? "YAML config file" : "YAML config file (omit to use the defaults)");
   if (file_required) file->required();
   command
       .add_option("--set", arguments->overrides,

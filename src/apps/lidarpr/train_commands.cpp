@@ -2,13 +2,13 @@
 // model on projection tensors from the cache (sections `dataset`, `preprocess`,
 // `projection`, `cache`, `model`, `train`).
 
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
 #include <algorithm>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <fmt/format.h>
-#include <spdlog/spdlog.h>
 
 #include "apps/lidarpr/commands.h"
 #include "apps/lidarpr/stages.h"
@@ -38,7 +38,8 @@ struct OpenedSequence {
 };
 
 /// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
-void require_listed(const ExperimentConfig& config, const std::string& name, const std::string& key) {
+void require_listed(const ExperimentConfig& config, const std::string& name,
+                    const std::string& key) {
   const auto& sequences = config.dataset.sequences;
   if (std::find(sequences.begin(), sequences.end(), name) == sequences.end()) {
     fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
@@ -47,7 +48,8 @@ void require_listed(const ExperimentConfig& config, const std::string& name, con
 
 /// Opens sequence `name`, keeps its first `frames` frames (0 = all) and opens their tensors
 /// of train.data.projection in the cache.
-OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name, std::int64_t frames) {
+OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name,
+                                 std::int64_t frames) {
   OpenedSequence opened;
   opened.sequence = data::open_sequence(config.dataset, name);
   opened.sequence->require_poses("training (positives and negatives come from the poses)");
@@ -67,11 +69,15 @@ OpenedSequence open_for_training(const ExperimentConfig& config, const std::stri
   const auto& projection_name = config.train.data.projection;
   const auto kind = projection::parse_projection(projection_name);
   const projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
-  auto cache = with_context(
-      fmt::format("opening the {} cache of {} for train.data.projection (build it with `lidarpr cache build`)",
-                  projection_name, opened.sequence->id()),
-      [&] { return projection::open_cache(projection::frame_source(*opened.sequence), settings, kind); });
-  opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings, *opened.sequence, count);
+  auto cache = with_context(fmt::format("opening the {} cache of {} for train.data.projection "
+                                        "(build it with `lidarpr cache build`)",
+                                        projection_name, opened.sequence->id()),
+                            [&] {
+                              return projection::open_cache(
+                                  projection::frame_source(*opened.sequence), settings, kind);
+                            });
+  opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings,
+                                                            *opened.sequence, count);
   return opened;
 }
 
@@ -84,7 +90,9 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
     return;
   }
   if (!arguments.file.empty() || !arguments.overrides.empty()) {
-    fail("--resume continues a run with the config stored in its folder: give no config file and no --set");
+    fail(
+        "--resume continues a run with the config stored in its folder: give no config file and no "
+        "--set");
   }
   resume_training(options.resume);
 }
@@ -93,18 +101,22 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
 
 // Opens the training sequences (and the validation session, appended last), their first
 // train.data.frames frames and their cached tensors, then trains into `run_dir`.
-train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir, bool resume) {
+train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir,
+                               bool resume) {
   const auto& data_config = config.train.data;
   const auto& validation_sequence = config.train.validation.sequence;
   // Every name is checked before any sequence is opened: a typo is reported as such.
-  for (const auto& name : data_config.sequences) require_listed(config, name, "train.data.sequences");
-  if (!validation_sequence.empty()) require_listed(config, validation_sequence, "train.validation.sequence");
+  for (const auto& name : data_config.sequences)
+    require_listed(config, name, "train.data.sequences");
+  if (!validation_sequence.empty())
+    require_listed(config, validation_sequence, "train.validation.sequence");
   std::vector<OpenedSequence> opened;
   for (const auto& name : data_config.sequences) {
     opened.push_back(open_for_training(config, name, data_config.frames));
-    spdlog::info("training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(), name,
-                 data_config.projection,
-                 opened.back().source->rotates_in_cache() ? "from the cached tensors" : "by re-projection");
+    spdlog::info(
+        "training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(),
+        name, data_config.projection,
+        opened.back().source->rotates_in_cache() ? "from the cached tensors" : "by re-projection");
   }
   std::size_t validation_frames = 0;
   if (!validation_sequence.empty()) {
@@ -121,19 +133,23 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
   }
   const train::ConcatFrameSource source(sources);
   train::Trainer trainer(config, config::render_experiment(config), run_dir,
-                         train::join_sequences(frame_sets, data_config.shared_frame), source, validation_frames);
+                         train::join_sequences(frame_sets, data_config.shared_frame), source,
+                         validation_frames);
   train::StopOnInterrupt interrupt;
   const train::TrainSummary summary = trainer.run(resume, interrupt.requested());
   if (summary.interrupted) {
-    fmt::print("interrupted after {} steps; continue with: lidarpr train --resume {}\n", summary.global_step,
-               run_dir.string());
+    fmt::print("interrupted after {} steps; continue with: lidarpr train --resume {}\n",
+               summary.global_step, run_dir.string());
     return summary;
   }
-  fmt::print("trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} (last)\n",
-             summary.epochs_completed, summary.global_step,
-             summary.best_recall >= 0 ? fmt::format("{:.4f} at epoch {}", summary.best_recall, summary.best_epoch + 1)
-                                      : std::string("n/a (validation off)"),
-             summary.best_checkpoint.string(), summary.last_checkpoint.string());
+  fmt::print(
+      "trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} "
+      "(last)\n",
+      summary.epochs_completed, summary.global_step,
+      summary.best_recall >= 0
+          ? fmt::format("{:.4f} at epoch {}", summary.best_recall, summary.best_epoch + 1)
+          : std::string("n/a (validation off)"),
+      summary.best_checkpoint.string(), summary.last_checkpoint.string());
   return summary;
 }
 
@@ -152,11 +168,13 @@ train::TrainSummary resume_training(const std::filesystem::path& run_dir) {
 
 void register_train_commands(CLI::App& app) {
   auto* command = app.add_subcommand(
-      "train", "Fine-tune the place model: pose-aware triplets, hard-negative mining, AdamW (LoRA and head "
-               "groups), validation Recall@1, checkpoints; Ctrl-C saves and stops, twice quits at once");
+      "train",
+      "Fine-tune the place model: pose-aware triplets, hard-negative mining, AdamW (LoRA and head "
+      "groups), validation Recall@1, checkpoints; Ctrl-C saves and stops, twice quits at once");
   auto arguments = add_config_arguments(*command, false);
   auto options = std::make_shared<TrainOptions>();
-  command->add_option("--resume", options->resume, "continue the run in this folder from its last checkpoint");
+  command->add_option("--resume", options->resume,
+                      "continue the run in this folder from its last checkpoint");
   command->callback([arguments, options] { run_train(*arguments, *options); });
 }
 

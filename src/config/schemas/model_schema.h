@@ -16,10 +16,13 @@ struct SchemaOf<model::LoraConfig> {
     using C = model::LoraConfig;
     f.add("enabled", &C::enabled, "train LoRA adapters on the backbone (off: backbone frozen)");
     f.add("rank", &C::rank, "LoRA rank r").range(1, 4096);
-    f.add("alpha", &C::alpha, "LoRA scale numerator (update scaled by alpha / rank)").greater_than(0.0);
+    f.add("alpha", &C::alpha, "LoRA scale numerator (update scaled by alpha / rank)")
+        .greater_than(0.0);
     f.add("dropout", &C::dropout, "probability of dropping an input feature of the update")
         .check([](double p) { return p >= 0.0 && p < 1.0; }, "in [0, 1)");
-    f.add("targets", &C::targets, "regex searched in backbone submodule names (Linear layers and the patch-embedding convolution)")
+    f.add("targets", &C::targets,
+          "regex searched in backbone submodule names (Linear layers and the patch-embedding "
+          "convolution)")
         .check(
             [](const std::string& pattern) {
               if (pattern.empty()) return false;
@@ -39,7 +42,8 @@ struct SchemaOf<model::NetVladConfig> {
   static void describe(Fields<model::NetVladConfig>& f) {
     using C = model::NetVladConfig;
     f.add("clusters", &C::clusters, "number of NetVLAD clusters K").range(1, 4096);
-    f.add("kmeans_iterations", &C::kmeans_iterations, "Lloyd iterations of the k-means initialisation")
+    f.add("kmeans_iterations", &C::kmeans_iterations,
+          "Lloyd iterations of the k-means initialisation")
         .range(1, 1000);
     f.add("kmeans_samples_per_image", &C::kmeans_samples_per_image,
           "patch features drawn per image for the k-means initialisation")
@@ -92,7 +96,8 @@ struct SchemaOf<model::ModelConfig> {
             },
             "auto, cpu, cuda or cuda:N");
     f.add("input_channels", &C::input_channels,
-          "channels of the projection tensors (1 replicated, 3 as is, others via a learned 1x1 conv)")
+          "channels of the projection tensors (1 replicated, 3 as is, others via a learned 1x1 "
+          "conv)")
         .range(1, 64);
     f.add("batch_size", &C::batch_size, "images per forward pass when computing descriptors")
         .range(1, 4096);

@@ -12,12 +12,17 @@ struct SchemaOf<OutputConfig> {
   static void describe(Fields<OutputConfig>& f) {
     f.add("root", &OutputConfig::root, "folder that holds run directories").non_empty();
     f.add_enum("log_level", &OutputConfig::log_level,
-               {{"trace", LogLevel::kTrace}, {"debug", LogLevel::kDebug}, {"info", LogLevel::kInfo},
-                {"warn", LogLevel::kWarn}, {"error", LogLevel::kError}},
+               {{"trace", LogLevel::kTrace},
+                {"debug", LogLevel::kDebug},
+                {"info", LogLevel::kInfo},
+                {"warn", LogLevel::kWarn},
+                {"error", LogLevel::kError}},
                "console verbosity; the run's log file always keeps debug messages");
     f.add_enum("progress", &OutputConfig::progress,
-               {{"auto", ProgressMode::kAuto}, {"bar", ProgressMode::kBar},
-                {"lines", ProgressMode::kLines}, {"off", ProgressMode::kOff}},
+               {{"auto", ProgressMode::kAuto},
+                {"bar", ProgressMode::kBar},
+                {"lines", ProgressMode::kLines},
+                {"off", ProgressMode::kOff}},
                "progress display: auto = a bar on a terminal, periodic lines otherwise");
     f.add("progress_interval", &OutputConfig::progress_interval,
           "seconds between plain progress lines [s]")

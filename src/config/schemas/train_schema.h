@@ -18,7 +18,9 @@ struct SchemaOf<train::TrainDataConfig> {
         .check(
             [](const std::vector<std::string>& v) {
               for (std::size_t i = 0; i < v.size(); ++i) {
-                if (std::find(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end(), v[i]) != v.end()) return false;
+                if (std::find(v.begin() + static_cast<std::ptrdiff_t>(i) + 1, v.end(), v[i]) !=
+                    v.end())
+                  return false;
               }
               return true;
             },
@@ -47,9 +49,10 @@ struct SchemaOf<train::TupleConfig> {
     f.add("exclude_frames", &C::exclude_frames,
           "frames this close in frame id to the anchor are not its positives")
         .min(0);
-    f.check("negative_distance_m",
-            [](const C& c) { return c.negative_distance_m > c.positive_distance_m; },
-            "greater than positive_distance_m (a frame cannot be both positive and negative)");
+    f.check(
+        "negative_distance_m",
+        [](const C& c) { return c.negative_distance_m > c.positive_distance_m; },
+        "greater than positive_distance_m (a frame cannot be both positive and negative)");
   }
 };
 
@@ -57,16 +60,17 @@ template <>
 struct SchemaOf<train::MiningConfig> {
   static void describe(Fields<train::MiningConfig>& f) {
     using C = train::MiningConfig;
-    f.add("enabled", &C::enabled, "hard-negative mining on a descriptor bank (off: random negatives)");
+    f.add("enabled", &C::enabled,
+          "hard-negative mining on a descriptor bank (off: random negatives)");
     f.add("first_epoch", &C::first_epoch, "first epoch that mines").min(0);
     f.add("every", &C::every, "mine again every this many epochs").range(1, 1000000);
     f.add("random_fraction", &C::random_fraction,
           "share of the negatives drawn at random instead of mined")
         .range(0.0, 1.0);
-    f.add_enum("positive", &C::positive,
-               {{"random", train::PositiveChoice::kRandom},
-                {"nearest", train::PositiveChoice::kNearest}},
-               "positive of a mined tuple: random, or nearest in descriptor space");
+    f.add_enum(
+        "positive", &C::positive,
+        {{"random", train::PositiveChoice::kRandom}, {"nearest", train::PositiveChoice::kNearest}},
+        "positive of a mined tuple: random, or nearest in descriptor space");
     f.add_enum("negative", &C::negative,
                {{"hardest", train::NegativeChoice::kHardest},
                 {"semi_hard", train::NegativeChoice::kSemiHard}},
@@ -83,7 +87,8 @@ template <>
 struct SchemaOf<train::AugmentConfig> {
   static void describe(Fields<train::AugmentConfig>& f) {
     using C = train::AugmentConfig;
-    f.add("rotation", &C::rotation, "random yaw rotation through the projection's rotation support");
+    f.add("rotation", &C::rotation,
+          "random yaw rotation through the projection's rotation support");
     f.add("rotation_min_rad", &C::rotation_min_rad, "lower end of the yaw range [rad]");
     f.add("rotation_max_rad", &C::rotation_max_rad, "upper end of the yaw range (exclusive) [rad]");
     f.add("rotate_all", &C::rotate_all, "rotate positive and negatives too (paper: anchor only)");
@@ -93,8 +98,9 @@ struct SchemaOf<train::AugmentConfig> {
     f.add("point_jitter_m", &C::point_jitter_m,
           "std of the Gaussian noise on the augmented images' point coordinates [m] (0 = off)")
         .min(0.0);
-    f.check("rotation_max_rad", [](const C& c) { return c.rotation_max_rad > c.rotation_min_rad; },
-            "greater than rotation_min_rad");
+    f.check(
+        "rotation_max_rad", [](const C& c) { return c.rotation_max_rad > c.rotation_min_rad; },
+        "greater than rotation_min_rad");
   }
 };
 
@@ -115,7 +121,8 @@ struct SchemaOf<train::LoraGroupConfig> {
   static void describe(Fields<train::LoraGroupConfig>& f) {
     using C = train::LoraGroupConfig;
     f.add("lr", &C::lr, "learning rate of the LoRA group").greater_than(0.0);
-    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the LoRA group").min(0.0);
+    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the LoRA group")
+        .min(0.0);
   }
 };
 
@@ -124,7 +131,8 @@ struct SchemaOf<train::HeadGroupConfig> {
   static void describe(Fields<train::HeadGroupConfig>& f) {
     using C = train::HeadGroupConfig;
     f.add("lr", &C::lr, "learning rate of the head group").greater_than(0.0);
-    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the head group").min(0.0);
+    f.add("weight_decay", &C::weight_decay, "decoupled (AdamW) weight decay of the head group")
+        .min(0.0);
   }
 };
 
@@ -134,10 +142,13 @@ struct SchemaOf<train::OptimizerConfig> {
     using C = train::OptimizerConfig;
     f.add("lora", &C::lora, "AdamW group of the LoRA adapters (paper: lr 1e-5, wd 0.04)");
     f.add("head", &C::head, "AdamW group of the head and input adapter (paper: lr 1e-3, wd 0.001)");
-    f.add("beta1", &C::beta1, "AdamW beta1").check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
-    f.add("beta2", &C::beta2, "AdamW beta2").check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
+    f.add("beta1", &C::beta1, "AdamW beta1")
+        .check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
+    f.add("beta2", &C::beta2, "AdamW beta2")
+        .check([](double b) { return b >= 0 && b < 1; }, "in [0, 1)");
     f.add("eps", &C::eps, "AdamW epsilon").greater_than(0.0);
-    f.add("grad_clip_norm", &C::grad_clip_norm, "clip the gradient L2 norm to this (0 = off)").min(0.0);
+    f.add("grad_clip_norm", &C::grad_clip_norm, "clip the gradient L2 norm to this (0 = off)")
+        .min(0.0);
   }
 };
 
@@ -161,7 +172,8 @@ template <>
 struct SchemaOf<train::ValidationConfig> {
   static void describe(Fields<train::ValidationConfig>& f) {
     using C = train::ValidationConfig;
-    f.add("fraction", &C::fraction, "share of the training frames held out for validation (0 = off)")
+    f.add("fraction", &C::fraction,
+          "share of the training frames held out for validation (0 = off)")
         .check([](double v) { return v >= 0.0 && v < 1.0; }, "in [0, 1)");
     f.add("sequence", &C::sequence,
           "validation session queried against the training frames (empty: hold out fraction)");
@@ -191,14 +203,16 @@ struct SchemaOf<train::TrainConfig> {
         .min(0);
     f.add("autocast", &C::autocast, "mixed-precision forward on CUDA (ignored on CPU)");
     f.add("head_init_frames", &C::head_init_frames,
-          "frames whose patch features initialise a NetVLAD head").range(1, 1000000);
+          "frames whose patch features initialise a NetVLAD head")
+        .range(1, 1000000);
     f.check(
         "validation",
         [](const C& c) {
           const auto& train = c.data.sequences;
           return std::find(train.begin(), train.end(), c.validation.sequence) == train.end();
         },
-        "validation.sequence not among data.sequences (validating on training frames measures nothing)");
+        "validation.sequence not among data.sequences (validating on training frames measures "
+        "nothing)");
     f.check(
         "validation",
         [](const C& c) { return c.validation.sequence.empty() || c.data.shared_frame; },

@@ -88,6 +88,7 @@ lidarpr_add_test(projection
   projection/cache_test.cpp
   projection/curvature_test.cpp
   projection/preprocess_test.cpp
+  projection/paper_orientation_test.cpp
   projection/projector_test.cpp
   projection/schema_test.cpp
   LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)

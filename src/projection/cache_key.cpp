@@ -55,9 +55,12 @@ std::string canonical_text(ProjectionKind kind, const ProjectionConfig& config) 
              fmt::format("native_width: {}\n", config.range.native_width);
     case ProjectionKind::kFront:
       return image_text(config.front) +
-             fmt::format("native_width: {}\nfov_min_deg: {}\nfov_max_deg: {}\nmin_range: {}\n",
-                         config.front.native_width, config.front.fov_min_deg,
-                         config.front.fov_max_deg, config.front.min_range);
+             // "columns" names the orientation: caches made before it (mirrored) rebuild.
+             fmt::format(
+                 "native_width: {}\nfov_min_deg: {}\nfov_max_deg: {}\nmin_range: {}\n"
+                 "columns: theta - fov_min\n",
+                 config.front.native_width, config.front.fov_min_deg, config.front.fov_max_deg,
+                 config.front.min_range);
   }
   return {};
 }

@@ -244,8 +244,9 @@ std::vector<std::int32_t> Projector::pixels(const ProcessedScan& scan, double ya
         if (scan.range[i] < s.min_range) continue;
         const double a = (yaw_rad == 0 ? azimuth[i] : wrap_angle(azimuth[i] + yaw_rad)) * kRadToDeg;
         if (a < s.fov_min_deg || a > s.fov_max_deg) continue;
-        // Column 0 at fov_max (the left edge, as in the range image).
-        const int col = std::min(static_cast<int>((s.fov_max_deg - a) / span * W), W - 1);
+        // The paper's u = (theta - a_min) / (a_max - a_min) * W: column 0 at a_min (the
+        // right edge of the window seen from the sensor), unlike the range image.
+        const int col = std::min(static_cast<int>((a - s.fov_min_deg) / span * W), W - 1);
         const int row = beams_.row_of(elevation_deg[i]);
         pix[i] = row * W + col;
       }

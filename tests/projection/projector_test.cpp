@@ -106,7 +106,7 @@ Ref reference_pixels(const ProcessedScan& s, ProjectionKind kind, const Projecti
       const double a = az(s.points[i]) * 180.0 / M_PI;
       if (a < f.fov_min_deg || a > f.fov_max_deg || s.range[i] < f.min_range) continue;
       const int col =
-          std::min(static_cast<int>((f.fov_max_deg - a) / (f.fov_max_deg - f.fov_min_deg) * ref.W),
+          std::min(static_cast<int>((a - f.fov_min_deg) / (f.fov_max_deg - f.fov_min_deg) * ref.W),
                    ref.W - 1);
       ref.pixel[i] = elevation_row(s.points[i]) * ref.W + col;
     }
@@ -369,10 +369,10 @@ TEST(Projector, BeamAssignmentAndFrontViewMask) {
   const Projector front(ProjectionKind::kFront, config, sensor);
   const auto fpix = front.pixels(scan);
   EXPECT_GE(fpix[64], 0);
-  EXPECT_EQ(fpix[64] % 256, 2);  // (45 - 44) / 90 * 256 = 2.8
+  EXPECT_EQ(fpix[64] % 256, 253);  // (44 + 45) / 90 * 256 = 253.2
   EXPECT_EQ(fpix[65], -1);
   EXPECT_EQ(fpix[66], -1);
-  EXPECT_EQ(fpix[67] % 256, 255);
+  EXPECT_EQ(fpix[67] % 256, 0);  // (-44.9 + 45) / 90 * 256 = 0.28
 }
 
 // Rotation in each projection's geometry: project(scan, yaw) against the rotated cloud.

@@ -49,7 +49,7 @@ BENCHMARK_CAPTURE(BM_Scan, vlp16_outdoor, std::string("vlp16"), sim::WorldPreset
 // The target: 1000 frames, HDL-64E, KITTI files on disk, all threads.
 void BM_Sequence1000(benchmark::State& state) {
   for (auto _ : state) {
-    testing::TempDir dir;
+    lidarpr::testing::TempDir dir;
     auto config = outdoor("hdl64e", 1000, sim::WorldPreset::kOutdoor);
     config.root = (dir / "kitti").string();
     const sim::Simulation simulation(config, 1024);

@@ -10,17 +10,19 @@ if ! command -v clang-format >/dev/null 2>&1; then
   [[ "${CI:-}" == "true" || "${CI:-}" == "1" ]] && exit 1
   exit 77
 fi
-mapfile -t files < <(git ls-files -- 'src/*.cpp' 'src/*.h' 'tests/*.cpp' 'tests/*.h' \
+mapfile -t files < <(git ls-files --cached --others --exclude-standard -- 'src/*.cpp' 'src/*.h' 'tests/*.cpp' 'tests/*.h' \
   'benchmarks/*.cpp' 'benchmarks/*.h' 'examples/*.cpp' 'examples/*.h' 2>/dev/null ||
   find src tests benchmarks examples -name '*.cpp' -o -name '*.h' 2>/dev/null)
 if [[ "${1:-}" == "--fix" ]]; then
   clang-format -i "${files[@]}"
   exit 0
 fi
+# One clang-format process for all files; the file names come from its diagnostics.
 bad=()
-for file in "${files[@]}"; do
-  if ! clang-format --dry-run --Werror "${file}" >/dev/null 2>&1; then bad+=("${file}"); fi
-done
+if ! output=$(clang-format --dry-run --Werror "${files[@]}" 2>&1); then
+  mapfile -t bad < <(grep -oE '^[^:]+:[0-9]+:[0-9]+: error' <<<"${output}" | cut -d: -f1 | sort -u)
+  [[ ${#bad[@]} -eq 0 ]] && bad=("(clang-format failed: ${output:0:200})")
+fi
 if [[ ${#bad[@]} -gt 0 ]]; then
   echo "check_format.sh: ${#bad[@]} of ${#files[@]} files do not follow .clang-format:"
   printf '  %s\n' "${bad[@]}"

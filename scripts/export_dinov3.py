@@ -280,15 +280,39 @@ def check_bias_masks(model: DinoVisionTransformer) -> None:
                   f"[{dim}, 0, {dim}]", file=sys.stderr)
 
 
+# Keys that official checkpoints carry for training only and that inference never reads:
+# the SAT-493M ViT-L keeps a separate norm for the local crops' CLS token
+# (untie_global_and_local_cls_norm). Exactly these are dropped; any other key the
+# architecture does not have still fails the strict load.
+TRAINING_ONLY_PREFIXES = ("local_cls_norm.",)
+
+
+def drop_training_only_keys(state: dict) -> dict:
+    dropped = sorted(k for k in state if k.startswith(TRAINING_ONLY_PREFIXES))
+    if dropped:
+        print(f"export_dinov3: dropped {len(dropped)} training-only keys not used at inference: "
+              f"{', '.join(dropped)}")
+    return {k: v for k, v in state.items() if k not in dropped}
+
+
 def arch_from_state_dict(state: dict) -> str:
-    if "cls_token" not in state:
-        raise SystemExit("export_dinov3: the weights have no 'cls_token': not a DINOv3 ViT state_dict")
+    """The preset whose width, depth, head count and MLP width the weights have.
+
+    The head count is read from the RoPE periods: there are head_dim / 4 of them."""
+    for key in ("cls_token", "rope_embed.periods", "blocks.0.mlp.fc1.weight"):
+        if key not in state:
+            raise SystemExit(f"export_dinov3: the weights have no '{key}': not a DINOv3 ViT state_dict")
     dim = state["cls_token"].shape[-1]
     depth = len({k.split(".")[1] for k in state if k.startswith("blocks.")})
-    for name, (d, n, _, _) in PRESETS.items():
-        if d == dim and n == depth:
+    head_dim = 4 * state["rope_embed.periods"].numel()
+    heads = dim // head_dim if head_dim > 0 and dim % head_dim == 0 else 0
+    hidden = state["blocks.0.mlp.fc1.weight"].shape[0]
+    for name, preset in PRESETS.items():
+        if preset == (dim, depth, heads, hidden):
             return name
-    raise SystemExit(f"export_dinov3: no preset has embed_dim {dim} and depth {depth}")
+    raise SystemExit(f"export_dinov3: no preset has embed_dim {dim}, depth {depth}, {heads} heads "
+                     f"(head_dim {head_dim}) and MLP width {hidden}; presets: "
+                     + ", ".join(f"{n} {p}" for n, p in PRESETS.items()))
 
 
 def load_weights(path: str) -> Tuple[str, dict]:
@@ -297,6 +321,7 @@ def load_weights(path: str) -> Tuple[str, dict]:
         state = state["model"]
     if not isinstance(state, dict):
         raise SystemExit(f"export_dinov3: '{path}' holds a {type(state).__name__}, expected a state_dict")
+    state = drop_training_only_keys(state)
     return arch_from_state_dict(state), state
 
 

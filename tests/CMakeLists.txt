@@ -30,13 +30,15 @@ lidarpr_add_test(core
   core/progress_test.cpp
   core/rng_test.cpp
   core/run_directory_test.cpp
-  LIBS lidarpr::core)
+  core/checked_size_test.cpp
+  core/file_lock_test.cpp
+  LIBS lidarpr::core GTest::gmock)
 
 lidarpr_add_test(config
   config/loader_test.cpp
   config/schema_test.cpp
   config/experiment_test.cpp
-  LIBS lidarpr::config)
+  LIBS lidarpr::config GTest::gmock)
 
 # The model: a tiny DINOv3 is exported by scripts/export_dinov3.py at test time into
 # LIDARPR_MODEL_TEST_DIR (cached by the script's checksum).
@@ -81,7 +83,10 @@ lidarpr_add_test(data
   data/scan_readers_test.cpp
   data/sequence_test.cpp
   data/shared_data_test.cpp
-  LIBS lidarpr::data lidarpr::config)
+  data/pcd_reader_test.cpp
+  LIBS lidarpr::data lidarpr::config GTest::gmock ${PCL_LIBRARIES})
+# PCL writes the reference PCD files that lidarpr's own reader must read back.
+target_include_directories(test_data SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 
 lidarpr_add_test(projection
   projection/cache_cli_test.cpp

@@ -1,5 +1,7 @@
 #include "config/loader.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cstdlib>
 #include <regex>
 
@@ -82,14 +84,22 @@ Value load_file(const fs::path& path, std::vector<fs::path>& chain, const Source
       fail("include cycle: {}", fmt::join(names, " -> "));
     }
   }
-  if (!fs::is_regular_file(path)) {
+  std::error_code status_error;
+  if (!fs::is_regular_file(path, status_error)) {
+    const std::string what = fs::is_directory(path, status_error) ? "is a folder, not a file"
+                             : fs::exists(path, status_error)     ? "is not a regular file"
+                                                                  : "does not exist";
     if (included_at != nullptr) {
-      fail("{}: base file '{}' does not exist", included_at->describe(), path.string());
+      fail("{}: base file '{}' {}", included_at->describe(), path.string(), what);
     }
-    fail("config file '{}' does not exist", path.string());
+    fail("config file '{}' {}", path.string(), what);
   }
   chain.push_back(canonical);
   Value document = parse_yaml(read_file(path), path.string());
+  if (document.is_null()) {
+    spdlog::warn("config file {} is empty (no keys): every key it could set takes its default",
+                 path.string());
+  }
   Value resolved = resolve(std::move(document), path.parent_path(), chain);
   chain.pop_back();
   return resolved;
@@ -129,10 +139,10 @@ std::vector<PathStep> parse_key_path(const std::string& path, const std::string&
         path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
     std::smatch match;
     if (!std::regex_match(part, match, step_re)) {
-      fail(
-          "--set {}: '{}' is not a valid key path (expected names separated by dots, e.g. "
-          "train.optimizer.head.lr, optionally with [index])",
-          assignment, path);
+      throw UsageError(
+          fmt::format("--set {}: '{}' is not a valid key path (expected names separated by "
+                      "dots, e.g. train.optimizer.head.lr, optionally with [index])",
+                      assignment, path));
     }
     steps.push_back({match[1].str(), match[3].matched ? std::stoi(match[3].str()) : -1});
     if (dot == std::string::npos) break;
@@ -157,7 +167,8 @@ Value load_config_text(const std::string& text, const std::string& origin,
 void apply_override(Value& root, const std::string& assignment) {
   const std::size_t equals = assignment.find('=');
   if (equals == std::string::npos || equals == 0) {
-    fail("--set {}: expected key=value, e.g. --set train.epochs=5", assignment);
+    throw UsageError(
+        fmt::format("--set {}: expected key=value, e.g. --set train.epochs=5", assignment));
   }
   const std::string path = assignment.substr(0, equals);
   const std::string text = assignment.substr(equals + 1);

@@ -179,11 +179,14 @@ struct Codec<Float, std::enable_if_t<std::is_floating_point_v<Float>>> {
   static std::string type_name() { return "float"; }
   static void decode(const Value& value, Float& out, const std::string& path, Diagnostics& diag) {
     double parsed = 0;
-    if (value.is_scalar() && detail::parse_double(value.text(), parsed)) {
+    // Non-finite values are refused: no key has a meaning for them, and an infinite extent
+    // or voxel size (1e400 reads as infinity) silently yields all-zero images.
+    if (value.is_scalar() && detail::parse_double(value.text(), parsed) && std::isfinite(parsed) &&
+        std::isfinite(static_cast<Float>(parsed))) {
       out = static_cast<Float>(parsed);
       return;
     }
-    diag.type_error(value, path, "a number");
+    diag.type_error(value, path, "a finite number");
   }
   static Value encode(Float value) {
     return Value::scalar(detail::format_double(static_cast<double>(value)), {});

@@ -2,6 +2,8 @@
 
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
+
 #include "core/error.h"
 
 namespace lidarpr::config {
@@ -144,8 +146,31 @@ Source source_of(const YAML::Node& node, const std::string& origin) {
   return Source{origin, mark.line + 1, mark.column + 1};
 }
 
-Value from_yaml(const YAML::Node& node, const std::string& origin) {
+/// Bounds on what a config document may expand to. yaml-cpp shares aliased nodes, so an
+/// "alias bomb" (8 levels of 8 references) is small in memory until it is copied into
+/// Values: the copy counts what it creates and stops at these limits.
+constexpr std::size_t kMaxDocumentBytes = 16u << 20;
+constexpr std::size_t kMaxValues = 1u << 20;
+constexpr int kMaxDepth = 64;
+
+struct Expansion {
+  const std::string& origin;
+  std::size_t values = 0;
+};
+
+Value from_yaml(const YAML::Node& node, Expansion& expansion, int depth) {
+  const std::string& origin = expansion.origin;
   Source source = source_of(node, origin);
+  if (++expansion.values > kMaxValues) {
+    fail(
+        "{}: the document expands to more than {} values (aliases referring to aliases?); "
+        "a config is far smaller",
+        source.describe(), kMaxValues);
+  }
+  if (depth > kMaxDepth) {
+    fail("{}: values nested more than {} levels deep; a config is far flatter", source.describe(),
+         kMaxDepth);
+  }
   switch (node.Type()) {
     case YAML::NodeType::Undefined:
     case YAML::NodeType::Null:
@@ -155,7 +180,7 @@ Value from_yaml(const YAML::Node& node, const std::string& origin) {
       return Value::scalar(node.Scalar(), std::move(source), node.Tag() == "!");
     case YAML::NodeType::Sequence: {
       Value list = Value::sequence(std::move(source));
-      for (const auto& item : node) list.items().push_back(from_yaml(item, origin));
+      for (const auto& item : node) list.items().push_back(from_yaml(item, expansion, depth + 1));
       return list;
     }
     case YAML::NodeType::Map: {
@@ -168,12 +193,42 @@ Value from_yaml(const YAML::Node& node, const std::string& origin) {
         if (map.find(key) != nullptr) {
           fail("{}: duplicate key '{}'", source_of(entry.first, origin).describe(), key);
         }
-        map.set(key, from_yaml(entry.second, origin), source_of(entry.first, origin));
+        map.set(key, from_yaml(entry.second, expansion, depth + 1), source_of(entry.first, origin));
       }
       return map;
     }
   }
   return Value::null(std::move(source));
+}
+
+/// The deepest nesting of flow collections ([ and { outside quotes and comments):
+/// yaml-cpp parses them recursively, and 100000 nested brackets exhaust its stack.
+int flow_depth(const std::string& text) {
+  int depth = 0, deepest = 0;
+  char quote = 0;
+  bool comment = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (comment) {
+      comment = c != '\n';
+    } else if (quote != 0) {
+      if (c == '\\' && quote == '"') {
+        ++i;
+      } else if (c == quote) {
+        quote = 0;
+      }
+    } else if (c == '"' || c == '\'') {
+      quote = c;
+    } else if (c == '#' &&
+               (i == 0 || text[i - 1] == ' ' || text[i - 1] == '\t' || text[i - 1] == '\n')) {
+      comment = true;
+    } else if (c == '[' || c == '{') {
+      deepest = std::max(deepest, ++depth);
+    } else if ((c == ']' || c == '}') && depth > 0) {
+      --depth;
+    }
+  }
+  return deepest;
 }
 
 void emit(YAML::Emitter& out, const Value& value) {
@@ -213,6 +268,14 @@ void emit(YAML::Emitter& out, const Value& value) {
 }  // namespace
 
 Value parse_yaml(const std::string& text, const std::string& origin) {
+  if (text.size() > kMaxDocumentBytes) {
+    fail("{}: {} bytes; a config file may have at most {} MiB", origin, text.size(),
+         kMaxDocumentBytes >> 20);
+  }
+  if (flow_depth(text) > kMaxDepth) {
+    fail("{}: brackets nested more than {} levels deep ([ or {{); a config is far flatter", origin,
+         kMaxDepth);
+  }
   YAML::Node root;
   try {
     root = YAML::Load(text);
@@ -220,7 +283,8 @@ Value parse_yaml(const std::string& text, const std::string& origin) {
     fail("{}:{}:{}: invalid YAML: {}", origin, error.mark.line + 1, error.mark.column + 1,
          error.msg);
   }
-  return from_yaml(root, origin);
+  Expansion expansion{origin};
+  return from_yaml(root, expansion, 0);
 }
 
 std::string to_yaml(const Value& value) {

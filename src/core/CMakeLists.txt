@@ -5,6 +5,7 @@ add_library(lidarpr_core STATIC
   atomic_file.cpp
   checksum.cpp
   error.cpp
+  file_lock.cpp
   float_buffer.cpp
   logging.cpp
   memory.cpp

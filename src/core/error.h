@@ -37,6 +37,21 @@ class Error : public std::runtime_error {
   std::string full_;
 };
 
+/// A malformed command line, e.g. `--set key` without `=value`: the syntax of an argument,
+/// not the meaning of a value (that is an Error). main() reports it with exit code 2.
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
+/// The user interrupted a command (SIGINT) and it stopped cleanly after saving its state;
+/// the message says how to continue. main() reports it with exit code 130, as a shell does
+/// for a process stopped by SIGINT, so a script can tell it from a finished run.
+class Interrupted : public Error {
+ public:
+  using Error::Error;
+};
+
 /// An internal invariant was broken: a bug in lidarpr, never caused by user input.
 class InternalError : public std::logic_error {
  public:

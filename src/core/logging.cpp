@@ -33,7 +33,9 @@ void init_logging(LogLevel level) {
   console->set_pattern("[%H:%M:%S] %^%l%$ %v");
   auto logger = std::make_shared<spdlog::logger>("lidarpr", console);
   logger->set_level(spdlog::level::trace);
-  logger->flush_on(spdlog::level::warn);
+  // Every message reaches log.txt at once: a run killed with -9 keeps its log up to the
+  // last line (messages are per epoch or rarer, so flushing each costs nothing).
+  logger->flush_on(spdlog::level::debug);
   spdlog::set_default_logger(logger);
 }
 

@@ -1,9 +1,12 @@
 #include "core/npy.h"
 
+#include <cstdint>
 #include <cstring>
+#include <optional>
 #include <regex>
 
 #include "core/atomic_file.h"
+#include "core/checked_size.h"
 
 namespace lidarpr {
 namespace {
@@ -134,6 +137,7 @@ NpyArray decode_npy(const std::string& bytes, const std::string& origin) {
   static const std::regex shape_re(R"('shape'\s*:\s*\(([^)]*)\))");
   std::smatch match;
   NpyArray array;
+  array.origin = origin;
   if (!std::regex_search(header, match, descr_re)) fail("{}: npy header has no 'descr'", origin);
   array.dtype = parse_descr(match[1].str(), origin);
   if (!std::regex_search(header, match, order_re)) {
@@ -146,17 +150,27 @@ NpyArray decode_npy(const std::string& bytes, const std::string& origin) {
   if (!std::regex_search(header, match, shape_re)) fail("{}: npy header has no 'shape'", origin);
   const std::string dims = match[1].str();
   static const std::regex number_re(R"(\d+)");
+  // The byte count is computed with overflow checks: a hostile shape such as (2**61, 8)
+  // must not wrap around to a small number.
+  std::optional<std::uint64_t> expected = dtype_size(array.dtype);
   for (auto it = std::sregex_iterator(dims.begin(), dims.end(), number_re);
        it != std::sregex_iterator(); ++it) {
-    array.shape.push_back(std::stoll(it->str()));
+    const auto extent = parse_unsigned(it->str());
+    if (!extent || *extent > static_cast<std::uint64_t>(INT64_MAX)) {
+      fail("{}: npy shape ({}) has an extent too large for any file", origin, dims.substr(0, 80));
+    }
+    array.shape.push_back(static_cast<std::int64_t>(*extent));
+    if (expected) expected = checked_multiply(*expected, *extent);
   }
 
   const std::size_t data_start = header_start + header_length;
-  const std::size_t expected =
-      static_cast<std::size_t>(product(array.shape)) * dtype_size(array.dtype);
-  if (bytes.size() - data_start != expected) {
+  if (!expected) {
+    fail("{}: npy data holds {} bytes, but shape {} of {} needs more bytes than any file holds",
+         origin, bytes.size() - data_start, shape_text(array.shape), dtype_name(array.dtype));
+  }
+  if (bytes.size() - data_start != *expected) {
     fail("{}: npy data holds {} bytes, but shape {} of {} needs {}", origin,
-         bytes.size() - data_start, shape_text(array.shape), dtype_name(array.dtype), expected);
+         bytes.size() - data_start, shape_text(array.shape), dtype_name(array.dtype), *expected);
   }
   array.bytes.assign(bytes.begin() + static_cast<std::ptrdiff_t>(data_start), bytes.end());
   return array;

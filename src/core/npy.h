@@ -56,6 +56,7 @@ struct NpyArray {
   DType dtype = DType::kFloat32;
   std::vector<std::int64_t> shape;
   std::vector<std::uint8_t> bytes;
+  std::string origin;  ///< the file (or name) it was read from, for messages
 
   std::int64_t element_count() const;
 
@@ -63,8 +64,8 @@ struct NpyArray {
   template <typename T>
   const T* data() const {
     if (DTypeOf<T>::value != dtype) {
-      fail("npy array holds {}, but {} was requested", dtype_name(dtype),
-           dtype_name(DTypeOf<T>::value));
+      fail("{}: npy array holds {}, but {} was expected", origin.empty() ? "npy data" : origin,
+           dtype_name(dtype), dtype_name(DTypeOf<T>::value));
     }
     return reinterpret_cast<const T*>(bytes.data());
   }

@@ -4,8 +4,10 @@ add_library(lidarpr_data STATIC
   ground_truth.cpp
   helipr_sequence.cpp
   kitti_sequence.cpp
+  lzf.cpp
   nclt_sequence.cpp
   open_sequence.cpp
+  pcd_header.cpp
   pcd_reader.cpp
   poses.cpp
   record_file.cpp
@@ -17,8 +19,8 @@ add_library(lidarpr_data STATIC
   text_table.cpp)
 target_link_libraries(lidarpr_data
   PUBLIC lidarpr::core Eigen3::Eigen
-  PRIVATE nanoflann::nanoflann OpenMP::OpenMP_CXX ${PCL_LIBRARIES})
-# PCL headers are included by pcd_reader.cpp only; SYSTEM keeps their warnings out of ours.
-target_include_directories(lidarpr_data SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  PRIVATE nanoflann::nanoflann OpenMP::OpenMP_CXX)
+# No PCL here: PCD files are parsed by pcd_header.cpp / pcd_reader.cpp, which validate what
+# PCL's reader trusts.
 lidarpr_set_warnings(lidarpr_data)
 add_library(lidarpr::data ALIAS lidarpr_data)

@@ -1,132 +1,228 @@
-// The only translation unit of the data module that includes PCL (its headers are heavy).
-#include <pcl/PCLPointCloud2.h>
-#include <pcl/io/pcd_io.h>
-
-#include <cstdint>
+// PCD files read without PCL: PCL 1.13 trusts the header (a negative COUNT segfaults, a
+// 130-byte file can make it allocate gigabytes), so the header is validated in full
+// (pcd_header.h) and the body decoded here with every size checked first.
+#include <charconv>
+#include <cmath>
 #include <cstring>
-#include <fstream>
-#include <map>
-#include <optional>
-#include <sstream>
-#include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
+#include "data/lzf.h"
+#include "data/pcd_header.h"
 #include "data/scan_readers.h"
 
 namespace lidarpr::data {
 namespace {
 
-struct FieldReader {
-  std::size_t offset = 0;
-  std::uint8_t type = 0;
-
-  double read(const std::uint8_t* point) const {
-    const std::uint8_t* p = point + offset;
-    auto get = [p](auto value) {
-      std::memcpy(&value, p, sizeof(value));
-      return static_cast<double>(value);
-    };
-    switch (type) {
-      case pcl::PCLPointField::INT8:
-        return get(std::int8_t{});
-      case pcl::PCLPointField::UINT8:
-        return get(std::uint8_t{});
-      case pcl::PCLPointField::INT16:
-        return get(std::int16_t{});
-      case pcl::PCLPointField::UINT16:
-        return get(std::uint16_t{});
-      case pcl::PCLPointField::INT32:
-        return get(std::int32_t{});
-      case pcl::PCLPointField::UINT32:
-        return get(std::uint32_t{});
-      case pcl::PCLPointField::FLOAT32:
-        return get(float{});
-      case pcl::PCLPointField::FLOAT64:
-        return get(double{});
-      default:
-        return 0.0;
-    }
+/// Reads element 0 of one field of one point from raw little-endian bytes.
+double decode_value(const PcdField& field, const std::uint8_t* p) {
+  auto get = [p](auto value) {
+    std::memcpy(&value, p, sizeof(value));
+    return static_cast<double>(value);
+  };
+  switch (field.type) {
+    case 'F':
+      return field.size == 4 ? get(float{}) : get(double{});
+    case 'I':
+      switch (field.size) {
+        case 1:
+          return get(std::int8_t{});
+        case 2:
+          return get(std::int16_t{});
+        case 4:
+          return get(std::int32_t{});
+        default:
+          return get(std::int64_t{});
+      }
+    default:
+      switch (field.size) {
+        case 1:
+          return get(std::uint8_t{});
+        case 2:
+          return get(std::uint16_t{});
+        case 4:
+          return get(std::uint32_t{});
+        default:
+          return get(std::uint64_t{});
+      }
   }
-};
-
-std::optional<FieldReader> find_field(const pcl::PCLPointCloud2& cloud, const std::string& name,
-                                      const std::filesystem::path& path, bool floating_only) {
-  for (const auto& field : cloud.fields) {
-    if (field.name != name) continue;
-    const bool floating = field.datatype == pcl::PCLPointField::FLOAT32 ||
-                          field.datatype == pcl::PCLPointField::FLOAT64;
-    if ((floating_only && !floating) || field.datatype < pcl::PCLPointField::INT8 ||
-        field.datatype > pcl::PCLPointField::FLOAT64) {
-      fail("PCD file {}: field '{}' has type code {}, expected {}", path.string(), name,
-           static_cast<int>(field.datatype), floating_only ? "float32 or float64" : "a number");
-    }
-    return FieldReader{field.offset, field.datatype};
-  }
-  return std::nullopt;
 }
 
-/// PCL 1.13 crashes on some malformed headers (e.g. a text file without PCD keys), so the
-/// header is checked here first: the keys PCL needs, consistent field counts, a known DATA
-/// kind, and for binary data a file long enough for the points the header announces.
-void validate_pcd_header(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail("cannot open PCD file {}", path.string());
-  std::map<std::string, std::vector<std::string>> keys;
-  std::string line;
-  std::size_t header_bytes = 0;
-  while (std::getline(in, line)) {
-    header_bytes += line.size() + 1;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream words(line);
-    std::string key, word;
-    words >> key;
-    std::vector<std::string> values;
-    while (words >> word) values.push_back(word);
-    if (key != "VERSION" && key != "FIELDS" && key != "SIZE" && key != "TYPE" && key != "COUNT" &&
-        key != "WIDTH" && key != "HEIGHT" && key != "VIEWPOINT" && key != "POINTS" &&
-        key != "DATA") {
-      fail(
-          "PCD file {}: header line '{}' is not a PCD header key (expected FIELDS, SIZE, TYPE, "
-          "COUNT, WIDTH, HEIGHT, VIEWPOINT, POINTS, DATA)",
-          path.string(), line.substr(0, 40));
+/// Where each header field goes in the scan: the decoders hand every value to set(), which
+/// keeps element 0 of the fields a scan uses (x, y, z, intensity, ring, time or t).
+class ScanBuilder {
+ public:
+  ScanBuilder(const PcdHeader& header, const std::string& origin) : origin_(origin) {
+    slots_.assign(header.fields.size(), Slot::kUnused);
+    auto assign = [&](std::string_view name, Slot slot) {
+      for (std::size_t f = 0; f < header.fields.size(); ++f) {
+        if (header.fields[f].name == name) {
+          slots_[f] = slot;
+          return true;
+        }
+      }
+      return false;
+    };
+    const bool xyz = assign("x", Slot::kX) && assign("y", Slot::kY) && assign("z", Slot::kZ);
+    if (!xyz) {
+      std::string names;
+      for (const auto& field : header.fields) names += (names.empty() ? "" : " ") + field.name;
+      fail("PCD file {} lacks field x, y or z (fields: {})", origin, names);
     }
-    keys[key] = values;
-    if (key == "DATA") break;
-    if (header_bytes > (1u << 16)) break;
+    for (std::size_t f = 0; f < header.fields.size(); ++f) {
+      const bool coordinate =
+          slots_[f] == Slot::kX || slots_[f] == Slot::kY || slots_[f] == Slot::kZ;
+      if (coordinate && header.fields[f].type != 'F') {
+        fail("PCD file {}: field '{}' has TYPE {}, expected F (float32 or float64)", origin,
+             header.fields[f].name, header.fields[f].type);
+      }
+    }
+    assign("intensity", Slot::kIntensity);
+    const bool ring = assign("ring", Slot::kRing);
+    const bool time = assign("time", Slot::kTime) || assign("t", Slot::kTime);
+    const auto count = static_cast<std::size_t>(header.points);
+    scan_.points.resize(count);
+    if (ring) scan_.ring.resize(count);
+    if (time) scan_.time.resize(count);
   }
-  for (const char* key : {"FIELDS", "SIZE", "TYPE", "WIDTH", "HEIGHT", "POINTS", "DATA"}) {
-    if (keys.count(key) == 0 || keys[key].empty()) {
-      fail("PCD file {}: header lacks {}", path.string(), key);
+
+  void set(std::size_t point, std::size_t field, double value) {
+    Point& p = scan_.points[point];
+    switch (slots_[field]) {
+      case Slot::kUnused:
+        break;
+      case Slot::kX:
+        p.x = static_cast<float>(value);
+        break;
+      case Slot::kY:
+        p.y = static_cast<float>(value);
+        break;
+      case Slot::kZ:
+        p.z = static_cast<float>(value);
+        break;
+      case Slot::kIntensity:
+        p.intensity = static_cast<float>(value);
+        break;
+      case Slot::kTime:
+        scan_.time[point] = static_cast<float>(value);
+        break;
+      case Slot::kRing:
+        if (!(value >= 0 && value <= 65535) || value != std::floor(value)) {
+          fail("PCD file {}: point {} has ring {}, expected a whole number from 0 to 65535",
+               origin_, point, value);
+        }
+        scan_.ring[point] = static_cast<std::uint16_t>(value);
+        break;
     }
   }
-  const std::size_t fields = keys["FIELDS"].size();
-  for (const char* key : {"SIZE", "TYPE", "COUNT"}) {
-    if (keys.count(key) != 0 && keys[key].size() != fields) {
-      fail("PCD file {}: header has {} FIELDS but {} {} entries", path.string(), fields,
-           keys[key].size(), key);
+
+  Scan take() { return std::move(scan_); }
+
+ private:
+  enum class Slot { kUnused, kX, kY, kZ, kIntensity, kRing, kTime };
+  const std::string& origin_;
+  std::vector<Slot> slots_;
+  Scan scan_;
+};
+
+void decode_ascii(std::string_view body, const PcdHeader& header, const std::string& origin,
+                  ScanBuilder& out) {
+  std::size_t position = 0, line_number = 0;
+  std::uint64_t point = 0;
+  while (position < body.size()) {
+    const std::size_t end = body.find('\n', position);
+    std::string_view line = body.substr(
+        position, end == std::string_view::npos ? body.size() - position : end - position);
+    position = end == std::string_view::npos ? body.size() : end + 1;
+    ++line_number;
+    std::size_t i = 0, value = 0;
+    std::size_t field = 0, element = 0;
+    bool any = false;
+    while (i < line.size()) {
+      while (i < line.size() && (line[i] == ' ' || line[i] == '\t' || line[i] == '\r')) ++i;
+      if (i == line.size()) break;
+      const std::size_t start = i;
+      while (i < line.size() && line[i] != ' ' && line[i] != '\t' && line[i] != '\r') ++i;
+      const std::string_view word = line.substr(start, i - start);
+      if (!any && point == header.points) {
+        fail("PCD file {}: data line {} is a point beyond the {} the header announces", origin,
+             line_number, header.points);
+      }
+      any = true;
+      if (value == header.values_per_point) {
+        fail("PCD file {}: data line {} has more than the {} numbers a point has", origin,
+             line_number, header.values_per_point);
+      }
+      double number = 0;
+      const auto [stop, error] = std::from_chars(word.data(), word.data() + word.size(), number);
+      if (error == std::errc::result_out_of_range) {
+        number = word[0] == '-' ? -INFINITY : INFINITY;  // dropped later as non-finite
+      } else if (error != std::errc() || stop != word.data() + word.size()) {
+        fail("PCD file {}: data line {}: '{}' is not a number (field '{}')", origin, line_number,
+             word.substr(0, 40), header.fields[field].name);
+      }
+      if (element == 0) out.set(static_cast<std::size_t>(point), field, number);
+      ++value;
+      if (++element == header.fields[field].count) {
+        element = 0;
+        ++field;
+      }
+    }
+    if (!any) continue;
+    if (value != header.values_per_point) {
+      fail("PCD file {}: data line {} has {} numbers, expected {} (one per FIELDS x COUNT)", origin,
+           line_number, value, header.values_per_point);
+    }
+    ++point;
+  }
+  if (point != header.points) {
+    fail("PCD file {} is truncated: {} points of ascii data, but its header announces {}", origin,
+         point, header.points);
+  }
+}
+
+void decode_binary(const std::uint8_t* body, const PcdHeader& header, ScanBuilder& out) {
+  for (std::size_t i = 0; i < header.points; ++i) {
+    const std::uint8_t* point = body + i * header.point_step;
+    for (std::size_t f = 0; f < header.fields.size(); ++f) {
+      out.set(i, f, decode_value(header.fields[f], point + header.fields[f].offset));
     }
   }
-  const std::string& data = keys["DATA"][0];
-  if (data != "ascii" && data != "binary" && data != "binary_compressed") {
-    fail("PCD file {}: DATA '{}' is not ascii, binary or binary_compressed", path.string(), data);
+}
+
+void decode_compressed(std::string_view body, const PcdHeader& header, const std::string& origin,
+                       ScanBuilder& out) {
+  if (body.size() < 8) {
+    fail(
+        "PCD file {} is truncated: the binary_compressed block needs 8 size bytes, {} follow "
+        "the header",
+        origin, body.size());
   }
-  if (data == "binary") {
-    std::size_t step = 0;
-    for (std::size_t i = 0; i < fields; ++i) {
-      const std::size_t count = keys.count("COUNT") != 0 ? std::stoul(keys["COUNT"][i]) : 1;
-      step += std::stoul(keys["SIZE"][i]) * count;
-    }
-    const std::size_t points = std::stoul(keys["POINTS"][0]);
-    const std::size_t size = std::filesystem::file_size(path);
-    if (size < header_bytes + points * step) {
-      fail(
-          "PCD file {} is truncated: {} bytes, but its header announces {} points of {} bytes "
-          "after a {}-byte header",
-          path.string(), size, points, step, header_bytes);
-    }
+  std::uint32_t compressed = 0, uncompressed = 0;
+  std::memcpy(&compressed, body.data(), 4);
+  std::memcpy(&uncompressed, body.data() + 4, 4);
+  const std::uint64_t expected = header.points * header.point_step;  // checked by the header
+  if (uncompressed != expected) {
+    fail("PCD file {}: its compressed block expands to {} bytes, but {} points of {} bytes need {}",
+         origin, uncompressed, header.points, header.point_step, expected);
+  }
+  if (compressed == 0 || compressed > body.size() - 8) {
+    fail("PCD file {}: its compressed block announces {} bytes, {} follow its size fields", origin,
+         compressed, body.size() - 8);
+  }
+  const std::vector<std::uint8_t> fields = with_context("PCD file " + origin, [&] {
+    return lzf_decompress(reinterpret_cast<const std::uint8_t*>(body.data()) + 8, compressed,
+                          uncompressed);
+  });
+  for (std::size_t f = 0; f < header.fields.size(); ++f) {
+    const PcdField& field = header.fields[f];
+    const std::uint8_t* block = fields.data() + header.points * field.offset;
+    const std::size_t stride = static_cast<std::size_t>(field.size) * field.count;
+    for (std::size_t i = 0; i < header.points; ++i)
+      out.set(i, f, decode_value(field, block + i * stride));
   }
 }
 
@@ -140,54 +236,25 @@ Scan read_pcd_scan(const std::filesystem::path& path, ScanReadStats* stats) {
   if (std::filesystem::file_size(path, error) == 0) {
     fail("PCD file {} is empty (0 bytes, no points)", path.string());
   }
-  try {
-    validate_pcd_header(path);
-  } catch (const std::invalid_argument&) {
-    fail("PCD file {}: a SIZE, COUNT or POINTS value in the header is not a number", path.string());
-  } catch (const std::out_of_range&) {
-    fail("PCD file {}: a SIZE, COUNT or POINTS value in the header is out of range", path.string());
+  const std::string origin = path.string();
+  const std::string file = read_file(path);
+  const PcdHeader header = parse_pcd_header(file, origin);
+  if (header.points == 0) fail("PCD file {} holds no points", origin);
+  ScanBuilder builder(header, origin);
+  const std::string_view body = std::string_view(file).substr(header.data_offset);
+  switch (header.data) {
+    case PcdData::kAscii:
+      decode_ascii(body, header, origin, builder);
+      break;
+    case PcdData::kBinary:
+      decode_binary(reinterpret_cast<const std::uint8_t*>(body.data()), header, builder);
+      break;
+    case PcdData::kBinaryCompressed:
+      decode_compressed(body, header, origin, builder);
+      break;
   }
-  pcl::PCLPointCloud2 cloud;
-  pcl::PCDReader reader;
-  if (reader.read(path.string(), cloud) != 0) {
-    fail(
-        "cannot read PCD file {}: PCL rejected it (bad header, or data shorter than the header "
-        "says)",
-        path.string());
-  }
-  const std::size_t count = static_cast<std::size_t>(cloud.width) * cloud.height;
-  if (count == 0) fail("PCD file {} holds no points", path.string());
-  if (cloud.data.size() < count * cloud.point_step) {
-    fail("PCD file {} is truncated: {} bytes of point data for {} points of {} bytes",
-         path.string(), cloud.data.size(), count, cloud.point_step);
-  }
-  const auto x = find_field(cloud, "x", path, true);
-  const auto y = find_field(cloud, "y", path, true);
-  const auto z = find_field(cloud, "z", path, true);
-  if (!x || !y || !z) {
-    std::string names;
-    for (const auto& field : cloud.fields) names += (names.empty() ? "" : " ") + field.name;
-    fail("PCD file {} lacks field x, y or z (fields: {})", path.string(), names);
-  }
-  const auto intensity = find_field(cloud, "intensity", path, false);
-  const auto ring = find_field(cloud, "ring", path, false);
-  auto time = find_field(cloud, "time", path, false);
-  if (!time) time = find_field(cloud, "t", path, false);
-
-  Scan scan;
-  scan.points.resize(count);
-  if (ring) scan.ring.resize(count);
-  if (time) scan.time.resize(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const std::uint8_t* point = cloud.data.data() + i * cloud.point_step;
-    Point& p = scan.points[i];
-    p.x = static_cast<float>(x->read(point));
-    p.y = static_cast<float>(y->read(point));
-    p.z = static_cast<float>(z->read(point));
-    p.intensity = intensity ? static_cast<float>(intensity->read(point)) : 0.0f;
-    if (ring) scan.ring[i] = static_cast<std::uint16_t>(ring->read(point));
-    if (time) scan.time[i] = static_cast<float>(time->read(point));
-  }
+  Scan scan = builder.take();
+  const auto count = static_cast<std::size_t>(header.points);
   if (stats != nullptr) stats->records = count;
   drop_non_finite_points(scan, path, stats);
   return scan;

@@ -31,9 +31,13 @@ std::vector<std::filesystem::path> list_scan_files(const std::filesystem::path& 
   std::error_code error;
   for (const auto& entry : std::filesystem::directory_iterator(folder, error)) {
     if (entry.path().extension() != extension) continue;
-    if (!entry.is_regular_file()) {
-      fail("{} {}: {} is not a regular file", what, folder.string(),
-           entry.path().filename().string());
+    // With an error_code: a dangling link or a link loop (a.bin -> a.bin) is reported
+    // here, not thrown by the filesystem library.
+    std::error_code status_error;
+    if (!entry.is_regular_file(status_error)) {
+      fail("{} {}: {} is not a regular file{}", what, folder.string(),
+           entry.path().filename().string(),
+           status_error ? " (" + status_error.message() + ")" : std::string());
     }
     files.push_back(entry.path());
   }

@@ -8,6 +8,9 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -38,6 +41,83 @@ class AtomicIndexWriter : public faiss::IOWriter {
  private:
   AtomicFileWriter& file_;
 };
+
+/// An IOWriter that writes nothing: it compares what faiss::write_index would write with the
+/// bytes of an existing file, block by block, so that a bank's index.faiss is verified
+/// against its descriptors without a second copy in memory and without handing a possibly
+/// hostile file to faiss::read_index (which allocates whatever sizes the file announces).
+class IndexFileComparer : public faiss::IOWriter {
+ public:
+  explicit IndexFileComparer(const fs::path& path) : in_(path, std::ios::binary) {
+    name = path.string();
+  }
+  size_t operator()(const void* ptr, size_t size, size_t nitems) override {
+    const auto* expected = static_cast<const char*>(ptr);
+    std::size_t left = size * nitems;
+    char block[1 << 16];
+    while (left > 0 && first_difference_ < 0) {
+      const std::size_t chunk = std::min(left, sizeof(block));
+      in_.read(block, static_cast<std::streamsize>(chunk));
+      const auto got = static_cast<std::size_t>(in_.gcount());
+      for (std::size_t k = 0; k < chunk; ++k) {
+        if (k >= got || block[k] != expected[k]) {
+          first_difference_ = static_cast<std::int64_t>(offset_ + k);
+          break;
+        }
+      }
+      offset_ += chunk;
+      expected += chunk;
+      left -= chunk;
+    }
+    return nitems;
+  }
+  /// -1 when every byte matched and the file has no bytes beyond them.
+  std::int64_t first_difference() {
+    if (first_difference_ < 0 && in_.peek() != std::char_traits<char>::eof()) {
+      first_difference_ = static_cast<std::int64_t>(offset_);
+    }
+    return first_difference_;
+  }
+
+ private:
+  std::ifstream in_;
+  std::uint64_t offset_ = 0;
+  std::int64_t first_difference_ = -1;
+};
+
+/// Fails unless `dir`/index.faiss is exactly the IndexFlatL2 of the bank's descriptors.
+void verify_index_file(const fs::path& dir, const DescriptorBank& bank) {
+  const fs::path path = dir / "index.faiss";
+  std::error_code error;
+  if (!fs::is_regular_file(path, error)) {
+    fail(
+        "missing index.faiss (lidarpr export writes it beside descriptors.npy for FAISS users): "
+        "re-export the bank");
+  }
+  faiss::IndexFlatL2 index(static_cast<faiss::Index::idx_t>(bank.descriptors.dim));
+  index.add(static_cast<faiss::Index::idx_t>(bank.size()), bank.descriptors.values.data());
+  IndexFileComparer comparer(path);
+  faiss::write_index(&index, &comparer);
+  const std::int64_t at = comparer.first_difference();
+  if (at >= 0) {
+    fail(
+        "index.faiss ({} bytes) is not the FAISS IndexFlatL2 of descriptors.npy ({} x {}): it "
+        "differs from byte {} on (truncated, damaged or edited): re-export the bank",
+        fs::file_size(path, error), bank.size(), bank.descriptors.dim, at);
+  }
+}
+
+/// Fails naming the first row with a NaN or infinite value.
+void require_finite(const float* values, std::size_t rows, std::size_t width, const char* name) {
+  for (std::size_t r = 0; r < rows; ++r) {
+    for (std::size_t c = 0; c < width; ++c) {
+      if (!std::isfinite(values[r * width + c])) {
+        fail("{}: row {} holds {} at column {}; a bank must hold finite values only", name, r,
+             values[r * width + c], c);
+      }
+    }
+  }
+}
 
 std::string faiss_version() {
   return fmt::format("{}.{}.{}", FAISS_VERSION_MAJOR, FAISS_VERSION_MINOR, FAISS_VERSION_PATCH);
@@ -169,6 +249,10 @@ DescriptorBank read_bank(const fs::path& dir) {
     bank.meta.sequence = string_or_empty(meta, "sequence");
     bank.meta.lidarpr_version = string_or_empty(meta, "lidarpr_version");
     bank.meta.faiss_version = string_or_empty(meta, "faiss_version");
+    if (meta.contains("normalized") && !meta["normalized"].is_boolean()) {
+      fail("{}: 'normalized' must be true or false, got {}", meta_path.string(),
+           meta["normalized"].dump().substr(0, 40));
+    }
     bank.meta.normalized = meta.value("normalized", false);
 
     NpyArray descriptors = read_member(dir, "descriptors.npy", DType::kFloat32, 2);
@@ -180,6 +264,8 @@ DescriptorBank read_bank(const fs::path& dir) {
     std::copy_n(descriptors.data<float>(), bank.descriptors.values.size(),
                 bank.descriptors.values.data());
     descriptors = NpyArray();  // release the raw copy before the next read
+    require_finite(bank.descriptors.values.data(), bank.descriptors.rows, bank.descriptors.dim,
+                   "descriptors.npy");
 
     auto expect_rows = [&](const NpyArray& array, const char* name) {
       if (array.shape[0] != n) {
@@ -193,6 +279,11 @@ DescriptorBank read_bank(const fs::path& dir) {
            poses.shape[2], n);
     }
     const double* p = poses.data<double>();
+    for (std::size_t k = 0; k < std::size_t(n) * 16; ++k) {
+      if (!std::isfinite(p[k])) {
+        fail("poses.npy: pose {} holds {}; a bank must hold finite values only", k / 16, p[k]);
+      }
+    }
     bank.poses.resize(std::size_t(n));
     for (std::size_t i = 0; i < bank.poses.size(); ++i) {
       Eigen::Matrix4d m;
@@ -204,6 +295,12 @@ DescriptorBank read_bank(const fs::path& dir) {
     const NpyArray times = read_member(dir, "timestamps.npy", DType::kFloat64, 1);
     expect_rows(times, "timestamps.npy");
     bank.timestamps.assign(times.data<double>(), times.data<double>() + n);
+    for (std::size_t i = 0; i < bank.timestamps.size(); ++i) {
+      if (!std::isfinite(bank.timestamps[i])) {
+        fail("timestamps.npy: row {} holds {}; a bank must hold finite values only", i,
+             bank.timestamps[i]);
+      }
+    }
     const NpyArray ids = read_member(dir, "frame_ids.npy", DType::kInt64, 1);
     expect_rows(ids, "frame_ids.npy");
     bank.frame_ids.assign(ids.data<std::int64_t>(), ids.data<std::int64_t>() + n);
@@ -213,13 +310,14 @@ DescriptorBank read_bank(const fs::path& dir) {
            meta["dimension"].get<std::size_t>(), bank.descriptors.dim);
     }
     bank.validate(dir.string());
+    verify_index_file(dir, bank);
     return bank;
   });
 }
 
 std::unique_ptr<faiss::Index> read_bank_index(const fs::path& dir) {
   const fs::path path = dir / "index.faiss";
-  if (!fs::exists(path)) fail("descriptor bank {}: missing index.faiss", dir.string());
+  read_bank(dir);  // verifies index.faiss byte for byte before FAISS parses it
   try {
     return std::unique_ptr<faiss::Index>(faiss::read_index(path.string().c_str()));
   } catch (const faiss::FaissException& error) {

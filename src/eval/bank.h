@@ -59,10 +59,12 @@ struct DescriptorBank {
 /// Writes `bank` to folder `dir` atomically (replacing an existing bank there).
 void write_bank(const std::filesystem::path& dir, const DescriptorBank& bank);
 
-/// Reads a bank; every error names the file and what was expected.
+/// Reads a bank; every error names the file and what was expected. Refuses non-finite
+/// descriptors, poses and timestamps, and an index.faiss that is not exactly the
+/// IndexFlatL2 of descriptors.npy (missing, truncated, damaged or edited).
 DescriptorBank read_bank(const std::filesystem::path& dir);
 
-/// Reads a bank's index.faiss.
+/// Reads a bank's index.faiss, after read_bank has verified it.
 std::unique_ptr<faiss::Index> read_bank_index(const std::filesystem::path& dir);
 
 /// Builds a bank by running `describer` over `frame_count` frames in batches; the

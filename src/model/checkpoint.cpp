@@ -17,6 +17,35 @@ namespace lidarpr::model {
 
 namespace {
 
+/// The header's keys have the types the loader reads (a damaged or edited header is a user
+/// error naming the file, not a JSON type exception).
+void require_meta_types(const nlohmann::json& meta, const std::string& file) {
+  const auto wrong = [&](const std::string& key, const char* expected) {
+    fail("'{}' is not a lidarpr model checkpoint: its header's '{}' is not {}", file, key,
+         expected);
+  };
+  if (!meta.is_object()) wrong("(root)", "an object");
+  if (meta.contains("format") && !meta["format"].is_string()) wrong("format", "a string");
+  if (meta.contains("version") && !meta["version"].is_number_integer()) {
+    wrong("version", "an integer");
+  }
+  if (!meta.contains("backbone") || !meta["backbone"].is_object()) wrong("backbone", "an object");
+  for (const char* key : {"checksum", "path", "arch"}) {
+    if (meta["backbone"].contains(key) && !meta["backbone"][key].is_string()) {
+      wrong(std::string("backbone.") + key, "a string");
+    }
+  }
+  if (!meta.contains("config") || !meta["config"].is_object()) wrong("config", "an object");
+  bool tensor_names = meta.contains("tensors") && meta["tensors"].is_array();
+  if (tensor_names) {
+    for (const auto& name : meta["tensors"]) tensor_names = tensor_names && name.is_string();
+  }
+  if (!tensor_names) wrong("tensors", "a list of tensor names");
+  if (meta.contains("head_initialized") && !meta["head_initialized"].is_boolean()) {
+    wrong("head_initialized", "true or false");
+  }
+}
+
 constexpr const char* kFormat = "lidarpr-model-checkpoint";
 constexpr int kVersion = 1;
 
@@ -129,6 +158,7 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
   } catch (const nlohmann::json::exception& error) {
     fail("'{}' is not a lidarpr model checkpoint (bad header: {})", file, error.what());
   }
+  require_meta_types(meta, file);
   if (meta.value("format", "") != kFormat) fail("'{}' is not a lidarpr model checkpoint", file);
   if (meta.value("version", 0) != kVersion) {
     fail("model checkpoint '{}' has format version {}, this build reads version {}", file,

@@ -10,6 +10,7 @@
 
 #include "core/checksum.h"
 #include "core/error.h"
+#include "core/file_lock.h"
 #include "core/progress.h"
 #include "core/run_directory.h"
 #include "projection/cache_key.h"
@@ -63,6 +64,12 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
   const ScanProjector pipeline(settings.preprocess, settings.projection, source.sensor);
   const auto& kinds = pipeline.kinds();
   const std::size_t frames = source.frame_ids.size();
+
+  // One build per sequence folder at a time: a second `cache build` of the same config
+  // waits here, then finds the first one's records valid and reuses them.
+  const auto folder = std::filesystem::path(settings.cache.root) / source.sequence_id;
+  std::filesystem::create_directories(folder);
+  const FileLock build_lock(folder / ".build.lock", "cache " + source.sequence_id);
 
   CacheBuildReport report;
   report.frames = frames;
@@ -142,9 +149,23 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
     writers[k].reset();
     std::filesystem::rename(partial_path(finals[k]), finals[k]);
     report.files.push_back(finals[k]);
+    report.blank_frames.push_back(ProjectionCache::open(finals[k]).blank_frames());
   }
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return report;
+}
+
+std::string describe_blank_frames(const std::vector<std::size_t>& blank,
+                                  const std::vector<std::string>& frame_ids, std::size_t total) {
+  constexpr std::size_t kShown = 10;
+  std::vector<std::string> ids;
+  for (std::size_t k = 0; k < blank.size() && k < kShown; ++k) {
+    ids.push_back(blank[k] < frame_ids.size() ? frame_ids[blank[k]] : fmt::format("#{}", blank[k]));
+  }
+  return fmt::format(
+      "{} of {} frames project to an empty image (frame ids {}{})", blank.size(), total,
+      fmt::join(ids, ", "),
+      blank.size() > kShown ? fmt::format(" and {} more", blank.size() - kShown) : std::string());
 }
 
 std::vector<CacheFileStatus> verify_cache(const FrameSource& source,
@@ -174,6 +195,7 @@ std::vector<CacheFileStatus> verify_cache(const FrameSource& source,
         switch (cache.check(i)) {
           case RecordState::kValid:
             ++status.valid;
+            if (cache.is_blank(i)) status.blank_frames.push_back(i);
             break;
           case RecordState::kMissing:
             ++status.missing;

@@ -56,6 +56,9 @@ struct CacheBuildReport {
   std::size_t reused = 0;    ///< Frames whose records were all valid already
   double seconds = 0;
   std::vector<std::filesystem::path> files;
+  /// Per file (as `files`): indices of the frames whose projection is empty
+  /// (ProjectionCache::is_blank).
+  std::vector<std::vector<std::size_t>> blank_frames;
 };
 
 /// Builds (or resumes, or repairs) the cache files of every enabled projection. On an
@@ -70,9 +73,15 @@ struct CacheFileStatus {
   bool exists = false;
   std::string problem;  ///< Why the file is unusable as a whole (empty when it opens)
   std::size_t valid = 0, missing = 0, corrupt = 0;
-  std::vector<std::size_t> bad_frames;  ///< Indices of missing or corrupt records
+  std::vector<std::size_t> bad_frames;    ///< Indices of missing or corrupt records
+  std::vector<std::size_t> blank_frames;  ///< Indices of valid records that are all zero
   bool ok() const { return exists && problem.empty() && missing == 0 && corrupt == 0; }
 };
+
+/// "3 of 100 frames project to an empty image (frame ids 000012, 000013, 000014)", the ids
+/// of at most 10 frames shown: for the warnings and errors about blank records.
+std::string describe_blank_frames(const std::vector<std::size_t>& blank,
+                                  const std::vector<std::string>& frame_ids, std::size_t total);
 
 /// Checks every record of every enabled projection's file against its checksum.
 std::vector<CacheFileStatus> verify_cache(const FrameSource& source, const CacheSettings& settings);

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "core/checked_size.h"
 #include "core/checksum.h"
 #include "core/error.h"
 #include "projection/half.h"
@@ -107,8 +108,10 @@ CacheLayout decode_header(const std::uint8_t* data, std::size_t available,
         "`lidarpr cache build`",
         path.string(), h.version, kCacheFormatVersion);
   }
-  if (sizeof(FileHeader) + h.key_text_size + h.frame_ids_size > available ||
-      h.records_offset < sizeof(FileHeader) + h.key_text_size + h.frame_ids_size) {
+  // Sizes are checked for overflow: a header checksum is no defence against a crafted file.
+  const auto header_end = checked_add(sizeof(FileHeader), h.key_text_size);
+  const auto tables_end = header_end ? checked_add(*header_end, h.frame_ids_size) : std::nullopt;
+  if (!tables_end || *tables_end > available || h.records_offset < *tables_end) {
     fail("cache file {} is truncated or corrupt: its header does not fit", path.string());
   }
   const std::string_view key_text(reinterpret_cast<const char*>(data + sizeof(h)), h.key_text_size);
@@ -122,6 +125,12 @@ CacheLayout decode_header(const std::uint8_t* data, std::size_t available,
   }
   if (h.dtype > static_cast<std::uint32_t>(CacheDtype::kFloat32)) {
     fail("cache file {}: unknown dtype code {}", path.string(), h.dtype);
+  }
+  constexpr std::uint32_t kMaxExtent = 1u << 16;
+  if (h.channels < 1 || h.height < 1 || h.width < 1 || h.channels > kMaxExtent ||
+      h.height > kMaxExtent || h.width > kMaxExtent) {
+    fail("cache file {}: shape {}x{}x{} is not a projection tensor's (1 to {} each)", path.string(),
+         h.channels, h.height, h.width, kMaxExtent);
   }
   CacheLayout layout;
   layout.dtype = static_cast<CacheDtype>(h.dtype);
@@ -285,8 +294,9 @@ ProjectionCache ProjectionCache::open(const std::filesystem::path& path,
   }
   cache.layout_ = decode_header(cache.base_, cache.mapped_size_, path, cache.records_offset_,
                                 cache.record_size_);
-  const std::size_t needed =
-      cache.records_offset_ + cache.layout_.frame_ids.size() * cache.record_size_;
+  const auto records = checked_multiply(cache.layout_.frame_ids.size(), cache.record_size_);
+  const auto end = records ? checked_add(cache.records_offset_, *records) : std::nullopt;
+  const std::size_t needed = end ? static_cast<std::size_t>(*end) : SIZE_MAX;
   if (cache.mapped_size_ < needed) {
     fail(
         "cache file {} is truncated: {} bytes, {} frames need {}: repair it with `lidarpr cache "
@@ -329,6 +339,26 @@ RecordState ProjectionCache::check(std::size_t index) const {
   if (index >= size())
     fail("cache file {}: frame index {} out of range [0, {})", path_.string(), index, size());
   return check_record(base_ + records_offset_ + index * record_size_, index, layout_);
+}
+
+bool ProjectionCache::is_blank(std::size_t index) const {
+  if (check(index) != RecordState::kValid) return false;
+  const std::uint8_t* payload = base_ + records_offset_ + index * record_size_ + kRecordHeader;
+  const std::size_t bytes = layout_.values() * dtype_size(layout_.dtype);
+  // A projected image has content within its first rows, so this usually stops early.
+  for (std::size_t k = 0; k < bytes; ++k) {
+    if (payload[k] != 0) return false;
+  }
+  return true;
+}
+
+std::vector<std::size_t> ProjectionCache::blank_frames(std::size_t count) const {
+  const std::size_t n = count == 0 ? size() : std::min(count, size());
+  std::vector<std::size_t> blank;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (is_blank(i)) blank.push_back(i);
+  }
+  return blank;
 }
 
 void ProjectionCache::read(std::size_t index, float* out) const {

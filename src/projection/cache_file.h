@@ -73,6 +73,12 @@ class ProjectionCache {
 
   RecordState check(std::size_t index) const;
 
+  /// True when record `index` is valid and every value in it is 0: the scan projected to
+  /// nothing (all points outside the ROI or the view, a single point, values at 1e30).
+  bool is_blank(std::size_t index) const;
+  /// Indices of the blank records among the first `count` frames (all when count = 0).
+  std::vector<std::size_t> blank_frames(std::size_t count = 0) const;
+
  private:
   ProjectionCache() = default;
 

@@ -38,7 +38,7 @@ TrainerState state_from_json(const std::string& text, const std::string& origin)
   } catch (const nlohmann::json::exception& error) {
     fail("{}: not valid JSON: {}", origin, error.what());
   }
-  if (!j.is_object() || j.value("format", "") != "lidarpr-trainer-state") {
+  if (!j.is_object() || !j.contains("format") || j["format"] != "lidarpr-trainer-state") {
     fail("{}: not a lidarpr trainer state (expected \"format\": \"lidarpr-trainer-state\")",
          origin);
   }
@@ -83,6 +83,24 @@ fs::path CheckpointStore::write(const TrainerState& state, const MiningState& mi
   const fs::path target = folder_ / name;
   fs::remove_all(temp);
   fs::create_directories(temp);
+  try {
+    write_into(temp, state, mining, write_tensors);
+  } catch (...) {
+    // A full disk or an unwritable file: no hidden half-written folder is left behind.
+    std::error_code ignored;
+    fs::remove_all(temp, ignored);
+    throw;
+  }
+  fs::rename(temp, target);
+  point("last", name);
+  if (is_best) point("best", name);
+  remove_unreferenced();
+  return target;
+}
+
+void CheckpointStore::write_into(const fs::path& temp, const TrainerState& state,
+                                 const MiningState& mining,
+                                 const std::function<void(const fs::path&)>& write_tensors) {
   write_tensors(temp);
   if (!mining.empty()) {
     const std::size_t width = 2 + state.negatives;
@@ -99,11 +117,6 @@ fs::path CheckpointStore::write(const TrainerState& state, const MiningState& mi
               {static_cast<std::int64_t>(mining.tuples.size()), static_cast<std::int64_t>(width)});
   }
   atomic_write_file(temp / "state.json", state_to_json(state));
-  fs::rename(temp, target);
-  point("last", name);
-  if (is_best) point("best", name);
-  remove_unreferenced();
-  return target;
 }
 
 void CheckpointStore::point(const std::string& name, const std::string& target) {
@@ -154,6 +167,12 @@ TrainerState CheckpointStore::read_state(const fs::path& dir, MiningState* minin
       const std::int64_t* values = array.data<std::int64_t>();
       for (std::int64_t r = 0; r < array.shape[0]; ++r) {
         const std::int64_t* row = values + r * static_cast<std::int64_t>(width);
+        for (std::size_t k = 0; k < width; ++k) {
+          if (row[k] < 0) {
+            fail("{}: row {} holds the frame index {}: the file is corrupt", npy.string(), r,
+                 row[k]);
+          }
+        }
         Tuple tuple;
         tuple.anchor = static_cast<std::size_t>(row[0]);
         tuple.positive = static_cast<std::size_t>(row[1]);

@@ -67,6 +67,10 @@ class CheckpointStore {
   static TrainerState read_state(const std::filesystem::path& dir, MiningState* mining);
 
  private:
+  /// Writes the tensors, mining.npy and state.json into the temporary folder `temp`.
+  static void write_into(const std::filesystem::path& temp, const TrainerState& state,
+                         const MiningState& mining,
+                         const std::function<void(const std::filesystem::path&)>& write_tensors);
   void point(const std::string& name, const std::string& target);
   void remove_unreferenced();
 

@@ -479,12 +479,29 @@ void Trainer::Impl::resume_from_checkpoint() {
         "changed",
         last->string(), mining.tuples.size(), sampler->anchors().size());
   }
+  const std::size_t pool = sampler->pool_size();
+  for (std::size_t t = 0; t < mining.tuples.size(); ++t) {
+    const Tuple& tuple = mining.tuples[t];
+    bool in_range = tuple.anchor < pool && tuple.positive < pool;
+    for (const std::size_t negative : tuple.negatives) in_range = in_range && negative < pool;
+    if (!in_range) {
+      fail("{}: mined tuple {} names a frame outside the {} training frames: the file is corrupt",
+           (*last / "mining.npy").string(), t, pool);
+    }
+  }
   model.load_checkpoint(*last / "model.pt");
   build_optimizer();
   torch::serialize::InputArchive archive;
-  std::istringstream bytes(read_file(*last / "optimizer.pt"));
-  archive.load_from(bytes);
-  optimizer->load(archive);
+  const fs::path optimizer_path = *last / "optimizer.pt";
+  try {
+    std::istringstream bytes(read_file(optimizer_path));
+    archive.load_from(bytes);
+    optimizer->load(archive);
+  } catch (const c10::Error& error) {
+    const std::string what = error.what_without_backtrace();
+    fail("{} is not a readable optimiser state (truncated or corrupt: {})", optimizer_path.string(),
+         what.substr(0, what.find('\n')).substr(0, 200));
+  }
   at::Tensor generator_state;
   if (archive.try_read("cpu_generator_state", generator_state)) {
     auto generator = at::detail::getDefaultCPUGenerator();

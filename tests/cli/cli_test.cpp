@@ -64,6 +64,37 @@ TEST(Cli, BadCommandLinesExitTwo) {
   EXPECT_EQ(lidarpr("config keys --format html").exit_code, 2);
 }
 
+TEST(Cli, MalformedSetIsACommandLineErrorAndFoldersAreNotConfigs) {
+  testing::TempDir dir;
+  const auto file = dir.write("exp.yaml", "seed: 3\n");
+  const auto no_value = lidarpr(fmt::format("config show '{}' --set seed", file.string()));
+  EXPECT_EQ(no_value.exit_code, 2) << no_value.output;
+  EXPECT_THAT(no_value.output, HasSubstr("--set seed: expected key=value"));
+  const auto bad_path = lidarpr(fmt::format("config show '{}' --set 'a..b=1'", file.string()));
+  EXPECT_EQ(bad_path.exit_code, 2) << bad_path.output;
+  // A well-formed --set with a bad value is a config error (1), as in a file.
+  const auto bad_value = lidarpr(fmt::format("config show '{}' --set seed=abc", file.string()));
+  EXPECT_EQ(bad_value.exit_code, 1) << bad_value.output;
+  const auto folder = lidarpr(fmt::format("config show '{}'", dir.path().string()));
+  EXPECT_EQ(folder.exit_code, 1) << folder.output;
+  EXPECT_THAT(folder.output, HasSubstr("is a folder, not a file"));
+}
+
+TEST(Cli, EmptyConfigFilesAreNamedAndNonFiniteValuesRefused) {
+  testing::TempDir dir;
+  const auto empty = dir.write("empty.yaml", "# nothing here\n");
+  const auto shown = lidarpr(fmt::format("config show '{}'", empty.string()));
+  EXPECT_EQ(shown.exit_code, 0) << shown.output;
+  EXPECT_THAT(shown.output,
+              HasSubstr(fmt::format("config file {} is empty (no keys)", empty.string())));
+  const auto infinite = dir.write("inf.yaml", "projection:\n  bev:\n    half_extent: 1e400\n");
+  const auto refused = lidarpr(fmt::format("config show '{}'", infinite.string()));
+  EXPECT_EQ(refused.exit_code, 1) << refused.output;
+  EXPECT_THAT(
+      refused.output,
+      HasSubstr("projection.bev.half_extent: got a scalar '1e400', expected a finite number"));
+}
+
 TEST(Cli, ConfigKeysListsEveryKeyAndRendersMarkdown) {
   const auto text = lidarpr("config keys");
   ASSERT_EQ(text.exit_code, 0);

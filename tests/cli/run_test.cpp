@@ -197,8 +197,9 @@ TEST(RunCommand, RunsOnceThenSkipsAndRerunsWhatAChangeAffects) {
 
   // A damaged cache record is repaired; the training inputs did not change.
   fs::path cache_file;
-  for (const auto& entry : fs::directory_iterator(work / "cache" / "kitti-00"))
-    cache_file = entry.path();
+  for (const auto& entry : fs::directory_iterator(work / "cache" / "kitti-00")) {
+    if (entry.path().extension() == ".lpc") cache_file = entry.path();  // not the .build.lock
+  }
   {
     std::fstream damage(cache_file, std::ios::in | std::ios::out | std::ios::binary);
     damage.seekp(
@@ -221,6 +222,68 @@ TEST(RunCommand, RunsOnceThenSkipsAndRerunsWhatAChangeAffects) {
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_THAT(stage_line(result.output, "eval"), HasSubstr("running (--force)"));
   EXPECT_THAT(result.output, Not(HasSubstr("] train: ")));
+}
+
+// SIGINT during `lidarpr train`: the run saves a checkpoint and exits 130 (a script can tell
+// it from a finished run), its log.txt already holds the lines written before the signal,
+// and `--resume` finishes it.
+TEST(TrainCommand, InterruptSavesExitsWith130AndResumes) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const auto file = work.write("tiny.yaml", tiny_experiment(work.path(), backbone));
+  ASSERT_EQ(lidarpr(fmt::format("simulate '{}'", file.string())).exit_code, 0);
+  ASSERT_EQ(lidarpr(fmt::format("cache build '{}'", file.string())).exit_code, 0);
+  const fs::path runs = work / "runs" / "tiny";
+  const std::string script = fmt::format(
+      R"('{0}' train '{1}' --set train.epochs=5 > '{2}/train.out' 2>&1 &
+pid=$!
+for i in $(seq 1 1200); do
+  if grep -qs ': mined ' '{3}'/*/log.txt; then break; fi
+  sleep 0.05
+done
+kill -INT $pid
+wait $pid
+echo "exit code $?")",
+      testing::lidarpr_binary(), file.string(), work.path().string(), runs.string());
+  const auto result = testing::run_command(script);
+  const std::string output = testing::read_text(work / "train.out");
+  EXPECT_THAT(result.output, HasSubstr("exit code 130")) << output;
+  EXPECT_THAT(output, HasSubstr("interrupted: stopped after "));
+  EXPECT_THAT(output, HasSubstr("continue with: lidarpr train --resume "));
+  fs::path run_dir;
+  for (const auto& entry : fs::directory_iterator(runs)) {
+    if (fs::is_directory(entry.path() / "checkpoints")) run_dir = entry.path();
+  }
+  ASSERT_FALSE(run_dir.empty()) << output;
+  EXPECT_TRUE(fs::is_symlink(run_dir / "checkpoints" / "last"));
+  const std::string log_before = testing::read_text(run_dir / "log.txt");
+  EXPECT_THAT(log_before, HasSubstr(": mined "));
+  const auto resumed = lidarpr(fmt::format("train --resume '{}'", run_dir.string()));
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.output;
+  // The resumed run appends to the log: the part before the interrupt is kept.
+  const std::string log_after = testing::read_text(run_dir / "log.txt");
+  EXPECT_EQ(log_after.substr(0, log_before.size()), log_before);
+  EXPECT_THAT(log_after.substr(log_before.size()), HasSubstr("resuming from "));
+}
+
+// A ROI that keeps no point: every projection is empty. The build and verify warn with the
+// frame ids, and training refuses the frames rather than learning from blank images.
+TEST(TrainCommand, EmptyProjectionsAreReportedAndRefused) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const auto file = work.write("tiny.yaml", tiny_experiment(work.path(), backbone));
+  ASSERT_EQ(lidarpr(fmt::format("simulate '{}'", file.string())).exit_code, 0);
+  const std::string above = "--set preprocess.roi.z_min=50 --set preprocess.roi.z_max=60";
+  const auto built = lidarpr(fmt::format("cache build '{}' {}", file.string(), above));
+  ASSERT_EQ(built.exit_code, 0) << built.output;
+  EXPECT_THAT(built.output, HasSubstr("30 of 30 frames project to an empty image (frame ids "));
+  const auto verified = lidarpr(fmt::format("cache verify '{}' {}", file.string(), above));
+  EXPECT_EQ(verified.exit_code, 0) << verified.output;
+  EXPECT_THAT(verified.output, HasSubstr("warning: 30 of 30 frames project to an empty image"));
+  const auto trained = lidarpr(fmt::format("train '{}' {}", file.string(), above));
+  EXPECT_EQ(trained.exit_code, 1) << trained.output;
+  EXPECT_THAT(trained.output, HasSubstr("cannot train on sequence kitti/00 (bev cache "));
+  EXPECT_THAT(trained.output, HasSubstr("30 of 30 frames project to an empty image"));
 }
 
 }  // namespace

@@ -3,13 +3,17 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdlib>
 
 #include "core/error.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 
 namespace lidarpr::config {
 namespace {
+
+using lidarpr::testing::message_of;
 
 using ::testing::HasSubstr;
 
@@ -24,15 +28,6 @@ std::string at(const Value& root, const std::string& dotted) {
     start = dot + 1;
   }
   return cursor == nullptr ? "<absent>" : cursor->brief();
-}
-
-std::string error_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "no error";
 }
 
 TEST(Loader, BasesMergeInOrderAndTheIncludingFileWins) {
@@ -74,30 +69,30 @@ TEST(Loader, DiamondIncludesAreFineButCyclesAreReported) {
   dir.write("x.yaml", "base: y.yaml\n");
   dir.write("y.yaml", "base: z.yaml\n");
   dir.write("z.yaml", "base: x.yaml\n");
-  const std::string message = error_of([&] { load_config_file(dir / "x.yaml"); });
+  const std::string message = message_of([&] { load_config_file(dir / "x.yaml"); });
   EXPECT_THAT(message, HasSubstr("include cycle"));
   EXPECT_THAT(message, HasSubstr("x.yaml -> "));
   EXPECT_THAT(message, HasSubstr("y.yaml -> "));
   EXPECT_THAT(message, HasSubstr("z.yaml -> "));
-  EXPECT_THAT(error_of([&] { load_config_file(dir.write("self.yaml", "base: self.yaml\n")); }),
+  EXPECT_THAT(message_of([&] { load_config_file(dir.write("self.yaml", "base: self.yaml\n")); }),
               HasSubstr("include cycle"));
 }
 
 TEST(Loader, MissingFilesAndBadYamlNameTheLocation) {
   testing::TempDir dir;
-  EXPECT_THAT(error_of([&] { load_config_file(dir / "nope.yaml"); }),
+  EXPECT_THAT(message_of([&] { load_config_file(dir / "nope.yaml"); }),
               HasSubstr("config file '" + (dir / "nope.yaml").string() + "' does not exist"));
   const auto top = dir.write("top.yaml", "seed: 1\nbase: missing.yaml\n");
-  EXPECT_THAT(error_of([&] { load_config_file(top); }),
+  EXPECT_THAT(message_of([&] { load_config_file(top); }),
               HasSubstr("top.yaml:2:7: base file '" + (dir / "missing.yaml").string()));
   const auto broken = dir.write("broken.yaml", "train:\n  lr: [1, 2\n");
-  EXPECT_THAT(error_of([&] { load_config_file(broken); }), HasSubstr("broken.yaml:"));
-  EXPECT_THAT(error_of([&] { load_config_file(broken); }), HasSubstr("invalid YAML"));
+  EXPECT_THAT(message_of([&] { load_config_file(broken); }), HasSubstr("broken.yaml:"));
+  EXPECT_THAT(message_of([&] { load_config_file(broken); }), HasSubstr("invalid YAML"));
   const auto duplicate = dir.write("dup.yaml", "seed: 1\nseed: 2\n");
-  EXPECT_THAT(error_of([&] { load_config_file(duplicate); }),
+  EXPECT_THAT(message_of([&] { load_config_file(duplicate); }),
               HasSubstr("dup.yaml:2:1: duplicate key 'seed'"));
   const auto list = dir.write("list.yaml", "- a\n- b\n");
-  EXPECT_THAT(error_of([&] { load_config_file(list); }), HasSubstr("must be a mapping"));
+  EXPECT_THAT(message_of([&] { load_config_file(list); }), HasSubstr("must be a mapping"));
 }
 
 TEST(Loader, EmptyFileIsAnEmptyConfig) {
@@ -124,7 +119,7 @@ TEST(Loader, EnvironmentVariablesExpandWithFallbacks) {
   EXPECT_EQ(at(root, "a"), "/datasets/kitti/sequences");
   EXPECT_EQ(at(root, "b"), "fallback");
   const auto bad = dir.write("bad.yaml", "dataset:\n  root: ${LIDARPR_TEST_UNSET}\n");
-  EXPECT_THAT(error_of([&] { load_config_file(bad); }),
+  EXPECT_THAT(message_of([&] { load_config_file(bad); }),
               HasSubstr("bad.yaml:2:9: environment variable LIDARPR_TEST_UNSET is not set"));
 }
 
@@ -143,17 +138,42 @@ TEST(Overrides, SetNestedKeysListsAndMaps) {
 
 TEST(Overrides, MalformedOverridesAreExplained) {
   Value root = parse_yaml("train: {epochs: 5, ks: [1]}\n", "f.yaml");
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs"); }),
+  EXPECT_THAT(message_of([&] { apply_override(root, "train.epochs"); }),
               HasSubstr("expected key=value"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "train..epochs=1"); }),
+  EXPECT_THAT(message_of([&] { apply_override(root, "train..epochs=1"); }),
               HasSubstr("is not a valid key path"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs.x=1"); }),
+  EXPECT_THAT(message_of([&] { apply_override(root, "train.epochs.x=1"); }),
               HasSubstr("'train.epochs' is a scalar, not a mapping"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.ks[3]=1"); }),
+  EXPECT_THAT(message_of([&] { apply_override(root, "train.ks[3]=1"); }),
               HasSubstr("'train.ks' has 1 items, so index 3 is out of range"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.epochs[0]=1"); }),
+  EXPECT_THAT(message_of([&] { apply_override(root, "train.epochs[0]=1"); }),
               HasSubstr("'train.epochs' is not a list"));
-  EXPECT_THAT(error_of([&] { apply_override(root, "train.ks=[1,"); }), HasSubstr("invalid YAML"));
+  EXPECT_THAT(message_of([&] { apply_override(root, "train.ks=[1,"); }), HasSubstr("invalid YAML"));
+}
+
+TEST(Loader, HostileDocumentsAreRefusedQuickly) {
+  // An alias bomb: 8 levels of 8 references would expand to 8^9 values.
+  std::string bomb = "a0: &a0 [x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i <= 8; ++i) {
+    std::string refs;
+    for (int k = 0; k < 8; ++k) refs += fmt::format("{}*a{}", k == 0 ? "" : ", ", i - 1);
+    bomb += fmt::format("a{}: &a{} [{}]\n", i, i, refs);
+  }
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_THAT([&] { load_config_text(bomb, "bomb.yaml", "."); },
+              testing::ThrowsError(HasSubstr("the document expands to more than 1048576 values")));
+  EXPECT_THAT([&] { load_config_text("x: " + std::string(100000, '[') + "\n", "deep.yaml", "."); },
+              testing::ThrowsError(HasSubstr("deep.yaml: brackets nested more than 64 levels")));
+  std::string nested = "x:\n";
+  for (int depth = 1; depth <= 70; ++depth) nested += std::string(2 * depth, ' ') + "y:\n";
+  EXPECT_THAT([&] { load_config_text(nested, "nested.yaml", "."); },
+              testing::ThrowsError(HasSubstr("values nested more than 64 levels deep")));
+  EXPECT_THAT([&] { load_config_text(std::string((16u << 20) + 1, '#'), "big.yaml", "."); },
+              testing::ThrowsError(HasSubstr("a config file may have at most 16 MiB")));
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
+  // Brackets inside quotes and comments do not count.
+  EXPECT_NO_THROW(load_config_text(
+      "a: '" + std::string(100, '[') + "'  # " + std::string(100, '{') + "\n", "ok.yaml", "."));
 }
 
 }  // namespace

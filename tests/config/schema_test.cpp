@@ -147,7 +147,7 @@ TEST(Schema, UnknownKeySuggestsTheNearestValidKey) {
 
 TEST(Schema, WrongTypesNameKeyValueAndExpectation) {
   EXPECT_EQ(error_of("optimizer:\n  lr: fast\n"),
-            "train.yaml:2:7: optimizer.lr: got a scalar 'fast', expected a number");
+            "train.yaml:2:7: optimizer.lr: got a scalar 'fast', expected a finite number");
   EXPECT_THAT(error_of("epochs: 2.5\n"),
               HasSubstr("epochs: got a scalar '2.5', expected an integer"));
   EXPECT_THAT(error_of("augment: maybe\n"),
@@ -155,7 +155,14 @@ TEST(Schema, WrongTypesNameKeyValueAndExpectation) {
   EXPECT_THAT(error_of("milestones: 3\n"),
               HasSubstr("milestones: got a scalar '3', expected a list of float"));
   EXPECT_THAT(error_of("milestones: [1, x]\n"),
-              HasSubstr("milestones[1]: got a scalar 'x', expected a number"));
+              HasSubstr("milestones[1]: got a scalar 'x', expected a finite number"));
+  // Infinity and NaN, written out or overflowing, have no meaning for any key.
+  for (const char* text : {"1e400", "-1e400", ".inf", "-.inf", ".nan", "inf", "nan"}) {
+    EXPECT_THAT(
+        error_of(fmt::format("optimizer:\n  lr: {}\n", text)),
+        HasSubstr(fmt::format("optimizer.lr: got a scalar '{}', expected a finite number", text)))
+        << text;
+  }
   EXPECT_THAT(error_of("optimizer: 3\n"),
               HasSubstr("optimizer: got a scalar '3', expected a mapping"));
   EXPECT_THAT(error_of("name: [a]\n"), HasSubstr("name: got a list '[a]', expected a string"));

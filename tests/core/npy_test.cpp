@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "core/atomic_file.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 
 namespace lidarpr {
@@ -51,7 +52,9 @@ TEST(Npy, HeaderIsAlignedAndParsableByNumpyRules) {
 TEST(Npy, TypedAccessChecksTheDtype) {
   const std::vector<double> values = {1.0};
   const NpyArray array = decode_npy(encode_npy(DType::kFloat64, values.data(), {1}), "x.npy");
-  EXPECT_THROW(array.data<float>(), Error);
+  EXPECT_THAT(
+      [&] { array.data<std::int64_t>(); },
+      testing::ThrowsError(HasSubstr("x.npy: npy array holds float64, but int64 was expected")));
   EXPECT_DOUBLE_EQ(array.data<double>()[0], 1.0);
 }
 
@@ -82,8 +85,32 @@ TEST(Npy, CorruptFilesGiveClearErrors) {
   EXPECT_THAT(message_of(complex), HasSubstr("dtype '<c8' is not supported"));
 }
 
+/// Shapes whose byte count overflows 64 bits, or whose extents do not fit in one: errors
+/// naming the file, never a wrapped-around size or an exception from std::stoll.
+TEST(Npy, HostileShapesGiveClearErrors) {
+  const std::vector<float> values(16, 0.0f);
+  const std::string good = encode_npy(DType::kFloat32, values.data(), {2, 8});
+  auto with_shape = [&](const std::string& shape) {
+    std::string bytes = good;
+    const auto at = bytes.find("(2, 8)");
+    bytes.replace(at, 6, shape);
+    // Keep the header length field right: it counts the bytes up to the data.
+    const auto length = static_cast<std::uint16_t>(bytes.find('\n') + 1 - 10);
+    std::memcpy(&bytes[8], &length, 2);
+    return bytes;
+  };
+  EXPECT_THAT([&] { decode_npy(with_shape("(2305843009213693952, 8)"), "big.npy"); },
+              testing::ThrowsError(HasSubstr("big.npy: npy data holds 64 bytes, but shape "
+                                             "(2305843009213693952, 8) of float32 needs more bytes "
+                                             "than any file holds")));
+  EXPECT_THAT([&] { decode_npy(with_shape("(99999999999999999999999, 8)"), "huge.npy"); },
+              testing::ThrowsError(HasSubstr("huge.npy: npy shape (99999999999999999999999, 8) "
+                                             "has an extent too large")));
+  EXPECT_NO_THROW(decode_npy(with_shape("(4, 4)"), "ok.npy"));
+}
+
 TEST(Npy, NumpyReadsOurFilesAndWeReadNumpys) {
-  if (!testing::python_has("numpy")) GTEST_SKIP() << "no numpy for " << testing::python_binary();
+  if (!testing::python_has("numpy")) LIDARPR_SKIP() << "no numpy for " << testing::python_binary();
   testing::TempDir dir;
   const std::vector<float> descriptors = {0.5f, -1.0f, 2.0f, 4.0f, 8.0f, 16.0f};
   write_npy(dir / "d.npy", descriptors, {2, 3});

@@ -7,23 +7,17 @@
 
 #include "core/error.h"
 #include "data_test_util.h"
+#include "support/error_matchers.h"
 
 namespace lidarpr::data {
 namespace {
+
+using lidarpr::testing::message_of;
 
 using lidarpr::testing::TempDir;
 using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
-
-std::string message_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
 
 TEST(KittiPoses, ReadsLinesAndRejectsMalformedOnes) {
   TempDir dir;

@@ -9,22 +9,16 @@
 #include "core/error.h"
 #include "data/record_file.h"
 #include "data_test_util.h"
+#include "support/error_matchers.h"
 
 namespace lidarpr::data {
 namespace {
 
+using lidarpr::testing::message_of;
+
 using lidarpr::testing::TempDir;
 using testing::append;
 using ::testing::HasSubstr;
-
-std::string message_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
 
 TEST(KittiScan, ReadsRecordsExactly) {
   TempDir dir;

@@ -10,21 +10,15 @@
 #include "data/poses.h"
 #include "data/sequence_summary.h"
 #include "data_test_util.h"
+#include "support/error_matchers.h"
 
 namespace lidarpr::data {
 namespace {
 
+using lidarpr::testing::message_of;
+
 using lidarpr::testing::TempDir;
 using ::testing::HasSubstr;
-
-std::string message_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
-}
 
 const char* kTr = "Tr: 0 -1 0 0.1 0 0 -1 0.2 1 0 0 -0.3\n";
 
@@ -124,6 +118,19 @@ TEST(KittiSequence, MissingFoldersAndBadNames) {
   std::filesystem::create_directories(empty / "sequences/00/velodyne");
   EXPECT_THAT(message_of([&] { open_sequence(kitti_config(empty), "00"); }),
               HasSubstr("holds no .bin files"));
+}
+
+TEST(KittiSequence, LinkLoopsAndDanglingLinksAreNamed) {
+  TempDir dir;
+  write_kitti(dir, "00", {0, 1});
+  const auto velodyne = dir / "sequences/00/velodyne";
+  std::filesystem::create_symlink("000777.bin", velodyne / "000777.bin");  // points at itself
+  EXPECT_THAT(message_of([&] { open_sequence(kitti_config(dir), "00"); }),
+              HasSubstr("000777.bin is not a regular file (Too many levels of symbolic links)"));
+  std::filesystem::remove(velodyne / "000777.bin");
+  std::filesystem::create_symlink("absent.bin", velodyne / "000778.bin");
+  EXPECT_THAT(message_of([&] { open_sequence(kitti_config(dir), "00"); }),
+              HasSubstr("000778.bin is not a regular file"));
 }
 
 TEST(KittiSequence, DuplicateFrameIds) {

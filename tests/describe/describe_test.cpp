@@ -148,7 +148,7 @@ TEST(SequenceDescriber, ExportedBankRoundTripsAndNumpyReadsIt) {
     EXPECT_TRUE(read.poses[i].matrix() == bank.poses[i].matrix());
 
   if (!lidarpr::testing::python_has("numpy"))
-    GTEST_SKIP() << "no numpy: the Python check is skipped";
+    LIDARPR_SKIP() << "no numpy: the Python check is skipped";
   const auto script = work.write("check.py", fmt::format(R"(import json, numpy as np, sys
 d = sys.argv[1]
 x = np.load(d + "/descriptors.npy"); p = np.load(d + "/poses.npy")

@@ -6,11 +6,13 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <limits>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npy.h"
 #include "eval/eval_fixtures.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 
 namespace lidarpr::eval {
@@ -87,7 +89,7 @@ TEST(Bank, PosesAreRowMajorForNumpy) {
 }
 
 TEST(Bank, NumpyReadsTheArrays) {
-  if (!lidarpr::testing::python_has("numpy")) GTEST_SKIP() << "python with numpy not available";
+  if (!lidarpr::testing::python_has("numpy")) LIDARPR_SKIP() << "python with numpy not available";
   lidarpr::testing::TempDir tmp;
   const DescriptorBank bank = small_bank();
   write_bank(tmp / "bank", bank);
@@ -130,6 +132,64 @@ TEST(Bank, MissingFolderAndFilesAreNamed) {
   }
   fs::remove(tmp / "bank" / "index.faiss");
   EXPECT_THROW(read_bank_index(tmp / "bank"), Error);
+}
+
+// index.faiss is written for FAISS users; a bank whose index is missing, truncated, damaged
+// or no longer the index of its descriptors is refused rather than evaluated as if whole.
+TEST(Bank, IndexFaissIsVerifiedAgainstTheDescriptors) {
+  lidarpr::testing::TempDir tmp;
+  const DescriptorBank bank = small_bank();
+  const fs::path dir = tmp / "bank";
+  const fs::path index = dir / "index.faiss";
+  write_bank(dir, bank);
+  EXPECT_NO_THROW(read_bank(dir));
+  const std::string good = read_file(index);
+  const auto refused = [&](const std::string& bytes, const std::string& expected) {
+    atomic_write_file(index, bytes);
+    EXPECT_THAT([&] { read_bank(dir); }, lidarpr::testing::ThrowsError(::testing::AllOf(
+                                             HasSubstr(dir.string()), HasSubstr(expected))))
+        << expected;
+  };
+  refused(good.substr(0, good.size() - 5),
+          fmt::format("index.faiss ({} bytes) is not the FAISS IndexFlatL2 of descriptors.npy "
+                      "(50 x 12): it differs from byte {} on",
+                      good.size() - 5, good.size() - 5));
+  std::string flipped = good;
+  flipped[flipped.size() / 2] ^= 0x10;
+  refused(flipped, fmt::format("differs from byte {} on", good.size() / 2));
+  refused(good + "x", fmt::format("differs from byte {} on", good.size()));
+  refused("garbage", "differs from byte 0 on");
+  atomic_write_file(index, good);
+  DescriptorBank edited = bank;
+  edited.descriptors.values[7] += 1.0f;
+  write_npy(dir / "descriptors.npy", DType::kFloat32, edited.descriptors.values.data(), {50, 12});
+  EXPECT_THAT(
+      [&] { read_bank(dir); },
+      lidarpr::testing::ThrowsError(HasSubstr("is not the FAISS IndexFlatL2 of descriptors.npy")));
+  fs::remove(index);
+  EXPECT_THAT([&] { read_bank(dir); },
+              lidarpr::testing::ThrowsError(HasSubstr("missing index.faiss")));
+}
+
+TEST(Bank, NonFiniteValuesAreRefused) {
+  lidarpr::testing::TempDir tmp;
+  DescriptorBank bank = small_bank();
+  bank.descriptors.values[3 * 12 + 5] = std::numeric_limits<float>::quiet_NaN();
+  // write_bank keeps what it is given; read_bank refuses it.
+  write_bank(tmp / "nan", bank);
+  EXPECT_THAT(
+      [&] { read_bank(tmp / "nan"); },
+      lidarpr::testing::ThrowsError(HasSubstr("descriptors.npy: row 3 holds nan at column 5")));
+  bank = small_bank();
+  bank.poses[2].translation().x() = std::numeric_limits<double>::infinity();
+  write_bank(tmp / "pose", bank);
+  EXPECT_THAT([&] { read_bank(tmp / "pose"); },
+              lidarpr::testing::ThrowsError(HasSubstr("poses.npy: pose 2 holds inf")));
+  bank = small_bank();
+  bank.timestamps[9] = std::numeric_limits<double>::quiet_NaN();
+  write_bank(tmp / "time", bank);
+  EXPECT_THAT([&] { read_bank(tmp / "time"); },
+              lidarpr::testing::ThrowsError(HasSubstr("timestamps.npy: row 9 holds nan")));
 }
 
 TEST(Bank, InconsistentArraysAreRejected) {

@@ -94,10 +94,10 @@ bool broken_modules_available() {
          lidarpr::testing::python_has("torch");
 }
 
-#define LIDARPR_REQUIRE_BROKEN_MODULES()                     \
-  if (!broken_modules_available())                           \
-  GTEST_SKIP() << "no torch in Python to script the broken " \
-                  "modules"
+#define LIDARPR_REQUIRE_BROKEN_MODULES()                       \
+  if (!broken_modules_available())                             \
+  LIDARPR_SKIP() << "no torch in Python to script the broken " \
+                    "modules"
 
 std::filesystem::path broken_module(const std::string& name) {
   const auto folder = broken_folder();

@@ -22,7 +22,7 @@ std::string export_command(const std::string& arguments) {
 }
 
 TEST(ExportScript, ScriptedMatchesEagerAtTwoSizesOneNonSquare) {
-  if (!python_has("torch")) GTEST_SKIP() << python_binary() << " has no torch";
+  if (!python_has("torch")) LIDARPR_SKIP() << python_binary() << " has no torch";
   TempDir dir;
   const auto out = dir / "tiny.pt";
   const auto result = run_command(export_command(fmt::format(
@@ -58,7 +58,7 @@ TEST(ExportScript, SameSeedGivesTheSameWeights) {
 }
 
 TEST(ExportScript, RejectsBadArguments) {
-  if (!python_has("torch")) GTEST_SKIP() << python_binary() << " has no torch";
+  if (!python_has("torch")) LIDARPR_SKIP() << python_binary() << " has no torch";
   TempDir dir;
   const auto no_preset =
       run_command(export_command(fmt::format("--random-init -o '{}'", (dir / "x.pt").string())));
@@ -76,7 +76,7 @@ TEST(ExportScript, RejectsBadArguments) {
 }
 
 TEST(ExportScript, LoadsAStateDictStrictlyAndChecksBiasMask) {
-  if (!python_has("torch")) GTEST_SKIP() << python_binary() << " has no torch";
+  if (!python_has("torch")) LIDARPR_SKIP() << python_binary() << " has no torch";
   TempDir dir;
   // A state_dict with the official key layout (saved from the script's own module, as the
   // official checkpoint cannot be downloaded here); one with a NaN bias_mask must be refused.
@@ -104,6 +104,40 @@ TEST(ExportScript, LoadsAStateDictStrictlyAndChecksBiasMask) {
                                  (dir / "good.pth").string(), (dir / "w.pt").string())));
   EXPECT_NE(wrong_preset.exit_code, 0);
   EXPECT_THAT(wrong_preset.output, HasSubstr("--preset vitb16 but the weights are tiny"));
+}
+
+TEST(ExportScript, DropsExactlyTheTrainingOnlyKeysAndDetectsTheHeadCount) {
+  if (!python_has("torch")) LIDARPR_SKIP() << python_binary() << " has no torch";
+  TempDir dir;
+  // The SAT-493M ViT-L checkpoint carries local_cls_norm.* (training only): dropped with a
+  // line saying so. Any other unexpected key still fails the strict load; RoPE periods of
+  // another length mean another head count, which no preset has.
+  const auto script_dir = (source_dir() / "scripts").string();
+  const auto made = run_command(fmt::format(
+      "cd '{}' && '{}' -c \"import torch, export_dinov3 as e; m = e.DinoVisionTransformer('tiny'); "
+      "e.random_init(m, 2); sd = m.state_dict(); sd['local_cls_norm.weight'] = torch.ones(64); "
+      "sd['local_cls_norm.bias'] = torch.zeros(64); torch.save(sd, '{}'); "
+      "sd['head.weight'] = torch.ones(3); torch.save(sd, '{}'); del sd['head.weight']; "
+      "sd['rope_embed.periods'] = torch.ones(4); torch.save(sd, '{}')\"",
+      script_dir, python_binary(), (dir / "sat.pth").string(), (dir / "extra.pth").string(),
+      (dir / "heads.pth").string()));
+  ASSERT_EQ(made.exit_code, 0) << made.output;
+  const auto sat = run_command(export_command(fmt::format(
+      "--weights '{}' -o '{}'", (dir / "sat.pth").string(), (dir / "sat.pt").string())));
+  ASSERT_EQ(sat.exit_code, 0) << sat.output;
+  EXPECT_THAT(sat.output, HasSubstr("dropped 2 training-only keys not used at inference: "
+                                    "local_cls_norm.bias, local_cls_norm.weight"));
+  EXPECT_THAT(sat.output, HasSubstr("arch tiny"));
+  const auto extra = run_command(export_command(fmt::format(
+      "--weights '{}' -o '{}'", (dir / "extra.pth").string(), (dir / "extra.pt").string())));
+  EXPECT_NE(extra.exit_code, 0);
+  EXPECT_THAT(extra.output, HasSubstr("head.weight"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "extra.pt"));
+  const auto heads = run_command(export_command(fmt::format(
+      "--weights '{}' -o '{}'", (dir / "heads.pth").string(), (dir / "heads.pt").string())));
+  EXPECT_NE(heads.exit_code, 0);
+  EXPECT_THAT(heads.output,
+              HasSubstr("no preset has embed_dim 64, depth 2, 4 heads (head_dim 16)"));
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "model/model_config.h"
+#include "support/test_support.h"
 
 namespace lidarpr::model::testing {
 
@@ -25,5 +26,5 @@ ModelConfig tiny_config(const std::filesystem::path& backbone);
 #define LIDARPR_REQUIRE_TINY_BACKBONE(var, seed)                                    \
   std::string var##_why;                                                            \
   auto var##_optional = ::lidarpr::model::testing::tiny_backbone(seed, &var##_why); \
-  if (!var##_optional) GTEST_SKIP() << var##_why;                                   \
+  if (!var##_optional) LIDARPR_SKIP() << var##_why;                                 \
   const std::filesystem::path var = *var##_optional

@@ -11,9 +11,12 @@
 #include "model/backbone.h"
 #include "model/heads.h"
 #include "model/model_fixture.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 
 namespace {
+
+using lidarpr::testing::message_of;
 
 using ::testing::HasSubstr;
 using namespace lidarpr::model;
@@ -30,15 +33,6 @@ void initialise(PlaceModel& model, const at::Tensor& x) {
   if (!model.head_needs_initialization()) return;
   Rng rng(3);
   model.initialize_head(model.sample_patch_features(x, rng));
-}
-
-std::string error_of(const std::function<void()>& body) {
-  try {
-    body();
-  } catch (const lidarpr::Error& error) {
-    return error.what();
-  }
-  return "no error";
 }
 
 struct HeadCase {
@@ -106,25 +100,25 @@ TEST(PlaceModel, RejectsBadInputWithTheShape) {
   config.head.type = HeadType::kCls;
   PlaceModel model(config, 1);
   EXPECT_THAT(
-      error_of([&] { model.describe(images(1, 1, 32, 32)); }),
+      message_of([&] { model.describe(images(1, 1, 32, 32)); }),
       HasSubstr("model.input_channels is 3 but the images have 1 channels (shape [1, 1, 32, 32])"));
-  EXPECT_THAT(error_of([&] { model.describe(images(1, 3, 30, 32)); }),
+  EXPECT_THAT(message_of([&] { model.describe(images(1, 3, 30, 32)); }),
               HasSubstr("image size 30x32 is not a multiple of the backbone's patch size 16"));
-  EXPECT_THAT(error_of([&] {
+  EXPECT_THAT(message_of([&] {
                 model.forward(torch::rand({3, 32, 32}));
               }),
               HasSubstr("model input must be [B, C, H, W], got [3, 32, 32]"));
-  EXPECT_THAT(error_of([&] {
+  EXPECT_THAT(message_of([&] {
                 model.describe(torch::rand({0, 3, 32, 32}));
               }),
               HasSubstr("empty batch"));
-  EXPECT_THAT(error_of([&] {
+  EXPECT_THAT(message_of([&] {
                 model.initialize_head(torch::rand({10, 64}));
               }),
               HasSubstr("model.head.type 'cls' needs no initialisation"));
   config.backbone = "/nonexistent/backbone.pt";
   EXPECT_THAT(
-      error_of([&] { PlaceModel missing(config, 1); }),
+      message_of([&] { PlaceModel missing(config, 1); }),
       HasSubstr("loading model.backbone: backbone file '/nonexistent/backbone.pt' does not exist"));
 }
 
@@ -175,7 +169,7 @@ TEST(PlaceModel, WhiteningReducesTheDescriptor) {
   EXPECT_EQ(model.descriptor_dim(), 4);
   const auto d = model.describe(images(2, 3, 32, 32, 10));
   EXPECT_EQ(d.sizes(), (std::vector<int64_t>{2, 4}));
-  EXPECT_THAT(error_of([&] {
+  EXPECT_THAT(message_of([&] {
                 model.fit_whitening(torch::rand({8, 5}));
               }),
               HasSubstr("whitening is fitted on head descriptors [N, 128], got [8, 5]"));
@@ -229,7 +223,7 @@ TEST(Checkpoint, MismatchesAreReportedClearly) {
   auto other_backbone = config;
   other_backbone.backbone = other_path.string();
   PlaceModel on_other(other_backbone, 1);
-  const auto backbone_error = error_of([&] { on_other.load_checkpoint(file); });
+  const auto backbone_error = message_of([&] { on_other.load_checkpoint(file); });
   EXPECT_THAT(backbone_error, HasSubstr("was trained on backbone"));
   EXPECT_THAT(backbone_error, HasSubstr(other_path.filename().string()));
   EXPECT_THAT(backbone_error, HasSubstr("load it with the backbone it was trained on"));
@@ -238,7 +232,7 @@ TEST(Checkpoint, MismatchesAreReportedClearly) {
   other_head.head.netvlad.clusters = 4;
   other_head.lora.rank = 2;
   PlaceModel with_other_head(other_head, 1);
-  const auto config_error = error_of([&] { with_other_head.load_checkpoint(file); });
+  const auto config_error = message_of([&] { with_other_head.load_checkpoint(file); });
   EXPECT_THAT(config_error, HasSubstr("does not match the model config"));
   EXPECT_THAT(config_error,
               HasSubstr("model.head.netvlad.clusters is 4 in the config but 8 in the checkpoint"));
@@ -249,12 +243,13 @@ TEST(Checkpoint, MismatchesAreReportedClearly) {
   mean_std.head.type = HeadType::kMeanStd;
   PlaceModel with_mean_std(mean_std, 1);
   EXPECT_THAT(
-      error_of([&] { with_mean_std.load_checkpoint(file); }),
+      message_of([&] { with_mean_std.load_checkpoint(file); }),
       HasSubstr("model.head.type is \"mean_std\" in the config but \"netvlad\" in the checkpoint"));
 
-  EXPECT_THAT(error_of([&] { model.load_checkpoint(dir.write("junk.ckpt", "not a checkpoint")); }),
-              HasSubstr("junk.ckpt' is not a lidarpr model checkpoint"));
-  EXPECT_THAT(error_of([&] { model.load_checkpoint(dir / "absent.ckpt"); }),
+  EXPECT_THAT(
+      message_of([&] { model.load_checkpoint(dir.write("junk.ckpt", "not a checkpoint")); }),
+      HasSubstr("junk.ckpt' is not a lidarpr model checkpoint"));
+  EXPECT_THAT(message_of([&] { model.load_checkpoint(dir / "absent.ckpt"); }),
               HasSubstr("absent.ckpt' does not exist"));
 }
 

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <thread>
 
 #include "core/checksum.h"
 #include "core/error.h"
@@ -124,6 +125,61 @@ TEST(Cache, RoundTripEveryDtype) {
     EXPECT_EQ(again.reused, 8u);
     EXPECT_EQ(f.loads->load(), 8);
   }
+}
+
+// Scans that project to nothing (every point far outside the ROI, or a single point) are
+// reported per file by the build and by verify, and listed by blank_frames().
+TEST(Cache, BlankProjectionsAreReportedByBuildAndVerify) {
+  Fixture f(6);
+  f.source.load_scan = [](std::size_t i) {
+    data::Scan scan = test::random_scan(1000 + i, 3000);
+    if (i == 1 || i == 4) {
+      for (auto& p : scan.points) p.x = p.y = p.z = 1e30f;  // all outside the ROI
+    }
+    return scan;
+  };
+  const auto report = build_cache(f.source, f.settings);
+  ASSERT_EQ(report.blank_frames.size(), report.files.size());
+  for (const auto& blank : report.blank_frames) EXPECT_EQ(blank, (std::vector<std::size_t>{1, 4}));
+  EXPECT_EQ(describe_blank_frames(report.blank_frames[0], f.source.frame_ids, 6),
+            "2 of 6 frames project to an empty image (frame ids 101, 104)");
+  for (const auto& status : verify_cache(f.source, f.settings)) {
+    EXPECT_TRUE(status.ok()) << status.path;  // legitimate records, but reported
+    EXPECT_EQ(status.blank_frames, (std::vector<std::size_t>{1, 4})) << status.path;
+  }
+  const auto cache = open_cache(f.source, f.settings, ProjectionKind::kBev);
+  EXPECT_TRUE(cache.is_blank(1));
+  EXPECT_FALSE(cache.is_blank(0));
+  EXPECT_EQ(cache.blank_frames(3), (std::vector<std::size_t>{1}));  // the first 3 frames only
+  std::vector<std::size_t> many(25);
+  std::vector<std::string> ids(25);
+  for (std::size_t i = 0; i < 25; ++i) many[i] = i, ids[i] = std::to_string(i);
+  EXPECT_EQ(describe_blank_frames(many, ids, 30),
+            "25 of 30 frames project to an empty image (frame ids 0, 1, 2, 3, 4, 5, 6, 7, 8, 9 "
+            "and 15 more)");
+}
+
+// Two builds of the same sequence at once: the second waits for the first (a lock file in
+// the sequence's folder) and then reuses its records; neither fails at the final rename.
+TEST(Cache, ConcurrentBuildsOfOneSequenceTakeTurns) {
+  Fixture f(6);
+  std::vector<CacheBuildReport> reports(2);
+  std::vector<std::string> errors(2);
+  std::vector<std::thread> builds;
+  for (int k = 0; k < 2; ++k) {
+    builds.emplace_back([&, k] {
+      try {
+        reports[static_cast<std::size_t>(k)] = build_cache(f.source, f.settings);
+      } catch (const std::exception& error) {
+        errors[static_cast<std::size_t>(k)] = error.what();
+      }
+    });
+  }
+  for (auto& build : builds) build.join();
+  EXPECT_EQ(errors, (std::vector<std::string>{"", ""}));
+  EXPECT_EQ(reports[0].computed + reports[1].computed, 6u);  // one computed, the other reused
+  EXPECT_EQ(reports[0].reused + reports[1].reused, 6u);
+  for (const auto& status : verify_cache(f.source, f.settings)) EXPECT_TRUE(status.ok());
 }
 
 TEST(Cache, ChangedConfigNeverServesStaleTensors) {

@@ -206,7 +206,7 @@ TEST(Curvature, FastPathMatchesBruteForceWindow) {
 TEST(Curvature, FastPathAgreesWithExactOnKitti) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 6);
-  if (files.empty()) GTEST_SKIP() << "KITTI sample not present";
+  if (files.empty()) LIDARPR_SKIP() << "KITTI sample not present";
   const auto sensor = data::sensor_model_preset("hdl64e");
   PreprocessConfig config;
   double rho_sum = 0, mad_sum = 0;

@@ -159,7 +159,7 @@ TEST(Preprocess, BeamRowsFromElevationWithoutRings) {
 TEST(Preprocess, KittiRingsRecoveredFromStorageOrder) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 3);
-  if (files.empty()) GTEST_SKIP() << "KITTI sample not present";
+  if (files.empty()) LIDARPR_SKIP() << "KITTI sample not present";
   const auto sensor = data::sensor_model_preset("hdl64e");
   for (const auto& file : files) {
     const auto scan = data::read_kitti_scan(file);

@@ -219,7 +219,7 @@ TEST(Projector, MatchesReferenceOnRandomClouds) {
 TEST(Projector, MatchesReferenceOnKitti) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 3);
-  if (files.empty()) GTEST_SKIP() << "KITTI sample not present";
+  if (files.empty()) LIDARPR_SKIP() << "KITTI sample not present";
   const auto sensor = data::sensor_model_preset("hdl64e");
   for (const auto& file : files) {
     const auto scan = processed(data::read_kitti_scan(file), sensor);
@@ -537,7 +537,7 @@ double occupancy_iou(const Image& a, const Image& b) {
 TEST(Projector, ExtentStabilityOnKitti) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto files = test::kitti_scans(shared, 6);
-  if (files.size() < 6) GTEST_SKIP() << "KITTI sample not present";
+  if (files.size() < 6) LIDARPR_SKIP() << "KITTI sample not present";
   const auto sensor = data::sensor_model_preset("hdl64e");
   PreprocessConfig pre;
   pre.curvature.method = CurvatureMethod::kFast;

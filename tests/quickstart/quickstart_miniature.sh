@@ -10,6 +10,11 @@ work=$(mktemp -d "${TMPDIR:-/tmp}/lidarpr-quickstart-XXXXXX")
 trap 'rm -rf "${work}"' EXIT
 
 if ! "${python}" -c 'import torch' 2>/dev/null; then
+  # Under CI=true a skip is a failure: a green CI must mean every test ran.
+  if [[ "${CI:-}" == "true" || "${CI:-}" == "1" ]]; then
+    echo "FAILED: ${python} has no torch (the backbone export needs it), and CI=true forbids skipping"
+    exit 1
+  fi
   echo "SKIPPED: ${python} has no torch (the backbone export needs it)"
   exit 0
 fi

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
 TEST(SimulateCommand, WritesDatasetRunFolderAndPreviews) {
-  if (!fs::exists(testing::lidarpr_binary())) GTEST_SKIP() << "lidarpr not built";
+  if (!fs::exists(testing::lidarpr_binary())) LIDARPR_SKIP() << "lidarpr not built";
   testing::TempDir dir;
   const auto config = dir.write("sim.yaml", fmt::format(R"(experiment: sim
 output: {{root: {0}/runs, progress: off}}

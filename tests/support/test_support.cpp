@@ -6,7 +6,9 @@
 #include <array>
 #include <atomic>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
+#include <string>
 
 namespace lidarpr::testing {
 
@@ -31,8 +33,18 @@ std::filesystem::path TempDir::write(const std::string& name, const std::string&
   return target;
 }
 
+std::string read_text(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
 std::filesystem::path source_dir() {
   return LIDARPR_SOURCE_DIR;
+}
+
+bool skips_are_failures() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && (std::string(ci) == "true" || std::string(ci) == "1");
 }
 
 std::optional<std::filesystem::path> shared_dir() {

@@ -2,6 +2,8 @@
 /// \file
 /// Helpers shared by the test binaries.
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -28,6 +30,9 @@ class TempDir {
 /// The repository's source folder.
 std::filesystem::path source_dir();
 
+/// The whole content of a file ("" when it cannot be read).
+std::string read_text(const std::filesystem::path& path);
+
 /// `../shared` beside the checkout (real KITTI/NCLT samples), when present.
 std::optional<std::filesystem::path> shared_dir();
 
@@ -51,8 +56,24 @@ std::string python_binary();
 
 }  // namespace lidarpr::testing
 
+namespace lidarpr::testing {
+/// True when CI=true (or 1) is set: then a test that would skip fails instead, so that a
+/// green CI means every test ran (../shared, Python modules and the tiny backbone present).
+bool skips_are_failures();
+}  // namespace lidarpr::testing
+
+/// Skips the current test (stream the reason into it, as into GTEST_SKIP), or fails it when
+/// skips_are_failures(). Every skip in the tests goes through it.
+#define LIDARPR_SKIP()                                                                           \
+  return ::testing::internal::AssertHelper(                                                      \
+             ::lidarpr::testing::skips_are_failures() ? ::testing::TestPartResult::kFatalFailure \
+                                                      : ::testing::TestPartResult::kSkip,        \
+             __FILE__, __LINE__,                                                                 \
+             ::lidarpr::testing::skips_are_failures() ? "CI=true, so this test may not skip: "   \
+                                                      : "") = ::testing::Message()
+
 /// Skips the current test when ../shared is absent.
-#define LIDARPR_REQUIRE_SHARED(var)                                      \
-  auto var##_optional = ::lidarpr::testing::shared_dir();                \
-  if (!var##_optional) GTEST_SKIP() << "../shared not present: skipped"; \
+#define LIDARPR_REQUIRE_SHARED(var)                                                   \
+  auto var##_optional = ::lidarpr::testing::shared_dir();                             \
+  if (!var##_optional) LIDARPR_SKIP() << "../shared not present beside the checkout"; \
   const std::filesystem::path var = *var##_optional

@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
+#include <algorithm>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "support/test_support.h"
@@ -66,6 +68,29 @@ TEST(CheckpointStore, StateRoundTripsAndLinksMoveAtomically) {
   EXPECT_EQ(store.link("best")->filename(), third.filename());
   EXPECT_EQ(store.link("last")->filename(), third.filename());
   EXPECT_EQ(std::filesystem::read_symlink(store.folder() / "last"), "ckpt-000000030");
+}
+
+// A write that fails half-way (a full disk) leaves neither a hidden temporary folder nor a
+// moved link: the previous checkpoint stays `last`.
+TEST(CheckpointStore, AFailedWriteLeavesNothingBehind) {
+  TempDir dir;
+  CheckpointStore store(dir.path());
+  const auto first =
+      store.write(sample_state(5), sample_mining(), false,
+                  [](const std::filesystem::path& d) { atomic_write_file(d / "model.pt", "m"); });
+  EXPECT_THROW(store.write(sample_state(6), sample_mining(), false,
+                           [](const std::filesystem::path& d) {
+                             atomic_write_file(d / "model.pt", "half");
+                             fail("No space left on device");
+                           }),
+               Error);
+  std::vector<std::string> entries;
+  for (const auto& entry : std::filesystem::directory_iterator(store.folder())) {
+    entries.push_back(entry.path().filename().string());
+  }
+  std::sort(entries.begin(), entries.end());
+  EXPECT_EQ(entries, (std::vector<std::string>{first.filename().string(), "last"}));
+  EXPECT_EQ(*store.link("last"), first);
 }
 
 TEST(CheckpointStore, MiningStateRoundTripsAndBadFilesAreNamed) {

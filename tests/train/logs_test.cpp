@@ -87,7 +87,7 @@ while i < len(data):
 )PY";
 
 TEST(EventWriter, RecordsDecodeWithAnIndependentDecoder) {
-  if (!lidarpr::testing::python_has("struct")) GTEST_SKIP() << "no Python";
+  if (!lidarpr::testing::python_has("struct")) LIDARPR_SKIP() << "no Python";
   TempDir dir;
   std::filesystem::path path;
   {

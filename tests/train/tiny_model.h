@@ -72,5 +72,5 @@ inline ExperimentConfig tiny_experiment(const std::filesystem::path& backbone) {
 #define LIDARPR_REQUIRE_TINY_BACKBONE(var)                                    \
   std::string var##_why;                                                      \
   auto var##_optional = ::lidarpr::train::testing::tiny_backbone(&var##_why); \
-  if (!var##_optional) GTEST_SKIP() << var##_why;                             \
+  if (!var##_optional) LIDARPR_SKIP() << var##_why;                           \
   const std::filesystem::path var = *var##_optional

@@ -9,7 +9,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/npy.h"
 #include "model/place_model.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 #include "synthetic.h"
 #include "tiny_model.h"
@@ -340,6 +342,65 @@ TEST(Trainer, BadSetupsGiveClearErrors) {
       EXPECT_THAT(error.what(), HasSubstr("edited"));
     }
   }
+}
+
+// A damaged checkpoint is bad input: each damage gets an error naming the file, never an
+// internal error or a LibTorch backtrace.
+TEST(Trainer, DamagedCheckpointsAreNamedOnResume) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  const std::atomic<bool> never{false};
+  const auto config = testing::tiny_experiment(backbone);
+  TempDir run;
+  {
+    std::atomic<bool> stop{false};
+    Trainer trainer(config, "cfg", run.path(), set, source);
+    TrainHooks hooks;
+    hooks.after_step = [&](const StepRecord&) { stop = true; };
+    trainer.run(false, stop, hooks);
+  }
+  const auto last = *CheckpointStore(run.path()).link("last");
+  const std::string mining = read_file(last / "mining.npy");
+  const std::string optimizer = read_file(last / "optimizer.pt");
+  const auto resume_error = [&] {
+    Trainer trainer(config, "cfg", run.path(), set, source);
+    return lidarpr::testing::message_of([&] { trainer.run(true, never); });
+  };
+  // A negative frame index, then one beyond the pool.
+  MiningState state;
+  CheckpointStore::read_state(last, &state);
+  std::vector<std::int64_t> rows;
+  for (const auto& tuple : state.tuples) {
+    rows.push_back(static_cast<std::int64_t>(tuple.anchor));
+    rows.push_back(static_cast<std::int64_t>(tuple.positive));
+    for (const auto n : tuple.negatives) rows.push_back(static_cast<std::int64_t>(n));
+  }
+  const std::int64_t width = static_cast<std::int64_t>(rows.size() / state.tuples.size());
+  const std::vector<std::int64_t> shape = {static_cast<std::int64_t>(state.tuples.size()), width};
+  auto bad = rows;
+  bad[3] = -2;
+  write_npy(last / "mining.npy", bad, shape);
+  EXPECT_THAT(resume_error(),
+              HasSubstr((last / "mining.npy").string() + ": row 0 holds the frame index -2"));
+  bad = rows;
+  bad[static_cast<std::size_t>(width) + 1] = 100000;
+  write_npy(last / "mining.npy", bad, shape);
+  EXPECT_THAT(resume_error(),
+              HasSubstr("mining.npy: mined tuple 1 names a frame outside the 72 training frames"));
+  std::vector<double> as_float(rows.begin(), rows.end());
+  write_npy(last / "mining.npy", as_float, shape);
+  EXPECT_THAT(resume_error(),
+              HasSubstr("mining.npy: npy array holds float64, but int64 was expected"));
+  atomic_write_file(last / "mining.npy", mining);
+  atomic_write_file(last / "optimizer.pt", optimizer.substr(0, optimizer.size() / 2));
+  const std::string truncated = resume_error();
+  EXPECT_THAT(truncated, HasSubstr((last / "optimizer.pt").string() +
+                                   " is not a readable optimiser state (truncated or corrupt"));
+  EXPECT_EQ(std::count(truncated.begin(), truncated.end(), '\n'), 0) << truncated;
+  atomic_write_file(last / "optimizer.pt", optimizer);
+  Trainer whole(config, "cfg", run.path(), set, source);
+  EXPECT_NO_THROW(whole.run(true, never));
 }
 
 }  // namespace

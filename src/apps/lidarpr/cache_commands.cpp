@@ -44,12 +44,18 @@ void build(const ConfigArguments& arguments, const CacheOptions& options) {
 
 void verify(const ConfigArguments& arguments, const CacheOptions& options) {
   const auto config = load_config(arguments).config;
-  std::size_t bad_files = 0;
-  for (const auto& [sequence, status] : verify_caches(config, sequences_of(config, options))) {
+  std::size_t bad_files = 0, blank_files = 0;
+  for (const auto& [sequence, status, frame_ids] :
+       verify_caches(config, sequences_of(config, options))) {
     const std::string label =
         fmt::format("{} {}", sequence, projection::projection_name(status.kind));
     if (status.ok()) {
       fmt::print("ok       {}: {} frames  {}\n", label, status.valid, status.path.string());
+      if (!status.blank_frames.empty()) {
+        ++blank_files;
+        fmt::print("  warning: {}\n",
+                   projection::describe_blank_frames(status.blank_frames, frame_ids, status.valid));
+      }
       continue;
     }
     ++bad_files;
@@ -68,6 +74,10 @@ void verify(const ConfigArguments& arguments, const CacheOptions& options) {
   if (bad_files > 0)
     fail("{} cache file(s) are missing or damaged: run `lidarpr cache build` to (re)build them",
          bad_files);
+  if (blank_files > 0) {
+    spdlog::warn("{} cache file(s) hold empty projections (listed above): training refuses them",
+                 blank_files);
+  }
 }
 
 void preview(const ConfigArguments& arguments, const CacheOptions& options) {
@@ -106,7 +116,15 @@ void build_caches(const ExperimentConfig& config, const std::vector<std::string>
     fmt::print("{}: {} frames, {} computed, {} reused, {:.1f} s ({:.1f} scans/s)\n", sequence->id(),
                report.frames, report.computed, report.reused, report.seconds,
                report.seconds > 0 ? static_cast<double>(report.computed) / report.seconds : 0.0);
-    for (const auto& file : report.files) fmt::print("  {}\n", file.string());
+    for (std::size_t k = 0; k < report.files.size(); ++k) {
+      fmt::print("  {}\n", report.files[k].string());
+      if (!report.blank_frames[k].empty()) {
+        spdlog::warn("{} {}: {}; check preprocess.roi and the scans (training refuses them)",
+                     sequence->id(), report.files[k].filename().string(),
+                     projection::describe_blank_frames(report.blank_frames[k], source.frame_ids,
+                                                       report.frames));
+      }
+    }
   }
 }
 
@@ -116,8 +134,9 @@ std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
   std::vector<CacheCheck> checks;
   for (const auto& name : sequences) {
     const auto sequence = data::open_sequence(config.dataset, name);
-    for (auto& status : projection::verify_cache(projection::frame_source(*sequence), settings)) {
-      checks.push_back({sequence->id(), std::move(status)});
+    const auto source = projection::frame_source(*sequence);
+    for (auto& status : projection::verify_cache(source, settings)) {
+      checks.push_back({sequence->id(), std::move(status), source.frame_ids});
     }
   }
   return checks;

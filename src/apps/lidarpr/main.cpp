@@ -1,13 +1,14 @@
 // lidarpr: LiDAR place recognition with visual foundation models.
 // main() only parses the command line, dispatches and turns exceptions into exit codes:
 //   0 success, 1 user error (bad input, config, files), 2 bad command line,
-//   70 internal error (a bug: please report it).
+//   70 internal error (a bug: please report it), 130 interrupted (SIGINT) after saving.
 
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
@@ -20,6 +21,7 @@ namespace {
 constexpr int kUserError = 1;
 constexpr int kUsageError = 2;
 constexpr int kInternalError = 70;
+constexpr int kInterrupted = 130;  // 128 + SIGINT, as a shell reports it
 
 }  // namespace
 
@@ -45,6 +47,20 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& error) {
     // --help and --version arrive here too, with exit code 0.
     return app.exit(error) == 0 ? 0 : kUsageError;
+  } catch (const lidarpr::Interrupted& error) {
+    std::fflush(stdout);
+    fmt::print(stderr, "interrupted: {}\n", error.what());
+    return kInterrupted;
+  } catch (const lidarpr::UsageError& error) {
+    std::fflush(stdout);
+    fmt::print(stderr, "error: {}\nRun with --help for the usage.\n", error.what());
+    return kUsageError;
+  } catch (const std::filesystem::filesystem_error& error) {
+    // The file system refused something (permissions, a full disk, a link loop): the
+    // environment, not a bug. The message names the path(s).
+    std::fflush(stdout);
+    fmt::print(stderr, "error: {}\n", error.what());
+    return kUserError;
   } catch (const lidarpr::Error& error) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", error.what());

@@ -77,7 +77,8 @@ StageStatus cache_status(const ExperimentConfig& config) {
   const auto& sequences = config.dataset.sequences;
   if (sequences.empty()) fail("dataset.sequences is empty: name the sequences to cache");
   const auto checks = verify_caches(config, sequences);
-  for (const auto& [sequence, status] : checks) {
+  for (const auto& check : checks) {
+    const auto& status = check.status;
     if (status.ok()) continue;
     const std::string what =
         !status.exists ? std::string("missing")
@@ -86,8 +87,8 @@ StageStatus cache_status(const ExperimentConfig& config) {
             : fmt::format("{} of {} records missing or corrupt", status.missing + status.corrupt,
                           status.valid + status.missing + status.corrupt);
     return {false,
-            fmt::format("{} {} cache {}: {}", sequence, projection::projection_name(status.kind),
-                        status.path.string(), what)};
+            fmt::format("{} {} cache {}: {}", check.sequence,
+                        projection::projection_name(status.kind), status.path.string(), what)};
   }
   return {true,
           fmt::format("{} cache files of {} sequences verified", checks.size(), sequences.size())};
@@ -172,9 +173,10 @@ ExportStatus export_status(const ExperimentConfig& config, const std::string& in
   for (const auto& sequence : stage_sequences(config)) {
     const fs::path dir = store / describe::folder_name(sequence);
     std::string why;
-    if (!record.contains(sequence)) {
+    if (!record.contains(sequence) || !record[sequence].is_object()) {
       why = fmt::format("no bank of {} in {}", sequence, store.string());
-    } else if (record[sequence].value("fingerprint", "") != bank_fingerprint(inputs, sequence)) {
+    } else if (!record[sequence].contains("fingerprint") ||
+               record[sequence]["fingerprint"] != bank_fingerprint(inputs, sequence)) {
       why = fmt::format("the bank of {} was made from other inputs (model, checkpoint or settings)",
                         sequence);
     } else if (record[sequence].value("files", nlohmann::json::object()) != bank_checksums(dir)) {
@@ -216,12 +218,16 @@ StageStatus eval_status(const ExperimentConfig& config, const std::string& finge
   for (const auto& dir : run_folders(config)) {
     if (!fs::is_regular_file(dir / kEvalRecord)) continue;
     const auto record = read_json(dir / kEvalRecord);
-    if (record.value("fingerprint", "") != fingerprint) continue;
+    // A record edited by hand into other types counts as no record: the stage reruns.
+    if (!record.is_object() || !record.contains("fingerprint") ||
+        record["fingerprint"] != fingerprint) {
+      continue;
+    }
     const auto metrics = record.value("metrics", nlohmann::json::array());
     const bool complete =
-        !metrics.empty() &&
+        metrics.is_array() && !metrics.empty() &&
         std::all_of(metrics.begin(), metrics.end(), [&](const nlohmann::json& file) {
-          return fs::is_regular_file(dir / file.get<std::string>());
+          return file.is_string() && fs::is_regular_file(dir / file.get<std::string>());
         });
     if (complete)
       return {true, fmt::format("metrics of these banks and eval settings in {}", dir.string())};

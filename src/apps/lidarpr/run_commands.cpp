@@ -169,10 +169,10 @@ void run_pipeline(const ConfigArguments& arguments, const RunOptions& options) {
         const auto summary =
             resume ? resume_training(run->dir) : train_into(config, start_run(config), false);
         if (summary.interrupted) {
-          fail(
-              "training was interrupted, so the later stages did not run; `lidarpr run {}` resumes "
-              "it",
-              loaded.origin);
+          throw Interrupted(fmt::format(
+              "training stopped after {} steps, checkpoint saved; the later stages did not run; "
+              "`lidarpr run {}` resumes it",
+              summary.global_step, loaded.origin));
         }
         run = find_train_run(config);
         LIDARPR_CHECK(run && run->finished,

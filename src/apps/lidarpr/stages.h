@@ -25,6 +25,7 @@ void build_caches(const ExperimentConfig& config, const std::vector<std::string>
 struct CacheCheck {
   std::string sequence;  ///< The sequence's id
   projection::CacheFileStatus status;
+  std::vector<std::string> frame_ids;  ///< The sequence's frame ids (status indexes them)
 };
 
 /// `lidarpr cache verify`: every cache file of `sequences`, every record checked.

@@ -76,9 +76,28 @@ OpenedSequence open_for_training(const ExperimentConfig& config, const std::stri
                               return projection::open_cache(
                                   projection::frame_source(*opened.sequence), settings, kind);
                             });
+  const auto blank = cache.blank_frames(count);
+  if (!blank.empty()) {
+    fail(
+        "cannot train on sequence {} ({} cache {}): {}; a blank image teaches nothing and makes "
+        "every tuple with it ambiguous: fix preprocess.roi or the scans, or leave those frames "
+        "out with dataset.selection (`lidarpr cache verify` lists them)",
+        opened.sequence->id(), projection_name, cache.path().string(),
+        projection::describe_blank_frames(blank, cache.frame_ids(), count));
+  }
   opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings,
                                                             *opened.sequence, count);
   return opened;
+}
+
+/// An interrupted run saved a checkpoint: exit 130 (through main) with the command that
+/// continues it, so that a script can tell it from a finished run.
+void stop_if_interrupted(const train::TrainSummary& summary, const std::filesystem::path& run_dir) {
+  if (!summary.interrupted) return;
+  throw Interrupted(
+      fmt::format("stopped after {} steps, checkpoint saved; continue with: lidarpr "
+                  "train --resume {}",
+                  summary.global_step, run_dir.string()));
 }
 
 void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
@@ -86,7 +105,7 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
     if (arguments.file.empty()) fail("lidarpr train needs a config file, or --resume <run dir>");
     const auto loaded = load_config(arguments);
     const auto run_dir = start_run(loaded.config);
-    train_into(loaded.config, run_dir, false);
+    stop_if_interrupted(train_into(loaded.config, run_dir, false), run_dir);
     return;
   }
   if (!arguments.file.empty() || !arguments.overrides.empty()) {
@@ -94,7 +113,7 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
         "--resume continues a run with the config stored in its folder: give no config file and no "
         "--set");
   }
-  resume_training(options.resume);
+  stop_if_interrupted(resume_training(options.resume), options.resume);
 }
 
 }  // namespace
@@ -137,11 +156,7 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
                          validation_frames);
   train::StopOnInterrupt interrupt;
   const train::TrainSummary summary = trainer.run(resume, interrupt.requested());
-  if (summary.interrupted) {
-    fmt::print("interrupted after {} steps; continue with: lidarpr train --resume {}\n",
-               summary.global_step, run_dir.string());
-    return summary;
-  }
+  if (summary.interrupted) return summary;  // the command says how to continue
   fmt::print(
       "trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} "
       "(last)\n",

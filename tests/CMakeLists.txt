@@ -70,7 +70,7 @@ lidarpr_add_test(cli
   cli/experiments_test.cpp
   cli/run_test.cpp
   model/model_fixture.cpp
-  LIBS lidarpr::core GTest::gmock)
+  LIBS lidarpr::core lidarpr::config GTest::gmock)
 add_dependencies(test_cli lidarpr)
 # `lidarpr run` trains with the tiny backbone of the model tests (shared fixture folder).
 target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

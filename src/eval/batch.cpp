@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <cctype>
 #include <map>
 #include <memory>
@@ -55,6 +56,27 @@ std::string number(double value) {
 std::string optional_number(const std::optional<double>& value) {
   return value ? number(*value) : "";
 }
+/// ours - published, signed ("+0.012", "-0.034"); empty without both.
+std::string difference(const BatchRow& row, double ours, const std::optional<double>& published) {
+  return row.ok() && published ? fmt::format("{:+.3f}", ours - *published) : "";
+}
+
+/// Our numbers that the published ones are compared with: R@1, and max-F1 and PR-AUC under
+/// the paper's counting (the published tables use it).
+struct ComparedMetrics {
+  double recall_at_1 = 0, max_f1 = 0, auc = 0;
+};
+ComparedMetrics compared(const BatchRow& row) {
+  ComparedMetrics out;
+  if (!row.ok()) return out;
+  const Metrics& m = *row.metrics;
+  for (const RecallAtK& r : m.recall_at) {
+    if (r.k == 1) out.recall_at_1 = r.recall;
+  }
+  out.max_f1 = m.paper.best.f1;
+  out.auc = m.paper.auc;
+  return out;
+}
 
 /// The table as rows of cells; the first row is the header.
 std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& rows,
@@ -64,7 +86,8 @@ std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& r
   for (int k : ks) header.push_back(fmt::format("R@{}", k));
   for (const char* name :
        {"R@1%", "max-F1 paper", "AUC paper", "max-F1 loop_closure", "AUC loop_closure",
-        "published R@1", "published max-F1", "published AUC", "status"}) {
+        "published R@1", "R@1 - published", "published max-F1", "max-F1 - published",
+        "published AUC", "AUC - published", "status"}) {
     header.push_back(name);
   }
   std::vector<std::vector<std::string>> cells = {header};
@@ -90,9 +113,14 @@ std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& r
     } else {
       line.resize(line.size() + 4 + ks.size() + 5);
     }
-    line.push_back(optional_number(row.entry.published.recall_at_1));
-    line.push_back(optional_number(row.entry.published.max_f1));
-    line.push_back(optional_number(row.entry.published.auc));
+    const PublishedMetrics& published = row.entry.published;
+    const ComparedMetrics ours = compared(row);
+    line.push_back(optional_number(published.recall_at_1));
+    line.push_back(difference(row, ours.recall_at_1, published.recall_at_1));
+    line.push_back(optional_number(published.max_f1));
+    line.push_back(difference(row, ours.max_f1, published.max_f1));
+    line.push_back(optional_number(published.auc));
+    line.push_back(difference(row, ours.auc, published.auc));
     line.push_back(row.ok() ? "ok" : "failed: " + row.error);
     cells.push_back(std::move(line));
   }
@@ -235,7 +263,94 @@ std::string summary_csv(const std::vector<BatchRow>& rows, const std::vector<int
   return out;
 }
 
+/// Names in order of first appearance.
+template <typename Key>
+std::vector<std::string> in_order(const std::vector<const BatchRow*>& rows, Key key) {
+  std::vector<std::string> out;
+  for (const BatchRow* row : rows) {
+    const std::string& name = key(*row);
+    if (std::find(out.begin(), out.end(), name) == out.end()) out.push_back(name);
+  }
+  return out;
+}
+
+/// One cell of the paper-layout table: ours, and ours - published in small type.
+std::string layout_value(const BatchRow& row, double ours, const std::optional<double>& published) {
+  if (!row.ok()) return "--";
+  std::string cell = number(ours);
+  if (published) cell += fmt::format(" {{\\scriptsize({:+.3f})}}", ours - *published);
+  return cell;
+}
+
+/// The paper's Table III layout: a tabular per block (dataset), row groups (heads), one row
+/// per projection, one column group of R@1 / max-F1 / AUC per sequence.
+std::string layout_latex(const std::vector<BatchRow>& rows) {
+  std::vector<const BatchRow*> all;
+  for (const BatchRow& row : rows) all.push_back(&row);
+  std::string out =
+      "% lidarpr batch evaluation in the paper's layout: ours, (ours - published) in small\n"
+      "% type; max-F1 and AUC under the paper's counting. Needs \\usepackage{booktabs}\n";
+  for (const std::string& block :
+       in_order(all, [](const BatchRow& r) -> const std::string& { return r.entry.table.block; })) {
+    std::vector<const BatchRow*> in_block;
+    for (const BatchRow* row : all) {
+      if (row->entry.table.block == block) in_block.push_back(row);
+    }
+    const auto columns = in_order(
+        in_block, [](const BatchRow& r) -> const std::string& { return r.entry.table.column; });
+    out += "\\begin{tabular}{ll";
+    for (std::size_t c = 0; c < columns.size(); ++c) out += "rrr";
+    out += "}\n\\toprule\n\\multicolumn{2}{l}{" + latex_cell(block) + "}";
+    for (const auto& column : columns) out += " & \\multicolumn{3}{c}{" + latex_cell(column) + "}";
+    out += " \\\\\n";
+    for (std::size_t c = 0; c < columns.size(); ++c) {
+      out += fmt::format("\\cmidrule(lr){{{}-{}}}", 3 + 3 * c, 5 + 3 * c);
+    }
+    out += "\n &";
+    for (std::size_t c = 0; c < columns.size(); ++c) out += " & R@1 & max-F1 & AUC";
+    out += " \\\\\n";
+    for (const std::string& group : in_order(in_block, [](const BatchRow& r) -> const std::string& {
+           return r.entry.table.row_group;
+         })) {
+      out += "\\midrule\n";
+      std::vector<const BatchRow*> in_group;
+      for (const BatchRow* row : in_block) {
+        if (row->entry.table.row_group == group) in_group.push_back(row);
+      }
+      bool first = true;
+      for (const std::string& label :
+           in_order(in_group,
+                    [](const BatchRow& r) -> const std::string& { return r.entry.table.row; })) {
+        out += (first ? latex_cell(group) : std::string()) + " & " + latex_cell(label);
+        first = false;
+        for (const std::string& column : columns) {
+          const BatchRow* cell = nullptr;
+          for (const BatchRow* row : in_group) {
+            if (row->entry.table.row == label && row->entry.table.column == column) cell = row;
+          }
+          if (cell == nullptr) {
+            out += " & & &";
+            continue;
+          }
+          const ComparedMetrics ours = compared(*cell);
+          const PublishedMetrics& published = cell->entry.published;
+          out += " & " + layout_value(*cell, ours.recall_at_1, published.recall_at_1) + " & " +
+                 layout_value(*cell, ours.max_f1, published.max_f1) + " & " +
+                 layout_value(*cell, ours.auc, published.auc);
+        }
+        out += " \\\\\n";
+      }
+    }
+    out += "\\bottomrule\n\\end{tabular}\n\n";
+  }
+  return out;
+}
+
 std::string summary_latex(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+  const bool laid_out =
+      !rows.empty() && std::all_of(rows.begin(), rows.end(),
+                                   [](const BatchRow& r) { return !r.entry.table.empty(); });
+  if (laid_out) return layout_latex(rows);
   const auto cells = table_cells(rows, ks);
   std::string out =
       "% lidarpr batch evaluation; needs \\usepackage{booktabs}\n\\begin{tabular}{lll";

@@ -58,6 +58,19 @@ struct PublishedMetrics {
   std::string source = "paper";  ///< Where the numbers come from (e.g. "Table III")
 };
 
+/// Where an entry's numbers go in the summary's LaTeX table when it is laid out as the
+/// paper's Table III: one block per `block` (a dataset), row groups per `row_group` (a
+/// head), one row per `row` (a projection) and one column group per `column` (a sequence)
+/// holding R@1, max-F1 and AUC. Empty = the flat table (one line per entry).
+struct TableCell {
+  std::string block;      ///< e.g. "KITTI"
+  std::string row_group;  ///< e.g. "NetVLAD"
+  std::string row;        ///< e.g. "BEV"
+  std::string column;     ///< e.g. "02"
+
+  bool empty() const { return block.empty() && row_group.empty() && row.empty() && column.empty(); }
+};
+
 /// One evaluation of a batch (`eval.batch`).
 struct BatchEntry {
   std::string name;           ///< Row label and sub-folder name; unique within the batch
@@ -67,6 +80,7 @@ struct BatchEntry {
   std::string regime;         ///< intra, inter, time_window or map; empty = eval.regime
   std::string sequence;       ///< Split lookup name; defaults to the bank's meta "sequence"
   PublishedMetrics published;
+  TableCell table;
 };
 
 struct EvalConfig {

@@ -5,8 +5,14 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <tuple>
 #include <vector>
 
+#include "config/experiment.h"
 #include "support/test_support.h"
 
 namespace lidarpr {
@@ -44,6 +50,64 @@ TEST(ShippedConfigs, PaperTrainingUsesTheFirst3000FramesOfKitti00) {
   EXPECT_NE(result.output.find("last: 2999"), std::string::npos);
   EXPECT_NE(result.output.find("projection: \"polar\""), std::string::npos);
   EXPECT_NE(result.output.find("clusters: 32"), std::string::npos);
+}
+
+/// The paper's published numbers (../shared/data/paper/published_results.csv, transcribed
+/// from its LaTeX source) and the two batch configs that print them beside ours must agree
+/// number for number, with no entry left without them.
+TEST(ShippedConfigs, PaperTablesCarryEveryPublishedNumber) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  struct Row {
+    std::string sequence;  // as the paper names it
+    double recall_at_1, max_f1, auc;
+  };
+  // The paper's sequence names, as the readers (and the configs) name them.
+  const std::map<std::string, std::string> reader_names = {{"RB01", "Roundabout01"},
+                                                           {"RB02", "Roundabout02"},
+                                                           {"RB03", "Roundabout03"},
+                                                           {"S1", "warehouse01"}};
+  std::map<std::string, Row> published;  // by entry name
+  std::ifstream csv(shared / "data/paper/published_results.csv");
+  ASSERT_TRUE(csv) << "no published_results.csv in ../shared";
+  std::string line;
+  std::getline(csv, line);
+  ASSERT_EQ(line, "dataset,sequence,head,projection,recall_at_1,max_f1,auc");
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::stringstream fields(line);
+    for (std::string field; std::getline(fields, field, ',');) f.push_back(field);
+    ASSERT_EQ(f.size(), 7u) << line;
+    const std::string sequence = reader_names.count(f[1]) ? reader_names.at(f[1]) : f[1];
+    const std::string name = f[0] + "_" + sequence + "_" + f[3] + "_" + f[2];
+    published[name] = {f[1], std::stod(f[4]), std::stod(f[5]), std::stod(f[6])};
+  }
+  ASSERT_EQ(published.size(), 80u);
+  std::size_t checked = 0;
+  for (const auto& [file, source, count] :
+       {std::tuple<const char*, const char*, std::size_t>{"table3.yaml", "Table III", 72},
+        {"warehouse.yaml", "WAREHOUSE table", 8}}) {
+    const auto loaded = config::load_experiment(
+        testing::source_dir() / "experiments" / "paper" / file, std::vector<std::string>{});
+    const auto& batch = loaded.config.eval.batch;
+    EXPECT_EQ(batch.size(), count) << file;
+    for (const auto& entry : batch) {
+      const std::string where = std::string(file) + " entry " + entry.name;
+      ASSERT_TRUE(published.count(entry.name)) << where << " has no row in the CSV";
+      const Row& row = published.at(entry.name);
+      ASSERT_TRUE(entry.published.recall_at_1 && entry.published.max_f1 && entry.published.auc)
+          << where << " lacks a published number";
+      EXPECT_EQ(*entry.published.recall_at_1, row.recall_at_1) << where;
+      EXPECT_EQ(*entry.published.max_f1, row.max_f1) << where;
+      EXPECT_EQ(*entry.published.auc, row.auc) << where;
+      EXPECT_EQ(entry.published.source, source) << where;
+      EXPECT_EQ(entry.table.column, row.sequence) << where;  // the paper's column label
+      EXPECT_FALSE(entry.table.block.empty() || entry.table.row_group.empty() ||
+                   entry.table.row.empty())
+          << where;
+      ++checked;
+    }
+  }
+  EXPECT_EQ(checked, published.size()) << "a CSV row has no entry in the configs";
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -87,7 +88,15 @@ TEST_F(Batch, FailingEntryIsReportedAndTheRestContinue) {
   write_batch_summary(run, rows, config_);
   const std::string md = read_file(run / "summary.md");
   EXPECT_THAT(md, HasSubstr("| bev_netvlad | kitti/02 | intra | 200 | 200 | 200 | 16 |"));
-  EXPECT_THAT(md, HasSubstr("0.912 | 0.954 | 0.967 | ok |"));
+  // Published numbers with ours - published beside each (max-F1 and AUC: paper counting).
+  const Metrics& bev = *rows[0].metrics;
+  EXPECT_THAT(md,
+              HasSubstr(fmt::format("0.912 | {:+.3f} | 0.954 | {:+.3f} | 0.967 | {:+.3f} | ok |",
+                                    bev.recall_at[0].recall - 0.912, bev.paper.best.f1 - 0.954,
+                                    bev.paper.auc - 0.967)));
+  EXPECT_THAT(md, HasSubstr("| published R@1 | R@1 - published | published max-F1 |"));
+  // An entry without published numbers leaves the differences empty.
+  EXPECT_THAT(md, HasSubstr("|  |  |  |  |  |  | ok |"));
   EXPECT_THAT(md, HasSubstr("| missing | kitti/02 | intra |"));
   EXPECT_THAT(md, HasSubstr("failed: eval.batch entry 'missing'"));
   EXPECT_THAT(md, HasSubstr("max-F1 paper"));
@@ -102,6 +111,44 @@ TEST_F(Batch, FailingEntryIsReportedAndTheRestContinue) {
   EXPECT_THAT(tex, HasSubstr("\\end{tabular}"));
   EXPECT_TRUE(fs::exists(run / "pr_kitti_02.png"));
   EXPECT_TRUE(fs::exists(run / "pr_nclt.png"));
+}
+
+// With every entry placed (eval.batch[].table), summary.tex is the paper's Table III
+// layout: a tabular per block, a row group per head, a column group per sequence.
+TEST(BatchSummary, LatexFollowsThePapersLayout) {
+  auto row = [](const std::string& group, const std::string& label, const std::string& column,
+                double r1, double f1, double auc, std::optional<double> published_r1) {
+    BatchRow out;
+    out.entry.name = group + label + column;
+    out.entry.table = {"KITTI", group, label, column};
+    out.entry.published.recall_at_1 = published_r1;
+    Metrics m;
+    m.recall_at = {{1, r1}};
+    m.paper.best.f1 = f1;
+    m.paper.auc = auc;
+    out.metrics = m;
+    return out;
+  };
+  std::vector<BatchRow> rows = {row("NetVLAD", "BEV", "02", 0.9, 0.95, 0.97, 0.912),
+                                row("NetVLAD", "BEV", "05", 0.8, 0.85, 0.87, std::nullopt),
+                                row("NetVLAD", "Polar", "02", 0.7, 0.75, 0.77, 0.5),
+                                row("Mean+Std", "BEV", "02", 0.6, 0.65, 0.67, std::nullopt)};
+  rows[3].error = "bank missing";
+  rows[3].metrics.reset();
+  const std::string tex = summary_latex(rows, {1});
+  EXPECT_THAT(tex,
+              HasSubstr("\\begin{tabular}{llrrrrrr}\n\\toprule\n\\multicolumn{2}{l}{KITTI} & "
+                        "\\multicolumn{3}{c}{02} & \\multicolumn{3}{c}{05} \\\\\n"
+                        "\\cmidrule(lr){3-5}\\cmidrule(lr){6-8}\n & & R@1 & max-F1 & AUC & R@1 & "
+                        "max-F1 & AUC \\\\\n\\midrule\n"));
+  EXPECT_THAT(tex,
+              HasSubstr("NetVLAD & BEV & 0.900 {\\scriptsize(-0.012)} & 0.950 & 0.970 & 0.800 & "
+                        "0.850 & 0.870 \\\\\n & Polar & 0.700 {\\scriptsize(+0.200)} & 0.750 & "
+                        "0.770 & & & \\\\\n\\midrule\n"));
+  EXPECT_THAT(tex, HasSubstr("Mean+Std & BEV & -- & -- & -- & & & \\\\\n\\bottomrule"));
+  // One entry without a place: the flat table.
+  rows[1].entry.table = {};
+  EXPECT_THAT(summary_latex(rows, {1}), HasSubstr("entry & group & regime"));
 }
 
 TEST_F(Batch, DuplicateOrEmptyBatchIsAnError) {

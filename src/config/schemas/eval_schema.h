@@ -82,6 +82,24 @@ struct SchemaOf<eval::PublishedMetrics> {
 };
 
 template <>
+struct SchemaOf<eval::TableCell> {
+  static void describe(Fields<eval::TableCell>& f) {
+    using C = eval::TableCell;
+    f.add("block", &C::block, "table block of the LaTeX summary, e.g. the dataset (KITTI)");
+    f.add("row_group", &C::row_group, "row group within the block, e.g. the head (NetVLAD)");
+    f.add("row", &C::row, "row label, e.g. the projection (BEV)");
+    f.add("column", &C::column, "column group (R@1, max-F1, AUC), e.g. the sequence (02)");
+    f.check(
+        "block",
+        [](const C& c) {
+          return c.empty() ||
+                 (!c.block.empty() && !c.row_group.empty() && !c.row.empty() && !c.column.empty());
+        },
+        "block, row_group, row and column all set, or none");
+  }
+};
+
+template <>
 struct SchemaOf<eval::BatchEntry> {
   static void describe(Fields<eval::BatchEntry>& f) {
     using C = eval::BatchEntry;
@@ -102,6 +120,8 @@ struct SchemaOf<eval::BatchEntry> {
         .one_of({"", "intra", "inter", "time_window", "map"});
     f.add("sequence", &C::sequence, "split lookup name; empty = the bank's meta.json sequence");
     f.add("published", &C::published, "published numbers printed beside ours");
+    f.add("table", &C::table,
+          "place in the paper-layout LaTeX summary (all entries set: summary.tex uses it)");
     f.check(
         "database_bank",
         [](const C& e) {

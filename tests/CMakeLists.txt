@@ -144,6 +144,22 @@ add_test(NAME Quickstart.Miniature
 set_tests_properties(Quickstart.Miniature PROPERTIES LABELS quickstart TIMEOUT 900
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
+# The fuzz harness (tests/fuzz): every reader of untrusted files against mutants of valid
+# inputs and the committed regression corpus of hostile ones. ctest replays the corpus and
+# fuzzes each target for a few seconds; `lidarpr_fuzz --seconds 60` runs longer.
+add_executable(lidarpr_fuzz fuzz/fuzz_main.cpp fuzz/fuzz_targets.cpp fuzz/mutator.cpp)
+target_include_directories(lidarpr_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(lidarpr_fuzz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::config
+                      ${PCL_IO_LIBRARIES})
+target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+lidarpr_set_warnings(lidarpr_fuzz)
+add_test(NAME Fuzz.RegressionCorpus
+         COMMAND lidarpr_fuzz --replay-only --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
+add_test(NAME Fuzz.Mutation
+         COMMAND lidarpr_fuzz --seconds 2 --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
+set_tests_properties(Fuzz.RegressionCorpus Fuzz.Mutation PROPERTIES LABELS fuzz TIMEOUT 300)
+
 # The committed .clang-format is the code's style: every C++ file must follow it.
 add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 set_tests_properties(Style.ClangFormat PROPERTIES LABELS style SKIP_RETURN_CODE 77)

@@ -1,0 +1,3 @@
+projection:
+  bev:
+    half_extent: 1e400

@@ -103,7 +103,7 @@ int main(int argc, char** argv) {
     const int epochs = argc > 2 ? std::atoi(argv[2]) : 5;
     const int workers = argc > 3 ? std::atoi(argv[3]) : 2;
     const double noise = argc > 4 ? std::atof(argv[4]) : 0.15;
-    ExperimentConfig config;
+    train::TrainerSettings config;
     config.seed = 1024;
     config.output.progress = ProgressMode::kOff;
     config.model.backbone = argv[1];

@@ -35,4 +35,9 @@ struct ExperimentConfig {
   eval::EvalConfig eval;  ///< Retrieval regimes, metrics, batch evaluation
 };
 
+/// The parts of `config` the trainer reads.
+inline train::TrainerSettings training_settings(const ExperimentConfig& config) {
+  return {config.seed, config.model, config.train, config.output};
+}
+
 }  // namespace lidarpr

@@ -10,6 +10,9 @@
 #include <string>
 #include <vector>
 
+#include "core/output_config.h"
+#include "model/model_config.h"
+
 namespace lidarpr::train {
 
 /// Which frames the model trains on: the first `frames` frames (after dataset.selection)
@@ -159,6 +162,17 @@ struct TrainConfig {
   int micro_batch_tuples = 0;
   bool autocast = false;       ///< Mixed precision forward on CUDA (ignored on CPU)
   int head_init_frames = 256;  ///< Frames whose patch features initialise a NetVLAD head
+};
+
+/// What the trainer needs of an experiment: its own section, the model it trains, the seed
+/// and the output settings (progress bars). The trainer sees nothing else of the experiment
+/// (dataset, caches, evaluation); ExperimentConfig gives it these through
+/// training_settings() (config/experiment_config.h).
+struct TrainerSettings {
+  std::uint64_t seed = 1024;  ///< Seeds the model's LoRA init, tuples, mining and augmentation
+  model::ModelConfig model;
+  TrainConfig train;
+  OutputConfig output;
 };
 
 }  // namespace lidarpr::train

@@ -86,7 +86,7 @@ std::string config_hash(const std::string& config_text) {
 }
 
 struct Trainer::Impl {
-  Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
+  Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
        const FrameSource& frame_source, std::size_t validation_session_frames);
 
   void build_optimizer();
@@ -110,7 +110,7 @@ struct Trainer::Impl {
   /// weights of each of `best` and `last`, and stores it in their model.pt.
   void fit_whitening_into_checkpoints();
 
-  ExperimentConfig config;
+  TrainerSettings config;
   const TrainConfig& tc;
   std::string config_text;
   std::string hash;
@@ -137,7 +137,7 @@ struct Trainer::Impl {
   std::size_t descriptor_dim = 0;
 };
 
-Trainer::Impl::Impl(const ExperimentConfig& cfg, std::string text, fs::path dir, data::FrameSet all,
+Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
                     const FrameSource& frame_source, std::size_t validation_session_frames)
     : config(cfg),
       tc(config.train),
@@ -520,7 +520,7 @@ void Trainer::Impl::resume_from_checkpoint() {
                state.epoch + 1, state.step_in_epoch, state.global_step);
 }
 
-Trainer::Trainer(const ExperimentConfig& config, std::string config_text, fs::path run_dir,
+Trainer::Trainer(const TrainerSettings& config, std::string config_text, fs::path run_dir,
                  data::FrameSet frames, const FrameSource& source,
                  std::size_t validation_session_frames)
     : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir),

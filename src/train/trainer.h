@@ -19,9 +19,9 @@
 #include <string>
 #include <vector>
 
-#include "config/experiment_config.h"
 #include "data/ground_truth.h"
 #include "train/frame_source.h"
+#include "train/train_config.h"
 
 namespace lidarpr::train {
 
@@ -77,7 +77,7 @@ class Trainer {
   /// queried against all the others, and never trained on. `config_text` is the resolved
   /// config (its hash goes into checkpoints). Throws lidarpr::Error for bad settings (no
   /// tuples, thresholds, a source that disagrees with the model's input channels).
-  Trainer(const ExperimentConfig& config, std::string config_text, std::filesystem::path run_dir,
+  Trainer(const TrainerSettings& config, std::string config_text, std::filesystem::path run_dir,
           data::FrameSet frames, const FrameSource& source,
           std::size_t validation_session_frames = 0);
   ~Trainer();

@@ -1,7 +1,7 @@
 #pragma once
 // The tiny random-init DINOv3 backbone for the trainer tests, exported once by
 // scripts/export_dinov3.py into the build folder (keyed by the script's checksum), and an
-// ExperimentConfig that trains it on small synthetic images in a few seconds.
+// TrainerSettings that train it on small synthetic images in a few seconds.
 
 #include <fmt/format.h>
 
@@ -9,9 +9,9 @@
 #include <optional>
 #include <string>
 
-#include "config/experiment_config.h"
 #include "core/checksum.h"
 #include "support/test_support.h"
+#include "train/train_config.h"
 
 namespace lidarpr::train::testing {
 
@@ -37,8 +37,8 @@ inline std::optional<std::filesystem::path> tiny_backbone(std::string* why) {
 }
 
 /// Tiny model on the CPU, small tuples (K = 3), a few epochs, no progress output.
-inline ExperimentConfig tiny_experiment(const std::filesystem::path& backbone) {
-  ExperimentConfig config;
+inline TrainerSettings tiny_experiment(const std::filesystem::path& backbone) {
+  TrainerSettings config;
   config.seed = 11;
   config.output.progress = ProgressMode::kOff;
   config.model.backbone = backbone.string();

@@ -10,9 +10,9 @@ add_executable(lidarpr
   train_commands.cpp
   eval_commands.cpp
   export_commands.cpp
-  pipeline.cpp
   run_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
+  lidarpr::experiment
   lidarpr::describe
   lidarpr::eval
   lidarpr::train

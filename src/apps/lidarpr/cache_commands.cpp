@@ -9,9 +9,9 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
-#include "apps/lidarpr/stages.h"
 #include "core/error.h"
 #include "data/open_sequence.h"
+#include "experiment/stages.h"
 #include "projection/cache_builder.h"
 #include "projection/pipeline.h"
 #include "projection/preview.h"
@@ -26,10 +26,6 @@ struct CacheOptions {
   std::string out;                     // preview: PNG path
 };
 
-projection::CacheSettings settings_of(const ExperimentConfig& config) {
-  return {config.preprocess, config.projection, config.cache};
-}
-
 std::vector<std::string> sequences_of(const ExperimentConfig& config, const CacheOptions& options) {
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
   if (names.empty())
@@ -39,14 +35,14 @@ std::vector<std::string> sequences_of(const ExperimentConfig& config, const Cach
 
 void build(const ConfigArguments& arguments, const CacheOptions& options) {
   const auto config = load_config(arguments).config;
-  build_caches(config, sequences_of(config, options));
+  experiment::build_caches(config, sequences_of(config, options));
 }
 
 void verify(const ConfigArguments& arguments, const CacheOptions& options) {
   const auto config = load_config(arguments).config;
   std::size_t bad_files = 0, blank_files = 0;
   for (const auto& [sequence, status, frame_ids] :
-       verify_caches(config, sequences_of(config, options))) {
+       experiment::verify_caches(config, sequences_of(config, options))) {
     const std::string label =
         fmt::format("{} {}", sequence, projection::projection_name(status.kind));
     if (status.ok()) {
@@ -106,41 +102,6 @@ void preview(const ConfigArguments& arguments, const CacheOptions& options) {
 }
 
 }  // namespace
-
-void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences) {
-  const auto settings = settings_of(config);
-  for (const auto& name : sequences) {
-    const auto sequence = data::open_sequence(config.dataset, name);
-    const auto source = projection::frame_source(*sequence);
-    const auto report = projection::build_cache(source, settings, config.output.progress);
-    fmt::print("{}: {} frames, {} computed, {} reused, {:.1f} s ({:.1f} scans/s)\n", sequence->id(),
-               report.frames, report.computed, report.reused, report.seconds,
-               report.seconds > 0 ? static_cast<double>(report.computed) / report.seconds : 0.0);
-    for (std::size_t k = 0; k < report.files.size(); ++k) {
-      fmt::print("  {}\n", report.files[k].string());
-      if (!report.blank_frames[k].empty()) {
-        spdlog::warn("{} {}: {}; check preprocess.roi and the scans (training refuses them)",
-                     sequence->id(), report.files[k].filename().string(),
-                     projection::describe_blank_frames(report.blank_frames[k], source.frame_ids,
-                                                       report.frames));
-      }
-    }
-  }
-}
-
-std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
-                                      const std::vector<std::string>& sequences) {
-  const auto settings = settings_of(config);
-  std::vector<CacheCheck> checks;
-  for (const auto& name : sequences) {
-    const auto sequence = data::open_sequence(config.dataset, name);
-    const auto source = projection::frame_source(*sequence);
-    for (auto& status : projection::verify_cache(source, settings)) {
-      checks.push_back({sequence->id(), std::move(status), source.frame_ids});
-    }
-  }
-  return checks;
-}
 
 void register_cache_commands(CLI::App& app) {
   auto* cache = app.add_subcommand("cache", "Projection-tensor cache: build, verify, preview");

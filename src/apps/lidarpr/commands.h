@@ -1,9 +1,9 @@
 #pragma once
 /// \file
 /// Each group of subcommands registers itself on the CLI11 app from its own file
-/// (<group>_commands.cpp). A command's callback does the work and throws lidarpr::Error
-/// for user errors; main() reports them. Shared plumbing (config arguments, run folders)
-/// is declared here so every command behaves the same way.
+/// (<group>_commands.cpp). A command's callback parses its options and calls the library
+/// (the stages are in src/experiment); it throws lidarpr::Error for user errors and main()
+/// reports them. The config arguments every command shares are declared here.
 
 #include <CLI/CLI.hpp>
 #include <filesystem>
@@ -26,10 +26,6 @@ std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool fi
 
 /// Loads and validates the config, then applies its `output` settings (log level).
 config::LoadedExperiment load_config(const ConfigArguments& arguments);
-
-/// Creates <output.root>/<experiment>/<time>/, writes the resolved config.yaml there and
-/// starts logging to log.txt in it. Returns the folder.
-std::filesystem::path start_run(const ExperimentConfig& config);
 
 /// `lidarpr config show|keys`.
 void register_config_commands(CLI::App& app);

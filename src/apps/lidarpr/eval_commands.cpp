@@ -11,7 +11,6 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
-#include "apps/lidarpr/stages.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
@@ -19,6 +18,8 @@
 #include "eval/batch.h"
 #include "eval/evaluate.h"
 #include "eval/report.h"
+#include "experiment/run_folder.h"
+#include "experiment/stages.h"
 
 namespace lidarpr::app {
 namespace {
@@ -49,8 +50,8 @@ void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options
         "--bank DIR to evaluate a stored bank");
   }
   const auto loaded = load_config(arguments);
-  evaluate_with_model(loaded.config, {options.checkpoint, options.projection, ""},
-                      {options.sequences, options.database_sequence, options.banks});
+  experiment::evaluate_with_model(loaded.config, {options.checkpoint, options.projection, ""},
+                                  {options.sequences, options.database_sequence, options.banks});
 }
 
 void run_eval(const ConfigArguments& arguments, const EvalOptions& options) {
@@ -75,7 +76,7 @@ void run_eval(const ConfigArguments& arguments, const EvalOptions& options) {
   if (!options.database_bank.empty()) {
     database = std::make_unique<eval::DescriptorBank>(eval::read_bank(options.database_bank));
   }
-  const auto run_dir = start_run(loaded.config);
+  const auto run_dir = experiment::start_run(loaded.config);
   const eval::EvaluationResult result = eval::evaluate(queries, database.get(), config);
   eval::write_evaluation(run_dir, result, queries, database ? *database : queries, config);
   spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
@@ -89,7 +90,7 @@ void run_batch(const ConfigArguments& arguments) {
   if (config.batch.empty()) {
     fail("{}: eval.batch lists no entries (expected a list of {{name, bank, ...}})", loaded.origin);
   }
-  const auto run_dir = start_run(loaded.config);
+  const auto run_dir = experiment::start_run(loaded.config);
   const auto rows = eval::run_batch(config, run_dir);
   eval::write_batch_summary(run_dir, rows, config);
   fmt::print("{}", eval::summary_markdown(rows, config.recall_at));
@@ -106,34 +107,6 @@ void run_batch(const ConfigArguments& arguments) {
 }
 
 }  // namespace
-
-std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
-                                          const describe::DescribeOptions& model,
-                                          const describe::ModelEvaluationOptions& options) {
-  // Model, checkpoint, sequences and their poses are checked before a run folder exists.
-  const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
-  const auto targets =
-      describe::evaluation_targets(config.eval.regime, names, options.database_sequence);
-  // An untrained NetVLAD takes its k-means clusters from the first database, for all banks.
-  describe::DescribeOptions describe_options = model;
-  if (describe_options.head_init_sequence.empty())
-    describe_options.head_init_sequence = targets.front().database;
-  describe::SequenceDescriber describer(config, describe_options);
-  for (const auto& target : targets) {
-    describer.frames_of(target.queries, describe::Purpose::kEvaluation);
-    if (target.database != target.queries)
-      describer.frames_of(target.database, describe::Purpose::kEvaluation);
-  }
-  const auto run_dir = start_run(config);
-  const auto evaluations = describe::evaluate_model(describer, config, options, run_dir);
-  for (const auto& evaluation : evaluations) {
-    spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
-                 config.eval.plots ? ", pr_curve.png, trajectory.png" : "",
-                 evaluation.folder.string());
-    fmt::print("{}\n", eval::summary_line(evaluation.result));
-  }
-  return run_dir;
-}
 
 void register_eval_commands(CLI::App& app) {
   auto* eval = app.add_subcommand("eval",

@@ -9,11 +9,12 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
-#include "apps/lidarpr/stages.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
 #include "eval/bank.h"
+#include "experiment/run_folder.h"
+#include "experiment/stages.h"
 
 namespace lidarpr::app {
 namespace {
@@ -35,27 +36,18 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
   describe::SequenceDescriber describer(config,
                                         {options.checkpoint, options.projection, names.front()});
   std::filesystem::path root = options.out;
-  if (root.empty()) root = start_run(config) / "banks";
-  std::vector<BankTarget> targets;
+  if (root.empty()) root = experiment::start_run(config) / "banks";
+  std::vector<experiment::BankTarget> targets;
   for (const auto& name : names) {
     // --out names the bank itself when one sequence is exported, else their parent folder.
     targets.push_back({name, !options.out.empty() && names.size() == 1
                                  ? root
                                  : root / describe::folder_name(name)});
   }
-  export_banks(describer, targets);
+  experiment::export_banks(describer, targets);
 }
 
 }  // namespace
-
-void export_banks(describe::SequenceDescriber& describer, const std::vector<BankTarget>& targets) {
-  for (const auto& target : targets) {
-    const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
-    eval::write_bank(target.dir, bank);
-    fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(),
-               bank.descriptors.dim, bank.meta.describer, target.dir.string());
-  }
-}
 
 void register_export_commands(CLI::App& app) {
   auto* command =

@@ -1,10 +1,5 @@
-#include <spdlog/spdlog.h>
-
 #include "apps/lidarpr/commands.h"
-#include "core/atomic_file.h"
-#include "core/logging.h"
-#include "core/run_directory.h"
-#include "core/version.h"
+#include "experiment/run_folder.h"
 
 namespace lidarpr::app {
 
@@ -26,18 +21,7 @@ std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool fi
 config::LoadedExperiment load_config(const ConfigArguments& arguments) {
   std::optional<std::filesystem::path> file;
   if (!arguments.file.empty()) file = arguments.file;
-  auto loaded = config::load_experiment(file, arguments.overrides);
-  init_logging(loaded.config.output.log_level);
-  return loaded;
-}
-
-std::filesystem::path start_run(const ExperimentConfig& config) {
-  auto folder = create_run_directory(config.output.root, config.experiment);
-  atomic_write_file(folder / "config.yaml", config::render_experiment(config));
-  attach_log_file(folder / "log.txt");
-  spdlog::info("run folder {}", folder.string());
-  spdlog::debug("{}", version_string());
-  return folder;
+  return experiment::load(file, arguments.overrides);
 }
 
 }  // namespace lidarpr::app

@@ -10,6 +10,7 @@
 #include "apps/lidarpr/commands.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "experiment/run_folder.h"
 #include "sim/preview.h"
 #include "sim/simulator.h"
 
@@ -24,7 +25,7 @@ struct SimulateOptions {
 void simulate(const ConfigArguments& arguments, const SimulateOptions& options) {
   const auto loaded = load_config(arguments);
   const ExperimentConfig& config = loaded.config;
-  const auto run = start_run(config);
+  const auto run = experiment::start_run(config);
   const sim::Simulation simulation(config.simulation, config.seed);
   const auto summary = simulation.write(config.output.progress, config.output.progress_interval);
   const std::string report = fmt::format(

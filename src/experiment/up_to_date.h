@@ -1,7 +1,7 @@
 #pragma once
 /// \file
-/// When a stage of `lidarpr run` is up to date. Each rule looks at the stage's real outputs
-/// and at the config keys that shape them, never at time stamps:
+/// When a stage of an experiment (run_experiment, `lidarpr run`) is up to date. Each rule looks at
+/// the stage's real outputs and at the config keys that shape them, never at time stamps:
 ///
 /// - cache: every cache file of dataset.sequences exists and every record passes its
 ///   checksum (verify_caches). The file name holds the key of its settings, so other
@@ -25,7 +25,7 @@
 
 #include "config/experiment_config.h"
 
-namespace lidarpr::app {
+namespace lidarpr::experiment {
 
 /// Config keys whose values shape each stage's output (see config::render_keys).
 extern const std::vector<std::string> kTrainKeys;
@@ -88,4 +88,4 @@ StageStatus eval_status(const ExperimentConfig& config, const std::string& finge
 /// the evaluation finished).
 void record_evaluation(const std::filesystem::path& run_dir, const std::string& fingerprint);
 
-}  // namespace lidarpr::app
+}  // namespace lidarpr::experiment

@@ -1,4 +1,4 @@
-#include "apps/lidarpr/pipeline.h"
+#include "experiment/up_to_date.h"
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -6,16 +6,16 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
-#include "apps/lidarpr/stages.h"
 #include "config/experiment.h"
 #include "core/atomic_file.h"
 #include "core/checksum.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
+#include "experiment/stages.h"
 #include "train/checkpoint_store.h"
 #include "train/trainer.h"
 
-namespace lidarpr::app {
+namespace lidarpr::experiment {
 namespace {
 
 namespace fs = std::filesystem;
@@ -247,4 +247,4 @@ void record_evaluation(const fs::path& run_dir, const std::string& fingerprint) 
       nlohmann::json{{"fingerprint", fingerprint}, {"metrics", metrics}}.dump(2) + "\n");
 }
 
-}  // namespace lidarpr::app
+}  // namespace lidarpr::experiment

@@ -1,9 +1,9 @@
 #pragma once
 /// \file
-/// The work of the pipeline commands as functions: `lidarpr cache build|verify`, `train`,
-/// `export` and `eval <config>` call them, and `lidarpr run` calls the same ones for its
-/// stages, so a stage does exactly what its command does. Each prints what its command
-/// prints and throws lidarpr::Error for user errors.
+/// The stages of an experiment as functions: `lidarpr cache build|verify`, `train`,
+/// `export` and `eval <config>` call them, and run_experiment (run.h) calls the same ones,
+/// so a stage does exactly what its command does. Each prints what its command prints
+/// (stdout) and throws lidarpr::Error for user errors.
 
 #include <filesystem>
 #include <string>
@@ -15,7 +15,7 @@
 #include "projection/cache_builder.h"
 #include "train/trainer.h"
 
-namespace lidarpr::app {
+namespace lidarpr::experiment {
 
 /// `lidarpr cache build`: builds, resumes or repairs the cache files of `sequences` (names
 /// of dataset.sequences), one report line per sequence.
@@ -57,4 +57,4 @@ std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
                                           const describe::DescribeOptions& model,
                                           const describe::ModelEvaluationOptions& options);
 
-}  // namespace lidarpr::app
+}  // namespace lidarpr::experiment

@@ -1,0 +1,15 @@
+# experiment: an experiment's stages (cache build/verify, train, export, eval) as functions,
+# the rules that tell when a stage is up to date, run folders, and run_experiment (what
+# `lidarpr run` does). The CLI only parses and calls these; a script or a test can too.
+# May include every module below it; nothing but apps/ includes it.
+add_library(lidarpr_experiment STATIC
+  run.cpp
+  run_folder.cpp
+  stages.cpp
+  up_to_date.cpp)
+target_link_libraries(lidarpr_experiment
+  PUBLIC lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection
+         lidarpr::data lidarpr::config lidarpr::core
+  PRIVATE nlohmann_json::nlohmann_json)
+lidarpr_set_warnings(lidarpr_experiment)
+add_library(lidarpr::experiment ALIAS lidarpr_experiment)

@@ -1,0 +1,226 @@
+#include "experiment/stages.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "config/experiment.h"
+#include "core/error.h"
+#include "core/logging.h"
+#include "data/open_sequence.h"
+#include "eval/report.h"
+#include "experiment/run_folder.h"
+#include "projection/cache_builder.h"
+#include "projection/sequence_source.h"
+#include "projection/types.h"
+#include "train/cache_source.h"
+#include "train/session_pool.h"
+#include "train/stop_signal.h"
+
+namespace lidarpr::experiment {
+namespace {
+
+projection::CacheSettings settings_of(const ExperimentConfig& config) {
+  return {config.preprocess, config.projection, config.cache};
+}
+
+/// One sequence's frames and cached tensors for training or validation.
+struct OpenedSequence {
+  std::unique_ptr<data::Sequence> sequence;
+  data::FrameSet frames;
+  std::unique_ptr<train::CacheFrameSource> source;
+};
+
+/// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
+void require_listed(const ExperimentConfig& config, const std::string& name,
+                    const std::string& key) {
+  const auto& sequences = config.dataset.sequences;
+  if (std::find(sequences.begin(), sequences.end(), name) == sequences.end()) {
+    fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
+  }
+}
+
+/// Opens sequence `name`, keeps its first `frames` frames (0 = all) and opens their tensors
+/// of train.data.projection in the cache.
+OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name,
+                                 std::int64_t frames) {
+  OpenedSequence opened;
+  opened.sequence = data::open_sequence(config.dataset, name);
+  opened.sequence->require_poses("training (positives and negatives come from the poses)");
+  std::size_t count = opened.sequence->size();
+  if (frames > 0) {
+    if (static_cast<std::size_t>(frames) > count) {
+      fail("train.data.frames = {} but sequence {} has {} frames (after dataset.selection)", frames,
+           opened.sequence->id(), count);
+    }
+    count = static_cast<std::size_t>(frames);
+  }
+  opened.frames = data::frame_set_of(*opened.sequence);
+  opened.frames.positions.resize(count);
+  opened.frames.times.resize(count);
+  opened.frames.frame_ids.resize(count);
+
+  const auto& projection_name = config.train.data.projection;
+  const auto kind = projection::parse_projection(projection_name);
+  const projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
+  auto cache = with_context(fmt::format("opening the {} cache of {} for train.data.projection "
+                                        "(build it with `lidarpr cache build`)",
+                                        projection_name, opened.sequence->id()),
+                            [&] {
+                              return projection::open_cache(
+                                  projection::frame_source(*opened.sequence), settings, kind);
+                            });
+  const auto blank = cache.blank_frames(count);
+  if (!blank.empty()) {
+    fail(
+        "cannot train on sequence {} ({} cache {}): {}; a blank image teaches nothing and makes "
+        "every tuple with it ambiguous: fix preprocess.roi or the scans, or leave those frames "
+        "out with dataset.selection (`lidarpr cache verify` lists them)",
+        opened.sequence->id(), projection_name, cache.path().string(),
+        projection::describe_blank_frames(blank, cache.frame_ids(), count));
+  }
+  opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings,
+                                                            *opened.sequence, count);
+  return opened;
+}
+
+}  // namespace
+
+void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences) {
+  const auto settings = settings_of(config);
+  for (const auto& name : sequences) {
+    const auto sequence = data::open_sequence(config.dataset, name);
+    const auto source = projection::frame_source(*sequence);
+    const auto report = projection::build_cache(source, settings, config.output.progress);
+    fmt::print("{}: {} frames, {} computed, {} reused, {:.1f} s ({:.1f} scans/s)\n", sequence->id(),
+               report.frames, report.computed, report.reused, report.seconds,
+               report.seconds > 0 ? static_cast<double>(report.computed) / report.seconds : 0.0);
+    for (std::size_t k = 0; k < report.files.size(); ++k) {
+      fmt::print("  {}\n", report.files[k].string());
+      if (!report.blank_frames[k].empty()) {
+        spdlog::warn("{} {}: {}; check preprocess.roi and the scans (training refuses them)",
+                     sequence->id(), report.files[k].filename().string(),
+                     projection::describe_blank_frames(report.blank_frames[k], source.frame_ids,
+                                                       report.frames));
+      }
+    }
+  }
+}
+
+std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
+                                      const std::vector<std::string>& sequences) {
+  const auto settings = settings_of(config);
+  std::vector<CacheCheck> checks;
+  for (const auto& name : sequences) {
+    const auto sequence = data::open_sequence(config.dataset, name);
+    const auto source = projection::frame_source(*sequence);
+    for (auto& status : projection::verify_cache(source, settings)) {
+      checks.push_back({sequence->id(), std::move(status), source.frame_ids});
+    }
+  }
+  return checks;
+}
+
+// Opens the training sequences (and the validation session, appended last), their first
+// train.data.frames frames and their cached tensors, then trains into `run_dir`.
+train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir,
+                               bool resume) {
+  const auto& data_config = config.train.data;
+  const auto& validation_sequence = config.train.validation.sequence;
+  // Every name is checked before any sequence is opened: a typo is reported as such.
+  for (const auto& name : data_config.sequences)
+    require_listed(config, name, "train.data.sequences");
+  if (!validation_sequence.empty())
+    require_listed(config, validation_sequence, "train.validation.sequence");
+  std::vector<OpenedSequence> opened;
+  for (const auto& name : data_config.sequences) {
+    opened.push_back(open_for_training(config, name, data_config.frames));
+    spdlog::info(
+        "training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(),
+        name, data_config.projection,
+        opened.back().source->rotates_in_cache() ? "from the cached tensors" : "by re-projection");
+  }
+  std::size_t validation_frames = 0;
+  if (!validation_sequence.empty()) {
+    // All of the validation session's frames: it is not trained on, so train.data.frames
+    // (a training budget) does not apply to it.
+    opened.push_back(open_for_training(config, validation_sequence, 0));
+    validation_frames = opened.back().frames.size();
+  }
+  std::vector<data::FrameSet> frame_sets;
+  std::vector<const train::FrameSource*> sources;
+  for (const auto& o : opened) {
+    frame_sets.push_back(o.frames);
+    sources.push_back(o.source.get());
+  }
+  const train::ConcatFrameSource source(sources);
+  train::Trainer trainer(training_settings(config), config::render_experiment(config), run_dir,
+                         train::join_sequences(frame_sets, data_config.shared_frame), source,
+                         validation_frames);
+  train::StopOnInterrupt interrupt;
+  const train::TrainSummary summary = trainer.run(resume, interrupt.requested());
+  if (summary.interrupted) return summary;  // the command says how to continue
+  fmt::print(
+      "trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} "
+      "(last)\n",
+      summary.epochs_completed, summary.global_step,
+      summary.best_recall >= 0
+          ? fmt::format("{:.4f} at epoch {}", summary.best_recall, summary.best_epoch + 1)
+          : std::string("n/a (validation off)"),
+      summary.best_checkpoint.string(), summary.last_checkpoint.string());
+  return summary;
+}
+
+train::TrainSummary resume_training(const std::filesystem::path& run_dir) {
+  const auto config_file = run_dir / "config.yaml";
+  if (!std::filesystem::exists(config_file)) {
+    fail("--resume {}: not a run folder (no config.yaml in it)", run_dir.string());
+  }
+  const auto loaded = load(config_file, {});
+  attach_log_file(run_dir / "log.txt");
+  spdlog::info("resuming run {}", run_dir.string());
+  return train_into(loaded.config, run_dir, true);
+}
+
+void export_banks(describe::SequenceDescriber& describer, const std::vector<BankTarget>& targets) {
+  for (const auto& target : targets) {
+    const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
+    eval::write_bank(target.dir, bank);
+    fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(),
+               bank.descriptors.dim, bank.meta.describer, target.dir.string());
+  }
+}
+
+std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
+                                          const describe::DescribeOptions& model,
+                                          const describe::ModelEvaluationOptions& options) {
+  // Model, checkpoint, sequences and their poses are checked before a run folder exists.
+  const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
+  const auto targets =
+      describe::evaluation_targets(config.eval.regime, names, options.database_sequence);
+  // An untrained NetVLAD takes its k-means clusters from the first database, for all banks.
+  describe::DescribeOptions describe_options = model;
+  if (describe_options.head_init_sequence.empty())
+    describe_options.head_init_sequence = targets.front().database;
+  describe::SequenceDescriber describer(config, describe_options);
+  for (const auto& target : targets) {
+    describer.frames_of(target.queries, describe::Purpose::kEvaluation);
+    if (target.database != target.queries)
+      describer.frames_of(target.database, describe::Purpose::kEvaluation);
+  }
+  const auto run_dir = start_run(config);
+  const auto evaluations = describe::evaluate_model(describer, config, options, run_dir);
+  for (const auto& evaluation : evaluations) {
+    spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
+                 config.eval.plots ? ", pr_curve.png, trajectory.png" : "",
+                 evaluation.folder.string());
+    fmt::print("{}\n", eval::summary_line(evaluation.result));
+  }
+  return run_dir;
+}
+
+}  // namespace lidarpr::experiment

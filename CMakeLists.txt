@@ -30,6 +30,7 @@ if(LIDARPR_USE_CCACHE)
 endif()
 
 add_subdirectory(src)
+include(LidarprInstall)
 
 if(LIDARPR_BUILD_TESTS)
   enable_testing()

@@ -22,7 +22,7 @@ lidarpr_require_package(OpenCV "libopencv-dev" COMPONENTS core imgproc imgcodecs
 # faiss links OpenMP, whose imported target must exist before faiss's config is read.
 lidarpr_require_package(OpenMP "libgomp, part of gcc")
 lidarpr_require_package(faiss "libfaiss-dev")
-lidarpr_require_package(PCL "libpcl-dev" COMPONENTS common io sample_consensus)
+lidarpr_require_package(PCL "libpcl-dev" COMPONENTS common io sample_consensus filters registration)
 
 # xxHash ships no CMake config in Debian; wrap it in an imported target.
 find_path(XXHASH_INCLUDE_DIR xxhash.h)

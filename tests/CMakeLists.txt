@@ -68,9 +68,10 @@ lidarpr_add_test(sim
 lidarpr_add_test(cli
   cli/cli_test.cpp
   cli/experiments_test.cpp
+  cli/loop_test.cpp
   cli/run_test.cpp
   model/model_fixture.cpp
-  LIBS lidarpr::core lidarpr::config GTest::gmock)
+  LIBS lidarpr::core lidarpr::config nlohmann_json::nlohmann_json GTest::gmock)
 add_dependencies(test_cli lidarpr)
 # `lidarpr run` trains with the tiny backbone of the model tests (shared fixture folder).
 target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -137,6 +138,15 @@ target_include_directories(test_describe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_describe PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 add_dependencies(test_describe lidarpr)
 
+# Online place recognition used as a SLAM system uses it: an in-memory simulated session
+# and the tiny backbone of the model tests (shared fixture folder).
+lidarpr_add_test(recognition
+  recognition/recognizer_test.cpp
+  model/model_fixture.cpp
+  LIBS lidarpr::recognition lidarpr::sim GTest::gmock)
+target_include_directories(test_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_recognition PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+
 # The quickstart (README's main command) in miniature: every stage end to end.
 add_test(NAME Quickstart.Miniature
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/quickstart/quickstart_miniature.sh
@@ -159,6 +169,13 @@ add_test(NAME Fuzz.RegressionCorpus
 add_test(NAME Fuzz.Mutation
          COMMAND lidarpr_fuzz --seconds 2 --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
 set_tests_properties(Fuzz.RegressionCorpus Fuzz.Mutation PROPERTIES LABELS fuzz TIMEOUT 300)
+
+# The installed package and the example a SLAM system would write against it.
+add_test(NAME Install.ExampleBuildsAgainstTheInstalledPackage
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example.sh
+                 ${PROJECT_BINARY_DIR} ${LIDARPR_PYTHON_FOR_TOOLS})
+set_tests_properties(Install.ExampleBuildsAgainstTheInstalledPackage PROPERTIES
+                     LABELS install TIMEOUT 900 SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 # The committed .clang-format is the code's style: every C++ file must follow it.
 add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)

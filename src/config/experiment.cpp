@@ -7,6 +7,7 @@
 // One header per module section; each declares SchemaOf<> for that module's structs.
 #include "config/schemas/data_schema.h"
 #include "config/schemas/eval_schema.h"
+#include "config/schemas/loop_schema.h"
 #include "config/schemas/model_schema.h"
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
@@ -47,6 +48,9 @@ struct SchemaOf<ExperimentConfig> {
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
     f.add("run", &ExperimentConfig::run,
           "the pipeline of `lidarpr run`: stages, sequences, bank store");
+    f.add("loop", &ExperimentConfig::loop,
+          "online loop closure (`lidarpr loop`, the recognition library): policy, "
+          "verification, map index, replay odometry, threshold calibration");
   }
 };
 

@@ -13,6 +13,7 @@
 #include "eval/eval_config.h"
 #include "model/model_config.h"
 #include "projection/projection_config.h"
+#include "recognition/loop_config.h"
 #include "sim/sim_config.h"
 #include "train/train_config.h"
 
@@ -30,6 +31,7 @@ struct ExperimentConfig {
   train::TrainConfig train;          ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs
+  recognition::LoopConfig loop;      ///< Online recognition: policy, verification, map index
   // eval stays last: with a member after it GCC 12 reports a false -Wmaybe-uninitialized
   // on eval.intra.split when a default ExperimentConfig is built.
   eval::EvalConfig eval;  ///< Retrieval regimes, metrics, batch evaluation

@@ -16,7 +16,8 @@ add_library(lidarpr_core STATIC
   ${LIDARPR_VERSION_CPP})
 add_dependencies(lidarpr_core lidarpr_version_info)
 set_source_files_properties(${LIDARPR_VERSION_CPP} PROPERTIES GENERATED TRUE)
-target_include_directories(lidarpr_core PUBLIC ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(lidarpr_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/src>
+                                              $<INSTALL_INTERFACE:include/lidarpr>)
 target_link_libraries(lidarpr_core
   PUBLIC fmt::fmt spdlog::spdlog Threads::Threads
   PRIVATE lidarpr_xxhash)

@@ -50,8 +50,7 @@ std::vector<std::size_t> spread(std::size_t total, std::size_t count) {
 }  // namespace
 
 std::string projection_hash(const ExperimentConfig& config, projection::ProjectionKind kind) {
-  return hex64(checksum64(projection::canonical_text(config.preprocess) +
-                          projection::canonical_text(kind, config.projection)));
+  return projection::settings_hash(config.preprocess, config.projection, kind);
 }
 
 struct SequenceDescriber::Impl {
@@ -114,19 +113,8 @@ struct SequenceDescriber::Impl {
 };
 
 SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOptions options) {
-  auto checkpoint = options.checkpoint;
-  // `lidarpr train` writes checkpoint folders (checkpoints/best -> ckpt-<step>/ holding
-  // model.pt, optimizer.pt, state.json); the model's trained tensors are in model.pt.
-  if (!checkpoint.empty() && fs::is_directory(checkpoint) &&
-      fs::is_regular_file(checkpoint / "model.pt")) {
-    checkpoint /= "model.pt";
-  }
-  if (!checkpoint.empty() && !fs::is_regular_file(checkpoint)) {
-    fail(
-        "--checkpoint {}: no such file (expected a checkpoint written by `lidarpr train`, e.g. "
-        "<run>/checkpoints/best)",
-        checkpoint.string());
-  }
+  const fs::path checkpoint =
+      options.checkpoint.empty() ? fs::path() : model::checkpoint_file(options.checkpoint);
   impl_ = std::make_unique<Impl>(config, std::move(options));
   if (!checkpoint.empty()) {
     impl_->model.load_checkpoint(checkpoint);

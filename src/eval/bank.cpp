@@ -180,7 +180,8 @@ void DescriptorBank::validate(const std::string& origin) const {
   }
 }
 
-void write_bank(const fs::path& dir, const DescriptorBank& bank) {
+void write_bank(const fs::path& dir, const DescriptorBank& bank,
+                const std::function<void(const fs::path&)>& extra) {
   bank.validate("descriptor bank " + dir.string());
   const fs::path parent = dir.parent_path().empty() ? fs::path(".") : dir.parent_path();
   fs::create_directories(parent);
@@ -210,6 +211,7 @@ void write_bank(const fs::path& dir, const DescriptorBank& bank) {
       AtomicIndexWriter writer(file);
       faiss::write_index(&index, &writer);
     });
+    if (extra) extra(temp);
     // Swap the finished folder into place; an old bank is moved aside first because a
     // directory cannot be renamed over a non-empty one.
     const fs::path old = parent / (dir.filename().string() + ".old-" + tag);

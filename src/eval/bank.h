@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -57,7 +58,10 @@ struct DescriptorBank {
 };
 
 /// Writes `bank` to folder `dir` atomically (replacing an existing bank there).
-void write_bank(const std::filesystem::path& dir, const DescriptorBank& bank);
+/// `extra(folder)`, when given, adds files of its own to the folder before it is swapped in
+/// (an online map's extras): readers of banks ignore files they do not know.
+void write_bank(const std::filesystem::path& dir, const DescriptorBank& bank,
+                const std::function<void(const std::filesystem::path&)>& extra = {});
 
 /// Reads a bank; every error names the file and what was expected. Refuses non-finite
 /// descriptors, poses and timestamps, and an index.faiss that is not exactly the

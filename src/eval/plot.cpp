@@ -153,21 +153,19 @@ void plot_pr_curves(const std::filesystem::path& png, const std::string& title,
   atomic_write_file(png, render_pr_curves(title, curves));
 }
 
-std::string render_trajectory(const std::string& title, const EvaluationResult& result,
-                              const DescriptorBank& queries, const DescriptorBank& database) {
+namespace {
+
+/// A frame with equal scale on both axes around `positions` (x, y of the world frame):
+/// the shorter extent grows to the plot area's aspect ratio.
+Frame map_frame(const std::vector<Eigen::Vector3d>& positions) {
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  auto extend = [&](const DescriptorBank& bank) {
-    for (const auto& pose : bank.poses) {
-      x0 = std::min(x0, pose.translation().x());
-      x1 = std::max(x1, pose.translation().x());
-      y0 = std::min(y0, pose.translation().y());
-      y1 = std::max(y1, pose.translation().y());
-    }
-  };
-  extend(queries);
-  if (&database != &queries) extend(database);
+  for (const auto& p : positions) {
+    x0 = std::min(x0, p.x());
+    x1 = std::max(x1, p.x());
+    y0 = std::min(y0, p.y());
+    y1 = std::max(y1, p.y());
+  }
   if (x0 > x1) fail("a trajectory map needs at least one pose");
-  // Equal scale on both axes: grow the shorter extent to the plot area's aspect ratio.
   const double aspect = double(kWidth - kLeft - kRight) / double(kHeight - kTop - kBottom);
   double w = std::max(x1 - x0, 1.0) * 1.05, h = std::max(y1 - y0, 1.0) * 1.05;
   if (w / h > aspect)
@@ -175,7 +173,18 @@ std::string render_trajectory(const std::string& title, const EvaluationResult& 
   else
     w = h * aspect;
   const double cx = (x0 + x1) / 2, cy = (y0 + y1) / 2;
-  const Frame f{cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2};
+  return Frame{cx - w / 2, cx + w / 2, cy - h / 2, cy + h / 2};
+}
+
+}  // namespace
+
+std::string render_trajectory(const std::string& title, const EvaluationResult& result,
+                              const DescriptorBank& queries, const DescriptorBank& database) {
+  std::vector<Eigen::Vector3d> all = queries.positions();
+  if (&database != &queries) {
+    for (const auto& p : database.positions()) all.push_back(p);
+  }
+  const Frame f = map_frame(all);
   cv::Mat image(kHeight, kWidth, CV_8UC3, kWhite);
   draw_axes(image, f, title, "x [m]", "y [m]");
   const cv::Scalar grey(170, 170, 170), green(60, 170, 40), red(40, 40, 220), blue(200, 120, 30);
@@ -204,6 +213,42 @@ void plot_trajectory(const std::filesystem::path& png, const std::string& title,
                      const EvaluationResult& result, const DescriptorBank& queries,
                      const DescriptorBank& database) {
   atomic_write_file(png, render_trajectory(title, result, queries, database));
+}
+
+std::string render_loop_closures(const std::string& title,
+                                 const std::vector<Eigen::Vector3d>& positions,
+                                 const std::vector<LoopEdge>& edges) {
+  const Frame f = map_frame(positions);
+  cv::Mat image(kHeight, kWidth, CV_8UC3, kWhite);
+  draw_axes(image, f, title, "x [m]", "y [m]");
+  const cv::Scalar grey(150, 150, 150), green(60, 170, 40), red(40, 40, 220);
+  std::vector<cv::Point> path;
+  for (const auto& p : positions) path.push_back(f.to_pixel(p.x(), p.y()));
+  cv::polylines(image, path, false, grey, 1, cv::LINE_AA);
+  std::size_t correct = 0, wrong = 0;
+  for (const LoopEdge& edge : edges) {
+    if (edge.from >= positions.size() || edge.to >= positions.size()) {
+      fail("loop edge {} -> {} names a frame beyond the {} of the trajectory", edge.from, edge.to,
+           positions.size());
+    }
+    const auto& a = positions[edge.from];
+    const auto& b = positions[edge.to];
+    cv::line(image, f.to_pixel(a.x(), a.y()), f.to_pixel(b.x(), b.y()), edge.correct ? green : red,
+             2, cv::LINE_AA);
+    (edge.correct ? correct : wrong) += 1;
+  }
+  draw_legend(image,
+              {{fmt::format("true closure ({})", correct), green},
+               {fmt::format("false closure ({})", wrong), red},
+               {"trajectory", grey}},
+              false, f.to_pixel(f.x0, f.y0) + cv::Point(10, -10));
+  return encode_png(image);
+}
+
+void plot_loop_closures(const std::filesystem::path& png, const std::string& title,
+                        const std::vector<Eigen::Vector3d>& positions,
+                        const std::vector<LoopEdge>& edges) {
+  atomic_write_file(png, render_loop_closures(title, positions, edges));
 }
 
 }  // namespace lidarpr::eval

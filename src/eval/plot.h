@@ -41,4 +41,21 @@ void plot_trajectory(const std::filesystem::path& png, const std::string& title,
                      const EvaluationResult& result, const DescriptorBank& queries,
                      const DescriptorBank& database);
 
+/// A loop closure between trajectory frames `from` (the query) and `to` (the place it closed
+/// with), indices into the positions of render_loop_closures.
+struct LoopEdge {
+  std::size_t from = 0, to = 0;
+  bool correct = false;  ///< The ground truth calls it a revisit
+};
+
+/// PNG bytes of a trajectory (grey line, x-y of the world frame, equal axes) with loop
+/// closures drawn as edges: green when true, red when false.
+std::string render_loop_closures(const std::string& title,
+                                 const std::vector<Eigen::Vector3d>& positions,
+                                 const std::vector<LoopEdge>& edges);
+
+void plot_loop_closures(const std::filesystem::path& png, const std::string& title,
+                        const std::vector<Eigen::Vector3d>& positions,
+                        const std::vector<LoopEdge>& edges);
+
 }  // namespace lidarpr::eval

@@ -1,14 +1,16 @@
 # experiment: an experiment's stages (cache build/verify, train, export, eval) as functions,
-# the rules that tell when a stage is up to date, run folders, and run_experiment (what
-# `lidarpr run` does). The CLI only parses and calls these; a script or a test can too.
+# the rules that tell when a stage is up to date, run folders, run_experiment (what
+# `lidarpr run` does), and online recognition built from a config and replayed over a
+# sequence (`lidarpr loop`). The CLI only parses and calls these; a script or a test can too.
 # May include every module below it; nothing but apps/ includes it.
 add_library(lidarpr_experiment STATIC
+  loop_replay.cpp
   run.cpp
   run_folder.cpp
   stages.cpp
   up_to_date.cpp)
 target_link_libraries(lidarpr_experiment
-  PUBLIC lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection
+  PUBLIC lidarpr::recognition lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection
          lidarpr::data lidarpr::config lidarpr::core
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_experiment)

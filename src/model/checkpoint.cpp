@@ -249,4 +249,19 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
                whitening_mean.defined() ? ", with whitening" : "");
 }
 
+std::filesystem::path checkpoint_file(const std::filesystem::path& checkpoint) {
+  std::error_code error;
+  if (std::filesystem::is_directory(checkpoint, error) &&
+      std::filesystem::is_regular_file(checkpoint / "model.pt", error)) {
+    return checkpoint / "model.pt";
+  }
+  if (!std::filesystem::is_regular_file(checkpoint, error)) {
+    fail(
+        "checkpoint {}: no such file (expected a checkpoint written by `lidarpr train`, e.g. "
+        "<run>/checkpoints/best)",
+        checkpoint.string());
+  }
+  return checkpoint;
+}
+
 }  // namespace lidarpr::model

@@ -109,4 +109,9 @@ class PlaceModel {
   std::unique_ptr<Impl> impl_;
 };
 
+/// The model.pt of a checkpoint given as the file itself or as a checkpoint folder of
+/// `lidarpr train` (<run>/checkpoints/best -> ckpt-<step>/ holding model.pt). Throws
+/// lidarpr::Error naming the path when neither exists.
+std::filesystem::path checkpoint_file(const std::filesystem::path& checkpoint);
+
 }  // namespace lidarpr::model

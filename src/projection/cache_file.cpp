@@ -266,6 +266,13 @@ std::string dtype_name(CacheDtype dtype) {
   LIDARPR_CHECK(false, "unknown dtype {}", static_cast<int>(dtype));
 }
 
+void round_like_cache(CacheDtype dtype, float* values, std::size_t count) {
+  if (dtype == CacheDtype::kFloat32) return;
+  std::vector<std::uint8_t> stored(count * dtype_size(dtype));
+  encode_payload(dtype, values, count, stored.data());
+  decode_payload(dtype, stored.data(), count, values);
+}
+
 // --- ProjectionCache ------------------------------------------------------------------
 
 ProjectionCache ProjectionCache::open(const std::filesystem::path& path,

@@ -42,6 +42,11 @@ struct CacheLayout {
 std::size_t dtype_size(CacheDtype dtype);
 std::string dtype_name(CacheDtype dtype);
 
+/// Rounds `count` values in place as storing them in a cache of `dtype` and reading them
+/// back does (float16, or uint8 of [0, 1]; float32 leaves them), so that tensors made on
+/// the fly equal cached ones exactly.
+void round_like_cache(CacheDtype dtype, float* values, std::size_t count);
+
 enum class RecordState { kValid, kMissing, kCorrupt };
 
 /// Read-only, memory-mapped view of a cache file. Thread-safe: read() may be called from

@@ -88,4 +88,9 @@ std::uint64_t cache_key(const std::string& key_text) {
   return key == 0 ? 1 : key;
 }
 
+std::string settings_hash(const PreprocessConfig& preprocess, const ProjectionConfig& projection,
+                          ProjectionKind kind) {
+  return hex64(checksum64(canonical_text(preprocess) + canonical_text(kind, projection)));
+}
+
 }  // namespace lidarpr::projection

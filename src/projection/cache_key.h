@@ -26,6 +26,12 @@ std::string cache_key_text(const std::string& dataset_identity, const std::strin
                            ProjectionKind kind, const ProjectionConfig& projection,
                            CacheDtype dtype);
 
+/// hex64 of the preprocessing and the section of `kind`: what shapes the tensors of that
+/// projection, independent of the dataset, so descriptors of different sequences (a bank,
+/// an online map) made with the same settings can be told apart from others.
+std::string settings_hash(const PreprocessConfig& preprocess, const ProjectionConfig& projection,
+                          ProjectionKind kind);
+
 /// checksum64 of the key text, never 0 (0 means "no expectation" to the reader).
 std::uint64_t cache_key(const std::string& key_text);
 

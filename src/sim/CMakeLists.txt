@@ -19,7 +19,8 @@ lidarpr_set_warnings(lidarpr_sim)
 # PCL stays in one small target so its flags do not reach the rest of the module.
 add_library(lidarpr_sim_pcd STATIC pcd_writer.cpp)
 target_include_directories(lidarpr_sim_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen ${PCL_LIBRARIES})
+target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen
+  ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
 lidarpr_set_warnings(lidarpr_sim_pcd)
 target_link_libraries(lidarpr_sim PUBLIC lidarpr_sim_pcd)
 add_library(lidarpr::sim ALIAS lidarpr_sim)

@@ -16,7 +16,7 @@ using ::testing::HasSubstr;
 using ::testing::Not;
 
 testing::CommandResult lidarpr(const std::string& arguments) {
-  return testing::run_command(fmt::format("'{}' {}", testing::lidarpr_binary(), arguments));
+  return testing::run_lidarpr(arguments);
 }
 
 TEST(Cli, HelpListsWorkingSubcommands) {

@@ -23,7 +23,7 @@ using ::testing::Not;
 using testing::TempDir;
 
 testing::CommandResult lidarpr(const std::string& arguments) {
-  return testing::run_command(fmt::format("'{}' {}", testing::lidarpr_binary(), arguments));
+  return testing::run_lidarpr(arguments);
 }
 
 /// The experiment: every path under `work`, only the BEV projection, 1 epoch.

@@ -1,22 +1,15 @@
 #include "describe/describe_fixture.h"
 
 #include "sim/simulator.h"
+#include "support/tiny_world.h"
 
 namespace lidarpr::describe::testing {
 
 const std::filesystem::path& tiny_dataset() {
   static const lidarpr::testing::TempDir dir;
   static const std::filesystem::path root = [] {
-    sim::SimulationConfig config;
-    config.format = sim::DatasetFormat::kKitti;
-    config.root = (dir / "kitti").string();
-    config.sensor = "vlp16";
-    config.threads = 2;
-    config.trajectory.length = 75;
-    config.trajectory.laps = 2;
-    config.trajectory.frame_distance = 5;
-    config.sessions = {sim::SessionConfig{"00", false, 0.0, 0.0, true, true, true, 0.0},
-                       sim::SessionConfig{"01", false, 3.5, 0.3, true, true, true, 0.0}};
+    const sim::SimulationConfig config =
+        lidarpr::testing::tiny_two_session_world((dir / "kitti").string());
     sim::Simulation(config, 5).write();
     return std::filesystem::path(config.root);
   }();

@@ -335,8 +335,8 @@ TEST(SequenceDescriber, MissingCheckpointIsAClearError) {
     SequenceDescriber describer(config, {work / "nowhere" / "best", "", ""});
     FAIL() << "a missing checkpoint was accepted";
   } catch (const Error& e) {
-    EXPECT_THAT(e.what(), HasSubstr("--checkpoint " + (work / "nowhere" / "best").string() +
-                                    ": no such file"));
+    EXPECT_THAT(e.what(),
+                HasSubstr("checkpoint " + (work / "nowhere" / "best").string() + ": no such file"));
   }
 }
 

@@ -9,15 +9,9 @@ source_dir=$(cd "$(dirname "$0")/../.." && pwd)
 work=$(mktemp -d "${TMPDIR:-/tmp}/lidarpr-quickstart-XXXXXX")
 trap 'rm -rf "${work}"' EXIT
 
-if ! "${python}" -c 'import torch' 2>/dev/null; then
-  # Under CI=true a skip is a failure: a green CI must mean every test ran.
-  if [[ "${CI:-}" == "true" || "${CI:-}" == "1" ]]; then
-    echo "FAILED: ${python} has no torch (the backbone export needs it), and CI=true forbids skipping"
-    exit 1
-  fi
-  echo "SKIPPED: ${python} has no torch (the backbone export needs it)"
-  exit 0
-fi
+# shellcheck source=../support/require_torch.sh
+source "${source_dir}/tests/support/require_torch.sh"
+require_torch "${python}"
 
 LIDARPR_SKIP_BUILD=1 LIDARPR="${binary}" LIDARPR_PYTHON="${python}" \
 LIDARPR_QUICKSTART="${work}/data" LIDARPR_OUTPUTS="${work}/outputs" \

@@ -89,4 +89,8 @@ std::string lidarpr_binary() {
   return LIDARPR_BINARY;
 }
 
+CommandResult run_lidarpr(const std::string& arguments) {
+  return run_command(fmt::format("'{}' {}", lidarpr_binary(), arguments));
+}
+
 }  // namespace lidarpr::testing

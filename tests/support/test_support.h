@@ -51,6 +51,9 @@ CommandResult run_command(const std::string& command);
 /// Path of the built `lidarpr` executable.
 std::string lidarpr_binary();
 
+/// Runs the built `lidarpr` with `arguments` (shell words, quoted by the caller).
+CommandResult run_lidarpr(const std::string& arguments);
+
 /// Path of the Python interpreter used for cross-checks.
 std::string python_binary();
 

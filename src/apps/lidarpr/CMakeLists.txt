@@ -10,6 +10,7 @@ add_executable(lidarpr
   train_commands.cpp
   eval_commands.cpp
   export_commands.cpp
+  loop_commands.cpp
   run_commands.cpp)
 target_link_libraries(lidarpr PRIVATE
   lidarpr::experiment

@@ -54,4 +54,7 @@ void register_train_commands(CLI::App& app);
 /// `lidarpr run <config>`: the stages of run.stages, skipping those that are up to date.
 void register_run_commands(CLI::App& app);
 
+/// `lidarpr loop <config> --sequence S` and `lidarpr loop calibrate`: online loop closure.
+void register_loop_commands(CLI::App& app);
+
 }  // namespace lidarpr::app

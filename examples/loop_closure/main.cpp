@@ -1,0 +1,59 @@
+// Streams the scans of a KITTI-format sequence through lidarpr's online recognizer and prints
+// the loop closures it accepts. What a SLAM system does with lidarpr, without YAML or CLI:
+//   loop_closure <backbone.pt> <sequence folder: velodyne/*.bin, poses.txt, times.txt>
+//                <threshold> [checkpoint]
+// (poses.txt: KITTI 3x4 LiDAR poses, one line per scan, standing in for odometry.)
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <memory>
+
+#include "core/memory.h"
+#include "data/poses.h"
+#include "data/scan_listing.h"
+#include "data/scan_readers.h"
+#include "data/sensor_model.h"
+#include "recognition/model_scan_describer.h"
+#include "recognition/place_recognizer.h"
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: %s <backbone.pt> <sequence folder> <threshold> [checkpoint]\n",
+                 argv[0]);
+    return 2;
+  }
+  lidarpr::retain_freed_memory();  // per-scan buffers stay in the process
+  try {
+    namespace rec = lidarpr::recognition;
+    const std::filesystem::path folder = argv[2];
+    rec::ModelDescriberOptions options;  // the paper's defaults, BEV, CPU
+    options.model.backbone = argv[1];
+    options.model.device = "cpu";
+    options.model.head.type = lidarpr::model::HeadType::kMeanStd;
+    if (argc > 4) options.checkpoint = argv[4];
+    options.sensor = lidarpr::data::sensor_model_preset("hdl64e");
+    rec::LoopPolicy policy;
+    policy.exclude_recent_s = 3.0;
+    policy.threshold = std::atof(argv[3]);
+    rec::PlaceRecognizer recognizer(std::make_unique<rec::ModelScanDescriber>(options), policy);
+
+    const auto scans = lidarpr::data::list_scan_files(folder / "velodyne", ".bin", "scan folder");
+    const auto poses = lidarpr::data::read_kitti_poses(folder / "poses.txt");
+    const auto times = lidarpr::data::read_kitti_times(folder / "times.txt");
+    for (std::size_t i = 0; i < scans.size() && i < poses.size() && i < times.size(); ++i) {
+      const auto decision =
+          recognizer.process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
+      if (decision.accepted) {
+        std::printf("loop closure: scan %zu -> scan %lld (distance %.4f)\n", i,
+                    static_cast<long long>(decision.candidate->id),
+                    decision.candidate->descriptor_distance);
+      }
+    }
+    std::printf("%zu scans, map of %zu places\n", scans.size(), recognizer.size());
+  } catch (const std::exception& error) {
+    std::fprintf(stderr, "error: %s\n", error.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,113 @@
+#pragma once
+/// \file
+/// YAML binding of the online recognizer's LoopConfig (section `loop`).
+
+#include "config/schema.h"
+#include "recognition/loop_config.h"
+
+namespace lidarpr::config {
+
+template <>
+struct SchemaOf<recognition::VerificationConfig> {
+  static void describe(Fields<recognition::VerificationConfig>& f) {
+    using C = recognition::VerificationConfig;
+    f.add_enum("method", &C::method,
+               {{"none", recognition::VerificationMethod::kNone},
+                {"icp", recognition::VerificationMethod::kIcp},
+                {"gicp", recognition::VerificationMethod::kGicp}},
+               "geometric verification of an accepted closure: none, icp (PCL, point to point) "
+               "or gicp (PCL generalized ICP)");
+    f.add("voxel_size_m", &C::voxel_size_m,
+          "voxel size of the clouds kept for verification [m] (0 = every point)")
+        .min(0.0);
+    f.add("max_correspondence_m", &C::max_correspondence_m,
+          "correspondences farther apart are ignored while registering [m]")
+        .greater_than(0.0);
+    f.add("max_iterations", &C::max_iterations, "registration iterations at most").min(1);
+    f.add("inlier_distance_m", &C::inlier_distance_m,
+          "after registration, a query point with a candidate point this near is an inlier [m]")
+        .greater_than(0.0);
+    f.add("min_overlap", &C::min_overlap, "share of the query's points that must be inliers")
+        .range(0.0, 1.0);
+    f.add("max_fitness", &C::max_fitness, "mean squared inlier distance at most [m^2]")
+        .greater_than(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<recognition::LoopPolicy> {
+  static void describe(Fields<recognition::LoopPolicy>& f) {
+    using C = recognition::LoopPolicy;
+    f.add("exclude_recent_s", &C::exclude_recent_s,
+          "entries stamped within this of the query are never candidates [s]")
+        .min(0.0);
+    f.add("exclude_recent_entries", &C::exclude_recent_entries, "nor the last N entries (0 = off)")
+        .min(0);
+    f.add("window_s", &C::window_s, "search only entries of the last window_s seconds (0 = all)")
+        .min(0.0);
+    f.add("radius_gate", &C::radius_gate,
+          "a candidate's pose estimate must lie within the uncertainty radius of the query's");
+    f.add("radius_m", &C::radius_m, "uncertainty radius [m]").min(0.0);
+    f.add("drift_per_m", &C::drift_per_m,
+          "radius growth per metre travelled since the candidate (odometry drift)")
+        .min(0.0);
+    f.add("top_k", &C::top_k, "candidates a query returns").min(1);
+    f.add("threshold", &C::threshold,
+          "accept a candidate below this squared descriptor distance (unset: the calibrated "
+          "threshold of loop.threshold_file)")
+        .greater_than(0.0);
+    f.add("verification", &C::verification, "geometric verification of accepted closures");
+  }
+};
+
+template <>
+struct SchemaOf<recognition::MapIndexConfig> {
+  static void describe(Fields<recognition::MapIndexConfig>& f) {
+    f.add("factory", &recognition::MapIndexConfig::factory,
+          "FAISS index_factory string of the map: Flat (exact) or one without training (HNSW32)")
+        .non_empty();
+  }
+};
+
+template <>
+struct SchemaOf<recognition::OdometryDriftConfig> {
+  static void describe(Fields<recognition::OdometryDriftConfig>& f) {
+    using C = recognition::OdometryDriftConfig;
+    f.add("translation_noise", &C::translation_noise,
+          "replays: std of each frame's translation error per metre moved (per axis)")
+        .min(0.0);
+    f.add("yaw_noise_deg_per_m", &C::yaw_noise_deg_per_m,
+          "replays: std of each frame's yaw error per metre moved [deg/m]")
+        .min(0.0);
+  }
+};
+
+template <>
+struct SchemaOf<recognition::CalibrationConfig> {
+  static void describe(Fields<recognition::CalibrationConfig>& f) {
+    using C = recognition::CalibrationConfig;
+    f.add_enum("target", &C::target,
+               {{"precision", recognition::CalibrationTarget::kPrecision},
+                {"max_f1", recognition::CalibrationTarget::kMaxF1}},
+               "`lidarpr loop calibrate`: the threshold of the best recall at target_precision, "
+               "or of max-F1 (loop_closure counting)");
+    f.add("target_precision", &C::target_precision, "precision the threshold must reach")
+        .range(0.0, 1.0);
+  }
+};
+
+template <>
+struct SchemaOf<recognition::LoopConfig> {
+  static void describe(Fields<recognition::LoopConfig>& f) {
+    using C = recognition::LoopConfig;
+    f.add("policy", &C::policy, "which past places may close a loop, and when one does");
+    f.add("index", &C::index, "the map's search index");
+    f.add("odometry", &C::odometry, "simulated odometry drift of `lidarpr loop` replays");
+    f.add("calibration", &C::calibration, "how `lidarpr loop calibrate` picks the threshold");
+    f.add("threshold_file", &C::threshold_file,
+          "where `lidarpr loop calibrate` writes the threshold and `lidarpr loop` reads it; "
+          "empty = <output.root>/<experiment>/loop_threshold.json");
+  }
+};
+
+}  // namespace lidarpr::config

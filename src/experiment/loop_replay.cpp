@@ -1,0 +1,445 @@
+#include "experiment/loop_replay.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "core/npy.h"
+#include "core/progress.h"
+#include "core/rng.h"
+#include "core/version.h"
+#include "data/open_sequence.h"
+#include "eval/plot.h"
+#include "projection/types.h"
+#include "recognition/model_scan_describer.h"
+#include "recognition/odometry_drift.h"
+
+namespace lidarpr::experiment {
+namespace {
+
+namespace fs = std::filesystem;
+using recognition::LoopDecision;
+using recognition::PlaceRecognizer;
+
+constexpr const char* kThresholdFormat = "lidarpr-loop-threshold";
+constexpr const char* kGroundTruthFile = "ground_truth_poses.npy";
+
+nlohmann::json identity_json(const recognition::DescriberIdentity& identity) {
+  return {{"name", identity.name},
+          {"dimension", identity.dimension},
+          {"checkpoint_checksum", identity.checkpoint_checksum},
+          {"projection_hash", identity.projection_hash}};
+}
+
+double read_threshold(const fs::path& file, const recognition::DescriberIdentity& identity) {
+  std::error_code error;
+  if (!fs::is_regular_file(file, error)) {
+    fail(
+        "loop.policy.threshold is not set and there is no calibrated threshold at {}: set the "
+        "key, or calibrate one with `lidarpr loop calibrate <config> --sequence <validation "
+        "session>`",
+        file.string());
+  }
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(read_file(file));
+  } catch (const nlohmann::json::exception& e) {
+    fail("{}: not valid JSON ({})", file.string(), e.what());
+  }
+  if (!json.is_object() || !json.contains("format") || json["format"] != kThresholdFormat ||
+      !json.contains("threshold") || !json["threshold"].is_number() ||
+      !json.contains("describer")) {
+    fail("{}: not a threshold written by `lidarpr loop calibrate`", file.string());
+  }
+  if (json["describer"] != identity_json(identity)) {
+    fail("{} was calibrated for another model ({}), not this one ({}): calibrate again",
+         file.string(), json["describer"].dump(), identity_json(identity).dump());
+  }
+  const double threshold = json["threshold"].get<double>();
+  if (!(threshold > 0) || !std::isfinite(threshold)) {
+    fail("{}: threshold {} is not a positive squared distance", file.string(), threshold);
+  }
+  return threshold;
+}
+
+double milliseconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+LatencySummary summarize(std::vector<double> values) {
+  LatencySummary out;
+  if (values.empty()) return out;
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double q) {
+    const auto index =
+        static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size()))) - 1;
+    return values[std::min(values.size() - 1, std::max<std::size_t>(index, 0))];
+  };
+  out.p50 = at(0.50);
+  out.p95 = at(0.95);
+  out.p99 = at(0.99);
+  out.max = values.back();
+  double sum = 0;
+  for (double v : values) sum += v;
+  out.mean = sum / static_cast<double>(values.size());
+  return out;
+}
+
+nlohmann::json latency_json(const LatencySummary& s) {
+  return {{"p50_ms", s.p50},
+          {"p95_ms", s.p95},
+          {"p99_ms", s.p99},
+          {"max_ms", s.max},
+          {"mean_ms", s.mean}};
+}
+
+/// One replayed scan: the decision, the time to read it, and what the ground truth says.
+struct ReplayRow {
+  std::int64_t frame_id = 0;
+  double timestamp_s = 0;
+  double read_ms = 0;
+  LoopDecision decision;
+  double truth_distance_m = std::nan("");  ///< Between the query and its candidate (ground truth)
+  bool revisit_exists = false;             ///< An entry within the temporal gates is a true revisit
+  bool correct = false;                    ///< The candidate is a true revisit
+};
+
+/// Ground-truth distance of two positions (planar when eval.planar).
+double truth_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool planar) {
+  const Eigen::Vector3d d = a - b;
+  return planar ? std::hypot(d.x(), d.y()) : d.norm();
+}
+
+/// Replays the sequence into the recognizer. `truth` holds the ground-truth position of
+/// every map entry (in id order) and grows with the replay.
+std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOptions& options,
+                              const data::Sequence& sequence, PlaceRecognizer& recognizer,
+                              std::vector<Eigen::Vector3d>& truth, double time_offset) {
+  const auto& policy = recognizer.policy();
+  const double tau = config.eval.positive_distance;
+  recognition::OdometryDrift drift(config.loop.odometry,
+                                   Rng(config.seed).derive("loop.odometry").derive(sequence.id()));
+  std::vector<ReplayRow> rows;
+  ProgressBar bar("loop " + sequence.id(), sequence.size(), config.output.progress);
+  const auto wall_start = std::chrono::steady_clock::now();
+  const double first_stamp = sequence.empty() ? 0 : sequence.frame(0).timestamp_s;
+  for (std::size_t i = 0; i < sequence.size(); ++i) {
+    const data::FrameInfo& frame = sequence.frame(i);
+    if (options.realtime) {
+      std::this_thread::sleep_until(
+          wall_start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                           std::chrono::duration<double>(frame.timestamp_s - first_stamp)));
+    }
+    ReplayRow row;
+    row.frame_id = frame.frame_id;
+    row.timestamp_s = frame.timestamp_s + time_offset;
+    const auto start = std::chrono::steady_clock::now();
+    const data::Scan scan = sequence.load_scan(i);
+    row.read_ms = milliseconds_since(start);
+    const Eigen::Isometry3d estimate = drift.next(frame.T_world_sensor);
+    const Eigen::Vector3d position = frame.T_world_sensor.translation();
+    // The truth before this scan joins: is any entry within the temporal gates a revisit?
+    const std::size_t n = truth.size();
+    const std::size_t recent_begin =
+        n > static_cast<std::size_t>(policy.exclude_recent_entries)
+            ? n - static_cast<std::size_t>(policy.exclude_recent_entries)
+            : 0;
+    for (std::size_t j = 0; j < recent_begin && !row.revisit_exists; ++j) {
+      const double t = recognizer.entry(static_cast<std::int64_t>(j)).timestamp_s;
+      if (t > row.timestamp_s - policy.exclude_recent_s) continue;
+      if (policy.window_s > 0 && t < row.timestamp_s - policy.window_s) continue;
+      row.revisit_exists = truth_distance(position, truth[j], config.eval.planar) < tau;
+    }
+    row.decision = with_context(fmt::format("frame {} of {}", frame.frame_id, sequence.id()), [&] {
+      return recognizer.process(scan, estimate, row.timestamp_s, frame.frame_id);
+    });
+    if (row.decision.candidate) {
+      row.truth_distance_m =
+          truth_distance(position, truth[static_cast<std::size_t>(row.decision.candidate->id)],
+                         config.eval.planar);
+      row.correct = row.truth_distance_m < tau;
+    }
+    truth.push_back(position);
+    rows.push_back(std::move(row));
+    bar.advance();
+  }
+  bar.finish();
+  return rows;
+}
+
+/// Loads the map of `options.map` into the recognizer; returns the ground truth of its
+/// entries and the time offset that puts the replay after its last entry.
+double load_map(const LoopReplayOptions& options, const recognition::LoopPolicy& policy,
+                PlaceRecognizer& recognizer, std::vector<Eigen::Vector3d>& truth) {
+  if (options.map.empty()) return 0;
+  recognizer.load(options.map);
+  const auto n = recognizer.size();
+  if (fs::exists(options.map / kGroundTruthFile)) {
+    const NpyArray poses = read_npy(options.map / kGroundTruthFile);
+    if (poses.shape != std::vector<std::int64_t>{static_cast<std::int64_t>(n), 3}) {
+      fail("{}: expected [{}, 3] positions", (options.map / kGroundTruthFile).string(), n);
+    }
+    const double* p = poses.data<double>();
+    for (std::size_t i = 0; i < n; ++i) truth.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+  } else {
+    // A bank of `lidarpr export`: its poses are the dataset's ground truth.
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto entry = recognizer.entry(static_cast<std::int64_t>(i));
+      truth.push_back(entry.T_world_sensor ? Eigen::Vector3d(entry.T_world_sensor->translation())
+                                           : Eigen::Vector3d::Constant(std::nan("")));
+    }
+  }
+  spdlog::info("loaded map {} ({} entries)", options.map.string(), n);
+  // Sessions stamp from their own start: the replay is shifted after the map's last entry
+  // (and past the temporal exclusion), so every entry of the map is a candidate.
+  return n == 0 ? 0
+                : recognizer.entry(static_cast<std::int64_t>(n) - 1).timestamp_s +
+                      policy.exclude_recent_s + 1.0;
+}
+
+std::unique_ptr<data::Sequence> open_replayed(const ExperimentConfig& config,
+                                              const std::string& name) {
+  const auto& names = config.dataset.sequences;
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    fail("--sequence {}: not one of dataset.sequences [{}]", name, fmt::join(names, ", "));
+  }
+  auto sequence = data::open_sequence(config.dataset, name);
+  sequence->require_poses("a loop-closure replay (pose estimates and ground truth come from them)");
+  return sequence;
+}
+
+void write_rows(const fs::path& run_dir, const std::vector<ReplayRow>& rows) {
+  std::string loops =
+      "frame_id,timestamp_s,candidate_frame_id,descriptor_distance,pose_distance_m,gate_radius_m,"
+      "accepted,reason,verified,overlap,fitness_m2,rel_x_m,rel_y_m,rel_z_m,rel_yaw_deg,"
+      "truth_distance_m,true_revisit_exists,correct\n";
+  std::string latency =
+      "frame_id,read_ms,preprocess_ms,project_ms,describe_ms,search_ms,verify_ms,total_ms\n";
+  for (const ReplayRow& r : rows) {
+    const auto& d = r.decision;
+    std::string candidate = ",,,";
+    if (d.candidate) {
+      candidate = fmt::format("{},{:.6f},{:.3f},{:.3f}", d.candidate->frame_id,
+                              d.candidate->descriptor_distance, d.candidate->pose_distance_m,
+                              d.candidate->gate_radius_m);
+    }
+    std::string verification = "0,,,,,,";
+    if (d.verification) {
+      const auto& T = d.verification->T_candidate_query;
+      const double yaw = std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * 180.0 / M_PI;
+      verification =
+          fmt::format("1,{:.4f},{:.5f},{:.4f},{:.4f},{:.4f},{:.3f}", d.verification->overlap,
+                      d.verification->fitness, T.translation().x(), T.translation().y(),
+                      T.translation().z(), yaw);
+    }
+    std::string reason = d.reason;
+    std::replace(reason.begin(), reason.end(), ',', ';');
+    loops += fmt::format("{},{:.6f},{},{},{},{},{:.3f},{},{}\n", r.frame_id, r.timestamp_s,
+                         candidate, d.accepted ? 1 : 0, reason, verification, r.truth_distance_m,
+                         r.revisit_exists ? 1 : 0, r.correct ? 1 : 0);
+    const auto& t = d.times;
+    latency += fmt::format("{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame_id,
+                           r.read_ms, t.preprocess_ms, t.project_ms, t.describe_ms, t.search_ms,
+                           t.verify_ms, r.read_ms + t.total_ms());
+  }
+  atomic_write_file(run_dir / "loops.csv", loops);
+  atomic_write_file(run_dir / "latency.csv", latency);
+}
+
+std::vector<recognition::CalibrationSample> samples_of(const std::vector<ReplayRow>& rows) {
+  std::vector<recognition::CalibrationSample> samples;
+  for (const auto& r : rows) {
+    recognition::CalibrationSample s;
+    s.has_candidate = r.decision.candidate.has_value();
+    if (s.has_candidate) s.distance = r.decision.candidate->descriptor_distance;
+    s.correct = r.correct;
+    s.revisit_exists = r.revisit_exists;
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+}  // namespace
+
+fs::path threshold_file(const ExperimentConfig& config) {
+  if (!config.loop.threshold_file.empty()) return config.loop.threshold_file;
+  return fs::path(config.output.root) / config.experiment / "loop_threshold.json";
+}
+
+std::unique_ptr<PlaceRecognizer> make_recognizer(const ExperimentConfig& config,
+                                                 const fs::path& checkpoint,
+                                                 const data::SensorModel& sensor,
+                                                 bool need_threshold) {
+  recognition::ModelDescriberOptions options;
+  options.preprocess = config.preprocess;
+  options.projection = config.projection;
+  options.kind = projection::parse_projection(config.train.data.projection);
+  options.tensor_dtype = config.cache.dtype;
+  options.model = config.model;
+  options.checkpoint = checkpoint;
+  options.seed = config.seed;
+  options.sensor = sensor;
+  auto describer = std::make_unique<recognition::ModelScanDescriber>(options);
+  if (describer->head_needs_initialization()) {
+    fail(
+        "an untrained NetVLAD head has no clusters: give a trained checkpoint (--checkpoint), or "
+        "use a head without initialisation (model.head.type mean_std)");
+  }
+  recognition::LoopPolicy policy = config.loop.policy;
+  if (!policy.threshold && need_threshold) {
+    policy.threshold = read_threshold(threshold_file(config), describer->identity());
+  }
+  return std::make_unique<PlaceRecognizer>(std::move(describer), policy, config.loop.index);
+}
+
+LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
+                              const fs::path& run_dir) {
+  const auto sequence = open_replayed(config, options.sequence);
+  const auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor());
+  std::vector<Eigen::Vector3d> truth;
+  const double offset = load_map(options, recognizer->policy(), *recognizer, truth);
+  const std::size_t loaded = truth.size();
+  const auto start = std::chrono::steady_clock::now();
+  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset);
+  const double seconds = milliseconds_since(start) / 1000.0;
+
+  LoopReplaySummary summary;
+  summary.scans = rows.size();
+  summary.threshold = *recognizer->policy().threshold;
+  summary.scans_per_second = seconds > 0 ? static_cast<double>(rows.size()) / seconds : 0;
+  std::vector<double> totals, reads, preprocess, project, describe, search, verify;
+  std::vector<eval::LoopEdge> edges;
+  for (const ReplayRow& r : rows) {
+    const auto& d = r.decision;
+    const bool accepted = d.accepted;
+    if (accepted && r.correct) {
+      ++summary.counts.true_positives;
+    } else if (accepted) {
+      ++summary.counts.false_positives;
+    } else if (r.revisit_exists) {
+      ++summary.counts.false_negatives;
+    } else {
+      ++summary.counts.true_negatives;
+    }
+    if (accepted) {
+      edges.push_back(
+          {static_cast<std::size_t>(d.id), static_cast<std::size_t>(d.candidate->id), r.correct});
+    }
+    reads.push_back(r.read_ms);
+    preprocess.push_back(d.times.preprocess_ms);
+    project.push_back(d.times.project_ms);
+    describe.push_back(d.times.describe_ms);
+    search.push_back(d.times.search_ms);
+    verify.push_back(d.times.verify_ms);
+    totals.push_back(r.read_ms + d.times.total_ms());
+  }
+  summary.total = summarize(totals);
+  write_rows(run_dir, rows);
+  const auto& c = summary.counts;
+  const nlohmann::json metrics = {
+      {"sequence", sequence->id()},
+      {"scans", rows.size()},
+      {"map_entries_loaded", loaded},
+      {"describer", identity_json(recognizer->describer())},
+      {"threshold", summary.threshold},
+      {"positive_distance_m", config.eval.positive_distance},
+      {"counting", "loop_closure: every scan counts; accepted and a true revisit = TP"},
+      {"true_positives", c.true_positives},
+      {"false_positives", c.false_positives},
+      {"false_negatives", c.false_negatives},
+      {"true_negatives", c.true_negatives},
+      {"precision", c.precision()},
+      {"recall", c.recall()},
+      {"f1", c.f1()},
+      {"scans_per_second", summary.scans_per_second},
+      {"latency",
+       {{"read", latency_json(summarize(reads))},
+        {"preprocess", latency_json(summarize(preprocess))},
+        {"project", latency_json(summarize(project))},
+        {"describe", latency_json(summarize(describe))},
+        {"search", latency_json(summarize(search))},
+        {"verify", latency_json(summarize(verify))},
+        {"total", latency_json(summary.total)}}},
+      {"lidarpr_version", version_string()}};
+  atomic_write_file(run_dir / "metrics.json", metrics.dump(2) + "\n");
+  if (config.eval.plots && !truth.empty()) {
+    eval::plot_loop_closures(run_dir / "trajectory.png",
+                             fmt::format("{}: accepted loop closures", sequence->id()), truth,
+                             edges);
+  }
+  if (options.save_map) {
+    recognizer->save(run_dir / "map", [&](const fs::path& folder) {
+      std::vector<double> positions;
+      for (const auto& p : truth) positions.insert(positions.end(), {p.x(), p.y(), p.z()});
+      write_npy(folder / kGroundTruthFile, positions, {static_cast<std::int64_t>(truth.size()), 3});
+    });
+  }
+  fmt::print(
+      "{}: {} scans at {:.1f} scans/s; accepted {} closures ({} true, {} false), missed {}: "
+      "precision {:.3f}, recall {:.3f} (threshold {:.4f}); latency p50 {:.1f} ms, p95 {:.1f} ms, "
+      "max {:.1f} ms\n",
+      sequence->id(), rows.size(), summary.scans_per_second, c.true_positives + c.false_positives,
+      c.true_positives, c.false_positives, c.false_negatives, c.precision(), c.recall(),
+      summary.threshold, summary.total.p50, summary.total.p95, summary.total.max);
+  return summary;
+}
+
+recognition::Calibration calibrate_loop(const ExperimentConfig& config,
+                                        const LoopReplayOptions& options, const fs::path& run_dir) {
+  const auto sequence = open_replayed(config, options.sequence);
+  auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor(), false);
+  // Every candidate that passes the gates is accepted, none verified: the distances decide.
+  recognition::LoopPolicy policy = recognizer->policy();
+  policy.threshold = 4.0 + 1e-3;  // above any squared distance of unit vectors
+  policy.verification.method = recognition::VerificationMethod::kNone;
+  recognizer->set_policy(policy);
+  std::vector<Eigen::Vector3d> truth;
+  const double offset = load_map(options, policy, *recognizer, truth);
+  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset);
+  write_rows(run_dir, rows);
+  const auto calibration =
+      recognition::calibrate_threshold(samples_of(rows), config.loop.calibration);
+  const auto& c = calibration.counts;
+  const bool by_precision =
+      config.loop.calibration.target == recognition::CalibrationTarget::kPrecision;
+  const nlohmann::json json = {{"format", kThresholdFormat},
+                               {"version", 1},
+                               {"threshold", calibration.threshold},
+                               {"describer", identity_json(recognizer->describer())},
+                               {"sequence", sequence->id()},
+                               {"target", by_precision ? "precision" : "max_f1"},
+                               {"target_precision", config.loop.calibration.target_precision},
+                               {"target_met", calibration.target_met},
+                               {"precision", c.precision()},
+                               {"recall", c.recall()},
+                               {"f1", c.f1()},
+                               {"true_positives", c.true_positives},
+                               {"false_positives", c.false_positives},
+                               {"false_negatives", c.false_negatives},
+                               {"true_negatives", c.true_negatives},
+                               {"positive_distance_m", config.eval.positive_distance}};
+  const fs::path file = threshold_file(config);
+  fs::create_directories(file.parent_path());
+  atomic_write_file(file, json.dump(2) + "\n");
+  atomic_write_file(run_dir / "threshold.json", json.dump(2) + "\n");
+  if (by_precision && !calibration.target_met) {
+    spdlog::warn("no threshold reaches precision {:.3f} on {}: the most precise one is written",
+                 config.loop.calibration.target_precision, sequence->id());
+  }
+  fmt::print(
+      "calibrated on {} ({} scans): threshold {:.4f}: precision {:.3f}, recall {:.3f}, "
+      "F1 {:.3f} -> {}\n",
+      sequence->id(), rows.size(), calibration.threshold, c.precision(), c.recall(), c.f1(),
+      file.string());
+  return calibration;
+}
+
+}  // namespace lidarpr::experiment

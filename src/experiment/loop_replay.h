@@ -1,0 +1,68 @@
+#pragma once
+/// \file
+/// Online recognition from an experiment config: the recognizer it describes, and a
+/// sequence replayed as a sensor stream (`lidarpr loop`): scans one by one in time order,
+/// pose estimates from the ground truth degraded by seeded odometry drift, each scan
+/// processed by the recognizer and its decision judged against the ground truth. The
+/// calibration (`lidarpr loop calibrate`) replays a validation session the same way and
+/// picks the acceptance threshold.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "config/experiment_config.h"
+#include "data/sensor_model.h"
+#include "recognition/place_recognizer.h"
+#include "recognition/threshold_calibration.h"
+
+namespace lidarpr::experiment {
+
+/// The recognizer of `config`: the place model of model.* (with `checkpoint`; empty = the
+/// untrained model) over train.data.projection, tensors rounded as cache.dtype stores
+/// them, loop.policy and loop.index. The threshold is loop.policy.threshold, else the one
+/// calibrated in loop.threshold_file when `need_threshold` (an error when there is none,
+/// or when it was calibrated for another model).
+std::unique_ptr<recognition::PlaceRecognizer> make_recognizer(
+    const ExperimentConfig& config, const std::filesystem::path& checkpoint,
+    const data::SensorModel& sensor, bool need_threshold = true);
+
+/// loop.threshold_file, or <output.root>/<experiment>/loop_threshold.json.
+std::filesystem::path threshold_file(const ExperimentConfig& config);
+
+struct LoopReplayOptions {
+  std::string sequence;              ///< A name of dataset.sequences
+  std::filesystem::path checkpoint;  ///< Empty = the untrained model
+  std::filesystem::path map;         ///< Load this map first (a saved map or an exported bank)
+  bool save_map = false;             ///< Write the map to <run folder>/map at the end
+  bool realtime = false;             ///< Feed scans at their recorded rate
+};
+
+/// Percentiles of one stage's time per scan [ms].
+struct LatencySummary {
+  double p50 = 0, p95 = 0, p99 = 0, max = 0, mean = 0;
+};
+
+struct LoopReplaySummary {
+  std::size_t scans = 0;
+  recognition::ClosureCounts counts;
+  double threshold = 0;
+  LatencySummary total;         ///< Read to decision
+  double scans_per_second = 0;  ///< Sustained over the replay (wall time)
+};
+
+/// Replays `options.sequence` into `run_dir`: loops.csv, latency.csv, metrics.json,
+/// trajectory.png, and map/ with `save_map`. Prints a summary.
+LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
+                              const std::filesystem::path& run_dir);
+
+/// Replays `options.sequence` (a validation session) with every gated candidate accepted and
+/// no verification, picks the threshold (loop.calibration) and writes it to
+/// threshold_file(config) and to `run_dir`/threshold.json. Prints what it chose.
+recognition::Calibration calibrate_loop(const ExperimentConfig& config,
+                                        const LoopReplayOptions& options,
+                                        const std::filesystem::path& run_dir);
+
+}  // namespace lidarpr::experiment

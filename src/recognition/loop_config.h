@@ -1,0 +1,101 @@
+#pragma once
+/// \file
+/// Settings of online place recognition (YAML section `loop`): the loop-closure policy
+/// (which past places may close a loop with the current scan, and when a match is
+/// accepted), the geometric verification of an accepted match, the map's index, and, for
+/// `lidarpr loop` replays, the simulated odometry and the threshold calibration. Plain
+/// structs with defaults; the YAML binding is config/schemas/loop_schema.h.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+namespace lidarpr::recognition {
+
+enum class VerificationMethod {
+  kNone,  ///< Accept on the descriptor distance alone
+  kIcp,   ///< PCL IterativeClosestPoint (point to point)
+  kGicp,  ///< PCL GeneralizedIterativeClosestPoint (plane to plane)
+};
+
+/// Geometric verification of an accepted candidate: the current scan is registered onto
+/// the candidate's, starting from the relative pose of the two pose estimates (identity
+/// without them). After registration, a query point is an inlier when a candidate point lies
+/// within inlier_distance_m; overlap = inliers / query points, fitness = their mean squared
+/// distance. The closure is rejected when the registration does not converge, the overlap
+/// is below min_overlap (another place: little of the scan finds a match) or the fitness is
+/// above max_fitness (a loose fit).
+struct VerificationConfig {
+  VerificationMethod method = VerificationMethod::kNone;
+  /// Clouds kept in the map for verification are voxel-downsampled to this [m] (memory:
+  /// a 120k-point HDL-64E scan becomes about 10k points at 0.5 m).
+  double voxel_size_m = 0.5;
+  /// Correspondences farther apart are ignored while registering [m]: the basin of
+  /// convergence, which should exceed the error of the initial relative pose.
+  double max_correspondence_m = 2.0;
+  int max_iterations = 50;
+  double inlier_distance_m = 0.5;  ///< [m]
+  double min_overlap = 0.5;        ///< Share of the query's points that are inliers
+  double max_fitness = 0.1;        ///< Mean squared inlier distance [m^2]
+};
+
+/// Which past entries may close a loop with the current scan, and when one does. The paper's
+/// time-window regime ("the navigation algorithm searches for loop closure only within past
+/// measures and within a certain uncertainty radius of past entries") made operational.
+struct LoopPolicy {
+  /// Temporal exclusion: entries stamped later than t - exclude_recent_s are never
+  /// candidates (the recent trajectory is not a revisit) [s].
+  double exclude_recent_s = 30.0;
+  int exclude_recent_entries = 0;  ///< ... nor the last N entries (0 = off)
+  /// Only entries stamped within the last window_s seconds are searched [s]; 0 = all.
+  double window_s = 0.0;
+  /// Uncertainty radius around the current pose estimate: a candidate's pose estimate must
+  /// lie within radius_m + drift_per_m * (distance travelled since that candidate). Off
+  /// when false, and for a query without a pose estimate.
+  bool radius_gate = true;
+  double radius_m = 10.0;    ///< [m]
+  double drift_per_m = 0.0;  ///< Radius growth per metre travelled since the candidate
+  int top_k = 5;             ///< Candidates returned by a query
+  /// A candidate is accepted when its descriptor distance (squared L2 between L2-normalised
+  /// descriptors, in [0, 4], as FAISS and the evaluator report it) is below this. Unset:
+  /// `lidarpr loop` reads it from the calibration file; a PlaceRecognizer refuses process().
+  std::optional<double> threshold;
+  VerificationConfig verification;
+};
+
+/// The map's search index.
+struct MapIndexConfig {
+  /// FAISS index_factory string: "Flat" (exact, the default) or an approximate index that
+  /// needs no training ("HNSW32", ...); searched with candidates filtered by the policy.
+  std::string factory = "Flat";
+};
+
+/// Simulated odometry for replays: pose estimates are the ground truth degraded by a
+/// seeded random walk, so the radius gate is exercised as on a robot.
+struct OdometryDriftConfig {
+  double translation_noise = 0.01;    ///< Std of the per-frame translation error / distance moved
+  double yaw_noise_deg_per_m = 0.01;  ///< Std of the per-frame yaw error per metre moved [deg/m]
+};
+
+/// How `lidarpr loop calibrate` picks the acceptance threshold on a validation session.
+enum class CalibrationTarget {
+  kPrecision,  ///< The largest recall whose precision is >= target_precision
+  kMaxF1,      ///< max-F1 of the loop_closure counting
+};
+
+struct CalibrationConfig {
+  CalibrationTarget target = CalibrationTarget::kPrecision;
+  double target_precision = 0.99;
+};
+
+struct LoopConfig {
+  LoopPolicy policy;
+  MapIndexConfig index;
+  OdometryDriftConfig odometry;
+  CalibrationConfig calibration;
+  /// Where `lidarpr loop calibrate` writes the threshold and `lidarpr loop` reads it when
+  /// policy.threshold is unset; empty = <output.root>/<experiment>/loop_threshold.json.
+  std::string threshold_file;
+};
+
+}  // namespace lidarpr::recognition

@@ -1,0 +1,137 @@
+#include "recognition/model_scan_describer.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <torch/torch.h>
+
+#include <chrono>
+
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/rng.h"
+#include "model/place_model.h"
+#include "projection/cache_file.h"
+#include "projection/cache_key.h"
+#include "projection/pipeline.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+double milliseconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+/// The projection settings with only `kind` enabled: the projector builds that one alone.
+projection::ProjectionConfig only(projection::ProjectionConfig config,
+                                  projection::ProjectionKind kind) {
+  config.bev.enabled = kind == projection::ProjectionKind::kBev;
+  config.polar.enabled = kind == projection::ProjectionKind::kPolar;
+  config.range.enabled = kind == projection::ProjectionKind::kRange;
+  config.front.enabled = kind == projection::ProjectionKind::kFront;
+  return config;
+}
+
+}  // namespace
+
+struct ModelScanDescriber::Impl {
+  ModelDescriberOptions options;
+  projection::ScanProjector projector;
+  model::PlaceModel model;
+  DescriberIdentity identity;
+
+  explicit Impl(const ModelDescriberOptions& o)
+      : options(o),
+        projector(o.preprocess, only(o.projection, o.kind), o.sensor),
+        model(o.model, o.seed) {}
+
+  at::Tensor tensor_of(projection::Image& image) const {
+    projection::round_like_cache(options.tensor_dtype, image.data.data(), image.data.size());
+    return torch::from_blob(image.data.data(), {1, image.channels, image.height, image.width},
+                            torch::kFloat32);
+  }
+};
+
+ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
+    : impl_(std::make_unique<Impl>(options)) {
+  auto& m = *impl_;
+  const auto& spec = m.projector.projector(options.kind).spec();
+  if (static_cast<int>(spec.channels.size()) != options.model.input_channels) {
+    fail(
+        "the {} projection has {} channels but model.input_channels is {}: set one to match the "
+        "other",
+        projection::projection_name(options.kind), spec.channels.size(),
+        options.model.input_channels);
+  }
+  if (!options.checkpoint.empty()) {
+    const auto file = model::checkpoint_file(options.checkpoint);
+    m.model.load_checkpoint(file);
+    if (m.model.head_needs_initialization()) {
+      fail("checkpoint {} holds a NetVLAD head whose clusters were never initialised",
+           file.string());
+    }
+    m.identity.checkpoint_checksum = hex64(checksum_file(file));
+  }
+  m.model.eval();
+  m.identity.name =
+      fmt::format("dinov3-{}-{}{}", m.model.head_kind(), projection::projection_name(options.kind),
+                  options.checkpoint.empty() ? "-untrained" : "");
+  m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
+  m.identity.projection_hash =
+      projection::settings_hash(options.preprocess, options.projection, options.kind);
+}
+
+ModelScanDescriber::~ModelScanDescriber() = default;
+
+const DescriberIdentity& ModelScanDescriber::identity() const {
+  return impl_->identity;
+}
+
+bool ModelScanDescriber::head_needs_initialization() const {
+  return impl_->model.head_needs_initialization();
+}
+
+std::vector<float> ModelScanDescriber::describe(const data::Scan& scan, StageTimes* times) {
+  auto& m = *impl_;
+  if (m.model.head_needs_initialization()) {
+    fail(
+        "the untrained NetVLAD head has no clusters yet: give a checkpoint, or call "
+        "initialize_head() with a few scans first");
+  }
+  if (scan.empty()) fail("cannot describe an empty scan (no points)");
+  auto start = std::chrono::steady_clock::now();
+  const projection::ProcessedScan processed = m.projector.preprocess(scan);
+  if (processed.size() == 0) {
+    fail("no point of the scan's {} is left after preprocessing (ROI, ground removal)",
+         scan.size());
+  }
+  if (times != nullptr) times->preprocess_ms += milliseconds_since(start);
+  start = std::chrono::steady_clock::now();
+  auto images = m.projector.project(processed);
+  if (times != nullptr) times->project_ms += milliseconds_since(start);
+  start = std::chrono::steady_clock::now();
+  const at::Tensor descriptor = m.model.describe(m.tensor_of(images.front())).contiguous();
+  if (times != nullptr) times->describe_ms += milliseconds_since(start);
+  const float* values = descriptor.data_ptr<float>();
+  return std::vector<float>(values, values + descriptor.numel());
+}
+
+void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {
+  auto& m = *impl_;
+  if (!m.model.head_needs_initialization()) {
+    fail("initialize_head: the {} head needs no initialisation (or already has its clusters)",
+         m.model.head_kind());
+  }
+  if (scans.empty()) fail("initialize_head: no scans given");
+  Rng rng = Rng(m.options.seed).derive("recognition.head_init");
+  std::vector<at::Tensor> features;
+  for (const auto& scan : scans) {
+    auto images = m.projector.project(scan);
+    features.push_back(m.model.sample_patch_features(m.tensor_of(images.front()), rng));
+  }
+  m.model.initialize_head(torch::cat(features, 0));
+  m.model.eval();
+  spdlog::info("untrained model: NetVLAD k-means on patch features of {} scans", scans.size());
+}
+
+}  // namespace lidarpr::recognition

@@ -1,0 +1,58 @@
+#pragma once
+/// \file
+/// The place model as a ScanDescriber: scan -> preprocessing -> one projection -> the
+/// tensor as the projection cache stores it -> PlaceModel::describe. Its descriptors equal
+/// those `lidarpr export` writes for the same scan, checkpoint and settings (the tensor is
+/// rounded through cache.dtype as the cache rounds it). Torch stays in the .cpp.
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <vector>
+
+#include "data/sensor_model.h"
+#include "model/model_config.h"
+#include "projection/projection_config.h"
+#include "projection/types.h"
+#include "recognition/scan_describer.h"
+
+namespace lidarpr::recognition {
+
+struct ModelDescriberOptions {
+  projection::PreprocessConfig preprocess;
+  projection::ProjectionConfig projection;  ///< Only the section of `kind` is used
+  projection::ProjectionKind kind = projection::ProjectionKind::kBev;
+  /// The cache's storage type: tensors are rounded through it so that online descriptors
+  /// equal offline ones; float32 = no rounding.
+  projection::CacheDtype tensor_dtype = projection::CacheDtype::kFloat16;
+  model::ModelConfig model;
+  /// Checkpoint file or folder of `lidarpr train`; empty = the untrained model (LoRA off
+  /// in effect: B = 0), which needs a head without initialisation (mean_std, gem, cls) or
+  /// a call to initialize_head().
+  std::filesystem::path checkpoint;
+  std::uint64_t seed = 1024;  ///< The experiment's seed (LoRA A and the head's init draws)
+  data::SensorModel sensor;   ///< Beam table of the range and front views
+};
+
+class ModelScanDescriber : public ScanDescriber {
+ public:
+  /// Loads the backbone and the checkpoint; throws lidarpr::Error for a missing or
+  /// mismatched checkpoint, a bad projection section, or a model whose input channels are
+  /// not the projection's.
+  explicit ModelScanDescriber(const ModelDescriberOptions& options);
+  ~ModelScanDescriber() override;
+
+  const DescriberIdentity& identity() const override;
+  std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr) override;
+
+  /// Untrained NetVLAD: k-means over patch features of `scans` (e.g. the first scans of a
+  /// session), seeded by the options' seed. Throws for a head that needs no initialisation.
+  void initialize_head(const std::vector<data::Scan>& scans);
+  bool head_needs_initialization() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace lidarpr::recognition

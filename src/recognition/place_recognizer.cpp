@@ -1,0 +1,326 @@
+#include "recognition/place_recognizer.h"
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "core/error.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double milliseconds_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+      .count();
+}
+
+bool finite_pose(const Eigen::Isometry3d& pose) {
+  return pose.matrix().allFinite();
+}
+
+const DescriberIdentity& identity_of(const std::unique_ptr<ScanDescriber>& describer) {
+  if (describer == nullptr) fail("a PlaceRecognizer needs a describer (got none)");
+  return describer->identity();
+}
+
+}  // namespace
+
+void check_policy(const LoopPolicy& p) {
+  const auto require = [](bool ok, const char* key, double value, const char* expected) {
+    if (!ok) fail("loop.policy.{}: got {}, expected {}", key, value, expected);
+  };
+  require(std::isfinite(p.exclude_recent_s) && p.exclude_recent_s >= 0, "exclude_recent_s",
+          p.exclude_recent_s, ">= 0");
+  require(p.exclude_recent_entries >= 0, "exclude_recent_entries", p.exclude_recent_entries,
+          ">= 0");
+  require(std::isfinite(p.window_s) && p.window_s >= 0, "window_s", p.window_s, ">= 0");
+  require(std::isfinite(p.radius_m) && p.radius_m >= 0, "radius_m", p.radius_m, ">= 0");
+  require(std::isfinite(p.drift_per_m) && p.drift_per_m >= 0, "drift_per_m", p.drift_per_m, ">= 0");
+  require(p.top_k >= 1, "top_k", p.top_k, ">= 1");
+  if (p.threshold) {
+    require(std::isfinite(*p.threshold) && *p.threshold > 0, "threshold", *p.threshold,
+            "a squared descriptor distance > 0");
+  }
+  const auto& v = p.verification;
+  if (v.method != VerificationMethod::kNone) {
+    require(v.voxel_size_m >= 0, "verification.voxel_size_m", v.voxel_size_m, ">= 0");
+    require(v.max_correspondence_m > 0, "verification.max_correspondence_m", v.max_correspondence_m,
+            "> 0");
+    require(v.max_iterations >= 1, "verification.max_iterations", v.max_iterations, ">= 1");
+    require(v.max_fitness > 0, "verification.max_fitness", v.max_fitness, "> 0");
+    require(v.inlier_distance_m > 0, "verification.inlier_distance_m", v.inlier_distance_m, "> 0");
+    require(v.min_overlap >= 0 && v.min_overlap <= 1, "verification.min_overlap", v.min_overlap,
+            "in [0, 1]");
+  }
+}
+
+PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy,
+                                 MapIndexConfig index)
+    : describer_(std::move(describer)),
+      policy_(std::move(policy)),
+      index_config_(index),
+      map_(identity_of(describer_), index) {
+  check_policy(policy_);
+}
+
+PlaceRecognizer::~PlaceRecognizer() = default;
+
+const DescriberIdentity& PlaceRecognizer::describer() const {
+  return describer_->identity();
+}
+
+LoopPolicy PlaceRecognizer::policy() const {
+  std::shared_lock lock(map_mutex_);
+  return policy_;
+}
+
+void PlaceRecognizer::set_policy(const LoopPolicy& policy) {
+  check_policy(policy);
+  std::unique_lock lock(map_mutex_);
+  policy_ = policy;
+}
+
+std::size_t PlaceRecognizer::size() const {
+  std::shared_lock lock(map_mutex_);
+  return map_.size();
+}
+
+MapEntry PlaceRecognizer::entry(std::int64_t id) const {
+  std::shared_lock lock(map_mutex_);
+  return map_.entry(id);
+}
+
+std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times) {
+  std::lock_guard lock(describe_mutex_);
+  auto descriptor = describer_->describe(scan, times);
+  if (descriptor.size() != describer().dimension) {
+    fail("the describer '{}' gave {} values, expected {}", describer().name, descriptor.size(),
+         describer().dimension);
+  }
+  return descriptor;
+}
+
+void PlaceRecognizer::check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                  double timestamp_s) const {
+  if (!std::isfinite(timestamp_s))
+    fail("timestamp {} is not a finite number of seconds", timestamp_s);
+  if (T_world_sensor && !finite_pose(*T_world_sensor)) {
+    fail("the pose estimate holds a non-finite value (NaN or infinity)");
+  }
+  if (map_.size() > 0) {
+    const double last = map_.entry(static_cast<std::int64_t>(map_.size()) - 1).timestamp_s;
+    if (timestamp_s < last) {
+      fail("timestamp {:.6f} s goes back in time: the last entry was stamped {:.6f} s", timestamp_s,
+           last);
+    }
+  }
+}
+
+std::int64_t PlaceRecognizer::add(const data::Scan& scan,
+                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                  double timestamp_s, std::optional<std::int64_t> frame_id) {
+  {
+    std::shared_lock lock(map_mutex_);
+    check_entry(T_world_sensor, timestamp_s);  // before the (slow) description
+  }
+  const auto descriptor = describe(scan);
+  std::unique_lock lock(map_mutex_);
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, &scan);
+}
+
+std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
+                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                  double timestamp_s, std::optional<std::int64_t> frame_id,
+                                  const data::Scan* scan) {
+  std::unique_lock lock(map_mutex_);
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, scan);
+}
+
+std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
+                                         const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                         double timestamp_s, std::optional<std::int64_t> frame_id,
+                                         const data::Scan* scan) {
+  if (descriptor.size() != map_.dimension()) {
+    fail("a descriptor of {} values cannot join a map of {}-dimensional descriptors ({})",
+         descriptor.size(), map_.dimension(), describer().name);
+  }
+  for (std::size_t j = 0; j < descriptor.size(); ++j) {
+    if (!std::isfinite(descriptor[j])) fail("the descriptor holds {} at {}", descriptor[j], j);
+  }
+  check_entry(T_world_sensor, timestamp_s);
+  MapEntry entry;
+  entry.frame_id = frame_id.value_or(static_cast<std::int64_t>(map_.size()));
+  entry.timestamp_s = timestamp_s;
+  entry.T_world_sensor = T_world_sensor;
+  if (map_.size() > 0) {
+    const MapEntry& last = map_.entry(static_cast<std::int64_t>(map_.size()) - 1);
+    entry.travelled_m = last.travelled_m;
+    if (T_world_sensor && last.T_world_sensor) {
+      entry.travelled_m +=
+          (T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
+    }
+  }
+  std::optional<VerificationCloud> cloud;
+  if (scan != nullptr && policy_.verification.method != VerificationMethod::kNone) {
+    cloud = verification_cloud(*scan, policy_.verification.voxel_size_m);
+  }
+  return map_.add(descriptor.data(), entry, std::move(cloud));
+}
+
+std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
+                                              const QueryContext& context) const {
+  std::shared_lock lock(map_mutex_);
+  return query_locked(descriptor, context, policy_, nullptr);
+}
+
+std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
+                                              const QueryContext& context,
+                                              const LoopPolicy& policy) const {
+  check_policy(policy);
+  std::shared_lock lock(map_mutex_);
+  return query_locked(descriptor, context, policy, nullptr);
+}
+
+std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& descriptor,
+                                                     const QueryContext& context,
+                                                     const LoopPolicy& policy,
+                                                     double* search_ms) const {
+  const auto start = std::chrono::steady_clock::now();
+  if (descriptor.size() != map_.dimension()) {
+    fail("a query descriptor of {} values for a map of {}-dimensional descriptors ({})",
+         descriptor.size(), map_.dimension(), describer().name);
+  }
+  if (!std::isfinite(context.timestamp_s)) {
+    fail("query timestamp {} is not a finite number of seconds", context.timestamp_s);
+  }
+  if (context.T_world_sensor && !finite_pose(*context.T_world_sensor)) {
+    fail("the query's pose estimate holds a non-finite value");
+  }
+  const std::size_t n = map_.size();
+  // The distance travelled at the query: the last entry's plus the step to the query.
+  double travelled_now = 0;
+  if (n > 0) {
+    const MapEntry& last = map_.entry(static_cast<std::int64_t>(n) - 1);
+    travelled_now = last.travelled_m;
+    if (context.T_world_sensor && last.T_world_sensor) {
+      travelled_now +=
+          (context.T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
+    }
+  }
+  const bool gate = policy.radius_gate && context.T_world_sensor.has_value();
+  std::vector<std::uint8_t> eligible(n, 0);
+  const std::size_t recent_begin = n > static_cast<std::size_t>(policy.exclude_recent_entries)
+                                       ? n - static_cast<std::size_t>(policy.exclude_recent_entries)
+                                       : 0;
+  for (std::size_t i = 0; i < recent_begin; ++i) {
+    const MapEntry& e = map_.entry(static_cast<std::int64_t>(i));
+    if (e.timestamp_s > context.timestamp_s - policy.exclude_recent_s) continue;
+    if (policy.window_s > 0 && e.timestamp_s < context.timestamp_s - policy.window_s) continue;
+    if (gate) {
+      if (!e.T_world_sensor) continue;
+      const double radius = policy.radius_m + policy.drift_per_m * (travelled_now - e.travelled_m);
+      const double distance =
+          (context.T_world_sensor->translation() - e.T_world_sensor->translation()).norm();
+      if (distance > radius) continue;
+    }
+    eligible[i] = 1;
+  }
+  const auto neighbours =
+      map_.search(descriptor.data(), static_cast<std::size_t>(policy.top_k), eligible);
+  std::vector<Candidate> out;
+  for (const auto& neighbour : neighbours) {
+    const MapEntry& e = map_.entry(neighbour.id);
+    Candidate c;
+    c.id = neighbour.id;
+    c.frame_id = e.frame_id;
+    c.descriptor_distance = neighbour.distance;
+    c.pose_distance_m =
+        context.T_world_sensor && e.T_world_sensor
+            ? (context.T_world_sensor->translation() - e.T_world_sensor->translation()).norm()
+            : kNaN;
+    c.gate_radius_m =
+        gate ? policy.radius_m + policy.drift_per_m * (travelled_now - e.travelled_m) : kNaN;
+    out.push_back(c);
+  }
+  if (search_ms != nullptr) *search_ms += milliseconds_since(start);
+  return out;
+}
+
+LoopDecision PlaceRecognizer::process(const data::Scan& scan,
+                                      const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                      double timestamp_s, std::optional<std::int64_t> frame_id) {
+  LoopPolicy policy;
+  {
+    std::shared_lock lock(map_mutex_);
+    policy = policy_;
+    if (!policy.threshold) {
+      fail(
+          "process() needs an acceptance threshold: set loop.policy.threshold, or calibrate one "
+          "with `lidarpr loop calibrate`");
+    }
+    check_entry(T_world_sensor, timestamp_s);
+  }
+  LoopDecision decision;
+  const auto descriptor = describe(scan, &decision.times);
+  std::unique_lock lock(map_mutex_);
+  const auto candidates =
+      query_locked(descriptor, {timestamp_s, T_world_sensor}, policy, &decision.times.search_ms);
+  if (candidates.empty()) {
+    decision.reason = "no candidate passed the gates";
+  } else {
+    decision.candidate = candidates.front();
+    const float distance = decision.candidate->descriptor_distance;
+    if (!(distance < *policy.threshold)) {
+      decision.reason = fmt::format("descriptor distance {:.4f} >= threshold {:.4f}", distance,
+                                    *policy.threshold);
+    } else if (policy.verification.method == VerificationMethod::kNone) {
+      decision.accepted = true;
+    } else {
+      const VerificationCloud* target = map_.cloud(decision.candidate->id);
+      if (target == nullptr || target->size() == 0) {
+        decision.reason = "verification: the candidate has no cloud (added without its scan)";
+      } else {
+        const auto start = std::chrono::steady_clock::now();
+        const VerificationCloud source = verification_cloud(scan, policy.verification.voxel_size_m);
+        const MapEntry& candidate = map_.entry(decision.candidate->id);
+        Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
+        if (T_world_sensor && candidate.T_world_sensor) {
+          initial = candidate.T_world_sensor->inverse() * *T_world_sensor;
+        }
+        decision.verification = verify(source, *target, initial, policy.verification);
+        decision.times.verify_ms += milliseconds_since(start);
+        decision.accepted = decision.verification->accepted;
+        if (!decision.accepted) {
+          const auto& v = *decision.verification;
+          const auto& c = policy.verification;
+          decision.reason =
+              !v.converged ? std::string("verification: the registration did not converge")
+              : v.overlap < c.min_overlap
+                  ? fmt::format("verification: overlap {:.3f} < {:.3f}", v.overlap, c.min_overlap)
+                  : fmt::format("verification: fitness {:.4f} m^2 > {:.4f} m^2", v.fitness,
+                                c.max_fitness);
+        }
+      }
+    }
+  }
+  decision.id = add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, &scan);
+  return decision;
+}
+
+void PlaceRecognizer::save(const std::filesystem::path& dir,
+                           const std::function<void(const std::filesystem::path&)>& extra) const {
+  std::shared_lock lock(map_mutex_);
+  map_.save(dir, extra);
+}
+
+void PlaceRecognizer::load(const std::filesystem::path& dir) {
+  PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_);  // the old map stays on error
+  std::unique_lock lock(map_mutex_);
+  map_ = std::move(loaded);
+}
+
+}  // namespace lidarpr::recognition

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# The installed package cannot silently break: installs the build into a temporary prefix,
+# builds examples/loop_closure against it with find_package(lidarpr), and runs it on a tiny
+# simulated KITTI sequence (HDL-64E, two laps) with the tiny random-init backbone.
+# Usage: install_example.sh <build dir> <python with torch>
+set -euo pipefail
+build=$(cd "$1" && pwd)
+python=$2
+source_dir=$(cd "$(dirname "$0")/../.." && pwd)
+work=$(mktemp -d "${TMPDIR:-/tmp}/lidarpr-install-XXXXXX")
+trap 'rm -rf "${work}"' EXIT
+
+# shellcheck source=../support/require_torch.sh
+source "${source_dir}/tests/support/require_torch.sh"
+require_torch "${python}"
+
+cmake --install "${build}" --prefix "${work}/prefix" >"${work}/install.log"
+echo "installed: $(find "${work}/prefix" -type f | wc -l) files"
+cmake -S "${source_dir}/examples/loop_closure" -B "${work}/example" \
+  -DCMAKE_PREFIX_PATH="${work}/prefix" -DCMAKE_BUILD_TYPE=Release >"${work}/configure.log" ||
+  { cat "${work}/configure.log"; exit 1; }
+cmake --build "${work}/example" -j 2 >"${work}/build.log" || { cat "${work}/build.log"; exit 1; }
+
+"${python}" "${source_dir}/scripts/export_dinov3.py" --random-init --preset tiny --seed 1 \
+  -o "${work}/tiny.pt" >/dev/null
+cat >"${work}/sim.yaml" <<YAML
+output: {root: "${work}/runs", progress: "off"}
+simulation:
+  format: kitti
+  root: "${work}/kitti"
+  sensor: hdl64e
+  threads: 2
+  trajectory: {shape: loop, length: 75, laps: 2, frame_distance: 5.0}
+  sessions: [{name: "00"}]
+YAML
+"${work}/prefix/bin/lidarpr" simulate "${work}/sim.yaml" >/dev/null 2>&1
+sequence="${work}/kitti/sequences/00"
+cp "${work}/kitti/poses/00.txt" "${sequence}/poses.txt"
+"${work}/example/loop_closure" "${work}/tiny.pt" "${sequence}" 0.05 | tee "${work}/out.txt"
+grep -q "30 scans, map of 30 places" "${work}/out.txt"
+closures=$(grep -c "^loop closure: " "${work}/out.txt" || true)
+echo "${closures} loop closures"
+[[ ${closures} -gt 0 ]]

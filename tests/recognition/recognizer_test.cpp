@@ -1,0 +1,370 @@
+// The online recognizer used as a SLAM system uses it (no CLI): a simulated two-lap
+// session, the tiny random-init backbone, BEV 64 x 64.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "model/model_fixture.h"
+#include "recognition/model_scan_describer.h"
+#include "recognition/place_recognizer.h"
+#include "sim/simulator.h"
+#include "support/error_matchers.h"
+#include "support/test_support.h"
+#include "support/tiny_world.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+using lidarpr::testing::TempDir;
+using lidarpr::testing::ThrowsError;
+using ::testing::HasSubstr;
+
+/// The tiny two-session world, cast in memory (session 1 drives 3.5 m to the left).
+const sim::Simulation& simulation() {
+  static const sim::Simulation simulation(lidarpr::testing::tiny_two_session_world(), 5);
+  return simulation;
+}
+
+ModelDescriberOptions describer_options(const std::filesystem::path& backbone) {
+  ModelDescriberOptions options;
+  options.kind = projection::ProjectionKind::kBev;
+  options.projection.bev.height = options.projection.bev.width = 64;
+  options.projection.bev.extent = projection::Extent::kFixed;
+  options.projection.bev.half_extent = 40.0;
+  options.model = model::testing::tiny_config(backbone);
+  options.model.input_channels = 3;
+  options.model.head.type = model::HeadType::kMeanStd;
+  options.seed = 7;
+  options.sensor = simulation().sensor();
+  return options;
+}
+
+LoopPolicy gated_policy() {
+  LoopPolicy policy;
+  policy.exclude_recent_s = 3.0;  // 6 frames
+  policy.radius_m = 8.0;
+  policy.top_k = 3;
+  policy.threshold = 4.0;  // every candidate that passes the gates is accepted
+  return policy;
+}
+
+struct Processed {
+  std::vector<LoopDecision> decisions;
+};
+
+Processed process_session(PlaceRecognizer& recognizer, std::size_t session) {
+  Processed out;
+  const auto& frames = simulation().sessions()[session].frames;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    out.decisions.push_back(recognizer.process(simulation().scan(session, i),
+                                               frames[i].T_world_sensor, frames[i].time,
+                                               static_cast<std::int64_t>(100 + i)));
+  }
+  return out;
+}
+
+TEST(PlaceRecognizer, ProcessGatesCandidatesAndIsDeterministic) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  const auto& frames = simulation().sessions()[0].frames;
+  ASSERT_EQ(frames.size(), 30u);
+  std::vector<Processed> runs;
+  for (int run = 0; run < 2; ++run) {
+    PlaceRecognizer recognizer(std::make_unique<ModelScanDescriber>(describer_options(backbone)),
+                               gated_policy());
+    runs.push_back(process_session(recognizer, 0));
+    EXPECT_EQ(recognizer.size(), 30u);
+    EXPECT_EQ(recognizer.entry(29).frame_id, 129);
+  }
+  std::size_t accepted = 0;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const LoopDecision& d = runs[0].decisions[i];
+    EXPECT_EQ(d.id, static_cast<std::int64_t>(i));
+    if (frames[i].time < 3.0) {
+      // Nothing is older than the exclusion yet.
+      EXPECT_FALSE(d.candidate) << i;
+      EXPECT_EQ(d.reason, "no candidate passed the gates") << i;
+      continue;
+    }
+    if (!d.candidate) continue;
+    EXPECT_LE(d.candidate->pose_distance_m, d.candidate->gate_radius_m) << i;
+    EXPECT_LE(frames[static_cast<std::size_t>(d.candidate->id)].time, frames[i].time - 3.0) << i;
+    EXPECT_EQ(d.candidate->frame_id, 100 + d.candidate->id);
+    accepted += d.accepted;
+    // The same decisions, to the bit, in the second run.
+    const LoopDecision& e = runs[1].decisions[i];
+    ASSERT_TRUE(e.candidate) << i;
+    EXPECT_EQ(e.candidate->id, d.candidate->id) << i;
+    EXPECT_EQ(e.candidate->descriptor_distance, d.candidate->descriptor_distance) << i;
+    EXPECT_EQ(e.accepted, d.accepted) << i;
+  }
+  // On the second lap every frame has its first-lap twin within the radius.
+  for (std::size_t i = 15; i < 30; ++i) EXPECT_TRUE(runs[0].decisions[i].accepted) << i;
+  EXPECT_GE(accepted, 15u);
+  EXPECT_GT(runs[0].decisions[20].times.describe_ms, 0.0);
+}
+
+TEST(PlaceRecognizer, SaveAndLoadGiveIdenticalAnswers) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir dir;
+  LoopPolicy policy = gated_policy();
+  policy.verification.method = VerificationMethod::kIcp;  // clouds are kept and saved too
+  PlaceRecognizer first(std::make_unique<ModelScanDescriber>(describer_options(backbone)), policy);
+  const auto& frames = simulation().sessions()[0].frames;
+  std::vector<std::vector<float>> descriptors;
+  for (std::size_t i = 0; i < 20; ++i) {
+    const auto scan = simulation().scan(0, i);
+    descriptors.push_back(first.describe(scan));
+    first.add(descriptors.back(), frames[i].T_world_sensor, frames[i].time,
+              static_cast<std::int64_t>(i * 2), &scan);
+  }
+  first.add(descriptors[3], std::nullopt, frames[19].time + 0.5);  // an entry without a pose
+  first.save(dir / "map");
+  PlaceRecognizer second(std::make_unique<ModelScanDescriber>(describer_options(backbone)), policy);
+  second.load(dir / "map");
+  ASSERT_EQ(second.size(), 21u);
+  for (std::int64_t id = 0; id < 21; ++id) {
+    const MapEntry a = first.entry(id), b = second.entry(id);
+    EXPECT_EQ(a.frame_id, b.frame_id);
+    EXPECT_EQ(a.timestamp_s, b.timestamp_s);
+    EXPECT_EQ(a.travelled_m, b.travelled_m);
+    ASSERT_EQ(a.T_world_sensor.has_value(), b.T_world_sensor.has_value()) << id;
+    if (a.T_world_sensor) {
+      EXPECT_TRUE(a.T_world_sensor->isApprox(*b.T_world_sensor, 0.0));
+    }
+  }
+  EXPECT_FALSE(second.entry(20).T_world_sensor);
+  for (std::size_t q = 10; q < 20; ++q) {
+    const QueryContext context{frames[q].time + 20.0, frames[q].T_world_sensor};
+    const auto a = first.query(descriptors[q], context), b = second.query(descriptors[q], context);
+    ASSERT_EQ(a.size(), b.size()) << q;
+    for (std::size_t r = 0; r < a.size(); ++r) {
+      EXPECT_EQ(a[r].id, b[r].id) << q;
+      EXPECT_EQ(a[r].descriptor_distance, b[r].descriptor_distance) << q;
+      EXPECT_EQ(a[r].gate_radius_m, b[r].gate_radius_m) << q;
+    }
+  }
+  // New ids continue after the loaded ones; a verified process works on the loaded clouds.
+  const auto decision =
+      second.process(simulation().scan(0, 20), frames[20].T_world_sensor, frames[20].time + 20.0);
+  EXPECT_EQ(decision.id, 21);
+  ASSERT_TRUE(decision.candidate);
+  EXPECT_TRUE(decision.verification.has_value());
+}
+
+/// A describer for the policy's logic: the scan's centroid as a unit 4-vector, so scans of
+/// one place are near and scans of places far apart are not.
+class CentroidDescriber : public ScanDescriber {
+ public:
+  const DescriberIdentity& identity() const override { return identity_; }
+  std::vector<float> describe(const data::Scan& scan, StageTimes*) override {
+    if (scan.empty()) fail("cannot describe an empty scan");
+    double x = 0, y = 0, z = 0;
+    for (const auto& p : scan.points) x += p.x, y += p.y, z += p.z;
+    const double n = static_cast<double>(scan.size());
+    std::vector<float> d = {static_cast<float>(x / n / 10), static_cast<float>(y / n / 10),
+                            static_cast<float>(z / n), 1.0f};
+    float norm = 0;
+    for (float v : d) norm += v * v;
+    for (float& v : d) v /= std::sqrt(norm);
+    return d;
+  }
+
+ private:
+  DescriberIdentity identity_{"centroid", 4, "", ""};
+};
+
+Eigen::Isometry3d at_x(double x) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation().x() = x;
+  return pose;
+}
+
+TEST(PlaceRecognizer, GatesFollowThePolicy) {
+  LoopPolicy policy;
+  policy.exclude_recent_s = 5.0;
+  policy.radius_m = 15.0;
+  policy.top_k = 100;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+  // Entries 0..9 at x = 0, 10, ..., 90, stamped 0..9 s; descriptors all alike but id-ordered.
+  for (int i = 0; i < 10; ++i) {
+    recognizer.add(std::vector<float>{1, 0.01f * static_cast<float>(i), 0, 0}, at_x(10.0 * i), i);
+  }
+  const std::vector<float> query = {1, 0, 0, 0};
+  const auto ids = [](const std::vector<Candidate>& candidates) {
+    std::vector<std::int64_t> out;
+    for (const auto& c : candidates) out.push_back(c.id);
+    return out;
+  };
+  // At x = 0, t = 10: within 15 m are entries 0 and 1; both older than 5 s.
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)})), (std::vector<std::int64_t>{0, 1}));
+  // At x = 65, t = 10: entries 5, 6, 7 lie within 15 m, but 6 and 7 are younger than 5 s.
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(65)})), (std::vector<std::int64_t>{5}));
+  // Without a pose estimate the radius gate is off: every entry older than 5 s.
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, std::nullopt})),
+            (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5}));
+  // The radius grows with the distance travelled since the candidate. Back at x = 0 after
+  // entry 9 (x = 90), the odometry has travelled 180 m: entry j (x = 10 j, travelled 10 j)
+  // gets 15 + 0.5 * (180 - 10 j), which reaches it up to j = 7; exclusion keeps j <= 5.
+  LoopPolicy drifting = policy;
+  drifting.drift_per_m = 0.5;
+  const auto grown = recognizer.query(query, {10.0, at_x(0)}, drifting);
+  EXPECT_EQ(ids(grown), (std::vector<std::int64_t>{0, 1, 2, 3, 4, 5}));
+  EXPECT_DOUBLE_EQ(grown[0].gate_radius_m, 15.0 + 0.5 * 180.0);
+  EXPECT_DOUBLE_EQ(grown[5].gate_radius_m, 15.0 + 0.5 * 130.0);
+  EXPECT_DOUBLE_EQ(grown[3].pose_distance_m, 30.0);
+  drifting.radius_m = 0;
+  drifting.drift_per_m = 0.3;  // entry j: 0.3 * (180 - 10 j) >= 10 j up to j = 4
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)}, drifting)),
+            (std::vector<std::int64_t>{0, 1, 2, 3, 4}));
+  // A window of 7 s back from t = 10: entries stamped >= 3 s.
+  LoopPolicy windowed = policy;
+  windowed.radius_gate = false;
+  windowed.window_s = 7.0;
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)}, windowed)),
+            (std::vector<std::int64_t>{3, 4, 5}));
+  // The last 8 entries excluded by count.
+  LoopPolicy counted = windowed;
+  counted.window_s = 0;
+  counted.exclude_recent_s = 0;
+  counted.exclude_recent_entries = 8;
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)}, counted)),
+            (std::vector<std::int64_t>{0, 1}));
+  counted.top_k = 1;
+  EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)}, counted)), (std::vector<std::int64_t>{0}));
+}
+
+/// Relative pose error: translation [m] and rotation angle [deg].
+std::pair<double, double> pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  const Eigen::Isometry3d delta = a.inverse() * b;
+  return {delta.translation().norm(), Eigen::AngleAxisd(delta.rotation()).angle() * 180.0 / M_PI};
+}
+
+TEST(GeometricVerification, RecoversAKnownOffsetAndRejectsAnotherPlace) {
+  const auto& s0 = simulation().sessions()[0].frames;
+  const auto& s1 = simulation().sessions()[1].frames;
+  VerificationConfig config;
+  config.voxel_size_m = 0.3;
+  config.max_correspondence_m = 2.0;
+  config.max_iterations = 60;
+  for (const auto method : {VerificationMethod::kIcp, VerificationMethod::kGicp}) {
+    config.method = method;
+    const std::string name = method == VerificationMethod::kIcp ? "icp" : "gicp";
+    // Frame 4 of both sessions: the same stretch of road, 3.5 m apart, the world changed
+    // a little (session 1: change 0.3). The start is the truth off by 0.6 m and 4 deg.
+    const auto query = verification_cloud(simulation().scan(1, 4), config.voxel_size_m);
+    const auto candidate = verification_cloud(simulation().scan(0, 4), config.voxel_size_m);
+    const Eigen::Isometry3d truth = s0[4].T_world_sensor.inverse() * s1[4].T_world_sensor;
+    ASSERT_GT((truth.translation()).norm(), 3.0);
+    Eigen::Isometry3d start = truth;
+    start.translate(Eigen::Vector3d(0.4, -0.45, 0.0));
+    start.rotate(Eigen::AngleAxisd(4.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    const auto result = verify(query, candidate, start, config);
+    EXPECT_TRUE(result.accepted) << name << " overlap " << result.overlap << " fitness "
+                                 << result.fitness;
+    const auto [meters, degrees] = pose_error(result.T_candidate_query, truth);
+    EXPECT_LT(meters, 0.3) << name;
+    EXPECT_LT(degrees, 2.0) << name;
+    // Another place: frame 9 of session 0 is 25 m further on.
+    const auto elsewhere = verification_cloud(simulation().scan(0, 9), config.voxel_size_m);
+    const auto wrong = verify(query, elsewhere, Eigen::Isometry3d::Identity(), config);
+    EXPECT_FALSE(wrong.accepted) << name << " overlap " << wrong.overlap << " fitness "
+                                 << wrong.fitness;
+    EXPECT_LT(wrong.overlap, 0.5 * result.overlap) << name;
+  }
+}
+
+TEST(PlaceRecognizer, VerificationInProcessRejectsAWrongCandidate) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy;
+  policy.exclude_recent_s = 0;
+  policy.radius_gate = false;
+  policy.threshold = 4.0;
+  policy.verification.method = VerificationMethod::kIcp;
+  policy.verification.voxel_size_m = 0.3;
+  policy.verification.max_correspondence_m = 2.0;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+  // The map holds frame 9, but the odometry (drifted) put it where frame 4 is; the query is
+  // frame 4, 25 m from frame 9: the gates and the threshold let it through, the geometry
+  // says no.
+  recognizer.add(simulation().scan(0, 9), frames[4].T_world_sensor, 0.0);
+  const auto decision = recognizer.process(simulation().scan(0, 4), frames[4].T_world_sensor, 1.0);
+  ASSERT_TRUE(decision.candidate);
+  ASSERT_TRUE(decision.verification);
+  EXPECT_FALSE(decision.accepted);
+  EXPECT_THAT(decision.reason, HasSubstr("verification: overlap "));
+  // The same place again (frame 19 is frame 4's second-lap twin): accepted, relative pose
+  // near the identity.
+  const auto again = recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 2.0);
+  ASSERT_TRUE(again.candidate);
+  EXPECT_EQ(again.candidate->id, 1);
+  EXPECT_TRUE(again.accepted) << again.reason;
+  const auto [meters, degrees] =
+      pose_error(again.verification->T_candidate_query,
+                 frames[4].T_world_sensor.inverse() * frames[19].T_world_sensor);
+  EXPECT_LT(meters, 0.3);
+  EXPECT_LT(degrees, 2.0);
+}
+
+TEST(PlaceRecognizer, BadInputsAreErrorsAndLeaveTheStateUnchanged) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir dir;
+  const auto& frames = simulation().sessions()[0].frames;
+  PlaceRecognizer recognizer(std::make_unique<ModelScanDescriber>(describer_options(backbone)),
+                             gated_policy());
+  recognizer.process(simulation().scan(0, 0), frames[0].T_world_sensor, frames[0].time);
+  recognizer.process(simulation().scan(0, 1), frames[1].T_world_sensor, frames[1].time);
+  const auto descriptor = recognizer.describe(simulation().scan(0, 2));
+  const auto unchanged = [&] { EXPECT_EQ(recognizer.size(), 2u); };
+
+  EXPECT_THAT([&] { recognizer.process(data::Scan{}, frames[2].T_world_sensor, frames[2].time); },
+              ThrowsError(HasSubstr("cannot describe an empty scan")));
+  unchanged();
+  Eigen::Isometry3d nan_pose = frames[2].T_world_sensor;
+  nan_pose.translation().x() = std::nan("");
+  EXPECT_THAT([&] { recognizer.process(simulation().scan(0, 2), nan_pose, frames[2].time); },
+              ThrowsError(HasSubstr("non-finite")));
+  unchanged();
+  EXPECT_THAT([&] { recognizer.add(descriptor, frames[2].T_world_sensor, frames[0].time); },
+              ThrowsError(HasSubstr("goes back in time")));
+  unchanged();
+  EXPECT_THAT(
+      [&] {
+        recognizer.add({1, 2, 3}, frames[2].T_world_sensor, frames[2].time);
+      },
+      ThrowsError(HasSubstr("a descriptor of 3 values cannot join a map of ")));
+  EXPECT_THAT(
+      [&] {
+        recognizer.query({1, 2, 3}, {frames[2].time, std::nullopt});
+      },
+      ThrowsError(HasSubstr("a query descriptor of 3 values")));
+  unchanged();
+  LoopPolicy no_threshold = gated_policy();
+  no_threshold.threshold.reset();
+  recognizer.set_policy(no_threshold);
+  EXPECT_THAT([&] { recognizer.process(simulation().scan(0, 2), std::nullopt, frames[2].time); },
+              ThrowsError(HasSubstr("needs an acceptance threshold")));
+  unchanged();
+  LoopPolicy bad = gated_policy();
+  bad.radius_m = -1;
+  EXPECT_THAT([&] { recognizer.set_policy(bad); }, ThrowsError(HasSubstr("loop.policy.radius_m")));
+
+  // A map of another model: another head (and dimension), or other projection settings.
+  recognizer.save(dir / "map");
+  auto other = describer_options(backbone);
+  other.projection.bev.half_extent = 30.0;
+  PlaceRecognizer elsewhere(std::make_unique<ModelScanDescriber>(other), gated_policy());
+  elsewhere.add(descriptor, std::nullopt, 100.0);
+  EXPECT_THAT([&] { elsewhere.load(dir / "map"); },
+              ThrowsError(HasSubstr("was made by another model: projection settings ")));
+  EXPECT_EQ(elsewhere.size(), 1u);
+  PlaceRecognizer centroid(std::make_unique<CentroidDescriber>(), gated_policy());
+  EXPECT_THAT([&] { centroid.load(dir / "map"); },
+              ThrowsError(HasSubstr("describer 'dinov3-mean_std-bev-untrained' (this recognizer: "
+                                    "'centroid'); descriptor dimension ")));
+  EXPECT_THAT([&] { centroid.load(dir / "absent"); }, ThrowsError(HasSubstr("absent")));
+}
+
+}  // namespace
+}  // namespace lidarpr::recognition

@@ -19,3 +19,6 @@ lidarpr_add_benchmark(sim_bench sim_bench.cpp LIBS lidarpr::sim lidarpr_test_sup
 lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)
 lidarpr_add_benchmark(eval_bench eval_bench.cpp LIBS lidarpr::eval)
 lidarpr_add_benchmark(train_bench train_bench.cpp LIBS lidarpr::train lidarpr_test_support)
+lidarpr_add_benchmark(recognition_bench recognition_bench.cpp
+  LIBS lidarpr::recognition lidarpr_test_support)
+target_compile_definitions(recognition_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_PYTHON_FOR_TOOLS}")

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "bench_backbones.h"
 #include "core/rng.h"
 #include "model/place_model.h"
 
@@ -29,27 +30,13 @@ double peak_rss_mib() {
   return 0.0;
 }
 
-std::string backbone_file(const std::string& preset) {
-  const char* dir = std::getenv("LIDARPR_BENCH_DIR");
-  const std::string folder = dir ? dir : std::filesystem::temp_directory_path().string();
-  const std::string path = fmt::format("{}/lidarpr-bench-{}.pt", folder, preset);
-  if (!std::filesystem::exists(path)) {
-    const std::string command = fmt::format(
-        "'{}' '{}/scripts/export_dinov3.py' --random-init --preset {} --seed 1024 -o '{}' > "
-        "/dev/null",
-        LIDARPR_PYTHON, LIDARPR_SOURCE_DIR, preset, path);
-    if (std::system(command.c_str()) != 0) throw std::runtime_error("export failed: " + command);
-  }
-  return path;
-}
-
 /// One model per preset, kept for the whole run (loading ViT-B takes seconds).
 lidarpr::model::PlaceModel& model_for(const std::string& preset) {
   static std::map<std::string, std::unique_ptr<lidarpr::model::PlaceModel>> models;
   auto& slot = models[preset];
   if (!slot) {
     lidarpr::model::ModelConfig config;
-    config.backbone = backbone_file(preset);
+    config.backbone = lidarpr::bench::backbone_file(preset);
     const char* device = std::getenv("LIDARPR_BENCH_DEVICE");
     config.device = device ? device : "auto";
     config.batch_size = 16;

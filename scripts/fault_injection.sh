@@ -64,7 +64,7 @@ model:
   lora: {rank: 4, alpha: 8, dropout: 0.0}
   head: {type: netvlad, netvlad: {clusters: 4, kmeans_samples_per_image: 8}}
 train:
-  epochs: 8
+  epochs: 30
   batch_tuples: 4
   head_init_frames: 16
   tuples: {negatives: 3}
@@ -91,7 +91,7 @@ done
 
 # --- train --------------------------------------------------------------------------------
 latest_run() { ls -td "${WORK}/runs/faults"/*/ 2>/dev/null | head -n 1; }
-for delay in 2 6 12; do
+for delay in 2 5 9; do
   rm -rf "${WORK}/runs"
   status=$(interrupt_after "${delay}" KILL train "${CONFIG}")
   run=$(latest_run)
@@ -114,32 +114,37 @@ for delay in 2 6 12; do
     "exit ${status}; log.txt ${log_lines} lines; ${what}; ${leftovers} temporary folders"
 done
 rm -rf "${WORK}/runs"
-status=$(interrupt_after 8 INT train "${CONFIG}")
+status=$(interrupt_after 5 INT train "${CONFIG}")
 run=$(latest_run)
 "${LIDARPR}" train --resume "${run}" >/dev/null 2>&1
 resumed=$?
 ok=$([[ ${status} == 130 && -L "${run}checkpoints/last" && ${resumed} == 0 ]] && echo 0 || echo 1)
-report "${ok}" "train, SIGINT after 8 s" "exit ${status} (130 expected), checkpoint saved; resume ${resumed}"
+report "${ok}" "train, SIGINT after 5 s" "exit ${status} (130 expected), checkpoint saved; resume ${resumed}"
 checkpoint="${run}checkpoints/last"
 
 # --- export and eval ----------------------------------------------------------------------
-BANK=${WORK}/bank
-for delay in 1 3 5; do
-  rm -rf "${BANK}" "${WORK}"/bank.*
+BANKS=${WORK}/banks
+for delay in 1 1.5 2; do
+  rm -rf "${BANKS}"
   status=$(interrupt_after "${delay}" KILL export "${CONFIG}" --checkpoint "${checkpoint}" \
-    --sequence 01 --projection range --out "${BANK}")
-  visible=absent
-  if [[ -e "${BANK}" ]]; then
-    "${LIDARPR}" eval "${CONFIG}" --bank "${BANK}/01" >/dev/null 2>&1 && visible=complete ||
-      visible=HALF-WRITTEN
-  fi
-  "${LIDARPR}" export "${CONFIG}" --checkpoint "${checkpoint}" --sequence 01 --projection range \
-    --out "${BANK}" >/dev/null 2>&1
+    --sequence 00 01 --projection range --out "${BANKS}")
+  visible=""
+  for sequence in 00 01; do
+    state=absent
+    if [[ -e "${BANKS}/${sequence}" ]]; then
+      # A bank that reads and evaluates is whole (the map regime takes one bank alone).
+      "${LIDARPR}" eval "${CONFIG}" --bank "${BANKS}/${sequence}" --set eval.regime=map --set eval.map.exclude_seconds=2 \
+        >"${WORK}/eval.out" 2>&1 && state=complete || state="HALF-WRITTEN ($(tail -1 "${WORK}/eval.out"))"
+    fi
+    visible="${visible}${sequence} ${state}, "
+  done
+  "${LIDARPR}" export "${CONFIG}" --checkpoint "${checkpoint}" --sequence 00 01 --projection range \
+    --out "${BANKS}" >/dev/null 2>&1
   again=$?
-  ok=$([[ ${visible} != HALF-WRITTEN && ${again} == 0 ]] && echo 0 || echo 1)
-  report "${ok}" "export, kill -9 after ${delay} s" "exit ${status}; bank ${visible}; export again ${again}"
+  ok=$([[ ${visible} != *HALF-WRITTEN* && ${again} == 0 ]] && echo 0 || echo 1)
+  report "${ok}" "export, kill -9 after ${delay} s" "exit ${status}; banks ${visible}export again ${again}"
 done
-status=$(interrupt_after 0.5 KILL eval "${CONFIG}" --bank "${BANK}/01")
+status=$(interrupt_after 0.5 KILL eval "${CONFIG}" --bank "${BANKS}/01" --set eval.regime=map --set eval.map.exclude_seconds=2)
 half=0
 for metrics in $(find "${WORK}/runs" -name metrics.json); do
   "${PYTHON}" -c "import json,sys; json.load(open(sys.argv[1]))" "${metrics}" 2>/dev/null || half=1

@@ -4,6 +4,7 @@
 #include <faiss/IndexFlat.h>
 #include <faiss/impl/FaissException.h>
 #include <faiss/index_factory.h>
+#include <faiss/utils/distances.h>
 
 #include <algorithm>
 #include <cstring>
@@ -45,15 +46,6 @@ std::unique_ptr<faiss::Index> make_index(const MapIndexConfig& config, std::size
         config.factory);
   }
   return index;
-}
-
-float squared_distance(const float* a, const float* b, std::size_t dimension) {
-  float sum = 0;
-  for (std::size_t j = 0; j < dimension; ++j) {
-    const float d = a[j] - b[j];
-    sum += d * d;
-  }
-  return sum;
 }
 
 bool nearer(const Neighbour& a, const Neighbour& b) {
@@ -178,10 +170,6 @@ const VerificationCloud* PlaceMap::cloud(std::int64_t id) const {
 
 std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
                            std::optional<VerificationCloud> cloud) {
-  // Everything that can fail is done before anything is stored.
-  descriptors_.reserve(descriptors_.size() + dimension());
-  entries_.reserve(entries_.size() + 1);
-  clouds_.reserve(clouds_.size() + 1);
   index_->add(1, descriptor);
   descriptors_.insert(descriptors_.end(), descriptor, descriptor + dimension());
   entries_.push_back(entry);
@@ -202,12 +190,12 @@ std::vector<Neighbour> PlaceMap::search(const float* query, std::size_t k,
   if (candidates == 0) return out;
   k = std::min(k, candidates);
   if (!all && (candidates <= kExhaustiveLimit || index_config_.factory == "Flat")) {
-    // Exact over the eligible rows: the same squared L2 IndexFlatL2 computes.
+    // Exact over the eligible rows: the same squared L2 (and SIMD kernel) IndexFlatL2 uses.
     out.reserve(candidates);
     for (std::size_t i = 0; i < entries_.size(); ++i) {
       if (eligible[i] == 0) continue;
       out.push_back({static_cast<std::int64_t>(i),
-                     squared_distance(query, descriptors_.data() + i * dimension(), dimension())});
+                     faiss::fvec_L2sqr(query, descriptors_.data() + i * dimension(), dimension())});
     }
     std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k), out.end(), nearer);
     out.resize(k);

@@ -8,7 +8,8 @@ For every entry of experiments/paper/table3.yaml and experiments/paper/warehouse
     published: {recall_at_1, max_f1, auc, source}   from the CSV (Table III / WAREHOUSE table)
     table: {block, row_group, row, column}          the paper's layout for summary.tex
                                                      (columns named as in the paper)
-and fails when an entry has no row in the CSV or a CSV row has no entry. The CSV names
+and fails when an entry has no row in the CSV or a CSV row has no entry. Baseline entries
+(<dataset>_<sequence>_scan_context) have no published numbers and are left as they are. The CSV names
 sequences as the paper does (RB01, S1); the configs keep the readers' names (Roundabout01,
 warehouse01). Standard library only; the files are edited as text, comments kept.
 """
@@ -56,6 +57,12 @@ def fill(path, source, published, used):
         name = match.group(1)
         block = [lines[i]]
         i += 1
+        if name.endswith("_scan_context"):  # a baseline: no published numbers, kept as it is
+            while i < len(lines) and lines[i].startswith("      ") and not ENTRY.match(lines[i]):
+                block.append(lines[i])
+                i += 1
+            out.extend(block)
+            continue
         while i < len(lines) and lines[i].startswith("      ") and not ENTRY.match(lines[i]):
             if not lines[i].lstrip().startswith(("published:", "table:")):
                 block.append(lines[i])

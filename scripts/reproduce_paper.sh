@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Reproduces the paper's Table III (and, when WAREHOUSE_ROOT is set, its WAREHOUSE table):
 # trains the 4 projections x 2 heads on the first 3000 frames of KITTI 00, exports
-# descriptor banks of the test sequences with each best checkpoint, runs the batch
-# evaluation and prints the summary beside the paper's published numbers.
+# descriptor banks of the test sequences with each best checkpoint and with the Scan Context
+# baseline, runs the batch evaluation and prints the summary beside the paper's published
+# numbers.
 #
 # Needs (checked first, before any work starts):
 #   KITTI_ROOT      KITTI odometry root holding sequences/ and poses/ (00, 02, 05, 06)
@@ -62,6 +63,18 @@ for head in netvlad mean_std; do
           --checkpoint "${checkpoint}" --sequence "${sequence}" --out "${bank}"
       done
     done
+  done
+done
+
+# The Scan Context baseline on the same frames (training-free: no cache, no checkpoint).
+for dataset in kitti nclt helipr ${WAREHOUSE_ROOT:+warehouse}; do
+  config=experiments/paper/export_${dataset}.yaml
+  sequences=$("${LIDARPR}" config show "${config}" | sed -n 's/^  sequences: \[\(.*\)\]$/\1/p' | tr -d '",')
+  for sequence in ${sequences}; do
+    bank=${LIDARPR_BANKS}/${dataset}_${sequence}_scan_context
+    [[ -f ${bank}/meta.json ]] && continue
+    "${LIDARPR}" export "${config}" --set describer=scan_context --sequence "${sequence}" \
+      --out "${bank}"
   done
 done
 

@@ -3,6 +3,7 @@
 add_subdirectory(core)
 add_subdirectory(config)
 add_subdirectory(data)
+add_subdirectory(scancontext)
 add_subdirectory(sim)
 add_subdirectory(projection)
 add_subdirectory(model)

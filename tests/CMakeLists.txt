@@ -70,6 +70,7 @@ lidarpr_add_test(cli
   cli/experiments_test.cpp
   cli/loop_test.cpp
   cli/run_test.cpp
+  cli/scan_context_cli_test.cpp
   model/model_fixture.cpp
   LIBS lidarpr::core lidarpr::config nlohmann_json::nlohmann_json GTest::gmock)
 add_dependencies(test_cli lidarpr)
@@ -137,6 +138,11 @@ lidarpr_add_test(describe
 target_include_directories(test_describe PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_describe PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 add_dependencies(test_describe lidarpr)
+
+# The Scan Context baseline against its definition, on the real KITTI scans.
+lidarpr_add_test(scancontext
+  scancontext/scan_context_test.cpp
+  LIBS lidarpr::scancontext lidarpr::eval GTest::gmock)
 
 # Online place recognition used as a SLAM system uses it: an in-memory simulated session
 # and the tiny backbone of the model tests (shared fixture folder).

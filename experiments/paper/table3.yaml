@@ -539,3 +539,62 @@ eval:
       sequence: "Roundabout03"
       published: {recall_at_1: 0.361, max_f1: 0.819, auc: 0.876, source: "Table III"}
       table: {block: "HeLiPR", row_group: "Mean+Std", row: "Front view", column: "RB03"}
+    # The Scan Context baseline (describer: scan_context), computed by this evaluator on the
+    # same frames; the paper gives no numbers for it.
+    - name: kitti_02_scan_context
+      group: "kitti/02"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/kitti_02_scan_context
+      regime: intra
+      sequence: "02"
+      table: {block: "KITTI", row_group: "Baseline", row: "Scan Context", column: "02"}
+    - name: kitti_05_scan_context
+      group: "kitti/05"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/kitti_05_scan_context
+      regime: intra
+      sequence: "05"
+      table: {block: "KITTI", row_group: "Baseline", row: "Scan Context", column: "05"}
+    - name: kitti_06_scan_context
+      group: "kitti/06"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/kitti_06_scan_context
+      regime: intra
+      sequence: "06"
+      table: {block: "KITTI", row_group: "Baseline", row: "Scan Context", column: "06"}
+    - name: nclt_2012-02-04_scan_context
+      group: "nclt/2012-02-04"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2012-02-04_scan_context
+      database_bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2012-01-15_scan_context
+      regime: inter
+      sequence: "2012-02-04"
+      table: {block: "NCLT", row_group: "Baseline", row: "Scan Context", column: "2012-02-04"}
+    - name: nclt_2012-06-15_scan_context
+      group: "nclt/2012-06-15"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2012-06-15_scan_context
+      database_bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2012-01-15_scan_context
+      regime: inter
+      sequence: "2012-06-15"
+      table: {block: "NCLT", row_group: "Baseline", row: "Scan Context", column: "2012-06-15"}
+    - name: nclt_2013-02-23_scan_context
+      group: "nclt/2013-02-23"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2013-02-23_scan_context
+      database_bank: ${LIDARPR_BANKS:-outputs/banks}/nclt_2012-01-15_scan_context
+      regime: inter
+      sequence: "2013-02-23"
+      table: {block: "NCLT", row_group: "Baseline", row: "Scan Context", column: "2013-02-23"}
+    - name: helipr_Roundabout01_scan_context
+      group: "helipr/Roundabout01"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/helipr_Roundabout01_scan_context
+      regime: intra
+      sequence: "Roundabout01"
+      table: {block: "HeLiPR", row_group: "Baseline", row: "Scan Context", column: "RB01"}
+    - name: helipr_Roundabout02_scan_context
+      group: "helipr/Roundabout02"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/helipr_Roundabout02_scan_context
+      regime: intra
+      sequence: "Roundabout02"
+      table: {block: "HeLiPR", row_group: "Baseline", row: "Scan Context", column: "RB02"}
+    - name: helipr_Roundabout03_scan_context
+      group: "helipr/Roundabout03"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/helipr_Roundabout03_scan_context
+      regime: intra
+      sequence: "Roundabout03"
+      table: {block: "HeLiPR", row_group: "Baseline", row: "Scan Context", column: "RB03"}

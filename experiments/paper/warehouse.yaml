@@ -61,3 +61,10 @@ eval:
       sequence: "warehouse01"
       published: {recall_at_1: 0.718, max_f1: 0.844, auc: 0.934, source: "WAREHOUSE table"}
       table: {block: "WAREHOUSE", row_group: "Mean+Std", row: "Front view", column: "S1"}
+    # The Scan Context baseline (describer: scan_context); the paper gives no numbers for it.
+    - name: warehouse_warehouse01_scan_context
+      group: "warehouse"
+      bank: ${LIDARPR_BANKS:-outputs/banks}/warehouse_warehouse01_scan_context
+      regime: intra
+      sequence: "warehouse01"
+      table: {block: "WAREHOUSE", row_group: "Baseline", row: "Scan Context", column: "S1"}

@@ -12,6 +12,7 @@
 #include "config/schemas/output_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/run_schema.h"
+#include "config/schemas/scan_context_schema.h"
 #include "config/schemas/sim_schema.h"
 #include "config/schemas/train_schema.h"
 #include "core/error.h"
@@ -42,7 +43,14 @@ struct SchemaOf<ExperimentConfig> {
           "the four 2-D projections: bev, polar, range, front");
     f.add("cache", &ExperimentConfig::cache,
           "projection-tensor cache: folder, dtype, build threads");
+    f.add_enum("describer", &ExperimentConfig::describer,
+               {{describer_kind_name(DescriberKind::kModel), DescriberKind::kModel},
+                {describer_kind_name(DescriberKind::kScanContext), DescriberKind::kScanContext}},
+               "what describes the frames in export, eval and run: the place model (sections "
+               "model, projection) or the Scan Context baseline (section scan_context)");
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
+    f.add("scan_context", &ExperimentConfig::scan_context,
+          "Scan Context baseline (describer: scan_context), the original's defaults");
     f.add("train", &ExperimentConfig::train,
           "trainer: tuples, mining, AdamW groups, schedule, validation");
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <string>
 
+#include "config/describer_config.h"
 #include "config/run_config.h"
 #include "core/output_config.h"
 #include "data/dataset_config.h"
@@ -14,6 +15,7 @@
 #include "model/model_config.h"
 #include "projection/projection_config.h"
 #include "recognition/loop_config.h"
+#include "scancontext/scan_context.h"
 #include "sim/sim_config.h"
 #include "train/train_config.h"
 
@@ -24,10 +26,12 @@ struct ExperimentConfig {
   std::uint64_t seed = 1024;           ///< Seeds every random draw (the paper's code uses 1024)
   OutputConfig output;
   data::DatasetConfig dataset;  ///< Scan source: format, root, sequences, sensor, ground truth
-  projection::PreprocessConfig preprocess;  ///< ROI, ground removal, voxels, curvature
-  projection::ProjectionConfig projection;  ///< BEV, polar, range and front-view tensors
-  projection::CacheConfig cache;            ///< Projection-tensor cache of `lidarpr cache`
-  model::ModelConfig model;                 ///< Backbone, LoRA and descriptor head
+  projection::PreprocessConfig preprocess;          ///< ROI, ground removal, voxels, curvature
+  projection::ProjectionConfig projection;          ///< BEV, polar, range and front-view tensors
+  projection::CacheConfig cache;                    ///< Projection-tensor cache of `lidarpr cache`
+  DescriberKind describer = DescriberKind::kModel;  ///< The place model, or Scan Context
+  model::ModelConfig model;                         ///< Backbone, LoRA and descriptor head
+  scancontext::ScanContextConfig scan_context;      ///< The Scan Context baseline
   train::TrainConfig train;          ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs

@@ -1,10 +1,14 @@
-# describe: the place model over the projection-tensor cache as an eval::Describer, and
-# descriptor banks of whole sequences (`lidarpr export`, `lidarpr eval` without --bank).
+# describe: descriptor banks of whole sequences (`lidarpr export`, `lidarpr eval` without
+# --bank) from the place model over the projection-tensor cache, or from the Scan Context
+# baseline (BankDescriber chooses by the config's `describer`).
 add_library(lidarpr_describe STATIC
+  bank_describer.cpp
   model_describer.cpp
   model_evaluation.cpp
+  scan_context_describer.cpp
   sequence_describer.cpp)
 target_link_libraries(lidarpr_describe
-  PUBLIC lidarpr::eval lidarpr::model lidarpr::projection lidarpr::data lidarpr::config)
+  PUBLIC lidarpr::eval lidarpr::scancontext lidarpr::model lidarpr::projection lidarpr::data
+         lidarpr::config)
 lidarpr_set_warnings(lidarpr_describe)
 add_library(lidarpr::describe ALIAS lidarpr_describe)

@@ -75,8 +75,8 @@ std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime,
   return targets;
 }
 
-eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence,
-                             Purpose purpose, const fs::path& bank_root) {
+eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
+                             const fs::path& bank_root) {
   const fs::path dir = bank_root.empty() ? fs::path() : bank_root / folder_name(sequence);
   if (!dir.empty() && fs::exists(dir / "meta.json")) {
     eval::DescriptorBank stored = eval::read_bank(dir);
@@ -97,7 +97,7 @@ eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& se
   return bank;
 }
 
-std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer,
+std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
                                             const ExperimentConfig& config,
                                             const ModelEvaluationOptions& options,
                                             const fs::path& out_dir) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "config/experiment_config.h"
+#include "describe/bank_describer.h"
 #include "describe/sequence_describer.h"
 #include "eval/evaluate.h"
 
@@ -49,7 +50,7 @@ struct ModelEvaluation {
 /// Computes (or reuses) the banks, evaluates every target and writes each one's files with
 /// eval::write_evaluation: to `out_dir` itself when there is one evaluation, else to
 /// <out_dir>/<query sequence>.
-std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer,
+std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
                                             const ExperimentConfig& config,
                                             const ModelEvaluationOptions& options,
                                             const std::filesystem::path& out_dir);
@@ -57,8 +58,8 @@ std::vector<ModelEvaluation> evaluate_model(SequenceDescriber& describer,
 /// The bank of `sequence` from `bank_root` when it exists and matches `describer` (see
 /// ModelEvaluationOptions::bank_root), else computed (and written there when bank_root is
 /// set).
-eval::DescriptorBank bank_of(SequenceDescriber& describer, const std::string& sequence,
-                             Purpose purpose, const std::filesystem::path& bank_root);
+eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
+                             const std::filesystem::path& bank_root);
 
 /// A sequence name as one path component ('/' becomes '-').
 std::string folder_name(const std::string& sequence);

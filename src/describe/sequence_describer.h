@@ -18,6 +18,7 @@
 #include <string>
 
 #include "config/experiment_config.h"
+#include "describe/bank_describer.h"
 #include "eval/bank.h"
 #include "projection/types.h"
 
@@ -35,17 +36,13 @@ struct DescribeOptions {
   std::string head_init_sequence;
 };
 
-/// Why a sequence is described: evaluation needs ground-truth poses (KITTI 11-21 and
-/// other pose-less sequences are refused), an export does not (their poses are identity).
-enum class Purpose { kEvaluation, kExport };
-
-class SequenceDescriber {
+class SequenceDescriber : public BankDescriber {
  public:
   /// Loads the backbone (model.backbone on model.device) and the checkpoint when given.
   /// Throws lidarpr::Error for a missing checkpoint file, a checkpoint made for another
   /// backbone or head, or an unknown projection name.
   SequenceDescriber(const ExperimentConfig& config, DescribeOptions options);
-  ~SequenceDescriber();
+  ~SequenceDescriber() override;
   SequenceDescriber(const SequenceDescriber&) = delete;
   SequenceDescriber& operator=(const SequenceDescriber&) = delete;
 
@@ -53,16 +50,16 @@ class SequenceDescriber {
   /// descriptors [N, D] (L2-normalised when eval.normalize), T_world_sensor poses,
   /// timestamps [s], frame ids, and meta (describer, checkpoint checksum, projection
   /// hash, dataset format, sequence name). Computed in batches of eval.batch_size frames.
-  eval::DescriptorBank describe(const std::string& sequence, Purpose purpose);
+  eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
 
   /// The bank of `sequence` without descriptors (descriptors.rows = 0): poses, timestamps,
   /// frame ids and the meta (normalized included) describe() gives it. Opens the sequence (file
   /// lists, poses), no scans; refuses a sequence without poses for evaluation.
-  eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const;
+  eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
 
   /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint, and
   /// "-kmeans-<sequence>" for an untrained NetVLAD once its k-means sequence is known.
-  std::string describer_name() const;
+  std::string describer_name() const override;
   projection::ProjectionKind projection() const;
   /// hex64 of the checkpoint file; empty for the untrained model.
   const std::string& checkpoint_checksum() const;

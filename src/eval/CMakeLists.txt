@@ -9,10 +9,11 @@ add_library(lidarpr_eval STATIC
   plot.cpp
   positives.cpp
   report.cpp
+  rerank.cpp
   retrieval.cpp)
 target_link_libraries(lidarpr_eval
   PUBLIC lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
+  PRIVATE lidarpr::scancontext faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
 target_include_directories(lidarpr_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_eval)
 add_library(lidarpr::eval ALIAS lidarpr_eval)

@@ -125,19 +125,26 @@ std::string faiss_version() {
 
 nlohmann::json meta_json(const DescriptorBank& bank) {
   const BankMeta& m = bank.meta;
-  return {{"format", kBankFormat},
-          {"describer", m.describer},
-          {"checkpoint_checksum", m.checkpoint_checksum},
-          {"projection_hash", m.projection_hash},
-          {"model_hash", m.model_hash},
-          {"dataset", m.dataset},
-          {"sequence", m.sequence},
-          {"frames", bank.size()},
-          {"dimension", bank.descriptors.dim},
-          {"normalized", m.normalized},
-          {"distance", "squared L2 (faiss IndexFlatL2)"},
-          {"lidarpr_version", version_string()},
-          {"faiss_version", faiss_version()}};
+  nlohmann::json json = {{"format", kBankFormat},
+                         {"describer", m.describer},
+                         {"checkpoint_checksum", m.checkpoint_checksum},
+                         {"projection_hash", m.projection_hash},
+                         {"model_hash", m.model_hash},
+                         {"dataset", m.dataset},
+                         {"sequence", m.sequence},
+                         {"frames", bank.size()},
+                         {"dimension", bank.descriptors.dim},
+                         {"normalized", m.normalized},
+                         {"distance", "squared L2 (faiss IndexFlatL2)"},
+                         {"lidarpr_version", version_string()},
+                         {"faiss_version", faiss_version()}};
+  if (!m.normalizable) json["normalizable"] = false;
+  if (!bank.rerank.empty()) {
+    nlohmann::json parameters = nlohmann::json::object();
+    for (const auto& [name, value] : bank.rerank.parameters) parameters[name] = value;
+    json["reranker"] = {{"kind", bank.rerank.kind}, {"parameters", parameters}};
+  }
+  return json;
 }
 
 /// Reads one .npy of the bank and checks its dtype and leading dimension.
@@ -154,12 +161,42 @@ NpyArray read_member(const fs::path& dir, const std::string& name, DType dtype, 
   return array;
 }
 
+/// The re-ranking data of a bank whose meta.json names a reranker.
+RerankData read_rerank(const fs::path& dir, const nlohmann::json& reranker, std::size_t rows) {
+  if (!reranker.is_object() || !reranker.contains("kind") || !reranker["kind"].is_string() ||
+      !reranker.contains("parameters") || !reranker["parameters"].is_object()) {
+    fail("meta.json: 'reranker' must be {{\"kind\": name, \"parameters\": {{...}}}}");
+  }
+  RerankData data;
+  data.kind = reranker["kind"].get<std::string>();
+  for (auto it = reranker["parameters"].begin(); it != reranker["parameters"].end(); ++it) {
+    if (!it.value().is_number())
+      fail("meta.json: reranker parameter '{}' is not a number", it.key());
+    data.parameters.emplace_back(it.key(), it.value().get<double>());
+  }
+  NpyArray array = read_member(dir, "rerank.npy", DType::kFloat32, 2);
+  if (static_cast<std::size_t>(array.shape[0]) != rows) {
+    fail("rerank.npy has {} rows but descriptors.npy has {}", array.shape[0], rows);
+  }
+  data.width = static_cast<std::size_t>(array.shape[1]);
+  data.values.assign(array.data<float>(), array.data<float>() + array.element_count());
+  require_finite(data.values.data(), rows, data.width, "rerank.npy");
+  return data;
+}
+
 std::string string_or_empty(const nlohmann::json& json, const char* key) {
   auto it = json.find(key);
   return it != json.end() && it->is_string() ? it->get<std::string>() : std::string();
 }
 
 }  // namespace
+
+double RerankData::parameter(const std::string& name) const {
+  for (const auto& [key, value] : parameters) {
+    if (key == name) return value;
+  }
+  fail("the bank's {} re-ranking data lacks the parameter '{}'", kind, name);
+}
 
 std::vector<Eigen::Vector3d> DescriptorBank::positions() const {
   std::vector<Eigen::Vector3d> out;
@@ -205,6 +242,10 @@ void write_bank(const fs::path& dir, const DescriptorBank& bank,
     write_npy(temp / "timestamps.npy", bank.timestamps, {n});
     write_npy(temp / "frame_ids.npy", bank.frame_ids, {n});
     atomic_write_file(temp / "meta.json", meta_json(bank).dump(2) + "\n");
+    if (!bank.rerank.empty()) {
+      write_npy(temp / "rerank.npy", DType::kFloat32, bank.rerank.values.data(),
+                {n, static_cast<std::int64_t>(bank.rerank.width)});
+    }
     faiss::IndexFlatL2 index(static_cast<faiss::Index::idx_t>(bank.descriptors.dim));
     index.add(n, bank.descriptors.values.data());
     atomic_write_file(temp / "index.faiss", [&](AtomicFileWriter& file) {
@@ -256,6 +297,10 @@ DescriptorBank read_bank(const fs::path& dir) {
            meta["normalized"].dump().substr(0, 40));
     }
     bank.meta.normalized = meta.value("normalized", false);
+    if (meta.contains("normalizable") && !meta["normalizable"].is_boolean()) {
+      fail("{}: 'normalizable' must be true or false", meta_path.string());
+    }
+    bank.meta.normalizable = meta.value("normalizable", true);
 
     NpyArray descriptors = read_member(dir, "descriptors.npy", DType::kFloat32, 2);
     const auto n = descriptors.shape[0];
@@ -313,6 +358,7 @@ DescriptorBank read_bank(const fs::path& dir) {
     }
     bank.validate(dir.string());
     verify_index_file(dir, bank);
+    if (meta.contains("reranker")) bank.rerank = read_rerank(dir, meta["reranker"], bank.size());
     return bank;
   });
 }

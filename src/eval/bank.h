@@ -17,6 +17,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "eval/descriptors.h"
@@ -36,11 +37,29 @@ struct BankMeta {
   /// untrained model has no checkpoint, so without it banks of differently configured
   /// untrained models looked alike. Empty in banks written before it (never reused).
   std::string model_hash;
-  std::string dataset;          ///< Dataset identity (e.g. "kitti")
-  std::string sequence;         ///< Sequence name ("00", "2012-01-15"), used for splits
-  bool normalized = false;      ///< Rows are L2-normalised
+  std::string dataset;      ///< Dataset identity (e.g. "kitti")
+  std::string sequence;     ///< Sequence name ("00", "2012-01-15"), used for splits
+  bool normalized = false;  ///< Rows are L2-normalised
+  /// The descriptors may be L2-normalised for search (false: Scan Context's ring keys,
+  /// searched as they are, as the original does).
+  bool normalizable = true;
   std::string lidarpr_version;  ///< Filled by write_bank
   std::string faiss_version;    ///< Filled by write_bank
+};
+
+/// Per-frame data of a describer-specific distance that re-ranks the candidates the
+/// descriptors find (eval/rerank.h): Scan Context keeps its full [rings, sectors] matrices
+/// here and its ring keys as the descriptors. Stored as rerank.npy [N, width] float32 and
+/// meta.json "reranker": {"kind": ..., "parameters": {...}}. Empty kind: none.
+struct RerankData {
+  std::string kind;                                        ///< e.g. "scan_context"
+  std::vector<std::pair<std::string, double>> parameters;  ///< e.g. rings, sectors, candidates
+  std::size_t width = 0;                                   ///< Floats per frame
+  std::vector<float> values;                               ///< [N, width] row-major
+
+  bool empty() const { return kind.empty(); }
+  /// The parameter called `name`; throws lidarpr::Error when the bank lacks it.
+  double parameter(const std::string& name) const;
 };
 
 struct DescriptorBank {
@@ -49,6 +68,7 @@ struct DescriptorBank {
   std::vector<double> timestamps;        ///< [s]
   std::vector<std::int64_t> frame_ids;
   BankMeta meta;
+  RerankData rerank;
 
   std::size_t size() const { return descriptors.rows; }
   /// Sensor positions in the world frame [m].

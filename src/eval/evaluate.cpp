@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "eval/positives.h"
+#include "eval/rerank.h"
 #include "eval/retrieval.h"
 
 namespace lidarpr::eval {
@@ -40,9 +41,10 @@ std::size_t max_k(const EvalConfig& config) {
   return std::size_t(k);
 }
 
-std::size_t search_k(const EvalConfig& config, std::size_t database_rows) {
+/// k of the search: the largest R@k and R@1%, and at least `coarse` candidates for a reranker.
+std::size_t search_k(const EvalConfig& config, std::size_t database_rows, std::size_t coarse) {
   return std::max<std::size_t>(
-      1, std::min(database_rows, std::max(max_k(config), one_percent_k(database_rows))));
+      1, std::min(database_rows, std::max({max_k(config), one_percent_k(database_rows), coarse})));
 }
 
 void check_sorted_times(const DescriptorBank& bank, const char* regime) {
@@ -61,7 +63,7 @@ std::string split_name(const DescriptorBank& bank, const EvalConfig& config) {
 }
 
 Retrieval retrieve_intra(const DescriptorBank& bank, const EvalConfig& config,
-                         EvaluationResult& result) {
+                         EvaluationResult& result, std::size_t coarse) {
   const std::size_t n = bank.size();
   const std::string name = split_name(bank, config);
   std::int64_t split = 0;
@@ -86,7 +88,7 @@ Retrieval retrieve_intra(const DescriptorBank& bank, const EvalConfig& config,
   Retrieval r;
   r.total_database = split_rows;
   for (std::size_t q = std::size_t(first_query); q < n; ++q) r.query_rows.push_back(q);
-  const std::size_t k = search_k(config, split_rows);
+  const std::size_t k = search_k(config, split_rows, coarse);
   auto index = build_index(view(bank.descriptors, 0, split_rows), config.index);
   r.neighbours = search_index(*index, view(bank.descriptors, std::size_t(first_query)), k);
   r.database_size.assign(r.query_rows.size(), split_rows);
@@ -117,13 +119,13 @@ Strided strided(const DescriptorMatrix& m, std::int64_t stride) {
 }
 
 Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& database,
-                         const EvalConfig& config, EvaluationResult& result) {
+                         const EvalConfig& config, EvaluationResult& result, std::size_t coarse) {
   Strided db = strided(database.descriptors, config.inter.database_stride);
   Strided q = strided(queries.descriptors, config.inter.query_stride);
   Retrieval r;
   r.total_database = db.rows.size();
   r.query_rows = q.rows;
-  const std::size_t k = search_k(config, db.rows.size());
+  const std::size_t k = search_k(config, db.rows.size(), coarse);
   auto index = build_index(db.view, config.index);
   r.neighbours = search_index(*index, q.view, k);
   db.copy = DescriptorMatrix();  // the index holds its own copy
@@ -139,7 +141,7 @@ Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& da
 }
 
 Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& config,
-                               EvaluationResult& result) {
+                               EvaluationResult& result, std::size_t coarse) {
   check_sorted_times(bank, "time_window");
   const std::size_t n = bank.size();
   const auto& t = bank.timestamps;
@@ -159,7 +161,7 @@ Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& con
   }
   Retrieval r;
   r.total_database = n;
-  const std::size_t k = search_k(config, widest);
+  const std::size_t k = search_k(config, widest, coarse);
   Neighbours all = search_ranges(view(bank.descriptors), view(bank.descriptors), *ranges, k);
   // Keep only queries that had something to search.
   std::vector<std::size_t> kept;
@@ -188,7 +190,7 @@ Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& con
 }
 
 Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
-                       EvaluationResult& result) {
+                       EvaluationResult& result, std::size_t coarse) {
   check_sorted_times(bank, "map");
   const std::size_t n = bank.size();
   const auto& t = bank.timestamps;
@@ -215,7 +217,7 @@ Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
   }
   Retrieval r;
   r.total_database = n;
-  const std::size_t k = search_k(config, n - widest);
+  const std::size_t k = search_k(config, n - widest, coarse);
   // Search k + the widest exclusion, then drop excluded rows: exact for a flat index,
   // and works with any approximate index as well.
   auto index = build_index(view(bank.descriptors), config.index);
@@ -243,10 +245,32 @@ Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
 }
 
 void normalize_if_needed(DescriptorBank& bank, const EvalConfig& config) {
-  if (!config.normalize || bank.meta.normalized) return;
+  if (!config.normalize || bank.meta.normalized || !bank.meta.normalizable) return;
   with_context("L2-normalising bank of sequence '" + bank.meta.sequence + "'",
                [&] { l2_normalize(bank.descriptors); });
   bank.meta.normalized = true;
+}
+
+/// Re-scores each query's candidates with the reranker and re-sorts them (ties by rank).
+void rerank(Neighbours& neighbours, const std::vector<std::size_t>& query_rows,
+            const Reranker& reranker) {
+  const std::size_t k = neighbours.k;
+#pragma omp parallel for schedule(dynamic, 16)
+  for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(query_rows.size()); ++i) {
+    const auto q = std::size_t(i);
+    std::vector<std::pair<float, std::int64_t>> scored;
+    for (std::size_t rank = 0; rank < k; ++rank) {
+      const std::int64_t label = neighbours.label(q, rank);
+      if (label < 0) break;
+      scored.emplace_back(reranker.distance(query_rows[q], std::size_t(label)), label);
+    }
+    std::stable_sort(scored.begin(), scored.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    for (std::size_t rank = 0; rank < scored.size(); ++rank) {
+      neighbours.distances[q * k + rank] = scored[rank].first;
+      neighbours.labels[q * k + rank] = scored[rank].second;
+    }
+  }
 }
 
 }  // namespace
@@ -279,20 +303,29 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
   result.describer = queries.meta.describer;
   result.dimension = queries.descriptors.dim;
 
+  const auto reranker = make_reranker(queries, db);
+  const std::size_t coarse = reranker ? reranker->candidates() : 0;
   Retrieval r;
   switch (config.regime) {
     case Regime::kIntra:
-      r = retrieve_intra(queries, config, result);
+      r = retrieve_intra(queries, config, result, coarse);
       break;
     case Regime::kInter:
-      r = retrieve_inter(queries, db, config, result);
+      r = retrieve_inter(queries, db, config, result, coarse);
       break;
     case Regime::kTimeWindow:
-      r = retrieve_time_window(queries, config, result);
+      r = retrieve_time_window(queries, config, result, coarse);
       break;
     case Regime::kMap:
-      r = retrieve_map(queries, config, result);
+      r = retrieve_map(queries, config, result, coarse);
       break;
+  }
+  if (reranker) {
+    rerank(r.neighbours, r.query_rows, *reranker);
+    result.parameters.emplace_back(
+        "reranker", fmt::format("{}, {} candidates", queries.rerank.kind, reranker->candidates()));
+    result.distance = fmt::format("{} distance of the {} nearest descriptors (re-ranked)",
+                                  queries.rerank.kind, reranker->candidates());
   }
   result.database_size = r.total_database;
   result.search_k = r.neighbours.k;

@@ -19,12 +19,14 @@ struct EvaluationResult {
   std::string sequence;           ///< Query sequence name
   std::string database_sequence;  ///< Database sequence name (inter), else = sequence
   std::string describer;
-  std::size_t dimension = 0;            ///< Descriptor dimension D
-  std::size_t database_size = 0;        ///< Frames that form the database (all frames for
-                                        ///< time_window and map, where each query sees a part)
-  double mean_database_size = 0;        ///< Database rows a query searched, averaged
-  std::size_t skipped_queries = 0;      ///< Frames that had nothing to search (start of a window)
-  std::size_t search_k = 0;             ///< k of the top-k search (max of R@k and R@1%)
+  std::size_t dimension = 0;        ///< Descriptor dimension D
+  std::size_t database_size = 0;    ///< Frames that form the database (all frames for
+                                    ///< time_window and map, where each query sees a part)
+  double mean_database_size = 0;    ///< Database rows a query searched, averaged
+  std::size_t skipped_queries = 0;  ///< Frames that had nothing to search (start of a window)
+  std::size_t search_k = 0;         ///< k of the top-k search (max of R@k and R@1%)
+  /// What the match distances are (thresholds accept d < t).
+  std::string distance = "squared L2 between descriptors";
   double seconds = 0;                   ///< Wall time of retrieval and scoring [s]
   std::vector<std::size_t> query_rows;  ///< Query bank rows, parallel to `outcomes`
   std::vector<std::size_t> match_rows;  ///< Database bank rows of the top-1 (SIZE_MAX: none)

@@ -79,7 +79,7 @@ nlohmann::json metrics_json(const EvaluationResult& result, const EvalConfig& co
       {"search_k", result.search_k},
       {"recall_at", recall},
       {"recall_at_1_percent", m.recall_at_1_percent},
-      {"distance", "squared L2 between descriptors; a threshold t accepts d < t"},
+      {"distance", result.distance + "; a threshold t accepts d < t"},
       {"protocols", {{"paper", curve_json(m.paper)}, {"loop_closure", curve_json(m.loop_closure)}}},
       {"parameters", parameters},
       {"seconds", result.seconds},

@@ -166,10 +166,11 @@ void run_experiment(const config::LoadedExperiment& loaded, const RunOptions& op
       report.skipped(Stage::kExport, status.why);
     } else if (report.running(Stage::kExport, options.force ? "--force" : status.why)) {
       reset_logging();
-      describe::SequenceDescriber describer(config,
-                                            {checkpoint, "", stage_sequences(config).front()});
+      const auto describer =
+          describe::make_bank_describer(config, {checkpoint, "", stage_sequences(config).front()});
       for (const auto& sequence : stale) {
-        export_banks(describer, {{sequence, bank_store(config) / describe::folder_name(sequence)}});
+        export_banks(*describer,
+                     {{sequence, bank_store(config) / describe::folder_name(sequence)}});
         record_bank(config, sequence, bank_fingerprint(inputs, sequence));
       }
     }

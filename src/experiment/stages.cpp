@@ -186,7 +186,7 @@ train::TrainSummary resume_training(const std::filesystem::path& run_dir) {
   return train_into(loaded.config, run_dir, true);
 }
 
-void export_banks(describe::SequenceDescriber& describer, const std::vector<BankTarget>& targets) {
+void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets) {
   for (const auto& target : targets) {
     const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
     eval::write_bank(target.dir, bank);
@@ -206,14 +206,14 @@ std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
   describe::DescribeOptions describe_options = model;
   if (describe_options.head_init_sequence.empty())
     describe_options.head_init_sequence = targets.front().database;
-  describe::SequenceDescriber describer(config, describe_options);
+  const auto describer = describe::make_bank_describer(config, describe_options);
   for (const auto& target : targets) {
-    describer.frames_of(target.queries, describe::Purpose::kEvaluation);
+    describer->frames_of(target.queries, describe::Purpose::kEvaluation);
     if (target.database != target.queries)
-      describer.frames_of(target.database, describe::Purpose::kEvaluation);
+      describer->frames_of(target.database, describe::Purpose::kEvaluation);
   }
   const auto run_dir = start_run(config);
-  const auto evaluations = describe::evaluate_model(describer, config, options, run_dir);
+  const auto evaluations = describe::evaluate_model(*describer, config, options, run_dir);
   for (const auto& evaluation : evaluations) {
     spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
                  config.eval.plots ? ", pr_curve.png, trajectory.png" : "",

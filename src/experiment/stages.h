@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "config/experiment_config.h"
+#include "describe/bank_describer.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
 #include "projection/cache_builder.h"
@@ -47,7 +48,7 @@ struct BankTarget {
 };
 
 /// `lidarpr export`: describes each target's sequence and writes its bank, one line each.
-void export_banks(describe::SequenceDescriber& describer, const std::vector<BankTarget>& targets);
+void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets);
 
 /// `lidarpr eval <config>` without --bank: checks the model, checkpoint and sequences,
 /// creates a run folder, evaluates the model there (describe::evaluate_model, banks reused

@@ -55,6 +55,9 @@ nlohmann::json bank_checksums(const fs::path& dir) {
     if (!fs::is_regular_file(dir / file)) return nlohmann::json::object();
     sums[file] = hex64(checksum_file(dir / file));
   }
+  // A re-ranking describer's matrices (Scan Context) shape its results too.
+  if (fs::is_regular_file(dir / "rerank.npy"))
+    sums["rerank.npy"] = hex64(checksum_file(dir / "rerank.npy"));
   return sums;
 }
 
@@ -146,6 +149,10 @@ fs::path bank_store(const ExperimentConfig& config) {
 }
 
 std::string export_inputs(const ExperimentConfig& config, const fs::path& checkpoint) {
+  if (config.describer == DescriberKind::kScanContext) {
+    // Training-free: the banks depend on the dataset and the scan_context keys alone.
+    return config::render_keys(config, {"describer", "dataset", "scan_context"});
+  }
   std::string text = config::render_keys(config, kExportKeys);
   const fs::path model_file = checkpoint.empty() ? fs::path() : checkpoint / "model.pt";
   text += fmt::format("checkpoint: {}\n",

@@ -89,9 +89,16 @@ TEST(ShippedConfigs, PaperTablesCarryEveryPublishedNumber) {
     const auto loaded = config::load_experiment(
         testing::source_dir() / "experiments" / "paper" / file, std::vector<std::string>{});
     const auto& batch = loaded.config.eval.batch;
-    EXPECT_EQ(batch.size(), count) << file;
+    std::size_t learned = 0;
     for (const auto& entry : batch) {
       const std::string where = std::string(file) + " entry " + entry.name;
+      if (entry.name.size() > 13 && entry.name.substr(entry.name.size() - 13) == "_scan_context") {
+        // The baseline computed here: no published number, a place in the table.
+        EXPECT_FALSE(entry.published.recall_at_1) << where;
+        EXPECT_EQ(entry.table.row, "Scan Context") << where;
+        continue;
+      }
+      ++learned;
       ASSERT_TRUE(published.count(entry.name)) << where << " has no row in the CSV";
       const Row& row = published.at(entry.name);
       ASSERT_TRUE(entry.published.recall_at_1 && entry.published.max_f1 && entry.published.auc)
@@ -106,6 +113,7 @@ TEST(ShippedConfigs, PaperTablesCarryEveryPublishedNumber) {
           << where;
       ++checked;
     }
+    EXPECT_EQ(learned, count) << file;
   }
   EXPECT_EQ(checked, published.size()) << "a CSV row has no entry in the configs";
 }

@@ -33,8 +33,8 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
     fail("dataset.sequences is empty: name the sequences to export (or pass --sequence)");
   // The model (backbone, checkpoint) is checked before a run folder is created.
   // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
-  describe::SequenceDescriber describer(config,
-                                        {options.checkpoint, options.projection, names.front()});
+  const auto describer = describe::make_bank_describer(
+      config, {options.checkpoint, options.projection, names.front()});
   std::filesystem::path root = options.out;
   if (root.empty()) root = experiment::start_run(config) / "banks";
   std::vector<experiment::BankTarget> targets;
@@ -44,7 +44,7 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
                                  ? root
                                  : root / describe::folder_name(name)});
   }
-  experiment::export_banks(describer, targets);
+  experiment::export_banks(*describer, targets);
 }
 
 }  // namespace

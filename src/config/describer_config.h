@@ -1,0 +1,18 @@
+#pragma once
+/// \file
+/// What describes the frames of an experiment (top-level key `describer`): the place model
+/// (sections `model`, `projection`, ...) or the training-free Scan Context baseline
+/// (section `scan_context`). Owned by config itself, like `run`: it chooses between modules.
+
+namespace lidarpr {
+
+enum class DescriberKind {
+  kModel,        ///< DINOv3 + LoRA + head over a projection (the paper's model)
+  kScanContext,  ///< Scan Context (Kim and Kim, IROS 2018): ring keys + re-ranking
+};
+
+inline const char* describer_kind_name(DescriberKind kind) {
+  return kind == DescriberKind::kScanContext ? "scan_context" : "model";
+}
+
+}  // namespace lidarpr

@@ -1,0 +1,43 @@
+#pragma once
+/// \file
+/// What makes the descriptor bank of a dataset sequence: the place model over the
+/// projection cache (SequenceDescriber), or the Scan Context baseline
+/// (ScanContextDescriber). `lidarpr export`, `eval <config>` and `run` use this interface,
+/// so every regime, protocol, bank store and plot works for both.
+
+#include <memory>
+#include <string>
+
+#include "config/experiment_config.h"
+#include "eval/bank.h"
+
+namespace lidarpr::describe {
+
+/// Why a sequence is described: evaluation needs ground-truth poses (KITTI 11-21 and
+/// other pose-less sequences are refused), an export does not (their poses are identity).
+enum class Purpose { kEvaluation, kExport };
+
+class BankDescriber {
+ public:
+  virtual ~BankDescriber() = default;
+
+  /// The bank of dataset sequence `sequence`: descriptors [N, D], poses, timestamps, frame
+  /// ids, meta (and re-ranking data for describers that re-rank).
+  virtual eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) = 0;
+
+  /// The bank of `sequence` without descriptors (descriptors.rows = 0): poses, timestamps,
+  /// frame ids and the meta describe() gives it. Opens the sequence, reads no scan.
+  virtual eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const = 0;
+
+  /// The name banks carry in meta.json ("dinov3-netvlad-bev", "scan_context-20x60").
+  virtual std::string describer_name() const = 0;
+};
+
+struct DescribeOptions;
+
+/// The describer `config.describer` names: the place model (with `options`) or Scan
+/// Context (which takes no checkpoint: one given is an error).
+std::unique_ptr<BankDescriber> make_bank_describer(const ExperimentConfig& config,
+                                                   const DescribeOptions& options);
+
+}  // namespace lidarpr::describe

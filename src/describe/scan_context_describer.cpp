@@ -1,0 +1,114 @@
+#include "describe/scan_context_describer.h"
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include <atomic>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/checksum.h"
+#include "core/error.h"
+#include "core/progress.h"
+#include "data/open_sequence.h"
+#include "scancontext/scan_context.h"
+
+namespace lidarpr::describe {
+namespace {
+
+std::string settings_text(const scancontext::ScanContextConfig& c) {
+  return fmt::format(
+      "scan_context: rings {} sectors {} max_radius_m {} lidar_height_m {} "
+      "search_ratio {} candidates {}\n",
+      c.rings, c.sectors, c.max_radius_m, c.lidar_height_m, c.search_ratio, c.candidates);
+}
+
+std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name,
+                                         Purpose purpose) {
+  auto sequence = data::open_sequence(config.dataset, name);
+  if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
+  if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
+  return sequence;
+}
+
+}  // namespace
+
+ScanContextDescriber::ScanContextDescriber(const ExperimentConfig& config)
+    : config_(config), settings_hash_(hex64(checksum64(settings_text(config.scan_context)))) {
+  scancontext::check_config(config_.scan_context);
+}
+
+std::string ScanContextDescriber::describer_name() const {
+  return fmt::format("scan_context-{}x{}", config_.scan_context.rings,
+                     config_.scan_context.sectors);
+}
+
+eval::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
+                                                     Purpose purpose) const {
+  const auto sequence = open_for(config_, name, purpose);
+  eval::DescriptorBank bank;
+  for (const auto& frame : sequence->frames()) {
+    bank.poses.push_back(frame.T_world_sensor);
+    bank.timestamps.push_back(frame.timestamp_s);
+    bank.frame_ids.push_back(frame.frame_id);
+  }
+  bank.meta.describer = describer_name();
+  bank.meta.projection_hash = settings_hash_;
+  bank.meta.model_hash = settings_hash_;
+  bank.meta.dataset = data::format_name(config_.dataset.format);
+  bank.meta.sequence = name;
+  bank.meta.normalizable = false;
+  return bank;
+}
+
+eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Purpose purpose) {
+  const auto sequence = open_for(config_, name, purpose);
+  eval::DescriptorBank bank = frames_of(name, purpose);
+  const auto& c = config_.scan_context;
+  const std::size_t n = sequence->size();
+  const auto width = static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors);
+  bank.descriptors = eval::DescriptorMatrix(n, static_cast<std::size_t>(c.rings));
+  bank.rerank.kind = "scan_context";
+  bank.rerank.parameters = {{"rings", c.rings},
+                            {"sectors", c.sectors},
+                            {"max_radius_m", c.max_radius_m},
+                            {"lidar_height_m", c.lidar_height_m},
+                            {"search_ratio", c.search_ratio},
+                            {"candidates", c.candidates}};
+  bank.rerank.width = width;
+  bank.rerank.values.assign(n * width, 0.0f);
+  ProgressBar bar("scan context " + sequence->id(), n, config_.output.progress);
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  const auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) {
+      try {
+        const auto context = scancontext::make_scan_context(sequence->load_scan(i), c);
+        const auto key = scancontext::ring_key(context);
+        std::copy(key.begin(), key.end(), bank.descriptors.row(i));
+        std::copy(context.values.begin(), context.values.end(),
+                  bank.rerank.values.begin() + static_cast<std::ptrdiff_t>(i * width));
+        bar.advance();
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(error_mutex);
+        if (!error) error = std::current_exception();
+        next = n;
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  const unsigned count = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+  for (unsigned t = 1; t < count; ++t) threads.emplace_back(work);
+  work();
+  for (auto& thread : threads) thread.join();
+  if (error) std::rethrow_exception(error);
+  bar.finish();
+  bank.validate("Scan Context bank of " + sequence->id());
+  spdlog::info("{}: Scan Context of {} frames ({} x {})", sequence->id(), n, c.rings, c.sectors);
+  return bank;
+}
+
+}  // namespace lidarpr::describe

@@ -1,0 +1,74 @@
+#include "eval/rerank.h"
+
+#include "core/error.h"
+#include "scancontext/scan_context.h"
+
+namespace lidarpr::eval {
+namespace {
+
+/// Scan Context: rerank.values holds each frame's [rings, sectors] matrix.
+class ScanContextReranker : public Reranker {
+ public:
+  ScanContextReranker(const DescriptorBank& queries, const DescriptorBank& database)
+      : queries_(queries.rerank), database_(database.rerank) {
+    config_.rings = static_cast<int>(queries_.parameter("rings"));
+    config_.sectors = static_cast<int>(queries_.parameter("sectors"));
+    config_.search_ratio = queries_.parameter("search_ratio");
+    config_.candidates = static_cast<int>(queries_.parameter("candidates"));
+    scancontext::check_config(config_);
+    const auto width = static_cast<std::size_t>(config_.rings * config_.sectors);
+    if (queries_.width != width || database_.width != width) {
+      fail("Scan Context re-ranking data of width {} and {}, expected rings x sectors = {}",
+           queries_.width, database_.width, width);
+    }
+  }
+
+  std::size_t candidates() const override { return static_cast<std::size_t>(config_.candidates); }
+
+  float distance(std::size_t query, std::size_t candidate) const override {
+    return static_cast<float>(
+        scancontext::distance(matrix(queries_, query), matrix(database_, candidate), config_)
+            .distance);
+  }
+
+ private:
+  scancontext::ScanContext matrix(const RerankData& data, std::size_t row) const {
+    scancontext::ScanContext out;
+    out.rings = config_.rings;
+    out.sectors = config_.sectors;
+    out.values.assign(data.values.begin() + static_cast<std::ptrdiff_t>(row * data.width),
+                      data.values.begin() + static_cast<std::ptrdiff_t>((row + 1) * data.width));
+    return out;
+  }
+
+  const RerankData& queries_;
+  const RerankData& database_;
+  scancontext::ScanContextConfig config_;
+};
+
+}  // namespace
+
+std::unique_ptr<Reranker> make_reranker(const DescriptorBank& queries,
+                                        const DescriptorBank& database) {
+  if (queries.rerank.empty() && database.rerank.empty()) return nullptr;
+  if (queries.rerank.empty() || database.rerank.empty()) {
+    fail(
+        "only one of the query and database banks carries re-ranking data ({}): both must come "
+        "from the same describer",
+        queries.rerank.empty() ? database.rerank.kind : queries.rerank.kind);
+  }
+  if (queries.rerank.kind != database.rerank.kind ||
+      queries.rerank.parameters != database.rerank.parameters) {
+    fail(
+        "the query and database banks were re-ranked differently ({} and {}): describe both "
+        "with the same settings",
+        queries.rerank.kind, database.rerank.kind);
+  }
+  if (queries.rerank.kind == "scan_context") {
+    return std::make_unique<ScanContextReranker>(queries, database);
+  }
+  fail("unknown re-ranking kind '{}' in the banks' meta.json (this lidarpr knows scan_context)",
+       queries.rerank.kind);
+}
+
+}  // namespace lidarpr::eval

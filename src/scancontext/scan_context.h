@@ -1,0 +1,71 @@
+#pragma once
+/// \file
+/// Scan Context (G. Kim and A. Kim, "Scan Context: Egocentric Spatial Descriptor for Place
+/// Recognition within 3D Point Cloud Map", IROS 2018), as its authors' implementation
+/// (gisbi-kim/scancontext, SCManager) computes it by default:
+///
+/// - The scan's x-y plane is split into `rings` rings of equal width up to `max_radius_m`
+///   and `sectors` sectors of equal angle; bin (ring, sector) holds the largest height
+///   z + lidar_height_m of its points (heights shifted by the sensor's mounting height so
+///   that they are positive), 0 for an empty bin. A point at range r and azimuth theta
+///   (degrees in [0, 360), counter-clockwise from +x) falls in ring ceil(r / R * rings) and
+///   sector ceil(theta / 360 * sectors), both counted from 1 and clamped to [1, count];
+///   points beyond R are dropped.
+/// - Ring key: the mean of each ring (row), rotation invariant: the coarse key that finds
+///   candidates. Sector key: the mean of each sector (column), for the initial alignment.
+/// - Distance: columns are shifted circularly (column c to (c + s) mod sectors); the shift
+///   s0 minimising the L2 distance of the sector keys is found first, then the shifts
+///   within round(0.5 * search_ratio * sectors) of s0 are tried, and the distance is the
+///   smallest over them of 1 - (mean cosine similarity of the column pairs in which both
+///   columns are non-empty). 1 when no column pair is non-empty in both.
+///
+/// Matrices are row-major [rings, sectors] float32: bin (r, s) at values[r * sectors + s].
+
+#include <cstddef>
+#include <vector>
+
+#include "data/scan.h"
+
+namespace lidarpr::scancontext {
+
+/// The parameters, with the original implementation's defaults.
+struct ScanContextConfig {
+  int rings = 20;               ///< PC_NUM_RING
+  int sectors = 60;             ///< PC_NUM_SECTOR
+  double max_radius_m = 80.0;   ///< PC_MAX_RADIUS [m]
+  double lidar_height_m = 2.0;  ///< LIDAR_HEIGHT [m], added to every z
+  double search_ratio = 0.1;    ///< SEARCH_RATIO: share of the sectors searched around s0
+  int candidates = 10;          ///< NUM_CANDIDATES_FROM_TREE: ring-key candidates re-ranked
+};
+
+struct ScanContext {
+  int rings = 0, sectors = 0;
+  std::vector<float> values;  ///< [rings, sectors]
+  float at(int ring, int sector) const {
+    return values[static_cast<std::size_t>(ring) * static_cast<std::size_t>(sectors) +
+                  static_cast<std::size_t>(sector)];
+  }
+};
+
+/// Throws lidarpr::Error naming the key for rings or sectors < 1, a radius <= 0, a search
+/// ratio outside [0, 1] or candidates < 1.
+void check_config(const ScanContextConfig& config);
+
+ScanContext make_scan_context(const data::Scan& scan, const ScanContextConfig& config);
+std::vector<float> ring_key(const ScanContext& context);    ///< [rings]: row means
+std::vector<float> sector_key(const ScanContext& context);  ///< [sectors]: column means
+
+struct Alignment {
+  double distance = 1.0;  ///< In [0, 2]; 0 = the same up to rotation
+  int shift = 0;  ///< Columns of `candidate` shifted right (yaw = shift * 360 / sectors deg)
+};
+
+/// The Scan Context distance of `query` and `candidate` (same shape), and the shift it takes.
+Alignment distance(const ScanContext& query, const ScanContext& candidate,
+                   const ScanContextConfig& config);
+
+/// 1 - mean cosine similarity of the non-empty column pairs of `query` and `candidate`
+/// shifted by `shift` (the distance at one shift).
+double distance_at_shift(const ScanContext& query, const ScanContext& candidate, int shift);
+
+}  // namespace lidarpr::scancontext

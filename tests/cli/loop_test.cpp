@@ -118,6 +118,18 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
   EXPECT_EQ(across["map_entries_loaded"], 30);
   EXPECT_GT(across["true_positives"].get<int>(), 0);
 
+  // A bank written offline by `lidarpr export` (same model, same settings) is a map too.
+  const fs::path exported = work / "exported";
+  result = lidarpr(
+      fmt::format("export '{}' --sequence 00 --out '{}'", file.string(), exported.string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  result =
+      lidarpr(fmt::format("loop '{}' --sequence 01 --map '{}'", file.string(), exported.string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const auto offline = nlohmann::json::parse(testing::read_text(newest_run(runs) / "metrics.json"));
+  EXPECT_EQ(offline["map_entries_loaded"], 30);
+  EXPECT_GT(offline["true_positives"].get<int>(), 0);
+
   // Another model's threshold or map is refused.
   result = lidarpr(
       fmt::format("loop '{}' --sequence 00 --set projection.bev.half_extent=30", file.string()));

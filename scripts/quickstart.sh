@@ -2,7 +2,8 @@
 # The README's main command: installs dependencies, builds, then runs the whole pipeline on
 # simulated data (configs/quickstart.yaml): tiny random-init DINOv3-architecture backbone,
 # simulated KITTI-format sessions, projection caches, brief training per projection, and
-# an evaluation of untrained beside trained models under both protocols.
+# an evaluation of untrained beside trained models and the Scan Context baseline under both
+# protocols.
 # LIDARPR_SKIP_BUILD=1 reuses an existing ./build (e.g. in tests or after a first run);
 # arguments are extra `--set key=value` overrides for every step (the ctest runs a
 # miniature this way); LIDARPR_QUICKSTART / LIDARPR_OUTPUTS move the data and run folders.
@@ -45,6 +46,10 @@ for projection in bev polar range front; do
   "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 01 02 \
     --checkpoint "${run}checkpoints/best" --out "${WORK}/banks/trained_${projection}"
 done
-echo "== 5/5 evaluation, queries 02 against database 01: untrained beside trained, both protocols"
+# The training-free Scan Context baseline on the same held-out frames.
+rm -rf "${WORK}/banks/scan_context"
+"${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --set describer=scan_context --sequence 01 02 \
+  --out "${WORK}/banks/scan_context"
+echo "== 5/5 evaluation, queries 02 against database 01: untrained, trained and Scan Context, both protocols"
 "${LIDARPR}" eval-batch "${EVAL_CONFIG}" "${SETS[@]}"
 echo "quickstart finished in $((SECONDS - started)) s; results in $(ls -td "${LIDARPR_OUTPUTS}"/quickstart_eval/*/ | head -n 1)"

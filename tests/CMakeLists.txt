@@ -31,6 +31,8 @@ lidarpr_add_test(core
   core/rng_test.cpp
   core/run_directory_test.cpp
   core/checked_size_test.cpp
+  core/crc32_test.cpp
+  core/npz_test.cpp
   core/file_lock_test.cpp
   LIBS lidarpr::core GTest::gmock)
 
@@ -38,6 +40,8 @@ lidarpr_add_test(config
   config/loader_test.cpp
   config/schema_test.cpp
   config/experiment_test.cpp
+  config/presets_test.cpp
+  config/batch_grid_test.cpp
   LIBS lidarpr::config GTest::gmock)
 
 # The model: a tiny DINOv3 is exported by scripts/export_dinov3.py at test time into

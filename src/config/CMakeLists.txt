@@ -1,8 +1,10 @@
 # config: YAML files -> value tree (includes, overrides) -> module config structs.
 # The only library that sees yaml-cpp.
 add_library(lidarpr_config STATIC
+  batch_grid.cpp
   experiment.cpp
   loader.cpp
+  presets.cpp
   schema.cpp
   suggest.cpp
   value.cpp)

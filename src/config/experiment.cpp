@@ -1,8 +1,12 @@
 #include "config/experiment.h"
 
 #include <algorithm>
+#include <map>
+#include <memory>
 
+#include "config/batch_grid.h"
 #include "config/loader.h"
+#include "config/presets.h"
 #include "config/schema.h"
 // One header per module section; each declares SchemaOf<> for that module's structs.
 #include "config/schemas/data_schema.h"
@@ -62,13 +66,49 @@ struct SchemaOf<ExperimentConfig> {
   }
 };
 
+namespace {
+
+/// Gives every batch entry that names a preset its own eval section: the preset's keys
+/// under the eval keys as written (before eval.preset was expanded), so that written keys
+/// win as they do for eval.preset. Entries sharing a preset share one section.
+void resolve_entry_presets(ExperimentConfig& config, const std::optional<Value>& written_eval,
+                           const std::string& origin) {
+  std::map<std::string, std::shared_ptr<const eval::EvalConfig>> sections;
+  for (eval::BatchEntry& entry : config.eval.batch) {
+    if (entry.preset.empty()) continue;
+    auto& section = sections[entry.preset];
+    if (!section) {
+      const Source source{"eval.batch entry '" + entry.name + "' preset", 0, 0};
+      Value eval = written_eval ? *written_eval : Value::map(source);
+      eval.erase("batch");
+      eval.erase("batch_grid");
+      eval.set("preset", Value::scalar(entry.preset, source));
+      Value root = Value::map(source);
+      root.set("eval", std::move(eval));
+      expand_eval_preset(root);
+      section = std::make_shared<const eval::EvalConfig>(
+          bind_config<ExperimentConfig>(root, origin).eval);
+    }
+    entry.preset_config = section;
+  }
+}
+
+}  // namespace
+
 LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& file,
                                  const std::vector<std::string>& overrides) {
   LoadedExperiment loaded;
   loaded.origin = file ? file->string() : "defaults";
   loaded.tree = file ? load_config_file(*file) : Value::map(Source{"defaults", 0, 0});
   apply_overrides(loaded.tree, overrides);
+  std::optional<Value> written_eval;
+  if (const Value* eval = loaded.tree.find("eval"); eval != nullptr && eval->is_map()) {
+    written_eval = *eval;
+  }
+  expand_eval_preset(loaded.tree);
   loaded.config = bind_config<ExperimentConfig>(loaded.tree, loaded.origin);
+  with_context(loaded.origin, [&] { expand_batch_grids(loaded.config.eval); });
+  resolve_entry_presets(loaded.config, written_eval, loaded.origin);
   return loaded;
 }
 

@@ -4,12 +4,15 @@
 add_library(lidarpr_core STATIC
   atomic_file.cpp
   checksum.cpp
+  crc32.cpp
+  csv.cpp
   error.cpp
   file_lock.cpp
   float_buffer.cpp
   logging.cpp
   memory.cpp
   npy.cpp
+  npz.cpp
   progress.cpp
   rng.cpp
   run_directory.cpp

@@ -5,6 +5,7 @@ add_library(lidarpr_eval STATIC
   batch.cpp
   descriptors.cpp
   evaluate.cpp
+  ground_truth_file.cpp
   metrics.cpp
   plot.cpp
   positives.cpp

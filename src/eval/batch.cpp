@@ -81,8 +81,8 @@ ComparedMetrics compared(const BatchRow& row) {
 /// The table as rows of cells; the first row is the header.
 std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& rows,
                                                   const std::vector<int>& ks) {
-  std::vector<std::string> header = {"entry",        "group",    "regime", "queries",
-                                     "with revisit", "database", "D"};
+  std::vector<std::string> header = {"entry",   "group",        "regime",   "preset",
+                                     "queries", "with revisit", "database", "D"};
   for (int k : ks) header.push_back(fmt::format("R@{}", k));
   for (const char* name :
        {"R@1%", "max-F1 paper", "AUC paper", "max-F1 loop_closure", "AUC loop_closure",
@@ -92,7 +92,7 @@ std::vector<std::vector<std::string>> table_cells(const std::vector<BatchRow>& r
   }
   std::vector<std::vector<std::string>> cells = {header};
   for (const BatchRow& row : rows) {
-    std::vector<std::string> line = {row.entry.name, row.entry.group, row.regime};
+    std::vector<std::string> line = {row.entry.name, row.entry.group, row.regime, row.entry.preset};
     if (row.ok()) {
       const Metrics& m = *row.metrics;
       line.push_back(std::to_string(m.queries));
@@ -202,7 +202,13 @@ std::vector<BatchRow> run_batch(const EvalConfig& config, const fs::path& run_di
     const BatchEntry& entry = config.batch[i];
     BatchRow row;
     row.entry = entry;
-    EvalConfig entry_config = config;
+    if (!entry.preset.empty() && !entry.preset_config) {
+      fail(
+          "eval.batch entry '{}' names preset '{}' without its resolved eval section (entries "
+          "with a preset come from the config loader, config/batch_grid.h)",
+          entry.name, entry.preset);
+    }
+    EvalConfig entry_config = entry.preset_config ? *entry.preset_config : config;
     entry_config.batch.clear();
     if (!entry.regime.empty()) {
       auto regime = parse_regime(entry.regime);
@@ -238,7 +244,8 @@ std::vector<BatchRow> run_batch(const EvalConfig& config, const fs::path& run_di
   return rows;
 }
 
-std::string summary_markdown(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+namespace {
+std::string markdown_table(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
   const auto cells = table_cells(rows, ks);
   std::string out;
   for (std::size_t r = 0; r < cells.size(); ++r) {
@@ -247,9 +254,35 @@ std::string summary_markdown(const std::vector<BatchRow>& rows, const std::vecto
     out += "\n";
     if (r == 0) {
       out += "|";
-      for (std::size_t c = 0; c < cells[0].size(); ++c) out += c < 3 ? " --- |" : " ---: |";
+      for (std::size_t c = 0; c < cells[0].size(); ++c) out += c < 4 ? " --- |" : " ---: |";
       out += "\n";
     }
+  }
+  return out;
+}
+}  // namespace
+
+std::string summary_markdown(const std::vector<BatchRow>& rows, const std::vector<int>& ks) {
+  // One table per dataset (the entries' table block) when any entry names one, in order
+  // of first appearance; entries without a block come first, under no heading.
+  std::vector<std::string> blocks;
+  for (const BatchRow& row : rows) {
+    if (std::find(blocks.begin(), blocks.end(), row.entry.table.block) == blocks.end()) {
+      blocks.push_back(row.entry.table.block);
+    }
+  }
+  if (blocks.size() == 1 && blocks.front().empty()) return markdown_table(rows, ks);
+  std::stable_partition(blocks.begin(), blocks.end(),
+                        [](const std::string& block) { return block.empty(); });
+  std::string out;
+  for (const std::string& block : blocks) {
+    std::vector<BatchRow> in_block;
+    for (const BatchRow& row : rows) {
+      if (row.entry.table.block == block) in_block.push_back(row);
+    }
+    if (!out.empty()) out += "\n";
+    if (!block.empty()) out += "### " + block + "\n\n";
+    out += markdown_table(in_block, ks);
   }
   return out;
 }

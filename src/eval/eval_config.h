@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -42,6 +43,11 @@ struct InterConfig {
 struct TimeWindowConfig {
   double length_s = 0.0;  ///< Window length w [s]; 0 = every frame older than the gap
   double gap_s = 30.0;    ///< Gap delta before the query [s] (recent frames are no loop)
+  /// The N frames just before the query are not searched either (Scan Context: 49,
+  /// OverlapTransformer: 100); the stricter of gap_s and gap_frames holds.
+  std::int64_t gap_frames = 0;
+  /// Frames before this index are database only, never queries (OverlapTransformer: 150).
+  std::int64_t first_query = 0;
 };
 
 /// Leave-one-out over a whole map (the paper's Figure 3).
@@ -71,6 +77,8 @@ struct TableCell {
   bool empty() const { return block.empty() && row_group.empty() && row.empty() && column.empty(); }
 };
 
+struct EvalConfig;
+
 /// One evaluation of a batch (`eval.batch`).
 struct BatchEntry {
   std::string name;           ///< Row label and sub-folder name; unique within the batch
@@ -79,13 +87,55 @@ struct BatchEntry {
   std::string database_bank;  ///< Database bank for the inter regime
   std::string regime;         ///< intra, inter, time_window or map; empty = eval.regime
   std::string sequence;       ///< Split lookup name; defaults to the bank's meta "sequence"
+  /// Evaluate this entry under this preset instead of eval.preset (keys written in `eval`
+  /// still win); empty = the batch's own eval section.
+  std::string preset;
   PublishedMetrics published;
   TableCell table;
+  /// The entry's eval section with its preset expanded, filled by the config loader when
+  /// `preset` is set (the eval module cannot expand presets itself).
+  std::shared_ptr<const EvalConfig> preset_config;
 };
 
+/// One describer of a batch grid: `name` fills {describer}; projection and head, when set,
+/// fill {projection} and {head} and find the published numbers.
+struct GridDescriber {
+  std::string name;
+  std::string projection;
+  std::string head;
+};
+
+/// A product of batch entries (`eval.batch_grid`): every describer x sequence x preset of
+/// one dataset, expanded by the config loader into `eval.batch`. Templates may use
+/// {dataset}, {sequence}, {describer}, {projection}, {head} and {preset}.
+struct BatchGrid {
+  std::string dataset;  ///< Fills {dataset}; the summary's block
+  std::vector<GridDescriber> describers;
+  std::vector<std::string> sequences;
+  std::vector<std::string> presets = {""};  ///< "" = the batch's own eval section
+  std::string regime;                       ///< As BatchEntry::regime
+  std::string bank;                         ///< Template of each entry's bank
+  std::string database_bank;                ///< Template of the inter regime's database bank
+  std::string name;   ///< Template of entry names; empty = dataset_sequence_describer[_preset]
+  std::string group;  ///< Template of entry groups; empty = dataset/sequence
+  /// CSV with columns dataset, sequence, head, projection, recall_at_1, max_f1, auc (the
+  /// layout of ../shared/data/paper/published_results.csv): matching rows fill `published`.
+  std::string published_file;
+  std::string published_source = "paper";
+};
+
+/// Where a stored ground truth goes besides metrics.json's hash (`eval.ground_truth_file`).
+enum class GroundTruthFile { kNone, kCsv, kNpz };
+
 struct EvalConfig {
+  /// Named evaluation preset (config/presets.h) the keys below were filled from; the
+  /// loader expands it, so here it only labels the result. Empty = none.
+  std::string preset;
   Regime regime = Regime::kIntra;
-  double positive_distance = 5.0;           ///< tau: a match is correct when poses are closer [m]
+  double positive_distance = 5.0;  ///< tau: a match is correct when poses are closer [m]
+  /// Start of the false-match zone [m]: an accepted top-1 between positive_distance and
+  /// this counts as neither TP nor FP (LoGG3D-Net: 3 m / 20 m). 0 = no neutral zone.
+  double negative_distance = 0.0;
   bool planar = false;                      ///< Measure pose distance in x,y only (2-D)
   std::vector<int> recall_at = {1, 5, 10};  ///< k of the reported R@k (R@1% is always added)
   std::string index = "Flat";  ///< FAISS index_factory string; "Flat" = exact IndexFlatL2
@@ -99,6 +149,10 @@ struct EvalConfig {
   TimeWindowConfig time_window;
   MapConfig map;
   std::vector<BatchEntry> batch;  ///< Entries run by `lidarpr eval-batch`
+  /// Grids the loader expands into `batch` (after the listed entries); empty once loaded.
+  std::vector<BatchGrid> batch_grid;
+  /// Also write the ground-truth pairs beside metrics.json (ground_truth.csv / .npz).
+  GroundTruthFile ground_truth_file = GroundTruthFile::kNone;
 };
 
 /// "intra", "inter", "time_window", "map".

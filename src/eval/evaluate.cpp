@@ -146,16 +146,26 @@ Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& con
   const std::size_t n = bank.size();
   const auto& t = bank.timestamps;
   const double gap = config.time_window.gap_s, length = config.time_window.length_s;
+  const auto gap_frames = std::size_t(config.time_window.gap_frames);
+  const auto first_query = std::size_t(config.time_window.first_query);
+  if (first_query >= n) {
+    fail(
+        "time_window regime: eval.time_window.first_query {} leaves no queries in sequence "
+        "'{}' of {} frames (expected first_query < {})",
+        first_query, split_name(bank, config), n, n);
+  }
   auto ranges = std::make_shared<std::vector<RowRanges>>(n);
   std::size_t widest = 0;
-  for (std::size_t q = 0; q < n; ++q) {
-    // Database of query q: frames with time in [t_q - length - gap, t_q - gap], older than q.
+  for (std::size_t q = first_query; q < n; ++q) {
+    // Database of query q: frames with time in [t_q - length - gap, t_q - gap], older
+    // than q and than the gap_frames frames before it.
     const std::size_t lo =
         length > 0
             ? std::size_t(std::lower_bound(t.begin(), t.end(), t[q] - gap - length) - t.begin())
             : 0;
     const std::size_t hi =
-        std::min(q, std::size_t(std::upper_bound(t.begin(), t.end(), t[q] - gap) - t.begin()));
+        std::min({q > gap_frames ? q - gap_frames : 0,
+                  std::size_t(std::upper_bound(t.begin(), t.end(), t[q] - gap) - t.begin())});
     (*ranges)[q] = RowRanges::one(lo, std::max(lo, hi));
     widest = std::max(widest, (*ranges)[q].size());
   }
@@ -177,9 +187,13 @@ Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& con
     r.database_size.push_back((*ranges)[kept[i]].size());
   }
   r.query_rows = std::move(kept);
-  result.skipped_queries = n - r.query_rows.size();
+  // Frames before first_query are database only: they are not queries, so not skipped ones.
+  result.skipped_queries = n - first_query - r.query_rows.size();
   r.eligible = [ranges](std::size_t q, std::size_t row) { return (*ranges)[q].contains(row); };
-  result.parameters = {{"length_s", fmt::format("{}", length)}, {"gap_s", fmt::format("{}", gap)}};
+  result.parameters = {{"length_s", fmt::format("{}", length)},
+                       {"gap_s", fmt::format("{}", gap)},
+                       {"gap_frames", std::to_string(gap_frames)},
+                       {"first_query", std::to_string(first_query)}};
   if (config.index != "Flat") {
     spdlog::info(
         "time_window regime: searching exactly (eval.index '{}' applies to whole-database "
@@ -273,6 +287,26 @@ void rerank(Neighbours& neighbours, const std::vector<std::size_t>& query_rows,
   }
 }
 
+/// The pairs of every query, sorted by (query id, database id): frame ids need not grow
+/// with rows (a bank may hold a reordered sequence).
+std::vector<GroundTruthPair> ground_truth_pairs(const std::vector<QueryOutcome>& outcomes,
+                                                const std::vector<std::vector<Positive>>& positives,
+                                                const std::vector<std::int64_t>& database_ids) {
+  std::vector<GroundTruthPair> pairs;
+  std::size_t total = 0;
+  for (const auto& list : positives) total += list.size();
+  pairs.reserve(total);
+  for (std::size_t q = 0; q < outcomes.size(); ++q) {
+    for (const Positive& p : positives[q]) {
+      pairs.push_back({outcomes[q].query_id, database_ids[p.row], p.distance_m});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const GroundTruthPair& a, const GroundTruthPair& b) {
+    return a.query_id != b.query_id ? a.query_id < b.query_id : a.database_id < b.database_id;
+  });
+  return pairs;
+}
+
 }  // namespace
 
 EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
@@ -336,6 +370,7 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
   result.outcomes.resize(count);
   result.match_rows.assign(count, kNoMatch);
   const auto k = r.neighbours.k;
+  std::vector<std::vector<Positive>> positives(count);
 #pragma omp parallel for schedule(dynamic, 64)
   for (std::ptrdiff_t i = 0; i < static_cast<std::ptrdiff_t>(count); ++i) {
     const auto qi = std::size_t(i);
@@ -354,16 +389,19 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
         o.distance = r.neighbours.distance(qi, 0);
         o.match_distance_m = metres;
         o.correct = metres < config.positive_distance;
+        o.neutral = !o.correct && metres < config.negative_distance;
       }
       if (metres < config.positive_distance) {
         o.first_correct_rank = static_cast<int>(rank);
         break;
       }
     }
-    o.nearest_positive_m = finder.nearest_positive(
+    positives[qi] = finder.positives(
         position, [&](std::size_t candidate) { return r.eligible(row, candidate); });
+    o.nearest_positive_m = nearest_distance(positives[qi]);
     o.has_positive = o.nearest_positive_m >= 0;
   }
+  result.ground_truth = ground_truth_pairs(result.outcomes, positives, db.frame_ids);
   double searched = 0;
   for (const auto& o : result.outcomes) searched += double(o.database_size);
   result.mean_database_size = count > 0 ? searched / double(count) : 0.0;

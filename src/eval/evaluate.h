@@ -4,6 +4,7 @@
 /// matches are true revisits and compute the metrics of both protocols.
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <utility>
 #include <vector>
@@ -13,6 +14,14 @@
 #include "eval/metrics.h"
 
 namespace lidarpr::eval {
+
+/// One ground-truth pair: database frame `database_id` is a true revisit of query
+/// `query_id` (pose distance < tau, in the query's database under the regime).
+struct GroundTruthPair {
+  std::int64_t query_id = 0;
+  std::int64_t database_id = 0;
+  double distance_m = 0;  ///< Pose distance [m]
+};
 
 struct EvaluationResult {
   Regime regime = Regime::kIntra;
@@ -32,6 +41,8 @@ struct EvaluationResult {
   std::vector<std::size_t> match_rows;  ///< Database bank rows of the top-1 (SIZE_MAX: none)
   std::vector<QueryOutcome> outcomes;
   Metrics metrics;
+  /// Every ground-truth pair of the evaluated queries, sorted by (query_id, database_id).
+  std::vector<GroundTruthPair> ground_truth;
   /// Regime parameters for metrics.json ("split" -> "3400", ...), in a stable order.
   std::vector<std::pair<std::string, std::string>> parameters;
 };

@@ -21,6 +21,7 @@ PrPoint count_at(const std::vector<QueryOutcome>& outcomes, double threshold, Pr
   point.threshold = threshold;
   for (const QueryOutcome& q : outcomes) {
     const bool accepted = q.match_id >= 0 && q.distance < threshold;
+    if (accepted && q.neutral) continue;
     if (protocol == Protocol::kPaper) {
       if (!q.has_positive) continue;
       if (accepted) {

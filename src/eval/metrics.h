@@ -9,7 +9,9 @@
 ///   loop_closure  every query counts; accepted & correct = TP, accepted & wrong = FP (also
 ///                 without a positive), rejected with a positive = FN, rejected without = TN.
 ///
-/// A threshold t accepts a top-1 distance d when d < t.
+/// With a neutral zone (eval.negative_distance), an accepted top-1 that is neither a true
+/// revisit nor beyond the negative distance counts nowhere, under both protocols
+/// (LoGG3D-Net's 3 m / 20 m rule). A threshold t accepts a top-1 distance d when d < t.
 
 #include <cstddef>
 #include <cstdint>
@@ -29,6 +31,7 @@ struct QueryOutcome {
   std::int64_t match_id = -1;      ///< Frame id of the top-1 match; -1 when none
   float distance = 0.0f;           ///< Top-1 descriptor distance (squared L2)
   bool correct = false;            ///< Top-1 is a true positive
+  bool neutral = false;            ///< Top-1 is in the neutral zone: accepted, it counts nowhere
   bool has_positive = false;       ///< The query's database holds a true positive
   int first_correct_rank = -1;     ///< 0-based rank of the first true positive in top-k; -1 none
   double match_distance_m = -1;    ///< Pose distance query - top-1 [m]; -1 when no match

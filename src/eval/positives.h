@@ -11,6 +11,12 @@
 
 namespace lidarpr::eval {
 
+/// One true positive of a query: a database row closer than tau.
+struct Positive {
+  std::size_t row = 0;    ///< Row of the database bank
+  double distance_m = 0;  ///< Pose distance to the query [m]
+};
+
 /// Positions of the database frames with a spatial index, plus the distance rule.
 class PositiveFinder {
  public:
@@ -22,10 +28,9 @@ class PositiveFinder {
 
   /// Pose distance between a query position and database row `row` [m].
   double distance(const Eigen::Vector3d& query, std::size_t row) const;
-  /// Distance [m] to the nearest database row closer than tau for which `eligible(row)`
-  /// holds; negative when there is none (the query has no revisit in its database).
-  double nearest_positive(const Eigen::Vector3d& query,
-                          const std::function<bool(std::size_t)>& eligible) const;
+  /// Every database row closer than tau for which `eligible(row)` holds, by row.
+  std::vector<Positive> positives(const Eigen::Vector3d& query,
+                                  const std::function<bool(std::size_t)>& eligible) const;
   double tau() const { return tau_; }
 
  private:
@@ -35,5 +40,9 @@ class PositiveFinder {
   bool planar_;
   std::unique_ptr<Index> index_;
 };
+
+/// Distance [m] to the nearest of `positives`; negative when there is none (the query has
+/// no revisit in its database).
+double nearest_distance(const std::vector<Positive>& positives);
 
 }  // namespace lidarpr::eval

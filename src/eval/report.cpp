@@ -6,6 +6,7 @@
 
 #include "core/atomic_file.h"
 #include "core/version.h"
+#include "eval/ground_truth_file.h"
 #include "eval/plot.h"
 
 namespace lidarpr::eval {
@@ -23,8 +24,8 @@ nlohmann::json curve_json(const PrCurve& curve) {
 
 std::string matches_csv(const EvaluationResult& result) {
   std::string out =
-      "query_id,match_id,distance,correct,has_positive,match_distance_m,nearest_positive_m,"
-      "first_correct_rank,database_size\n";
+      "query_id,match_id,distance,correct,neutral,has_positive,match_distance_m,"
+      "nearest_positive_m,first_correct_rank,database_size\n";
   for (const QueryOutcome& o : result.outcomes) {
     // Empty cells where a value does not exist (no match, no positive).
     const std::string match = o.match_id >= 0 ? std::to_string(o.match_id) : "";
@@ -34,9 +35,9 @@ std::string matches_csv(const EvaluationResult& result) {
     const std::string positive =
         o.nearest_positive_m >= 0 ? fmt::format("{:.3f}", o.nearest_positive_m) : "";
     const std::string rank = o.first_correct_rank >= 0 ? std::to_string(o.first_correct_rank) : "";
-    out +=
-        fmt::format("{},{},{},{},{},{},{},{},{}\n", o.query_id, match, distance, o.correct ? 1 : 0,
-                    o.has_positive ? 1 : 0, metres, positive, rank, o.database_size);
+    out += fmt::format("{},{},{},{},{},{},{},{},{},{}\n", o.query_id, match, distance,
+                       o.correct ? 1 : 0, o.neutral ? 1 : 0, o.has_positive ? 1 : 0, metres,
+                       positive, rank, o.database_size);
   }
   return out;
 }
@@ -51,6 +52,21 @@ std::string pr_csv(const EvaluationResult& result) {
     }
   }
   return out;
+}
+
+/// Everything that decides the ground truth, and the hash of the pairs it gave.
+nlohmann::json ground_truth_json(const EvaluationResult& result, const EvalConfig& config) {
+  const std::string file = ground_truth_file_name(config.ground_truth_file);
+  return {{"positive_distance_m", config.positive_distance},
+          {"negative_distance_m", config.negative_distance},
+          {"planar", config.planar},
+          {"rule",
+           "database frames closer than positive_distance_m in the query's database under the "
+           "regime's parameters"},
+          {"pairs", result.ground_truth.size()},
+          {"hash", ground_truth_hash_text(result.ground_truth)},
+          {"hash_of", "XXH3-64 of \"query_id,database_id\\n\" per pair, sorted"},
+          {"file", file.empty() ? nlohmann::json(nullptr) : nlohmann::json(file)}};
 }
 
 }  // namespace
@@ -72,7 +88,9 @@ nlohmann::json metrics_json(const EvaluationResult& result, const EvalConfig& co
       {"skipped_queries", result.skipped_queries},
       {"database_size", result.database_size},
       {"mean_database_size", result.mean_database_size},
+      {"preset", config.preset},
       {"positive_distance_m", config.positive_distance},
+      {"negative_distance_m", config.negative_distance},
       {"planar", config.planar},
       {"index", config.index},
       {"normalized", config.normalize},
@@ -82,6 +100,7 @@ nlohmann::json metrics_json(const EvaluationResult& result, const EvalConfig& co
       {"distance", result.distance + "; a threshold t accepts d < t"},
       {"protocols", {{"paper", curve_json(m.paper)}, {"loop_closure", curve_json(m.loop_closure)}}},
       {"parameters", parameters},
+      {"ground_truth", ground_truth_json(result, config)},
       {"seconds", result.seconds},
       {"lidarpr_version", version_string()}};
 }
@@ -93,6 +112,7 @@ void write_evaluation(const fs::path& dir, const EvaluationResult& result,
   atomic_write_file(dir / "metrics.json", metrics_json(result, config).dump(2) + "\n");
   atomic_write_file(dir / "matches.csv", matches_csv(result));
   atomic_write_file(dir / "pr_curve.csv", pr_csv(result));
+  write_ground_truth(dir, result.ground_truth, config.ground_truth_file);
   if (!config.plots) return;
   const std::string title =
       fmt::format("{} {} ({})", result.describer, result.sequence, regime_name(result.regime));

@@ -8,22 +8,10 @@
 #include <limits>
 #include <sstream>
 
+#include "core/csv.h"
 #include "core/error.h"
 
 namespace lidarpr::train {
-
-namespace {
-
-std::vector<std::string> split_line(const std::string& line) {
-  std::vector<std::string> parts;
-  std::string part;
-  std::istringstream stream(line);
-  while (std::getline(stream, part, ',')) parts.push_back(part);
-  if (!line.empty() && line.back() == ',') parts.emplace_back();
-  return parts;
-}
-
-}  // namespace
 
 ScalarTable::ScalarTable(std::vector<std::string> columns) : columns_(std::move(columns)) {}
 
@@ -75,14 +63,14 @@ ScalarTable ScalarTable::from_csv(const std::string& text, const std::vector<std
   while (std::getline(stream, line)) {
     ++number;
     if (number == 1) {
-      if (split_line(line) != columns) {
+      if (split_csv_line(line) != columns) {
         fail("{}:1: header '{}' differs from the expected '{}'", origin, line,
              fmt::join(columns, ","));
       }
       continue;
     }
     if (line.empty()) continue;
-    const auto parts = split_line(line);
+    const auto parts = split_csv_line(line);
     if (parts.size() != columns.size()) {
       fail("{}:{}: {} values, expected {}", origin, number, parts.size(), columns.size());
     }

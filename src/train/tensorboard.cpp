@@ -8,21 +8,12 @@
 #include <chrono>
 #include <cstring>
 
+#include "core/crc32.h"
 #include "core/error.h"
 
 namespace lidarpr::train {
 
 namespace {
-
-std::array<std::uint32_t, 256> make_crc32c_table() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t crc = i;
-    for (int bit = 0; bit < 8; ++bit) crc = (crc & 1u) ? (crc >> 1) ^ 0x82F63B78u : crc >> 1;
-    table[i] = crc;
-  }
-  return table;
-}
 
 void put_varint(std::string& out, std::uint64_t value) {
   while (value >= 0x80) {
@@ -54,14 +45,6 @@ double now_seconds() {
 }
 
 }  // namespace
-
-std::uint32_t crc32c(const void* data, std::size_t size) {
-  static const auto table = make_crc32c_table();
-  const auto* bytes = static_cast<const unsigned char*>(data);
-  std::uint32_t crc = 0xFFFFFFFFu;
-  for (std::size_t i = 0; i < size; ++i) crc = table[(crc ^ bytes[i]) & 0xFFu] ^ (crc >> 8);
-  return crc ^ 0xFFFFFFFFu;
-}
 
 std::uint32_t masked_crc32c(const void* data, std::size_t size) {
   const std::uint32_t crc = crc32c(data, size);

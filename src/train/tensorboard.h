@@ -15,8 +15,6 @@
 
 namespace lidarpr::train {
 
-/// CRC-32C (Castagnoli), the checksum of TFRecord framing.
-std::uint32_t crc32c(const void* data, std::size_t size);
 /// TFRecord's masked CRC: ((crc >> 15) | (crc << 17)) + 0xa282ead8.
 std::uint32_t masked_crc32c(const void* data, std::size_t size);
 

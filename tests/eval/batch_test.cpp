@@ -87,7 +87,7 @@ TEST_F(Batch, FailingEntryIsReportedAndTheRestContinue) {
 
   write_batch_summary(run, rows, config_);
   const std::string md = read_file(run / "summary.md");
-  EXPECT_THAT(md, HasSubstr("| bev_netvlad | kitti/02 | intra | 200 | 200 | 200 | 16 |"));
+  EXPECT_THAT(md, HasSubstr("| bev_netvlad | kitti/02 | intra |  | 200 | 200 | 200 | 16 |"));
   // Published numbers with ours - published beside each (max-F1 and AUC: paper counting).
   const Metrics& bev = *rows[0].metrics;
   EXPECT_THAT(md,
@@ -103,10 +103,11 @@ TEST_F(Batch, FailingEntryIsReportedAndTheRestContinue) {
   EXPECT_THAT(md, HasSubstr("max-F1 loop_closure"));
   const std::string csv = read_file(run / "summary.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
-  EXPECT_THAT(csv,
-              HasSubstr("entry,group,regime,queries,with revisit,database,D,R@1,R@5,R@10,R@1%"));
+  EXPECT_THAT(
+      csv,
+      HasSubstr("entry,group,regime,preset,queries,with revisit,database,D,R@1,R@5,R@10,R@1%"));
   const std::string tex = read_file(run / "summary.tex");
-  EXPECT_THAT(tex, HasSubstr("bev\\_netvlad & kitti/02 & intra"));
+  EXPECT_THAT(tex, HasSubstr("bev\\_netvlad & kitti/02 & intra &  & 200"));
   EXPECT_THAT(tex, HasSubstr("R@1\\%"));
   EXPECT_THAT(tex, HasSubstr("\\end{tabular}"));
   EXPECT_TRUE(fs::exists(run / "pr_kitti_02.png"));

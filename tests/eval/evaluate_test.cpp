@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <functional>
+#include <vector>
 
 #include "core/error.h"
 #include "eval/eval_fixtures.h"
@@ -21,6 +23,17 @@ struct Reference {
   bool correct = false;
 };
 
+/// Squared L2 between query row q and database row r, in double precision.
+double squared_distance(const DescriptorBank& queries, std::size_t q, const DescriptorBank& db,
+                        std::size_t r) {
+  double d = 0;
+  for (std::size_t j = 0; j < db.descriptors.dim; ++j) {
+    const double diff = double(queries.descriptors.row(q)[j]) - db.descriptors.row(r)[j];
+    d += diff * diff;
+  }
+  return d;
+}
+
 /// Naive per-query evaluation: brute force over the rows `eligible` allows.
 Reference naive(const DescriptorBank& queries, std::size_t q, const DescriptorBank& db,
                 const std::function<bool(std::size_t)>& eligible, double tau) {
@@ -30,11 +43,7 @@ Reference naive(const DescriptorBank& queries, std::size_t q, const DescriptorBa
   const Eigen::Vector3d p = queries.poses[q].translation();
   for (std::size_t r = 0; r < db.size(); ++r) {
     if (!eligible(r)) continue;
-    double d = 0;
-    for (std::size_t j = 0; j < db.descriptors.dim; ++j) {
-      const double diff = double(queries.descriptors.row(q)[j]) - db.descriptors.row(r)[j];
-      d += diff * diff;
-    }
+    const double d = squared_distance(queries, q, db, r);
     if (d < best) {
       best = d;
       best_row = r;
@@ -182,6 +191,133 @@ TEST(Evaluate, TimeWindowWithoutLengthSearchesAllOlderFrames) {
   const EvaluationResult result = evaluate(bank, nullptr, config);
   EXPECT_EQ(result.skipped_queries, 1u);  // frame 0 has no older frame
   expect_matches_reference(result, bank, bank, [](std::size_t q, std::size_t r) { return r < q; });
+}
+
+TEST(Evaluate, TimeWindowGapFramesAndFirstQuery) {
+  DescriptorBank bank = make_bank({});
+  EvalConfig config = config_for(Regime::kTimeWindow);
+  config.time_window.gap_s = 0.0;
+  config.time_window.gap_frames = 50;
+  config.time_window.first_query = 150;
+  const EvaluationResult result = evaluate(bank, nullptr, config);
+  // Rows 0..149 are database only; every later row has rows 0..q-51 to search.
+  ASSERT_EQ(result.outcomes.size(), 250u);
+  EXPECT_EQ(result.query_rows.front(), 150u);
+  EXPECT_EQ(result.skipped_queries, 0u);
+  EXPECT_EQ(result.outcomes.front().database_size, 100u);
+  expect_matches_reference(result, bank, bank,
+                           [](std::size_t q, std::size_t r) { return r + 50 < q; });
+  // The stricter bound holds: 10 s at 10 Hz excludes 100 frames, more than gap_frames.
+  config.time_window.gap_s = 10.0;
+  const EvaluationResult timed = evaluate(bank, nullptr, config);
+  const auto& t = bank.timestamps;
+  expect_matches_reference(timed, bank, bank, [&](std::size_t q, std::size_t r) {
+    return r + 50 < q && t[r] <= t[q] - 10.0;
+  });
+  EXPECT_EQ(timed.outcomes.front().database_size, 51u);  // rows with t <= 15.0 - 10.0
+  config.time_window.first_query = 400;
+  try {
+    evaluate(bank, nullptr, config);
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("first_query 400 leaves no queries"));
+  }
+}
+
+/// LoGG3D-Net's counting (evaluation/eval_sequence.py), written from its text over a brute
+/// force top-1: an accepted top-1 within the revisit radius is a TP, one beyond the
+/// not-revisit radius a FP, one in between nothing; a rejected query is a FN when its
+/// database holds a revisit, else a TN.
+struct Counts {
+  std::size_t tp = 0, fp = 0, fn = 0, tn = 0;
+};
+
+Counts logg3d_counts(const DescriptorBank& bank, const std::vector<std::size_t>& query_rows,
+                     const std::function<bool(std::size_t, std::size_t)>& eligible,
+                     double threshold, double revisit_m, double not_revisit_m) {
+  Counts c;
+  for (std::size_t q : query_rows) {
+    double best = 1e300, best_metres = 0;
+    bool revisit = false;
+    const Eigen::Vector3d p = bank.poses[q].translation();
+    for (std::size_t r = 0; r < bank.size(); ++r) {
+      if (!eligible(q, r)) continue;
+      const double d = squared_distance(bank, q, bank, r);
+      const double metres = (bank.poses[r].translation() - p).norm();
+      if (metres < revisit_m) revisit = true;
+      if (d < best) {
+        best = d;
+        best_metres = metres;
+      }
+    }
+    if (best < threshold) {
+      if (best_metres < revisit_m) {
+        ++c.tp;
+      } else if (best_metres > not_revisit_m) {
+        ++c.fp;
+      }
+    } else if (revisit) {
+      ++c.fn;
+    } else {
+      ++c.tn;
+    }
+  }
+  return c;
+}
+
+TEST(Evaluate, NeutralZoneCountsAsLogg3dNetDoes) {
+  BankOptions options;
+  options.noise = 0.35;  // enough confusion that some top-1s land 3-20 m away
+  DescriptorBank bank = make_bank(options);
+  EvalConfig config = config_for(Regime::kTimeWindow);
+  config.time_window.gap_s = 5.0;
+  config.positive_distance = 3.0;
+  config.negative_distance = 20.0;
+  const EvaluationResult result = evaluate(bank, nullptr, config);
+  const auto& t = bank.timestamps;
+  auto eligible = [&](std::size_t q, std::size_t r) { return r < q && t[r] <= t[q] - 5.0; };
+  std::size_t neutral = 0;
+  for (const auto& o : result.outcomes) neutral += o.neutral;
+  EXPECT_GT(neutral, 10u) << "the bank does not exercise the neutral zone";
+  std::size_t compared = 0;
+  for (const PrPoint& point : result.metrics.loop_closure.points) {
+    const Counts ref = logg3d_counts(bank, result.query_rows, eligible, point.threshold, 3.0, 20.0);
+    EXPECT_EQ(point.tp, ref.tp) << "threshold " << point.threshold;
+    EXPECT_EQ(point.fp, ref.fp) << "threshold " << point.threshold;
+    EXPECT_EQ(point.fn, ref.fn) << "threshold " << point.threshold;
+    EXPECT_EQ(point.tn, ref.tn) << "threshold " << point.threshold;
+    ++compared;
+  }
+  EXPECT_GT(compared, 10u);
+  // Without the neutral zone the same matches are false positives.
+  config.negative_distance = 0.0;
+  const PrPoint all = evaluate(bank, nullptr, config).metrics.loop_closure.points.back();
+  const PrPoint zoned = result.metrics.loop_closure.points.back();
+  EXPECT_EQ(all.fp, zoned.fp + neutral);
+  EXPECT_EQ(all.tp, zoned.tp);
+}
+
+TEST(Evaluate, GroundTruthPairsAreEveryEligibleRevisit) {
+  DescriptorBank bank = make_bank({});
+  EvalConfig config = config_for(Regime::kMap);
+  config.map.exclude_seconds = 0.0;
+  config.map.exclude_frames = 30;
+  const EvaluationResult result = evaluate(bank, nullptr, config);
+  std::vector<GroundTruthPair> expected;
+  for (std::size_t q = 0; q < bank.size(); ++q) {
+    for (std::size_t r = 0; r < bank.size(); ++r) {
+      if ((r > q ? r - q : q - r) <= 30) continue;
+      const double metres = (bank.poses[r].translation() - bank.poses[q].translation()).norm();
+      if (metres < 5.0) expected.push_back({bank.frame_ids[q], bank.frame_ids[r], metres});
+    }
+  }
+  ASSERT_EQ(result.ground_truth.size(), expected.size());
+  EXPECT_GT(expected.size(), 400u);
+  for (std::size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_EQ(result.ground_truth[i].query_id, expected[i].query_id) << i;
+    EXPECT_EQ(result.ground_truth[i].database_id, expected[i].database_id) << i;
+    EXPECT_NEAR(result.ground_truth[i].distance_m, expected[i].distance_m, 1e-9) << i;
+  }
 }
 
 TEST(Evaluate, TimeRegimesRejectUnsortedTimestamps) {

@@ -29,7 +29,7 @@ fail() { echo "FAILED: $*"; tail -n 40 "${work}/quickstart.log"; exit 1; }
 [[ -f ${run}summary.md && -f ${run}summary.csv && -f ${run}summary.tex ]] || fail "no summary in ${run}"
 for projection in bev polar range front; do
   for state in untrained trained; do
-    entry=${run}entries/${projection}_${state}
+    entry=${run}entries/${state}_${projection}
     [[ -f ${entry}/metrics.json ]] || fail "missing ${entry}/metrics.json"
     [[ -f ${entry}/pr_curve.png && -f ${entry}/trajectory.png ]] || fail "missing PNGs in ${entry}"
     "${python}" - "${entry}/metrics.json" <<'PY' || fail "bad metrics in ${entry}"
@@ -43,5 +43,11 @@ PY
     done
   done
 done
-grep -q "polar_trained" "${run}summary.md" || fail "summary lacks the trained polar row"
+entry=${run}entries/scan_context
+[[ -f ${entry}/metrics.json ]] || fail "missing the Scan Context baseline's ${entry}/metrics.json"
+for f in descriptors.npy rerank.npy; do
+  [[ -f ${work}/data/banks/scan_context/02/${f} ]] || fail "Scan Context bank file ${f} missing"
+done
+grep -q "| trained_polar |" "${run}summary.md" || fail "summary lacks the trained polar row"
+grep -q "| scan_context |" "${run}summary.md" || fail "summary lacks the Scan Context row"
 echo "quickstart miniature: all outputs present and parsed (${run})"

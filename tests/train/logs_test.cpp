@@ -20,14 +20,6 @@ namespace {
 using lidarpr::testing::TempDir;
 using ::testing::HasSubstr;
 
-TEST(Crc32c, KnownValues) {
-  // RFC 3720 B.4 test vectors.
-  const std::string digits = "123456789";
-  EXPECT_EQ(crc32c(digits.data(), digits.size()), 0xE3069283u);
-  const std::string zeros(32, '\0');
-  EXPECT_EQ(crc32c(zeros.data(), zeros.size()), 0x8A9136AAu);
-}
-
 // An independent decoder: Python parses the TFRecord framing, verifies both masked
 // CRC32C of every record with its own bitwise CRC, and decodes the Event protobuf fields.
 constexpr const char* kDecoder = R"PY(

@@ -33,7 +33,17 @@ struct EvalOptions {
   std::vector<std::string> sequences;  // empty = dataset.sequences
   std::string database_sequence;
   std::string banks;
+  std::string write_ground_truth;  // "", "csv" or "npz": sets eval.ground_truth_file
 };
+
+/// The config arguments with --write-ground-truth turned into its key's override, so the
+/// bank and model paths (and a --set of the same key) see one setting.
+ConfigArguments with_ground_truth_file(ConfigArguments arguments, const EvalOptions& options) {
+  if (!options.write_ground_truth.empty()) {
+    arguments.overrides.push_back("eval.ground_truth_file=" + options.write_ground_truth);
+  }
+  return arguments;
+}
 
 void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options) {
   if (!options.database_bank.empty()) {
@@ -54,7 +64,8 @@ void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options
                                   {options.sequences, options.database_sequence, options.banks});
 }
 
-void run_eval(const ConfigArguments& arguments, const EvalOptions& options) {
+void run_eval(const ConfigArguments& given_arguments, const EvalOptions& options) {
+  const ConfigArguments arguments = with_ground_truth_file(given_arguments, options);
   if (options.bank.empty()) {
     run_model_eval(arguments, options);
     return;
@@ -136,6 +147,11 @@ void register_eval_commands(CLI::App& app) {
       "--banks", options->banks,
       "bank store: reuse <DIR>/<sequence> when it was made by the same model, checkpoint "
       "and projection, else compute and write it there");
+  eval->add_option("--write-ground-truth", options->write_ground_truth,
+                   "also write the ground-truth pairs (query_id, database_id, distance_m) as "
+                   "ground_truth.csv or ground_truth.npz beside metrics.json, whose "
+                   "ground_truth.hash identifies them (= --set eval.ground_truth_file=...)")
+      ->check(CLI::IsMember({"csv", "npz"}));
   eval->callback([arguments, options] { run_eval(*arguments, *options); });
 
   auto* batch = app.add_subcommand(

@@ -2,13 +2,31 @@
 /// \file
 /// YAML binding of the evaluator's EvalConfig (section `eval`).
 
+#include <algorithm>
 #include <set>
 #include <string>
 
+#include "config/presets.h"
 #include "config/schema.h"
 #include "eval/eval_config.h"
 
 namespace lidarpr::config {
+
+/// "paper (...), bevplace (...), ..." for the preset key's description.
+inline std::string preset_list() {
+  std::string text;
+  for (const auto& preset : eval_presets()) {
+    text += (text.empty() ? "" : "; ") + preset.name + " = " + preset.description;
+  }
+  return text;
+}
+
+/// "" and every preset name: the values of a preset key.
+inline std::vector<std::string> preset_values() {
+  std::vector<std::string> values = eval_preset_names();
+  values.insert(values.begin(), "");
+  return values;
+}
 
 template <>
 struct SchemaOf<eval::IntraConfig> {
@@ -54,6 +72,13 @@ struct SchemaOf<eval::TimeWindowConfig> {
         .min(0.0);
     f.add("gap_s", &C::gap_s, "gap before the query [s]; recent frames are not loop closures")
         .min(0.0);
+    f.add("gap_frames", &C::gap_frames,
+          "the N frames before the query are not searched either (Scan Context 49, "
+          "OverlapTransformer 100)")
+        .min(0);
+    f.add("first_query", &C::first_query,
+          "frames before this index are database only, not queries (OverlapTransformer 150)")
+        .min(0);
   }
 };
 
@@ -119,6 +144,10 @@ struct SchemaOf<eval::BatchEntry> {
     f.add("regime", &C::regime, "intra, inter, time_window or map; empty = eval.regime")
         .one_of({"", "intra", "inter", "time_window", "map"});
     f.add("sequence", &C::sequence, "split lookup name; empty = the bank's meta.json sequence");
+    f.add("preset", &C::preset,
+          "evaluate this entry under this eval preset instead of eval.preset (keys written in "
+          "eval still win)")
+        .one_of(preset_values());
     f.add("published", &C::published, "published numbers printed beside ours");
     f.add("table", &C::table,
           "place in the paper-layout LaTeX summary (all entries set: summary.tex uses it)");
@@ -133,9 +162,68 @@ struct SchemaOf<eval::BatchEntry> {
 };
 
 template <>
+struct SchemaOf<eval::GridDescriber> {
+  static void describe(Fields<eval::GridDescriber>& f) {
+    using C = eval::GridDescriber;
+    f.add("name", &C::name, "fills {describer}: the bank's describer name (e.g. trained_bev)")
+        .required()
+        .non_empty();
+    f.add("projection", &C::projection,
+          "fills {projection}; with head, finds the published numbers (bev, polar, ...)");
+    f.add("head", &C::head, "fills {head}; with projection, finds the published numbers");
+  }
+};
+
+template <>
+struct SchemaOf<eval::BatchGrid> {
+  static void describe(Fields<eval::BatchGrid>& f) {
+    using C = eval::BatchGrid;
+    f.add("dataset", &C::dataset, "fills {dataset}; the summary's block (e.g. kitti)")
+        .required()
+        .non_empty();
+    f.add("describers", &C::describers, "describers of the grid ({name, projection, head})")
+        .required()
+        .non_empty();
+    f.add("sequences", &C::sequences, "query sequences of the grid ({sequence})")
+        .required()
+        .non_empty();
+    f.add("presets", &C::presets, "eval presets of the grid ({preset}); \"\" = eval's own")
+        .non_empty()
+        .check(
+            [](const std::vector<std::string>& names) {
+              const auto allowed = preset_values();
+              return std::all_of(names.begin(), names.end(), [&](const std::string& name) {
+                return std::find(allowed.begin(), allowed.end(), name) != allowed.end();
+              });
+            },
+            "preset names (or \"\"): " + preset_list());
+    f.add("regime", &C::regime, "intra, inter, time_window or map; empty = eval.regime")
+        .one_of({"", "intra", "inter", "time_window", "map"});
+    f.add("bank", &C::bank,
+          "bank folder template, e.g. banks/{dataset}_{sequence}_{describer} (placeholders "
+          "{dataset} {sequence} {describer} {projection} {head} {preset})")
+        .required()
+        .non_empty();
+    f.add("database_bank", &C::database_bank, "database bank template (inter regime)");
+    f.add("name", &C::name,
+          "entry name template; empty = {dataset}_{sequence}_{describer}, with _{preset} when "
+          "the grid has presets");
+    f.add("group", &C::group, "entry group template; empty = {dataset}/{sequence}");
+    f.add("published_file", &C::published_file,
+          "CSV of published numbers (dataset, sequence, head, projection, recall_at_1, max_f1, "
+          "auc), e.g. ../shared/data/paper/published_results.csv");
+    f.add("published_source", &C::published_source, "source named beside those numbers");
+  }
+};
+
+template <>
 struct SchemaOf<eval::EvalConfig> {
   static void describe(Fields<eval::EvalConfig>& f) {
     using C = eval::EvalConfig;
+    f.add("preset", &C::preset,
+          "named protocol whose keys fill this section (config keys written here win): " +
+              preset_list())
+        .one_of(preset_values());
     f.add_enum("regime", &C::regime,
                {{"intra", eval::Regime::kIntra},
                 {"inter", eval::Regime::kInter},
@@ -146,6 +234,10 @@ struct SchemaOf<eval::EvalConfig> {
     f.add("positive_distance", &C::positive_distance,
           "tau: a match is correct when the poses are closer than this [m]")
         .greater_than(0.0);
+    f.add("negative_distance", &C::negative_distance,
+          "accepted top-1 matches between positive_distance and this count as neither TP nor "
+          "FP (LoGG3D-Net 20 m); 0 = no neutral zone [m]")
+        .min(0.0);
     f.add("planar", &C::planar, "pose distance in x, y only (2-D)");
     f.add("recall_at", &C::recall_at, "k of the reported R@k (R@1% is always reported)")
         .non_empty()
@@ -164,6 +256,21 @@ struct SchemaOf<eval::EvalConfig> {
     f.add("time_window", &C::time_window, "time-window (loop-closure style) regime");
     f.add("map", &C::map, "leave-one-out map regime");
     f.add("batch", &C::batch, "entries of `lidarpr eval-batch`");
+    f.add("batch_grid", &C::batch_grid,
+          "describers x sequences x presets of a dataset, expanded into batch entries after the "
+          "listed ones");
+    f.add_enum("ground_truth_file", &C::ground_truth_file,
+               {{"none", eval::GroundTruthFile::kNone},
+                {"csv", eval::GroundTruthFile::kCsv},
+                {"npz", eval::GroundTruthFile::kNpz}},
+               "also write the ground-truth pairs beside metrics.json: ground_truth.csv or "
+               "ground_truth.npz (lidarpr eval --write-ground-truth)");
+    f.check(
+        "negative_distance",
+        [](const C& c) {
+          return c.negative_distance == 0.0 || c.negative_distance > c.positive_distance;
+        },
+        "0 (no neutral zone) or greater than positive_distance");
     f.check(
         "batch",
         [](const C& c) {

@@ -1,0 +1,142 @@
+#include "config/batch_grid.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "config/experiment.h"
+#include "core/error.h"
+#include "support/test_support.h"
+
+namespace lidarpr::config {
+namespace {
+
+using ::testing::HasSubstr;
+
+constexpr const char* kGrid = R"(
+eval:
+  batch:
+    - {name: listed, bank: banks/listed}
+  batch_grid:
+    - dataset: kitti
+      describers:
+        - {name: bev_netvlad, projection: bev, head: netvlad}
+        - {name: scan_context}
+      sequences: ["02", "05"]
+      regime: intra
+      bank: "banks/{dataset}_{sequence}_{describer}"
+      published_file: PUBLISHED
+)";
+
+constexpr const char* kPublished =
+    "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
+    "kitti,02,netvlad,bev,0.912,0.954,0.967\n"
+    "kitti,05,netvlad,bev,0.949,,0.995\n"
+    "kitti,02,netvlad,polar,0.927,0.956,0.985\n";
+
+std::string grid_yaml(const testing::TempDir& dir, const std::string& published_csv) {
+  std::string yaml = kGrid;
+  const auto file = dir.write("published.csv", published_csv);
+  yaml.replace(yaml.find("PUBLISHED"), 9, file.string());
+  return yaml;
+}
+
+TEST(BatchGrid, ExpandsDescribersTimesSequencesAfterTheListedEntries) {
+  testing::TempDir dir;
+  const auto config =
+      load_experiment(dir.write("grid.yaml", grid_yaml(dir, kPublished)), {}).config.eval;
+  EXPECT_TRUE(config.batch_grid.empty());
+  ASSERT_EQ(config.batch.size(), 5u);
+  EXPECT_EQ(config.batch[0].name, "listed");
+  const char* names[] = {"kitti_02_bev_netvlad", "kitti_02_scan_context", "kitti_05_bev_netvlad",
+                         "kitti_05_scan_context"};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const eval::BatchEntry& entry = config.batch[i + 1];
+    SCOPED_TRACE(entry.name);
+    EXPECT_EQ(entry.name, names[i]);
+    EXPECT_EQ(entry.bank, "banks/" + entry.name);
+    EXPECT_EQ(entry.regime, "intra");
+    EXPECT_EQ(entry.table.block, "kitti");
+    EXPECT_EQ(entry.group, "kitti/" + entry.sequence);
+    EXPECT_EQ(entry.table.column, entry.sequence);
+  }
+  const eval::BatchEntry& bev02 = config.batch[1];
+  EXPECT_EQ(bev02.sequence, "02");
+  EXPECT_EQ(bev02.table.row_group, "netvlad");
+  EXPECT_EQ(bev02.table.row, "bev");
+  EXPECT_EQ(bev02.published.recall_at_1, 0.912);
+  EXPECT_EQ(bev02.published.auc, 0.967);
+  EXPECT_EQ(bev02.published.source, "paper");
+  const eval::BatchEntry& bev05 = config.batch[3];
+  EXPECT_EQ(bev05.published.recall_at_1, 0.949);
+  EXPECT_FALSE(bev05.published.max_f1.has_value());  // an empty cell
+  // Scan Context has no head or projection: no published numbers, rows named by describer.
+  EXPECT_FALSE(config.batch[2].published.recall_at_1.has_value());
+  EXPECT_EQ(config.batch[2].table.row, "scan_context");
+}
+
+TEST(BatchGrid, PresetsMultiplyTheGridAndEachEntryGetsItsOwnSection) {
+  testing::TempDir dir;
+  const auto file = dir.write("presets.yaml", R"(
+eval:
+  positive_distance: 4
+  batch_grid:
+    - dataset: synthetic
+      describers: [{name: model}]
+      sequences: ["00"]
+      presets: ["", logg3d, bevplace]
+      bank: "banks/{describer}"
+)");
+  const auto config = load_experiment(file, {}).config.eval;
+  ASSERT_EQ(config.batch.size(), 3u);
+  EXPECT_EQ(config.batch[0].name, "synthetic_00_model");
+  EXPECT_EQ(config.batch[1].name, "synthetic_00_model_logg3d");
+  EXPECT_EQ(config.batch[2].table.column, "00 bevplace");
+  EXPECT_EQ(config.batch[0].preset_config, nullptr);
+  const auto& logg3d = config.batch[1].preset_config;
+  ASSERT_NE(logg3d, nullptr);
+  EXPECT_EQ(logg3d->preset, "logg3d");
+  EXPECT_EQ(logg3d->regime, eval::Regime::kTimeWindow);
+  EXPECT_EQ(logg3d->positive_distance, 4.0);  // written in eval: wins over the preset's 3 m
+  EXPECT_EQ(logg3d->negative_distance, 20.0);
+  EXPECT_EQ(logg3d->time_window.gap_s, 30.0);
+  ASSERT_NE(config.batch[2].preset_config, nullptr);
+  EXPECT_EQ(config.batch[2].preset_config->intra.split.at("06"), 600);
+  EXPECT_EQ(config.regime, eval::Regime::kIntra);  // the batch's own section is unchanged
+}
+
+TEST(BatchGrid, ErrorsNameTheGridKey) {
+  testing::TempDir dir;
+  auto expect_error = [&](const std::string& yaml, const std::string& message) {
+    try {
+      load_experiment(dir.write("bad.yaml", yaml), {});
+      FAIL() << "expected an error for " << yaml;
+    } catch (const Error& error) {
+      EXPECT_THAT(error.what(), HasSubstr(message));
+    }
+  };
+  const std::string grid =
+      "eval:\n  batch_grid:\n    - {dataset: kitti, describers: [{name: a}], sequences: ['02'], ";
+  expect_error(grid + "bank: 'banks/{seq}'}\n",
+               "eval.batch_grid[0].bank: unknown placeholder {seq} in 'banks/{seq}'");
+  expect_error(grid + "bank: 'banks/{sequence'}\n", "opens a placeholder it does not close");
+  expect_error(grid +
+                   "bank: b, name: same}\n    - {dataset: nclt, describers: [{name: b}], "
+                   "sequences: ['x'], bank: c, name: same}\n",
+               "eval.batch_grid[1]: the entry name 'same' is used twice");
+  expect_error(grid + "bank: b, published_file: /nonexistent/published.csv}\n",
+               "cannot read published numbers file '/nonexistent/published.csv'");
+  expect_error(grid_yaml(dir,
+                         "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
+                         "kitti,02,netvlad,bev,high,0.9,0.9\n"),
+               "published.csv:2: got 'high', expected a number in [0, 1]");
+  expect_error(grid + "bank: b, presets: [kitti_best]}\n", "eval.batch_grid[0].presets");
+  expect_error(grid + "bank: b, regime: inter}\n", "inter regime needs a database bank template");
+}
+
+TEST(BatchGrid, FillTemplateReplacesEveryPlaceholder) {
+  EXPECT_EQ(fill_template("{a}/{b}_{a}", {{"a", "x"}, {"b", "y"}}, "key"), "x/y_x");
+  EXPECT_EQ(fill_template("plain", {}, "key"), "plain");
+}
+
+}  // namespace
+}  // namespace lidarpr::config

@@ -1,0 +1,40 @@
+#include "core/crc32.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "support/test_support.h"
+
+namespace lidarpr {
+namespace {
+
+using lidarpr::testing::TempDir;
+
+TEST(Crc32, CheckValuesOfBothPolynomials) {
+  // The "check" value of each CRC catalogue entry is its CRC of "123456789"; RFC 3720 B.4
+  // gives CRC-32C of 32 zero bytes.
+  const std::string digits = "123456789";
+  EXPECT_EQ(crc32(digits.data(), digits.size()), 0xCBF43926u);
+  EXPECT_EQ(crc32c(digits.data(), digits.size()), 0xE3069283u);
+  const std::string zeros(32, '\0');
+  EXPECT_EQ(crc32c(zeros.data(), zeros.size()), 0x8A9136AAu);
+  EXPECT_EQ(crc32(nullptr, 0), 0u);
+}
+
+TEST(Crc32, MatchesZlibOnEveryByteValue) {
+  if (!lidarpr::testing::python_has("zlib")) LIDARPR_SKIP() << "no Python zlib";
+  std::string bytes;
+  for (int i = 0; i < 1000; ++i) bytes.push_back(static_cast<char>((i * 37 + i / 7) & 0xFF));
+  TempDir dir;
+  const auto data = dir.write("data.bin", bytes);
+  const auto result = lidarpr::testing::run_command(
+      lidarpr::testing::python_binary() +
+      " -c \"import sys, zlib; print(zlib.crc32(open(sys.argv[1], 'rb').read()))\" " +
+      data.string());
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(result.output, std::to_string(crc32(bytes.data(), bytes.size())) + "\n");
+}
+
+}  // namespace
+}  // namespace lidarpr

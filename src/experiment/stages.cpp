@@ -33,6 +33,12 @@ struct OpenedSequence {
   std::unique_ptr<data::Sequence> sequence;
   data::FrameSet frames;
   std::unique_ptr<train::CacheFrameSource> source;
+  /// The frames of `source` that training uses, when blank ones are left out.
+  std::unique_ptr<train::SubsetFrameSource> kept;
+
+  const train::FrameSource& images() const {
+    return kept ? static_cast<const train::FrameSource&>(*kept) : *source;
+  }
 };
 
 /// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
@@ -75,16 +81,31 @@ OpenedSequence open_for_training(const ExperimentConfig& config, const std::stri
                                   projection::frame_source(*opened.sequence), settings, kind);
                             });
   const auto blank = cache.blank_frames(count);
-  if (!blank.empty()) {
+  const std::string blank_text =
+      blank.empty() ? "" : projection::describe_blank_frames(blank, cache.frame_ids(), count);
+  if (!blank.empty() && config.train.data.blank_frames == train::BlankFrames::kRefuse) {
     fail(
         "cannot train on sequence {} ({} cache {}): {}; a blank image teaches nothing and makes "
-        "every tuple with it ambiguous: fix preprocess.roi or the scans, or leave those frames "
-        "out with dataset.selection (`lidarpr cache verify` lists them)",
-        opened.sequence->id(), projection_name, cache.path().string(),
-        projection::describe_blank_frames(blank, cache.frame_ids(), count));
+        "every tuple with it ambiguous: fix preprocess.roi or the scans, leave those frames "
+        "out with dataset.selection (`lidarpr cache verify` lists them), or set "
+        "train.data.blank_frames: skip",
+        opened.sequence->id(), projection_name, cache.path().string(), blank_text);
   }
+  const std::string cache_path = cache.path().string();
   opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings,
                                                             *opened.sequence, count);
+  if (!blank.empty()) {
+    spdlog::warn("{} ({} cache {}): {}; left out of training (train.data.blank_frames: skip)",
+                 opened.sequence->id(), projection_name, cache_path, blank_text);
+    std::vector<bool> is_blank(count, false);
+    for (std::size_t i : blank) is_blank[i] = true;
+    std::vector<std::size_t> rows;
+    for (std::size_t i = 0; i < count; ++i) {
+      if (!is_blank[i]) rows.push_back(i);
+    }
+    opened.frames = train::select_frames(opened.frames, rows);
+    opened.kept = std::make_unique<train::SubsetFrameSource>(*opened.source, std::move(rows));
+  }
   return opened;
 }
 
@@ -102,10 +123,13 @@ void build_caches(const ExperimentConfig& config, const std::vector<std::string>
     for (std::size_t k = 0; k < report.files.size(); ++k) {
       fmt::print("  {}\n", report.files[k].string());
       if (!report.blank_frames[k].empty()) {
-        spdlog::warn("{} {}: {}; check preprocess.roi and the scans (training refuses them)",
-                     sequence->id(), report.files[k].filename().string(),
+        spdlog::warn("{} {}: {}; check preprocess.roi and the scans ({})", sequence->id(),
+                     report.files[k].filename().string(),
                      projection::describe_blank_frames(report.blank_frames[k], source.frame_ids,
-                                                       report.frames));
+                                                       report.frames),
+                     config.train.data.blank_frames == train::BlankFrames::kRefuse
+                         ? "training refuses them; train.data.blank_frames: skip leaves them out"
+                         : "training leaves them out, train.data.blank_frames: skip");
       }
     }
   }
@@ -155,7 +179,7 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
   std::vector<const train::FrameSource*> sources;
   for (const auto& o : opened) {
     frame_sets.push_back(o.frames);
-    sources.push_back(o.source.get());
+    sources.push_back(&o.images());
   }
   const train::ConcatFrameSource source(sources);
   train::Trainer trainer(training_settings(config), config::render_experiment(config), run_dir,

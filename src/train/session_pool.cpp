@@ -65,4 +65,36 @@ void ConcatFrameSource::read_perturbed(std::size_t index, double yaw_rad,
   part->read_perturbed(local, yaw_rad, points, out);
 }
 
+data::FrameSet select_frames(const data::FrameSet& frames, const std::vector<std::size_t>& rows) {
+  data::FrameSet selected;
+  for (std::size_t row : rows) {
+    LIDARPR_CHECK(row < frames.size(), "frame {} of a set of {}", row, frames.size());
+    selected.positions.push_back(frames.positions[row]);
+    selected.times.push_back(frames.times[row]);
+    selected.frame_ids.push_back(frames.frame_ids[row]);
+  }
+  return selected;
+}
+
+SubsetFrameSource::SubsetFrameSource(const FrameSource& inner, std::vector<std::size_t> rows)
+    : inner_(inner), rows_(std::move(rows)) {
+  for (std::size_t r : rows_) {
+    if (r >= inner_.size()) fail("frame {} selected from a source of {} frames", r, inner_.size());
+  }
+}
+
+std::size_t SubsetFrameSource::row(std::size_t index) const {
+  LIDARPR_CHECK(index < rows_.size(), "frame {} of a subset of {}", index, rows_.size());
+  return rows_[index];
+}
+
+void SubsetFrameSource::read(std::size_t index, double yaw_rad, float* out) const {
+  inner_.read(row(index), yaw_rad, out);
+}
+
+void SubsetFrameSource::read_perturbed(std::size_t index, double yaw_rad,
+                                       const PointPerturbation& points, float* out) const {
+  inner_.read_perturbed(row(index), yaw_rad, points, out);
+}
+
 }  // namespace lidarpr::train

@@ -28,6 +28,29 @@ inline constexpr double kSequenceSeparationM = 1.0e7;
 /// Throws lidarpr::Error when a sequence's arrays differ in length.
 data::FrameSet join_sequences(const std::vector<data::FrameSet>& sequences, bool shared_frame);
 
+/// Frames `rows` of `frames`, in that order (a pool without the frames a config leaves out).
+data::FrameSet select_frames(const data::FrameSet& frames, const std::vector<std::size_t>& rows);
+
+/// Frames `rows` of another source, in that order: index i reads frame rows[i] of `inner`
+/// (which must outlive this). Pairs with select_frames() over the same rows.
+class SubsetFrameSource : public FrameSource {
+ public:
+  /// Throws lidarpr::Error when a row is beyond `inner`.
+  SubsetFrameSource(const FrameSource& inner, std::vector<std::size_t> rows);
+
+  std::size_t size() const override { return rows_.size(); }
+  ImageShape shape() const override { return inner_.shape(); }
+  void read(std::size_t index, double yaw_rad, float* out) const override;
+  void read_perturbed(std::size_t index, double yaw_rad, const PointPerturbation& points,
+                      float* out) const override;
+
+ private:
+  std::size_t row(std::size_t index) const;
+
+  const FrameSource& inner_;
+  std::vector<std::size_t> rows_;
+};
+
 /// Frames of several sources read as one: index i < parts[0].size() is frame i of the first
 /// part, the next ones of the second, and so on.
 class ConcatFrameSource : public FrameSource {

@@ -17,6 +17,9 @@ namespace lidarpr::train {
 
 /// Which frames the model trains on: the first `frames` frames (after dataset.selection)
 /// of each training sequence, read as projection tensors from the cache.
+/// What training does with frames whose projection is blank (`train.data.blank_frames`).
+enum class BlankFrames { kRefuse, kSkip };
+
 struct TrainDataConfig {
   /// Training sequences (each one of dataset.sequences); the paper trains on KITTI 00 alone.
   std::vector<std::string> sequences = {"00"};
@@ -27,8 +30,13 @@ struct TrainDataConfig {
   /// sequences are never positives and always negatives of each other.
   bool shared_frame = false;
   std::string projection = "bev";  ///< Cached projection to train on: bev, polar, range, front
-  int workers = 2;                 ///< Threads assembling tuples ahead of the model
-  int prefetch_batches = 4;        ///< Batches assembled ahead (bounds loader memory)
+  /// Frames whose projection is blank (nothing in the ROI): refuse to train (the default:
+  /// usually a wrong preprocess.roi), or leave them out of the pool with a warning that
+  /// lists them (a view that legitimately sees nothing, e.g. the front view facing open
+  /// ground).
+  BlankFrames blank_frames = BlankFrames::kRefuse;
+  int workers = 2;           ///< Threads assembling tuples ahead of the model
+  int prefetch_batches = 4;  ///< Batches assembled ahead (bounds loader memory)
 };
 
 /// Pose-aware tuples: anchor, one positive, K negatives.

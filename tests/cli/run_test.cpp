@@ -284,6 +284,13 @@ TEST(TrainCommand, EmptyProjectionsAreReportedAndRefused) {
   EXPECT_EQ(trained.exit_code, 1) << trained.output;
   EXPECT_THAT(trained.output, HasSubstr("cannot train on sequence kitti/00 (bev cache "));
   EXPECT_THAT(trained.output, HasSubstr("30 of 30 frames project to an empty image"));
+  EXPECT_THAT(trained.output, HasSubstr("or set train.data.blank_frames: skip"));
+  // Left out instead, the frames are named in a warning; with every frame blank, nothing
+  // is left to train on, and that is the error.
+  const auto skipped = lidarpr(
+      fmt::format("train '{}' {} --set train.data.blank_frames=skip", file.string(), above));
+  EXPECT_EQ(skipped.exit_code, 1) << skipped.output;
+  EXPECT_THAT(skipped.output, HasSubstr("left out of training (train.data.blank_frames: skip)"));
 }
 
 }  // namespace

@@ -45,6 +45,30 @@ TEST(SessionPool, ConcatenatedSourceReadsEachPartInOrder) {
   EXPECT_EQ(pixels[0], 201.5f);
 }
 
+TEST(SessionPool, SubsetReadsTheSelectedFramesAndTheirPoses) {
+  const IndexSource all(6, 10.0f);
+  const SubsetFrameSource kept(all, {0, 2, 5});
+  EXPECT_EQ(kept.size(), 3u);
+  float pixels[4];
+  const std::vector<float> expected = {10, 12, 15};
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    kept.read(i, 0.0, pixels);
+    EXPECT_EQ(pixels[0], expected[i]) << i;
+  }
+  data::FrameSet frames;
+  for (int i = 0; i < 6; ++i) {
+    frames.positions.emplace_back(i, 0, 0);
+    frames.times.push_back(0.1 * i);
+    frames.frame_ids.push_back(100 + i);
+  }
+  const data::FrameSet selected = select_frames(frames, {0, 2, 5});
+  ASSERT_EQ(selected.size(), 3u);
+  EXPECT_EQ(selected.frame_ids, (std::vector<std::int64_t>{100, 102, 105}));
+  EXPECT_EQ(selected.positions[2].x(), 5.0);
+  EXPECT_DOUBLE_EQ(selected.times[1], 0.2);
+  EXPECT_THROW(SubsetFrameSource(all, {6}), Error);
+}
+
 TEST(SessionPool, PartsOfAnotherShapeAreRefused) {
   const IndexSource a(3, 0.0f, {1, 2, 2}), b(2, 0.0f, {3, 2, 2});
   try {

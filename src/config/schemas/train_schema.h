@@ -30,6 +30,10 @@ struct SchemaOf<train::TrainDataConfig> {
           "the sequences' poses share one world frame: positives and negatives across sequences");
     f.add("projection", &C::projection, "cached projection the model trains on")
         .one_of({"bev", "polar", "range", "front"});
+    f.add_enum("blank_frames", &C::blank_frames,
+               {{"refuse", train::BlankFrames::kRefuse}, {"skip", train::BlankFrames::kSkip}},
+               "frames whose projection is blank: refuse to train, or leave them out of the "
+               "training and validation pools with a warning listing them");
     f.add("workers", &C::workers, "threads assembling tuples ahead of the model").range(1, 256);
     f.add("prefetch_batches", &C::prefetch_batches, "batches assembled ahead of the model")
         .range(1, 1024);

@@ -6,7 +6,8 @@ include(CMakePackageConfigHelpers)
 include(GNUInstallDirs)
 
 set(LIDARPR_INSTALLED_LIBRARIES
-  core config data scancontext sim sim_pcd projection model train eval describe recognition
+  core config data scancontext sim sim_pcd projection distributed model train eval describe
+  recognition
   experiment)
 foreach(module IN LISTS LIDARPR_INSTALLED_LIBRARIES)
   set_target_properties(lidarpr_${module} PROPERTIES EXPORT_NAME ${module})

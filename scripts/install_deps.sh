@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libnanoflann-dev
   # point clouds, images, retrieval, deep learning
   libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
+  # the Gloo headers that LibTorch's c10d ProcessGroupGloo.hpp includes (data-parallel training)
+  libgloo-dev
   # Python side: DINOv3 export script and numpy cross-checks in tests
   python3 python3-torch python3-numpy python3-sklearn
 )

@@ -71,12 +71,14 @@ lidarpr_add_test(sim
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli
   cli/cli_test.cpp
+  cli/distributed_test.cpp
   cli/experiments_test.cpp
   cli/loop_test.cpp
   cli/run_test.cpp
   cli/scan_context_cli_test.cpp
   model/model_fixture.cpp
-  LIBS lidarpr::core lidarpr::config nlohmann_json::nlohmann_json GTest::gmock)
+  LIBS lidarpr::core lidarpr::config lidarpr::distributed nlohmann_json::nlohmann_json
+       GTest::gmock)
 add_dependencies(test_cli lidarpr)
 # `lidarpr run` trains with the tiny backbone of the model tests (shared fixture folder).
 target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
@@ -104,6 +106,11 @@ lidarpr_add_test(projection
   projection/schema_test.cpp
   LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)
 add_dependencies(test_projection lidarpr)
+
+# The world of a data-parallel run and its launcher (the 2-process runs are in cli/).
+lidarpr_add_test(distributed
+  distributed/world_test.cpp
+  LIBS lidarpr::distributed)
 
 lidarpr_add_test(train
   train/tuples_test.cpp

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/logging.h"
 #include "data/open_sequence.h"
+#include "distributed/process_group.h"
 #include "eval/report.h"
 #include "experiment/run_folder.h"
 #include "projection/cache_builder.h"
@@ -152,7 +153,7 @@ std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
 // Opens the training sequences (and the validation session, appended last), their first
 // train.data.frames frames and their cached tensors, then trains into `run_dir`.
 train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir,
-                               bool resume) {
+                               bool resume, distributed::ProcessGroup* group) {
   const auto& data_config = config.train.data;
   const auto& validation_sequence = config.train.validation.sequence;
   // Every name is checked before any sequence is opened: a typo is reported as such.
@@ -182,12 +183,20 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
     sources.push_back(&o.images());
   }
   const train::ConcatFrameSource source(sources);
-  train::Trainer trainer(training_settings(config), config::render_experiment(config), run_dir,
+  // A rank's own device and console settings go to the trainer, not into the config text
+  // whose hash the checkpoints carry: every rank resumes the same run.
+  train::TrainerSettings settings = training_settings(config);
+  if (group != nullptr) {
+    settings.model.device = distributed::rank_device(settings.model.device, group->local_rank());
+    if (group->rank() > 0) settings.output.progress = ProgressMode::kOff;
+  }
+  train::Trainer trainer(settings, config::render_experiment(config), run_dir,
                          train::join_sequences(frame_sets, data_config.shared_frame), source,
-                         validation_frames);
+                         validation_frames, group);
   train::StopOnInterrupt interrupt;
   const train::TrainSummary summary = trainer.run(resume, interrupt.requested());
   if (summary.interrupted) return summary;  // the command says how to continue
+  if (group != nullptr && group->rank() > 0) return summary;
   fmt::print(
       "trained {} epochs ({} steps); best validation Recall@1 {}; checkpoints: {} (best), {} "
       "(last)\n",
@@ -199,15 +208,21 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
   return summary;
 }
 
-train::TrainSummary resume_training(const std::filesystem::path& run_dir) {
+config::LoadedExperiment load_run_config(const std::filesystem::path& run_dir) {
   const auto config_file = run_dir / "config.yaml";
   if (!std::filesystem::exists(config_file)) {
     fail("--resume {}: not a run folder (no config.yaml in it)", run_dir.string());
   }
-  const auto loaded = load(config_file, {});
-  attach_log_file(run_dir / "log.txt");
+  return load(config_file, {});
+}
+
+train::TrainSummary resume_training(const std::filesystem::path& run_dir,
+                                    distributed::ProcessGroup* group) {
+  const auto loaded = load_run_config(run_dir);
+  const bool writer = group == nullptr || group->rank() == 0;
+  if (writer) attach_log_file(run_dir / "log.txt");
   spdlog::info("resuming run {}", run_dir.string());
-  return train_into(loaded.config, run_dir, true);
+  return train_into(loaded.config, run_dir, true, group);
 }
 
 void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets) {

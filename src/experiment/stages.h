@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "config/experiment.h"
 #include "config/experiment_config.h"
 #include "describe/bank_describer.h"
 #include "describe/model_evaluation.h"
@@ -34,12 +35,17 @@ std::vector<CacheCheck> verify_caches(const ExperimentConfig& config,
                                       const std::vector<std::string>& sequences);
 
 /// `lidarpr train`: trains on train.data into `run_dir` (a run folder holding config.yaml);
-/// with `resume`, from its last checkpoint. Prints the summary line.
+/// with `resume`, from its last checkpoint. Prints the summary line (rank 0). With `group`,
+/// this process is one rank of a data-parallel run (train::Trainer).
 train::TrainSummary train_into(const ExperimentConfig& config, const std::filesystem::path& run_dir,
-                               bool resume);
+                               bool resume, distributed::ProcessGroup* group = nullptr);
+
+/// The config stored in run folder `run_dir` (an error naming it when there is none).
+config::LoadedExperiment load_run_config(const std::filesystem::path& run_dir);
 
 /// `lidarpr train --resume`: continues the run in `run_dir` with the config stored there.
-train::TrainSummary resume_training(const std::filesystem::path& run_dir);
+train::TrainSummary resume_training(const std::filesystem::path& run_dir,
+                                    distributed::ProcessGroup* group = nullptr);
 
 /// Where one sequence's bank goes.
 struct BankTarget {

@@ -19,7 +19,8 @@ add_library(lidarpr_train STATIC
   tuples.cpp
   validation.cpp)
 target_link_libraries(lidarpr_train
-  PUBLIC lidarpr::core lidarpr::data lidarpr::projection lidarpr::model Eigen3::Eigen
+  PUBLIC lidarpr::core lidarpr::data lidarpr::projection lidarpr::model lidarpr::distributed
+         Eigen3::Eigen
   PRIVATE OpenMP::OpenMP_CXX nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_include_directories(lidarpr_train SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_train)

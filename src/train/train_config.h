@@ -11,12 +11,22 @@
 #include <vector>
 
 #include "core/output_config.h"
+#include "distributed/process_group.h"
 #include "model/model_config.h"
 
 namespace lidarpr::train {
 
 /// Which frames the model trains on: the first `frames` frames (after dataset.selection)
 /// of each training sequence, read as projection tensors from the cache.
+/// Data-parallel training (`train.distributed`): the world comes from torchrun's
+/// environment variables or from `lidarpr train --nproc-per-node N`.
+struct DistributedConfig {
+  distributed::Backend backend = distributed::Backend::kAuto;  ///< auto: NCCL on CUDA, else Gloo
+  /// A collective (or the rendezvous) waiting longer than this fails with the rank named:
+  /// a worker that died or hangs never hangs the others [s].
+  double timeout_s = 300.0;
+};
+
 /// What training does with frames whose projection is blank (`train.data.blank_frames`).
 enum class BlankFrames { kRefuse, kSkip };
 
@@ -170,6 +180,7 @@ struct TrainConfig {
   int micro_batch_tuples = 0;
   bool autocast = false;       ///< Mixed precision forward on CUDA (ignored on CPU)
   int head_init_frames = 256;  ///< Frames whose patch features initialise a NetVLAD head
+  DistributedConfig distributed;
 };
 
 /// What the trainer needs of an experiment: its own section, the model it trains, the seed

@@ -16,6 +16,7 @@
 #include "core/error.h"
 #include "core/float_buffer.h"
 #include "core/progress.h"
+#include "distributed/process_group.h"
 #include "model/autocast_scope.h"
 #include "model/lora.h"
 #include "model/place_model.h"
@@ -87,7 +88,27 @@ std::string config_hash(const std::string& config_text) {
 
 struct Trainer::Impl {
   Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
-       const FrameSource& frame_source, std::size_t validation_session_frames);
+       const FrameSource& frame_source, std::size_t validation_session_frames,
+       distributed::ProcessGroup* process_group);
+
+  /// Rank 0 (or the only process) writes checkpoints, tables, TensorBoard and curves.
+  bool writer() const { return group == nullptr || group->rank() == 0; }
+  /// Copies rank 0's trainable parameters to every rank (no-op in one process).
+  void synchronize_parameters();
+  /// Sums the gradients of the trainable parameters over the ranks.
+  void sum_gradients();
+  /// Ranks other than 0 drop out other units: their LoRA dropout stream is rank 0's
+  /// derived by the rank (after a resume too, from rank 0's saved stream).
+  void derive_rank_dropout_stream() {
+    if (group == nullptr || group->rank() == 0 || !model.lora()) return;
+    Rng stream(0);
+    stream.set_state(model.lora()->dropout_rng_state());
+    model.lora()->set_dropout_rng_state(
+        stream.derive(static_cast<std::uint64_t>(group->rank())).state());
+  }
+  void scalar(const std::string& tag, std::int64_t step, double value) {
+    if (events) events->add_scalar(tag, step, value);
+  }
 
   void build_optimizer();
   std::vector<at::Tensor> trainable() const;
@@ -102,7 +123,9 @@ struct Trainer::Impl {
   void describe_pool(const std::string& label, std::int64_t step);
   void mine(int epoch);
   double validate();
-  StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps);
+  /// One optimiser step on this rank's `batch`, part of a step of `step_tuples` tuples.
+  StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps,
+                        std::int64_t step_tuples);
   void save(bool is_best, TrainSummary& summary);
   void write_logs();
   void resume_from_checkpoint();
@@ -135,10 +158,13 @@ struct Trainer::Impl {
   FloatBuffer bank;  ///< Pool descriptors at global step bank_step
   std::int64_t bank_step = -1;
   std::size_t descriptor_dim = 0;
+  distributed::ProcessGroup* group = nullptr;
+  double all_reduce_seconds = 0.0;  ///< Time in the gradient and loss all-reduces, this epoch
 };
 
 Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
-                    const FrameSource& frame_source, std::size_t validation_session_frames)
+                    const FrameSource& frame_source, std::size_t validation_session_frames,
+                    distributed::ProcessGroup* process_group)
     : config(cfg),
       tc(config.train),
       config_text(std::move(text)),
@@ -147,7 +173,8 @@ Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, 
       frames(std::move(all)),
       source(frame_source),
       model(config.model, config.seed),
-      order_rng(Rng(config.seed).derive("train.order")) {
+      order_rng(Rng(config.seed).derive("train.order")),
+      group(process_group) {
   if (source.size() != frames.size()) {
     fail("the training image source has {} frames but {} poses were given", source.size(),
          frames.size());
@@ -209,6 +236,7 @@ Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, 
     spdlog::info("validation off (train.validation.fraction = 0): `best` follows `last`");
   }
   descriptor_dim = static_cast<std::size_t>(model.descriptor_dim());
+  derive_rank_dropout_stream();
   state.config_hash = hash;
   state.negatives = static_cast<std::size_t>(tc.tuples.negatives);
   build_optimizer();
@@ -241,18 +269,26 @@ FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const 
                                     const std::string& scratch_name) {
   const ImageShape shape = source.shape();
   const std::size_t batch_size = static_cast<std::size_t>(std::max(1, config.model.batch_size));
-  BatchLoader loader(source, frame_batches(list, batch_size), 0, tc.data.workers,
+  // With several ranks, each describes a contiguous share; the shares are summed below.
+  const std::size_t ranks = group != nullptr ? static_cast<std::size_t>(group->size()) : 1;
+  const std::size_t rank = group != nullptr ? static_cast<std::size_t>(group->rank()) : 0;
+  const std::size_t first = list.size() * rank / ranks, last = list.size() * (rank + 1) / ranks;
+  const std::vector<std::size_t> share(list.begin() + static_cast<std::ptrdiff_t>(first),
+                                       list.begin() + static_cast<std::ptrdiff_t>(last));
+  BatchLoader loader(source, frame_batches(share, batch_size), 0, tc.data.workers,
                      tc.data.prefetch_batches);
+  const std::string scratch =
+      ranks > 1 ? fmt::format("{}.rank{}", scratch_name, rank) : scratch_name;
   FloatBuffer out(list.size() * descriptor_dim,
-                  static_cast<std::size_t>(tc.mining.bank_memory_mb) << 20, run_dir / scratch_name);
+                  static_cast<std::size_t>(tc.mining.bank_memory_mb) << 20, run_dir / scratch);
   if (out.on_disk()) {
     spdlog::info(
         "{}: {:.1f} MiB of descriptors, above train.mining.bank_memory_mb = {}: kept in {}", label,
         static_cast<double>(out.size() * sizeof(float)) / (1 << 20), tc.mining.bank_memory_mb,
         out.file().string());
   }
-  ProgressBar bar(label, list.size(), config.output.progress, config.output.progress_interval);
-  std::size_t row = 0;
+  ProgressBar bar(label, share.size(), config.output.progress, config.output.progress_interval);
+  std::size_t row = first;
   while (auto batch = loader.next()) {
     const auto images = torch::from_blob(
         batch->pixels.data(),
@@ -270,7 +306,45 @@ FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const 
     bar.advance(batch->count);
   }
   bar.finish();
+  if (ranks > 1) {
+    // Rows outside a rank's share are zero, so the sum over ranks is the whole bank.
+    std::fill(out.data(), out.data() + first * descriptor_dim, 0.0f);
+    std::fill(out.data() + last * descriptor_dim, out.data() + out.size(), 0.0f);
+    std::vector<at::Tensor> whole = {
+        torch::from_blob(out.data(), {static_cast<std::int64_t>(out.size())}, torch::kFloat32)};
+    if (model.device().is_cuda()) whole[0] = whole[0].to(model.device());
+    group->all_reduce_sum(whole, "gathering descriptors");
+    if (model.device().is_cuda()) {
+      std::memcpy(out.data(), whole[0].cpu().data_ptr<float>(), out.size() * sizeof(float));
+    }
+  }
   return out;
+}
+
+void Trainer::Impl::synchronize_parameters() {
+  if (group == nullptr) return;
+  torch::NoGradGuard no_grad;
+  auto parameters = trainable();
+  group->broadcast(parameters, 0, "broadcasting rank 0's parameters");
+}
+
+void Trainer::Impl::sum_gradients() {
+  if (group == nullptr) return;
+  // One flat buffer: the trainable parameters (LoRA and head) are a small share of the
+  // model, so a single all-reduce beats per-tensor buckets here.
+  std::vector<at::Tensor> grads;
+  for (auto& p : trainable()) {
+    if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
+    grads.push_back(p.grad().reshape({-1}));
+  }
+  std::vector<at::Tensor> flat = {torch::cat(grads)};
+  group->all_reduce_sum(flat, "summing gradients");
+  std::int64_t offset = 0;
+  for (auto& p : trainable()) {
+    const std::int64_t n = p.numel();
+    p.mutable_grad().copy_(flat[0].slice(0, offset, offset + n).view_as(p));
+    offset += n;
+  }
 }
 
 void Trainer::Impl::initialize_head() {
@@ -332,15 +406,18 @@ double Trainer::Impl::validate() {
                      {bank.data(), pool_frames.size(), descriptor_dim}, targets);
 }
 
-StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps) {
+StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps,
+                                     std::int64_t step_tuples) {
   const auto start = Clock::now();
   const ImageShape shape = source.shape();
   const std::int64_t per_tuple = 2 + tc.tuples.negatives;
+  // This rank's tuples; the loss is the mean over all `step_tuples` of the step.
   const std::int64_t tuples = static_cast<std::int64_t>(batch.count) / per_tuple;
   LIDARPR_CHECK(tuples * per_tuple == static_cast<std::int64_t>(batch.count), "batch of {} images",
                 batch.count);
-  const std::int64_t micro =
-      tc.micro_batch_tuples > 0 ? std::min<std::int64_t>(tc.micro_batch_tuples, tuples) : tuples;
+  const std::int64_t micro = std::max<std::int64_t>(
+      1,
+      tc.micro_batch_tuples > 0 ? std::min<std::int64_t>(tc.micro_batch_tuples, tuples) : tuples);
   const auto images = torch::from_blob(const_cast<float*>(batch.pixels.data()),
                                        {static_cast<std::int64_t>(batch.count), shape.channels,
                                         shape.height, shape.width},
@@ -369,9 +446,20 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
     const auto per =
         triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);
     // Gradient accumulation: each micro-batch contributes its share of the batch mean.
-    (per.sum() / static_cast<double>(tuples)).backward();
+    (per.sum() / static_cast<double>(step_tuples)).backward();
     loss_sum += per.sum().item<double>();
     violating += (per > 0).sum().item<std::int64_t>();
+  }
+  if (group != nullptr) {
+    const auto collective_start = Clock::now();
+    sum_gradients();
+    std::vector<at::Tensor> totals = {
+        torch::tensor({loss_sum, static_cast<double>(violating)}, torch::kFloat64)
+            .to(model.device())};
+    group->all_reduce_sum(totals, "summing the step's loss");
+    loss_sum = totals[0][0].item<double>();
+    violating = static_cast<std::int64_t>(std::llround(totals[0][1].item<double>()));
+    all_reduce_seconds += seconds_since(collective_start);
   }
   if (tc.optimizer.grad_clip_norm > 0)
     torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
@@ -386,8 +474,8 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
 
   StepRecord record;
   record.epoch = epoch;
-  record.loss = loss_sum / static_cast<double>(tuples);
-  record.tuples = static_cast<std::size_t>(tuples);
+  record.loss = loss_sum / static_cast<double>(step_tuples);
+  record.tuples = static_cast<std::size_t>(step_tuples);
   record.violating = static_cast<std::size_t>(violating);
   record.lr_factor = factor;
   record.seconds = seconds_since(start);
@@ -395,6 +483,7 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
 }
 
 void Trainer::Impl::write_logs() {
+  if (!writer()) return;
   write_table(run_dir / "steps.csv", steps_table);
   write_table(run_dir / "epochs.csv", epochs_table);
   if (steps_table.empty()) return;
@@ -413,6 +502,7 @@ void Trainer::Impl::write_logs() {
 }
 
 void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
+  if (!writer()) return;
   if (model.lora()) state.lora_dropout_rng_state = model.lora()->dropout_rng_state();
   const auto folder = store->write(state, mining, is_best, [&](const fs::path& dir) {
     model.save_checkpoint(dir / "model.pt");
@@ -434,6 +524,7 @@ void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
 
 void Trainer::Impl::fit_whitening_into_checkpoints() {
   if (config.model.head.whitening_dim <= 0) return;
+  // Every rank describes its share of the pool; rank 0 alone stores the result.
   std::vector<fs::path> folders;
   for (const char* link : {"last", "best"}) {
     const auto folder = store->link(link);
@@ -452,6 +543,7 @@ void Trainer::Impl::fit_whitening_into_checkpoints() {
         {static_cast<std::int64_t>(pool_frames.size()), static_cast<std::int64_t>(descriptor_dim)},
         torch::kFloat32);
     model.fit_whitening(descriptors);
+    if (!writer()) continue;
     model.save_checkpoint(folder / "model.pt");
     spdlog::info("{}: PCA-whitening {} -> {} fitted on the {} training frames and stored",
                  folder.string(), descriptor_dim, config.model.head.whitening_dim,
@@ -511,6 +603,7 @@ void Trainer::Impl::resume_from_checkpoint() {
   order_rng.set_state(state.order_rng_state);
   if (model.lora() && !state.lora_dropout_rng_state.empty()) {
     model.lora()->set_dropout_rng_state(state.lora_dropout_rng_state);
+    derive_rank_dropout_stream();
   }
   steps_table = read_table(run_dir / "steps.csv", kStepColumns);
   steps_table.drop_rows_after("step", static_cast<double>(state.global_step));
@@ -522,9 +615,9 @@ void Trainer::Impl::resume_from_checkpoint() {
 
 Trainer::Trainer(const TrainerSettings& config, std::string config_text, fs::path run_dir,
                  data::FrameSet frames, const FrameSource& source,
-                 std::size_t validation_session_frames)
+                 std::size_t validation_session_frames, distributed::ProcessGroup* group)
     : impl_(std::make_unique<Impl>(config, std::move(config_text), std::move(run_dir),
-                                   std::move(frames), source, validation_session_frames)) {}
+                                   std::move(frames), source, validation_session_frames, group)) {}
 
 Trainer::~Trainer() = default;
 
@@ -546,7 +639,8 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     }
     m.initialize_head();
   }
-  m.events = std::make_unique<EventWriter>(m.run_dir / "tensorboard");
+  m.synchronize_parameters();
+  if (m.writer()) m.events = std::make_unique<EventWriter>(m.run_dir / "tensorboard");
   const std::size_t batch_tuples = static_cast<std::size_t>(tc.batch_tuples);
   const std::size_t steps_per_epoch =
       (m.sampler->anchors().size() + batch_tuples - 1) / batch_tuples;
@@ -579,8 +673,20 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     const EpochPlan plan = plan_epoch(*m.sampler, m.mining, tc.augment, epoch, m.order_rng);
     const std::size_t steps = plan.steps(batch_tuples);
     std::vector<std::vector<ImageRequest>> batches;
+    std::vector<std::int64_t> step_tuples;
     batches.reserve(steps);
-    for (std::size_t s = 0; s < steps; ++s) batches.push_back(plan.step_images(s, batch_tuples));
+    const std::size_t per_tuple = 2 + static_cast<std::size_t>(tc.tuples.negatives);
+    const std::size_t ranks = m.group != nullptr ? static_cast<std::size_t>(m.group->size()) : 1;
+    const std::size_t rank = m.group != nullptr ? static_cast<std::size_t>(m.group->rank()) : 0;
+    for (std::size_t s = 0; s < steps; ++s) {
+      // Each rank loads its contiguous share of the step's tuples.
+      std::vector<ImageRequest> images = plan.step_images(s, batch_tuples);
+      const std::size_t count = images.size() / per_tuple;
+      const std::size_t first = count * rank / ranks, last = count * (rank + 1) / ranks;
+      batches.emplace_back(images.begin() + static_cast<std::ptrdiff_t>(first * per_tuple),
+                           images.begin() + static_cast<std::ptrdiff_t>(last * per_tuple));
+      step_tuples.push_back(static_cast<std::int64_t>(count));
+    }
 
     // Epoch totals include the steps a resumed run did before its interruption.
     double loss_sum = 0.0, tuples_done = 0.0, violating_sum = 0.0;
@@ -592,6 +698,7 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     }
 
     const auto train_start = Clock::now();
+    m.all_reduce_seconds = 0.0;
     double wait_seconds = 0.0;
     double session_tuples = 0.0;
     bool stop_requested = false;
@@ -606,7 +713,7 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
         const auto step_start = Clock::now();
         auto batch = loader.next();
         LIDARPR_CHECK(batch.has_value(), "loader ended at step {} of {}", s, steps);
-        StepRecord step = m.train_step(*batch, epoch, total_steps);
+        StepRecord step = m.train_step(*batch, epoch, total_steps, step_tuples[s]);
         step.seconds = seconds_since(step_start);
         ++m.state.global_step;
         m.state.step_in_epoch = s + 1;
@@ -624,9 +731,9 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
                                static_cast<double>(step.violating),
                                m.has_lora_group ? tc.optimizer.lora.lr * step.lr_factor : 0.0,
                                tc.optimizer.head.lr * step.lr_factor, rate, step.seconds});
-        m.events->add_scalar("train/loss", step.global_step, step.loss);
-        m.events->add_scalar("train/violating_share", step.global_step, violating_share);
-        m.events->add_scalar("train/lr_factor", step.global_step, step.lr_factor);
+        m.scalar("train/loss", step.global_step, step.loss);
+        m.scalar("train/violating_share", step.global_step, violating_share);
+        m.scalar("train/lr_factor", step.global_step, step.lr_factor);
         summary.steps.push_back(step);
         const double elapsed = seconds_since(train_start);
         bar.set_status(fmt::format("loss {:.4f} | {:.1f} tuples/s | data wait {:.0f}%", step.loss,
@@ -634,7 +741,11 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
                                    100.0 * loader.wait_seconds() / std::max(1e-9, elapsed)));
         bar.advance();
         if (hooks.after_step) hooks.after_step(step);
-        if (stop.load()) {
+        // Every rank stops at the same step when any of them was asked to.
+        const bool stop_now = m.group != nullptr
+                                  ? m.group->any(stop.load(), "sharing the stop request")
+                                  : stop.load();
+        if (stop_now) {
           stop_requested = true;
           break;
         }
@@ -648,11 +759,12 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     if (stop_requested && m.state.step_in_epoch < steps) {
       m.save(false, summary);
       summary.interrupted = true;
-      spdlog::warn(
-          "interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume "
-          "{}`",
-          epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(),
-          m.run_dir.string());
+      if (m.writer())
+        spdlog::warn(
+            "interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume "
+            "{}`",
+            epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(),
+            m.run_dir.string());
       return summary;
     }
 
@@ -692,21 +804,26 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
                             record.loss, record.violating_share, record.mined_violating_share,
                             record.recall_at_1, record.data_wait_share, record.tuples_per_second,
                             record.seconds});
-    m.events->add_scalar("epoch/loss", m.state.global_step, record.loss);
-    m.events->add_scalar("epoch/violating_share", m.state.global_step, record.violating_share);
+    m.scalar("epoch/loss", m.state.global_step, record.loss);
+    m.scalar("epoch/violating_share", m.state.global_step, record.violating_share);
     if (record.mined_violating_share >= 0)
-      m.events->add_scalar("epoch/mined_violating_share", m.state.global_step,
-                           record.mined_violating_share);
+      m.scalar("epoch/mined_violating_share", m.state.global_step, record.mined_violating_share);
     if (record.recall_at_1 >= 0)
-      m.events->add_scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
-    m.events->add_scalar("epoch/data_wait_share", m.state.global_step, record.data_wait_share);
-    m.events->add_scalar("epoch/tuples_per_s", m.state.global_step, record.tuples_per_second);
+      m.scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
+    m.scalar("epoch/data_wait_share", m.state.global_step, record.data_wait_share);
+    m.scalar("epoch/tuples_per_s", m.state.global_step, record.tuples_per_second);
+    const double all_reduce_share = m.all_reduce_seconds / std::max(1e-9, train_seconds);
+    if (m.group != nullptr)
+      m.scalar("epoch/all_reduce_share", m.state.global_step, all_reduce_share);
     spdlog::info(
         "epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data "
         "wait "
-        "{:.1f}%{}",
+        "{:.1f}%{}{}",
         epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
         100.0 * record.data_wait_share,
+        m.group != nullptr ? fmt::format(", all-reduce {:.1f}% ({} ranks)",
+                                         100.0 * all_reduce_share, m.group->size())
+                           : std::string(),
         record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1)
                                 : std::string());
     m.save(is_best, summary);
@@ -716,7 +833,7 @@ TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const Trai
     summary.best_epoch = m.state.best_epoch;
     if (stop_requested) {
       summary.interrupted = m.state.epoch < tc.epochs;
-      if (summary.interrupted) {
+      if (summary.interrupted && m.writer()) {
         spdlog::warn(
             "interrupted after epoch {}: saved {}; continue with `lidarpr train --resume {}`",
             epoch + 1, summary.last_checkpoint.string(), m.run_dir.string());

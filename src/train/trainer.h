@@ -8,7 +8,7 @@
 ///
 /// The trainer holds no global state: everything lives in the Trainer object (model,
 /// optimiser, generators, loader), and the stop request comes in as a flag, so several
-/// trainers (one per rank of a future data-parallel run) can live in one process.
+/// trainers (one per rank of a data-parallel run) can live in one process.
 /// Torch stays behind the pimpl: this header is torch-free.
 
 #include <atomic>
@@ -22,6 +22,10 @@
 #include "data/ground_truth.h"
 #include "train/frame_source.h"
 #include "train/train_config.h"
+
+namespace lidarpr::distributed {
+class ProcessGroup;
+}
 
 namespace lidarpr::train {
 
@@ -77,9 +81,15 @@ class Trainer {
   /// queried against all the others, and never trained on. `config_text` is the resolved
   /// config (its hash goes into checkpoints). Throws lidarpr::Error for bad settings (no
   /// tuples, thresholds, a source that disagrees with the model's input channels).
+  ///
+  /// With `group` (data-parallel training; it must outlive the trainer), every rank
+  /// builds the same trainer: the parameters are broadcast from rank 0, each step's tuples
+  /// are split across the ranks and the gradients summed, so the ranks stay identical and
+  /// equal one process with the same train.batch_tuples. Mining and validation banks are
+  /// described in shares and summed; rank 0 alone writes checkpoints and logs.
   Trainer(const TrainerSettings& config, std::string config_text, std::filesystem::path run_dir,
           data::FrameSet frames, const FrameSource& source,
-          std::size_t validation_session_frames = 0);
+          std::size_t validation_session_frames = 0, distributed::ProcessGroup* group = nullptr);
   ~Trainer();
   Trainer(const Trainer&) = delete;
   Trainer& operator=(const Trainer&) = delete;

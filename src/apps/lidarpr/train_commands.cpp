@@ -3,12 +3,17 @@
 // `projection`, `cache`, `model`, `train`).
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
+#include <chrono>
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
+#include "distributed/launcher.h"
+#include "distributed/process_group.h"
 #include "experiment/run_folder.h"
 #include "experiment/stages.h"
 
@@ -17,6 +22,7 @@ namespace {
 
 struct TrainOptions {
   std::string resume;
+  int nproc_per_node = 1;
 };
 
 /// An interrupted run saved a checkpoint: exit 130 (through main) with the command that
@@ -29,12 +35,53 @@ void stop_if_interrupted(const train::TrainSummary& summary, const std::filesyst
                   summary.global_step, run_dir.string()));
 }
 
+/// `--nproc-per-node N`: this process only starts the N workers and waits for them.
+void launch_workers(const ExperimentConfig& config, const TrainOptions& options) {
+  if (distributed::world_from_environment().distributed()) {
+    fail(
+        "--nproc-per-node starts the workers itself, but WORLD_SIZE is set: this process is "
+        "already a worker (drop --nproc-per-node when torchrun or a cluster starts lidarpr)");
+  }
+  const auto arguments =
+      distributed::without_option(distributed::own_arguments(), "--nproc-per-node");
+  const auto result = distributed::launch_local_workers(options.nproc_per_node, arguments,
+                                                        config.train.distributed.timeout_s + 10.0);
+  if (result.exit_code == 130)
+    throw Interrupted("the workers stopped after saving: " + result.summary);
+  if (result.exit_code != 0) {
+    fail("data-parallel training with {} workers failed: {}", options.nproc_per_node,
+         result.summary);
+  }
+}
+
+/// This process's rank of a data-parallel run (nullptr in a single process); ranks other
+/// than 0 only report warnings.
+std::unique_ptr<distributed::ProcessGroup> join_world(const ExperimentConfig& config) {
+  const auto world = distributed::world_from_environment();
+  if (!world.distributed()) return nullptr;
+  if (world.rank > 0) spdlog::set_level(spdlog::level::warn);
+  const std::string device = distributed::rank_device(config.model.device, world.local_rank);
+  auto group = distributed::ProcessGroup::connect(
+      world, config.train.distributed.backend, device,
+      std::chrono::milliseconds(static_cast<long>(config.train.distributed.timeout_s * 1000)));
+  spdlog::info("data-parallel training: rank {} of {} ({}, {})", world.rank, world.world_size,
+               group->backend_name(), device);
+  return group;
+}
+
 void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
+  distributed::world_from_environment();  // a malformed worker environment fails first
   if (options.resume.empty()) {
     if (arguments.file.empty()) fail("lidarpr train needs a config file, or --resume <run dir>");
     const auto loaded = load_config(arguments);
-    const auto run_dir = experiment::start_run(loaded.config);
-    stop_if_interrupted(experiment::train_into(loaded.config, run_dir, false), run_dir);
+    if (options.nproc_per_node > 1) return launch_workers(loaded.config, options);
+    const auto group = join_world(loaded.config);
+    // Rank 0 makes the run folder and tells the others where it is.
+    std::filesystem::path run_dir;
+    if (!group || group->rank() == 0) run_dir = experiment::start_run(loaded.config);
+    if (group) run_dir = group->share_text(run_dir.string(), 0, "run_dir");
+    stop_if_interrupted(experiment::train_into(loaded.config, run_dir, false, group.get()),
+                        run_dir);
     return;
   }
   if (!arguments.file.empty() || !arguments.overrides.empty()) {
@@ -42,7 +89,10 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
         "--resume continues a run with the config stored in its folder: give no config file and no "
         "--set");
   }
-  stop_if_interrupted(experiment::resume_training(options.resume), options.resume);
+  const auto stored = experiment::load_run_config(options.resume);
+  if (options.nproc_per_node > 1) return launch_workers(stored.config, options);
+  const auto group = join_world(stored.config);
+  stop_if_interrupted(experiment::resume_training(options.resume, group.get()), options.resume);
 }
 
 }  // namespace
@@ -56,6 +106,12 @@ void register_train_commands(CLI::App& app) {
   auto options = std::make_shared<TrainOptions>();
   command->add_option("--resume", options->resume,
                       "continue the run in this folder from its last checkpoint");
+  command
+      ->add_option("--nproc-per-node", options->nproc_per_node,
+                   "data-parallel training in N local worker processes (Gloo on CPU, NCCL on "
+                   "GPUs; one GPU each); torchrun and clusters start workers through RANK, "
+                   "WORLD_SIZE, MASTER_ADDR, MASTER_PORT instead")
+      ->check(CLI::Range(1, 256));
   command->callback([arguments, options] { run_train(*arguments, *options); });
 }
 

@@ -189,6 +189,22 @@ struct SchemaOf<train::ValidationConfig> {
 };
 
 template <>
+struct SchemaOf<train::DistributedConfig> {
+  static void describe(Fields<train::DistributedConfig>& f) {
+    using C = train::DistributedConfig;
+    f.add_enum("backend", &C::backend,
+               {{"auto", distributed::Backend::kAuto},
+                {"gloo", distributed::Backend::kGloo},
+                {"nccl", distributed::Backend::kNccl}},
+               "collectives of data-parallel training: auto = NCCL for CUDA, Gloo for the CPU");
+    f.add("timeout_s", &C::timeout_s,
+          "a worker waiting longer than this for the others (rendezvous or collective) stops "
+          "with an error naming its rank [s]")
+        .greater_than(0.0);
+  }
+};
+
+template <>
 struct SchemaOf<train::TrainConfig> {
   static void describe(Fields<train::TrainConfig>& f) {
     using C = train::TrainConfig;
@@ -206,6 +222,9 @@ struct SchemaOf<train::TrainConfig> {
           "tuples per forward pass, gradients accumulated (0 = whole batch)")
         .min(0);
     f.add("autocast", &C::autocast, "mixed-precision forward on CUDA (ignored on CPU)");
+    f.add("distributed", &C::distributed,
+          "data-parallel training over torchrun's RANK / WORLD_SIZE / MASTER_ADDR / "
+          "MASTER_PORT, or `lidarpr train --nproc-per-node N`");
     f.add("head_init_frames", &C::head_init_frames,
           "frames whose patch features initialise a NetVLAD head")
         .range(1, 1000000);

@@ -1,0 +1,208 @@
+#include "distributed/process_group.h"
+
+#include <fmt/format.h>
+#include <torch/torch.h>
+
+#include "core/error.h"
+
+#ifdef USE_DISTRIBUTED
+#include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
+#include <torch/csrc/distributed/c10d/TCPStore.hpp>
+#ifdef USE_C10D_GLOO
+#include <torch/csrc/distributed/c10d/ProcessGroupGloo.hpp>
+#endif
+#ifdef USE_C10D_NCCL
+#include <torch/csrc/distributed/c10d/ProcessGroupNCCL.hpp>
+#endif
+#endif
+
+namespace lidarpr::distributed {
+
+#ifdef USE_DISTRIBUTED
+
+struct ProcessGroup::Impl {
+  WorldInfo world;
+  std::string backend;
+  std::chrono::milliseconds timeout{};
+  c10::intrusive_ptr<c10d::Store> store;
+  c10::intrusive_ptr<c10d::ProcessGroup> group;
+
+  /// Runs a collective; c10d's errors (a peer gone, a timeout) become one clear line.
+  template <typename Body>
+  void run(const char* what, Body&& body) {
+    try {
+      body();
+    } catch (const lidarpr::Error&) {
+      throw;
+    } catch (const std::exception& error) {
+      fail(
+          "rank {} of {}: {} failed within train.distributed.timeout_s = {} s (another worker "
+          "died, hung or was interrupted): {}",
+          world.rank, world.world_size, what, timeout.count() / 1000.0, first_line(error.what()));
+    }
+  }
+
+  static std::string first_line(const std::string& text) { return text.substr(0, text.find('\n')); }
+};
+
+std::unique_ptr<ProcessGroup> ProcessGroup::connect(const WorldInfo& world, Backend backend,
+                                                    const std::string& device,
+                                                    std::chrono::milliseconds timeout) {
+  const bool cuda =
+      device.rfind("cuda", 0) == 0 || (device == "auto" && torch::cuda::is_available());
+  auto impl = std::make_unique<Impl>();
+  impl->world = world;
+  impl->timeout = timeout;
+  const bool nccl = backend == Backend::kNccl || (backend == Backend::kAuto && cuda);
+  impl->backend = nccl ? "nccl" : "gloo";
+  try {
+    c10d::TCPStoreOptions options;
+    options.port = static_cast<std::uint16_t>(world.master_port);
+    options.isServer = world.rank == 0;
+    options.numWorkers = static_cast<std::size_t>(world.world_size);
+    options.waitWorkers = true;
+    options.timeout = timeout;
+    impl->store = c10::make_intrusive<c10d::TCPStore>(world.master_addr, options);
+  } catch (const std::exception& error) {
+    fail("rank {} of {}: cannot {} the rendezvous at {}:{} within {} s ({}){}", world.rank,
+         world.world_size, world.rank == 0 ? "serve" : "reach", world.master_addr,
+         world.master_port, timeout.count() / 1000.0, Impl::first_line(error.what()),
+         world.rank == 0 ? " - is MASTER_PORT already in use?" : "");
+  }
+  if (nccl) {
+#ifdef USE_C10D_NCCL
+    auto options = c10d::ProcessGroupNCCL::Options::create();
+    options->timeout = timeout;
+    impl->group = c10::make_intrusive<c10d::ProcessGroupNCCL>(impl->store, world.rank,
+                                                              world.world_size, options);
+#else
+    fail(
+        "train.distributed.backend {}: this LibTorch has no NCCL (a CPU build): use a CUDA "
+        "LibTorch, or backend gloo",
+        backend == Backend::kAuto ? "auto (CUDA device)" : "nccl");
+#endif
+  } else {
+#ifdef USE_C10D_GLOO
+    auto options = c10d::ProcessGroupGloo::Options::create(timeout);
+    options->devices.push_back(c10d::ProcessGroupGloo::createDeviceForHostname(world.master_addr));
+    impl->run("joining the Gloo group", [&] {
+      impl->group = c10::make_intrusive<c10d::ProcessGroupGloo>(impl->store, world.rank,
+                                                                world.world_size, options);
+    });
+#else
+    fail("train.distributed.backend gloo: this LibTorch was built without Gloo");
+#endif
+  }
+  return std::unique_ptr<ProcessGroup>(new ProcessGroup(std::move(impl)));
+}
+
+ProcessGroup::ProcessGroup(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ProcessGroup::~ProcessGroup() = default;
+
+int ProcessGroup::rank() const {
+  return impl_->world.rank;
+}
+int ProcessGroup::size() const {
+  return impl_->world.world_size;
+}
+int ProcessGroup::local_rank() const {
+  return impl_->world.local_rank;
+}
+std::string ProcessGroup::backend_name() const {
+  return impl_->backend;
+}
+
+void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>& tensors, const char* what) {
+  if (tensors.empty()) return;
+  impl_->run(what, [&] {
+    c10d::AllreduceOptions options;
+    options.reduceOp = c10d::ReduceOp::SUM;
+    options.timeout = impl_->timeout;
+    impl_->group->allreduce(tensors, options)->wait(impl_->timeout);
+  });
+}
+
+void ProcessGroup::broadcast(std::vector<at::Tensor>& tensors, int root, const char* what) {
+  impl_->run(what, [&] {
+    for (auto& tensor : tensors) {
+      std::vector<at::Tensor> one = {tensor};
+      c10d::BroadcastOptions options;
+      options.rootRank = root;
+      options.timeout = impl_->timeout;
+      impl_->group->broadcast(one, options)->wait(impl_->timeout);
+    }
+  });
+}
+
+bool ProcessGroup::any(bool flag, const char* what) {
+  std::vector<at::Tensor> value = {torch::full({1}, flag ? 1.0f : 0.0f)};
+  if (impl_->backend == "nccl") value[0] = value[0].cuda();
+  all_reduce_sum(value, what);
+  return value[0].item<float>() > 0.0f;
+}
+
+std::string ProcessGroup::share_text(const std::string& text, int root, const std::string& key) {
+  std::string shared;
+  impl_->run(key.c_str(), [&] {
+    const std::string name = "lidarpr/" + key;
+    if (rank() == root) {
+      impl_->store->set(name, std::vector<std::uint8_t>(text.begin(), text.end()));
+    }
+    const auto bytes = impl_->store->get(name);
+    shared.assign(bytes.begin(), bytes.end());
+  });
+  return shared;
+}
+
+void ProcessGroup::barrier(const char* what) {
+  // A one-element all-reduce: Gloo's barrier takes no timeout in 1.13.
+  any(false, what);
+}
+
+bool distributed_available() {
+  return true;
+}
+
+#else  // LibTorch without c10d
+
+struct ProcessGroup::Impl {};
+
+std::unique_ptr<ProcessGroup> ProcessGroup::connect(const WorldInfo& world, Backend,
+                                                    const std::string&, std::chrono::milliseconds) {
+  fail("WORLD_SIZE={}: this LibTorch was built without torch.distributed (c10d)", world.world_size);
+}
+ProcessGroup::ProcessGroup(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+ProcessGroup::~ProcessGroup() = default;
+int ProcessGroup::rank() const {
+  return 0;
+}
+int ProcessGroup::size() const {
+  return 1;
+}
+int ProcessGroup::local_rank() const {
+  return 0;
+}
+std::string ProcessGroup::backend_name() const {
+  return "";
+}
+void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>&, const char*) {}
+void ProcessGroup::broadcast(std::vector<at::Tensor>&, int, const char*) {}
+bool ProcessGroup::any(bool flag, const char*) {
+  return flag;
+}
+std::string ProcessGroup::share_text(const std::string& text, int, const std::string&) {
+  return text;
+}
+void ProcessGroup::barrier(const char*) {}
+bool distributed_available() {
+  return false;
+}
+
+#endif
+
+std::string rank_device(const std::string& device, int local_rank) {
+  const bool cuda = device == "cuda" || (device == "auto" && torch::cuda::is_available());
+  return cuda ? fmt::format("cuda:{}", local_rank) : device;
+}
+
+}  // namespace lidarpr::distributed

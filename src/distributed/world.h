@@ -1,0 +1,40 @@
+#pragma once
+/// \file
+/// Who this process is in a data-parallel run, by torchrun's conventions: RANK,
+/// WORLD_SIZE, LOCAL_RANK, MASTER_ADDR and MASTER_PORT in the environment, so that torchrun,
+/// Slurm or Kubernetes can start lidarpr workers, and `lidarpr train --nproc-per-node N`
+/// starts them itself. Torch-free.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string>
+
+namespace lidarpr::distributed {
+
+struct WorldInfo {
+  int rank = 0;
+  int world_size = 1;
+  int local_rank = 0;
+  std::string master_addr = "127.0.0.1";
+  int master_port = 0;
+
+  bool distributed() const { return world_size > 1; }
+};
+
+/// Reads a variable of the environment; absent = nullopt (tests pass their own).
+using Environment = std::function<std::optional<std::string>(const std::string& name)>;
+
+/// The process's environment.
+Environment process_environment();
+
+/// The world this process belongs to: without WORLD_SIZE (or with WORLD_SIZE=1) a single
+/// process; otherwise RANK, MASTER_ADDR and MASTER_PORT are required (LOCAL_RANK defaults
+/// to RANK). Throws lidarpr::Error naming the variable and what was expected.
+WorldInfo world_from_environment(const Environment& environment = process_environment());
+
+/// A TCP port on 127.0.0.1 that is free now (bound and released), for a standalone
+/// rendezvous of local workers.
+int free_local_port();
+
+}  // namespace lidarpr::distributed

@@ -1,0 +1,201 @@
+// Data-parallel training on c10d's Gloo backend, 2 CPU processes on 127.0.0.1: the same
+// weights, losses and mined tuples as one process, workers started by `--nproc-per-node`
+// or by torchrun's environment variables, and the faults (a killed worker, Ctrl-C on one).
+
+#include <fmt/format.h>
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/tiny_experiment.h"
+#include "distributed/world.h"
+#include "model/model_fixture.h"
+#include "support/test_support.h"
+
+namespace lidarpr {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::TempDir;
+
+testing::CommandResult lidarpr(const std::string& arguments) {
+  return testing::run_lidarpr(arguments);
+}
+
+/// The tiny world simulated and cached, with `epochs` epochs and mining every epoch.
+fs::path prepare(const TempDir& work, const fs::path& backbone, int epochs) {
+  const auto file = work.write("tiny.yaml", testing::tiny_experiment(work.path(), backbone));
+  const std::string sets = fmt::format(
+      "--set train.epochs={} --set train.mining.every=1 --set train.distributed.timeout_s=10",
+      epochs);
+  const auto config = work.write("ddp.yaml", fmt::format("base: {}\n", file.string()));
+  EXPECT_EQ(lidarpr(fmt::format("simulate '{}'", config.string())).exit_code, 0);
+  EXPECT_EQ(lidarpr(fmt::format("cache build '{}'", config.string())).exit_code, 0);
+  return work.write("ddp_args.txt", fmt::format("'{}' {}", config.string(), sets));
+}
+
+std::string arguments_of(const fs::path& file) {
+  return testing::read_text(file);
+}
+
+/// The only run folder of `experiment` under work/runs.
+fs::path run_of(const TempDir& work, const std::string& experiment) {
+  fs::path found;
+  for (const auto& entry : fs::directory_iterator(work / "runs" / experiment)) found = entry.path();
+  return found;
+}
+
+std::vector<double> losses(const fs::path& run) {
+  std::istringstream in(testing::read_text(run / "steps.csv"));
+  std::string line;
+  std::getline(in, line);
+  std::vector<double> out;
+  while (std::getline(in, line)) {
+    std::stringstream cells(line);
+    std::string cell;
+    for (int column = 0; column < 4; ++column) std::getline(cells, cell, ',');
+    out.push_back(std::stod(cell));
+  }
+  return out;
+}
+
+TEST(DistributedTrain, TwoWorkersGiveTheWeightsOfOneProcess) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 2));
+  const auto one = lidarpr(fmt::format("train {} --set experiment=one", args));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const auto two = lidarpr(fmt::format("train {} --set experiment=two --nproc-per-node 2", args));
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_THAT(two.output, HasSubstr("data-parallel training: rank 0 of 2 (gloo"));
+  // Rank 0 alone writes: one run folder, one summary line.
+  const fs::path a = run_of(work, "one"), b = run_of(work, "two");
+  const auto la = losses(a), lb = losses(b);
+  ASSERT_EQ(la.size(), lb.size());
+  ASSERT_GE(la.size(), 6u);
+  for (std::size_t i = 0; i < la.size(); ++i) EXPECT_NEAR(la[i], lb[i], 1e-5) << "step " << i + 1;
+  // The same mined tuples (mining ran at both epochs, on banks described in two shares).
+  EXPECT_EQ(testing::read_text(a / "checkpoints" / "last" / "mining.npy"),
+            testing::read_text(b / "checkpoints" / "last" / "mining.npy"));
+  if (!testing::python_has("torch")) LIDARPR_SKIP() << "no Python torch to compare the weights";
+  const auto script = work.write("compare.py", R"PY(
+import sys, torch
+def tensors(path):  # model.pt is a TorchScript archive of named tensors
+    module = torch.jit.load(path)
+    return dict(module.named_parameters()) or module.state_dict()
+a, b = tensors(sys.argv[1]), tensors(sys.argv[2])
+assert a.keys() == b.keys() and len(a) > 0
+print(max((a[k] - b[k]).abs().max().item() for k in a if a[k].is_floating_point()))
+)PY");
+  const auto compared =
+      testing::run_command(fmt::format("{} {} {} {}", testing::python_binary(), script.string(),
+                                       (a / "checkpoints" / "last" / "model.pt").string(),
+                                       (b / "checkpoints" / "last" / "model.pt").string()));
+  ASSERT_EQ(compared.exit_code, 0) << compared.output;
+  // Not 1e-5: the two halves of a step sum their gradients in another order than one
+  // batch does, and AdamW divides a near-zero gradient by its own RMS, so a rounding-level
+  // difference of such a gradient moves its weight by up to a fraction of the learning
+  // rate (1e-3 for the head). A gradient that was not summed would move it by the learning
+  // rate at every step, and the losses above would part.
+  EXPECT_LT(std::stod(compared.output), 5e-4) << compared.output;
+}
+
+/// Two workers started in `work` as torchrun starts them; once rank 0 has written its
+/// first checkpoint, rank 1 gets `signal` (KILL, INT). The output is "exit <rank 0's
+/// status> <rank 1's>", then both logs.
+testing::CommandResult torchrun_pair(const TempDir& work, const std::string& args,
+                                     const std::string& experiment, const std::string& signal) {
+  const std::string env =
+      fmt::format("WORLD_SIZE=2 MASTER_ADDR=127.0.0.1 MASTER_PORT={} OMP_NUM_THREADS=1",
+                  distributed::free_local_port());
+  return testing::run_command(fmt::format(
+      "cd '{0}'; "
+      "env {1} RANK=0 '{2}' train {3} --set experiment={4} > rank0.log 2>&1 & r0=$!; "
+      "env {1} RANK=1 '{2}' train {3} --set experiment={4} > rank1.log 2>&1 & r1=$!; "
+      "for i in $(seq 300); do ls runs/{4}/*/checkpoints/last > /dev/null 2>&1 && break; "
+      "sleep 0.1; done; kill -{5} $r1; "
+      "wait $r0; e0=$?; wait $r1; e1=$?; echo \"exit $e0 $e1\"; cat rank0.log rank1.log",
+      work.path().string(), env, testing::lidarpr_binary(), args, experiment, signal));
+}
+
+TEST(DistributedTrain, AKilledWorkerStopsTheOtherWithItsRankNamedAndResumeContinues) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 200));
+  const auto result = torchrun_pair(work, args, "killed", "KILL");
+  EXPECT_THAT(result.output, HasSubstr("exit 1 137"));
+  EXPECT_THAT(result.output, HasSubstr("rank 0 of 2: "));
+  EXPECT_THAT(result.output, HasSubstr("another worker died, hung or was interrupted"));
+  const fs::path run = run_of(work, "killed");
+  ASSERT_TRUE(fs::exists(run / "checkpoints" / "last")) << result.output;
+  // One process continues the run from its last checkpoint (another world size); Ctrl-C
+  // after a few seconds stops it with a checkpoint.
+  const auto resumed = testing::run_command(
+      fmt::format("timeout --preserve-status -s INT 4 '{}' train --resume '{}'",
+                  testing::lidarpr_binary(), run.string()));
+  EXPECT_EQ(resumed.exit_code, 130) << resumed.output;
+  EXPECT_THAT(resumed.output, HasSubstr("resuming from "));
+}
+
+TEST(DistributedTrain, CtrlCOnOneWorkerSavesOnceAndBothExit130) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 200));
+  const auto result = torchrun_pair(work, args, "stopped", "INT");
+  EXPECT_THAT(result.output, HasSubstr("exit 130 130")) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("continue with `lidarpr train --resume"));
+  // Rank 0 alone saved and said so.
+  std::size_t saved = 0;
+  for (std::size_t at = result.output.find("interrupted a"); at != std::string::npos;
+       at = result.output.find("interrupted a", at + 1)) {
+    ++saved;
+  }
+  EXPECT_EQ(saved, 1u) << result.output;
+  const fs::path run = run_of(work, "stopped");
+  // The interrupted step's checkpoint, written once by rank 0, resumed by two workers that
+  // the launcher starts; Ctrl-C to the launcher reaches both once, and both save and stop.
+  const auto resumed = testing::run_command(
+      fmt::format("timeout --preserve-status -s INT 6 '{}' train --resume '{}' --nproc-per-node 2",
+                  testing::lidarpr_binary(), run.string()));
+  EXPECT_THAT(resumed.output, HasSubstr("resuming from ")) << resumed.output;
+  EXPECT_EQ(resumed.exit_code, 130) << resumed.output;
+  EXPECT_THAT(resumed.output, HasSubstr("the workers stopped after saving"));
+}
+
+TEST(DistributedTrain, BadEnvironmentAndTakenPortAreUserErrors) {
+  const auto partial = testing::run_command(fmt::format(
+      "env WORLD_SIZE=2 RANK=0 '{}' train --set output.root=/tmp/none", testing::lidarpr_binary()));
+  EXPECT_EQ(partial.exit_code, 1) << partial.output;
+  EXPECT_THAT(partial.output, HasSubstr("WORLD_SIZE=2 but MASTER_ADDR is not set"));
+  const auto rank = testing::run_command(
+      fmt::format("env WORLD_SIZE=2 RANK=2 MASTER_ADDR=127.0.0.1 MASTER_PORT=1 '{}' train x.yaml",
+                  testing::lidarpr_binary()));
+  EXPECT_EQ(rank.exit_code, 1) << rank.output;
+  EXPECT_THAT(rank.output,
+              HasSubstr("environment variable RANK='2': expected a whole number in [0, 1]"));
+
+  // A second rank 0 on a port that the first one serves; the first waits 3 s for a peer.
+  TempDir work;
+  const auto config = work.write("short.yaml", "train: {distributed: {timeout_s: 3}}\n");
+  const std::string env =
+      fmt::format("env WORLD_SIZE=2 RANK=0 MASTER_ADDR=127.0.0.1 MASTER_PORT={}",
+                  distributed::free_local_port());
+  const auto taken = testing::run_command(
+      fmt::format("{0} '{1}' train '{2}' > first.log 2>&1 & sleep 1; {0} '{1}' train '{2}' 2>&1; "
+                  "echo \"second $?\"; "
+                  "wait $!; echo \"first $?\"; cat first.log",
+                  env, testing::lidarpr_binary(), config.string()));
+  EXPECT_THAT(taken.output, HasSubstr("second 1"));
+  EXPECT_THAT(taken.output, HasSubstr("is MASTER_PORT already in use?"));
+  EXPECT_THAT(taken.output, HasSubstr("first 1"));
+  EXPECT_THAT(taken.output, HasSubstr("cannot serve the rendezvous at 127.0.0.1:"));
+  EXPECT_THAT(taken.output, HasSubstr("failed within train.distributed.timeout_s = 3 s"));
+}
+
+}  // namespace
+}  // namespace lidarpr

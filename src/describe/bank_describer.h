@@ -9,7 +9,9 @@
 #include <string>
 
 #include "config/experiment_config.h"
+#include "core/error.h"
 #include "eval/bank.h"
+#include "eval/descriptors.h"
 
 namespace lidarpr::describe {
 
@@ -31,6 +33,17 @@ class BankDescriber {
 
   /// The name banks carry in meta.json ("dinov3-netvlad-bev", "scan_context-20x60").
   virtual std::string describer_name() const = 0;
+
+  /// Makes describe() compute only this process's share of a data-parallel description
+  /// (`lidarpr export --nproc-per-node`). Describers that cannot share refuse ranks > 1.
+  virtual void share_work(eval::DescribeShare share) {
+    if (share.ranks > 1) {
+      fail(
+          "{}: a description shared by {} processes is built for the place model only; run "
+          "this export in one process",
+          describer_name(), share.ranks);
+    }
+  }
 };
 
 struct DescribeOptions;

@@ -61,6 +61,7 @@ struct SequenceDescriber::Impl {
   std::string checksum;
   std::string model_hash;     ///< eval::BankMeta::model_hash of every bank this describer writes
   std::string init_sequence;  ///< Untrained NetVLAD: k-means source (empty: not chosen yet)
+  eval::DescribeShare share;  ///< This process's part of a data-parallel export
 
   Impl(const ExperimentConfig& c, DescribeOptions o)
       : config(c),
@@ -218,7 +219,11 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
                              std::move(frames.frame_ids), std::move(meta),
                              static_cast<std::size_t>(std::max(1, config.eval.batch_size)),
-                             config.eval.normalize, config.output.progress);
+                             config.eval.normalize, config.output.progress, impl_->share);
+}
+
+void SequenceDescriber::share_work(eval::DescribeShare share) {
+  impl_->share = std::move(share);
 }
 
 }  // namespace lidarpr::describe

@@ -60,6 +60,7 @@ class SequenceDescriber : public BankDescriber {
   /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint, and
   /// "-kmeans-<sequence>" for an untrained NetVLAD once its k-means sequence is known.
   std::string describer_name() const override;
+  void share_work(eval::DescribeShare share) override;
   projection::ProjectionKind projection() const;
   /// hex64 of the checkpoint file; empty for the untrained model.
   const std::string& checkpoint_checksum() const;

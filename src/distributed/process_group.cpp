@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <torch/torch.h>
 
+#include <cstring>
+
 #include "core/error.h"
 
 #ifdef USE_DISTRIBUTED
@@ -122,6 +124,16 @@ void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>& tensors, const char* 
   });
 }
 
+void ProcessGroup::all_reduce_sum(float* values, std::size_t count, const char* what) {
+  std::vector<at::Tensor> tensors = {
+      torch::from_blob(values, {static_cast<std::int64_t>(count)}, torch::kFloat32)};
+  if (impl_->backend == "nccl") tensors[0] = tensors[0].cuda();
+  all_reduce_sum(tensors, what);
+  if (impl_->backend == "nccl") {
+    std::memcpy(values, tensors[0].cpu().data_ptr<float>(), count * sizeof(float));
+  }
+}
+
 void ProcessGroup::broadcast(std::vector<at::Tensor>& tensors, int root, const char* what) {
   impl_->run(what, [&] {
     for (auto& tensor : tensors) {
@@ -186,6 +198,7 @@ std::string ProcessGroup::backend_name() const {
   return "";
 }
 void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>&, const char*) {}
+void ProcessGroup::all_reduce_sum(float*, std::size_t, const char*) {}
 void ProcessGroup::broadcast(std::vector<at::Tensor>&, int, const char*) {}
 bool ProcessGroup::any(bool flag, const char*) {
   return flag;

@@ -44,6 +44,8 @@ class ProcessGroup {
 
   /// Sums each tensor over the ranks, in place (contiguous tensors of one device).
   void all_reduce_sum(std::vector<at::Tensor>& tensors, const char* what);
+  /// Sums `count` host floats over the ranks, in place.
+  void all_reduce_sum(float* values, std::size_t count, const char* what);
   /// Copies `root`'s tensors to every rank, in place.
   void broadcast(std::vector<at::Tensor>& tensors, int root, const char* what);
   /// True on every rank when `flag` is true on any rank (a stop request, an error).

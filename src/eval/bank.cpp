@@ -376,14 +376,14 @@ std::unique_ptr<faiss::Index> read_bank_index(const fs::path& dir) {
 DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d> poses,
                              std::vector<double> timestamps, std::vector<std::int64_t> frame_ids,
                              BankMeta meta, std::size_t batch_size, bool normalize,
-                             ProgressMode progress) {
+                             ProgressMode progress, const DescribeShare& share) {
   DescriptorBank bank;
   bank.poses = std::move(poses);
   bank.timestamps = std::move(timestamps);
   bank.frame_ids = std::move(frame_ids);
   bank.meta = std::move(meta);
   if (bank.meta.describer.empty()) bank.meta.describer = describer.name();
-  bank.descriptors = compute_descriptors(describer, bank.poses.size(), batch_size, progress);
+  bank.descriptors = compute_descriptors(describer, bank.poses.size(), batch_size, progress, share);
   if (normalize) l2_normalize(bank.descriptors);
   bank.meta.normalized = normalize;
   bank.validate("bank of describer '" + describer.name() + "'");

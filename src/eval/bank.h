@@ -97,6 +97,7 @@ std::unique_ptr<faiss::Index> read_bank_index(const std::filesystem::path& dir);
 DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d> poses,
                              std::vector<double> timestamps, std::vector<std::int64_t> frame_ids,
                              BankMeta meta, std::size_t batch_size, bool normalize,
-                             ProgressMode progress = ProgressMode::kAuto);
+                             ProgressMode progress = ProgressMode::kAuto,
+                             const DescribeShare& share = {});
 
 }  // namespace lidarpr::eval

@@ -30,15 +30,19 @@ void l2_normalize(DescriptorMatrix& descriptors) {
 }
 
 DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_count,
-                                     std::size_t batch_size, ProgressMode progress) {
+                                     std::size_t batch_size, ProgressMode progress,
+                                     const DescribeShare& share) {
   if (batch_size == 0) fail("eval.batch_size must be > 0");
   const std::size_t dim = describer.dimension();
   if (dim == 0) fail("describer '{}' reports descriptor dimension 0", describer.name());
   DescriptorMatrix out(frame_count, dim);
   ProgressBar bar("describe", frame_count, progress);
+  LIDARPR_CHECK(share.ranks >= 1 && share.rank < share.ranks && (share.ranks == 1 || share.sum),
+                "describe share {} of {}", share.rank, share.ranks);
   std::vector<std::size_t> frames;
-  for (std::size_t start = 0; start < frame_count; start += batch_size) {
+  for (std::size_t start = 0, batch = 0; start < frame_count; start += batch_size, ++batch) {
     const std::size_t end = std::min(frame_count, start + batch_size);
+    if (batch % share.ranks != share.rank) continue;  // another process's batch
     frames.clear();
     for (std::size_t i = start; i < end; ++i) frames.push_back(i);
     with_context(
@@ -47,6 +51,7 @@ DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_cou
     bar.advance(end - start);
   }
   bar.finish();
+  if (share.ranks > 1) share.sum(out.values.data(), out.values.size());
   return out;
 }
 

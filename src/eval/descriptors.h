@@ -4,6 +4,7 @@
 /// them (the place model, or a training-free baseline such as Scan Context).
 
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,10 +47,21 @@ class Describer {
   virtual void describe(const std::vector<std::size_t>& frames, float* out) = 0;
 };
 
+/// One process's part of a description shared by several (data-parallel export): it
+/// describes the batches b with b % ranks == rank, leaves the other rows zero, and `sum`
+/// then adds the matrices of all processes in place. Whole batches keep the batch
+/// composition of one process, so the rows are the same bytes.
+struct DescribeShare {
+  std::size_t rank = 0;
+  std::size_t ranks = 1;
+  std::function<void(float* values, std::size_t count)> sum;
+};
+
 /// Runs `describer` over frames 0..frame_count-1 in batches of `batch_size`, with a
 /// progress bar. The result is not normalised.
 DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_count,
                                      std::size_t batch_size,
-                                     ProgressMode progress = ProgressMode::kAuto);
+                                     ProgressMode progress = ProgressMode::kAuto,
+                                     const DescribeShare& share = {});
 
 }  // namespace lidarpr::eval

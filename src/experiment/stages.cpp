@@ -225,9 +225,11 @@ train::TrainSummary resume_training(const std::filesystem::path& run_dir,
   return train_into(loaded.config, run_dir, true, group);
 }
 
-void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets) {
+void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets,
+                  bool write) {
   for (const auto& target : targets) {
     const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
+    if (!write) continue;
     eval::write_bank(target.dir, bank);
     fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(),
                bank.descriptors.dim, bank.meta.describer, target.dir.string());

@@ -54,7 +54,9 @@ struct BankTarget {
 };
 
 /// `lidarpr export`: describes each target's sequence and writes its bank, one line each.
-void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets);
+/// Without `write` (ranks above 0 of a shared export) it describes and writes nothing.
+void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets,
+                  bool write = true);
 
 /// `lidarpr eval <config>` without --bank: checks the model, checkpoint and sequences,
 /// creates a run folder, evaluates the model there (describe::evaluate_model, banks reused

@@ -167,6 +167,40 @@ TEST(DistributedTrain, CtrlCOnOneWorkerSavesOnceAndBothExit130) {
   EXPECT_THAT(resumed.output, HasSubstr("the workers stopped after saving"));
 }
 
+TEST(DistributedExport, TwoWorkersWriteTheBytesOfOneProcess) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 1));
+  // Batches of 4 over 30 frames: 8 batches, the last one short, 4 for each rank.
+  const std::string sets = "--set eval.batch_size=4 --sequence 00 01";
+  // One thread, as each worker has: a GEMM's rounding may depend on the thread count.
+  const auto one = testing::run_command(
+      fmt::format("OMP_NUM_THREADS=1 '{}' export {} {} --out '{}'", testing::lidarpr_binary(), args,
+                  sets, (work / "one").string()));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const auto two = lidarpr(fmt::format("export {} {} --out '{}' --nproc-per-node 2", args, sets,
+                                       (work / "two").string()));
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_THAT(two.output, HasSubstr("data-parallel export: rank 0 of 2 (gloo"));
+  std::size_t files = 0;
+  for (const char* sequence : {"00", "01"}) {
+    for (const auto& entry : fs::directory_iterator(work / "one" / sequence)) {
+      const fs::path other = work / "two" / sequence / entry.path().filename();
+      EXPECT_TRUE(testing::read_text(entry.path()) == testing::read_text(other))
+          << other << " differs from " << entry.path();
+      ++files;
+    }
+  }
+  EXPECT_GE(files, 12u);  // descriptors, poses, timestamps, frame ids, meta, index (x2)
+  // Scan Context does not share its description: a clear error, not a partial bank.
+  const auto scan_context = lidarpr(fmt::format(
+      "export {} --set describer=scan_context --sequence 00 --out '{}' --nproc-per-node 2", args,
+      (work / "sc").string()));
+  EXPECT_EQ(scan_context.exit_code, 1) << scan_context.output;
+  EXPECT_THAT(scan_context.output, HasSubstr("built for the place model only"));
+  EXPECT_FALSE(fs::exists(work / "sc" / "meta.json"));
+}
+
 TEST(DistributedTrain, BadEnvironmentAndTakenPortAreUserErrors) {
   const auto partial = testing::run_command(fmt::format(
       "env WORLD_SIZE=2 RANK=0 '{}' train --set output.root=/tmp/none", testing::lidarpr_binary()));

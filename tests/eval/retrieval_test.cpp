@@ -186,5 +186,31 @@ TEST(Descriptors, ComputeInBatchesFillsEveryRow) {
   EXPECT_THROW(compute_descriptors(describer, 10, 0, ProgressMode::kOff), Error);
 }
 
+TEST(Descriptors, SharesDescribeEveryOtherBatchAndSumToTheWhole) {
+  // Two "ranks" in one process: each describes its batches; `sum` adds the other's rows.
+  DescriptorMatrix parts[2];
+  for (std::size_t rank = 0; rank < 2; ++rank) {
+    CountingDescriber describer;
+    parts[rank] = compute_descriptors(describer, 10, 4, ProgressMode::kOff,
+                                      {rank, 2, [](float*, std::size_t) {}});
+  }
+  // Batches [0, 4) and [8, 10) are rank 0's, [4, 8) rank 1's; the rest stays zero.
+  for (std::size_t i = 0; i < 10; ++i) {
+    const bool first = i < 4 || i >= 8;
+    EXPECT_FLOAT_EQ(parts[0].row(i)[0], first ? float(i) : 0.0f) << i;
+    EXPECT_FLOAT_EQ(parts[1].row(i)[0], first ? 0.0f : float(i)) << i;
+  }
+  CountingDescriber describer;
+  std::size_t summed = 0;
+  const DescriptorMatrix whole = compute_descriptors(describer, 10, 4, ProgressMode::kOff,
+                                                     {1, 2, [&](float* values, std::size_t count) {
+                                                        summed = count;
+                                                        for (std::size_t i = 0; i < count; ++i)
+                                                          values[i] += parts[0].values[i];
+                                                      }});
+  EXPECT_EQ(summed, 20u);
+  for (std::size_t i = 0; i < 10; ++i) EXPECT_FLOAT_EQ(whole.row(i)[0], float(i));
+}
+
 }  // namespace
 }  // namespace lidarpr::eval

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "config/experiment.h"
+#include "distributed/process_group.h"
 
 namespace lidarpr::app {
 
@@ -26,6 +27,16 @@ std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool fi
 
 /// Loads and validates the config, then applies its `output` settings (log level).
 config::LoadedExperiment load_config(const ConfigArguments& arguments);
+
+/// `--nproc-per-node N` (train, export): starts N workers that run this command line
+/// without the option, and waits. Exit 130 (Interrupted) when they stopped on Ctrl-C; an
+/// error naming each worker's exit when one failed. `what` names the job ("training").
+void launch_workers(const ExperimentConfig& config, int workers, const char* what);
+
+/// This process's rank when torchrun's variables (or launch_workers) make it one, joined
+/// to the others; nullptr in a single process. Ranks above 0 only report warnings.
+std::unique_ptr<distributed::ProcessGroup> join_world(const ExperimentConfig& config,
+                                                      const char* what);
 
 /// `lidarpr config show|keys`.
 void register_config_commands(CLI::App& app);

@@ -24,19 +24,38 @@ struct ExportOptions {
   std::vector<std::string> sequences;  // empty = dataset.sequences
   std::string projection;
   std::string out;
+  int nproc_per_node = 1;
 };
 
 void run_export(const ConfigArguments& arguments, const ExportOptions& options) {
-  const auto config = load_config(arguments).config;
+  distributed::world_from_environment();  // a malformed worker environment fails first
+  auto config = load_config(arguments).config;
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
   if (names.empty())
     fail("dataset.sequences is empty: name the sequences to export (or pass --sequence)");
+  if (options.nproc_per_node > 1) return launch_workers(config, options.nproc_per_node, "export");
+  const auto group = join_world(config, "export");
+  const bool writer = !group || group->rank() == 0;
+  if (group) {
+    config.model.device = distributed::rank_device(config.model.device, group->local_rank());
+    if (!writer) config.output.progress = ProgressMode::kOff;
+  }
   // The model (backbone, checkpoint) is checked before a run folder is created.
   // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
   const auto describer = describe::make_bank_describer(
       config, {options.checkpoint, options.projection, names.front()});
+  if (group) {
+    // Each rank describes every size-th batch; the sum over ranks is the whole bank.
+    distributed::ProcessGroup* shared = group.get();
+    describer->share_work({static_cast<std::size_t>(group->rank()),
+                           static_cast<std::size_t>(group->size()),
+                           [shared](float* values, std::size_t count) {
+                             shared->all_reduce_sum(values, count, "gathering descriptors");
+                           }});
+  }
   std::filesystem::path root = options.out;
-  if (root.empty()) root = experiment::start_run(config) / "banks";
+  if (root.empty() && writer) root = experiment::start_run(config) / "banks";
+  if (group && options.out.empty()) root = group->share_text(root.string(), 0, "export_root");
   std::vector<experiment::BankTarget> targets;
   for (const auto& name : names) {
     // --out names the bank itself when one sequence is exported, else their parent folder.
@@ -44,7 +63,7 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
                                  ? root
                                  : root / describe::folder_name(name)});
   }
-  experiment::export_banks(*describer, targets);
+  experiment::export_banks(*describer, targets, writer);
 }
 
 }  // namespace
@@ -69,6 +88,12 @@ void register_export_commands(CLI::App& app) {
   command->add_option("--out", options->out,
                       "bank folder (one sequence) or parent of one folder per sequence (default: "
                       "<run folder>/banks/<sequence>)");
+  command
+      ->add_option("--nproc-per-node", options->nproc_per_node,
+                   "describe in N local worker processes (each every N-th batch; rank 0 writes "
+                   "the banks, the same bytes as one process); torchrun's RANK, WORLD_SIZE, "
+                   "MASTER_ADDR, MASTER_PORT start workers too")
+      ->check(CLI::Range(1, 256));
   command->callback([arguments, options] { run_export(*arguments, *options); });
 }
 

@@ -35,47 +35,15 @@ void stop_if_interrupted(const train::TrainSummary& summary, const std::filesyst
                   summary.global_step, run_dir.string()));
 }
 
-/// `--nproc-per-node N`: this process only starts the N workers and waits for them.
-void launch_workers(const ExperimentConfig& config, const TrainOptions& options) {
-  if (distributed::world_from_environment().distributed()) {
-    fail(
-        "--nproc-per-node starts the workers itself, but WORLD_SIZE is set: this process is "
-        "already a worker (drop --nproc-per-node when torchrun or a cluster starts lidarpr)");
-  }
-  const auto arguments =
-      distributed::without_option(distributed::own_arguments(), "--nproc-per-node");
-  const auto result = distributed::launch_local_workers(options.nproc_per_node, arguments,
-                                                        config.train.distributed.timeout_s + 10.0);
-  if (result.exit_code == 130)
-    throw Interrupted("the workers stopped after saving: " + result.summary);
-  if (result.exit_code != 0) {
-    fail("data-parallel training with {} workers failed: {}", options.nproc_per_node,
-         result.summary);
-  }
-}
-
-/// This process's rank of a data-parallel run (nullptr in a single process); ranks other
-/// than 0 only report warnings.
-std::unique_ptr<distributed::ProcessGroup> join_world(const ExperimentConfig& config) {
-  const auto world = distributed::world_from_environment();
-  if (!world.distributed()) return nullptr;
-  if (world.rank > 0) spdlog::set_level(spdlog::level::warn);
-  const std::string device = distributed::rank_device(config.model.device, world.local_rank);
-  auto group = distributed::ProcessGroup::connect(
-      world, config.train.distributed.backend, device,
-      std::chrono::milliseconds(static_cast<long>(config.train.distributed.timeout_s * 1000)));
-  spdlog::info("data-parallel training: rank {} of {} ({}, {})", world.rank, world.world_size,
-               group->backend_name(), device);
-  return group;
-}
-
 void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
   distributed::world_from_environment();  // a malformed worker environment fails first
   if (options.resume.empty()) {
     if (arguments.file.empty()) fail("lidarpr train needs a config file, or --resume <run dir>");
     const auto loaded = load_config(arguments);
-    if (options.nproc_per_node > 1) return launch_workers(loaded.config, options);
-    const auto group = join_world(loaded.config);
+    if (options.nproc_per_node > 1) {
+      return launch_workers(loaded.config, options.nproc_per_node, "training");
+    }
+    const auto group = join_world(loaded.config, "training");
     // Rank 0 makes the run folder and tells the others where it is.
     std::filesystem::path run_dir;
     if (!group || group->rank() == 0) run_dir = experiment::start_run(loaded.config);
@@ -90,8 +58,10 @@ void run_train(const ConfigArguments& arguments, const TrainOptions& options) {
         "--set");
   }
   const auto stored = experiment::load_run_config(options.resume);
-  if (options.nproc_per_node > 1) return launch_workers(stored.config, options);
-  const auto group = join_world(stored.config);
+  if (options.nproc_per_node > 1) {
+    return launch_workers(stored.config, options.nproc_per_node, "training");
+  }
+  const auto group = join_world(stored.config, "training");
   stop_if_interrupted(experiment::resume_training(options.resume, group.get()), options.resume);
 }
 

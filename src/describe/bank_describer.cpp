@@ -1,10 +1,29 @@
 #include "describe/bank_describer.h"
 
 #include "core/error.h"
+#include "data/open_sequence.h"
 #include "describe/scan_context_describer.h"
 #include "describe/sequence_describer.h"
 
 namespace lidarpr::describe {
+
+std::unique_ptr<data::Sequence> open_for_description(const ExperimentConfig& config,
+                                                     const std::string& name, Purpose purpose) {
+  auto sequence = data::open_sequence(config.dataset, name);
+  if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
+  if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
+  return sequence;
+}
+
+eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
+  eval::DescriptorBank bank;
+  for (const auto& frame : sequence.frames()) {
+    bank.poses.push_back(frame.T_world_sensor);
+    bank.timestamps.push_back(frame.timestamp_s);
+    bank.frame_ids.push_back(frame.frame_id);
+  }
+  return bank;
+}
 
 std::unique_ptr<BankDescriber> make_bank_describer(const ExperimentConfig& config,
                                                    const DescribeOptions& options) {

@@ -10,6 +10,7 @@
 
 #include "config/experiment_config.h"
 #include "core/error.h"
+#include "data/sequence.h"
 #include "eval/bank.h"
 #include "eval/descriptors.h"
 
@@ -45,6 +46,14 @@ class BankDescriber {
     }
   }
 };
+
+/// Opens dataset sequence `name` to describe it: evaluation needs its poses, and a
+/// sequence without frames is an error.
+std::unique_ptr<data::Sequence> open_for_description(const ExperimentConfig& config,
+                                                     const std::string& name, Purpose purpose);
+
+/// The frames of `sequence` as a bank without descriptors: poses, timestamps, frame ids.
+eval::DescriptorBank frames_bank(const data::Sequence& sequence);
 
 struct DescribeOptions;
 

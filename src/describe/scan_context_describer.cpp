@@ -25,14 +25,6 @@ std::string settings_text(const scancontext::ScanContextConfig& c) {
       c.rings, c.sectors, c.max_radius_m, c.lidar_height_m, c.search_ratio, c.candidates);
 }
 
-std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name,
-                                         Purpose purpose) {
-  auto sequence = data::open_sequence(config.dataset, name);
-  if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
-  if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
-  return sequence;
-}
-
 }  // namespace
 
 ScanContextDescriber::ScanContextDescriber(const ExperimentConfig& config)
@@ -47,13 +39,12 @@ std::string ScanContextDescriber::describer_name() const {
 
 eval::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
                                                      Purpose purpose) const {
-  const auto sequence = open_for(config_, name, purpose);
-  eval::DescriptorBank bank;
-  for (const auto& frame : sequence->frames()) {
-    bank.poses.push_back(frame.T_world_sensor);
-    bank.timestamps.push_back(frame.timestamp_s);
-    bank.frame_ids.push_back(frame.frame_id);
-  }
+  return frames_with_meta(*open_for_description(config_, name, purpose), name);
+}
+
+eval::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence& sequence,
+                                                            const std::string& name) const {
+  eval::DescriptorBank bank = frames_bank(sequence);
   bank.meta.describer = describer_name();
   bank.meta.projection_hash = settings_hash_;
   bank.meta.model_hash = settings_hash_;
@@ -64,8 +55,8 @@ eval::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
 }
 
 eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Purpose purpose) {
-  const auto sequence = open_for(config_, name, purpose);
-  eval::DescriptorBank bank = frames_of(name, purpose);
+  const auto sequence = open_for_description(config_, name, purpose);
+  eval::DescriptorBank bank = frames_with_meta(*sequence, name);
   const auto& c = config_.scan_context;
   const std::size_t n = sequence->size();
   const auto width = static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors);

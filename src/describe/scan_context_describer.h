@@ -23,6 +23,10 @@ class ScanContextDescriber : public BankDescriber {
   std::string describer_name() const override;
 
  private:
+  /// frames_bank() of the opened `sequence` with the meta of its bank.
+  eval::DescriptorBank frames_with_meta(const data::Sequence& sequence,
+                                        const std::string& name) const;
+
   ExperimentConfig config_;
   std::string settings_hash_;  ///< hex64 of every scan_context key: the banks' projection_hash
 };

@@ -155,31 +155,9 @@ const std::string& SequenceDescriber::checkpoint_checksum() const {
   return impl_->checksum;
 }
 
-namespace {
-
-eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
-  eval::DescriptorBank bank;
-  for (const auto& frame : sequence.frames()) {
-    bank.poses.push_back(frame.T_world_sensor);
-    bank.timestamps.push_back(frame.timestamp_s);
-    bank.frame_ids.push_back(frame.frame_id);
-  }
-  return bank;
-}
-
-std::unique_ptr<data::Sequence> open_for(const ExperimentConfig& config, const std::string& name,
-                                         Purpose purpose) {
-  auto sequence = data::open_sequence(config.dataset, name);
-  if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
-  if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
-  return sequence;
-}
-
-}  // namespace
-
 eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
   const ExperimentConfig& config = impl_->config;
-  eval::DescriptorBank bank = frames_bank(*open_for(config, name, purpose));
+  eval::DescriptorBank bank = frames_bank(*open_for_description(config, name, purpose));
   bank.meta = impl_->bank_meta(describer_name(), name);
   bank.meta.normalized = config.eval.normalize;
   return bank;
@@ -187,7 +165,7 @@ eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpo
 
 eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpose purpose) {
   const ExperimentConfig& config = impl_->config;
-  const auto sequence = open_for(config, name, purpose);
+  const auto sequence = open_for_description(config, name, purpose);
   const auto source = projection::frame_source(*sequence);
   const auto settings = settings_for(config, impl_->kind);
   const auto report = projection::build_cache(source, settings, config.output.progress);
@@ -204,7 +182,7 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
       impl_->init_sequence = name;
       impl_->initialize_head(cache, sequence->id());
     } else {
-      const auto init = open_for(config, impl_->init_sequence, Purpose::kExport);
+      const auto init = open_for_description(config, impl_->init_sequence, Purpose::kExport);
       const auto init_source = projection::frame_source(*init);
       projection::build_cache(init_source, settings, config.output.progress);
       impl_->initialize_head(projection::open_cache(init_source, settings, impl_->kind),

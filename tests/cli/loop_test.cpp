@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli/tiny_experiment.h"
 #include "model/model_fixture.h"
 #include "support/test_support.h"
 
@@ -28,15 +29,7 @@ std::string experiment(const fs::path& work, const fs::path& backbone) {
   return fmt::format(R"(experiment: loops
 seed: 7
 output: {{root: "{0}/runs", progress: "off"}}
-simulation:
-  format: kitti
-  root: "{0}/kitti"
-  sensor: vlp16
-  threads: 2
-  trajectory: {{shape: loop, length: 75, laps: 2, frame_distance: 5.0}}
-  sessions: [{{name: "00"}}, {{name: "01", lateral_offset: 3.5, change: 0.3}}]
-dataset: {{format: kitti, root: "{0}/kitti", sequences: ["00", "01"], sensor: {{model: vlp16}}}}
-projection:
+{2}projection:
   bev: {{height: 32, width: 32, extent: fixed, half_extent: 40.0}}
 model:
   backbone: "{1}"
@@ -47,7 +40,7 @@ loop:
   policy: {{exclude_recent_s: 3.0, radius_m: 10.0}}
   odometry: {{translation_noise: 0.02, yaw_noise_deg_per_m: 0.05}}
 )",
-                     work.string(), backbone.string());
+                     work.string(), backbone.string(), testing::tiny_world(work));
 }
 
 fs::path newest_run(const fs::path& runs) {

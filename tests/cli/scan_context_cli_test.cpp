@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "cli/tiny_experiment.h"
 #include "support/test_support.h"
 
 namespace lidarpr {
@@ -23,17 +24,9 @@ std::string experiment(const fs::path& work) {
   return fmt::format(R"(experiment: sc
 describer: scan_context
 output: {{root: "{0}/runs", progress: "off"}}
-simulation:
-  format: kitti
-  root: "{0}/kitti"
-  sensor: vlp16
-  threads: 2
-  trajectory: {{shape: loop, length: 75, laps: 2, frame_distance: 5.0}}
-  sessions: [{{name: "00"}}, {{name: "01", lateral_offset: 3.5, change: 0.3}}]
-dataset: {{format: kitti, root: "{0}/kitti", sequences: ["00", "01"], sensor: {{model: vlp16}}}}
-eval: {{regime: map, map: {{exclude_seconds: 3.0}}}}
+{1}eval: {{regime: map, map: {{exclude_seconds: 3.0}}}}
 )",
-                     work.string());
+                     work.string(), testing::tiny_world(work));
 }
 
 TEST(ScanContextCommands, ExportAndEvalReRankWithTheScanContextDistance) {

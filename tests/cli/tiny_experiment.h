@@ -11,13 +11,10 @@
 
 namespace lidarpr::testing {
 
-/// The experiment: every path under `work`, only the BEV projection, 1 epoch.
-inline std::string tiny_experiment(const std::filesystem::path& work,
-                                   const std::filesystem::path& backbone) {
-  return fmt::format(R"(experiment: tiny
-seed: 7
-output: {{root: "{0}/runs", progress: "off"}}
-simulation:
+/// The simulated KITTI world under `work`: `simulation` and `dataset` sections of two
+/// VLP-16 sessions of 30 frames, the second in the other lane with changes.
+inline std::string tiny_world(const std::filesystem::path& work) {
+  return fmt::format(R"(simulation:
   format: kitti
   root: "{0}/kitti"
   sensor: vlp16
@@ -25,7 +22,17 @@ simulation:
   trajectory: {{shape: loop, length: 75, laps: 2, frame_distance: 5.0}}
   sessions: [{{name: "00"}}, {{name: "01", lateral_offset: 3.5, change: 0.3}}]
 dataset: {{format: kitti, root: "{0}/kitti", sequences: ["00", "01"], sensor: {{model: vlp16}}}}
-projection:
+)",
+                     work.string());
+}
+
+/// The experiment: every path under `work`, only the BEV projection, 1 epoch.
+inline std::string tiny_experiment(const std::filesystem::path& work,
+                                   const std::filesystem::path& backbone) {
+  return fmt::format(R"(experiment: tiny
+seed: 7
+output: {{root: "{0}/runs", progress: "off"}}
+{2}projection:
   bev: {{height: 32, width: 32, extent: fixed, half_extent: 40.0}}
   polar: {{enabled: false}}
   range: {{enabled: false}}
@@ -50,7 +57,7 @@ eval:
   pr_points: 50
 run: {{sequences: ["01", "00"]}}
 )",
-                     work.string(), backbone.string());
+                     work.string(), backbone.string(), tiny_world(work));
 }
 
 }  // namespace lidarpr::testing

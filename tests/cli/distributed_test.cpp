@@ -27,11 +27,13 @@ testing::CommandResult lidarpr(const std::string& arguments) {
   return testing::run_lidarpr(arguments);
 }
 
-/// The tiny world simulated and cached, with `epochs` epochs and mining every epoch.
+/// The tiny world simulated and cached, with `epochs` epochs and mining every epoch. The
+/// 60 s timeout leaves room for a worker that starts late on a loaded CI machine; a dead
+/// peer is noticed at once (its connection closes), not after the timeout.
 fs::path prepare(const TempDir& work, const fs::path& backbone, int epochs) {
   const auto file = work.write("tiny.yaml", testing::tiny_experiment(work.path(), backbone));
   const std::string sets = fmt::format(
-      "--set train.epochs={} --set train.mining.every=1 --set train.distributed.timeout_s=10",
+      "--set train.epochs={} --set train.mining.every=1 --set train.distributed.timeout_s=60",
       epochs);
   const auto config = work.write("ddp.yaml", fmt::format("base: {}\n", file.string()));
   EXPECT_EQ(lidarpr(fmt::format("simulate '{}'", config.string())).exit_code, 0);
@@ -123,6 +125,17 @@ testing::CommandResult torchrun_pair(const TempDir& work, const std::string& arg
       work.path().string(), env, testing::lidarpr_binary(), args, experiment, signal));
 }
 
+/// Runs `command` in `work` and sends it Ctrl-C once an epoch has finished after the
+/// resume (every rank is then in the step loop, its interrupt handler installed), however
+/// slowly a loaded machine starts it. The output is its log, then "exit <status>".
+testing::CommandResult interrupt_after_an_epoch(const TempDir& work, const std::string& command) {
+  return testing::run_command(fmt::format(
+      "cd '{}'; {} > interrupted.log 2>&1 & p=$!; "
+      "for i in $(seq 1200); do grep -Eq 'epoch [0-9]+/[0-9]+:' interrupted.log && break; "
+      "sleep 0.1; done; kill -INT $p; wait $p; e=$?; cat interrupted.log; echo \"exit $e\"",
+      work.path().string(), command));
+}
+
 TEST(DistributedTrain, AKilledWorkerStopsTheOtherWithItsRankNamedAndResumeContinues) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
@@ -134,11 +147,10 @@ TEST(DistributedTrain, AKilledWorkerStopsTheOtherWithItsRankNamedAndResumeContin
   const fs::path run = run_of(work, "killed");
   ASSERT_TRUE(fs::exists(run / "checkpoints" / "last")) << result.output;
   // One process continues the run from its last checkpoint (another world size); Ctrl-C
-  // after a few seconds stops it with a checkpoint.
-  const auto resumed = testing::run_command(
-      fmt::format("timeout --preserve-status -s INT 4 '{}' train --resume '{}'",
-                  testing::lidarpr_binary(), run.string()));
-  EXPECT_EQ(resumed.exit_code, 130) << resumed.output;
+  // after an epoch stops it with a checkpoint.
+  const auto resumed = interrupt_after_an_epoch(
+      work, fmt::format("'{}' train --resume '{}'", testing::lidarpr_binary(), run.string()));
+  EXPECT_THAT(resumed.output, HasSubstr("exit 130")) << resumed.output;
   EXPECT_THAT(resumed.output, HasSubstr("resuming from "));
 }
 
@@ -159,11 +171,11 @@ TEST(DistributedTrain, CtrlCOnOneWorkerSavesOnceAndBothExit130) {
   const fs::path run = run_of(work, "stopped");
   // The interrupted step's checkpoint, written once by rank 0, resumed by two workers that
   // the launcher starts; Ctrl-C to the launcher reaches both once, and both save and stop.
-  const auto resumed = testing::run_command(
-      fmt::format("timeout --preserve-status -s INT 6 '{}' train --resume '{}' --nproc-per-node 2",
-                  testing::lidarpr_binary(), run.string()));
+  const auto resumed =
+      interrupt_after_an_epoch(work, fmt::format("'{}' train --resume '{}' --nproc-per-node 2",
+                                                 testing::lidarpr_binary(), run.string()));
   EXPECT_THAT(resumed.output, HasSubstr("resuming from ")) << resumed.output;
-  EXPECT_EQ(resumed.exit_code, 130) << resumed.output;
+  EXPECT_THAT(resumed.output, HasSubstr("exit 130")) << resumed.output;
   EXPECT_THAT(resumed.output, HasSubstr("the workers stopped after saving"));
 }
 

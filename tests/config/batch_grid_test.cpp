@@ -129,6 +129,12 @@ TEST(BatchGrid, ErrorsNameTheGridKey) {
                          "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
                          "kitti,02,netvlad,bev,high,0.9,0.9\n"),
                "published.csv:2: got 'high', expected a number in [0, 1]");
+  expect_error(grid_yaml(dir, "dataset,sequence,head,recall_at_1,max_f1,auc\n"),
+               "has no column 'projection'");
+  expect_error(grid_yaml(dir,
+                         "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
+                         "kitti,02,netvlad,bev,0.9\n"),
+               "published.csv:2: 5 cells, expected 7 as in the header");
   expect_error(grid + "bank: b, presets: [kitti_best]}\n", "eval.batch_grid[0].presets");
   expect_error(grid + "bank: b, regime: inter}\n", "inter regime needs a database bank template");
 }

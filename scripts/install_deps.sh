@@ -14,8 +14,8 @@ PACKAGES=(
   libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
   # the Gloo headers that LibTorch's c10d ProcessGroupGloo.hpp includes (data-parallel training)
   libgloo-dev
-  # Python side: DINOv3 export script and numpy cross-checks in tests
-  python3 python3-torch python3-numpy python3-sklearn
+  # Python side: DINOv3 export script, numpy and scipy cross-checks in tests
+  python3 python3-torch python3-numpy python3-sklearn python3-scipy
 )
 
 if [[ ${EUID} -ne 0 ]]; then

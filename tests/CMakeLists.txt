@@ -32,6 +32,7 @@ lidarpr_add_test(core
   core/run_directory_test.cpp
   core/checked_size_test.cpp
   core/crc32_test.cpp
+  core/distribution_test.cpp
   core/npz_test.cpp
   core/file_lock_test.cpp
   LIBS lidarpr::core GTest::gmock)
@@ -71,6 +72,7 @@ lidarpr_add_test(sim
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli
   cli/cli_test.cpp
+  cli/dataset_stats_cli_test.cpp
   cli/distributed_test.cpp
   cli/experiments_test.cpp
   cli/loop_test.cpp
@@ -103,6 +105,7 @@ lidarpr_add_test(projection
   projection/preprocess_test.cpp
   projection/paper_orientation_test.cpp
   projection/projector_test.cpp
+  projection/scan_statistics_test.cpp
   projection/schema_test.cpp
   LIBS lidarpr::projection lidarpr::data lidarpr::config GTest::gmock)
 add_dependencies(test_projection lidarpr)

@@ -6,6 +6,7 @@ add_library(lidarpr_core STATIC
   checksum.cpp
   crc32.cpp
   csv.cpp
+  distribution.cpp
   error.cpp
   file_lock.cpp
   float_buffer.cpp

@@ -4,6 +4,7 @@
 # sequence (`lidarpr loop`). The CLI only parses and calls these; a script or a test can too.
 # May include every module below it; nothing but apps/ includes it.
 add_library(lidarpr_experiment STATIC
+  dataset_stats.cpp
   loop_replay.cpp
   run.cpp
   run_folder.cpp

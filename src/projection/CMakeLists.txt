@@ -12,6 +12,7 @@ add_library(lidarpr_projection STATIC
   pipeline.cpp
   preprocess.cpp
   preview.cpp
+  scan_statistics.cpp
   projector.cpp
   sequence_source.cpp
   ground_plane_pcl.cpp)

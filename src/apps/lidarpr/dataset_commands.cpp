@@ -1,10 +1,11 @@
-// `lidarpr dataset info|check <config>`: describe the configured sequences, or read every
-// scan and report every bad file.
+// `lidarpr dataset info|check|stats <config>`: describe the configured sequences, read every
+// scan and report every bad file, or measure what the scans look like through the pipeline.
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
@@ -12,6 +13,7 @@
 #include "core/progress.h"
 #include "data/open_sequence.h"
 #include "data/sequence_summary.h"
+#include "experiment/dataset_stats.h"
 
 namespace lidarpr::app {
 namespace {
@@ -131,6 +133,87 @@ void check(const DatasetOptions& options) {
   fmt::print("dataset check passed: {} scans\n", checked);
 }
 
+struct StatsOptions {
+  std::shared_ptr<ConfigArguments> config;
+  std::string sequence;
+  std::string compare;           ///< --compare: a second config, measured the same way
+  std::string compare_sequence;  ///< --compare-sequence: one of its sequences
+  std::string json;              ///< --json: every figure as JSON
+  int threads = 0;
+  projection::StatisticsOptions statistics;
+};
+
+void stats(const StatsOptions& options) {
+  const auto loaded = load_config(*options.config);
+  const auto only = [](const std::string& name) {
+    return name.empty() ? std::vector<std::string>{} : std::vector<std::string>{name};
+  };
+  const int threads = options.threads > 0
+                          ? options.threads
+                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const auto& preprocess = loaded.config.preprocess;
+  const auto a = experiment::measure_dataset(loaded.config, preprocess, options.statistics,
+                                             only(options.sequence), threads, options.config->file);
+  fmt::print("{}", experiment::statistics_table(a));
+  if (options.compare.empty()) {
+    if (!options.json.empty()) experiment::write_statistics_json(options.json, a, nullptr);
+    return;
+  }
+  const auto other = load_config(ConfigArguments{options.compare, {}});
+  // The first config's preprocessing on both: the comparison is of the data.
+  const auto b =
+      experiment::measure_dataset(other.config, preprocess, options.statistics,
+                                  only(options.compare_sequence), threads, options.compare);
+  fmt::print("\n{}", experiment::statistics_table(b));
+  fmt::print(
+      "\n{} beside {}, both with the preprocessing of {}; cells are mean / std; KS: the "
+      "two-sample Kolmogorov-Smirnov statistic, 0 = the same distribution\n{}",
+      options.config->file, options.compare, options.config->file,
+      experiment::comparison_table(a, b));
+  if (!options.json.empty()) experiment::write_statistics_json(options.json, a, &b);
+}
+
+void add_stats_command(CLI::App& group) {
+  auto options = std::make_shared<StatsOptions>();
+  auto* command = group.add_subcommand(
+      "stats",
+      "Points before and after preprocessing, height, intensity, BEV/polar occupancy, curvature "
+      "and range-image depth edges per sequence; --compare sets a second dataset beside it with a "
+      "KS statistic per distribution");
+  options->config = add_config_arguments(*command, /*file_required=*/true);
+  command->add_option("--sequence", options->sequence,
+                      "one sequence name instead of dataset.sequences");
+  command->add_option("--compare", options->compare,
+                      "a second config whose dataset is measured with the first config's "
+                      "preprocessing and compared");
+  command->add_option("--compare-sequence", options->compare_sequence,
+                      "one sequence of the --compare config instead of its dataset.sequences");
+  command
+      ->add_option("--frames", options->statistics.frames,
+                   "frames per sequence, evenly spaced; 0 = every frame")
+      ->capture_default_str();
+  command
+      ->add_option("--image-size", options->statistics.image_size,
+                   "BEV and polar side [px] (per-scan extent)")
+      ->check(CLI::Range(2, 4096))
+      ->capture_default_str();
+  command
+      ->add_option("--range-columns", options->statistics.range_columns,
+                   "range-image columns (rows: the sensor's beams)")
+      ->check(CLI::Range(2, 65536))
+      ->capture_default_str();
+  command
+      ->add_option("--depth-edge", options->statistics.depth_edge_ratio,
+                   "neighbouring ranges differing by more than this share of the nearer make "
+                   "a depth edge")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  command->add_option("--threads", options->threads, "threads; 0 = all cores")
+      ->check(CLI::NonNegativeNumber);
+  command->add_option("--json", options->json, "also write every figure to this JSON file");
+  command->callback([options] { stats(*options); });
+}
+
 void add_dataset_command(CLI::App& group, const char* name, const char* description,
                          void (*action)(const DatasetOptions&)) {
   auto options = std::make_shared<DatasetOptions>();
@@ -153,6 +236,7 @@ void register_dataset_commands(CLI::App& app) {
   add_dataset_command(*group, "check",
                       "Read every scan; report all bad files, exit non-zero if there is any",
                       check);
+  add_stats_command(*group);
 }
 
 }  // namespace lidarpr::app

@@ -61,13 +61,14 @@ target_compile_definitions(test_model PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CU
 lidarpr_add_test(sim
   sim/geometry_test.cpp
   sim/lidar_test.cpp
+  sim/realism_test.cpp
   sim/roundtrip_test.cpp
   sim/sim_config_test.cpp
   sim/simulate_cli_test.cpp
   sim/simulator_test.cpp
   sim/trajectory_test.cpp
   sim/world_test.cpp
-  LIBS lidarpr::sim lidarpr::data lidarpr::config)
+  LIBS lidarpr::sim lidarpr::data lidarpr::projection lidarpr::config)
 
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli

@@ -6,6 +6,7 @@ add_library(lidarpr_sim STATIC
   path.cpp
   preview.cpp
   simulator.cpp
+  surface.cpp
   terrain.cpp
   trajectory.cpp
   world.cpp

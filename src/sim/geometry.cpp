@@ -1,7 +1,11 @@
 #include "sim/geometry.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+
+#include "core/rng.h"
 
 namespace lidarpr::sim {
 namespace {
@@ -120,6 +124,106 @@ std::optional<Intersection> intersect_ellipsoid(const Primitive& ell, const Ray&
   return std::nullopt;
 }
 
+// The ray's interval [t_near, t_far] inside a box or an ellipsoid (empty when near > far).
+std::pair<double, double> shape_interval(const Primitive& p, const Ray& ray, double c, double s) {
+  constexpr double kEmpty = std::numeric_limits<double>::infinity();
+  if (p.shape == Shape::kEllipsoid) {
+    const Eigen::Vector3d o = (ray.origin - p.center).cwiseQuotient(p.half);
+    const Eigen::Vector3d d = ray.direction.cwiseQuotient(p.half);
+    const double a = d.squaredNorm(), b = o.dot(d), q = o.squaredNorm() - 1.0;
+    const double disc = b * b - a * q;
+    if (disc < 0) return {kEmpty, -kEmpty};
+    const double root = std::sqrt(disc);
+    return {(-b - root) / a, (-b + root) / a};
+  }
+  const Eigen::Vector3d rel = ray.origin - p.center;
+  const Eigen::Vector3d o(c * rel.x() + s * rel.y(), -s * rel.x() + c * rel.y(), rel.z());
+  const Eigen::Vector3d d(c * ray.direction.x() + s * ray.direction.y(),
+                          -s * ray.direction.x() + c * ray.direction.y(), ray.direction.z());
+  double t_near = -kEmpty, t_far = kEmpty;
+  for (int axis = 0; axis < 3; ++axis) {
+    if (std::abs(d[axis]) < 1e-12) {
+      if (std::abs(o[axis]) > p.half[axis]) return {kEmpty, -kEmpty};
+      continue;
+    }
+    double t0 = (-p.half[axis] - o[axis]) / d[axis], t1 = (p.half[axis] - o[axis]) / d[axis];
+    if (t0 > t1) std::swap(t0, t1);
+    t_near = std::max(t_near, t0);
+    t_far = std::min(t_far, t1);
+  }
+  return {t_near, t_far};
+}
+
+bool inside_shape(const Primitive& p, const Eigen::Vector3d& x, double c, double s) {
+  const Eigen::Vector3d rel = x - p.center;
+  if (p.shape == Shape::kEllipsoid) return rel.cwiseQuotient(p.half).squaredNorm() <= 1.0;
+  const double u = c * rel.x() + s * rel.y(), v = -s * rel.x() + c * rel.y();
+  return std::abs(u) <= p.half.x() && std::abs(v) <= p.half.y() && std::abs(rel.z()) <= p.half.z();
+}
+
+double unit(std::uint64_t bits) {
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
+
+// Walks the lattice cells the ray crosses inside the shape (3-D Amanatides-Woo), in order of
+// distance; a sphere lies wholly inside its cell, so the first sphere hit (inside the shape)
+// is the closest.
+std::optional<Intersection> intersect_scatter(const Primitive& p, const Ray& ray, double t_min,
+                                              double t_max, double c, double s) {
+  const auto [t_near, t_far] = shape_interval(p, ray, c, s);
+  const double t_start = std::max(t_near, t_min), t_end = std::min(t_far, t_max);
+  if (!(t_start < t_end)) return std::nullopt;
+  const double g = p.grain;
+  const Eigen::Vector3d start = ray.origin + t_start * ray.direction;
+  std::int64_t cell[3];
+  double next[3], delta[3];
+  int step[3];
+  for (int a = 0; a < 3; ++a) {
+    cell[a] = static_cast<std::int64_t>(std::floor(start[a] / g));
+    const double d = ray.direction[a];
+    step[a] = d > 0 ? 1 : -1;
+    if (std::abs(d) < 1e-12) {
+      next[a] = delta[a] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    const double edge = (static_cast<double>(cell[a]) + (d > 0 ? 1 : 0)) * g;
+    next[a] = t_start + (edge - start[a]) / d;
+    delta[a] = g / std::abs(d);
+  }
+  const std::uint64_t seed = mix64(0xF011A6E5ULL + p.object);
+  for (double t = t_start; t < t_end;) {
+    std::uint64_t h = seed;
+    for (int a = 0; a < 3; ++a) h = mix64(h ^ static_cast<std::uint64_t>(cell[a]));
+    if (unit(h) < p.fill) {
+      const std::uint64_t h1 = mix64(h + 1), h2 = mix64(h + 2);
+      // Centre within 0.15 g of the cell centre, radius 0.2 .. 0.35 g: inside the cell.
+      const Eigen::Vector3d centre(
+          (static_cast<double>(cell[0]) + 0.5 + 0.3 * (unit(h1) - 0.5)) * g,
+          (static_cast<double>(cell[1]) + 0.5 + 0.3 * (unit(h2) - 0.5)) * g,
+          (static_cast<double>(cell[2]) + 0.5 + 0.3 * (unit(mix64(h + 3)) - 0.5)) * g);
+      const double radius = (0.2 + 0.15 * unit(mix64(h + 4))) * g;
+      if (inside_shape(p, centre, c, s)) {
+        const Eigen::Vector3d o = ray.origin - centre;
+        const double b = o.dot(ray.direction), q = o.squaredNorm() - radius * radius;
+        const double disc = b * b - q;
+        if (disc >= 0) {
+          // Leaves are clipped to the shape: a sphere centred near its surface may stick out,
+          // and counting that part would make a hit depend on where the walk starts.
+          const double hit = -b - std::sqrt(disc);
+          if (hit > t_min && hit >= t_near && hit < t_end) {
+            return Intersection{hit, (o + hit * ray.direction) / radius};
+          }
+        }
+      }
+    }
+    const int axis = next[0] < next[1] ? (next[0] < next[2] ? 0 : 2) : (next[1] < next[2] ? 1 : 2);
+    t = next[axis];
+    next[axis] += delta[axis];
+    cell[axis] += step[axis];
+  }
+  return std::nullopt;
+}
+
 }  // namespace
 
 std::optional<Intersection> intersect(const Primitive& primitive, const Ray& ray, double t_min,
@@ -129,6 +233,9 @@ std::optional<Intersection> intersect(const Primitive& primitive, const Ray& ray
 
 std::optional<Intersection> intersect(const Primitive& primitive, const Ray& ray, double t_min,
                                       double t_max, double cos_yaw, double sin_yaw) {
+  if (primitive.grain > 0 && primitive.shape != Shape::kCylinder) {
+    return intersect_scatter(primitive, ray, t_min, t_max, cos_yaw, sin_yaw);
+  }
   switch (primitive.shape) {
     case Shape::kBox:
       return intersect_box(primitive, ray, t_min, t_max, cos_yaw, sin_yaw);

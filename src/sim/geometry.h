@@ -2,7 +2,9 @@
 /// \file
 /// Analytic primitives of the simulated world and their exact ray intersections (no
 /// triangle soups): yaw-oriented boxes, vertical cylinders and axis-aligned ellipsoids,
-/// all in the world frame (x, y horizontal, z up, metres).
+/// all in the world frame (x, y horizontal, z up, metres). A box or an ellipsoid can
+/// instead be a volume of small scatterers (foliage: crowns, hedges, grass), which a ray
+/// penetrates to a depth that varies from ray to ray, as LiDAR does vegetation.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -26,6 +28,9 @@ enum class Category : std::uint8_t {
   kWall,
   kColumn,
   kRoof,
+  kFoliage,  ///< Hedges, bushes and grass verges (scatter volumes on the ground)
+  kClutter,  ///< Kerbs, bins, bollards, bikes: small fixed street furniture
+  kGarden,   ///< Raised front gardens: lawn on top, a retaining wall facing the street
 };
 
 /// One solid. Box: `half` = half extents in its own frame, rotated by `yaw` about z.
@@ -39,6 +44,12 @@ struct Primitive {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();
   Eigen::Vector3d half = Eigen::Vector3d::Ones();
   double yaw = 0.0;  ///< [rad], boxes only
+  /// > 0 makes a box or an ellipsoid a scatter volume: a world-aligned lattice of cells
+  /// `grain` metres wide inside the shape, each holding with probability `fill` one sphere
+  /// (a leaf cluster) whose place and size follow from the cell and `object` alone, so
+  /// every session and every ray sees the same leaves. 0 = a solid.
+  float grain = 0.0f;  ///< [m]
+  float fill = 0.0f;   ///< [0, 1]
 };
 
 /// A ray `origin + t * direction`, direction of unit length, t in metres.

@@ -1,8 +1,8 @@
 #pragma once
 /// \file
 /// Spinning-LiDAR ray casting: one ray per (laser, azimuth step) of the sensor model's
-/// beam table, range noise, dropout, and intensity from material reflectivity, incidence
-/// angle and range.
+/// beam table, surface relief, range noise, dropout, and intensity from material
+/// reflectivity (with its texture), incidence angle and range, with per-return speckle.
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -38,14 +38,19 @@ class LidarSimulator {
                        static_cast<std::size_t>(step)];
   }
 
-  /// Intensity in [0, 1] of a return: reflectivity * (0.2 + 0.8 cos(incidence)) * exp(-range / 150
-  /// m).
+  /// Expected intensity in [0, 1] of a return: reflectivity * (0.45 + 0.55 cos(incidence)) *
+  /// exp(-range / 50 m) * (1 - exp(-(range / 2.5 m)^2)). Rough outdoor surfaces scatter
+  /// less like a Lambertian plane than like a half-diffuse one, so a grazing return keeps
+  /// about half its strength; the last factor is the receiver's near-field loss (emitter
+  /// and detector side by side see little of a spot closer than a few metres). scan()
+  /// multiplies it by the laser's gain and speckle and subtracts the noise floor.
   static float intensity(float reflectivity, double cos_incidence, double range);
 
  private:
   data::SensorModel model_;
   SensorNoiseConfig noise_;
   std::vector<int> order_;                   // laser ids, highest beam first
+  std::vector<double> gain_;                 // per laser: intensity gain of its detector
   std::vector<Eigen::Vector3d> directions_;  // [laser][step]
 };
 

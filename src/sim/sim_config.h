@@ -38,6 +38,9 @@ struct SensorNoiseConfig {
   double range_noise = 0.02;   ///< Standard deviation of the range error [m]
   double dropout = 0.02;       ///< Probability that a return is lost
   double sweep_period = 0.1;   ///< One revolution [s]; sets per-point time
+  /// Move returns by the relief of the surfaces they hit (sim/surface.h); off leaves the
+  /// analytic surfaces exact (tests of the geometry).
+  bool surface_relief = true;
 };
 
 /// One traversal of the world. Changes are drawn relative to the base world, so two

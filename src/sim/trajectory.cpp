@@ -220,6 +220,12 @@ std::vector<FramePose> session_frames(const BaseTrajectory& base, const Trajecto
   // the first session's did.
   const double phase = first_session ? 0.0 : rng.uniform();
   const double wander_phase = rng.uniform(0, 2 * kPi);
+  // The body's attitude on top of the terrain's: road camber, suspension, braking and
+  // cornering tilt a real car by about a degree (KITTI 00's ground plane, fitted in the
+  // sensor frame, has roll 0.4 +- 1.2 deg and pitch -0.4 +- 0.5 deg); smooth along the drive.
+  double attitude_phase[4];
+  for (double& a : attitude_phase) a = rng.uniform(0, 2 * kPi);
+  constexpr double kDegree = kPi / 180.0;
   std::vector<double> samples_s, samples_t;
   if (config.spacing == FrameSpacing::kDistance) {
     for (double s = phase * config.frame_distance; s <= length; s += config.frame_distance) {
@@ -251,8 +257,12 @@ std::vector<FramePose> session_frames(const BaseTrajectory& base, const Trajecto
     // Vehicle attitude from the terrain slope along and across the heading.
     const Eigen::Vector2d grad = terrain.gradient(xy.x(), xy.y());
     const Eigen::Vector2d forward(std::cos(heading), std::sin(heading));
-    const double pitch = -std::atan(grad.dot(forward));
-    const double roll = std::atan(grad.dot(left));
+    const double pitch =
+        -std::atan(grad.dot(forward)) + kDegree * (0.45 * std::sin(s / 17.0 + attitude_phase[0]) +
+                                                   0.2 * std::sin(s / 5.3 + attitude_phase[1]));
+    const double roll =
+        std::atan(grad.dot(left)) + kDegree * (1.1 * std::sin(s / 29.0 + attitude_phase[2]) +
+                                               0.4 * std::sin(s / 7.1 + attitude_phase[3]));
     FramePose frame;
     frame.time = time;
     frame.s = s;

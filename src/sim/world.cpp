@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "core/rng.h"
+#include "sim/surface.h"
 
 namespace lidarpr::sim {
 
@@ -38,7 +39,10 @@ void GroundStyle::build_field() {
 World::World(Terrain terrain, GroundStyle ground, std::vector<Primitive> primitives)
     : terrain_(std::move(terrain)), ground_(std::move(ground)), primitives_(std::move(primitives)) {
   if (!ground_.field) ground_.build_field();
-  for (const auto& p : primitives_) yaw_cos_sin_.emplace_back(std::cos(p.yaw), std::sin(p.yaw));
+  for (const auto& p : primitives_) {
+    yaw_cos_sin_.emplace_back(std::cos(p.yaw), std::sin(p.yaw));
+    roughness_.push_back(category_roughness(p.category));
+  }
   if (primitives_.empty()) return;
   Eigen::Vector3d low, high, all_low = Eigen::Vector3d::Constant(INFINITY),
                              all_high = Eigen::Vector3d::Constant(-INFINITY);
@@ -77,9 +81,7 @@ World::World(Terrain terrain, GroundStyle ground, std::vector<Primitive> primiti
   }
 }
 
-float World::ground_reflectivity(double x, double y) const {
-  if (ground_.road.points().empty()) return ground_.indoor ? 0.3f : 0.4f;
-  const double half = ground_.road_half_width;
+Path::Nearest World::road_offset(double x, double y) const {
   Path::Nearest near;
   if (ground_.field) {
     const auto& f = *ground_.field;
@@ -97,23 +99,35 @@ float World::ground_reflectivity(double x, double y) const {
       if (std::isfinite(l)) near = Path::Nearest{std::abs(l), s, l};  // NaN when a node is far
     }
   } else {
-    near = ground_.road.nearest(Eigen::Vector2d(x, y), half + 4.0);
+    near = ground_.road.nearest(Eigen::Vector2d(x, y), ground_.road_half_width + 4.0);
   }
+  return near;
+}
+
+World::GroundSurface World::ground_surface(double x, double y) const {
+  if (ground_.road.points().empty()) return {ground_.indoor ? 0.3f : 0.4f, 0.03f};
+  const double half = ground_.road_half_width;
+  const Path::Nearest near = road_offset(x, y);
   if (ground_.indoor) {
-    return std::abs(near.distance - half) < 0.06 ? 0.75f : 0.3f;  // painted aisle lines
+    // Polished concrete with painted aisle lines.
+    return {std::abs(near.distance - half) < 0.06 ? 0.75f : 0.3f, 0.005f};
   }
   if (near.distance < half) {
     const bool centre_dash = std::abs(near.lateral) < 0.08 && std::fmod(near.s, 9.0) < 3.0;
     const bool edge_line = std::abs(near.distance - (half - 0.3)) < 0.08;
-    return centre_dash || edge_line ? 0.7f : 0.1f;  // asphalt, paint
+    return {centre_dash || edge_line ? 0.7f : 0.1f, 0.005f};  // paint, asphalt
   }
-  if (near.distance < half + 3.0) return 0.28f;  // sidewalk
-  // Grass: reflectivity varies patch by patch (2 m cells), fixed by position.
+  if (near.distance < half + 3.0) return {0.32f, 0.012f};  // paving slabs
+  // Grass and soil: reflectivity varies patch by patch (2 m cells), fixed by position.
   const auto cx = static_cast<std::int64_t>(std::floor(x / 2.0));
   const auto cy = static_cast<std::int64_t>(std::floor(y / 2.0));
   const std::uint64_t h = mix64(static_cast<std::uint64_t>(cx) * 0x9E3779B97F4A7C15ULL ^
                                 static_cast<std::uint64_t>(cy));
-  return 0.35f + 0.15f * static_cast<float>(h >> 40) / static_cast<float>(1 << 24);
+  return {0.25f + 0.15f * static_cast<float>(h >> 40) / static_cast<float>(1 << 24), 0.04f};
+}
+
+float World::ground_reflectivity(double x, double y) const {
+  return ground_surface(x, y).reflectivity;
 }
 
 std::optional<Hit> World::cast(const Ray& ray, double t_max,
@@ -123,14 +137,15 @@ std::optional<Hit> World::cast(const Ray& ray, double t_max,
   if (auto ground = terrain_.intersect(ray, best_t)) {
     best_t = ground->t;
     const Eigen::Vector3d p = ray.origin + ground->t * ray.direction;
-    best = Hit{ground->t, ground->normal, ground_reflectivity(p.x(), p.y()), kGround};
+    const GroundSurface surface = ground_surface(p.x(), p.y());
+    best = Hit{ground->t, ground->normal, surface.reflectivity, surface.roughness, kGround};
   }
   if (extra != nullptr) {
     for (std::size_t i = 0; i < extra->size(); ++i) {
       if (auto hit = intersect((*extra)[i], ray, 1e-6, best_t)) {
         best_t = hit->t;
-        best =
-            Hit{hit->t, hit->normal, (*extra)[i].reflectivity, -2 - static_cast<std::int32_t>(i)};
+        best = Hit{hit->t, hit->normal, (*extra)[i].reflectivity,
+                   category_roughness((*extra)[i].category), -2 - static_cast<std::int32_t>(i)};
       }
     }
   }
@@ -139,7 +154,8 @@ std::optional<Hit> World::cast(const Ray& ray, double t_max,
     const Eigen::Vector2d& cs = yaw_cos_sin_[index];
     if (auto hit = intersect(primitive, ray, 1e-6, best_t, cs.x(), cs.y())) {
       best_t = hit->t;
-      best = Hit{hit->t, hit->normal, primitive.reflectivity, static_cast<std::int32_t>(index)};
+      best = Hit{hit->t, hit->normal, primitive.reflectivity, roughness_[index],
+                 static_cast<std::int32_t>(index)};
     }
   };
   if (primitives_.empty()) return best;

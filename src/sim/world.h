@@ -42,6 +42,7 @@ struct Hit {
   double t = 0;            ///< Range along the ray [m]
   Eigen::Vector3d normal;  ///< Unit surface normal (world)
   float reflectivity = 0;
+  float roughness = 0;          ///< Relief amplitude of the surface hit [m] (sim/surface.h)
   std::int32_t primitive = -1;  ///< Index into primitives(), kGround, or kExtra - i for extras
 };
 
@@ -60,10 +61,19 @@ class World {
   const Terrain& terrain() const { return terrain_; }
   const GroundStyle& ground() const { return ground_; }
   const std::vector<Primitive>& primitives() const { return primitives_; }
-  /// Reflectivity of the ground at (x, y).
+  struct GroundSurface {
+    float reflectivity = 0;
+    float roughness = 0;  ///< Relief amplitude [m]: smooth asphalt, paving, rough grass
+  };
+  /// What the ground is at (x, y): road (asphalt, paint), sidewalk, grass; concrete indoors.
+  GroundSurface ground_surface(double x, double y) const;
+  /// ground_surface(x, y).reflectivity.
   float ground_reflectivity(double x, double y) const;
 
  private:
+  /// Nearest road point from the raster of GroundStyle::field (a search without it).
+  Path::Nearest road_offset(double x, double y) const;
+
   Terrain terrain_;
   GroundStyle ground_;
   std::vector<Primitive> primitives_;
@@ -72,6 +82,7 @@ class World {
   std::vector<std::uint32_t> cell_start_, cell_items_;
   std::vector<float> cell_top_;               // highest z of any primitive in the cell
   std::vector<Eigen::Vector2d> yaw_cos_sin_;  // per primitive, saves a sincos per box test
+  std::vector<float> roughness_;              // per primitive, from its category
 };
 
 }  // namespace lidarpr::sim

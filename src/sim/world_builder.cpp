@@ -57,18 +57,25 @@ class Placer {
   /// True when `f` keeps `clearance` metres from the road centre line everywhere and
   /// overlaps nothing placed so far.
   bool free(const Footprint& f, double clearance) const {
-    const Eigen::Vector2d u(std::cos(f.yaw), std::sin(f.yaw)), v(-std::sin(f.yaw), std::cos(f.yaw));
-    for (int i = -1; i <= 1; ++i) {
-      for (int j = -1; j <= 1; ++j) {
-        const Eigen::Vector2d p = f.center + i * f.half.x() * u + j * f.half.y() * v;
-        if (road_.nearest(p, std::min(clearance + 0.5, 11.5)).distance < clearance) return false;
-      }
-    }
+    if (!free_of_road(f, clearance)) return false;
     for (const auto key : keys(f)) {
       auto it = cells_.find(key);
       if (it == cells_.end()) continue;
       for (const auto index : it->second) {
         if (overlap(f, footprints_[index])) return false;
+      }
+    }
+    return true;
+  }
+
+  /// True when `f` keeps `clearance` metres from the road centre line (other objects may
+  /// overlap it).
+  bool free_of_road(const Footprint& f, double clearance) const {
+    const Eigen::Vector2d u(std::cos(f.yaw), std::sin(f.yaw)), v(-std::sin(f.yaw), std::cos(f.yaw));
+    for (int i = -1; i <= 1; ++i) {
+      for (int j = -1; j <= 1; ++j) {
+        const Eigen::Vector2d p = f.center + i * f.half.x() * u + j * f.half.y() * v;
+        if (road_.nearest(p, std::min(clearance + 0.5, 11.5)).distance < clearance) return false;
       }
     }
     return true;
@@ -132,7 +139,14 @@ enum class Kind {
   kRack,
   kPallet,
   kForklift,
-  kContainer
+  kContainer,
+  kHedge,
+  kBush,
+  kVerge,
+  kBin,
+  kBollard,
+  kBike,
+  kTerrace
 };
 
 /// One object of a street-block template, in block coordinates.
@@ -176,22 +190,122 @@ bool add_tree(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp)
   pl.occupy(f);
   const auto object = pl.new_object();
   const double base = pl.ground(f.center);
+  // A crown reaching over the road is pruned to clear traffic: its lowest point (0.2 c below
+  // the trunk top) at least 4 m up, above any sensor mount.
+  const bool over_road = std::abs(sp.lateral) - sp.b < pl.road_half() + 0.5;
+  const double trunk_height = over_road ? std::max(sp.a, 4.0 + 0.2 * sp.c) : sp.a;
   Primitive trunk;
   trunk.shape = Shape::kCylinder;
   trunk.category = Category::kTrunk;
-  trunk.reflectivity = 0.35f;
+  trunk.reflectivity = 0.4f;
   trunk.object = object;
-  trunk.center = Eigen::Vector3d(f.center.x(), f.center.y(), base + 0.5 * sp.a - 0.25);
-  trunk.half = Eigen::Vector3d(0.12 + 0.03 * sp.b, 0.12 + 0.03 * sp.b, 0.5 * sp.a + 0.25);
+  trunk.center = Eigen::Vector3d(f.center.x(), f.center.y(), base + 0.5 * trunk_height - 0.25);
+  trunk.half = Eigen::Vector3d(0.12 + 0.03 * sp.b, 0.12 + 0.03 * sp.b, 0.5 * trunk_height + 0.25);
   out.push_back(trunk);
   Primitive crown;
   crown.shape = Shape::kEllipsoid;
   crown.category = Category::kCrown;
   crown.reflectivity = sp.reflectivity;
   crown.object = object;
-  crown.center = Eigen::Vector3d(f.center.x(), f.center.y(), base + sp.a + sp.c * 0.8);
+  crown.center = Eigen::Vector3d(f.center.x(), f.center.y(), base + trunk_height + sp.c * 0.8);
   crown.half = Eigen::Vector3d(sp.b, sp.b, sp.c);
+  crown.grain = 0.3f;  // leaf clusters; a beam goes on average ~1.5 m into the crown
+  crown.fill = 0.55f;
   out.push_back(crown);
+  return true;
+}
+
+/// Appends a scatter volume: box (yawed footprint, bottom at the ground) or ellipsoid.
+void add_scatter(std::vector<Primitive>& out, Shape shape, Category category, float reflectivity,
+                 std::uint32_t object, const Eigen::Vector3d& center, const Eigen::Vector3d& half,
+                 double yaw, float grain, float fill) {
+  Primitive p;
+  p.shape = shape;
+  p.category = category;
+  p.reflectivity = reflectivity;
+  p.object = object;
+  p.center = center;
+  p.half = half;
+  p.yaw = yaw;
+  p.grain = grain;
+  p.fill = fill;
+  out.push_back(p);
+}
+
+bool add_hedge(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp) {
+  // a = length, b = depth, c = height: dense small leaves.
+  const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, 0.5 * sp.b);
+  if (!pl.free(f, pl.road_half() + 2.8)) return false;
+  pl.occupy(f);
+  const double base = pl.ground(f.center) - 0.3;  // sunk: slopes leave no gap
+  add_scatter(out, Shape::kBox, Category::kFoliage, sp.reflectivity, pl.new_object(),
+              {f.center.x(), f.center.y(), base + 0.5 * (sp.c + 0.3)},
+              {f.half.x(), f.half.y(), 0.5 * (sp.c + 0.3)}, f.yaw, 0.18f, 0.6f);
+  return true;
+}
+
+bool add_bush(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp) {
+  // a = radius, c = half height.
+  const Footprint f = pl.frame(s, sp.lateral, sp.a, sp.a);
+  if (!pl.free(f, pl.road_half() + 2.8)) return false;
+  pl.occupy(f);
+  add_scatter(out, Shape::kEllipsoid, Category::kFoliage, sp.reflectivity, pl.new_object(),
+              {f.center.x(), f.center.y(), pl.ground(f.center) + 0.7 * sp.c}, {sp.a, sp.a, sp.c},
+              0.0, 0.2f, 0.55f);
+  return true;
+}
+
+bool add_verge(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp) {
+  // Unmown grass and weeds: a = length, b = depth, c = height. Ground cover under other
+  // objects, so it neither checks nor occupies footprints; it only keeps off the sidewalk.
+  const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, 0.5 * sp.b);
+  if (!pl.free_of_road(f, pl.road_half() + 2.9)) return false;
+  const double base = pl.ground(f.center) - 0.2;
+  add_scatter(out, Shape::kBox, Category::kFoliage, sp.reflectivity, pl.new_object(),
+              {f.center.x(), f.center.y(), base + 0.5 * (sp.c + 0.2)},
+              {f.half.x(), f.half.y(), 0.5 * (sp.c + 0.2)}, f.yaw, 0.08f, 0.3f);
+  return true;
+}
+
+bool add_terrace(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp) {
+  // A front garden raised above the street behind a low retaining wall: a = length,
+  // b = depth, c = height. Ground, not an object: it neither checks nor occupies footprints
+  // (what stands in the garden stands on it).
+  const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, 0.5 * sp.b);
+  if (!pl.free_of_road(f, pl.road_half() + 2.9)) return false;
+  const auto object = pl.new_object();
+  pl.box(out, Category::kGarden, sp.reflectivity, object, f, 0, sp.c);
+  // Grass on top: a thin scatter layer, so the lawn is as rough to a beam as a real one.
+  const double top = pl.ground(f.center) + sp.c;
+  add_scatter(out, Shape::kBox, Category::kGarden, sp.reflectivity, object,
+              {f.center.x(), f.center.y(), top + 0.06}, {f.half.x(), f.half.y(), 0.1}, f.yaw, 0.08f,
+              0.3f);
+  return true;
+}
+
+bool add_clutter(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp) {
+  // Street furniture on the sidewalk: bins, bollards, parked bikes (a wiry scatter volume).
+  const double size = sp.kind == Kind::kBike ? 0.9 : 0.35;
+  const Footprint f = pl.frame(s, sp.lateral, size, sp.kind == Kind::kBike ? 0.3 : 0.35);
+  if (!pl.free(f, pl.road_half() + 0.3)) return false;
+  pl.occupy(f);
+  const auto object = pl.new_object();
+  const double base = pl.ground(f.center);
+  if (sp.kind == Kind::kBin) {
+    pl.box(out, Category::kClutter, sp.reflectivity, object, f, 0, 1.1);
+  } else if (sp.kind == Kind::kBollard) {
+    Primitive p;
+    p.shape = Shape::kCylinder;
+    p.category = Category::kClutter;
+    p.reflectivity = sp.reflectivity;
+    p.object = object;
+    p.center = Eigen::Vector3d(f.center.x(), f.center.y(), base + 0.4);
+    p.half = Eigen::Vector3d(0.1, 0.1, 0.6);
+    out.push_back(p);
+  } else {
+    add_scatter(out, Shape::kBox, Category::kClutter, sp.reflectivity, object,
+                {f.center.x(), f.center.y(), base + 0.55}, {0.9, 0.3, 0.5}, f.yaw, 0.1f, 0.3f);
+  }
   return true;
 }
 
@@ -231,13 +345,29 @@ bool add_fence(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp
 bool add_car(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp, Category category) {
   // a = length, b = width, c = height; a body and a cabin.
   const Footprint f = pl.frame(s, sp.lateral, 0.5 * sp.a, 0.5 * sp.b);
-  if (!pl.free(f, pl.road_half() - 2.2)) return false;
+  // Parked in the parking strip beside the carriageway, clear of both driving lanes (a car
+  // inside a lane would put a sensor driving that lane inside its body).
+  if (!pl.free(f, pl.road_half() + 0.05)) return false;
   pl.occupy(f);
   const auto object = pl.new_object();
   pl.box(out, category, sp.reflectivity, object, f, 0.25, 0.55 * sp.c);
   Footprint cabin = f;
   cabin.half = Eigen::Vector2d(0.28 * sp.a, 0.45 * sp.b);
   pl.box(out, category, 0.15f, object, cabin, 0.55 * sp.c - 0.05, sp.c);
+  // Wheels (dark rubber) under the body, and the wing mirrors.
+  const Eigen::Vector2d u(std::cos(f.yaw), std::sin(f.yaw)), v(-std::sin(f.yaw), std::cos(f.yaw));
+  for (const double along : {-0.3 * sp.a, 0.3 * sp.a}) {
+    for (const double side : {-1.0, 1.0}) {
+      const Footprint wheel{
+          f.center + along * u + side * (0.5 * sp.b - 0.12) * v, {0.32, 0.11}, f.yaw};
+      pl.box(out, category, 0.06f, object, wheel, 0, 0.64);
+    }
+  }
+  for (const double side : {-1.0, 1.0}) {
+    const Footprint mirror{
+        f.center + 0.12 * sp.a * u + side * (0.5 * sp.b + 0.1) * v, {0.08, 0.1}, f.yaw};
+    pl.box(out, category, sp.reflectivity, object, mirror, 0.55 * sp.c - 0.05, 0.55 * sp.c + 0.1);
+  }
   return true;
 }
 
@@ -324,6 +454,18 @@ bool place(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp, Rn
       return add_forklift(pl, out, s, sp);
     case Kind::kContainer:
       return add_stack(pl, out, s, sp, Category::kBuilding);
+    case Kind::kHedge:
+      return add_hedge(pl, out, s, sp);
+    case Kind::kBush:
+      return add_bush(pl, out, s, sp);
+    case Kind::kVerge:
+      return add_verge(pl, out, s, sp);
+    case Kind::kTerrace:
+      return add_terrace(pl, out, s, sp);
+    case Kind::kBin:
+    case Kind::kBollard:
+    case Kind::kBike:
+      return add_clutter(pl, out, s, sp);
   }
   return false;
 }
@@ -333,10 +475,10 @@ bool place(Placer& pl, std::vector<Primitive>& out, double s, const Spec& sp, Rn
 Block outdoor_block(Rng& rng, double road_half) {
   Block block;
   block.length = rng.uniform(40, 70);
-  const bool parking = rng.bernoulli(0.7);
+  const bool parking = rng.bernoulli(0.95);
   for (int side : {-1, 1}) {
     const double sidewalk = road_half + 3.0;
-    const double setback = rng.uniform(1.0, 6.0);
+    const double setback = rng.uniform(0.8, 3.5);
     for (double u = rng.uniform(0, 4); u < block.length;) {
       const double width = rng.uniform(8, 22);
       if (u + width > block.length + 4) break;
@@ -344,42 +486,130 @@ Block outdoor_block(Rng& rng, double road_half) {
       const double height = rng.bernoulli(0.1) ? rng.uniform(20, 35) : rng.uniform(5, 18);
       block.specs.push_back({Kind::kBuilding, u + 0.5 * width,
                              side * (sidewalk + setback + 0.5 * depth), width, depth, height,
-                             static_cast<float>(rng.uniform(0.15, 0.55))});
+                             static_cast<float>(rng.uniform(0.3, 0.5))});
       u += width;
       if (rng.bernoulli(0.35)) {
         const double gap = rng.uniform(4, 12);
         if (rng.bernoulli(0.5)) {
           block.specs.push_back({Kind::kFence, u + 0.5 * gap, side * (sidewalk + 0.5), gap - 1, 0,
                                  rng.bernoulli(0.3) ? 2.2 : rng.uniform(0.9, 1.6),
-                                 static_cast<float>(rng.uniform(0.2, 0.5))});
+                                 static_cast<float>(rng.uniform(0.3, 0.55))});
         }
         u += gap;
       } else {
         u += rng.uniform(0.5, 1.5);
       }
     }
-    if (rng.bernoulli(0.65)) {
-      const double crown = rng.uniform(1.5, 3.2);
-      for (double u = rng.uniform(2, 6); u < block.length; u += rng.uniform(7, 13)) {
-        block.specs.push_back({Kind::kTree, u, side * (road_half + 1.4), rng.uniform(1.8, 3.0),
+    if (rng.bernoulli(0.85)) {
+      // Crowns narrow enough to stay over the sidewalk keep their low branches; wider ones
+      // reach over the road and are pruned high (add_tree).
+      const double crown = rng.uniform(1.2, 2.6);
+      for (double u = rng.uniform(2, 6); u < block.length; u += rng.uniform(5, 9)) {
+        // Street trees, poles and furniture stand at the back of the sidewalk, leaving the
+        // parking strip along the kerb (cars at road_half + 1.05) free.
+        block.specs.push_back({Kind::kTree, u, side * (road_half + 2.5), rng.uniform(1.5, 2.6),
                                crown, crown * rng.uniform(0.8, 1.3),
-                               static_cast<float>(rng.uniform(0.3, 0.5))});
+                               static_cast<float>(rng.uniform(0.4, 0.6))});
       }
+    }
+    // Back gardens behind the buildings: trees, bushes and sheds out to the next street.
+    for (auto item = 6 + rng.uniform_index(7); item > 0; --item) {
+      const double pick = rng.uniform(), u = rng.uniform(0, block.length);
+      const double lateral = side * (sidewalk + rng.uniform(10, 30));
+      if (pick < 0.55) {
+        const double crown = rng.uniform(1.5, 3.5);
+        block.specs.push_back({Kind::kTree, u, lateral, rng.uniform(1.2, 2.5), crown,
+                               crown * rng.uniform(0.8, 1.3),
+                               static_cast<float>(rng.uniform(0.4, 0.6))});
+      } else if (pick < 0.85) {
+        const double radius = rng.uniform(0.8, 2.0);
+        block.specs.push_back({Kind::kBush, u, lateral, radius, 0, radius * rng.uniform(0.6, 1.0),
+                               static_cast<float>(rng.uniform(0.4, 0.6))});
+      } else {
+        block.specs.push_back({Kind::kBuilding, u, lateral, rng.uniform(2.5, 5),
+                               rng.uniform(2.5, 4), rng.uniform(2.2, 3.0),
+                               static_cast<float>(rng.uniform(0.3, 0.6))});
+      }
+    }
+    // The houses of the next street, seen through the gaps between the near ones.
+    for (double u = rng.uniform(0, 6); u < block.length; u += rng.uniform(9, 16)) {
+      const double depth = rng.uniform(8, 12);
+      block.specs.push_back({Kind::kBuilding, u, side * (sidewalk + rng.uniform(28, 36)),
+                             rng.uniform(8, 14), depth, rng.uniform(5, 12),
+                             static_cast<float>(rng.uniform(0.3, 0.5))});
+      const double crown = rng.uniform(1.5, 3.5);
+      block.specs.push_back({Kind::kTree, u + rng.uniform(-6, 6),
+                             side * (sidewalk + rng.uniform(18, 26)), rng.uniform(1.2, 2.5), crown,
+                             crown * rng.uniform(0.8, 1.3),
+                             static_cast<float>(rng.uniform(0.4, 0.6))});
+    }
+    // Trees in front gardens, behind the sidewalk.
+    for (auto tree = rng.uniform_index(6); tree > 0; --tree) {
+      const double crown = rng.uniform(1.2, 3.0);
+      block.specs.push_back({Kind::kTree, rng.uniform(0, block.length),
+                             side * (sidewalk + crown + rng.uniform(0.5, 4.0)),
+                             rng.uniform(1.5, 3.0), crown, crown * rng.uniform(0.8, 1.3),
+                             static_cast<float>(rng.uniform(0.4, 0.6))});
     }
     for (double u = rng.uniform(3, 20); u < block.length; u += rng.uniform(20, 30)) {
       const bool sign = rng.bernoulli(0.3);
-      block.specs.push_back({sign ? Kind::kSign : Kind::kPole, u, side * (road_half + 0.6),
+      block.specs.push_back({sign ? Kind::kSign : Kind::kPole, u, side * (road_half + 2.4),
                              sign ? rng.uniform(2.5, 3.5) : rng.uniform(6, 9),
                              rng.uniform(0.6, 1.2), 0, 0.5f});
     }
+    // Vegetation and street furniture: the clutter of a real residential street.
+    if (rng.bernoulli(0.7)) {
+      // Short patches, so that a curving street keeps them off the sidewalk.
+      const double depth = rng.uniform(2, 5), height = rng.uniform(0.15, 0.4);
+      for (double u = rng.uniform(0, 3); u < block.length; u += rng.uniform(9, 14)) {
+        block.specs.push_back({Kind::kVerge, u + 4, side * (sidewalk + 0.2 + 0.5 * depth), 8, depth,
+                               height, static_cast<float>(rng.uniform(0.2, 0.35))});
+      }
+    }
+    if (rng.bernoulli(0.75)) {
+      const double depth = rng.uniform(8, 25), height = rng.uniform(0.25, 0.8);
+      for (double u = rng.uniform(0, 3); u < block.length; u += rng.uniform(13, 18)) {
+        block.specs.push_back({Kind::kTerrace, u + 6, side * (sidewalk + 0.2 + 0.5 * depth), 12,
+                               depth, height, static_cast<float>(rng.uniform(0.2, 0.35))});
+      }
+    }
+    // Front-garden boundaries along the back of the sidewalk, nearly continuous as in a
+    // residential street: hedges, fences and low walls, with gaps for gates and driveways.
+    const double hedge_depth = rng.uniform(0.5, 0.9), hedge_height = rng.uniform(1.5, 3.2);
+    for (double u = rng.uniform(0, 2); u < block.length;) {
+      const double length = rng.uniform(4, 14), pick = rng.uniform();
+      if (pick < 0.6) {
+        block.specs.push_back({Kind::kHedge, u + 0.5 * length,
+                               side * (sidewalk + 0.2 + 0.5 * hedge_depth), length, hedge_depth,
+                               hedge_height * rng.uniform(0.85, 1.15),
+                               static_cast<float>(rng.uniform(0.4, 0.6))});
+      } else if (pick < 0.93) {
+        block.specs.push_back({Kind::kFence, u + 0.5 * length, side * (sidewalk + 0.3), length, 0,
+                               rng.uniform(0.8, 1.8), static_cast<float>(rng.uniform(0.3, 0.55))});
+      }
+      u += length + rng.uniform(0.5, 3);
+    }
+    for (auto bush = 2 + rng.uniform_index(6); bush > 0; --bush) {
+      const double radius = rng.uniform(0.5, 1.3);
+      block.specs.push_back({Kind::kBush, rng.uniform(0, block.length),
+                             side * (sidewalk + radius + rng.uniform(0.2, 3.0)), radius, 0,
+                             radius * rng.uniform(0.6, 1.0),
+                             static_cast<float>(rng.uniform(0.4, 0.6))});
+    }
+    for (double u = rng.uniform(2, 12); u < block.length; u += rng.uniform(8, 20)) {
+      const double pick = rng.uniform();
+      const Kind kind = pick < 0.4 ? Kind::kBin : pick < 0.7 ? Kind::kBollard : Kind::kBike;
+      block.specs.push_back({kind, u, side * (road_half + rng.uniform(2.4, 2.8)), 0, 0, 0,
+                             static_cast<float>(rng.uniform(0.25, 0.6))});
+    }
     if (parking) {
       for (double u = rng.uniform(1, 5); u < block.length; u += rng.uniform(5.5, 7.5)) {
-        if (!rng.bernoulli(0.6)) continue;
-        const bool van = rng.bernoulli(0.15);
-        block.specs.push_back({Kind::kCar, u, side * (road_half - 1.1),
+        if (!rng.bernoulli(0.85)) continue;
+        const bool van = rng.bernoulli(0.2);
+        block.specs.push_back({Kind::kCar, u, side * (road_half + 1.05),
                                van ? 5.2 : rng.uniform(3.9, 4.7), van ? 2.0 : rng.uniform(1.7, 1.9),
-                               van ? 2.3 : rng.uniform(1.4, 1.6),
-                               static_cast<float>(rng.uniform(0.2, 0.8))});
+                               van ? 2.3 : rng.uniform(1.4, 1.75),
+                               static_cast<float>(rng.uniform(0.25, 0.6))});
       }
     }
   }

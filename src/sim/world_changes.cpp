@@ -1,5 +1,6 @@
 #include "sim/world_changes.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace lidarpr::sim {
@@ -46,7 +47,20 @@ std::vector<Primitive> apply_session_changes(const WorldModel& world, const Sess
           const double bottom = p.center.z() - p.half.z();
           p.half *= scale;
           p.center.z() = bottom + p.half.z();  // the crown keeps sitting on its trunk
+          // Foliage thickens as a crown grows and thins as it loses leaves.
+          p.fill = static_cast<float>(std::clamp(p.fill * scale, 0.1, 0.9));
         }
+        out.push_back(p);
+      }
+      begin = end;
+      continue;
+    } else if (category == Category::kFoliage && session.vegetation && change > 0) {
+      // Hedges trimmed or overgrown, grass mown or grown: the same volume, denser or sparser.
+      Rng r = vegetation_rng.derive(object);
+      const double scale = 1.0 + change * r.uniform(-0.6, 0.4);
+      for (std::size_t i = begin; i < end; ++i) {
+        Primitive p = all[i];
+        p.fill = static_cast<float>(std::clamp(p.fill * scale, 0.05, 0.9));
         out.push_back(p);
       }
       begin = end;

@@ -18,6 +18,7 @@ SensorNoiseConfig no_noise() {
   SensorNoiseConfig noise;
   noise.range_noise = 0;
   noise.dropout = 0;
+  noise.surface_relief = false;
   return noise;
 }
 
@@ -148,7 +149,16 @@ TEST(Lidar, NoiseAndDropoutAreSeededAndPlausible) {
 }
 
 TEST(Lidar, IntensityFollowsReflectivityIncidenceAndRange) {
-  EXPECT_FLOAT_EQ(LidarSimulator::intensity(0.5f, 1.0, 0.0), 0.5f);
+  // The documented model, written out: r * (0.45 + 0.55 cos) * exp(-d / 50) * (1 - exp(-(d
+  // / 2.5)^2)).
+  const auto expected = [](double r, double c, double d) {
+    return r * (0.45 + 0.55 * c) * std::exp(-d / 50.0) * (1.0 - std::exp(-(d / 2.5) * (d / 2.5)));
+  };
+  EXPECT_NEAR(LidarSimulator::intensity(0.5f, 1.0, 10.0), expected(0.5, 1.0, 10.0), 1e-6);
+  EXPECT_NEAR(LidarSimulator::intensity(0.8f, 0.3, 1.5), expected(0.8, 0.3, 1.5), 1e-6);
+  EXPECT_NEAR(LidarSimulator::intensity(0.5f, 0.0, 30.0), 0.45 * 0.5 * std::exp(-30.0 / 50.0),
+              1e-6);
+  EXPECT_FLOAT_EQ(LidarSimulator::intensity(0.5f, 1.0, 0.0), 0.0f);  // near-field loss
   EXPECT_LT(LidarSimulator::intensity(0.5f, 0.2, 10.0), LidarSimulator::intensity(0.5f, 1.0, 10.0));
   EXPECT_LT(LidarSimulator::intensity(0.5f, 1.0, 80.0), LidarSimulator::intensity(0.5f, 1.0, 10.0));
   EXPECT_LT(LidarSimulator::intensity(0.1f, 1.0, 10.0), LidarSimulator::intensity(0.9f, 1.0, 10.0));

@@ -104,7 +104,9 @@ TEST(Simulator, RevisitsSeeTheSameStructures) {
   ASSERT_LT(best, 8.0);
   const auto a = sim.scan(0, i), b = sim.scan(0, j);
   const double revisit = overlap(a, frames[i].T_world_sensor, b, frames[j].T_world_sensor);
-  EXPECT_GT(revisit, 0.5) << "distance " << best;
+  // Not all: foliage returns differ from pass to pass (beams go a varying depth into leaves)
+  // and the body's roll and pitch differ, moving every beam's footprint on the walls.
+  EXPECT_GT(revisit, 0.4) << "distance " << best;
   // The farthest place shares far less (the scans still reach each other's edges).
   std::size_t far = 0;
   double farthest = 0;
@@ -128,7 +130,7 @@ TEST(Simulator, RevisitsSeeTheSameStructures) {
   const Eigen::Vector3d fa = frames[i].T_world_sensor.linear().col(0),
                         fr = reverse[r].T_world_sensor.linear().col(0);
   EXPECT_LT(fa.dot(fr), -0.9);
-  EXPECT_GT(overlap(a, frames[i].T_world_sensor, sim.scan(1, r), reverse[r].T_world_sensor), 0.4);
+  EXPECT_GT(overlap(a, frames[i].T_world_sensor, sim.scan(1, r), reverse[r].T_world_sensor), 0.3);
 }
 
 struct ChangeCase {
@@ -140,14 +142,15 @@ struct ChangeCase {
 class SessionChanges : public ::testing::TestWithParam<ChangeCase> {};
 
 // The primitives of a session that are not in the base world, and those of the base
-// world the session lacks.
+// world the session lacks (a scatter volume of another density counts as changed).
 std::vector<Primitive> difference(const std::vector<Primitive>& a,
                                   const std::vector<Primitive>& b) {
   std::vector<Primitive> out;
   for (const auto& p : a) {
     bool found = false;
     for (const auto& q : b) {
-      if (q.object == p.object && q.center == p.center && q.half == p.half && q.shape == p.shape) {
+      if (q.object == p.object && q.center == p.center && q.half == p.half && q.shape == p.shape &&
+          q.fill == p.fill) {
         found = true;
         break;
       }
@@ -205,7 +208,8 @@ TEST_P(SessionChanges, DifferOnlyWhereConfigured) {
 INSTANTIATE_TEST_SUITE_P(
     Kinds, SessionChanges,
     ::testing::Values(ChangeCase{"parked", true, false, false, {Category::kParked}},
-                      ChangeCase{"vegetation", false, true, false, {Category::kCrown}},
+                      ChangeCase{
+                          "vegetation", false, true, false, {Category::kCrown, Category::kFoliage}},
                       ChangeCase{"construction", false, false, true, {Category::kBuilding}}),
     [](const auto& test_case) { return std::string(test_case.param.name); });
 

@@ -73,8 +73,12 @@ TEST(Trajectory, ReverseSessionDrivesBackInTheOtherLane) {
   SessionConfig left;
   left.lateral_offset = 2.0;
   const auto l = session_frames(base, config, left, flat, 1.73, 7.0, true, Rng(2));
-  const Eigen::Vector3d delta = a.inverse() * l[20].T_world_sensor.translation();
-  EXPECT_NEAR(delta.y(), 2.0, 1e-9);
+  // Measured across the heading (the body's roll tilts the sensor's own y axis).
+  const Eigen::Vector3d offset = l[20].T_world_sensor.translation() - a.translation();
+  const Eigen::Vector3d heading = a.linear().col(0);
+  const Eigen::Vector2d across = Eigen::Vector2d(-heading.y(), heading.x()).normalized();
+  EXPECT_NEAR(offset.head<2>().dot(across), 2.0, 1e-9);
+  EXPECT_NEAR(offset.head<2>().norm(), 2.0, 1e-9);
 }
 
 TEST(Trajectory, RejectsTooShortPathsAndMismatchedTimes) {

@@ -18,12 +18,12 @@ std::optional<Hit> brute_force(const World& world, const Ray& ray, double t_max)
   double best_t = t_max;
   if (auto g = world.terrain().intersect(ray, best_t)) {
     best_t = g->t;
-    best = Hit{g->t, g->normal, 0, World::kGround};
+    best = Hit{g->t, g->normal, 0, 0, World::kGround};
   }
   for (std::size_t i = 0; i < world.primitives().size(); ++i) {
     if (auto h = intersect(world.primitives()[i], ray, 1e-6, best_t)) {
       best_t = h->t;
-      best = Hit{h->t, h->normal, 0, static_cast<std::int32_t>(i)};
+      best = Hit{h->t, h->normal, 0, 0, static_cast<std::int32_t>(i)};
     }
   }
   return best;
@@ -83,7 +83,7 @@ TEST(World, GroundIsPaintedLikeARoad) {
   const Eigen::Vector2d left(-std::sin(h), std::cos(h));
   const Eigen::Vector2d lane = p + 1.5 * left, sidewalk = p + 5.0 * left;
   EXPECT_FLOAT_EQ(world.ground_reflectivity(lane.x(), lane.y()), 0.1f);
-  EXPECT_FLOAT_EQ(world.ground_reflectivity(sidewalk.x(), sidewalk.y()), 0.28f);
+  EXPECT_FLOAT_EQ(world.ground_reflectivity(sidewalk.x(), sidewalk.y()), 0.32f);
 }
 
 TEST(WorldBuilder, ObjectsStayOffTheRoadAndFollowIt) {

@@ -59,6 +59,9 @@ struct SchemaOf<sim::SensorNoiseConfig> {
         .range(0.0, 0.9);
     f.add("sweep_period", &T::sweep_period, "one revolution, sets per-point time [s]")
         .greater_than(0.0);
+    f.add("surface_relief", &T::surface_relief,
+          "move returns by the relief of the surfaces hit (asphalt 0.5 cm, facades 3 cm, grass "
+          "4 cm); false keeps the analytic surfaces exact");
   }
 };
 

@@ -8,7 +8,7 @@
 #   validation  04 (a line 1.5 m from 00's, heavier changes, moving objects);
 #   evaluation  held out, the same kind of pair: queries 01 (forward, other lane, changes)
 #               against database 03 (reverse, 00's line, changes), inter-sequence.
-# The untrained model barely recognises places across lanes (range R@1 0.13), so a rise
+# The untrained model barely recognises places across lanes (range R@1 0.09), so a rise
 # measures learning; the quickstart's own pairs (a drive and its reverse on one line) start
 # near 0.8 for range and leave little to learn.
 #   bash scripts/learning_check.sh configs/learning_check.yaml range 01 03 00

@@ -52,8 +52,9 @@ model:
     netvlad: {clusters: 16}
 train:
   epochs: 4
-  # blank_frames: skip. Where the simulated road runs into open ground, the front view's
-  # 90 degrees see nothing inside the ROI for a few frames (session 00: 4 of 320); training
-  # leaves them out, with a warning naming them, instead of refusing the sequence.
+  # blank_frames: skip. Should the front view's 90 degrees see nothing inside the ROI (the
+  # previous simulated world had such frames where the road ran into open ground; the
+  # current one has none), training leaves them out, with a warning naming them, instead
+  # of refusing the sequence.
   data: {sequences: ["00", "03"], frames: 0, shared_frame: true, blank_frames: skip}
   validation: {sequence: "04"}

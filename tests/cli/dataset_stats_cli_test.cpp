@@ -32,6 +32,7 @@ TEST(DatasetStats, TablesJsonAndAComparisonWithKs) {
       fmt::format("dataset stats '{}' --frames 6 --compare '{}' --compare-sequence 01 --json '{}'",
                   file.string(), file.string(), json.string()));
   ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_THAT(result.output, HasSubstr(file.string() + "\nstatistic"));  // each table is named
   EXPECT_THAT(result.output, HasSubstr("kitti/00 (6 scans)"));
   EXPECT_THAT(result.output, HasSubstr("all (12 scans)"));
   EXPECT_THAT(result.output, HasSubstr("share of BEV pixels occupied"));

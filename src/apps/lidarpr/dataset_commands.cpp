@@ -154,7 +154,7 @@ void stats(const StatsOptions& options) {
   const auto& preprocess = loaded.config.preprocess;
   const auto a = experiment::measure_dataset(loaded.config, preprocess, options.statistics,
                                              only(options.sequence), threads, options.config->file);
-  fmt::print("{}", experiment::statistics_table(a));
+  fmt::print("{}\n{}", options.config->file, experiment::statistics_table(a));
   if (options.compare.empty()) {
     if (!options.json.empty()) experiment::write_statistics_json(options.json, a, nullptr);
     return;
@@ -164,7 +164,7 @@ void stats(const StatsOptions& options) {
   const auto b =
       experiment::measure_dataset(other.config, preprocess, options.statistics,
                                   only(options.compare_sequence), threads, options.compare);
-  fmt::print("\n{}", experiment::statistics_table(b));
+  fmt::print("\n{}\n{}", options.compare, experiment::statistics_table(b));
   fmt::print(
       "\n{} beside {}, both with the preprocessing of {}; cells are mean / std; KS: the "
       "two-sample Kolmogorov-Smirnov statistic, 0 = the same distribution\n{}",

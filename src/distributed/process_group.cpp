@@ -6,6 +6,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "model/torch_compat.h"
 
 #ifdef USE_DISTRIBUTED
 #include <torch/csrc/distributed/c10d/ProcessGroup.hpp>
@@ -22,12 +23,22 @@ namespace lidarpr::distributed {
 
 #ifdef USE_DISTRIBUTED
 
+// What a backend object is. Up to 1.13 ProcessGroupGloo and ProcessGroupNCCL were
+// ProcessGroups; since 2.0 they derive from c10d::Backend (a ProcessGroup now wraps
+// backends), which carries the same allreduce / broadcast / barrier. Held directly, no
+// wrapping ProcessGroup is needed for one backend per process.
+#if LIDARPR_TORCH_AT_LEAST(2, 0)
+using Collectives = c10d::Backend;
+#else
+using Collectives = c10d::ProcessGroup;
+#endif
+
 struct ProcessGroup::Impl {
   WorldInfo world;
   std::string backend;
   std::chrono::milliseconds timeout{};
   c10::intrusive_ptr<c10d::Store> store;
-  c10::intrusive_ptr<c10d::ProcessGroup> group;
+  c10::intrusive_ptr<Collectives> group;
 
   /// Runs a collective; c10d's errors (a peer gone, a timeout) become one clear line.
   template <typename Body>

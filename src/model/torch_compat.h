@@ -1,0 +1,38 @@
+#pragma once
+/// \file
+/// Every LibTorch version difference lidarpr meets, in one header: Debian's 1.13 (CI, the
+/// CPU machines) and the official 2.x builds users take for CUDA. Header-only; included by
+/// the model, the trainer and the distributed module. Compiled against 1.13 here; the 2.x
+/// branches follow the 2.x headers and have not been compiled yet (issue 18's GPU check
+/// builds them).
+
+#include <ATen/autocast_mode.h>
+#include <torch/version.h>
+
+/// True for LibTorch major.minor or newer.
+#define LIDARPR_TORCH_AT_LEAST(major, minor) \
+  (TORCH_VERSION_MAJOR > (major) ||          \
+   (TORCH_VERSION_MAJOR == (major) && TORCH_VERSION_MINOR >= (minor)))
+
+namespace lidarpr::torch_compat {
+
+/// Switches CUDA autocast for the calling thread. Up to 2.3 the call was CUDA-only and took
+/// no device; 2.4 (PyTorch PR #124359) made it per device and deprecated the old form.
+inline void set_cuda_autocast(bool enabled) {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  at::autocast::set_autocast_enabled(at::kCUDA, enabled);
+#else
+  at::autocast::set_enabled(enabled);
+#endif
+}
+
+/// Whether CUDA autocast is on for the calling thread (same version split).
+inline bool cuda_autocast_enabled() {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  return at::autocast::is_autocast_enabled(at::kCUDA);
+#else
+  return at::autocast::is_enabled();
+#endif
+}
+
+}  // namespace lidarpr::torch_compat

@@ -48,7 +48,7 @@ std::uint64_t Rng::next_u64() {
 }
 
 double Rng::uniform() {
-  return static_cast<double>(next_u64() >> 11) * 0x1.0p-53;
+  return unit_interval(next_u64());
 }
 
 double Rng::uniform(double low, double high) {

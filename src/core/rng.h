@@ -59,4 +59,10 @@ class Rng {
 /// Mixes a 64-bit value (splitmix64 finaliser); used to derive seeds.
 std::uint64_t mix64(std::uint64_t value);
 
+/// The top 53 bits of `bits` as a double in [0, 1): how Rng::uniform maps its draws, for
+/// values that follow from a hash instead of a stream.
+inline double unit_interval(std::uint64_t bits) {
+  return static_cast<double>(bits >> 11) * 0x1.0p-53;
+}
+
 }  // namespace lidarpr

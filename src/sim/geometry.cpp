@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "core/rng.h"
+#include "sim/surface.h"
 
 namespace lidarpr::sim {
 namespace {
@@ -161,10 +162,6 @@ bool inside_shape(const Primitive& p, const Eigen::Vector3d& x, double c, double
   return std::abs(u) <= p.half.x() && std::abs(v) <= p.half.y() && std::abs(rel.z()) <= p.half.z();
 }
 
-double unit(std::uint64_t bits) {
-  return static_cast<double>(bits >> 11) * 0x1.0p-53;
-}
-
 // Walks the lattice cells the ray crosses inside the shape (3-D Amanatides-Woo), in order of
 // distance; a sphere lies wholly inside its cell, so the first sphere hit (inside the shape)
 // is the closest.
@@ -192,16 +189,15 @@ std::optional<Intersection> intersect_scatter(const Primitive& p, const Ray& ray
   }
   const std::uint64_t seed = mix64(0xF011A6E5ULL + p.object);
   for (double t = t_start; t < t_end;) {
-    std::uint64_t h = seed;
-    for (int a = 0; a < 3; ++a) h = mix64(h ^ static_cast<std::uint64_t>(cell[a]));
-    if (unit(h) < p.fill) {
+    const std::uint64_t h = lattice_hash(seed, cell[0], cell[1], cell[2]);
+    if (unit_interval(h) < p.fill) {
       const std::uint64_t h1 = mix64(h + 1), h2 = mix64(h + 2);
       // Centre within 0.15 g of the cell centre, radius 0.2 .. 0.35 g: inside the cell.
       const Eigen::Vector3d centre(
-          (static_cast<double>(cell[0]) + 0.5 + 0.3 * (unit(h1) - 0.5)) * g,
-          (static_cast<double>(cell[1]) + 0.5 + 0.3 * (unit(h2) - 0.5)) * g,
-          (static_cast<double>(cell[2]) + 0.5 + 0.3 * (unit(mix64(h + 3)) - 0.5)) * g);
-      const double radius = (0.2 + 0.15 * unit(mix64(h + 4))) * g;
+          (static_cast<double>(cell[0]) + 0.5 + 0.3 * (unit_interval(h1) - 0.5)) * g,
+          (static_cast<double>(cell[1]) + 0.5 + 0.3 * (unit_interval(h2) - 0.5)) * g,
+          (static_cast<double>(cell[2]) + 0.5 + 0.3 * (unit_interval(mix64(h + 3)) - 0.5)) * g);
+      const double radius = (0.2 + 0.15 * unit_interval(mix64(h + 4))) * g;
       if (inside_shape(p, centre, c, s)) {
         const Eigen::Vector3d o = ray.origin - centre;
         const double b = o.dot(ray.direction), q = o.squaredNorm() - radius * radius;

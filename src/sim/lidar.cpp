@@ -43,9 +43,7 @@ LidarSimulator::LidarSimulator(data::SensorModel model, SensorNoiseConfig noise)
   // reading darker than the upper one, as KITTI's scans do.
   gain_.resize(static_cast<std::size_t>(model_.rings()));
   for (int laser = 0; laser < model_.rings(); ++laser) {
-    const double u =
-        static_cast<double>(mix64(0x6A1E5ULL + static_cast<std::uint64_t>(laser)) >> 11) *
-        0x1.0p-53;
+    const double u = unit_interval(mix64(0x6A1E5ULL + static_cast<std::uint64_t>(laser)));
     const bool lower_block =
         model_.rings() == 64 && model_.elevations_deg[static_cast<std::size_t>(laser)] < -8.5;
     gain_[static_cast<std::size_t>(laser)] =

@@ -14,10 +14,7 @@ constexpr double kReliefScale = 0.3;   // [m] bumps about as wide as a KITTI bea
 constexpr double kTextureScale = 0.4;  // [m]
 
 double lattice_value(std::int64_t x, std::int64_t y, std::int64_t z, std::uint64_t seed) {
-  std::uint64_t h = mix64(seed ^ static_cast<std::uint64_t>(x));
-  h = mix64(h ^ static_cast<std::uint64_t>(y));
-  h = mix64(h ^ static_cast<std::uint64_t>(z));
-  return static_cast<double>(h >> 11) * 0x1.0p-52 - 1.0;
+  return 2.0 * unit_interval(lattice_hash(seed, x, y, z)) - 1.0;
 }
 
 double fade(double t) {
@@ -25,6 +22,12 @@ double fade(double t) {
 }
 
 }  // namespace
+
+std::uint64_t lattice_hash(std::uint64_t seed, std::int64_t x, std::int64_t y, std::int64_t z) {
+  std::uint64_t h = mix64(seed ^ static_cast<std::uint64_t>(x));
+  h = mix64(h ^ static_cast<std::uint64_t>(y));
+  return mix64(h ^ static_cast<std::uint64_t>(z));
+}
 
 double value_noise(const Eigen::Vector3d& position, double scale, std::uint64_t seed) {
   const Eigen::Vector3d q = position / scale;

@@ -12,6 +12,10 @@
 
 namespace lidarpr::sim {
 
+/// A hash of lattice point (x, y, z) under `seed`: what fixes a leaf or a noise value by
+/// position alone.
+std::uint64_t lattice_hash(std::uint64_t seed, std::int64_t x, std::int64_t y, std::int64_t z);
+
 /// Smooth value noise in [-1, 1]: trilinear interpolation, with a smoothstep fade, of
 /// random values at the corners of a cubic lattice of spacing `scale` metres; the values
 /// follow from the lattice point and `seed` alone.

@@ -67,6 +67,7 @@ lidarpr_add_test(sim
   sim/sim_config_test.cpp
   sim/simulate_cli_test.cpp
   sim/simulator_test.cpp
+  sim/surface_test.cpp
   sim/trajectory_test.cpp
   sim/world_test.cpp
   LIBS lidarpr::sim lidarpr::data lidarpr::projection lidarpr::config)

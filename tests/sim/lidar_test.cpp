@@ -164,6 +164,27 @@ TEST(Lidar, IntensityFollowsReflectivityIncidenceAndRange) {
   EXPECT_LT(LidarSimulator::intensity(0.1f, 1.0, 10.0), LidarSimulator::intensity(0.9f, 1.0, 10.0));
 }
 
+TEST(Lidar, WeakReadingsComeOutAsZeroAsOnKitti) {
+  // Dark ground out to 120 m: near and far returns are weak. A reading is 0 or at least the
+  // detection floor (0.08), never in between, and the far ones are mostly 0.
+  const World world(Terrain::flat(0.0), GroundStyle{}, {});
+  const LidarSimulator lidar(data::sensor_model_preset("hdl64e"), no_noise());
+  Rng rng(3);
+  const auto scan = lidar.scan(world, at_height(1.73), rng);
+  std::size_t zeros = 0, far = 0, far_zeros = 0;
+  for (const auto& p : scan.points) {
+    EXPECT_TRUE(p.intensity == 0.0f || p.intensity >= 0.08f) << p.intensity;
+    zeros += p.intensity == 0.0f;
+    if (std::hypot(p.x, p.y) > 60) {
+      ++far;
+      far_zeros += p.intensity == 0.0f;
+    }
+  }
+  EXPECT_GT(zeros, scan.size() / 20);
+  ASSERT_GT(far, 100u);
+  EXPECT_GT(far_zeros, far / 2);
+}
+
 TEST(Lidar, RejectsBrokenSensorModels) {
   data::SensorModel empty;
   empty.name = "empty";

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <exception>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "core/checksum.h"
@@ -29,6 +30,17 @@ void check_source(const FrameSource& source) {
   if (!source.load_scan) fail("cache: sequence '{}' has no scan loader", source.sequence_id);
   if (source.sensor.rings() < 1)
     fail("cache: sequence '{}': sensor model has no beams", source.sequence_id);
+}
+
+/// The statuses of every enabled projection's file when all of them are finished and
+/// verify record by record, none of them under repair; nothing otherwise.
+std::optional<std::vector<CacheFileStatus>> complete_files(const FrameSource& source,
+                                                           const CacheSettings& settings) {
+  auto statuses = verify_cache(source, settings);
+  for (const auto& status : statuses) {
+    if (!status.ok() || std::filesystem::exists(partial_path(status.path))) return std::nullopt;
+  }
+  return statuses;
 }
 
 }  // namespace
@@ -73,6 +85,21 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
 
   CacheBuildReport report;
   report.frames = frames;
+  // A complete cache is read in place: moving it through .partial, as a repair does,
+  // would pull it from under a process that opened it after its own build (the other
+  // workers of a data-parallel run).
+  if (const auto complete = complete_files(source, settings)) {
+    report.reused = frames;
+    for (const auto& status : *complete) {
+      report.files.push_back(status.path);
+      report.blank_frames.push_back(status.blank_frames);
+    }
+    spdlog::info("cache {}: {} of {} frames already built, computing 0", source.sequence_id, frames,
+                 frames);
+    report.seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return report;
+  }
   std::vector<std::unique_ptr<CacheWriter>> writers;
   std::vector<std::filesystem::path> finals;
   for (const auto kind : kinds) {

@@ -1,6 +1,7 @@
 #include <fcntl.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -180,6 +181,38 @@ TEST(Cache, ConcurrentBuildsOfOneSequenceTakeTurns) {
   EXPECT_EQ(reports[0].computed + reports[1].computed, 6u);  // one computed, the other reused
   EXPECT_EQ(reports[0].reused + reports[1].reused, 6u);
   for (const auto& status : verify_cache(f.source, f.settings)) EXPECT_TRUE(status.ok());
+}
+
+// A finished, valid cache is read where it lies by a later build: the workers of a
+// data-parallel run each build, then open, the same files, so a build must never take a
+// complete file away (it used to move it through .partial and back, and a worker that
+// opened it in that moment found no file).
+TEST(Cache, ACompleteCacheStaysInPlaceWhileAnotherBuildChecksIt) {
+  Fixture f(6);
+  build_cache(f.source, f.settings);
+  const auto path = cache_file_path(f.source, f.settings, ProjectionKind::kBev);
+  struct stat before {};
+  ASSERT_EQ(::stat(path.c_str(), &before), 0);
+  std::atomic<bool> done{false};
+  std::atomic<int> missing{0};
+  std::thread reader([&] {
+    while (!done.load()) {
+      if (!std::filesystem::exists(path)) ++missing;
+    }
+  });
+  for (int k = 0; k < 5; ++k) {
+    const auto report = build_cache(f.source, f.settings);
+    EXPECT_EQ(report.reused, 6u);
+    ASSERT_EQ(report.blank_frames.size(), report.files.size());
+  }
+  done.store(true);
+  reader.join();
+  EXPECT_EQ(missing.load(), 0);
+  struct stat after {};
+  ASSERT_EQ(::stat(path.c_str(), &after), 0);
+  EXPECT_EQ(after.st_ino, before.st_ino);  // the same file, neither renamed nor rewritten
+  EXPECT_EQ(after.st_mtime, before.st_mtime);
+  EXPECT_EQ(f.loads->load(), 6);
 }
 
 TEST(Cache, ChangedConfigNeverServesStaleTensors) {

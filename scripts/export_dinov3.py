@@ -72,6 +72,13 @@ def parse_arguments() -> argparse.Namespace:
 # Command-line mistakes are reported before the (slow) torch import.
 ARGS = parse_arguments() if __name__ == "__main__" else None
 
+# TorchScript writes a module's constants in the order of a Python set of their names,
+# which string-hash randomisation shuffles per process: the same weights would give files
+# of other bytes, and checksums (checkpoints, `lidarpr pretrain`'s reuse) would differ.
+# Fixed string hashing makes an export byte-for-byte reproducible.
+if __name__ == "__main__" and os.environ.get("PYTHONHASHSEED") != "0":
+    os.execve(sys.executable, [sys.executable] + sys.argv, {**os.environ, "PYTHONHASHSEED": "0"})
+
 import torch  # noqa: E402
 import torch.nn as nn  # noqa: E402
 import torch.nn.functional as F  # noqa: E402

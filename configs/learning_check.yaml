@@ -19,6 +19,9 @@
 base: quickstart.yaml
 experiment: learning_check
 model:
+  # The random-init backbone (step 1 of scripts/quickstart.sh), not the pretrained
+  # stand-in: this checks that training alone teaches something.
+  backbone: ${LIDARPR_QUICKSTART:-data/quickstart}/dinov3_tiny.pt
   head: {type: mean_std}
 train:
   epochs: 50

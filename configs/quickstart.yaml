@@ -1,19 +1,21 @@
 # The quickstart (scripts/quickstart.sh): a simulated KITTI-format world driven in five
-# sessions, a tiny random-init DINOv3-architecture backbone, brief training, and
-# evaluation on held-out sessions for all four projections. Training: sessions 00 (the
-# base drive) and 03 (reverse, on 00's line, changes) in one world frame, so a revisit in
-# the other direction or lane is a positive; validation (which picks `best`): session 04
-# (another lane offset, heavier changes, moving objects). Evaluation, never seen in
-# training or validation: database 01 (other lane, changed parked cars and vegetation),
-# queries 02 (driven in reverse, changes, moving objects). Sizes are small so it runs in
-# minutes on two CPU cores; the paper's sizes are the defaults (see configs/projections/
-# and experiments/).
+# sessions, a tiny DINOv3-architecture backbone pretrained on two other worlds
+# (configs/quickstart_pretrain.yaml: the stand-in for DINOv3's weights), brief LoRA
+# training, and evaluation on held-out sessions for all four projections. Sizes are small
+# so it runs in minutes on two CPU cores; the paper's sizes are the defaults (see
+# configs/projections/ and experiments/).
 # Lanes (road 7 m, lateral_offset is to the left of the right-hand lane in each session's
 # direction of travel): 00 and 03 drive one line (03 in reverse), 01 and 02 the other lane
-# 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. So training (00 + 03) and
-# evaluation (02 vs 01) both pair a drive with its reverse on the same line; the pairs
-# across lanes, which the untrained model does not recognise, are what
-# configs/learning_check.yaml trains and evaluates on.
+# 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. Training and evaluation both
+# pair sessions across lanes and directions, where a model has something to learn (a
+# drive and its reverse on one line look alike to any backbone):
+#   training    00 (forward, right lane) + 02 (reverse, the other lane, changes, moving
+#               objects), one world frame: every positive across the two is a 3.5 m
+#               lateral shift and a reversal;
+#   validation  04 (a line 1.5 m from 00's, heavier changes, moving objects), picks `best`;
+#   evaluation  never seen in training or validation: queries 01 (forward, other lane,
+#               changed parked cars and vegetation) against database 03 (reverse, 00's
+#               line, changes), inter-sequence.
 # Every path below sits under $LIDARPR_QUICKSTART (default data/quickstart), and run
 # folders under $LIDARPR_OUTPUTS (default outputs), so a test can run it all elsewhere.
 experiment: quickstart
@@ -45,16 +47,24 @@ projection:
 cache:
   root: ${LIDARPR_QUICKSTART:-data/quickstart}/cache
 model:
-  backbone: ${LIDARPR_QUICKSTART:-data/quickstart}/dinov3_tiny.pt
+  # Written by `lidarpr pretrain configs/quickstart_pretrain.yaml` (step 2 of the script).
+  backbone: ${LIDARPR_QUICKSTART:-data/quickstart}/dinov3_tiny_pretrained.pt
   lora: {rank: 4, alpha: 8, dropout: 0.0}
-  head:
-    type: netvlad
-    netvlad: {clusters: 16}
+  # mean+std of the patch tokens, the head the backbone was pretrained with: a NetVLAD
+  # head's k-means on the 32 to 64 tokens of a 64-D backbone finds little to cluster
+  # (docs/benchmarks.md, section train).
+  head: {type: mean_std}
 train:
-  epochs: 4
+  epochs: 6
   # blank_frames: skip. Should the front view's 90 degrees see nothing inside the ROI (the
   # previous simulated world had such frames where the road ran into open ground; the
   # current one has none), training leaves them out, with a warning naming them, instead
   # of refusing the sequence.
-  data: {sequences: ["00", "03"], frames: 0, shared_frame: true, blank_frames: skip}
+  data: {sequences: ["00", "02"], frames: 0, shared_frame: true, blank_frames: skip}
   validation: {sequence: "04"}
+  # Semi-hard negatives: the hardest ones collapse the descriptors of a weak start model
+  # (loss K x margin, every tuple violating); LoRA at 1e-3, as the paper's 1e-5 moves a
+  # 64-D backbone's weights too little in 6 epochs.
+  mining: {negative: semi_hard}
+  optimizer:
+    lora: {lr: 1.0e-3}

@@ -125,7 +125,9 @@ lidarpr_add_test(train
   train/logs_test.cpp
   train/checkpoint_test.cpp
   train/trainer_test.cpp
+  train/pretrainer_test.cpp
   train/train_cli_test.cpp
+  train/pretrain_cli_test.cpp
   LIBS lidarpr::train)
 add_dependencies(test_train lidarpr)
 target_compile_definitions(test_train PRIVATE LIDARPR_TRAIN_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/train_models")

@@ -14,6 +14,7 @@
 #include "config/schemas/loop_schema.h"
 #include "config/schemas/model_schema.h"
 #include "config/schemas/output_schema.h"
+#include "config/schemas/pretrain_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/run_schema.h"
 #include "config/schemas/scan_context_schema.h"
@@ -57,6 +58,9 @@ struct SchemaOf<ExperimentConfig> {
           "Scan Context baseline (describer: scan_context), the original's defaults");
     f.add("train", &ExperimentConfig::train,
           "trainer: tuples, mining, AdamW groups, schedule, validation");
+    f.add("pretrain", &ExperimentConfig::pretrain,
+          "`lidarpr pretrain`: every backbone weight trained on other worlds, for a stand-in "
+          "of pretrained weights");
     f.add("eval", &ExperimentConfig::eval, "evaluation: regimes, metrics, batch evaluation");
     f.add("run", &ExperimentConfig::run,
           "the pipeline of `lidarpr run`: stages, sequences, bank store");

@@ -17,6 +17,7 @@
 #include "recognition/loop_config.h"
 #include "scancontext/scan_context.h"
 #include "sim/sim_config.h"
+#include "train/pretrain_config.h"
 #include "train/train_config.h"
 
 namespace lidarpr {
@@ -36,6 +37,7 @@ struct ExperimentConfig {
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs
   recognition::LoopConfig loop;      ///< Online recognition: policy, verification, map index
+  train::PretrainConfig pretrain;    ///< `lidarpr pretrain`: a backbone trained on other worlds
   // eval stays last: with a member after it GCC 12 reports a false -Wmaybe-uninitialized
   // on eval.intra.split when a default ExperimentConfig is built.
   eval::EvalConfig eval;  ///< Retrieval regimes, metrics, batch evaluation

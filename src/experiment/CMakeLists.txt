@@ -8,10 +8,12 @@ add_library(lidarpr_experiment STATIC
   loop_replay.cpp
   run.cpp
   run_folder.cpp
+  pretrain.cpp
   stages.cpp
+  training_data.cpp
   up_to_date.cpp)
 target_link_libraries(lidarpr_experiment
-  PUBLIC lidarpr::recognition lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection
+  PUBLIC lidarpr::recognition lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection lidarpr::sim
          lidarpr::data lidarpr::config lidarpr::core
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_experiment)

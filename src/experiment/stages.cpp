@@ -15,6 +15,7 @@
 #include "distributed/process_group.h"
 #include "eval/report.h"
 #include "experiment/run_folder.h"
+#include "experiment/training_data.h"
 #include "projection/cache_builder.h"
 #include "projection/sequence_source.h"
 #include "projection/types.h"
@@ -29,19 +30,6 @@ projection::CacheSettings settings_of(const ExperimentConfig& config) {
   return {config.preprocess, config.projection, config.cache};
 }
 
-/// One sequence's frames and cached tensors for training or validation.
-struct OpenedSequence {
-  std::unique_ptr<data::Sequence> sequence;
-  data::FrameSet frames;
-  std::unique_ptr<train::CacheFrameSource> source;
-  /// The frames of `source` that training uses, when blank ones are left out.
-  std::unique_ptr<train::SubsetFrameSource> kept;
-
-  const train::FrameSource& images() const {
-    return kept ? static_cast<const train::FrameSource&>(*kept) : *source;
-  }
-};
-
 /// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
 void require_listed(const ExperimentConfig& config, const std::string& name,
                     const std::string& key) {
@@ -49,65 +37,6 @@ void require_listed(const ExperimentConfig& config, const std::string& name,
   if (std::find(sequences.begin(), sequences.end(), name) == sequences.end()) {
     fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
   }
-}
-
-/// Opens sequence `name`, keeps its first `frames` frames (0 = all) and opens their tensors
-/// of train.data.projection in the cache.
-OpenedSequence open_for_training(const ExperimentConfig& config, const std::string& name,
-                                 std::int64_t frames) {
-  OpenedSequence opened;
-  opened.sequence = data::open_sequence(config.dataset, name);
-  opened.sequence->require_poses("training (positives and negatives come from the poses)");
-  std::size_t count = opened.sequence->size();
-  if (frames > 0) {
-    if (static_cast<std::size_t>(frames) > count) {
-      fail("train.data.frames = {} but sequence {} has {} frames (after dataset.selection)", frames,
-           opened.sequence->id(), count);
-    }
-    count = static_cast<std::size_t>(frames);
-  }
-  opened.frames = data::frame_set_of(*opened.sequence);
-  opened.frames.positions.resize(count);
-  opened.frames.times.resize(count);
-  opened.frames.frame_ids.resize(count);
-
-  const auto& projection_name = config.train.data.projection;
-  const auto kind = projection::parse_projection(projection_name);
-  const projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
-  auto cache = with_context(fmt::format("opening the {} cache of {} for train.data.projection "
-                                        "(build it with `lidarpr cache build`)",
-                                        projection_name, opened.sequence->id()),
-                            [&] {
-                              return projection::open_cache(
-                                  projection::frame_source(*opened.sequence), settings, kind);
-                            });
-  const auto blank = cache.blank_frames(count);
-  const std::string blank_text =
-      blank.empty() ? "" : projection::describe_blank_frames(blank, cache.frame_ids(), count);
-  if (!blank.empty() && config.train.data.blank_frames == train::BlankFrames::kRefuse) {
-    fail(
-        "cannot train on sequence {} ({} cache {}): {}; a blank image teaches nothing and makes "
-        "every tuple with it ambiguous: fix preprocess.roi or the scans, leave those frames "
-        "out with dataset.selection (`lidarpr cache verify` lists them), or set "
-        "train.data.blank_frames: skip",
-        opened.sequence->id(), projection_name, cache.path().string(), blank_text);
-  }
-  const std::string cache_path = cache.path().string();
-  opened.source = std::make_unique<train::CacheFrameSource>(std::move(cache), kind, settings,
-                                                            *opened.sequence, count);
-  if (!blank.empty()) {
-    spdlog::warn("{} ({} cache {}): {}; left out of training (train.data.blank_frames: skip)",
-                 opened.sequence->id(), projection_name, cache_path, blank_text);
-    std::vector<bool> is_blank(count, false);
-    for (std::size_t i : blank) is_blank[i] = true;
-    std::vector<std::size_t> rows;
-    for (std::size_t i = 0; i < count; ++i) {
-      if (!is_blank[i]) rows.push_back(i);
-    }
-    opened.frames = train::select_frames(opened.frames, rows);
-    opened.kept = std::make_unique<train::SubsetFrameSource>(*opened.source, std::move(rows));
-  }
-  return opened;
 }
 
 }  // namespace
@@ -163,7 +92,7 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
     require_listed(config, validation_sequence, "train.validation.sequence");
   std::vector<OpenedSequence> opened;
   for (const auto& name : data_config.sequences) {
-    opened.push_back(open_for_training(config, name, data_config.frames));
+    opened.push_back(open_for_training(config, name, data_config.frames, data_config.projection));
     spdlog::info(
         "training on {} frames of {} ({} projection, rotation {})", opened.back().frames.size(),
         name, data_config.projection,
@@ -173,7 +102,7 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
   if (!validation_sequence.empty()) {
     // All of the validation session's frames: it is not trained on, so train.data.frames
     // (a training budget) does not apply to it.
-    opened.push_back(open_for_training(config, validation_sequence, 0));
+    opened.push_back(open_for_training(config, validation_sequence, 0, data_config.projection));
     validation_frames = opened.back().frames.size();
   }
   std::vector<data::FrameSet> frame_sets;

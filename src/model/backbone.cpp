@@ -122,6 +122,11 @@ Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device)
   for (double s : info_.std) {
     if (!(s > 0.0)) contract_error(path, fmt::format("attribute 'std' holds {}, expected > 0", s));
   }
+  for (const auto& attribute : module_.named_attributes(/*recurse=*/false)) {
+    if (attribute.name.rfind("pretrain_", 0) == 0 && attribute.value.isString()) {
+      info_.provenance[attribute.name] = attribute.value.toStringRef();
+    }
+  }
   if (!module_.find_method("forward_tokens")) {
     contract_error(path, "it has no method forward_tokens(x) -> (cls, patch map)");
   }

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ struct BackboneInfo {
   std::vector<double> mean;     ///< ImageNet normalisation, RGB
   std::vector<double> std;
   std::int64_t parameter_count = 0;  ///< Backbone parameters (all frozen)
+  /// String attributes named pretrain_* (written by `lidarpr pretrain`: what made the
+  /// weights), by name; empty for other files.
+  std::map<std::string, std::string> provenance;
 };
 
 /// Output of one backbone pass.

@@ -7,7 +7,9 @@ add_library(lidarpr_train STATIC
   checkpoint_store.cpp
   curves.cpp
   epoch_plan.cpp
+  info_nce.cpp
   mining.cpp
+  pretrainer.cpp
   point_perturbation.cpp
   scalar_table.cpp
   schedule.cpp

@@ -8,6 +8,7 @@ add_executable(lidarpr
   cache_commands.cpp
   model_commands.cpp
   train_commands.cpp
+  pretrain_commands.cpp
   eval_commands.cpp
   export_commands.cpp
   loop_commands.cpp

@@ -62,6 +62,9 @@ void register_model_commands(CLI::App& app);
 /// `lidarpr train <config>` and `lidarpr train --resume <run dir>`.
 void register_train_commands(CLI::App& app);
 
+/// `lidarpr pretrain <config>`: a backbone trained on other worlds.
+void register_pretrain_commands(CLI::App& app);
+
 /// `lidarpr run <config>`: the stages of run.stages, skipping those that are up to date.
 void register_run_commands(CLI::App& app);
 

@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
   lidarpr::app::register_export_commands(app);
   lidarpr::app::register_model_commands(app);
   lidarpr::app::register_train_commands(app);
+  lidarpr::app::register_pretrain_commands(app);
   lidarpr::app::register_run_commands(app);
   lidarpr::app::register_loop_commands(app);
 

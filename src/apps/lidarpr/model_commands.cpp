@@ -23,6 +23,15 @@ void info(const ConfigArguments& arguments) {
   fmt::print("  normalise   mean [{}], std [{}]\n", fmt::join(backbone.mean, ", "),
              fmt::join(backbone.std, ", "));
   fmt::print("  parameters  {} (frozen)\n", counts.backbone);
+  // What made a `lidarpr pretrain` backbone; multi-line values indented under their name.
+  for (const auto& [name, text] : backbone.provenance) {
+    std::string value = text;
+    while (!value.empty() && value.back() == '\n') value.pop_back();
+    std::string indented;
+    for (const char c : value)
+      indented += c == '\n' ? std::string("\n                ") : std::string(1, c);
+    fmt::print("  {:<13} {}\n", name.substr(std::string("pretrain_").size()), indented);
+  }
   fmt::print("device        {}\n", model.device().str());
   if (config.lora.enabled) {
     fmt::print("lora          r {}, alpha {}, dropout {}, targets '{}'\n", config.lora.rank,

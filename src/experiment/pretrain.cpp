@@ -106,22 +106,34 @@ std::string identity_of(const ExperimentConfig& config, const std::vector<World>
   return hex64(checksum64(text));
 }
 
-/// Why pretrain.output cannot stand (empty when it records `identity`).
-std::string stale_reason(const fs::path& output, const std::string& identity) {
+/// Why pretrain.output cannot stand (empty when it records `identity`). A file there that
+/// `lidarpr pretrain` did not write (a user's DINOv3 export under a mistyped key, say) is
+/// never replaced without `force`.
+std::string stale_reason(const fs::path& output, const std::string& identity, bool force) {
   if (!fs::exists(output)) return "no backbone at pretrain.output yet";
+  std::string foreign;
   try {
     const model::Backbone existing(output, c10::Device(c10::kCPU));
     const auto& provenance = existing.info().provenance;
     const auto found = provenance.find("pretrain_identity");
-    if (found == provenance.end()) return "pretrain.output was not written by lidarpr pretrain";
-    if (found->second != identity) {
+    if (found == provenance.end()) {
+      foreign = "it has no pretrain_identity attribute";
+    } else if (found->second != identity) {
       return fmt::format("pretrain.output was made from other inputs ({}, now {})", found->second,
                          identity);
+    } else {
+      return {};
     }
-    return {};
   } catch (const Error& error) {
-    return fmt::format("pretrain.output does not load ({})", error.what());
+    foreign = fmt::format("it does not load as a backbone: {}", error.what());
   }
+  if (!force) {
+    fail(
+        "pretrain.output '{}' exists and was not written by lidarpr pretrain ({}): refusing to "
+        "replace it; choose another pretrain.output, or pass --force to overwrite it",
+        output.string(), foreign);
+  }
+  return "replacing a file lidarpr pretrain did not write (--force)";
 }
 
 /// One world's frames of every sequence, through one projection, as one pool.
@@ -146,7 +158,14 @@ PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
   PretrainOutcome outcome;
   outcome.backbone = config.pretrain.output;
   outcome.identity = identity_of(config, worlds);
-  const auto stale = stale_reason(outcome.backbone, outcome.identity);
+  if (fs::exists(config.pretrain.output) &&
+      fs::equivalent(config.pretrain.output, config.model.backbone)) {
+    fail(
+        "pretrain.output '{}' is model.backbone, the starting weights: pretraining would "
+        "overwrite its own start; write it elsewhere",
+        config.pretrain.output);
+  }
+  const auto stale = stale_reason(outcome.backbone, outcome.identity, force);
   if (stale.empty() && !force) {
     outcome.up_to_date = true;
     fmt::print("pretrained backbone {} is up to date (inputs {}): nothing to do\n",

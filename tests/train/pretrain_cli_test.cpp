@@ -111,6 +111,14 @@ TEST(PretrainCommand, BadSettingsAreNamed) {
   fails_with("--set model.backbone=missing.pt", "model.backbone 'missing.pt'");
   fails_with("--set pretrain.batch_pairs=1", "pretrain.batch_pairs");
   EXPECT_FALSE(std::filesystem::exists(dir.path() / "out" / "pretrained.pt"));
+  // A file that pretraining did not write is never replaced without --force, and the
+  // starting weights never.
+  fails_with(fmt::format("--set pretrain.output='{}'", backbone.string()),
+             "is model.backbone, the starting weights");
+  const auto foreign = dir.write("out/mine.pt", "not a backbone");
+  fails_with(fmt::format("--set pretrain.output='{}'", foreign.string()),
+             "exists and was not written by lidarpr pretrain");
+  EXPECT_EQ(lidarpr::testing::read_text(foreign), "not a backbone");
 }
 
 }  // namespace

@@ -76,7 +76,7 @@ std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime,
 }
 
 eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
-                             const fs::path& bank_root) {
+                             const fs::path& bank_root, bool write) {
   const fs::path dir = bank_root.empty() ? fs::path() : bank_root / folder_name(sequence);
   if (!dir.empty() && fs::exists(dir / "meta.json")) {
     eval::DescriptorBank stored = eval::read_bank(dir);
@@ -90,7 +90,7 @@ eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequen
                  why);
   }
   eval::DescriptorBank bank = describer.describe(sequence, purpose);
-  if (!dir.empty()) {
+  if (!dir.empty() && write) {
     eval::write_bank(dir, bank);
     spdlog::info("{}: wrote the descriptor bank {}", sequence, dir.string());
   }
@@ -100,14 +100,16 @@ eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequen
 std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
                                             const ExperimentConfig& config,
                                             const ModelEvaluationOptions& options,
-                                            const fs::path& out_dir) {
+                                            const fs::path& out_dir, bool write) {
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
   const auto targets = evaluation_targets(config.eval.regime, names, options.database_sequence);
   std::map<std::string, eval::DescriptorBank> banks;  // each sequence is described once
   const auto bank = [&](const std::string& name) -> eval::DescriptorBank& {
     auto it = banks.find(name);
     if (it == banks.end()) {
-      it = banks.emplace(name, bank_of(describer, name, Purpose::kEvaluation, options.bank_root))
+      it = banks
+               .emplace(name,
+                        bank_of(describer, name, Purpose::kEvaluation, options.bank_root, write))
                .first;
     }
     return it->second;
@@ -119,6 +121,7 @@ std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
     const bool inter = config.eval.regime == eval::Regime::kInter;
     eval::DescriptorBank* database = inter ? &bank(target.database) : nullptr;
     eval::DescriptorBank& queries = bank(target.queries);
+    if (!write) continue;  // the writing rank evaluates
     ModelEvaluation evaluation{
         target, eval::evaluate(queries, database, config.eval),
         targets.size() == 1 ? out_dir : out_dir / folder_name(target.queries)};

@@ -49,17 +49,20 @@ struct ModelEvaluation {
 
 /// Computes (or reuses) the banks, evaluates every target and writes each one's files with
 /// eval::write_evaluation: to `out_dir` itself when there is one evaluation, else to
-/// <out_dir>/<query sequence>.
+/// <out_dir>/<query sequence>. Without `write` (a rank above 0 of a shared evaluation) it
+/// describes its share of the same banks in the same order, writes nothing and returns no
+/// evaluation.
 std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
                                             const ExperimentConfig& config,
                                             const ModelEvaluationOptions& options,
-                                            const std::filesystem::path& out_dir);
+                                            const std::filesystem::path& out_dir,
+                                            bool write = true);
 
 /// The bank of `sequence` from `bank_root` when it exists and matches `describer` (see
 /// ModelEvaluationOptions::bank_root), else computed (and written there when bank_root is
-/// set).
+/// set and `write`).
 eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
-                             const std::filesystem::path& bank_root);
+                             const std::filesystem::path& bank_root, bool write = true);
 
 /// A sequence name as one path component ('/' becomes '-').
 std::string folder_name(const std::string& sequence);

@@ -165,9 +165,19 @@ void export_banks(describe::BankDescriber& describer, const std::vector<BankTarg
   }
 }
 
+void share_description(describe::BankDescriber& describer, distributed::ProcessGroup& group) {
+  distributed::ProcessGroup* shared = &group;
+  describer.share_work({static_cast<std::size_t>(group.rank()),
+                        static_cast<std::size_t>(group.size()),
+                        [shared](float* values, std::size_t count) {
+                          shared->all_reduce_sum(values, count, "gathering descriptors");
+                        }});
+}
+
 std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
                                           const describe::DescribeOptions& model,
-                                          const describe::ModelEvaluationOptions& options) {
+                                          const describe::ModelEvaluationOptions& options,
+                                          distributed::ProcessGroup* group) {
   // Model, checkpoint, sequences and their poses are checked before a run folder exists.
   const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
   const auto targets =
@@ -182,8 +192,10 @@ std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
     if (target.database != target.queries)
       describer->frames_of(target.database, describe::Purpose::kEvaluation);
   }
-  const auto run_dir = start_run(config);
-  const auto evaluations = describe::evaluate_model(*describer, config, options, run_dir);
+  if (group != nullptr) share_description(*describer, *group);
+  const bool writer = group == nullptr || group->rank() == 0;
+  const auto run_dir = writer ? start_run(config) : std::filesystem::path();
+  const auto evaluations = describe::evaluate_model(*describer, config, options, run_dir, writer);
   for (const auto& evaluation : evaluations) {
     spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
                  config.eval.plots ? ", pr_curve.png, trajectory.png" : "",

@@ -58,12 +58,19 @@ struct BankTarget {
 void export_banks(describe::BankDescriber& describer, const std::vector<BankTarget>& targets,
                   bool write = true);
 
+/// Makes `describer` describe this rank's share of every bank (every size-th batch), the
+/// shares summed over `group` into the whole bank on every rank (`lidarpr export`, `lidarpr
+/// eval` with several workers).
+void share_description(describe::BankDescriber& describer, distributed::ProcessGroup& group);
+
 /// `lidarpr eval <config>` without --bank: checks the model, checkpoint and sequences,
 /// creates a run folder, evaluates the model there (describe::evaluate_model, banks reused
 /// from options.bank_root when they match) and prints one summary line per evaluation.
-/// Returns the run folder.
+/// Returns the run folder. With `group`, the ranks describe the banks in shares and rank 0
+/// alone creates the run folder, evaluates and writes (the others return an empty path).
 std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
                                           const describe::DescribeOptions& model,
-                                          const describe::ModelEvaluationOptions& options);
+                                          const describe::ModelEvaluationOptions& options,
+                                          distributed::ProcessGroup* group = nullptr);
 
 }  // namespace lidarpr::experiment

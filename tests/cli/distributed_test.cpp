@@ -213,6 +213,47 @@ TEST(DistributedExport, TwoWorkersWriteTheBytesOfOneProcess) {
   EXPECT_FALSE(fs::exists(work / "sc" / "meta.json"));
 }
 
+TEST(DistributedEval, TwoWorkersEvaluateAsOneProcess) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 1));
+  // Queries 01 against database 00, batches of 4: the two ranks share every bank.
+  const std::string sets = "--set eval.batch_size=4 --sequence 00 01 --database-sequence 00";
+  const auto one = testing::run_command(
+      fmt::format("OMP_NUM_THREADS=1 '{}' eval {} {} --set experiment=one --banks '{}'",
+                  testing::lidarpr_binary(), args, sets, (work / "banks_one").string()));
+  ASSERT_EQ(one.exit_code, 0) << one.output;
+  const auto two =
+      lidarpr(fmt::format("eval {} {} --set experiment=two --banks '{}' "
+                          "--nproc-per-node 2",
+                          args, sets, (work / "banks_two").string()));
+  ASSERT_EQ(two.exit_code, 0) << two.output;
+  EXPECT_THAT(two.output, HasSubstr("data-parallel evaluation: rank 0 of 2 (gloo"));
+  const auto summary = [](const std::string& output) {
+    std::vector<std::string> lines;
+    std::istringstream in(output);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("inter ", 0) == 0) lines.push_back(line);
+    }
+    return lines;
+  };
+  ASSERT_EQ(summary(one.output).size(), 1u) << one.output;
+  EXPECT_EQ(summary(two.output), summary(one.output));  // rank 0 alone reports
+  // The same matches, and the same bank bytes in the store (written by rank 0 alone).
+  EXPECT_EQ(testing::read_text(run_of(work, "two") / "matches.csv"),
+            testing::read_text(run_of(work, "one") / "matches.csv"));
+  for (const char* sequence : {"00", "01"}) {
+    EXPECT_EQ(testing::read_text(work / "banks_two" / sequence / "descriptors.npy"),
+              testing::read_text(work / "banks_one" / sequence / "descriptors.npy"))
+        << sequence;
+  }
+  // A stored bank is evaluated in one process: the option is refused there.
+  const auto stored = lidarpr(fmt::format("eval {} --bank '{}' --nproc-per-node 2", args,
+                                          (work / "banks_one" / "01").string()));
+  EXPECT_EQ(stored.exit_code, 1) << stored.output;
+  EXPECT_THAT(stored.output, HasSubstr("--nproc-per-node is for evaluating the model"));
+}
+
 TEST(DistributedTrain, BadEnvironmentAndTakenPortAreUserErrors) {
   const auto partial = testing::run_command(fmt::format(
       "env WORLD_SIZE=2 RANK=0 '{}' train --set output.root=/tmp/none", testing::lidarpr_binary()));

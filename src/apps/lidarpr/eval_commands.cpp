@@ -14,6 +14,8 @@
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
+#include "distributed/process_group.h"
+#include "distributed/world.h"
 #include "eval/bank.h"
 #include "eval/batch.h"
 #include "eval/evaluate.h"
@@ -34,6 +36,7 @@ struct EvalOptions {
   std::string database_sequence;
   std::string banks;
   std::string write_ground_truth;  // "", "csv" or "npz": sets eval.ground_truth_file
+  int nproc_per_node = 1;          // model evaluation in this many local workers
 };
 
 /// The config arguments with --write-ground-truth turned into its key's override, so the
@@ -59,9 +62,19 @@ void run_model_eval(const ConfigArguments& arguments, const EvalOptions& options
         "<config>), or "
         "--bank DIR to evaluate a stored bank");
   }
-  const auto loaded = load_config(arguments);
-  experiment::evaluate_with_model(loaded.config, {options.checkpoint, options.projection, ""},
-                                  {options.sequences, options.database_sequence, options.banks});
+  distributed::world_from_environment();  // a malformed worker environment fails first
+  auto config = load_config(arguments).config;
+  if (options.nproc_per_node > 1) {
+    return launch_workers(config, options.nproc_per_node, "evaluation");
+  }
+  const auto group = join_world(config, "evaluation");
+  if (group) {
+    config.model.device = distributed::rank_device(config.model.device, group->local_rank());
+    if (group->rank() > 0) config.output.progress = ProgressMode::kOff;
+  }
+  experiment::evaluate_with_model(config, {options.checkpoint, options.projection, ""},
+                                  {options.sequences, options.database_sequence, options.banks},
+                                  group.get());
 }
 
 void run_eval(const ConfigArguments& given_arguments, const EvalOptions& options) {
@@ -75,7 +88,8 @@ void run_eval(const ConfigArguments& given_arguments, const EvalOptions& options
         {"--projection", !options.projection.empty()},
         {"--sequence", !options.sequences.empty()},
         {"--database-sequence", !options.database_sequence.empty()},
-        {"--banks", !options.banks.empty()}}) {
+        {"--banks", !options.banks.empty()},
+        {"--nproc-per-node", options.nproc_per_node > 1}}) {
     if (value)
       fail("{} is for evaluating the model (without --bank); --bank evaluates a stored bank", flag);
   }
@@ -152,6 +166,11 @@ void register_eval_commands(CLI::App& app) {
                    "ground_truth.csv or ground_truth.npz beside metrics.json, whose "
                    "ground_truth.hash identifies them (= --set eval.ground_truth_file=...)")
       ->check(CLI::IsMember({"csv", "npz"}));
+  eval->add_option("--nproc-per-node", options->nproc_per_node,
+                   "describe the banks in N local worker processes (Gloo on CPU, NCCL on GPUs; "
+                   "rank 0 evaluates and writes); torchrun's RANK, WORLD_SIZE, MASTER_ADDR, "
+                   "MASTER_PORT start workers instead")
+      ->check(CLI::Range(1, 256));
   eval->callback([arguments, options] { run_eval(*arguments, *options); });
 
   auto* batch = app.add_subcommand(

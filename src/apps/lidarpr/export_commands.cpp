@@ -44,15 +44,7 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
   // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
   const auto describer = describe::make_bank_describer(
       config, {options.checkpoint, options.projection, names.front()});
-  if (group) {
-    // Each rank describes every size-th batch; the sum over ranks is the whole bank.
-    distributed::ProcessGroup* shared = group.get();
-    describer->share_work({static_cast<std::size_t>(group->rank()),
-                           static_cast<std::size_t>(group->size()),
-                           [shared](float* values, std::size_t count) {
-                             shared->all_reduce_sum(values, count, "gathering descriptors");
-                           }});
-  }
+  if (group) experiment::share_description(*describer, *group);
   std::filesystem::path root = options.out;
   if (root.empty() && writer) root = experiment::start_run(config) / "banks";
   if (group && options.out.empty()) root = group->share_text(root.string(), 0, "export_root");

@@ -12,10 +12,9 @@
 # measures learning; the quickstart's own pairs (a drive and its reverse on one line) start
 # near 0.8 for range and leave little to learn.
 #   bash scripts/learning_check.sh configs/learning_check.yaml range 01 03 00
-# Against the quickstart: the mean+std head (a NetVLAD head on 32 tokens of a frozen
-# 64-D random backbone learns little), semi-hard negatives (the hardest ones collapse the
-# descriptors of a weak start model: loss K x margin, every tuple violating), LoRA lr 1e-3
-# (a random backbone has no features to preserve); 50 epochs, the paper's.
+# Against the quickstart (whose pairs, head, negatives and LoRA lr it shares: the mean+std
+# head, semi-hard negatives, LoRA lr 1e-3): the random-init backbone instead of the
+# pretrained stand-in, and 50 epochs, the paper's, instead of 6.
 base: quickstart.yaml
 experiment: learning_check
 model:

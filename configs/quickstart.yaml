@@ -52,7 +52,7 @@ model:
   lora: {rank: 4, alpha: 8, dropout: 0.0}
   # mean+std of the patch tokens, the head the backbone was pretrained with: a NetVLAD
   # head's k-means on the 32 to 64 tokens of a 64-D backbone finds little to cluster
-  # (docs/benchmarks.md, section train).
+  # (docs/benchmarks.md, sections train and quickstart).
   head: {type: mean_std}
 train:
   epochs: 6

@@ -14,6 +14,7 @@
 #include "core/file_lock.h"
 #include "core/progress.h"
 #include "core/run_directory.h"
+#include "core/threads.h"
 #include "projection/cache_key.h"
 #include "projection/pipeline.h"
 #include "projection/projector.h"
@@ -130,11 +131,8 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
                  report.reused, frames, todo.size());
   }
 
-  int threads = settings.cache.threads > 0
-                    ? settings.cache.threads
-                    : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  threads = static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(threads),
-                                                   std::max<std::size_t>(todo.size(), 1)));
+  const int threads = static_cast<int>(std::min<std::size_t>(
+      worker_count(settings.cache.threads), std::max<std::size_t>(todo.size(), 1)));
   ProgressBar bar("cache " + source.sequence_id, todo.size(), progress);
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stop{false};

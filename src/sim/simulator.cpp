@@ -11,14 +11,10 @@
 
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/threads.h"
 #include "sim/dataset_writer.h"
 
 namespace lidarpr::sim {
-
-unsigned worker_count(int threads) {
-  if (threads > 0) return static_cast<unsigned>(threads);
-  return std::max(1u, std::thread::hardware_concurrency());
-}
 
 namespace {
 

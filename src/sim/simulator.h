@@ -63,7 +63,4 @@ class Simulation {
   std::vector<Session> sessions_;
 };
 
-/// Number of worker threads for a `threads` setting (0 = hardware concurrency).
-unsigned worker_count(int threads);
-
 }  // namespace lidarpr::sim

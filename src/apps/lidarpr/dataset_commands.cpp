@@ -5,12 +5,12 @@
 #include <algorithm>
 #include <memory>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
 #include "core/progress.h"
+#include "core/threads.h"
 #include "data/open_sequence.h"
 #include "data/sequence_summary.h"
 #include "experiment/dataset_stats.h"
@@ -148,9 +148,7 @@ void stats(const StatsOptions& options) {
   const auto only = [](const std::string& name) {
     return name.empty() ? std::vector<std::string>{} : std::vector<std::string>{name};
   };
-  const int threads = options.threads > 0
-                          ? options.threads
-                          : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int threads = static_cast<int>(worker_count(options.threads));
   const auto& preprocess = loaded.config.preprocess;
   const auto a = experiment::measure_dataset(loaded.config, preprocess, options.statistics,
                                              only(options.sequence), threads, options.config->file);

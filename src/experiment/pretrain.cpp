@@ -87,19 +87,28 @@ std::vector<World> load_worlds(const ExperimentConfig& config,
   return worlds;
 }
 
-std::string start_backbone_text(const ExperimentConfig& config) {
+/// The starting weights, checked to exist, and their checksum (read once: it goes into the
+/// identity and into the written file's provenance).
+struct StartWeights {
+  std::string path;
+  std::uint64_t checksum = 0;
+  std::string text() const { return fmt::format("{} ({})", path, hex64(checksum)); }
+};
+
+StartWeights start_weights(const ExperimentConfig& config) {
   if (!fs::is_regular_file(config.model.backbone)) {
     fail(
         "model.backbone '{}' (the starting weights of pretraining) does not exist: export one "
         "with scripts/export_dinov3.py --random-init --preset tiny",
         config.model.backbone);
   }
-  return fmt::format("{} ({})", config.model.backbone, hex64(checksum_file(config.model.backbone)));
+  return {config.model.backbone, checksum_file(config.model.backbone)};
 }
 
-std::string identity_of(const ExperimentConfig& config, const std::vector<World>& worlds) {
+std::string identity_of(const ExperimentConfig& config, const StartWeights& start,
+                        const std::vector<World>& worlds) {
   std::string text = config::render_keys(config, kPretrainKeys);
-  text += fmt::format("start: {}\n", hex64(checksum_file(config.model.backbone)));
+  text += fmt::format("start: {}\n", hex64(start.checksum));
   for (const auto& world : worlds) {
     text += fmt::format("world {}:\n{}", world.name, config::render_keys(world.config, kWorldKeys));
   }
@@ -144,20 +153,14 @@ struct OpenedPool {
 
 }  // namespace
 
-std::string pretrain_identity(const ExperimentConfig& config,
-                              const std::vector<std::string>& overrides) {
-  start_backbone_text(config);
-  return identity_of(config, load_worlds(config, overrides));
-}
-
 PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
                                   const std::vector<std::string>& overrides, bool force,
                                   const std::atomic<bool>& stop) {
-  const auto start_text = start_backbone_text(config);
+  const auto start = start_weights(config);
   const auto worlds = load_worlds(config, overrides);
   PretrainOutcome outcome;
   outcome.backbone = config.pretrain.output;
-  outcome.identity = identity_of(config, worlds);
+  outcome.identity = identity_of(config, start, worlds);
   if (fs::exists(config.pretrain.output) &&
       fs::equivalent(config.pretrain.output, config.model.backbone)) {
     fail(
@@ -213,15 +216,17 @@ PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
       opened.push_back(std::move(pool));
     }
   }
-  for (const auto& world : worlds) {
+  // What the file records of its data, from the pools of the first projection (one per
+  // world, in order), whose sequences are open already.
+  for (std::size_t w = 0; w < worlds.size(); ++w) {
     std::vector<std::string> parts;
-    for (const auto& name : world.config.dataset.sequences) {
-      const auto sequence = data::open_sequence(world.config.dataset, name);
-      parts.push_back(fmt::format("{} ({} frames, data {})", sequence->id(), sequence->size(),
-                                  data::dataset_identity(*sequence)));
+    for (const auto& opened_sequence : opened[w].sequences) {
+      const auto& sequence = *opened_sequence.sequence;
+      parts.push_back(fmt::format("{} ({} frames, data {})", sequence.id(), sequence.size(),
+                                  data::dataset_identity(sequence)));
     }
-    data_text +=
-        fmt::format("{}: seed {}, {}\n", world.name, world.config.seed, fmt::join(parts, ", "));
+    data_text += fmt::format("{}: seed {}, {}\n", worlds[w].name, worlds[w].config.seed,
+                             fmt::join(parts, ", "));
   }
 
   train::PretrainerSettings settings{config.seed, config.model, config.pretrain, config.output};
@@ -255,7 +260,7 @@ PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
       {{"pretrain_identity", outcome.identity},
        {"pretrain_config_hash", train::config_hash(config::render_experiment(config))},
        {"pretrain_seed", std::to_string(config.seed)},
-       {"pretrain_start", start_text},
+       {"pretrain_start", start.text()},
        {"pretrain_data", data_text},
        {"pretrain_projections", fmt::format("{}", fmt::join(config.pretrain.projections, " "))},
        {"pretrain_steps", std::to_string(records.size())},

@@ -25,17 +25,14 @@ struct PretrainOutcome {
   train::PretrainSummary summary;
 };
 
-/// 16 hex digits that change whenever the backbone pretraining would write could change:
-/// the seed, model.head and model.input_channels, the pretrain keys but its output path,
-/// the starting backbone's checksum, and per world its seed and the keys that make its
-/// data and tuples (dataset, simulation, preprocess, projection, cache.dtype,
-/// train.tuples, train.data.shared_frame, train.data.blank_frames). Throws
-/// lidarpr::Error naming the world config that does not load, or a missing model.backbone.
-/// `overrides` (key=value) apply to every world config, as they did to `config`.
-std::string pretrain_identity(const ExperimentConfig& config,
-                              const std::vector<std::string>& overrides);
-
-/// The command. `overrides` (the command line's --set) apply to every world config too, so
+/// The command. pretrain.output's identity (`pretrain_identity`, 16 hex digits) changes
+/// whenever the backbone pretraining would write could change: the seed, model.head and
+/// model.input_channels, the pretrain keys but its output path, the starting backbone's
+/// checksum, and per world its seed and the keys that make its data and tuples (dataset,
+/// simulation, preprocess, projection, cache.dtype, train.tuples, train.data.shared_frame,
+/// train.data.blank_frames). Throws lidarpr::Error naming a world config that does not
+/// load, or a missing model.backbone.
+/// `overrides` (the command line's --set) apply to every world config too, so
 /// one override changes the worlds' sensor or images as it changes the config's. With
 /// `force`, pretrains even when pretrain.output is up to date.
 PretrainOutcome pretrain_backbone(const ExperimentConfig& config,

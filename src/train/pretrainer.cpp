@@ -87,9 +87,7 @@ struct Pretrainer::Impl {
     }
 
     model.train(true);
-    const auto descriptors =
-        torch::nn::functional::normalize(model.forward(images(pool, frames)),
-                                         torch::nn::functional::NormalizeFuncOptions().p(2).dim(1));
+    const auto descriptors = model.forward(images(pool, frames));  // rows of unit length
     const auto result = info_nce(descriptors.slice(0, 0, n), descriptors.slice(0, n, 2 * n),
                                  ambiguous, settings.pretrain.temperature);
     optimizer->zero_grad();

@@ -29,6 +29,7 @@ lidarpr_add_test(core
   core/npy_test.cpp
   core/progress_test.cpp
   core/rng_test.cpp
+  core/threads_test.cpp
   core/run_directory_test.cpp
   core/checked_size_test.cpp
   core/crc32_test.cpp

@@ -45,7 +45,7 @@ TEST(ExportScript, SameSeedGivesTheSameWeights) {
   const auto result = run_command(
       export_command(fmt::format("--random-init --preset tiny --seed 1 -o '{}'", again.string())));
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  // The zip container may differ (timestamps), the weights may not.
+  // Files of other names differ in their archive's folder name; the weights may not.
   auto a = torch::jit::load(cached.string());
   auto b = torch::jit::load(again.string());
   const auto pa = a.named_parameters();
@@ -55,6 +55,18 @@ TEST(ExportScript, SameSeedGivesTheSameWeights) {
     EXPECT_EQ((*ia).name, (*ib).name);
     EXPECT_TRUE(torch::equal((*ia).value, (*ib).value)) << (*ia).name;
   }
+  // A file of the same name is the same bytes (the script fixes Python's string hashing,
+  // which would otherwise reorder the TorchScript constants per process): checksums of a
+  // backbone identify its weights.
+  const auto first = dir / "a" / "same.pt";
+  const auto second = dir / "b" / "same.pt";
+  for (const auto& path : {first, second}) {
+    std::filesystem::create_directories(path.parent_path());
+    const auto made = run_command(
+        export_command(fmt::format("--random-init --preset tiny --seed 1 -o '{}'", path.string())));
+    ASSERT_EQ(made.exit_code, 0) << made.output;
+  }
+  EXPECT_TRUE(read_text(first) == read_text(second)) << "two exports of seed 1 differ in bytes";
 }
 
 TEST(ExportScript, RejectsBadArguments) {

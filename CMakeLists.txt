@@ -15,6 +15,15 @@ option(LIDARPR_BUILD_TESTS "Build the GoogleTest suites (run with ctest)" ON)
 option(LIDARPR_BUILD_BENCHMARKS "Build the Google Benchmark programs" OFF)
 option(LIDARPR_WERROR "Treat warnings in lidarpr's own code as errors (CI turns this on)" OFF)
 option(LIDARPR_USE_CCACHE "Use ccache when it is installed" ON)
+# PCL and OpenCV serve a few features only (RANSAC ground removal, ICP verification, PCD
+# writing; PNG images, resizing and rotating projections). A build for a machine without
+# them (scripts/device_check.sh on a GPU machine) turns them off; each such feature then
+# fails with a message that names the build option.
+option(LIDARPR_WITH_PCL "Build the features that need PCL" ON)
+option(LIDARPR_WITH_OPENCV "Build the features that need OpenCV" ON)
+# A folder made by scripts/device_bundle.sh: Debian's headers and static libraries of every
+# other dependency, for a machine where only a compiler, CMake and a LibTorch are installed.
+set(LIDARPR_DEPS_BUNDLE "" CACHE PATH "Dependency bundle of scripts/device_bundle.sh (empty: the system's packages)")
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(LidarprWarnings)

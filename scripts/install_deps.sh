@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libnanoflann-dev
   # point clouds, images, retrieval, deep learning
   libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
+  # static reference BLAS / LAPACK for the GPU machines' dependency bundle (scripts/device_bundle.sh)
+  libblas-dev liblapack-dev
   # the Gloo headers that LibTorch's c10d ProcessGroupGloo.hpp includes (data-parallel training)
   libgloo-dev
   # Python side: DINOv3 export script, numpy and scipy cross-checks in tests

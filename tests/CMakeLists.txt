@@ -1,4 +1,6 @@
-find_package(GTest REQUIRED)
+if(NOT LIDARPR_DEPS_BUNDLE)  # a bundle brings GoogleTest's targets (cmake/LidarprBundle.cmake)
+  find_package(GTest REQUIRED)
+endif()
 include(GoogleTest)
 
 # Shared test helpers (temporary folders, the ../shared sample locator, numpy cross-checks).
@@ -97,10 +99,13 @@ lidarpr_add_test(data
   data/scan_readers_test.cpp
   data/sequence_test.cpp
   data/shared_data_test.cpp
-  data/pcd_reader_test.cpp
-  LIBS lidarpr::data lidarpr::config GTest::gmock ${PCL_LIBRARIES})
-# PCL writes the reference PCD files that lidarpr's own reader must read back.
-target_include_directories(test_data SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  LIBS lidarpr::data lidarpr::config GTest::gmock)
+if(LIDARPR_WITH_PCL)
+  # PCL writes the reference PCD files that lidarpr's own reader must read back.
+  target_sources(test_data PRIVATE data/pcd_reader_test.cpp)
+  target_link_libraries(test_data PRIVATE ${PCL_LIBRARIES})
+  target_include_directories(test_data SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+endif()
 
 lidarpr_add_test(projection
   projection/cache_cli_test.cpp
@@ -139,10 +144,12 @@ lidarpr_add_test(eval
   eval/cli_eval_test.cpp
   eval/evaluate_test.cpp
   eval/metrics_test.cpp
-  eval/plot_test.cpp
   eval/retrieval_test.cpp
   LIBS lidarpr::eval faiss ${OpenCV_LIBS} GTest::gmock)
 target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+if(LIDARPR_WITH_OPENCV)  # the plots are decoded again with OpenCV
+  target_sources(test_eval PRIVATE eval/plot_test.cpp)
+endif()
 add_dependencies(test_eval lidarpr)
 
 # The place model over the projection cache (module describe): a tiny simulated sequence
@@ -180,22 +187,23 @@ add_test(NAME Quickstart.Miniature
 set_tests_properties(Quickstart.Miniature PROPERTIES LABELS quickstart TIMEOUT 900
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
-# The fuzz harness (tests/fuzz): every reader of untrusted files against mutants of valid
-# inputs and the committed regression corpus of hostile ones. ctest replays the corpus and
-# fuzzes each target for a few seconds; `lidarpr_fuzz --seconds 60` runs longer.
-add_executable(lidarpr_fuzz fuzz/fuzz_main.cpp fuzz/fuzz_targets.cpp fuzz/mutator.cpp)
-target_include_directories(lidarpr_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(lidarpr_fuzz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::config
-                      ${PCL_IO_LIBRARIES})
-target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-lidarpr_set_warnings(lidarpr_fuzz)
-add_test(NAME Fuzz.RegressionCorpus
-         COMMAND lidarpr_fuzz --replay-only --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
-add_test(NAME Fuzz.Mutation
-         COMMAND lidarpr_fuzz --seconds 2 --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
-set_tests_properties(Fuzz.RegressionCorpus Fuzz.Mutation PROPERTIES LABELS fuzz TIMEOUT 300)
-
+if(LIDARPR_WITH_PCL)  # the PCD mutants are compressed with PCL's LZF, an independent encoder
+  # The fuzz harness (tests/fuzz): every reader of untrusted files against mutants of valid
+  # inputs and the committed regression corpus of hostile ones. ctest replays the corpus and
+  # fuzzes each target for a few seconds; `lidarpr_fuzz --seconds 60` runs longer.
+  add_executable(lidarpr_fuzz fuzz/fuzz_main.cpp fuzz/fuzz_targets.cpp fuzz/mutator.cpp)
+  target_include_directories(lidarpr_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_include_directories(lidarpr_fuzz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::config
+                        ${PCL_IO_LIBRARIES})
+  target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  lidarpr_set_warnings(lidarpr_fuzz)
+  add_test(NAME Fuzz.RegressionCorpus
+           COMMAND lidarpr_fuzz --replay-only --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
+  add_test(NAME Fuzz.Mutation
+           COMMAND lidarpr_fuzz --seconds 2 --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)
+  set_tests_properties(Fuzz.RegressionCorpus Fuzz.Mutation PROPERTIES LABELS fuzz TIMEOUT 300)
+endif()
 # The installed package and the example a SLAM system would write against it.
 add_test(NAME Install.ExampleBuildsAgainstTheInstalledPackage
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/install_example.sh
@@ -206,3 +214,16 @@ set_tests_properties(Install.ExampleBuildsAgainstTheInstalledPackage PROPERTIES
 # The committed .clang-format is the code's style: every C++ file must follow it.
 add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 set_tests_properties(Style.ClangFormat PROPERTIES LABELS style SKIP_RETURN_CODE 77)
+
+# The GPU check of scripts/device_check.sh (issue 18): its descriptor benchmark, and the whole
+# script at toy sizes on the CPU against this build (the tests it would run are run above).
+add_executable(lidarpr_device_bench ${PROJECT_SOURCE_DIR}/benchmarks/device_bench.cpp)
+target_link_libraries(lidarpr_device_bench PRIVATE lidarpr::model lidarpr::core CLI11::CLI11
+                      nlohmann_json::nlohmann_json)
+lidarpr_set_warnings(lidarpr_device_bench)
+add_test(NAME DeviceCheck.ReducedOnCpu
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/device/device_check_reduced.sh
+                 ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR} ${LIDARPR_PYTHON_FOR_TOOLS})
+set_tests_properties(DeviceCheck.ReducedOnCpu PROPERTIES LABELS device TIMEOUT 600
+                     SKIP_REGULAR_EXPRESSION "SKIPPED:")
+add_dependencies(lidarpr_device_bench lidarpr)

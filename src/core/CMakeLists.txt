@@ -3,6 +3,7 @@
 # No YAML, no CLI, no torch: every other module may depend on it.
 add_library(lidarpr_core STATIC
   atomic_file.cpp
+  build_features.cpp
   checksum.cpp
   crc32.cpp
   csv.cpp
@@ -25,5 +26,8 @@ target_include_directories(lidarpr_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURC
 target_link_libraries(lidarpr_core
   PUBLIC fmt::fmt spdlog::spdlog Threads::Threads
   PRIVATE lidarpr_xxhash)
+# Which optional dependencies the build has (core/build_features.h), for every module.
+target_compile_definitions(lidarpr_core PUBLIC
+  LIDARPR_HAVE_PCL=$<BOOL:${LIDARPR_WITH_PCL}> LIDARPR_HAVE_OPENCV=$<BOOL:${LIDARPR_WITH_OPENCV}>)
 lidarpr_set_warnings(lidarpr_core)
 add_library(lidarpr::core ALIAS lidarpr_core)

@@ -2,14 +2,30 @@
 
 #include <algorithm>
 #include <cmath>
+#if LIDARPR_HAVE_OPENCV
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#endif
 
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/error.h"
 
 namespace lidarpr::eval {
+
+PlotCurve curve_for_plot(std::string label, const PrCurve& curve) {
+  PlotCurve out;
+  out.label = fmt::format("{} (max-F1 {:.3f}, AUC {:.3f})", label, curve.best.f1, curve.auc);
+  for (const PrPoint& p : curve.points) {
+    out.recall.push_back(p.recall);
+    out.precision.push_back(p.precision);
+  }
+  return out;
+}
+
+#if LIDARPR_HAVE_OPENCV
+
 namespace {
 
 constexpr int kWidth = 900, kHeight = 700;
@@ -118,16 +134,6 @@ std::string encode_png(const cv::Mat& image) {
 }
 
 }  // namespace
-
-PlotCurve curve_for_plot(std::string label, const PrCurve& curve) {
-  PlotCurve out;
-  out.label = fmt::format("{} (max-F1 {:.3f}, AUC {:.3f})", label, curve.best.f1, curve.auc);
-  for (const PrPoint& p : curve.points) {
-    out.recall.push_back(p.recall);
-    out.precision.push_back(p.precision);
-  }
-  return out;
-}
 
 std::string render_pr_curves(const std::string& title, const std::vector<PlotCurve>& curves) {
   if (curves.empty()) fail("a precision-recall plot needs at least one curve");
@@ -250,5 +256,43 @@ void plot_loop_closures(const std::filesystem::path& png, const std::string& tit
                         const std::vector<LoopEdge>& edges) {
   atomic_write_file(png, render_loop_closures(title, positions, edges));
 }
+
+#else  // a build without OpenCV draws nothing: the numbers are in the CSV / JSON beside
+
+namespace {
+constexpr const char* kInstead = "the figures are in the CSV and JSON files; build with OpenCV";
+constexpr const char* kPlots = "PNG plots and maps (pr_curve.png, trajectory.png, ...)";
+}  // namespace
+
+std::string render_pr_curves(const std::string&, const std::vector<PlotCurve>&) {
+  build::fail_without("OpenCV", "drawing a precision-recall plot", kInstead);
+}
+
+void plot_pr_curves(const std::filesystem::path&, const std::string&,
+                    const std::vector<PlotCurve>&) {
+  build::warn_once_without("OpenCV", kPlots);
+}
+
+std::string render_trajectory(const std::string&, const EvaluationResult&, const DescriptorBank&,
+                              const DescriptorBank&) {
+  build::fail_without("OpenCV", "drawing a trajectory map", kInstead);
+}
+
+void plot_trajectory(const std::filesystem::path&, const std::string&, const EvaluationResult&,
+                     const DescriptorBank&, const DescriptorBank&) {
+  build::warn_once_without("OpenCV", kPlots);
+}
+
+std::string render_loop_closures(const std::string&, const std::vector<Eigen::Vector3d>&,
+                                 const std::vector<LoopEdge>&) {
+  build::fail_without("OpenCV", "drawing a loop-closure map", kInstead);
+}
+
+void plot_loop_closures(const std::filesystem::path&, const std::string&,
+                        const std::vector<Eigen::Vector3d>&, const std::vector<LoopEdge>&) {
+  build::warn_once_without("OpenCV", kPlots);
+}
+
+#endif
 
 }  // namespace lidarpr::eval

@@ -6,19 +6,28 @@
 
 #include <ATen/autocast_mode.h>
 
+#include "model/model_config.h"
 #include "model/torch_compat.h"
 
 namespace lidarpr::model {
 
+inline at::ScalarType autocast_scalar_type(AutocastType type) {
+  return type == AutocastType::kFloat16 ? at::kHalf : at::kBFloat16;
+}
+
 class AutocastScope {
  public:
-  explicit AutocastScope(bool enable) : enabled_(enable) {
-    if (enabled_) torch_compat::set_cuda_autocast(true);
+  AutocastScope(bool enable, AutocastType type) : enabled_(enable) {
+    if (!enabled_) return;
+    previous_dtype_ = torch_compat::cuda_autocast_dtype();
+    torch_compat::set_cuda_autocast_dtype(autocast_scalar_type(type));
+    torch_compat::set_cuda_autocast(true);
   }
   ~AutocastScope() {
     if (enabled_) {
       at::autocast::clear_cache();
       torch_compat::set_cuda_autocast(false);
+      torch_compat::set_cuda_autocast_dtype(previous_dtype_);
     }
   }
   AutocastScope(const AutocastScope&) = delete;
@@ -26,6 +35,7 @@ class AutocastScope {
 
  private:
   bool enabled_;
+  at::ScalarType previous_dtype_ = at::kHalf;
 };
 
 }  // namespace lidarpr::model

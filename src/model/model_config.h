@@ -47,6 +47,10 @@ struct HeadConfig {
   int whitening_dim = 0;
 };
 
+/// The reduced precision of CUDA autocast. bfloat16 keeps float32's exponent range, so the
+/// training loss needs no scaling; float16 without a gradient scaler can underflow gradients.
+enum class AutocastType { kBFloat16, kFloat16 };
+
 struct ModelConfig {
   /// TorchScript backbone written by scripts/export_dinov3.py.
   std::string backbone = "models/dinov3_vitb16.pt";
@@ -56,6 +60,8 @@ struct ModelConfig {
   int input_channels = 3;
   int batch_size = 16;    ///< Images per forward pass when computing descriptors
   bool autocast = false;  ///< Mixed precision for descriptors on CUDA (ignored on CPU)
+  /// Precision of autocast (descriptors, and training's forward with train.autocast)
+  AutocastType autocast_dtype = AutocastType::kBFloat16;
   LoraConfig lora;
   HeadConfig head;
 };

@@ -196,7 +196,7 @@ at::Tensor PlaceModel::describe(const at::Tensor& images) {
   const bool autocast = impl_->config.autocast && impl_->device.is_cuda();
   for (std::int64_t start = 0; start < total; start += impl_->config.batch_size) {
     const auto batch = images.slice(0, start, std::min(total, start + impl_->config.batch_size));
-    AutocastScope scope(autocast);
+    AutocastScope scope(autocast, impl_->config.autocast_dtype);
     parts.push_back(forward(batch).to(torch::kCPU, torch::kFloat32));
   }
   if (was_training) train(true);

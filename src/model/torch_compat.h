@@ -26,6 +26,24 @@ inline void set_cuda_autocast(bool enabled) {
 #endif
 }
 
+/// The reduced precision CUDA autocast casts to (same version split).
+inline void set_cuda_autocast_dtype(at::ScalarType dtype) {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  at::autocast::set_autocast_dtype(at::kCUDA, dtype);
+#else
+  at::autocast::set_autocast_gpu_dtype(dtype);
+#endif
+}
+
+/// The reduced precision of CUDA autocast (same version split).
+inline at::ScalarType cuda_autocast_dtype() {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  return at::autocast::get_autocast_dtype(at::kCUDA);
+#else
+  return at::autocast::get_autocast_gpu_dtype();
+#endif
+}
+
 /// Whether CUDA autocast is on for the calling thread (same version split).
 inline bool cuda_autocast_enabled() {
 #if LIDARPR_TORCH_AT_LEAST(2, 4)

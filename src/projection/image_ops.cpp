@@ -1,8 +1,11 @@
-// Image operations on projection tensors that use OpenCV (resize, rotation).
+// Image operations on projection tensors; resizing and BEV rotation use OpenCV.
 #include <cmath>
+#if LIDARPR_HAVE_OPENCV
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
+#endif
 
+#include "core/build_features.h"
 #include "core/error.h"
 #include "projection/projector.h"
 
@@ -12,6 +15,13 @@ Image resize_image(const Image& image, int height, int width) {
   if (height < 1 || width < 1) fail("resize: target size must be >= 1x1, got {}x{}", height, width);
   Image out(image.channels, height, width);
   if (image.height < 1 || image.width < 1) return out;
+#if !LIDARPR_HAVE_OPENCV
+  build::fail_without("OpenCV",
+                      fmt::format("resizing a projection from its native {}x{} grid to {}x{}",
+                                  image.height, image.width, height, width),
+                      "set the projection's height and width to its native grid, or build "
+                      "with OpenCV");
+#else
   for (int c = 0; c < image.channels; ++c) {
     const cv::Mat src(image.height, image.width, CV_32F, const_cast<float*>(image.plane(c)));
     cv::Mat dst(height, width, CV_32F, out.plane(c));
@@ -20,6 +30,7 @@ Image resize_image(const Image& image, int height, int width) {
                   "cv::resize reallocated its output");
   }
   return out;
+#endif
 }
 
 Image roll_columns(const Image& image, int shift) {
@@ -47,6 +58,10 @@ Image rotate_projected(const Image& image, const ProjectionSpec& spec, double ya
       return roll_columns(image, static_cast<int>(std::lround(columns)));
     case ProjectionKind::kBev: {
       if (spec.extent != Extent::kFixed) break;
+#if !LIDARPR_HAVE_OPENCV
+      build::fail_without("OpenCV", "rotating a fixed-extent BEV image (train.augment.rotation)",
+                          "set train.augment.rotation: false, or build with OpenCV");
+#else
       // Columns run along +x and rows along -y, so a counter-clockwise yaw in the sensor
       // frame is counter-clockwise on screen: OpenCV's positive angle.
       const cv::Point2f centre(static_cast<float>(image.width) / 2.0f,
@@ -61,6 +76,7 @@ Image rotate_projected(const Image& image, const ProjectionSpec& spec, double ya
         cv::warpAffine(src, dst, rotation, dst.size(), cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
       }
       return out;
+#endif
     }
     case ProjectionKind::kFront:
       break;

@@ -3,7 +3,6 @@
 # the loop-closure policy and geometric verification. No YAML, no CLI, no run folders:
 # a robot's process links it directly (installed as part of lidarpr::lidarpr).
 add_library(lidarpr_recognition STATIC
-  geometric_verification_pcl.cpp
   model_scan_describer.cpp
   odometry_drift.cpp
   place_map.cpp
@@ -12,19 +11,18 @@ add_library(lidarpr_recognition STATIC
 target_link_libraries(lidarpr_recognition
   PUBLIC lidarpr::eval lidarpr::model lidarpr::projection lidarpr::data lidarpr::core
          Eigen3::Eigen
-  PRIVATE faiss ${PCL_REGISTRATION_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
-          ${PCL_SEARCH_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+  PRIVATE faiss)
 lidarpr_set_warnings(lidarpr_recognition)
 
-# PCL stays inside geometric_verification_pcl.cpp (as in projection/).
-# GCC 12 reports a false -Warray-bounds inside Eigen's SSE loads when PCL's registration
-# templates are instantiated here; it is not lidarpr's code, so it is silenced for this file.
-set(lidarpr_recognition_pcl_options ${PCL_DEFINITIONS} -Wno-array-bounds)
-foreach(dir IN LISTS PCL_INCLUDE_DIRS)
-  if(NOT dir IN_LIST CMAKE_CXX_IMPLICIT_INCLUDE_DIRECTORIES)
-    list(APPEND lidarpr_recognition_pcl_options -isystem ${dir})
-  endif()
-endforeach()
-set_source_files_properties(geometric_verification_pcl.cpp
-                            PROPERTIES COMPILE_OPTIONS "${lidarpr_recognition_pcl_options}")
+if(LIDARPR_WITH_PCL)
+  # PCL stays inside geometric_verification_pcl.cpp (as in projection/).
+  # GCC 12 reports a false -Warray-bounds inside Eigen's SSE loads when PCL's registration
+  # templates are instantiated here; it is not lidarpr's code, so it is silenced for this file.
+  lidarpr_pcl_source(lidarpr_recognition geometric_verification_pcl.cpp -Wno-array-bounds)
+  target_link_libraries(lidarpr_recognition PRIVATE
+    ${PCL_REGISTRATION_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+    ${PCL_SEARCH_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+else()
+  target_sources(lidarpr_recognition PRIVATE geometric_verification_without_pcl.cpp)
+endif()
 add_library(lidarpr::recognition ALIAS lidarpr_recognition)

@@ -4,7 +4,6 @@ add_library(lidarpr_sim STATIC
   geometry.cpp
   lidar.cpp
   path.cpp
-  preview.cpp
   simulator.cpp
   surface.cpp
   terrain.cpp
@@ -16,12 +15,18 @@ target_link_libraries(lidarpr_sim PUBLIC lidarpr::data lidarpr::core Eigen3::Eig
   PRIVATE ${OpenCV_LIBS})
 target_include_directories(lidarpr_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_sim)
+lidarpr_source_if(lidarpr_sim LIDARPR_WITH_OPENCV preview.cpp preview_without_opencv.cpp)
 
 # PCL stays in one small target so its flags do not reach the rest of the module.
-add_library(lidarpr_sim_pcd STATIC pcd_writer.cpp)
-target_include_directories(lidarpr_sim_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen
-  ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+if(LIDARPR_WITH_PCL)
+  add_library(lidarpr_sim_pcd STATIC pcd_writer.cpp)
+  target_include_directories(lidarpr_sim_pcd SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+  target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen
+    ${PCL_IO_LIBRARIES} ${PCL_COMMON_LIBRARIES})
+else()
+  add_library(lidarpr_sim_pcd STATIC pcd_writer_without_pcl.cpp)
+  target_link_libraries(lidarpr_sim_pcd PRIVATE lidarpr::core lidarpr::data Eigen3::Eigen)
+endif()
 lidarpr_set_warnings(lidarpr_sim_pcd)
 target_link_libraries(lidarpr_sim PUBLIC lidarpr_sim_pcd)
 add_library(lidarpr::sim ALIAS lidarpr_sim)

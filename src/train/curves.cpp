@@ -5,15 +5,19 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#if LIDARPR_HAVE_OPENCV
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#endif
 
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/error.h"
 
 namespace lidarpr::train {
 
+#if LIDARPR_HAVE_OPENCV
 namespace {
 
 constexpr int kPanelWidth = 480;
@@ -77,6 +81,8 @@ void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
 
 }  // namespace
 
+#endif
+
 std::vector<double> moving_average(const std::vector<double>& values, std::size_t window) {
   std::vector<double> out(values.size());
   double sum = 0.0;
@@ -90,6 +96,10 @@ std::vector<double> moving_average(const std::vector<double>& values, std::size_
 
 void write_curves_png(const std::filesystem::path& path, const std::vector<CurvePanel>& panels) {
   LIDARPR_CHECK(!panels.empty(), "no panels");
+#if !LIDARPR_HAVE_OPENCV
+  (void)path;  // the same figures are in steps.csv and epochs.csv
+  build::warn_once_without("OpenCV", "training curves (curves.png)");
+#else
   cv::Mat canvas(kPanelHeight, kPanelWidth * static_cast<int>(panels.size()), CV_8UC3,
                  cv::Scalar(255, 255, 255));
   for (std::size_t p = 0; p < panels.size(); ++p)
@@ -98,6 +108,7 @@ void write_curves_png(const std::filesystem::path& path, const std::vector<Curve
   if (!cv::imencode(".png", canvas, png))
     fail("cannot encode the training curves for {}", path.string());
   atomic_write_file(path, std::string_view(reinterpret_cast<const char*>(png.data()), png.size()));
+#endif
 }
 
 }  // namespace lidarpr::train

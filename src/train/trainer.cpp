@@ -440,7 +440,7 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
     const std::int64_t last = std::min(tuples, first + micro);
     at::Tensor descriptors;
     {
-      model::AutocastScope scope(autocast);
+      model::AutocastScope scope(autocast, model.config().autocast_dtype);
       descriptors = model.forward(images.slice(0, first * per_tuple, last * per_tuple));
     }
     const auto per =

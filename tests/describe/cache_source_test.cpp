@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/build_features.h"
 #include "data/open_sequence.h"
 #include "describe/describe_fixture.h"
 #include "projection/cache_builder.h"
@@ -24,6 +25,10 @@ double max_difference(const std::vector<float>& a, const std::vector<float>& b) 
 }
 
 TEST(CacheFrameSource, ReadsRotatesAndPerturbsTheCachedSequence) {
+  if (!build::kWithOpenCv) {
+    LIDARPR_SKIP() << "built without OpenCV: the tiny world's range view is resized and its "
+                      "BEV rotated";
+  }
   lidarpr::testing::TempDir work;
   const auto config = describe::testing::tiny_experiment("unused-backbone.pt", work.path());
   const auto sequence = data::open_sequence(config.dataset, "00");

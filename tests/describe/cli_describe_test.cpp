@@ -9,6 +9,7 @@
 
 #include "config/experiment.h"
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/checksum.h"
 #include "describe/describe_fixture.h"
 #include "eval/bank.h"
@@ -68,9 +69,11 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
   for (const char* name : {"matches.csv", "pr_curve.csv"}) {
     EXPECT_EQ(read_file(a / name), read_file(b / name)) << name;
   }
-  for (const char* name :
-       {"metrics.json", "pr_curve.png", "trajectory.png", "config.yaml", "log.txt"}) {
+  for (const char* name : {"metrics.json", "config.yaml", "log.txt"}) {
     EXPECT_TRUE(fs::is_regular_file(b / name)) << name;
+  }
+  for (const char* name : {"pr_curve.png", "trajectory.png"}) {
+    EXPECT_EQ(fs::is_regular_file(b / name), build::kWithOpenCv) << name;
   }
   auto ma = nlohmann::json::parse(read_file(a / "metrics.json"));
   auto mb = nlohmann::json::parse(read_file(b / "metrics.json"));

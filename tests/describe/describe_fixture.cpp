@@ -37,7 +37,7 @@ ExperimentConfig tiny_experiment(const std::filesystem::path& backbone,
   config.projection.polar.height = 32;
   config.projection.polar.width = 128;
   config.model.backbone = backbone.string();
-  config.model.device = "cpu";
+  config.model.device = lidarpr::testing::test_device();
   config.model.input_channels = 3;
   config.model.batch_size = 8;
   config.model.head.netvlad.clusters = 4;

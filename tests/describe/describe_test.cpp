@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/checksum.h"
 #include "core/error.h"
 #include "data/open_sequence.h"
@@ -189,8 +190,8 @@ TEST(ModelEvaluation, EqualsEvaluationOfTheExportedBank) {
   EXPECT_EQ(metrics_without_time(work / "model"), metrics_without_time(work / "bank"));
   EXPECT_EQ(read_file(work / "model" / "matches.csv"), read_file(work / "bank" / "matches.csv"));
   EXPECT_EQ(read_file(work / "model" / "pr_curve.csv"), read_file(work / "bank" / "pr_curve.csv"));
-  EXPECT_TRUE(fs::is_regular_file(work / "model" / "pr_curve.png"));
-  EXPECT_TRUE(fs::is_regular_file(work / "model" / "trajectory.png"));
+  EXPECT_EQ(fs::is_regular_file(work / "model" / "pr_curve.png"), build::kWithOpenCv);
+  EXPECT_EQ(fs::is_regular_file(work / "model" / "trajectory.png"), build::kWithOpenCv);
   // The second lap revisits the first: queries with positives exist.
   const auto json = metrics_without_time(work / "model");
   EXPECT_EQ(json.at("descriptor_dimension").get<std::size_t>(), bank.descriptors.dim);

@@ -40,7 +40,7 @@ std::optional<std::filesystem::path> tiny_backbone(int seed, std::string* why) {
 ModelConfig tiny_config(const std::filesystem::path& backbone) {
   ModelConfig config;
   config.backbone = backbone.string();
-  config.device = "cpu";
+  config.device = lidarpr::testing::test_device();
   config.head.netvlad.clusters = 8;
   config.head.netvlad.kmeans_samples_per_image = 16;
   config.lora.rank = 4;

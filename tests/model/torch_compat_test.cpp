@@ -25,13 +25,21 @@ TEST(TorchCompat, CudaAutocastSwitchesWithoutCuda) {
   EXPECT_TRUE(torch_compat::cuda_autocast_enabled());
   torch_compat::set_cuda_autocast(false);
   EXPECT_FALSE(torch_compat::cuda_autocast_enabled());
+  const at::ScalarType before = torch_compat::cuda_autocast_dtype();
   {
-    const model::AutocastScope on(true);
+    const model::AutocastScope on(true, model::AutocastType::kBFloat16);
     EXPECT_TRUE(torch_compat::cuda_autocast_enabled());
+    EXPECT_EQ(torch_compat::cuda_autocast_dtype(), at::kBFloat16);
   }
   EXPECT_FALSE(torch_compat::cuda_autocast_enabled());
-  const model::AutocastScope off(false);
+  EXPECT_EQ(torch_compat::cuda_autocast_dtype(), before);
+  {
+    const model::AutocastScope on(true, model::AutocastType::kFloat16);
+    EXPECT_EQ(torch_compat::cuda_autocast_dtype(), at::kHalf);
+  }
+  const model::AutocastScope off(false, model::AutocastType::kBFloat16);
   EXPECT_FALSE(torch_compat::cuda_autocast_enabled());
+  EXPECT_EQ(torch_compat::cuda_autocast_dtype(), before);
 }
 
 }  // namespace

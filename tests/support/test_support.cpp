@@ -74,6 +74,11 @@ std::string python_binary() {
   return LIDARPR_PYTHON;
 }
 
+std::string test_device() {
+  const char* device = std::getenv("LIDARPR_TEST_DEVICE");
+  return device != nullptr && *device != '\0' ? device : "cpu";
+}
+
 bool python_has(const std::string& modules) {
   std::string imports;
   for (std::size_t start = 0; start < modules.size();) {

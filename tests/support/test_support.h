@@ -57,6 +57,10 @@ CommandResult run_lidarpr(const std::string& arguments);
 /// Path of the Python interpreter used for cross-checks.
 std::string python_binary();
 
+/// The torch device of the model, trainer and describe tests' fixtures: LIDARPR_TEST_DEVICE
+/// when set (scripts/device_check.sh sets cuda:0 on a GPU machine), else "cpu".
+std::string test_device();
+
 }  // namespace lidarpr::testing
 
 namespace lidarpr::testing {

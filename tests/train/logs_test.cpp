@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/error.h"
 #include "support/test_support.h"
 #include "synthetic.h"
@@ -128,6 +129,7 @@ TEST(ScalarTable, CsvRoundTripAndTruncation) {
 }
 
 TEST(Curves, WritesAPng) {
+  if (!build::kWithOpenCv) LIDARPR_SKIP() << "built without OpenCV: curves.png is not drawn";
   TempDir dir;
   std::vector<double> x, y;
   for (int i = 0; i < 50; ++i) {

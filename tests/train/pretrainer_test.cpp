@@ -102,7 +102,7 @@ PretrainerSettings tiny_settings(const std::filesystem::path& backbone, int step
   settings.seed = 17;
   settings.output.progress = ProgressMode::kOff;
   settings.model.backbone = backbone.string();
-  settings.model.device = "cpu";
+  settings.model.device = lidarpr::testing::test_device();
   settings.model.head.type = model::HeadType::kMeanStd;
   settings.pretrain.steps = steps;
   settings.pretrain.batch_pairs = 12;
@@ -202,7 +202,7 @@ TEST(Pretrainer, WritesABackboneThatLoadsWithItsProvenance) {
   // file it does not (the weights changed).
   model::ModelConfig config;
   config.backbone = file.string();
-  config.device = "cpu";
+  config.device = lidarpr::testing::test_device();
   config.head.type = model::HeadType::kMeanStd;
   model::PlaceModel on_file(config, 1);
   config.backbone = backbone.string();

@@ -42,7 +42,7 @@ inline TrainerSettings tiny_experiment(const std::filesystem::path& backbone) {
   config.seed = 11;
   config.output.progress = ProgressMode::kOff;
   config.model.backbone = backbone.string();
-  config.model.device = "cpu";
+  config.model.device = lidarpr::testing::test_device();
   config.model.input_channels = 3;
   config.model.batch_size = 16;
   config.model.head.netvlad.clusters = 4;

@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/error.h"
 #include "core/npy.h"
 #include "model/place_model.h"
@@ -80,7 +81,9 @@ TEST(Trainer, LossDecreasesAndTheRunFolderHoldsLogsAndCheckpoints) {
                              "recall_at_1", "data_wait_share", "tuples_per_s", "seconds"},
                             "epochs.csv");
   EXPECT_EQ(epoch_table.size(), 4u);
-  EXPECT_EQ(read_file(dir / "curves.png").substr(1, 3), "PNG");
+  if (build::kWithOpenCv) {  // a build without OpenCV writes no PNG (one warning)
+    EXPECT_EQ(read_file(dir / "curves.png").substr(1, 3), "PNG");
+  }
   std::size_t event_files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(dir / "tensorboard")) {
     EXPECT_THAT(entry.path().filename().string(), HasSubstr("events.out.tfevents."));

@@ -102,6 +102,11 @@ struct SchemaOf<model::ModelConfig> {
     f.add("batch_size", &C::batch_size, "images per forward pass when computing descriptors")
         .range(1, 4096);
     f.add("autocast", &C::autocast, "mixed precision for descriptors on CUDA");
+    f.add_enum(
+        "autocast_dtype", &C::autocast_dtype,
+        {{"bfloat16", model::AutocastType::kBFloat16}, {"float16", model::AutocastType::kFloat16}},
+        "precision of CUDA autocast (descriptors and train.autocast); float16 has no "
+        "loss scaling, bfloat16 needs none");
     f.add("lora", &C::lora, "LoRA adapters on the backbone");
     f.add("head", &C::head, "descriptor head");
   }

@@ -1,0 +1,52 @@
+#include "core/build_features.h"
+
+#include <spdlog/spdlog.h>
+
+#include <mutex>
+#include <set>
+#include <string>
+
+#include "core/error.h"
+
+namespace lidarpr::build {
+
+namespace {
+
+std::string option_name(std::string_view library) {
+  std::string upper;
+  for (const char c : library) {
+    if (c >= 'a' && c <= 'z') {
+      upper += static_cast<char>(c - 'a' + 'A');
+    } else {
+      upper += c;
+    }
+  }
+  return "LIDARPR_WITH_" + upper;
+}
+
+}  // namespace
+
+std::string_view features_summary() {
+  if (kWithPcl && kWithOpenCv) return "PCL, OpenCV";
+  if (kWithPcl) return "PCL, no OpenCV";
+  if (kWithOpenCv) return "no PCL, OpenCV";
+  return "no PCL, no OpenCV";
+}
+
+void fail_without(std::string_view library, std::string_view what, std::string_view instead) {
+  fail("{} needs {}, and this lidarpr was built without it ({}=OFF); {}", what, library,
+       option_name(library), instead);
+}
+
+void warn_once_without(std::string_view library, std::string_view what) {
+  static std::mutex mutex;
+  static std::set<std::string> warned;
+  {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (!warned.insert(std::string(what)).second) return;
+  }
+  spdlog::warn("{} not written: this lidarpr was built without {} ({}=OFF)", what, library,
+               option_name(library));
+}
+
+}  // namespace lidarpr::build

@@ -130,6 +130,7 @@ lidarpr_add_test(train
   train/point_perturbation_test.cpp
   train/logs_test.cpp
   train/checkpoint_test.cpp
+  train/gradient_buckets_test.cpp
   train/trainer_test.cpp
   train/pretrainer_test.cpp
   train/train_cli_test.cpp

@@ -127,12 +127,40 @@ std::string ProcessGroup::backend_name() const {
 
 void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>& tensors, const char* what) {
   if (tensors.empty()) return;
-  impl_->run(what, [&] {
-    c10d::AllreduceOptions options;
-    options.reduceOp = c10d::ReduceOp::SUM;
-    options.timeout = impl_->timeout;
-    impl_->group->allreduce(tensors, options)->wait(impl_->timeout);
-  });
+  start_all_reduce_sum(tensors, what)->wait();
+}
+
+struct PendingCollective::Impl {
+  ProcessGroup::Impl* group = nullptr;
+  const char* what = "";
+  std::vector<at::Tensor> tensors;  ///< Kept alive while the collective runs
+  c10::intrusive_ptr<c10d::Work> work;
+};
+
+PendingCollective::PendingCollective(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PendingCollective::~PendingCollective() = default;
+
+void PendingCollective::wait() {
+  if (!impl_->work) return;
+  impl_->group->run(impl_->what, [&] { impl_->work->wait(impl_->group->timeout); });
+  impl_->work.reset();
+}
+
+std::unique_ptr<PendingCollective> ProcessGroup::start_all_reduce_sum(
+    std::vector<at::Tensor> tensors, const char* what) {
+  auto pending = std::make_unique<PendingCollective::Impl>();
+  pending->group = impl_.get();
+  pending->what = what;
+  pending->tensors = std::move(tensors);
+  if (!pending->tensors.empty()) {
+    impl_->run(what, [&] {
+      c10d::AllreduceOptions options;
+      options.reduceOp = c10d::ReduceOp::SUM;
+      options.timeout = impl_->timeout;
+      pending->work = impl_->group->allreduce(pending->tensors, options);
+    });
+  }
+  return std::unique_ptr<PendingCollective>(new PendingCollective(std::move(pending)));
 }
 
 void ProcessGroup::all_reduce_sum(float* values, std::size_t count, const char* what) {
@@ -210,6 +238,15 @@ std::string ProcessGroup::backend_name() const {
 }
 void ProcessGroup::all_reduce_sum(std::vector<at::Tensor>&, const char*) {}
 void ProcessGroup::all_reduce_sum(float*, std::size_t, const char*) {}
+struct PendingCollective::Impl {};
+PendingCollective::PendingCollective(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+PendingCollective::~PendingCollective() = default;
+void PendingCollective::wait() {}
+std::unique_ptr<PendingCollective> ProcessGroup::start_all_reduce_sum(std::vector<at::Tensor>,
+                                                                      const char*) {
+  return std::unique_ptr<PendingCollective>(
+      new PendingCollective(std::make_unique<PendingCollective::Impl>()));
+}
 void ProcessGroup::broadcast(std::vector<at::Tensor>&, int, const char*) {}
 bool ProcessGroup::any(bool flag, const char*) {
   return flag;

@@ -23,6 +23,24 @@ namespace lidarpr::distributed {
 /// `train.distributed.backend`: auto = NCCL for CUDA devices, Gloo for the CPU.
 enum class Backend { kAuto, kGloo, kNccl };
 
+/// A collective in flight (ProcessGroup::start_all_reduce_sum): its tensors must not be
+/// read or written until wait() returns. Dropping it unwaited leaves the collective to
+/// finish on its own.
+class PendingCollective {
+ public:
+  ~PendingCollective();
+  PendingCollective(const PendingCollective&) = delete;
+  PendingCollective& operator=(const PendingCollective&) = delete;
+  /// Blocks until done; a peer gone or the group's timeout: lidarpr::Error naming the rank.
+  void wait();
+
+ private:
+  friend class ProcessGroup;
+  struct Impl;
+  explicit PendingCollective(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
 class ProcessGroup {
  public:
   /// Joins the world (rank 0 serves the store). `device` is model.device ("auto", "cpu",
@@ -44,6 +62,10 @@ class ProcessGroup {
 
   /// Sums each tensor over the ranks, in place (contiguous tensors of one device).
   void all_reduce_sum(std::vector<at::Tensor>& tensors, const char* what);
+  /// Starts the same sum and returns at once (Gloo works on its own threads, NCCL on its
+  /// own stream), so that computation goes on while it runs.
+  std::unique_ptr<PendingCollective> start_all_reduce_sum(std::vector<at::Tensor> tensors,
+                                                          const char* what);
   /// Sums `count` host floats over the ranks, in place.
   void all_reduce_sum(float* values, std::size_t count, const char* what);
   /// Copies `root`'s tensors to every rank, in place.
@@ -56,6 +78,7 @@ class ProcessGroup {
   void barrier(const char* what);
 
  private:
+  friend class PendingCollective;
   struct Impl;
   explicit ProcessGroup(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;

@@ -7,6 +7,7 @@ add_library(lidarpr_train STATIC
   checkpoint_store.cpp
   curves.cpp
   epoch_plan.cpp
+  gradient_buckets.cpp
   info_nce.cpp
   mining.cpp
   pretrainer.cpp

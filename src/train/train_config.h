@@ -25,6 +25,8 @@ struct DistributedConfig {
   /// A collective (or the rendezvous) waiting longer than this fails with the rank named:
   /// a worker that died or hangs never hangs the others [s].
   double timeout_s = 300.0;
+  /// Gradient buckets summed during backward (src/train/gradient_buckets.h) [MiB].
+  double bucket_mb = 4.0;
 };
 
 /// What training does with frames whose projection is blank (`train.data.blank_frames`).

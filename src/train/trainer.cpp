@@ -24,6 +24,7 @@
 #include "train/checkpoint_store.h"
 #include "train/curves.h"
 #include "train/epoch_plan.h"
+#include "train/gradient_buckets.h"
 #include "train/mining.h"
 #include "train/scalar_table.h"
 #include "train/schedule.h"
@@ -96,7 +97,9 @@ struct Trainer::Impl {
   /// Copies rank 0's trainable parameters to every rank (no-op in one process).
   void synchronize_parameters();
   /// Sums the gradients of the trainable parameters over the ranks.
-  void sum_gradients();
+  /// The data-parallel gradient sums of the step's last backward (made at the first step,
+  /// after a resume has loaded the parameters the hooks attach to).
+  GradientBuckets& gradient_buckets();
   /// Ranks other than 0 drop out other units: their LoRA dropout stream is rank 0's
   /// derived by the rank (after a resume too, from rank 0's saved stream).
   void derive_rank_dropout_stream() {
@@ -159,7 +162,10 @@ struct Trainer::Impl {
   std::int64_t bank_step = -1;
   std::size_t descriptor_dim = 0;
   distributed::ProcessGroup* group = nullptr;
-  double all_reduce_seconds = 0.0;  ///< Time in the gradient and loss all-reduces, this epoch
+  std::unique_ptr<GradientBuckets> buckets;
+  /// Time after backward waiting for the gradient and loss sums, this epoch: the
+  /// communication that backward did not hide.
+  double all_reduce_seconds = 0.0;
 };
 
 Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
@@ -328,23 +334,15 @@ void Trainer::Impl::synchronize_parameters() {
   group->broadcast(parameters, 0, "broadcasting rank 0's parameters");
 }
 
-void Trainer::Impl::sum_gradients() {
-  if (group == nullptr) return;
-  // One flat buffer: the trainable parameters (LoRA and head) are a small share of the
-  // model, so a single all-reduce beats per-tensor buckets here.
-  std::vector<at::Tensor> grads;
-  for (auto& p : trainable()) {
-    if (!p.grad().defined()) p.mutable_grad() = torch::zeros_like(p);
-    grads.push_back(p.grad().reshape({-1}));
+GradientBuckets& Trainer::Impl::gradient_buckets() {
+  if (!buckets) {
+    const auto bytes = static_cast<std::size_t>(tc.distributed.bucket_mb * 1024.0 * 1024.0);
+    buckets =
+        std::make_unique<GradientBuckets>(trainable(), std::max<std::size_t>(bytes, 1), *group);
+    spdlog::info("gradient sums in {} bucket(s) of up to {} MiB, started during backward",
+                 buckets->bucket_count(), tc.distributed.bucket_mb);
   }
-  std::vector<at::Tensor> flat = {torch::cat(grads)};
-  group->all_reduce_sum(flat, "summing gradients");
-  std::int64_t offset = 0;
-  for (auto& p : trainable()) {
-    const std::int64_t n = p.numel();
-    p.mutable_grad().copy_(flat[0].slice(0, offset, offset + n).view_as(p));
-    offset += n;
-  }
+  return *buckets;
 }
 
 void Trainer::Impl::initialize_head() {
@@ -436,8 +434,11 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
   double loss_sum = 0.0;
   std::int64_t violating = 0;
   const bool autocast = tc.autocast && model.device().is_cuda();
+  if (group != nullptr && tuples == 0) gradient_buckets().arm();  // contributes zeros
   for (std::int64_t first = 0; first < tuples; first += micro) {
     const std::int64_t last = std::min(tuples, first + micro);
+    // The last backward of the step starts the gradient sums as its gradients arrive.
+    if (group != nullptr && last == tuples) gradient_buckets().arm();
     at::Tensor descriptors;
     {
       model::AutocastScope scope(autocast, model.config().autocast_dtype);
@@ -452,10 +453,11 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
   }
   if (group != nullptr) {
     const auto collective_start = Clock::now();
-    sum_gradients();
     std::vector<at::Tensor> totals = {
         torch::tensor({loss_sum, static_cast<double>(violating)}, torch::kFloat64)
             .to(model.device())};
+    gradient_buckets().finish();
+    // After the buckets: every rank issues its collectives in one order.
     group->all_reduce_sum(totals, "summing the step's loss");
     loss_sum = totals[0][0].item<double>();
     violating = static_cast<std::int64_t>(std::llround(totals[0][1].item<double>()));

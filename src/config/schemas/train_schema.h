@@ -201,6 +201,10 @@ struct SchemaOf<train::DistributedConfig> {
           "a worker waiting longer than this for the others (rendezvous or collective) stops "
           "with an error naming its rank [s]")
         .greater_than(0.0);
+    f.add("bucket_mb", &C::bucket_mb,
+          "gradient bucket size: each bucket's all-reduce starts during backward once its "
+          "gradients are there [MiB]")
+        .greater_than(0.0);
   }
 };
 

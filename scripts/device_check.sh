@@ -190,7 +190,12 @@ if [[ "${cuda}" == 1 ]]; then
   sampler=$!
 fi
 rm -rf "${work}/outputs"
-"${lidarpr}" train "${work}/train.yaml" >"${out}/train.log" 2>&1 || { tail -30 "${out}/train.log"; [[ -n "${sampler}" ]] && kill "${sampler}"; exit 1; }
+# A data-parallel group of one (torchrun's variables, NCCL on CUDA, Gloo on the CPU): the
+# step then pays for the gradient all-reduce as every rank of a multi-GPU run does, and the
+# log gives its share, the baseline for scaling.
+port="$("${python}" -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')"
+WORLD_SIZE=1 RANK=0 LOCAL_RANK=0 MASTER_ADDR=127.0.0.1 MASTER_PORT="${port}" \
+  "${lidarpr}" train "${work}/train.yaml" >"${out}/train.log" 2>&1 || { tail -30 "${out}/train.log"; [[ -n "${sampler}" ]] && kill "${sampler}"; exit 1; }
 peak_memory=-1
 if [[ -n "${sampler}" ]]; then
   kill "${sampler}" 2>/dev/null || true
@@ -199,7 +204,8 @@ else
   skip "peak GPU memory: no GPU"
 fi
 run_dir="$(dirname "$(find "${work}/outputs" -name steps.csv | head -1)")"
-report_args=(--describe "${work}/describe.json" --run "${run_dir}" --backbone "${backbone}"
+report_args=(--describe "${work}/describe.json" --run "${run_dir}" --train-log "${out}/train.log"
+             --backbone "${backbone}"
              --height "${side}" --width "${side}" --images-per-step $((tuples * (negatives + 2)))
              --card "${card}" --peak-memory-mib "${peak_memory}" --out "${out}/device_check.json")
 for s in "${skipped[@]}"; do report_args+=(--skipped "${s}"); done

@@ -2,7 +2,8 @@
 """Folds the measurements of scripts/device_check.sh into one JSON.
 
 Inputs: the descriptor-throughput JSON of lidarpr_device_bench, the run folder of the
-training measurement (`lidarpr train`: steps.csv, epochs.csv), the backbone file (its
+training measurement (`lidarpr train` in a data-parallel group of one: steps.csv,
+epochs.csv, and its log for the all-reduce share), the backbone file (its
 linear layers give the FLOPs), the peak GPU memory sampled by nvidia-smi, the card's name.
 
 Model FLOPs of a training step (the MFU numerator), from the backbone's own shapes:
@@ -19,6 +20,7 @@ import argparse
 import csv
 import json
 import math
+import re
 import statistics
 import sys
 
@@ -74,6 +76,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--describe", required=True, help="JSON of lidarpr_device_bench")
     parser.add_argument("--run", required=True, help="run folder of the training measurement")
+    parser.add_argument("--train-log", required=True, help="its console log (the all-reduce share)")
     parser.add_argument("--backbone", required=True)
     parser.add_argument("--height", type=int, required=True)
     parser.add_argument("--width", type=int, required=True)
@@ -108,6 +111,13 @@ def main():
         "achieved_tflops": step_flops / step_s / 1e12,
         "achieved_tflops_full_finetune_convention": 1.5 * step_flops / step_s / 1e12,
     }
+    with open(args.train_log) as f:
+        shares = re.findall(r"all-reduce ([0-9.]+)% \((\d+) ranks?\)", f.read())
+    if shares:
+        train["all_reduce_share"] = float(shares[-1][0]) / 100.0
+        train["world_size"] = int(shares[-1][1])
+    else:
+        args.skipped.append("all-reduce share: the training log has no data-parallel epoch line")
     if args.peak_memory_mib >= 0:
         train["peak_gpu_memory_mib"] = args.peak_memory_mib
     peak = bf16_peak(args.card) if args.card else None

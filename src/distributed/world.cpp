@@ -45,7 +45,10 @@ WorldInfo world_from_environment(const Environment& environment) {
   const auto size = environment("WORLD_SIZE");
   if (!size) return world;
   world.world_size = integer_variable("WORLD_SIZE", *size, 1, 65536);
-  if (world.world_size == 1) return world;
+  if (world.world_size == 1 && (!environment("MASTER_ADDR") || !environment("MASTER_PORT"))) {
+    return world;
+  }
+  world.launched = true;
   auto required = [&](const char* name) {
     const auto value = environment(name);
     if (!value || value->empty()) {

@@ -18,8 +18,12 @@ struct WorldInfo {
   int local_rank = 0;
   std::string master_addr = "127.0.0.1";
   int master_port = 0;
+  /// A launcher started this process with a rendezvous (torchrun's MASTER_ADDR and
+  /// MASTER_PORT), even for one worker: it then joins a group of one, as PyTorch's DDP
+  /// does (the baseline of a multi-GPU run: the same collectives on one GPU).
+  bool launched = false;
 
-  bool distributed() const { return world_size > 1; }
+  bool distributed() const { return world_size > 1 || launched; }
 };
 
 /// Reads a variable of the environment; absent = nullopt (tests pass their own).
@@ -28,9 +32,11 @@ using Environment = std::function<std::optional<std::string>(const std::string& 
 /// The process's environment.
 Environment process_environment();
 
-/// The world this process belongs to: without WORLD_SIZE (or with WORLD_SIZE=1) a single
-/// process; otherwise RANK, MASTER_ADDR and MASTER_PORT are required (LOCAL_RANK defaults
-/// to RANK). Throws lidarpr::Error naming the variable and what was expected.
+/// The world this process belongs to: without WORLD_SIZE (or with WORLD_SIZE=1 and no
+/// MASTER_ADDR / MASTER_PORT) a single process; WORLD_SIZE=1 with both (torchrun
+/// --nproc-per-node 1) a group of one; otherwise RANK, MASTER_ADDR and MASTER_PORT are
+/// required (LOCAL_RANK defaults to RANK). Throws lidarpr::Error naming the variable and
+/// what was expected.
 WorldInfo world_from_environment(const Environment& environment = process_environment());
 
 /// A TCP port on 127.0.0.1 that is free now (bound and released), for a standalone

@@ -38,6 +38,7 @@ assert train["tokens_per_image"] == tokens, train
 assert train["forward_flops_per_image"] == expected, (train["forward_flops_per_image"], expected)
 assert train["step_flops"] == 2 * expected * train["images_per_step"], train
 assert "mfu" not in train, train
+assert train["world_size"] == 1 and 0.0 <= train["all_reduce_share"] < 1.0, train
 skipped = " | ".join(report["skipped"])
 assert "CUDA" in skipped and "bf16" in skipped and "MFU" in skipped, skipped
 print("device check JSON ok:", json.dumps(train))

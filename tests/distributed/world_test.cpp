@@ -25,6 +25,14 @@ TEST(World, TorchrunVariablesGiveTheRank) {
   const WorldInfo single = world_from_environment(fake({}));
   EXPECT_FALSE(single.distributed());
   EXPECT_FALSE(world_from_environment(fake({{"WORLD_SIZE", "1"}})).distributed());
+  // torchrun --nproc-per-node 1: a group of one, as DDP makes.
+  const WorldInfo one = world_from_environment(fake({{"WORLD_SIZE", "1"},
+                                                     {"RANK", "0"},
+                                                     {"MASTER_ADDR", "127.0.0.1"},
+                                                     {"MASTER_PORT", "29500"}}));
+  EXPECT_TRUE(one.distributed());
+  EXPECT_EQ(one.world_size, 1);
+  EXPECT_EQ(one.master_port, 29500);
   const WorldInfo world = world_from_environment(fake(
       {{"WORLD_SIZE", "4"}, {"RANK", "3"}, {"MASTER_ADDR", "node0"}, {"MASTER_PORT", "29500"}}));
   EXPECT_TRUE(world.distributed());

@@ -431,8 +431,10 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
 
   model.train(true);
   optimizer->zero_grad();
-  double loss_sum = 0.0;
-  std::int64_t violating = 0;
+  // The step's loss sum and violating count stay on the device until the step ends: one
+  // host synchronisation a step instead of two per micro-batch.
+  at::Tensor totals =
+      torch::zeros({2}, torch::TensorOptions().dtype(torch::kFloat64).device(model.device()));
   const bool autocast = tc.autocast && model.device().is_cuda();
   if (group != nullptr && tuples == 0) gradient_buckets().arm();  // contributes zeros
   for (std::int64_t first = 0; first < tuples; first += micro) {
@@ -448,21 +450,20 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
         triplet_loss(descriptors.to(torch::kFloat32).view({last - first, per_tuple, -1}), tc.loss);
     // Gradient accumulation: each micro-batch contributes its share of the batch mean.
     (per.sum() / static_cast<double>(step_tuples)).backward();
-    loss_sum += per.sum().item<double>();
-    violating += (per > 0).sum().item<std::int64_t>();
+    totals += torch::stack(
+        {per.detach().sum().to(torch::kFloat64), (per.detach() > 0).sum().to(torch::kFloat64)});
   }
   if (group != nullptr) {
     const auto collective_start = Clock::now();
-    std::vector<at::Tensor> totals = {
-        torch::tensor({loss_sum, static_cast<double>(violating)}, torch::kFloat64)
-            .to(model.device())};
     gradient_buckets().finish();
     // After the buckets: every rank issues its collectives in one order.
-    group->all_reduce_sum(totals, "summing the step's loss");
-    loss_sum = totals[0][0].item<double>();
-    violating = static_cast<std::int64_t>(std::llround(totals[0][1].item<double>()));
+    std::vector<at::Tensor> shared = {totals};
+    group->all_reduce_sum(shared, "summing the step's loss");
     all_reduce_seconds += seconds_since(collective_start);
   }
+  const at::Tensor host_totals = totals.cpu();
+  const double loss_sum = host_totals[0].item<double>();
+  const auto violating = static_cast<std::int64_t>(std::llround(host_totals[1].item<double>()));
   if (tc.optimizer.grad_clip_norm > 0)
     torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
   optimizer->step();

@@ -21,6 +21,9 @@ option(LIDARPR_USE_CCACHE "Use ccache when it is installed" ON)
 # fails with a message that names the build option.
 option(LIDARPR_WITH_PCL "Build the features that need PCL" ON)
 option(LIDARPR_WITH_OPENCV "Build the features that need OpenCV" ON)
+# LibTorch's c10d Gloo header includes Gloo's own headers, which some LibTorch packages (pip
+# wheels) may not ship; without them a CUDA build keeps NCCL and leaves Gloo out.
+option(LIDARPR_WITH_GLOO "Build c10d's Gloo backend (CPU data-parallel training)" ON)
 # A folder made by scripts/device_bundle.sh: Debian's headers and static libraries of every
 # other dependency, for a machine where only a compiler, CMake and a LibTorch are installed.
 set(LIDARPR_DEPS_BUNDLE "" CACHE PATH "Dependency bundle of scripts/device_bundle.sh (empty: the system's packages)")

@@ -93,7 +93,17 @@ if [[ ${do_build} == 1 ]]; then
       exit 1
     }
     mkdir -p "${build}"
+    rm -rf "${build}/device-bundle"
     tar -C "${build}" -xJf "${bundle_archive}"
+    if [[ "${cuda}" == 1 ]]; then
+      # Gloo's headers must be the ones this LibTorch was built with: its own, or none.
+      rm -rf "${build}/device-bundle/include/gloo"
+      torch_include="$("${python}" -c 'import os, torch; print(os.path.join(os.path.dirname(torch.__file__), "include"))')"
+      if [[ ! -d "${torch_include}/gloo" ]]; then
+        cmake_args+=(-DLIDARPR_WITH_GLOO=OFF)
+        skip "Gloo: ${torch_include} has no Gloo headers, so the build has NCCL only (the Gloo tests skip)"
+      fi
+    fi
     cmake_args+=("-DLIDARPR_DEPS_BUNDLE=${build}/device-bundle" -DLIDARPR_WITH_PCL=OFF
                  -DLIDARPR_WITH_OPENCV=OFF)
     skip "PCL and OpenCV: not on this machine (bundle build): RANSAC ground removal, ICP, PNG plots"

@@ -9,4 +9,7 @@ target_link_libraries(lidarpr_distributed
   PUBLIC lidarpr::core
   PRIVATE torch)
 lidarpr_set_warnings(lidarpr_distributed)
+if(NOT LIDARPR_WITH_GLOO)
+  target_compile_options(lidarpr_distributed PRIVATE -UUSE_C10D_GLOO)
+endif()
 add_library(lidarpr::distributed ALIAS lidarpr_distributed)

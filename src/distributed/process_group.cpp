@@ -103,7 +103,9 @@ std::unique_ptr<ProcessGroup> ProcessGroup::connect(const WorldInfo& world, Back
                                                                 world.world_size, options);
     });
 #else
-    fail("train.distributed.backend gloo: this LibTorch was built without Gloo");
+    fail(
+        "train.distributed.backend gloo: this lidarpr has no Gloo (a LibTorch without it, or "
+        "built with LIDARPR_WITH_GLOO=OFF): use a CUDA device and NCCL, or rebuild with Gloo");
 #endif
   }
   return std::unique_ptr<ProcessGroup>(new ProcessGroup(std::move(impl)));
@@ -214,6 +216,14 @@ bool distributed_available() {
   return true;
 }
 
+bool gloo_available() {
+#ifdef USE_C10D_GLOO
+  return true;
+#else
+  return false;
+#endif
+}
+
 #else  // LibTorch without c10d
 
 struct ProcessGroup::Impl {};
@@ -256,6 +266,9 @@ std::string ProcessGroup::share_text(const std::string& text, int, const std::st
 }
 void ProcessGroup::barrier(const char*) {}
 bool distributed_available() {
+  return false;
+}
+bool gloo_available() {
   return false;
 }
 

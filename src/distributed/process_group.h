@@ -86,6 +86,8 @@ class ProcessGroup {
 
 /// Whether this LibTorch has the c10d engine (Debian's and the official builds do).
 bool distributed_available();
+/// Whether this build has c10d's Gloo backend (CPU collectives).
+bool gloo_available();
 
 /// The device of the rank with `local_rank` for model.device `device`: "auto" and "cuda"
 /// become cuda:<local_rank> when CUDA is there (one GPU per local rank), else unchanged.

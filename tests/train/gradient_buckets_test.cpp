@@ -66,7 +66,7 @@ RankResult run_rank(int rank, int port) {
 }
 
 TEST(GradientBuckets, TwoRanksEndWithTheSumOfBothRanksAccumulatedGradients) {
-  if (!distributed::distributed_available()) LIDARPR_SKIP() << "LibTorch without c10d";
+  if (!distributed::gloo_available()) LIDARPR_SKIP() << "this build has no Gloo";
   const int port = distributed::free_local_port();
   RankResult results[2];
   std::thread other([&] { results[1] = run_rank(1, port); });

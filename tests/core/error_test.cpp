@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/build_features.h"
+
 namespace lidarpr {
 namespace {
 
@@ -33,6 +35,19 @@ TEST(Error, CheckThrowsInternalErrorNotUserError) {
     EXPECT_NE(std::string(error.what()).find("1 + 1 == 3"), std::string::npos);
   }
   static_assert(!std::is_base_of_v<Error, InternalError>, "bugs must not look like user errors");
+}
+
+// The stand-ins of a build without PCL / OpenCV fail through this: a user error (exit 1)
+// naming the feature, the library, the CMake option and what to do instead.
+TEST(BuildFeatures, FailWithoutNamesTheFeatureTheOptionAndTheWayOut) {
+  try {
+    build::fail_without("OpenCV", "the preview p.png", "build with OpenCV");
+    FAIL() << "expected an Error";
+  } catch (const Error& error) {
+    EXPECT_STREQ(error.what(),
+                 "the preview p.png needs OpenCV, and this lidarpr was built without it "
+                 "(LIDARPR_WITH_OPENCV=OFF); build with OpenCV");
+  }
 }
 
 }  // namespace

@@ -133,6 +133,7 @@ lidarpr_add_test(train
   train/gradient_buckets_test.cpp
   train/trainer_test.cpp
   train/pretrainer_test.cpp
+  train/tensor_yaw_test.cpp
   train/train_cli_test.cpp
   train/pretrain_cli_test.cpp
   LIBS lidarpr::train)

@@ -151,9 +151,9 @@ std::vector<std::vector<std::size_t>> find_positives(
     const std::vector<Eigen::Vector3d>& database_positions,
     const std::vector<double>& database_times, const std::vector<std::int64_t>& database_frame_ids,
     const RevisitCriteria& criteria, bool same_sequence) {
-  return find_positives(FrameSet{query_positions, query_times, query_frame_ids},
-                        FrameSet{database_positions, database_times, database_frame_ids}, criteria,
-                        same_sequence);
+  return find_positives(FrameSet{query_positions, query_times, query_frame_ids, {}},
+                        FrameSet{database_positions, database_times, database_frame_ids, {}},
+                        criteria, same_sequence);
 }
 
 std::size_t count_with_positives(const std::vector<std::vector<std::size_t>>& positives) {

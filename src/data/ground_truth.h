@@ -22,6 +22,9 @@ struct FrameSet {
   std::vector<Eigen::Vector3d> positions;  ///< Sensor positions in the world frame [m]
   std::vector<double> times;               ///< Timestamps [s]
   std::vector<std::int64_t> frame_ids;     ///< Frame ids (FrameInfo::frame_id)
+  /// Unit forward (+x) axis of each sensor in the world frame, where the poses give it
+  /// (frame_set_of); empty when unknown. Only heading-aware positives need it.
+  std::vector<Eigen::Vector3d> headings;
 
   std::size_t size() const { return positions.size(); }
 };

@@ -101,10 +101,12 @@ FrameSet frame_set_of(const Sequence& sequence) {
   set.positions.reserve(sequence.size());
   set.times.reserve(sequence.size());
   set.frame_ids.reserve(sequence.size());
+  set.headings.reserve(sequence.size());
   for (const auto& frame : sequence.frames()) {
     set.positions.push_back(frame.T_world_sensor.translation());
     set.times.push_back(frame.timestamp_s);
     set.frame_ids.push_back(frame.frame_id);
+    set.headings.push_back(frame.T_world_sensor.linear().col(0).normalized());
   }
   return set;
 }

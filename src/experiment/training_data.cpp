@@ -30,6 +30,7 @@ OpenedSequence open_for_training(const ExperimentConfig& config, const std::stri
   opened.frames.positions.resize(count);
   opened.frames.times.resize(count);
   opened.frames.frame_ids.resize(count);
+  opened.frames.headings.resize(count);
 
   const auto& projection_name = projection;
   const auto kind = projection::parse_projection(projection_name);

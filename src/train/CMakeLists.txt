@@ -16,6 +16,7 @@ add_library(lidarpr_train STATIC
   schedule.cpp
   session_pool.cpp
   stop_signal.cpp
+  tensor_yaw.cpp
   tensorboard.cpp
   trainer.cpp
   triplet_loss.cpp

@@ -31,6 +31,11 @@ struct PretrainConfig {
   double lr = 5e-4;          ///< AdamW learning rate of every weight (backbone and head)
   double weight_decay = 0.05;
   double grad_clip_norm = 1.0;  ///< Clip the global gradient L2 norm to this; 0 = off
+  /// Turn every image by a random yaw on its tensor (train/tensor_yaw.h: a column roll for
+  /// range and polar, quarter turns for a square BEV, none for the front view), anchor and
+  /// positive independently. Without it the pairs show only the headings the sessions
+  /// drove, and the features learnt break the rotation invariance a random network has.
+  bool augment_rotation = true;
   /// Learning-rate factor per step (train.schedule's keys; epochs do not apply).
   ScheduleConfig schedule{ScheduleType::kCosine, 30, 0.05, 10, 0.1};
 };

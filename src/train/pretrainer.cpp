@@ -15,6 +15,7 @@
 #include "model/place_model.h"
 #include "train/info_nce.h"
 #include "train/schedule.h"
+#include "train/tensor_yaw.h"
 #include "train/tuples.h"
 
 namespace lidarpr::train {
@@ -48,16 +49,26 @@ struct Pretrainer::Impl {
         pools(std::move(p)),
         rng(Rng(s.seed).derive("pretrain")) {}
 
-  /// Images `frames` of pool `pool`, unrotated: [N, C, H, W] float32 on the CPU.
-  at::Tensor images(std::size_t pool, const std::vector<std::size_t>& frames) const {
+  /// Images `frames` of pool `pool`: [N, C, H, W] float32 on the CPU, each turned by a
+  /// random yaw drawn from `turns` when given (pretrain.augment_rotation), else as stored.
+  at::Tensor images(std::size_t pool, const std::vector<std::size_t>& frames,
+                    Rng* turns = nullptr) const {
     const auto& source = *pools[pool].images;
     const auto shape = source.shape();
+    const TensorYaw yaw = turns != nullptr ? pools[pool].yaw : TensorYaw::kNone;
     auto batch = torch::empty(
         {static_cast<std::int64_t>(frames.size()), shape.channels, shape.height, shape.width},
         torch::kFloat32);
     float* out = batch.data_ptr<float>();
+    std::vector<float> stored(yaw == TensorYaw::kNone ? 0 : shape.elements());
     for (std::size_t i = 0; i < frames.size(); ++i) {
-      source.read(frames[i], 0.0, out + i * shape.elements());
+      float* image = out + i * shape.elements();
+      if (yaw == TensorYaw::kNone) {
+        source.read(frames[i], 0.0, image);
+      } else {
+        source.read(frames[i], 0.0, stored.data());
+        turn_image(stored.data(), shape, yaw, random_turn(yaw, shape, *turns), image);
+      }
     }
     return batch;
   }
@@ -87,7 +98,10 @@ struct Pretrainer::Impl {
     }
 
     model.train(true);
-    const auto descriptors = model.forward(images(pool, frames));  // rows of unit length
+    // Anchor and positive turn independently: the pair teaches invariance to the yaw.
+    Rng turns = draw.derive("yaw");
+    const auto batch = images(pool, frames, settings.pretrain.augment_rotation ? &turns : nullptr);
+    const auto descriptors = model.forward(batch);  // rows of unit length
     const auto result = info_nce(descriptors.slice(0, 0, n), descriptors.slice(0, n, 2 * n),
                                  ambiguous, settings.pretrain.temperature);
     optimizer->zero_grad();

@@ -5,7 +5,9 @@
 /// adapted and evaluated on. The objective is metric learning across sessions: each step
 /// takes anchor-positive pairs of one (world, projection) pool, and every other pair's
 /// images of the step are negatives of an anchor (InfoNCE on cosine similarity, both
-/// directions), except those closer than the negative distance, which are left out. The
+/// directions), except those closer than the negative distance, which are left out; each
+/// image turns by a random yaw on its tensor (train/tensor_yaw.h), anchor and positive
+/// independently, so that the features learn what a revisit from another heading keeps. The
 /// pools take turns, so one backbone learns every projection. Deterministic on the CPU
 /// for a seed. Torch stays behind the pimpl: this header is torch-free.
 
@@ -23,6 +25,7 @@
 #include "model/model_config.h"
 #include "train/frame_source.h"
 #include "train/pretrain_config.h"
+#include "train/tensor_yaw.h"
 #include "train/train_config.h"
 
 namespace lidarpr::train {
@@ -33,6 +36,8 @@ struct PretrainPool {
   data::FrameSet frames;
   const FrameSource* images = nullptr;  ///< Index = frame; must outlive the pretrainer
   TupleConfig tuples;                   ///< The world's positive and negative thresholds
+  /// How the pool's images turn under pretrain.augment_rotation (tensor_yaw_of).
+  TensorYaw yaw = TensorYaw::kNone;
 };
 
 struct PretrainStep {

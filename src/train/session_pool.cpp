@@ -8,6 +8,10 @@ namespace lidarpr::train {
 
 data::FrameSet join_sequences(const std::vector<data::FrameSet>& sequences, bool shared_frame) {
   data::FrameSet pool;
+  // Headings travel when every part has them (a rigid shift apart keeps them).
+  const bool headings = std::all_of(sequences.begin(), sequences.end(), [](const auto& part) {
+    return part.headings.size() == part.size();
+  });
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     const data::FrameSet& part = sequences[s];
     if (part.times.size() != part.size() || part.frame_ids.size() != part.size()) {
@@ -23,6 +27,7 @@ data::FrameSet join_sequences(const std::vector<data::FrameSet>& sequences, bool
       pool.times.push_back(part.times[i]);
       pool.frame_ids.push_back(part.frame_ids[i] +
                                static_cast<std::int64_t>(s) * kSequenceIdStride);
+      if (headings) pool.headings.push_back(part.headings[i]);
     }
   }
   return pool;
@@ -72,6 +77,7 @@ data::FrameSet select_frames(const data::FrameSet& frames, const std::vector<std
     selected.positions.push_back(frames.positions[row]);
     selected.times.push_back(frames.times[row]);
     selected.frame_ids.push_back(frames.frame_ids[row]);
+    if (frames.headings.size() == frames.size()) selected.headings.push_back(frames.headings[row]);
   }
   return selected;
 }

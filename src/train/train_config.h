@@ -61,6 +61,12 @@ struct TupleConfig {
   /// Temporal exclusion of positives: frames whose frame id differs from the anchor's by
   /// at most this are not positives (the same pass, not a revisit); 0 = only the anchor.
   int exclude_frames = 0;
+  /// Heading-aware positives: a positive's sensor forward axis must lie within this angle
+  /// of the anchor's [deg]; 0 = any heading (the paper). For a view that does not see all
+  /// around (the front view's 90 degrees), a revisit from the opposite direction shares no
+  /// scene with the anchor, so calling it a positive teaches noise. Frames turned away
+  /// but close stay out of the negatives (they are within negative_distance_m).
+  double max_heading_difference_deg = 0.0;
 };
 
 /// How the positive of a mined tuple is chosen.

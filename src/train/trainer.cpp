@@ -69,6 +69,10 @@ data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size
                    frames.times.begin() + static_cast<std::ptrdiff_t>(end));
   out.frame_ids.assign(frames.frame_ids.begin() + static_cast<std::ptrdiff_t>(begin),
                        frames.frame_ids.begin() + static_cast<std::ptrdiff_t>(end));
+  if (frames.headings.size() == frames.size()) {
+    out.headings.assign(frames.headings.begin() + static_cast<std::ptrdiff_t>(begin),
+                        frames.headings.begin() + static_cast<std::ptrdiff_t>(end));
+  }
   return out;
 }
 

@@ -31,11 +31,22 @@ TupleSampler::TupleSampler(const data::FrameSet& pool, const TupleConfig& config
   positives_.resize(n);
   near_.resize(n);
   const std::size_t k = static_cast<std::size_t>(config.negatives);
+  const bool heading_aware = config.max_heading_difference_deg > 0.0;
+  if (heading_aware && pool.headings.size() != n) {
+    fail(
+        "train.tuples.max_heading_difference_deg = {} needs the sensors' headings, but this "
+        "pool has {} for {} frames (its poses give positions only); set it to 0",
+        config.max_heading_difference_deg, pool.headings.size(), n);
+  }
+  const double min_cosine = std::cos(config.max_heading_difference_deg * M_PI / 180.0);
+  const auto headed_alike = [&](std::size_t a, std::size_t b) {
+    return !heading_aware || pool.headings[a].dot(pool.headings[b]) > min_cosine;
+  };
   for (std::size_t i = 0; i < n; ++i) {
     near_[i] = index.within(index_positions[i], config.negative_distance_m);
     for (std::size_t j : index.within(index_positions[i], config.positive_distance_m)) {
       const auto gap = std::llabs(pool.frame_ids[j] - pool.frame_ids[i]);
-      if (j != i && gap > config.exclude_frames) positives_[i].push_back(j);
+      if (j != i && gap > config.exclude_frames && headed_alike(i, j)) positives_[i].push_back(j);
     }
     if (positives_[i].empty()) {
       ++skipped_without_positive_;
@@ -49,11 +60,14 @@ TupleSampler::TupleSampler(const data::FrameSet& pool, const TupleConfig& config
   if (anchors_.empty()) {
     fail(
         "no training tuple: none of the {} training frames has a positive closer than "
-        "train.tuples.positive_distance_m = {} m (frame-id gap > train.tuples.exclude_frames = {}) "
-        "and {} negatives farther than train.tuples.negative_distance_m = {} m "
+        "train.tuples.positive_distance_m = {} m (frame-id gap > train.tuples.exclude_frames = "
+        "{}{}) and {} negatives farther than train.tuples.negative_distance_m = {} m "
         "({} frames without positive, {} without enough negatives)",
-        n, config.positive_distance_m, config.exclude_frames, k, config.negative_distance_m,
-        skipped_without_positive_, skipped_without_negatives_);
+        n, config.positive_distance_m, config.exclude_frames,
+        heading_aware ? fmt::format(", heading within train.tuples.max_heading_difference_deg = {}",
+                                    config.max_heading_difference_deg)
+                      : std::string(),
+        k, config.negative_distance_m, skipped_without_positive_, skipped_without_negatives_);
   }
   spdlog::info(
       "training tuples: {} anchors of {} frames ({} skipped without positive, {} without "

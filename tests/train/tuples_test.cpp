@@ -56,6 +56,71 @@ TEST(TupleSampler, PositivesAndNegativesFollowThePoseThresholds) {
   }
 }
 
+// Three passes of one loop, the middle one driven the other way: frame ids run on, the
+// sensor's forward axis is the direction of travel.
+data::FrameSet passes_both_ways(int per_lap, double radius) {
+  data::FrameSet set;
+  for (int lap = 0; lap < 3; ++lap) {
+    const double direction = lap == 1 ? -1.0 : 1.0;
+    for (int i = 0; i < per_lap; ++i) {
+      const double angle = direction * 2.0 * M_PI * i / per_lap;
+      set.positions.emplace_back(radius * std::cos(angle), radius * std::sin(angle), 0.0);
+      set.headings.emplace_back(-direction * std::sin(angle), direction * std::cos(angle), 0.0);
+      set.frame_ids.push_back(static_cast<std::int64_t>(set.frame_ids.size()));
+      set.times.push_back(0.1 * static_cast<double>(set.times.size()));
+    }
+  }
+  return set;
+}
+
+TEST(TupleSampler, HeadingAwarePositivesFaceTheAnchorsWay) {
+  const int per_lap = 120;
+  const auto pool = passes_both_ways(per_lap, 40.0);
+  TupleConfig config = paper_tuples();
+  config.exclude_frames = 20;
+  const TupleSampler any_heading(pool, config);
+  config.max_heading_difference_deg = 45.0;
+  const TupleSampler heading_aware(pool, config);
+  const auto lap_of = [&](std::size_t frame) { return static_cast<int>(frame) / per_lap; };
+  std::size_t reversed_before = 0;
+  for (const std::size_t anchor : {std::size_t{3}, std::size_t{70}, std::size_t{250}}) {
+    for (const std::size_t p : any_heading.positives(anchor)) reversed_before += lap_of(p) == 1;
+    ASSERT_FALSE(heading_aware.positives(anchor).empty()) << anchor;
+    for (const std::size_t p : heading_aware.positives(anchor)) {
+      EXPECT_NE(lap_of(p), 1) << "anchor " << anchor << " got the reverse pass's frame " << p;
+      EXPECT_GT(pool.headings[p].dot(pool.headings[anchor]), std::cos(M_PI / 4));
+      EXPECT_LT(heading_aware.distance(anchor, p), 5.0);
+    }
+    // Turned away but close: not a positive, nor a negative.
+    for (std::size_t j = per_lap; j < 2u * per_lap; ++j) {
+      if (heading_aware.distance(anchor, j) < 5.0) {
+        EXPECT_FALSE(heading_aware.is_negative(anchor, j));
+      }
+    }
+  }
+  EXPECT_GT(reversed_before, 0u);  // without the heading, the reverse pass counts
+  // The middle pass faces neither other pass: what positives its frames keep are its own
+  // (where the loop closes, frame ids far apart); mid-lap it has none.
+  for (std::size_t anchor = per_lap; anchor < 2u * per_lap; ++anchor) {
+    for (const std::size_t p : heading_aware.positives(anchor)) EXPECT_EQ(lap_of(p), 1);
+  }
+  EXPECT_TRUE(heading_aware.positives(per_lap + 60).empty());
+  EXPECT_FALSE(any_heading.positives(per_lap + 60).empty());
+}
+
+TEST(TupleSampler, HeadingAwarePositivesNeedHeadings) {
+  auto pool = testing::loop_frames(2, 100, 40.0);  // positions only
+  TupleConfig config = paper_tuples();
+  config.max_heading_difference_deg = 30.0;
+  try {
+    TupleSampler sampler(pool, config);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_THAT(e.what(), HasSubstr("train.tuples.max_heading_difference_deg = 30 needs the "
+                                    "sensors' headings, but this pool has 0 for 200 frames"));
+  }
+}
+
 TEST(TupleSampler, AnchorsWithoutPositiveAreSkippedAndCounted) {
   auto pool = testing::loop_frames(1, 100, 40.0);
   // Append a second pass over only the first 20 frames' places.

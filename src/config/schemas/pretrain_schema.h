@@ -50,6 +50,10 @@ struct SchemaOf<train::PretrainConfig> {
     f.add("grad_clip_norm", &C::grad_clip_norm,
           "clip the global gradient L2 norm to this (0 = off)")
         .min(0.0);
+    f.add("augment_rotation", &C::augment_rotation,
+          "turn each image by a random yaw on its tensor, anchor and positive independently: "
+          "a column roll for range and polar, quarter turns for a square BEV, none for the "
+          "front view");
     f.add("schedule", &C::schedule,
           "learning-rate factor per step (warm-up, then constant, cosine or step)");
   }

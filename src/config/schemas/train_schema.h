@@ -53,6 +53,10 @@ struct SchemaOf<train::TupleConfig> {
     f.add("exclude_frames", &C::exclude_frames,
           "frames this close in frame id to the anchor are not its positives")
         .min(0);
+    f.add("max_heading_difference_deg", &C::max_heading_difference_deg,
+          "a positive's sensor must face within this angle of the anchor's (for views that "
+          "do not see all around, e.g. the front view); 0 = any heading (the paper) [deg]")
+        .range(0.0, 180.0);
     f.check(
         "negative_distance_m",
         [](const C& c) { return c.negative_distance_m > c.positive_distance_m; },

@@ -5,9 +5,9 @@
 # so it runs in minutes on two CPU cores; the paper's sizes are the defaults (see
 # configs/projections/ and experiments/).
 # Lanes (road 7 m, lateral_offset is to the left of the right-hand lane in each session's
-# direction of travel): 00 and 03 drive one line (03 in reverse), 01 and 02 the other lane
-# 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. Training and evaluation both
-# pair sessions across lanes and directions, where a model has something to learn (a
+# direction of travel): 00, 03 and 05 drive one line (03 in reverse), 01 and 02 the other
+# lane 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. Training and evaluation
+# both pair sessions across lanes and directions, where a model has something to learn (a
 # drive and its reverse on one line look alike to any backbone):
 #   training    00 (forward, right lane) + 02 (reverse, the other lane, changes, moving
 #               objects), one world frame: every positive across the two is a 3.5 m
@@ -15,7 +15,9 @@
 #   validation  04 (a line 1.5 m from 00's, heavier changes, moving objects), picks `best`;
 #   evaluation  never seen in training or validation: queries 01 (forward, other lane,
 #               changed parked cars and vegetation) against database 03 (reverse, 00's
-#               line, changes), inter-sequence.
+#               line, changes), inter-sequence; and the same queries against database 05
+#               (forward, 00's line, changes): a lane apart, the same way, the pair on
+#               which a view that looks one way (the front view's 90 degrees) can match.
 # Every path below sits under $LIDARPR_QUICKSTART (default data/quickstart), and run
 # folders under $LIDARPR_OUTPUTS (default outputs), so a test can run it all elsewhere.
 experiment: quickstart
@@ -33,10 +35,11 @@ simulation:
     - {name: "02", reverse: true, change: 0.3, dynamic_density: 1.0}
     - {name: "03", reverse: true, lateral_offset: 3.5, change: 0.3}
     - {name: "04", lateral_offset: 1.5, change: 0.5, dynamic_density: 0.5}
+    - {name: "05", change: 0.3}
 dataset:
   format: kitti
   root: ${LIDARPR_QUICKSTART:-data/quickstart}/kitti
-  sequences: ["00", "01", "02", "03", "04"]
+  sequences: ["00", "01", "02", "03", "04", "05"]
 preprocess:
   curvature: {k: 16}
 projection:

@@ -32,7 +32,7 @@ mkdir -p "${WORK}"
   --output "${WORK}/dinov3_tiny.pt"
 echo "== 2/6 stand-in for pretrained weights: every weight of it trained on two other worlds (reused while its inputs are unchanged)"
 "${LIDARPR}" pretrain "${PRETRAIN_CONFIG}" "${SETS[@]}"
-echo "== 3/6 the evaluation world: sessions 00 and 02 (training), 04 (validation), 01 and 03 (held out)"
+echo "== 3/6 the evaluation world: sessions 00 and 02 (training), 04 (validation), 01, 03 and 05 (held out)"
 "${LIDARPR}" simulate "${CONFIG}" "${SETS[@]}"
 echo "== 4/6 projection-tensor caches (bev, polar, range, front)"
 "${LIDARPR}" cache build "${CONFIG}" "${SETS[@]}"
@@ -43,20 +43,24 @@ for projection in bev polar range front; do
   # Listing 00 first makes an untrained head's k-means run on a training session, as the
   # trained model's does (on frames of 00 and 02): the two differ only by training.
   "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --set "model.backbone=${WORK}/dinov3_tiny.pt" \
-    --projection "${projection}" --sequence 00 01 03 --out "${WORK}/banks/random_${projection}"
-  "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 00 01 03 \
+    --projection "${projection}" --sequence 00 01 03 05 --out "${WORK}/banks/random_${projection}"
+  "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 00 01 03 05 \
     --out "${WORK}/banks/untrained_${projection}"
   experiment=quickstart_train_${projection}
+  # The front view looks one way: its positives must face the anchor's way (00 and 02 drive
+  # opposite ways, so across them it would learn pairs that share no scene).
+  facing=()
+  [[ ${projection} == front ]] && facing=(--set train.tuples.max_heading_difference_deg=45)
   "${LIDARPR}" train "${CONFIG}" "${SETS[@]}" --set "experiment=${experiment}" \
-    --set "train.data.projection=${projection}"
+    --set "train.data.projection=${projection}" "${facing[@]}"
   run=$(ls -td "${LIDARPR_OUTPUTS}/${experiment}"/*/ | head -n 1)
-  "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 01 03 \
+  "${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --projection "${projection}" --sequence 01 03 05 \
     --checkpoint "${run}checkpoints/best" --out "${WORK}/banks/trained_${projection}"
 done
 # The training-free Scan Context baseline on the same held-out frames.
 rm -rf "${WORK}/banks/scan_context"
-"${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --set describer=scan_context --sequence 01 03 \
+"${LIDARPR}" export "${CONFIG}" "${SETS[@]}" --set describer=scan_context --sequence 01 03 05 \
   --out "${WORK}/banks/scan_context"
-echo "== 6/6 evaluation, queries 01 against database 03: random, pretrained, LoRA-trained and Scan Context, both protocols"
+echo "== 6/6 evaluation, queries 01 against databases 03 (reverse) and 05 (the same way): random, pretrained, LoRA-trained and Scan Context, both protocols"
 "${LIDARPR}" eval-batch "${EVAL_CONFIG}" "${SETS[@]}"
 echo "quickstart finished in $((SECONDS - started)) s; results in $(ls -td "${LIDARPR_OUTPUTS}"/quickstart_eval/*/ | head -n 1)"

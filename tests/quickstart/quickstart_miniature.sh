@@ -54,6 +54,11 @@ done
 grep -q "| trained_polar |" "${run}summary.md" || fail "summary lacks the trained polar row"
 grep -q "| scan_context |" "${run}summary.md" || fail "summary lacks the Scan Context row"
 grep -q "| random_front |" "${run}summary.md" || fail "summary lacks the random-backbone front row"
+# The second held-out pair, queries 01 against 05 driven the same way.
+for entry in trained_front_same_way random_front_same_way scan_context_same_way; do
+  [[ -f ${run}entries/${entry}/metrics.json ]] || fail "missing ${run}entries/${entry}/metrics.json"
+  grep -q "| ${entry} |" "${run}summary.md" || fail "summary lacks the ${entry} row"
+done
 # The pretrained stand-in: written once, with what made it, and reused on a second run.
 backbone=${work}/data/dinov3_tiny_pretrained.pt
 [[ -f ${backbone} ]] || fail "no pretrained backbone ${backbone}"

@@ -21,6 +21,7 @@
 #include "sim/simulator.h"
 #include "train/scalar_table.h"
 #include "train/session_pool.h"
+#include "train/tuples.h"
 
 namespace lidarpr::experiment {
 namespace {
@@ -151,21 +152,6 @@ struct OpenedPool {
   std::unique_ptr<train::ConcatFrameSource> images;
 };
 
-/// The world's tuple thresholds for `projection`. A front view sees only its window: its
-/// positives must face within half the window of the anchor's heading (so the two views
-/// share at least half of it) unless the world asks for a narrower angle; a revisit from
-/// the opposite direction shares no scene with the anchor, and one of two positives in a
-/// world driven both ways would be such a pair.
-train::TupleConfig tuples_for_view(const ExperimentConfig& world, const std::string& projection) {
-  train::TupleConfig tuples = world.train.tuples;
-  if (projection::parse_projection(projection) != projection::ProjectionKind::kFront) return tuples;
-  const double half_window =
-      (world.projection.front.fov_max_deg - world.projection.front.fov_min_deg) / 2.0;
-  if (tuples.max_heading_difference_deg == 0.0 || tuples.max_heading_difference_deg > half_window)
-    tuples.max_heading_difference_deg = half_window;
-  return tuples;
-}
-
 }  // namespace
 
 PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
@@ -210,6 +196,7 @@ PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
   std::vector<train::PretrainPool> pools;
   opened.reserve(config.pretrain.projections.size() * worlds.size());
   for (const auto& projection : config.pretrain.projections) {
+    const auto kind = projection::parse_projection(projection);
     for (const auto& world : worlds) {
       OpenedPool pool;
       std::vector<data::FrameSet> frames;
@@ -226,9 +213,15 @@ PretrainOutcome pretrain_backbone(const ExperimentConfig& config,
       entry.name = world.name + "/" + projection;
       entry.frames = train::join_sequences(frames, world.config.train.data.shared_frame);
       entry.images = pool.images.get();
-      entry.tuples = tuples_for_view(world.config, projection);
-      entry.yaw =
-          train::tensor_yaw_of(projection::parse_projection(projection), entry.images->shape());
+      entry.tuples = world.config.train.tuples;
+      // A front view sees only its window: a revisit driven the other way shares no scene
+      // with it, and one of two positives in a world driven both ways would be such a pair.
+      if (kind == projection::ProjectionKind::kFront) {
+        const auto& front = world.config.projection.front;
+        entry.tuples =
+            train::facing_within_window(entry.tuples, front.fov_max_deg - front.fov_min_deg);
+      }
+      entry.yaw = train::tensor_yaw_of(kind, entry.images->shape());
       pools.push_back(std::move(entry));
       opened.push_back(std::move(pool));
     }

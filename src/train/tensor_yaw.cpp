@@ -58,13 +58,15 @@ void turn_image(const float* in, const ImageShape& shape, TensorYaw yaw, int tur
     float* to = out + static_cast<std::size_t>(c) * plane;
     for (std::size_t y = 0; y < n; ++y) {
       for (std::size_t x = 0; x < n; ++x) {
-        // (row, column) of pixel (y, x) after `quarters` counter-clockwise quarter turns.
-        std::size_t row = y, column = x;
-        for (int q = 0; q < quarters; ++q) {
-          const std::size_t turned_row = n - 1 - column;
-          column = row;
-          row = turned_row;
-        }
+        // Pixel (y, x) after `quarters` counter-clockwise quarter turns.
+        const std::size_t row = quarters == 0   ? y
+                                : quarters == 1 ? n - 1 - x
+                                : quarters == 2 ? n - 1 - y
+                                                : x;
+        const std::size_t column = quarters == 0   ? x
+                                   : quarters == 1 ? y
+                                   : quarters == 2 ? n - 1 - x
+                                                   : n - 1 - y;
         to[row * n + column] = from[y * n + x];
       }
     }

@@ -75,6 +75,13 @@ TupleSampler::TupleSampler(const data::FrameSet& pool, const TupleConfig& config
       anchors_.size(), n, skipped_without_positive_, skipped_without_negatives_, k);
 }
 
+TupleConfig facing_within_window(TupleConfig tuples, double window_deg) {
+  const double half_window = window_deg / 2.0;
+  if (tuples.max_heading_difference_deg == 0.0 || tuples.max_heading_difference_deg > half_window)
+    tuples.max_heading_difference_deg = half_window;
+  return tuples;
+}
+
 bool TupleSampler::is_negative(std::size_t frame, std::size_t candidate) const {
   return !std::binary_search(near_[frame].begin(), near_[frame].end(), candidate);
 }

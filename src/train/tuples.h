@@ -13,6 +13,11 @@
 
 namespace lidarpr::train {
 
+/// The thresholds of `tuples` for images that see only an azimuth window `window_deg` wide
+/// (the front view): positives must face within half the window of the anchor's heading,
+/// so that the two views share at least half of it, unless `tuples` asks for less.
+TupleConfig facing_within_window(TupleConfig tuples, double window_deg);
+
 /// One training tuple: images anchor, positive, negatives[0..K-1], in that order.
 struct Tuple {
   std::size_t anchor = 0;

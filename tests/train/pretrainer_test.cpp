@@ -179,6 +179,29 @@ TEST(Pretrainer, LearnsPlacesInEveryPoolAndIsDeterministic) {
   for (std::size_t k = 0; k < 6; ++k) EXPECT_EQ(repeat.steps[k].loss, summary.steps[k].loss) << k;
 }
 
+// pretrain.augment_rotation turns the images of a pool that can turn (here by column
+// rolls, as range and polar images), with draws fixed by the seed; a pool that cannot turn
+// (the front view's) is read as stored either way.
+TEST(Pretrainer, RotationAugmentationTurnsOnlyPoolsThatCanTurn) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  World world(5, kWide);
+  const std::atomic<bool> stop{false};
+  const auto losses = [&](TensorYaw yaw, bool augment) {
+    auto pools = pools_of({&world});
+    pools[0].yaw = yaw;
+    auto settings = tiny_settings(backbone, 3);
+    settings.pretrain.augment_rotation = augment;
+    Pretrainer pretrainer(settings, pools);
+    std::vector<double> out;
+    for (const auto& step : pretrainer.run(stop).steps) out.push_back(step.loss);
+    return out;
+  };
+  const auto rolled = losses(TensorYaw::kColumnRoll, true);
+  EXPECT_NE(rolled, losses(TensorYaw::kColumnRoll, false));
+  EXPECT_EQ(rolled, losses(TensorYaw::kColumnRoll, true));
+  EXPECT_EQ(losses(TensorYaw::kNone, true), losses(TensorYaw::kNone, false));
+}
+
 TEST(Pretrainer, WritesABackboneThatLoadsWithItsProvenance) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
   TempDir dir;

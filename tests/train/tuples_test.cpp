@@ -108,6 +108,16 @@ TEST(TupleSampler, HeadingAwarePositivesFaceTheAnchorsWay) {
   EXPECT_FALSE(any_heading.positives(per_lap + 60).empty());
 }
 
+TEST(TupleSampler, AWindowedViewsPositivesFaceWithinHalfItsWindow) {
+  TupleConfig tuples = paper_tuples();
+  EXPECT_EQ(facing_within_window(tuples, 90.0).max_heading_difference_deg, 45.0);
+  tuples.max_heading_difference_deg = 30.0;  // narrower: kept
+  EXPECT_EQ(facing_within_window(tuples, 90.0).max_heading_difference_deg, 30.0);
+  tuples.max_heading_difference_deg = 120.0;  // wider than half the window: narrowed
+  EXPECT_EQ(facing_within_window(tuples, 90.0).max_heading_difference_deg, 45.0);
+  EXPECT_EQ(facing_within_window(tuples, 90.0).positive_distance_m, tuples.positive_distance_m);
+}
+
 TEST(TupleSampler, HeadingAwarePositivesNeedHeadings) {
   auto pool = testing::loop_frames(2, 100, 40.0);  // positions only
   TupleConfig config = paper_tuples();

@@ -42,7 +42,9 @@ PublishedTable read_published(const std::string& path, const std::string& source
   std::string line;
   std::getline(in, line);
   if (!line.empty() && line.back() == '\r') line.pop_back();
-  const std::vector<std::string> header = split_csv_line(line);
+  const std::vector<std::string> header = with_context(fmt::format("{}: {}:1", key, path), [&] {
+    return split_csv_line(without_byte_order_mark(line));
+  });
   std::map<std::string, std::size_t> column;
   for (std::size_t i = 0; i < header.size(); ++i) column[header[i]] = i;
   for (const char* name :
@@ -55,10 +57,12 @@ PublishedTable read_published(const std::string& path, const std::string& source
     }
   }
   PublishedTable table;
+  std::map<PublishedKey, std::size_t> first_line;  ///< Where each entry was read
   for (std::size_t number = 2; std::getline(in, line); ++number) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.empty()) continue;
-    const std::vector<std::string> cells = split_csv_line(line);
+    const std::vector<std::string> cells = with_context(fmt::format("{}: {}:{}", key, path, number),
+                                                        [&] { return split_csv_line(line); });
     if (cells.size() != header.size()) {
       fail("{}: {}:{}: {} cells, expected {} as in the header", key, path, number, cells.size(),
            header.size());
@@ -69,8 +73,22 @@ PublishedTable read_published(const std::string& path, const std::string& source
     metrics.max_f1 = published_number(cells[column["max_f1"]], where);
     metrics.auc = published_number(cells[column["auc"]], where);
     metrics.source = source;
-    table[{cells[column["dataset"]], cells[column["sequence"]], cells[column["head"]],
-           cells[column["projection"]]}] = metrics;
+    const PublishedKey entry{cells[column["dataset"]], cells[column["sequence"]],
+                             cells[column["head"]], cells[column["projection"]]};
+    const auto [it, added] = table.emplace(entry, metrics);
+    if (!added) {
+      const auto& earlier = it->second;
+      if (earlier.recall_at_1 != metrics.recall_at_1 || earlier.max_f1 != metrics.max_f1 ||
+          earlier.auc != metrics.auc) {
+        fail(
+            "{}: {}:{}: a second row for dataset '{}', sequence '{}', head '{}', projection '{}' "
+            "with other numbers than line {}: which one was published? Keep one",
+            key, path, number, std::get<0>(entry), std::get<1>(entry), std::get<2>(entry),
+            std::get<3>(entry), first_line[entry]);
+      }
+      continue;  // the same numbers twice: harmless
+    }
+    first_line[entry] = number;
   }
   return table;
 }

@@ -10,6 +10,7 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace lidarpr {
@@ -57,6 +58,10 @@ class InternalError : public std::logic_error {
  public:
   using std::logic_error::logic_error;
 };
+
+/// `text` with every byte that is neither printable ASCII, a newline, a tab nor part of a
+/// valid UTF-8 sequence written as \xNN: safe to print whatever file it was read from.
+std::string printable_text(std::string_view text);
 
 /// Throws lidarpr::Error with a fmt-formatted message.
 template <typename... Args>

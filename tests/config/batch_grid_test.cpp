@@ -104,6 +104,46 @@ eval:
   EXPECT_EQ(config.regime, eval::Regime::kIntra);  // the batch's own section is unchanged
 }
 
+TEST(BatchGrid, PublishedNumbersMayComeQuotedAsSpreadsheetsWriteThem) {
+  testing::TempDir dir;
+  // pandas' QUOTE_ALL, a spreadsheet's byte-order mark and CRLF line ends.
+  const std::string quoted =
+      "\xEF\xBB\xBF\"dataset\",\"sequence\",\"head\",\"projection\",\"recall_at_1\",\"max_f1\","
+      "\"auc\"\r\n"
+      "\"kitti\",\"02\",\"netvlad\",\"bev\",\"0.912\",\"0.954\",\"0.967\"\r\n"
+      "\"kitti\",\"05\",\"netvlad\",\"bev\",\"0.949\",\"\",\"0.995\"\r\n";
+  const auto config =
+      load_experiment(dir.write("grid.yaml", grid_yaml(dir, quoted)), {}).config.eval;
+  ASSERT_EQ(config.batch.size(), 5u);
+  EXPECT_EQ(config.batch[1].published.recall_at_1, 0.912);
+  EXPECT_EQ(config.batch[3].published.auc, 0.995);
+  EXPECT_FALSE(config.batch[3].published.max_f1.has_value());
+}
+
+TEST(BatchGrid, TwoConflictingRowsForOneEntryAreRefused) {
+  testing::TempDir dir;
+  const std::string header = "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n";
+  // The same numbers twice are harmless (a table merged from two sources).
+  const auto twice =
+      load_experiment(
+          dir.write("grid.yaml", grid_yaml(dir, header + "kitti,02,netvlad,bev,0.9,,\n"
+                                                         "kitti,02,netvlad,bev,0.9,,\n")),
+          {})
+          .config.eval;
+  EXPECT_EQ(twice.batch[1].published.recall_at_1, 0.9);
+  try {
+    load_experiment(dir.write("grid.yaml", grid_yaml(dir, header + "kitti,02,netvlad,bev,0.9,,\n"
+                                                                   "kitti,05,netvlad,bev,0.8,,\n"
+                                                                   "kitti,02,netvlad,bev,0.7,,\n")),
+                    {});
+    FAIL() << "two rows for kitti 02 netvlad bev were accepted";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("published.csv:4: a second row for dataset 'kitti', "
+                                        "sequence '02', head 'netvlad', projection 'bev' with "
+                                        "other numbers than line 2"));
+  }
+}
+
 TEST(BatchGrid, ErrorsNameTheGridKey) {
   testing::TempDir dir;
   auto expect_error = [&](const std::string& yaml, const std::string& message) {
@@ -135,6 +175,10 @@ TEST(BatchGrid, ErrorsNameTheGridKey) {
                          "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
                          "kitti,02,netvlad,bev,0.9\n"),
                "published.csv:2: 5 cells, expected 7 as in the header");
+  expect_error(grid_yaml(dir,
+                         "dataset,sequence,head,projection,recall_at_1,max_f1,auc\n"
+                         "kitti,\"02,netvlad,bev,0.9,0.9,0.9\n"),
+               "published.csv:2: the quote opened at column 7 is not closed on its line");
   expect_error(grid + "bank: b, presets: [kitti_best]}\n", "eval.batch_grid[0].presets");
   expect_error(grid + "bank: b, regime: inter}\n", "inter regime needs a database bank template");
 }

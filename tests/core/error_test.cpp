@@ -21,6 +21,16 @@ TEST(Error, ContextIsPrependedOutermostFirst) {
   }
 }
 
+TEST(Error, RawBytesOfAHostileFileArePrintedEscaped) {
+  // What a JSON parser quotes of a garbage file ("last read: ..."): control bytes and
+  // invalid UTF-8 become \xNN; text, newlines and valid UTF-8 (a degree sign) stay.
+  const std::string garbage = std::string("last read: '\x01\x1b[2J\xff\xfe'") + "\n30\xc2\xb0";
+  const Error error("state.json: " + garbage);
+  EXPECT_STREQ(error.what(), "state.json: last read: '\\x01\\x1b[2J\\xff\\xfe'\n30\xc2\xb0");
+  EXPECT_EQ(printable_text("\xe2\x82"), "\\xe2\\x82");  // a truncated 3-byte sequence
+  EXPECT_EQ(printable_text("tab\tok"), "tab\tok");
+}
+
 TEST(Error, WithContextReturnsTheBodyValue) {
   EXPECT_EQ(with_context("ctx", [] { return 42; }), 42);
 }

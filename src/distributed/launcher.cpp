@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -38,6 +39,9 @@ WorkerExit decode(int rank, int status) {
 }
 
 std::string describe(const WorkerExit& exit) {
+  if (exit.stopped_by_launcher) {
+    return fmt::format("rank {} was stopped by the launcher after another rank failed", exit.rank);
+  }
   return exit.signaled
              ? fmt::format("rank {} was killed by signal {}", exit.rank, exit.exit_code - 128)
              : fmt::format("rank {} exited with {}", exit.rank, exit.exit_code);
@@ -82,6 +86,7 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
   const std::string threads = std::to_string(std::max(1u, cores / static_cast<unsigned>(workers)));
   std::vector<pid_t> pids;
+  const pid_t launcher = ::getpid();
   for (int rank = 0; rank < workers; ++rank) {
     const pid_t pid = ::fork();
     if (pid < 0) fail("cannot start worker {} of {}: fork failed", rank, workers);
@@ -89,6 +94,12 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
       // Own process group: the terminal's Ctrl-C reaches the launcher, which forwards it
       // once (a second SIGINT would make a worker quit without saving).
       ::setpgid(0, 0);
+      // A worker dies with its launcher: if the launcher goes (kill -9, a crash), the
+      // kernel sends the worker SIGINT, which stops it as Ctrl-C does (training finishes its
+      // step and saves). The death signal survives execv; a launcher that died before
+      // prctl ran is caught by the parent check.
+      ::prctl(PR_SET_PDEATHSIG, SIGINT);
+      if (::getppid() != launcher) ::_exit(130);
       ::setenv("RANK", std::to_string(rank).c_str(), 1);
       ::setenv("LOCAL_RANK", std::to_string(rank).c_str(), 1);
       ::setenv("WORLD_SIZE", std::to_string(workers).c_str(), 1);
@@ -118,6 +129,7 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
   LaunchResult result;
   result.workers.resize(pids.size());
   std::vector<bool> done(pids.size(), false);
+  std::vector<bool> killed_here(pids.size(), false);  ///< SIGKILLed by the launcher's grace rule
   std::size_t remaining = pids.size();
   bool failed = false;
   auto kill_deadline = std::chrono::steady_clock::time_point::max();
@@ -129,7 +141,10 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
     }
     if (std::chrono::steady_clock::now() > kill_deadline) {
       for (std::size_t r = 0; r < pids.size(); ++r) {
-        if (!done[r]) ::kill(pids[r], SIGKILL);
+        if (!done[r]) {
+          ::kill(pids[r], SIGKILL);
+          killed_here[r] = true;
+        }
       }
       kill_deadline = std::chrono::steady_clock::time_point::max();
     }
@@ -144,6 +159,8 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
       done[r] = true;
       --remaining;
       result.workers[r] = decode(static_cast<int>(r), status);
+      result.workers[r].stopped_by_launcher = killed_here[r] && result.workers[r].signaled &&
+                                              result.workers[r].exit_code == 128 + SIGKILL;
       const int code = result.workers[r].exit_code;
       if (code != 0 && code != 130 && !failed) {
         failed = true;
@@ -164,7 +181,14 @@ LaunchResult launch_local_workers(int workers, const std::vector<std::string>& a
   for (const auto& w : result.workers) {
     if (w.exit_code == 0) continue;
     result.summary += (result.summary.empty() ? "" : "; ") + describe(w);
-    if (result.exit_code == 0 && w.exit_code != 130) result.exit_code = w.exit_code;
+    // The failure that caused the stop, not the launcher's own SIGKILL of the others.
+    if (result.exit_code == 0 && w.exit_code != 130 && !w.stopped_by_launcher) {
+      result.exit_code = w.exit_code;
+    }
+  }
+  for (const auto& w : result.workers) {
+    if (result.exit_code == 0 && w.exit_code != 0 && w.exit_code != 130)
+      result.exit_code = w.exit_code;
   }
   if (all_stopped) result.exit_code = 130;
   return result;

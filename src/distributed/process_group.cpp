@@ -3,7 +3,9 @@
 #include <fmt/format.h>
 #include <torch/torch.h>
 
+#include <chrono>
 #include <cstring>
+#include <thread>
 
 #include "core/error.h"
 #include "model/torch_compat.h"
@@ -68,19 +70,46 @@ std::unique_ptr<ProcessGroup> ProcessGroup::connect(const WorldInfo& world, Back
   impl->timeout = timeout;
   const bool nccl = backend == Backend::kNccl || (backend == Backend::kAuto && cuda);
   impl->backend = nccl ? "nccl" : "gloo";
+  const auto start = std::chrono::steady_clock::now();
+  const double timeout_s = static_cast<double>(timeout.count()) / 1000.0;
+  require_resolvable_master(world);
+  if (world.rank > 0) wait_for_rendezvous(world, timeout_s);
   try {
     c10d::TCPStoreOptions options;
     options.port = static_cast<std::uint16_t>(world.master_port);
     options.isServer = world.rank == 0;
     options.numWorkers = static_cast<std::size_t>(world.world_size);
-    options.waitWorkers = true;
+    options.waitWorkers = false;  // counted below, against one deadline
     options.timeout = timeout;
     impl->store = c10::make_intrusive<c10d::TCPStore>(world.master_addr, options);
   } catch (const std::exception& error) {
-    fail("rank {} of {}: cannot {} the rendezvous at {}:{} within {} s ({}){}", world.rank,
-         world.world_size, world.rank == 0 ? "serve" : "reach", world.master_addr,
-         world.master_port, timeout.count() / 1000.0, Impl::first_line(error.what()),
-         world.rank == 0 ? " - is MASTER_PORT already in use?" : "");
+    const std::string what = Impl::first_line(error.what());
+    const bool port_taken = what.find("in use") != std::string::npos;
+    fail("rank {} of {}: cannot {} the rendezvous at {}:{}{} ({}){}", world.rank, world.world_size,
+         world.rank == 0 ? "serve" : "reach", world.master_addr, world.master_port,
+         port_taken ? std::string() : fmt::format(" within {} s", timeout_s), what,
+         port_taken ? " - MASTER_PORT is already in use: choose another" : "");
+  }
+  // Every rank counts itself in and waits for the others within timeout_s of starting:
+  // a missing peer is named after the timeout, not after the store's and the backend's own
+  // waits added up (twice the timeout and more).
+  const auto deadline = start + timeout;
+  std::int64_t joined = 0;
+  impl->run("counting the workers at the rendezvous", [&] {
+    joined = impl->store->add("lidarpr/joined", 1);
+    while (joined < world.world_size) {
+      if (std::chrono::steady_clock::now() >= deadline) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      joined = impl->store->add("lidarpr/joined", 0);
+    }
+  });
+  if (joined < world.world_size) {
+    fail(
+        "rank {} of {}: {} of {} workers reached the rendezvous at {}:{} within "
+        "train.distributed.timeout_s = {} s: the others did not start, died, or were given "
+        "another MASTER_ADDR / MASTER_PORT",
+        world.rank, world.world_size, joined, world.world_size, world.master_addr,
+        world.master_port, timeout_s);
   }
   if (nccl) {
 #ifdef USE_C10D_NCCL

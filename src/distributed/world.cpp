@@ -1,13 +1,17 @@
 #include "distributed/world.h"
 
 #include <arpa/inet.h>
+#include <netdb.h>
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <memory>
+#include <thread>
 
 #include "core/error.h"
 
@@ -67,6 +71,59 @@ WorldInfo world_from_environment(const Environment& environment) {
   world.master_addr = required("MASTER_ADDR");
   world.master_port = integer_variable("MASTER_PORT", required("MASTER_PORT"), 1, 65535);
   return world;
+}
+
+namespace {
+
+/// The addresses of MASTER_ADDR:MASTER_PORT, or an error naming MASTER_ADDR.
+std::unique_ptr<addrinfo, void (*)(addrinfo*)> resolve_master(const WorldInfo& world) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const int status = ::getaddrinfo(world.master_addr.c_str(),
+                                   std::to_string(world.master_port).c_str(), &hints, &found);
+  if (status != 0 || found == nullptr) {
+    fail(
+        "rank {} of {}: MASTER_ADDR '{}' does not resolve to an address ({}): set it to the "
+        "host name or IP of rank 0",
+        world.rank, world.world_size, world.master_addr, ::gai_strerror(status));
+  }
+  return {found, ::freeaddrinfo};
+}
+
+bool accepts_connections(const addrinfo* addresses) {
+  for (const addrinfo* a = addresses; a != nullptr; a = a->ai_next) {
+    const int fd = ::socket(a->ai_family, a->ai_socktype, a->ai_protocol);
+    if (fd < 0) continue;
+    const bool connected = ::connect(fd, a->ai_addr, a->ai_addrlen) == 0;
+    ::close(fd);
+    if (connected) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+void require_resolvable_master(const WorldInfo& world) {
+  resolve_master(world);
+}
+
+void wait_for_rendezvous(const WorldInfo& world, double timeout_s) {
+  const auto addresses = resolve_master(world);
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                    std::chrono::duration<double>(timeout_s));
+  while (!accepts_connections(addresses.get())) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      fail(
+          "rank {} of {}: nothing accepted connections at MASTER_ADDR:MASTER_PORT {}:{} within "
+          "train.distributed.timeout_s = {} s: rank 0 did not start, or died, or listens "
+          "elsewhere",
+          world.rank, world.world_size, world.master_addr, world.master_port, timeout_s);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
 }
 
 int free_local_port() {

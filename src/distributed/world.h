@@ -39,6 +39,15 @@ Environment process_environment();
 /// what was expected.
 WorldInfo world_from_environment(const Environment& environment = process_environment());
 
+/// Throws lidarpr::Error naming MASTER_ADDR when `world.master_addr` does not resolve to an
+/// address (checked before the rendezvous, whose own error would not say so).
+void require_resolvable_master(const WorldInfo& world);
+
+/// A worker of rank > 0: waits until something accepts TCP connections at MASTER_ADDR:
+/// MASTER_PORT, trying every 100 ms, and throws lidarpr::Error after `timeout_s` seconds
+/// (c10d's own connect retries back off exponentially and overshoot the timeout twofold).
+void wait_for_rendezvous(const WorldInfo& world, double timeout_s);
+
 /// A TCP port on 127.0.0.1 that is free now (bound and released), for a standalone
 /// rendezvous of local workers.
 int free_local_port();

@@ -5,10 +5,13 @@
 #include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <signal.h>
 
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "cli/tiny_experiment.h"
@@ -179,6 +182,46 @@ TEST(DistributedTrain, CtrlCOnOneWorkerSavesOnceAndBothExit130) {
   EXPECT_THAT(resumed.output, HasSubstr("the workers stopped after saving"));
 }
 
+/// Pids of the running processes started as /proc/self/exe (the launcher's workers) whose
+/// command line holds `needle`.
+std::vector<int> workers_with(const std::string& needle) {
+  std::vector<int> pids;
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    const std::string cmdline = testing::read_text(entry.path() / "cmdline");
+    if (cmdline.rfind(std::string("/proc/self/exe") + '\0', 0) != 0) continue;
+    if (cmdline.find(needle) == std::string::npos) continue;
+    // A zombie (exited, not yet reaped by its new parent) is gone for this purpose.
+    if (testing::read_text(entry.path() / "stat").find(") Z ") != std::string::npos) continue;
+    pids.push_back(std::stoi(name));
+  }
+  return pids;
+}
+
+TEST(DistributedTrain, KillingTheLauncherStopsItsWorkersAfterTheySave) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  const std::string args = arguments_of(prepare(work, backbone, 200));
+  // kill -9 of the launcher once an epoch has passed: nothing can forward a signal then.
+  const auto killed = testing::run_command(fmt::format(
+      "cd '{0}'; '{1}' train {2} --set experiment=orphans --nproc-per-node 2 > launcher.log 2>&1 "
+      "& p=$!; for i in $(seq 1200); do grep -Eq 'epoch [0-9]+/[0-9]+:' launcher.log && break; "
+      "sleep 0.1; done; kill -KILL $p; wait $p; echo \"launcher $?\"",
+      work.path().string(), testing::lidarpr_binary(), args));
+  EXPECT_THAT(killed.output, HasSubstr("launcher 137"));
+  // The workers notice (PR_SET_PDEATHSIG), finish their step, save once and exit.
+  for (int i = 0; i < 600 && !workers_with(work.path().string()).empty(); ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  const auto left = workers_with(work.path().string());
+  for (const int pid : left) ::kill(pid, SIGKILL);
+  EXPECT_TRUE(left.empty()) << left.size() << " workers outlived their launcher by 60 s";
+  const std::string log = testing::read_text(work / "launcher.log");
+  EXPECT_THAT(log, HasSubstr("continue with `lidarpr train --resume")) << log;
+  EXPECT_TRUE(fs::exists(run_of(work, "orphans") / "checkpoints" / "last")) << log;
+}
+
 TEST(DistributedExport, TwoWorkersWriteTheBytesOfOneProcess) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
@@ -278,10 +321,12 @@ TEST(DistributedTrain, BadEnvironmentAndTakenPortAreUserErrors) {
                   "wait $!; echo \"first $?\"; cat first.log",
                   env, testing::lidarpr_binary(), config.string()));
   EXPECT_THAT(taken.output, HasSubstr("second 1"));
-  EXPECT_THAT(taken.output, HasSubstr("is MASTER_PORT already in use?"));
+  EXPECT_THAT(taken.output, HasSubstr("MASTER_PORT is already in use: choose another"));
   EXPECT_THAT(taken.output, HasSubstr("first 1"));
   EXPECT_THAT(taken.output, HasSubstr("cannot serve the rendezvous at 127.0.0.1:"));
-  EXPECT_THAT(taken.output, HasSubstr("failed within train.distributed.timeout_s = 3 s"));
+  // The first names the peer that never came, after its timeout.
+  EXPECT_THAT(taken.output, HasSubstr("1 of 2 workers reached the rendezvous at 127.0.0.1:"));
+  EXPECT_THAT(taken.output, HasSubstr("within train.distributed.timeout_s = 3 s"));
 }
 
 }  // namespace

@@ -1,9 +1,16 @@
 #include "distributed/world.h"
 
+#include <arpa/inet.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <cstdlib>
 #include <map>
+#include <thread>
 
 #include "core/error.h"
 #include "distributed/launcher.h"
@@ -72,6 +79,85 @@ TEST(World, FreePortsAreUsablePorts) {
   const int port = free_local_port();
   EXPECT_GT(port, 0);
   EXPECT_LE(port, 65535);
+}
+
+TEST(World, AnUnresolvableMasterAddressIsNamed) {
+  WorldInfo world;
+  world.rank = 1;
+  world.world_size = 2;
+  world.master_addr = "no-such-host.invalid";
+  world.master_port = 29500;
+  try {
+    require_resolvable_master(world);
+    FAIL() << "no-such-host.invalid resolved";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("rank 1 of 2: MASTER_ADDR 'no-such-host.invalid' does not "
+                                        "resolve to an address"));
+  }
+}
+
+TEST(World, AMissingRankZeroFailsAfterTheTimeoutAndNotLater) {
+  WorldInfo world;
+  world.rank = 1;
+  world.world_size = 2;
+  world.master_port = free_local_port();  // nothing listens there
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    wait_for_rendezvous(world, 0.5);
+    FAIL() << "nothing listens, yet the rendezvous was reached";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("within train.distributed.timeout_s = 0.5 s"));
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_GE(seconds, 0.5);
+  EXPECT_LT(seconds, 2.0);
+}
+
+TEST(World, TheRendezvousIsReachedOnceRankZeroListens) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(fd, 0);
+  sockaddr_in address{};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof(address)), 0);
+  ASSERT_EQ(::listen(fd, 4), 0);
+  socklen_t length = sizeof(address);
+  ASSERT_EQ(::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length), 0);
+  WorldInfo world;
+  world.rank = 1;
+  world.world_size = 2;
+  world.master_port = ntohs(address.sin_port);
+  wait_for_rendezvous(world, 5.0);
+  ::close(fd);
+}
+
+/// Not a test of its own: the body of the workers that Launcher.TheSummaryTellsTheFailure
+/// starts (this binary, filtered to this case, with LIDARPR_LAUNCHER_TEST_WORKER set): rank 1
+/// fails with 3, rank 0 waits to be stopped. Run by ctest directly, it returns at once.
+TEST(LauncherWorker, ActsAsARankWhenLaunched) {
+  if (std::getenv("LIDARPR_LAUNCHER_TEST_WORKER") == nullptr) return;
+  const char* rank = std::getenv("RANK");
+  if (rank != nullptr && std::string(rank) == "1") std::_Exit(3);
+  std::this_thread::sleep_for(std::chrono::seconds(60));
+  std::_Exit(0);
+}
+
+TEST(Launcher, TheSummaryTellsTheFailureFromTheStopItCaused) {
+  ::setenv("LIDARPR_LAUNCHER_TEST_WORKER", "1", 1);
+  const auto start = std::chrono::steady_clock::now();
+  const LaunchResult result =
+      launch_local_workers(2, {"--gtest_filter=LauncherWorker.ActsAsARankWhenLaunched"}, 0.5);
+  ::unsetenv("LIDARPR_LAUNCHER_TEST_WORKER");
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(), 30.0);
+  EXPECT_EQ(result.exit_code, 3);
+  ASSERT_EQ(result.workers.size(), 2u);
+  EXPECT_TRUE(result.workers[0].stopped_by_launcher);
+  EXPECT_FALSE(result.workers[1].stopped_by_launcher);
+  EXPECT_THAT(result.summary, HasSubstr("rank 0 was stopped by the launcher after another rank "
+                                        "failed"));
+  EXPECT_THAT(result.summary, HasSubstr("rank 1 exited with 3"));
+  EXPECT_THAT(result.summary, ::testing::Not(HasSubstr("killed by signal 9")));
 }
 
 TEST(Launcher, TheWorkersCommandLineDropsTheLaunchOption) {

@@ -26,6 +26,7 @@ endfunction()
 lidarpr_add_test(core
   core/atomic_file_test.cpp
   core/checksum_test.cpp
+  core/csv_test.cpp
   core/error_test.cpp
   core/float_buffer_test.cpp
   core/npy_test.cpp
@@ -176,6 +177,7 @@ lidarpr_add_test(scancontext
 # Online place recognition used as a SLAM system uses it: an in-memory simulated session
 # and the tiny backbone of the model tests (shared fixture folder).
 lidarpr_add_test(recognition
+  recognition/map_validation_test.cpp
   recognition/recognizer_test.cpp
   model/model_fixture.cpp
   LIBS lidarpr::recognition lidarpr::sim GTest::gmock)
@@ -196,8 +198,8 @@ if(LIDARPR_WITH_PCL)  # the PCD mutants are compressed with PCL's LZF, an indepe
   add_executable(lidarpr_fuzz fuzz/fuzz_main.cpp fuzz/fuzz_targets.cpp fuzz/mutator.cpp)
   target_include_directories(lidarpr_fuzz PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_include_directories(lidarpr_fuzz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-  target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::config
-                        ${PCL_IO_LIBRARIES})
+  target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::recognition
+                        lidarpr::config ${PCL_IO_LIBRARIES})
   target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   lidarpr_set_warnings(lidarpr_fuzz)
   add_test(NAME Fuzz.RegressionCorpus

@@ -45,7 +45,7 @@ struct ExperimentConfig {
 
 /// The parts of `config` the trainer reads.
 inline train::TrainerSettings training_settings(const ExperimentConfig& config) {
-  return {config.seed, config.model, config.train, config.output};
+  return {config.seed, config.model, config.train, config.output, {}};
 }
 
 }  // namespace lidarpr

@@ -12,22 +12,17 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-/// Rows of a 3x4 row-major matrix -> isometry; the rotation must be orthonormal (KITTI
-/// files carry 1e-6-ish rounding, so the tolerance is loose but still catches garbage).
+/// Rows of a 3x4 row-major matrix -> isometry; it must be rigid (rigid_defect).
 Eigen::Isometry3d isometry_from_3x4(const std::vector<double>& v, const TextLocation& at) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   for (int r = 0; r < 3; ++r) {
     for (int c = 0; c < 4; ++c) m(r, c) = v[static_cast<std::size_t>(r * 4 + c)];
   }
-  if (!m.allFinite()) fail("{}:{}: pose holds NaN or Inf", at.file->string(), at.line);
-  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-  const double error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (error > 1e-3 || R.determinant() < 0) {
-    fail("{}:{}: the 3x3 rotation is not orthonormal (|R^T R - I| = {:.3g}, det = {:.3g})",
-         at.file->string(), at.line, error, R.determinant());
+  if (const std::string defect = rigid_defect(m); !defect.empty()) {
+    fail("{}:{}: {}", at.file->string(), at.line, defect);
   }
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.linear() = R;
+  pose.linear() = m.topLeftCorner<3, 3>();
   pose.translation() = m.topRightCorner<3, 1>();
   return pose;
 }
@@ -80,6 +75,22 @@ void check_increasing(Stamp previous, Stamp current, std::size_t previous_line,
 }
 
 }  // namespace
+
+std::string rigid_defect(const Eigen::Matrix4d& T) {
+  if (!T.allFinite()) return "pose holds NaN or Inf";
+  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
+  const double error = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (error > 1e-3 || R.determinant() < 0) {
+    return fmt::format("the 3x3 rotation is not orthonormal (|R^T R - I| = {:.3g}, det = {:.3g})",
+                       error, R.determinant());
+  }
+  const Eigen::RowVector4d bottom = T.row(3);
+  if (bottom != Eigen::RowVector4d(0, 0, 0, 1)) {
+    return fmt::format("the bottom row is [{} {} {} {}], expected [0 0 0 1]", bottom(0), bottom(1),
+                       bottom(2), bottom(3));
+  }
+  return {};
+}
 
 Eigen::Matrix3d rotation_from_rpy(double roll, double pitch, double yaw) {
   return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()) *

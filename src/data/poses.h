@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace lidarpr::data {
@@ -23,6 +24,12 @@ struct StampedPose {
   double time_s = 0;
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
 };
+
+/// Why `T` is not a rigid transform, empty when it is: every value finite, the 3x3 rotation
+/// orthonormal within 1e-3 (KITTI files carry 1e-6-ish rounding, so the tolerance is loose
+/// but still catches a scaled or sheared matrix) with determinant +1, and the bottom row
+/// 0 0 0 1. The one rule for every pose lidarpr reads (pose files, banks, maps).
+std::string rigid_defect(const Eigen::Matrix4d& T);
 
 /// KITTI `poses/XX.txt`: one 3x4 row-major `T_w_cam0` per line; line i = frame i. Blank
 /// lines are allowed only at the end. Throws naming file and line for a malformed line or

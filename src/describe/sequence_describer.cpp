@@ -81,6 +81,8 @@ struct SequenceDescriber::Impl {
     meta.describer = describer;
     meta.checkpoint_checksum = checksum;
     meta.projection_hash = projection_hash(config, kind);
+    meta.projection = projection::projection_name(kind);
+    meta.backbone_checksum = hex64(model.backbone_info().checksum);
     meta.model_hash = model_hash;
     meta.dataset = data::format_name(config.dataset.format);
     meta.sequence = sequence;
@@ -119,6 +121,10 @@ SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOpt
   impl_ = std::make_unique<Impl>(config, std::move(options));
   if (!checkpoint.empty()) {
     impl_->model.load_checkpoint(checkpoint);
+    model::require_trained_on(
+        impl_->model,
+        {projection::projection_name(impl_->kind), projection_hash(impl_->config, impl_->kind)},
+        checkpoint);
     if (impl_->model.head_needs_initialization()) {
       fail(
           "checkpoint {} holds a NetVLAD head whose clusters were never initialised (not written "

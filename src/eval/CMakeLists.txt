@@ -3,6 +3,7 @@
 add_library(lidarpr_eval STATIC
   bank.cpp
   batch.cpp
+  describer_identity.cpp
   descriptors.cpp
   evaluate.cpp
   ground_truth_file.cpp

@@ -19,6 +19,7 @@
 #include "core/npy.h"
 #include "core/rng.h"
 #include "core/version.h"
+#include "data/poses.h"
 
 namespace lidarpr::eval {
 namespace fs = std::filesystem;
@@ -128,6 +129,8 @@ nlohmann::json meta_json(const DescriptorBank& bank) {
   nlohmann::json json = {{"format", kBankFormat},
                          {"describer", m.describer},
                          {"checkpoint_checksum", m.checkpoint_checksum},
+                         {"backbone_checksum", m.backbone_checksum},
+                         {"projection", m.projection},
                          {"projection_hash", m.projection_hash},
                          {"model_hash", m.model_hash},
                          {"dataset", m.dataset},
@@ -215,6 +218,12 @@ void DescriptorBank::validate(const std::string& origin) const {
     fail("{}: {} descriptors but {} poses, {} timestamps and {} frame ids (all must match)", origin,
          n, poses.size(), timestamps.size(), frame_ids.size());
   }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (const std::string defect = data::rigid_defect(poses[i].matrix()); !defect.empty()) {
+      fail("{}: pose {} (frame {}) is not a rigid T_world_sensor: {}", origin, i, frame_ids[i],
+           defect);
+    }
+  }
 }
 
 void write_bank(const fs::path& dir, const DescriptorBank& bank,
@@ -286,6 +295,8 @@ DescriptorBank read_bank(const fs::path& dir) {
     if (!meta.is_object()) fail("{}: expected a JSON object", meta_path.string());
     bank.meta.describer = string_or_empty(meta, "describer");
     bank.meta.checkpoint_checksum = string_or_empty(meta, "checkpoint_checksum");
+    bank.meta.backbone_checksum = string_or_empty(meta, "backbone_checksum");
+    bank.meta.projection = string_or_empty(meta, "projection");
     bank.meta.projection_hash = string_or_empty(meta, "projection_hash");
     bank.meta.model_hash = string_or_empty(meta, "model_hash");
     bank.meta.dataset = string_or_empty(meta, "dataset");

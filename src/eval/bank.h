@@ -31,6 +31,8 @@ namespace lidarpr::eval {
 struct BankMeta {
   std::string describer;            ///< Describer name (model and head)
   std::string checkpoint_checksum;  ///< hex64 of the checkpoint file; empty for training-free
+  std::string backbone_checksum;    ///< hex64 of the backbone file; empty for training-free
+  std::string projection;           ///< Projection kind ("bev", ...); empty for training-free
   std::string projection_hash;      ///< hex64 of the projection config
   /// hex64 of what else fixes the descriptors: the seed, the model settings (backbone file
   /// checksum, LoRA, head, input channels) and the head-initialisation frame count. An
@@ -73,7 +75,8 @@ struct DescriptorBank {
   std::size_t size() const { return descriptors.rows; }
   /// Sensor positions in the world frame [m].
   std::vector<Eigen::Vector3d> positions() const;
-  /// Throws lidarpr::Error (naming `origin`) when the arrays disagree in length.
+  /// Throws lidarpr::Error (naming `origin`) when the arrays disagree in length, or a pose
+  /// is not a finite rigid transform (data::require_rigid).
   void validate(const std::string& origin) const;
 };
 
@@ -84,8 +87,8 @@ void write_bank(const std::filesystem::path& dir, const DescriptorBank& bank,
                 const std::function<void(const std::filesystem::path&)>& extra = {});
 
 /// Reads a bank; every error names the file and what was expected. Refuses non-finite
-/// descriptors, poses and timestamps, and an index.faiss that is not exactly the
-/// IndexFlatL2 of descriptors.npy (missing, truncated, damaged or edited).
+/// descriptors, poses and timestamps, poses that are not rigid, and an index.faiss that is not
+/// exactly the IndexFlatL2 of descriptors.npy (missing, truncated, damaged or edited).
 DescriptorBank read_bank(const std::filesystem::path& dir);
 
 /// Reads a bank's index.faiss, after read_bank has verified it.

@@ -31,13 +31,6 @@ using recognition::PlaceRecognizer;
 constexpr const char* kThresholdFormat = "lidarpr-loop-threshold";
 constexpr const char* kGroundTruthFile = "ground_truth_poses.npy";
 
-nlohmann::json identity_json(const recognition::DescriberIdentity& identity) {
-  return {{"name", identity.name},
-          {"dimension", identity.dimension},
-          {"checkpoint_checksum", identity.checkpoint_checksum},
-          {"projection_hash", identity.projection_hash}};
-}
-
 double read_threshold(const fs::path& file, const recognition::DescriberIdentity& identity) {
   std::error_code error;
   if (!fs::is_regular_file(file, error)) {
@@ -58,13 +51,18 @@ double read_threshold(const fs::path& file, const recognition::DescriberIdentity
       !json.contains("describer")) {
     fail("{}: not a threshold written by `lidarpr loop calibrate`", file.string());
   }
-  if (json["describer"] != identity_json(identity)) {
-    fail("{} was calibrated for another model ({}), not this one ({}): calibrate again",
-         file.string(), json["describer"].dump(), identity_json(identity).dump());
+  const auto differences = eval::identity_differences(
+      eval::identity_from_json(json["describer"], file.string()), identity);
+  if (!differences.empty()) {
+    fail("{} was calibrated for another model: {}; calibrate again", file.string(),
+         fmt::join(differences, "; "));
   }
   const double threshold = json["threshold"].get<double>();
-  if (!(threshold > 0) || !std::isfinite(threshold)) {
-    fail("{}: threshold {} is not a positive squared distance", file.string(), threshold);
+  if (!(threshold > 0) || !(threshold <= recognition::kMaxAcceptanceThreshold)) {
+    fail(
+        "{}: threshold {} is not a squared distance of L2-normalised descriptors in (0, 4]: "
+        "calibrate again",
+        file.string(), threshold);
   }
   return threshold;
 }
@@ -188,7 +186,15 @@ double load_map(const LoopReplayOptions& options, const recognition::LoopPolicy&
       fail("{}: expected [{}, 3] positions", (options.map / kGroundTruthFile).string(), n);
     }
     const double* p = poses.data<double>();
-    for (std::size_t i = 0; i < n; ++i) truth.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+    for (std::size_t i = 0; i < n; ++i) {
+      truth.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+      if (!truth.back().allFinite()) {
+        fail(
+            "{}: entry {} holds the position [{}, {}, {}]: the ground truth that scores the "
+            "replay's closures must be finite",
+            (options.map / kGroundTruthFile).string(), i, p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+      }
+    }
   } else {
     // A bank of `lidarpr export`: its poses are the dataset's ground truth.
     for (std::size_t i = 0; i < n; ++i) {
@@ -348,7 +354,7 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
       {"sequence", sequence->id()},
       {"scans", rows.size()},
       {"map_entries_loaded", loaded},
-      {"describer", identity_json(recognizer->describer())},
+      {"describer", eval::identity_to_json(recognizer->describer())},
       {"threshold", summary.threshold},
       {"positive_distance_m", config.eval.positive_distance},
       {"counting", "loop_closure: every scan counts; accepted and a true revisit = TP"},
@@ -398,7 +404,7 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
   auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor(), false);
   // Every candidate that passes the gates is accepted, none verified: the distances decide.
   recognition::LoopPolicy policy = recognizer->policy();
-  policy.threshold = 4.0 + 1e-3;  // above any squared distance of unit vectors
+  policy.threshold = recognition::kMaxAcceptanceThreshold;  // above any distance of unit vectors
   policy.verification.method = recognition::VerificationMethod::kNone;
   recognizer->set_policy(policy);
   std::vector<Eigen::Vector3d> truth;
@@ -413,7 +419,7 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
   const nlohmann::json json = {{"format", kThresholdFormat},
                                {"version", 1},
                                {"threshold", calibration.threshold},
-                               {"describer", identity_json(recognizer->describer())},
+                               {"describer", eval::identity_to_json(recognizer->describer())},
                                {"sequence", sequence->id()},
                                {"target", by_precision ? "precision" : "max_f1"},
                                {"target_precision", config.loop.calibration.target_precision},
@@ -427,8 +433,17 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
                                {"true_negatives", c.true_negatives},
                                {"positive_distance_m", config.eval.positive_distance}};
   const fs::path file = threshold_file(config);
-  fs::create_directories(file.parent_path());
-  atomic_write_file(file, json.dump(2) + "\n");
+  with_context(fmt::format("writing the calibrated threshold to {} ({})", file.string(),
+                           config.loop.threshold_file.empty()
+                               ? "output.root/<experiment>/loop_threshold.json: set "
+                                 "loop.threshold_file to write it elsewhere"
+                               : "loop.threshold_file"),
+               [&] {
+                 std::error_code error;
+                 if (!file.parent_path().empty()) fs::create_directories(file.parent_path(), error);
+                 if (error) fail("cannot create its folder: {}", error.message());
+                 atomic_write_file(file, json.dump(2) + "\n");
+               });
   atomic_write_file(run_dir / "threshold.json", json.dump(2) + "\n");
   if (by_precision && !calibration.target_met) {
     spdlog::warn("no threshold reaches precision {:.3f} on {}: the most precise one is written",

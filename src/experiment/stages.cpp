@@ -17,6 +17,7 @@
 #include "experiment/run_folder.h"
 #include "experiment/training_data.h"
 #include "projection/cache_builder.h"
+#include "projection/cache_key.h"
 #include "projection/sequence_source.h"
 #include "projection/types.h"
 #include "train/cache_source.h"
@@ -115,6 +116,10 @@ train::TrainSummary train_into(const ExperimentConfig& config, const std::filesy
   // A rank's own device and console settings go to the trainer, not into the config text
   // whose hash the checkpoints carry: every rank resumes the same run.
   train::TrainerSettings settings = training_settings(config);
+  settings.input = {
+      data_config.projection,
+      projection::settings_hash(config.preprocess, config.projection,
+                                projection::parse_projection(data_config.projection))};
   if (group != nullptr) {
     settings.model.device = distributed::rank_device(settings.model.device, group->local_rank());
     if (group->rank() > 0) settings.output.progress = ProgressMode::kOff;

@@ -131,10 +131,22 @@ Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device)
     contract_error(path, "it has no method forward_tokens(x) -> (cls, patch map)");
   }
 
-  // Frozen: only LoRA and the head are trained.
-  for (auto parameter : module_.parameters()) {
-    parameter.requires_grad_(false);
-    info_.parameter_count += parameter.numel();
+  // Frozen: only LoRA and the head are trained. A non-finite weight (a diverged
+  // pretraining, a damaged file) would turn every descriptor into NaN: refused here.
+  std::size_t non_finite_tensors = 0;
+  std::string first_non_finite;
+  for (const auto& parameter : module_.named_parameters()) {
+    parameter.value.requires_grad_(false);
+    info_.parameter_count += parameter.value.numel();
+    if (!torch::isfinite(parameter.value).all().item<bool>()) {
+      if (non_finite_tensors++ == 0) first_non_finite = parameter.name;
+    }
+  }
+  if (non_finite_tensors > 0) {
+    fail(
+        "backbone '{}' holds non-finite weights (NaN or infinity) in {} tensor(s), the first "
+        "'{}': a diverged training or a damaged file; export or pretrain it again",
+        path.string(), non_finite_tensors, first_non_finite);
   }
   module_.eval();
 

@@ -44,6 +44,25 @@ void require_meta_types(const nlohmann::json& meta, const std::string& file) {
   if (meta.contains("head_initialized") && !meta["head_initialized"].is_boolean()) {
     wrong("head_initialized", "true or false");
   }
+  if (meta.contains("input")) {
+    if (!meta["input"].is_object()) wrong("input", "an object");
+    for (const char* key : {"projection", "projection_hash"}) {
+      if (meta["input"].contains(key) && !meta["input"][key].is_string()) {
+        wrong(std::string("input.") + key, "a string");
+      }
+    }
+  }
+}
+
+/// Fails naming `file` and the first tensor with a NaN or infinite value: a diverged model
+/// is never written, and a damaged checkpoint never loaded.
+void require_finite_tensor(const at::Tensor& tensor, const std::string& name,
+                           const std::string& file, const char* doing) {
+  const auto bad = (~torch::isfinite(tensor.detach())).sum().item<std::int64_t>();
+  if (bad > 0) {
+    fail("{} model checkpoint '{}': tensor '{}' holds {} non-finite value(s) of {}", doing, file,
+         name, bad, tensor.numel());
+  }
 }
 
 constexpr const char* kFormat = "lidarpr-model-checkpoint";
@@ -118,6 +137,10 @@ void PlaceModel::save_checkpoint(const std::filesystem::path& path) const {
                       {"embed_dim", info.embed_dim}};
   meta["config"] = shaping_config(impl.config);
   meta["head_initialized"] = !impl.head->needs_initialization();
+  if (!impl.input.empty()) {
+    meta["input"] = {{"projection", impl.input.projection},
+                     {"projection_hash", impl.input.projection_hash}};
+  }
 
   torch::serialize::OutputArchive archive;
   std::vector<std::string> names;
@@ -126,6 +149,9 @@ void PlaceModel::save_checkpoint(const std::filesystem::path& path) const {
   if (impl.whitening.fitted()) {
     tensors.emplace_back("whitening.mean", impl.whitening.mean());
     tensors.emplace_back("whitening.projection", impl.whitening.projection());
+  }
+  for (const auto& [name, tensor] : tensors) {
+    require_finite_tensor(tensor, name, path.string(), "refusing to write");
   }
   for (std::size_t i = 0; i < tensors.size(); ++i) {
     names.push_back(tensors[i].first);
@@ -209,6 +235,7 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
     } catch (const c10::Error&) {
       fail("model checkpoint '{}' is truncated: tensor '{}' is missing", file, names[i]);
     }
+    require_finite_tensor(stored, names[i], file, "damaged");
     if (names[i] == "whitening.mean") {
       whitening_mean = stored;
       continue;
@@ -244,9 +271,36 @@ void PlaceModel::load_checkpoint(const std::filesystem::path& path) {
   if (meta.value("head_initialized", false)) {
     if (auto* netvlad = dynamic_cast<NetVladHead*>(impl.head.get())) netvlad->set_initialized();
   }
+  impl.input = ModelInput{};
+  if (meta.contains("input")) {
+    impl.input.projection = meta["input"].value("projection", "");
+    impl.input.projection_hash = meta["input"].value("projection_hash", "");
+  }
   if (impl.lora) impl.lora->unmerge();  // merged weights would hold the old A and B
   spdlog::info("model: loaded checkpoint {} ({} tensors{})", file, names.size(),
                whitening_mean.defined() ? ", with whitening" : "");
+}
+
+void require_trained_on(const PlaceModel& model, const ModelInput& expected,
+                        const std::filesystem::path& checkpoint) {
+  const ModelInput& trained = model.input();
+  if (trained.empty()) {
+    spdlog::warn(
+        "model checkpoint '{}' does not record the projection it was trained on (written before "
+        "lidarpr recorded it): it cannot be checked against the {} images described here",
+        checkpoint.string(), expected.projection);
+    return;
+  }
+  if (trained.projection != expected.projection) {
+    fail("model checkpoint '{}' was trained on {} images, not on the {} images described here",
+         checkpoint.string(), trained.projection, expected.projection);
+  }
+  if (trained.projection_hash != expected.projection_hash) {
+    fail(
+        "model checkpoint '{}' was trained on {} images made with other projection or "
+        "preprocessing settings (settings hash {}, here {}): use the settings it was trained with",
+        checkpoint.string(), trained.projection, trained.projection_hash, expected.projection_hash);
+  }
 }
 
 std::filesystem::path checkpoint_file(const std::filesystem::path& checkpoint) {

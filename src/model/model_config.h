@@ -66,4 +66,17 @@ struct ModelConfig {
   HeadConfig head;
 };
 
+/// What the images a model is trained on are: a checkpoint records it, and a describer
+/// that loads the checkpoint compares it with its own (a model trained on BEV images does
+/// not describe range images). Not a YAML key: set by the trainer from the experiment.
+struct ModelInput {
+  std::string projection;       ///< Projection kind ("bev", "polar", "range", "front")
+  std::string projection_hash;  ///< projection::settings_hash (preprocessing and settings)
+  bool empty() const { return projection.empty() && projection_hash.empty(); }
+  bool operator==(const ModelInput& other) const {
+    return projection == other.projection && projection_hash == other.projection_hash;
+  }
+  bool operator!=(const ModelInput& other) const { return !(*this == other); }
+};
+
 }  // namespace lidarpr::model

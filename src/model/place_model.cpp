@@ -111,6 +111,14 @@ PlaceModel::~PlaceModel() = default;
 PlaceModel::PlaceModel(PlaceModel&&) noexcept = default;
 PlaceModel& PlaceModel::operator=(PlaceModel&&) noexcept = default;
 
+const ModelInput& PlaceModel::input() const {
+  return impl_->input;
+}
+
+void PlaceModel::set_input(const ModelInput& input) {
+  impl_->input = input;
+}
+
 const ModelConfig& PlaceModel::config() const {
   return impl_->config;
 }

@@ -90,11 +90,18 @@ class PlaceModel {
   void fit_whitening(const at::Tensor& descriptors);
   bool whitening_fitted() const;
 
-  /// Writes the trained parts, the backbone's path and checksum and the shaping config keys
-  /// to `path` atomically (temporary file + rename).
+  /// What the model is trained on (recorded in checkpoints); empty until set, or after
+  /// loading a checkpoint that does not record it.
+  const ModelInput& input() const;
+  void set_input(const ModelInput& input);
+
+  /// Writes the trained parts, the backbone's path and checksum, the shaping config keys
+  /// and input() to `path` atomically (temporary file + rename). Throws lidarpr::Error,
+  /// writing nothing, when a trained tensor holds a non-finite value.
   void save_checkpoint(const std::filesystem::path& path) const;
-  /// Restores a checkpoint written by save_checkpoint; fails naming the file and the
-  /// difference when it was made for another backbone or another head/LoRA/adapter config.
+  /// Restores a checkpoint written by save_checkpoint (and its input()); fails naming the
+  /// file and the difference when it was made for another backbone or another
+  /// head/LoRA/adapter config, or when a tensor holds a non-finite value.
   void load_checkpoint(const std::filesystem::path& path);
 
   /// Parts, for tests and tools.
@@ -108,6 +115,13 @@ class PlaceModel {
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+/// After load_checkpoint(`checkpoint`): throws lidarpr::Error naming the file when the
+/// checkpoint records that it was trained on other images than `expected` (another
+/// projection kind or other projection / preprocessing settings); warns when it records
+/// nothing (written before checkpoints carried it).
+void require_trained_on(const PlaceModel& model, const ModelInput& expected,
+                        const std::filesystem::path& checkpoint);
 
 /// The model.pt of a checkpoint given as the file itself or as a checkpoint folder of
 /// `lidarpr train` (<run>/checkpoints/best -> ckpt-<step>/ holding model.pt). Throws

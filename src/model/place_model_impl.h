@@ -25,6 +25,7 @@ struct PlaceModel::Impl {
   Whitening whitening;
   at::Tensor mean, std;  ///< [1, 3, 1, 1] ImageNet normalisation on device
   bool training = false;
+  ModelInput input;  ///< What it is trained on (checkpoints record it)
 
   Impl(const ModelConfig& cfg, std::uint64_t seed);
   /// Checks and converts images, adapts channels, normalises: [B, 3, H, W] on device.

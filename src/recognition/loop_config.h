@@ -39,6 +39,12 @@ struct VerificationConfig {
   double max_fitness = 0.1;        ///< Mean squared inlier distance [m^2]
 };
 
+/// The largest acceptance threshold that means something: squared L2 distances between
+/// L2-normalised descriptors lie in [0, 4], so a threshold above 4 accepts every candidate
+/// whatever its descriptor; the 1e-3 is float rounding (the calibrator's accept-all
+/// threshold sits just above the largest distance it saw).
+inline constexpr double kMaxAcceptanceThreshold = 4.0 + 1e-3;
+
 /// Which past entries may close a loop with the current scan, and when one does. The paper's
 /// time-window regime ("the navigation algorithm searches for loop closure only within past
 /// measures and within a certain uncertainty radius of past entries") made operational.

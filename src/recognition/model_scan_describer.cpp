@@ -63,9 +63,14 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
         projection::projection_name(options.kind), spec.channels.size(),
         options.model.input_channels);
   }
+  m.identity.projection = projection::projection_name(options.kind);
+  m.identity.projection_hash =
+      projection::settings_hash(options.preprocess, options.projection, options.kind);
+  m.identity.backbone_checksum = hex64(m.model.backbone_info().checksum);
   if (!options.checkpoint.empty()) {
     const auto file = model::checkpoint_file(options.checkpoint);
     m.model.load_checkpoint(file);
+    model::require_trained_on(m.model, {m.identity.projection, m.identity.projection_hash}, file);
     if (m.model.head_needs_initialization()) {
       fail("checkpoint {} holds a NetVLAD head whose clusters were never initialised",
            file.string());
@@ -77,8 +82,6 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
       fmt::format("dinov3-{}-{}{}", m.model.head_kind(), projection::projection_name(options.kind),
                   options.checkpoint.empty() ? "-untrained" : "");
   m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
-  m.identity.projection_hash =
-      projection::settings_hash(options.preprocess, options.projection, options.kind);
 }
 
 ModelScanDescriber::~ModelScanDescriber() = default;

@@ -7,6 +7,7 @@
 #include <faiss/utils/distances.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <numeric>
 
@@ -107,34 +108,13 @@ std::vector<std::optional<VerificationCloud>> read_clouds(const fs::path& path,
     cloud->xyz.resize(static_cast<std::size_t>(points) * 3);
     std::memcpy(cloud->xyz.data(), bytes.data() + at, static_cast<std::size_t>(*bytes_needed));
     at += static_cast<std::size_t>(*bytes_needed);
+    for (const float value : cloud->xyz) {
+      if (!std::isfinite(value))
+        bad(fmt::format("cloud {} holds {}", &cloud - clouds.data(), value));
+    }
   }
   if (at != end) bad("bytes after the last cloud");
   return clouds;
-}
-
-/// What a map's meta must match: a bank of another describer is another model's map.
-void require_same_describer(const eval::BankMeta& meta, std::size_t dimension,
-                            const DescriberIdentity& expected, const fs::path& dir) {
-  std::vector<std::string> differences;
-  if (meta.describer != expected.name) {
-    differences.push_back(
-        fmt::format("describer '{}' (this recognizer: '{}')", meta.describer, expected.name));
-  }
-  if (dimension != expected.dimension) {
-    differences.push_back(fmt::format("descriptor dimension {} (this recognizer: {})", dimension,
-                                      expected.dimension));
-  }
-  if (meta.checkpoint_checksum != expected.checkpoint_checksum) {
-    differences.push_back(fmt::format("checkpoint checksum '{}' (this recognizer: '{}')",
-                                      meta.checkpoint_checksum, expected.checkpoint_checksum));
-  }
-  if (meta.projection_hash != expected.projection_hash) {
-    differences.push_back(fmt::format("projection settings {} (this recognizer: {})",
-                                      meta.projection_hash, expected.projection_hash));
-  }
-  if (!differences.empty()) {
-    fail("map {} was made by another model: {}", dir.string(), fmt::join(differences, "; "));
-  }
 }
 
 }  // namespace
@@ -234,6 +214,8 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   }
   bank.meta.describer = describer_.name;
   bank.meta.checkpoint_checksum = describer_.checkpoint_checksum;
+  bank.meta.backbone_checksum = describer_.backbone_checksum;
+  bank.meta.projection = describer_.projection;
   bank.meta.projection_hash = describer_.projection_hash;
   bank.meta.sequence = "online";
   bank.meta.normalized = true;
@@ -250,26 +232,55 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
 
 PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
                         MapIndexConfig index) {
-  const eval::DescriptorBank bank = eval::read_bank(dir);
-  require_same_describer(bank.meta, bank.descriptors.dim, expected, dir);
+  const eval::DescriptorBank bank = eval::read_bank(dir);  // rigid finite poses, equal lengths
+  eval::require_same_identity(eval::identity_of(bank.meta, bank.descriptors.dim), expected,
+                              "map " + dir.string(),
+                              "load it into the recognizer that made it, or build a new map");
   const std::size_t n = bank.size();
+  for (std::size_t i = 1; i < n; ++i) {
+    if (!(bank.timestamps[i] >= bank.timestamps[i - 1])) {
+      fail(
+          "{}: entry {} (frame {}) is stamped {:.6f} s, before entry {} ({:.6f} s): a map's "
+          "timestamps never decrease",
+          (dir / "timestamps.npy").string(), i, bank.frame_ids[i], bank.timestamps[i], i - 1,
+          bank.timestamps[i - 1]);
+    }
+  }
+  const auto read_extra = [&](const char* name, DType dtype) {
+    const fs::path path = dir / name;
+    NpyArray array = read_npy(path);
+    if (array.dtype != dtype ||
+        array.shape != std::vector<std::int64_t>{static_cast<std::int64_t>(n)}) {
+      fail("{}: holds {} of shape [{}], expected {} of shape [{}] (one per entry)", path.string(),
+           dtype_name(array.dtype), fmt::join(array.shape, ", "), dtype_name(dtype), n);
+    }
+    return array;
+  };
   std::vector<std::uint8_t> has_pose(n, 1);
   if (fs::exists(dir / "has_pose.npy")) {
-    const NpyArray array = read_npy(dir / "has_pose.npy");
-    if (array.element_count() != static_cast<std::int64_t>(n)) {
-      fail("{}: {} values for {} entries", (dir / "has_pose.npy").string(), array.element_count(),
-           n);
-    }
+    const NpyArray array = read_extra("has_pose.npy", DType::kUInt8);
     std::copy_n(array.data<std::uint8_t>(), n, has_pose.begin());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (has_pose[i] > 1) {
+        fail("{}: entry {} holds {}, expected 0 or 1", (dir / "has_pose.npy").string(), i,
+             has_pose[i]);
+      }
+    }
   }
   std::vector<double> travelled(n, 0.0);
   if (fs::exists(dir / "travelled.npy")) {
-    const NpyArray array = read_npy(dir / "travelled.npy");
-    if (array.element_count() != static_cast<std::int64_t>(n)) {
-      fail("{}: {} values for {} entries", (dir / "travelled.npy").string(), array.element_count(),
-           n);
-    }
+    const NpyArray array = read_extra("travelled.npy", DType::kFloat64);
     std::copy_n(array.data<double>(), n, travelled.begin());
+    for (std::size_t i = 0; i < n; ++i) {
+      const bool ordered = i == 0 || travelled[i] >= travelled[i - 1];
+      if (!std::isfinite(travelled[i]) || travelled[i] < 0 || !ordered) {
+        fail(
+            "{}: entry {} holds {} m, expected the distance travelled up to it: finite, >= 0 "
+            "and never less than the entry before's{}",
+            (dir / "travelled.npy").string(), i, travelled[i],
+            i == 0 ? std::string() : fmt::format(" ({} m)", travelled[i - 1]));
+      }
+    }
   } else {
     // A bank of `lidarpr export`: its poses are the dataset's, travelled along in order.
     for (std::size_t i = 1; i < n; ++i) {
@@ -290,6 +301,12 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
     map.add(bank.descriptors.row(i), entry, std::move(clouds[i]));
   }
   return map;
+}
+
+std::size_t PlaceMap::entries_without_cloud() const {
+  return static_cast<std::size_t>(
+      std::count_if(clouds_.begin(), clouds_.end(),
+                    [](const auto& cloud) { return !cloud || cloud->size() == 0; }));
 }
 
 }  // namespace lidarpr::recognition

@@ -73,6 +73,9 @@ class PlaceMap {
   /// The entry's verification cloud, nullptr when none was kept.
   const VerificationCloud* cloud(std::int64_t id) const;
 
+  /// Entries without a verification cloud (added without their scan, or saved so).
+  std::size_t entries_without_cloud() const;
+
   /// Appends an entry (its descriptor: dimension() floats); returns its id.
   std::int64_t add(const float* descriptor, const MapEntry& entry,
                    std::optional<VerificationCloud> cloud = std::nullopt);
@@ -87,9 +90,12 @@ class PlaceMap {
   /// may add files of the caller's to it first (e.g. a replay's ground-truth poses).
   void save(const std::filesystem::path& dir,
             const std::function<void(const std::filesystem::path&)>& extra = {}) const;
-  /// Reads a map (or a bank of `lidarpr export`) from `dir`. Throws lidarpr::Error naming
-  /// the folder when it is not one, or when its describer differs from `expected`
-  /// (name, dimension, checkpoint checksum, projection settings): a map of another model.
+  /// Reads a map (or a bank of `lidarpr export`) from `dir`, validated as a whole. Throws
+  /// lidarpr::Error naming the file when it is not one: arrays whose lengths disagree,
+  /// poses that are not finite rigid transforms, timestamps that decrease, travelled
+  /// distances that are not finite, non-negative and non-decreasing, a damaged cloud file;
+  /// or when its describer identity differs from `expected` (eval/describer_identity.h: a
+  /// map of another model, backbone, checkpoint or projection), naming the differences.
   static PlaceMap load(const std::filesystem::path& dir, const DescriberIdentity& expected,
                        MapIndexConfig index = {});
 

@@ -1,6 +1,7 @@
 #include "recognition/place_recognizer.h"
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <cmath>
@@ -42,8 +43,9 @@ void check_policy(const LoopPolicy& p) {
   require(std::isfinite(p.drift_per_m) && p.drift_per_m >= 0, "drift_per_m", p.drift_per_m, ">= 0");
   require(p.top_k >= 1, "top_k", p.top_k, ">= 1");
   if (p.threshold) {
-    require(std::isfinite(*p.threshold) && *p.threshold > 0, "threshold", *p.threshold,
-            "a squared descriptor distance > 0");
+    require(
+        std::isfinite(*p.threshold) && *p.threshold > 0 && *p.threshold <= kMaxAcceptanceThreshold,
+        "threshold", *p.threshold, "a squared distance of L2-normalised descriptors, in (0, 4]");
   }
   const auto& v = p.verification;
   if (v.method != VerificationMethod::kNone) {
@@ -319,6 +321,21 @@ void PlaceRecognizer::save(const std::filesystem::path& dir,
 
 void PlaceRecognizer::load(const std::filesystem::path& dir) {
   PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_);  // the old map stays on error
+  const std::size_t without_cloud = loaded.entries_without_cloud();
+  if (policy().verification.method != VerificationMethod::kNone && without_cloud > 0) {
+    if (without_cloud == loaded.size()) {
+      fail(
+          "map {}: none of its {} entries has a verification cloud (no clouds.bin: a bank of "
+          "`lidarpr export`, or a map saved without verification), so loop.policy.verification "
+          "would reject every candidate: set loop.policy.verification.method none, or save the "
+          "map with verification on",
+          dir.string(), loaded.size());
+    }
+    spdlog::warn(
+        "map {}: {} of its {} entries have no verification cloud; a candidate among them is "
+        "rejected unverified",
+        dir.string(), without_cloud, loaded.size());
+  }
   std::unique_lock lock(map_mutex_);
   map_ = std::move(loaded);
 }

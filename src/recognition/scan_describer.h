@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "data/scan.h"
+#include "eval/describer_identity.h"
 
 namespace lidarpr::recognition {
 
@@ -23,16 +24,11 @@ struct StageTimes {
   }
 };
 
-/// What identifies the descriptors a describer makes: two describers with the same
-/// identity give interchangeable descriptors (a map made by one is searched with the other).
-/// The fields are those of a descriptor bank's meta.json, so a bank written by `lidarpr
-/// export` is a map of the same describer.
-struct DescriberIdentity {
-  std::string name;                 ///< e.g. "dinov3-netvlad-bev"
-  std::size_t dimension = 0;        ///< D
-  std::string checkpoint_checksum;  ///< hex64 of the checkpoint file; empty when untrained
-  std::string projection_hash;      ///< projection::settings_hash of the tensors it describes
-};
+/// What identifies the descriptors a describer makes (eval/describer_identity.h): two
+/// describers with the same identity give interchangeable descriptors (a map made by one is
+/// searched with the other). Its fields are those of a descriptor bank's meta.json, so a
+/// bank written by `lidarpr export` is a map of the same describer.
+using eval::DescriberIdentity;
 
 class ScanDescriber {
  public:

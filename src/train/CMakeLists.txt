@@ -8,6 +8,7 @@ add_library(lidarpr_train STATIC
   curves.cpp
   epoch_plan.cpp
   gradient_buckets.cpp
+  gradient_norm.cpp
   info_nce.cpp
   mining.cpp
   pretrainer.cpp

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -13,6 +14,7 @@
 #include "core/rng.h"
 #include "model/backbone.h"
 #include "model/place_model.h"
+#include "train/gradient_norm.h"
 #include "train/info_nce.h"
 #include "train/schedule.h"
 #include "train/tensor_yaw.h"
@@ -73,8 +75,10 @@ struct Pretrainer::Impl {
     return batch;
   }
 
-  /// One step on pool `pool`: loss and accuracy.
-  std::pair<double, double> step(std::size_t pool, Rng& draw) {
+  /// One step on pool `pool` (`step` counts from 1): loss and accuracy. Throws
+  /// lidarpr::Error naming the step, before the weights change, when the loss or a
+  /// gradient is not finite.
+  std::pair<double, double> step(std::size_t pool, std::int64_t step_number, Rng& draw) {
     const auto& sampler = samplers[pool];
     std::vector<std::size_t> anchors = sampler.anchors();
     draw.shuffle(anchors);
@@ -106,11 +110,22 @@ struct Pretrainer::Impl {
                                  ambiguous, settings.pretrain.temperature);
     optimizer->zero_grad();
     result.loss.backward();
+    const at::Tensor host = torch::stack({result.loss.detach().to(torch::kFloat64),
+                                          squared_gradient_norm(weights, result.loss.options())})
+                                .cpu();
+    const double loss = host[0].item<double>(), gradient_norm2 = host[1].item<double>();
+    if (!std::isfinite(loss) || !std::isfinite(gradient_norm2)) {
+      fail(
+          "pretraining diverged at step {} (pool {}): the {} is {}; nothing was written (lower "
+          "pretrain.lr or set pretrain.grad_clip_norm)",
+          step_number, pools[pool].name, std::isfinite(loss) ? "gradient's squared norm" : "loss",
+          std::isfinite(loss) ? gradient_norm2 : loss);
+    }
     if (settings.pretrain.grad_clip_norm > 0.0) {
       torch::nn::utils::clip_grad_norm_(weights, settings.pretrain.grad_clip_norm);
     }
     optimizer->step();
-    return {result.loss.item<double>(), result.accuracy};
+    return {loss, result.accuracy};
   }
 };
 
@@ -176,7 +191,7 @@ PretrainSummary Pretrainer::run(const std::atomic<bool>& stop,
       static_cast<torch::optim::AdamWOptions&>(group.options()).lr(config.lr * record.lr_factor);
     }
     Rng draw = impl.rng.derive(static_cast<std::uint64_t>(s));
-    std::tie(record.loss, record.accuracy) = impl.step(record.pool, draw);
+    std::tie(record.loss, record.accuracy) = impl.step(record.pool, record.step, draw);
     record.seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - step_start).count();
     summary.steps.push_back(record);
@@ -194,6 +209,12 @@ PretrainSummary Pretrainer::run(const std::atomic<bool>& stop,
 void Pretrainer::save_backbone(const std::filesystem::path& path,
                                const std::vector<std::pair<std::string, std::string>>& provenance) {
   auto& module = impl_->model.backbone().module();
+  for (const auto& parameter : module.named_parameters()) {
+    if (!torch::isfinite(parameter.value).all().item<bool>()) {
+      fail("refusing to write backbone {}: weight '{}' holds a non-finite value", path.string(),
+           parameter.name);
+    }
+  }
   for (const auto& [name, text] : provenance) {
     if (module.hasattr(name)) {
       if (!module.attr(name).isString()) {

@@ -200,6 +200,8 @@ struct TrainerSettings {
   model::ModelConfig model;
   TrainConfig train;
   OutputConfig output;
+  /// What the images are (projection kind and settings hash): checkpoints record it.
+  model::ModelInput input;
 };
 
 }  // namespace lidarpr::train

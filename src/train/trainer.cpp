@@ -25,6 +25,7 @@
 #include "train/curves.h"
 #include "train/epoch_plan.h"
 #include "train/gradient_buckets.h"
+#include "train/gradient_norm.h"
 #include "train/mining.h"
 #include "train/scalar_table.h"
 #include "train/schedule.h"
@@ -185,6 +186,7 @@ Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, 
       model(config.model, config.seed),
       order_rng(Rng(config.seed).derive("train.order")),
       group(process_group) {
+  model.set_input(config.input);
   if (source.size() != frames.size()) {
     fail("the training image source has {} frames but {} poses were given", source.size(),
          frames.size());
@@ -465,19 +467,25 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
     group->all_reduce_sum(shared, "summing the step's loss");
     all_reduce_seconds += seconds_since(collective_start);
   }
-  const at::Tensor host_totals = totals.cpu();
+  // The gradients' squared norm joins the totals: a non-finite loss or gradient is caught
+  // before the optimiser writes it into the weights, in the step's one host copy.
+  const at::Tensor host_totals =
+      torch::cat({totals, squared_gradient_norm(trainable(), totals.options()).view({1})}).cpu();
   const double loss_sum = host_totals[0].item<double>();
   const auto violating = static_cast<std::int64_t>(std::llround(host_totals[1].item<double>()));
+  const double gradient_norm2 = host_totals[2].item<double>();
+  if (!std::isfinite(loss_sum) || !std::isfinite(gradient_norm2)) {
+    fail(
+        "training diverged at epoch {}, step {}: the {} is {}; the step was not applied and the "
+        "last checkpoint is kept (lower train.optimizer lr or enable "
+        "train.optimizer.grad_clip_norm)",
+        epoch + 1, state.global_step + 1,
+        std::isfinite(loss_sum) ? "gradient's squared norm" : "loss",
+        std::isfinite(loss_sum) ? gradient_norm2 : loss_sum);
+  }
   if (tc.optimizer.grad_clip_norm > 0)
     torch::nn::utils::clip_grad_norm_(trainable(), tc.optimizer.grad_clip_norm);
   optimizer->step();
-  if (!std::isfinite(loss_sum)) {
-    fail(
-        "training diverged at epoch {}, step {}: the loss is {} (lower train.optimizer lr or "
-        "enable "
-        "train.optimizer.grad_clip_norm)",
-        epoch + 1, state.global_step + 1, loss_sum);
-  }
 
   StepRecord record;
   record.epoch = epoch;

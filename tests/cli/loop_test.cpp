@@ -11,6 +11,8 @@
 #include <string>
 
 #include "cli/tiny_experiment.h"
+#include "core/atomic_file.h"
+#include "core/npy.h"
 #include "model/model_fixture.h"
 #include "support/test_support.h"
 
@@ -134,6 +136,102 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
       file.string(), (run / "map").string()));
   EXPECT_EQ(result.exit_code, 1);
   EXPECT_THAT(result.output, HasSubstr("was made by another model"));
+}
+
+/// Rewrites `file` (an .npy of float64 values) with every value `value`.
+void fill_npy(const fs::path& file, double value, const std::vector<std::int64_t>& shape) {
+  std::size_t count = 1;
+  for (const auto d : shape) count *= static_cast<std::size_t>(d);
+  write_npy(file, std::vector<double>(count, value), shape);
+}
+
+TEST(LoopCommand, MapsThresholdsAndCheckpointsThatDoNotBelongAreRefused) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  LIDARPR_REQUIRE_TINY_BACKBONE(other_backbone, 2);
+  TempDir work;
+  const auto file = work.write("loops.yaml", experiment(work.path(), backbone));
+  ASSERT_EQ(lidarpr(fmt::format("simulate '{}'", file.string())).exit_code, 0);
+  const fs::path runs = work / "runs" / "loops";
+  ASSERT_EQ(lidarpr(fmt::format("loop calibrate '{}' --sequence 01", file.string())).exit_code, 0);
+  const fs::path threshold_file = runs / "loop_threshold.json";
+  const std::string calibrated = testing::read_text(threshold_file);
+  auto result = lidarpr(fmt::format("loop '{}' --sequence 00 --save-map", file.string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const fs::path map = newest_run(runs) / "map";
+  const std::string replay_01 =
+      fmt::format("loop '{}' --sequence 01 --map '{}'", file.string(), map.string());
+
+  // A threshold outside the range of descriptor distances, in the file or the config.
+  auto edited = nlohmann::json::parse(calibrated);
+  edited["threshold"] = 1e300;
+  atomic_write_file(threshold_file, edited.dump());
+  result = lidarpr(fmt::format("loop '{}' --sequence 00", file.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("threshold 1e+300 is not a squared distance of "
+                                       "L2-normalised descriptors in (0, 4]"));
+  atomic_write_file(threshold_file, calibrated);
+  result = lidarpr(
+      fmt::format("loop '{}' --sequence 00 --set loop.policy.threshold=1e300", file.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("loop.policy.threshold"));
+
+  // Another backbone file: its threshold and its map are another model's.
+  const std::string other = fmt::format("--set model.backbone='{}'", other_backbone.string());
+  result = lidarpr(fmt::format("loop '{}' --sequence 00 {}", file.string(), other));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("was calibrated for another model: backbone checksum"));
+  result = lidarpr(fmt::format("{} {} --set loop.policy.threshold=0.5", replay_01, other));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("was made by another model: backbone checksum"));
+
+  // A map whose travelled distances are NaN: refused by the replay and by calibration,
+  // which then writes no threshold.
+  const std::string travelled = testing::read_text(map / "travelled.npy");
+  fill_npy(map / "travelled.npy", std::nan(""), {30});
+  result = lidarpr(replay_01);
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("travelled.npy: entry 0 holds nan m"));
+  result = lidarpr(
+      fmt::format("loop calibrate '{}' --sequence 01 --map '{}'", file.string(), map.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_EQ(testing::read_text(threshold_file), calibrated);
+  atomic_write_file(map / "travelled.npy", travelled);
+
+  // Ground truth that cannot score the closures.
+  fill_npy(map / "ground_truth_poses.npy", std::nan(""), {30, 3});
+  result = lidarpr(replay_01);
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("ground_truth_poses.npy: entry 0 holds the position"));
+
+  // A threshold file that cannot be written names the key.
+  result = lidarpr(fmt::format("loop calibrate '{}' --sequence 01 --set loop.threshold_file='{}'",
+                               file.string(), (work / "loops.yaml" / "t.json").string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("writing the calibrated threshold to"));
+  EXPECT_THAT(result.output, HasSubstr("(loop.threshold_file)"));
+
+  // A checkpoint trained on BEV images does not describe range images.
+  const std::string train = fmt::format(
+      "--set train.epochs=1 --set train.batch_tuples=4 --set train.tuples.negatives=3 "
+      "--set train.data.frames=0 --set train.validation.fraction=0.3 "
+      "--set train.validation.exclude_frames=5 "
+      "--set 'train.data.sequences=[\"00\"]' --set cache.root='{}'",
+      (work / "cache").string());
+  ASSERT_EQ(lidarpr(fmt::format("cache build '{}' {}", file.string(), train)).exit_code, 0);
+  result = lidarpr(fmt::format("train '{}' {}", file.string(), train));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  fs::path checkpoint;
+  for (const auto& entry : fs::directory_iterator(runs)) {
+    if (fs::exists(entry.path() / "checkpoints" / "last"))
+      checkpoint = entry.path() / "checkpoints" / "last";
+  }
+  ASSERT_FALSE(checkpoint.empty());
+  result =
+      lidarpr(fmt::format("loop '{}' --sequence 00 --checkpoint '{}' {} "
+                          "--set loop.policy.threshold=0.5 --set train.data.projection=range",
+                          file.string(), checkpoint.string(), train));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("was trained on bev images, not on the range images"));
 }
 
 }  // namespace

@@ -19,6 +19,27 @@ using ::testing::HasSubstr;
 
 constexpr double kPi = 3.14159265358979323846;
 
+TEST(RigidDefect, NamesWhatMakesAMatrixNotARigidTransform) {
+  const Eigen::Matrix4d rigid = testing::make_pose(1, 2, 3, 0.3).matrix();
+  EXPECT_EQ(rigid_defect(rigid), "");
+  // KITTI-style rounding (1e-6) is within the tolerance.
+  Eigen::Matrix4d rounded = rigid;
+  rounded(0, 1) += 1e-6;
+  EXPECT_EQ(rigid_defect(rounded), "");
+  Eigen::Matrix4d scaled = rigid;
+  scaled.topLeftCorner<3, 3>() *= 1000.0;
+  EXPECT_THAT(rigid_defect(scaled), HasSubstr("the 3x3 rotation is not orthonormal"));
+  Eigen::Matrix4d mirrored = Eigen::Matrix4d::Identity();
+  mirrored(2, 2) = -1;  // orthonormal, but a reflection
+  EXPECT_THAT(rigid_defect(mirrored), HasSubstr("det = -1"));
+  Eigen::Matrix4d bottom = rigid;
+  bottom.row(3) << 1, 2, 3, 4;
+  EXPECT_EQ(rigid_defect(bottom), "the bottom row is [1 2 3 4], expected [0 0 0 1]");
+  Eigen::Matrix4d nan = rigid;
+  nan(1, 3) = std::nan("");
+  EXPECT_EQ(rigid_defect(nan), "pose holds NaN or Inf");
+}
+
 TEST(KittiPoses, ReadsLinesAndRejectsMalformedOnes) {
   TempDir dir;
   const auto a = testing::make_pose(1, 2, 3, 0.3);

@@ -7,10 +7,12 @@
 
 #include <fstream>
 #include <limits>
+#include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npy.h"
+#include "eval/describer_identity.h"
 #include "eval/eval_fixtures.h"
 #include "support/error_matchers.h"
 #include "support/test_support.h"
@@ -182,7 +184,16 @@ TEST(Bank, NonFiniteValuesAreRefused) {
       lidarpr::testing::ThrowsError(HasSubstr("descriptors.npy: row 3 holds nan at column 5")));
   bank = small_bank();
   bank.poses[2].translation().x() = std::numeric_limits<double>::infinity();
-  write_bank(tmp / "pose", bank);
+  // Poses are checked on both sides: a non-finite one is not written, nor read.
+  EXPECT_THAT([&] { write_bank(tmp / "pose", bank); },
+              lidarpr::testing::ThrowsError(HasSubstr("pose 2 (frame 14) is not a rigid")));
+  write_bank(tmp / "pose", small_bank());
+  std::vector<double> poses(50 * 16, 0.0);
+  for (std::size_t i = 0; i < 50; ++i) {
+    for (std::size_t d = 0; d < 4; ++d) poses[i * 16 + d * 5] = 1.0;
+  }
+  poses[2 * 16 + 3] = std::numeric_limits<double>::infinity();
+  write_npy(tmp / "pose" / "poses.npy", poses, {50, 4, 4});
   EXPECT_THAT([&] { read_bank(tmp / "pose"); },
               lidarpr::testing::ThrowsError(HasSubstr("poses.npy: pose 2 holds inf")));
   bank = small_bank();
@@ -190,6 +201,49 @@ TEST(Bank, NonFiniteValuesAreRefused) {
   write_bank(tmp / "time", bank);
   EXPECT_THAT([&] { read_bank(tmp / "time"); },
               lidarpr::testing::ThrowsError(HasSubstr("timestamps.npy: row 9 holds nan")));
+}
+
+TEST(Bank, PosesThatAreNotRigidAreRefused) {
+  lidarpr::testing::TempDir tmp;
+  write_bank(tmp / "bank", small_bank());
+  std::vector<double> poses(50 * 16, 0.0);
+  for (std::size_t i = 0; i < 50; ++i) {
+    for (std::size_t d = 0; d < 4; ++d) poses[i * 16 + d * 5] = 1.0;
+  }
+  for (std::size_t d = 0; d < 3; ++d) poses[7 * 16 + d * 5] = 1000.0;  // a scaled rotation
+  write_npy(tmp / "bank" / "poses.npy", poses, {50, 4, 4});
+  EXPECT_THAT([&] { read_bank(tmp / "bank"); },
+              lidarpr::testing::ThrowsError(
+                  HasSubstr("pose 7 (frame 24) is not a rigid T_world_sensor: the 3x3 rotation is "
+                            "not orthonormal")));
+  DescriptorBank bank = small_bank();
+  bank.poses[4].matrix().row(3) << 1, 2, 3, 4;
+  EXPECT_THAT([&] { write_bank(tmp / "bent", bank); },
+              lidarpr::testing::ThrowsError(HasSubstr("pose 4 (frame 18) is not a rigid")));
+  EXPECT_FALSE(fs::exists(tmp / "bent"));
+}
+
+TEST(Bank, TheDescriberIdentityRoundTrips) {
+  lidarpr::testing::TempDir tmp;
+  DescriptorBank bank = small_bank();
+  bank.meta.backbone_checksum = "00000000000000b1";
+  bank.meta.projection = "polar";
+  write_bank(tmp / "bank", bank);
+  const DescriberIdentity identity = identity_of(read_bank(tmp / "bank").meta, 12);
+  EXPECT_EQ(identity.backbone_checksum, "00000000000000b1");
+  EXPECT_EQ(identity.projection, "polar");
+  EXPECT_EQ(identity.checkpoint_checksum, "0123456789abcdef");
+  EXPECT_EQ(identity.projection_hash, "fedcba9876543210");
+  EXPECT_TRUE(identity_differences(identity, identity).empty());
+  const DescriberIdentity json = identity_from_json(identity_to_json(identity), "test");
+  EXPECT_TRUE(identity_differences(json, identity).empty());
+  DescriberIdentity other = identity;
+  other.dimension = 13;
+  other.projection_hash = "0";
+  EXPECT_THAT(
+      identity_differences(identity, other),
+      ::testing::ElementsAre("descriptor dimension 12 (this recognizer: 13)",
+                             "projection settings 'fedcba9876543210' (this recognizer: '0')"));
 }
 
 TEST(Bank, InconsistentArraysAreRejected) {
@@ -217,6 +271,16 @@ TEST(Bank, InconsistentArraysAreRejected) {
     FAIL() << "expected an error";
   } catch (const Error& error) {
     EXPECT_THAT(error.what(), HasSubstr("meta.json: not valid JSON"));
+  }
+  // Binary garbage: the parser quotes what it read, and the terminal gets text.
+  atomic_write_file(tmp / "bank" / "meta.json", "\xff\xfe\x01garbage");
+  try {
+    read_bank(tmp / "bank");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    const std::string message = error.what();
+    EXPECT_THAT(message, HasSubstr("\\xff"));
+    EXPECT_EQ(message.find('\xff'), std::string::npos) << message;
   }
 }
 

@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
+#include "core/npy.h"
 #include "eval/bank.h"
 #include "eval/eval_fixtures.h"
 #include "support/test_support.h"
@@ -56,6 +57,23 @@ TEST(EvalCli, EvaluatesABank) {
   const std::string matches = read_file(run / "matches.csv");
   EXPECT_EQ(std::count(matches.begin(), matches.end(), '\n'), 201);
   EXPECT_THAT(matches, HasSubstr("query_id,match_id,distance,correct"));
+}
+
+TEST(EvalCli, ABankWhosePosesAreNotRigidIsRefused) {
+  lidarpr::testing::TempDir tmp;
+  write_bank(tmp / "bank", testing::make_bank({}));
+  // Frame 5's rotation scaled by 1000: distances between poses would mean nothing.
+  NpyArray poses = read_npy(tmp / "bank" / "poses.npy");
+  std::vector<double> values(poses.data<double>(), poses.data<double>() + poses.element_count());
+  for (std::size_t d = 0; d < 3; ++d) values[5 * 16 + d * 5] *= 1000.0;
+  write_npy(tmp / "bank" / "poses.npy", values, poses.shape);
+  const auto config = tmp.write(
+      "eval.yaml", fmt::format("output: {{root: {}, progress: off}}\n", (tmp / "runs").string()));
+  const auto result = lidarpr::testing::run_command(
+      fmt::format("'{}' eval '{}' --bank '{}'", lidarpr::testing::lidarpr_binary(), config.string(),
+                  (tmp / "bank").string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("pose 5 (frame 20) is not a rigid T_world_sensor"));
 }
 
 /// Rows of a CSV file after its header.

@@ -15,6 +15,7 @@
 #include "data/scan_readers.h"
 #include "eval/bank.h"
 #include "projection/cache_file.h"
+#include "recognition/place_map.h"
 #include "train/checkpoint_store.h"
 
 namespace lidarpr::fuzz {
@@ -170,6 +171,39 @@ FuzzTarget bank_target(const std::string& member, const fs::path& scratch, bool 
   return target;
 }
 
+/// A file of an online map (has_pose.npy, travelled.npy, clouds.bin) fuzzed inside an
+/// otherwise valid map: PlaceMap::load validates the map as a whole.
+FuzzTarget map_target(const std::string& member, const fs::path& scratch) {
+  const fs::path seed_map = scratch / ("seed-map-" + member);
+  recognition::DescriberIdentity identity;
+  identity.name = "fuzz";
+  identity.dimension = 3;
+  recognition::PlaceMap map(identity);
+  const eval::DescriptorBank bank = small_bank();
+  for (std::size_t i = 0; i < bank.size(); ++i) {
+    recognition::MapEntry entry;
+    entry.frame_id = bank.frame_ids[i];
+    entry.timestamp_s = bank.timestamps[i];
+    if (i != 2) entry.T_world_sensor = bank.poses[i];  // one entry without a pose estimate
+    entry.travelled_m = static_cast<double>(i);
+    map.add(bank.descriptors.row(i), entry,
+            recognition::VerificationCloud{{0.5f * static_cast<float>(i), 1, 2, 3, 4, 5}});
+  }
+  map.save(seed_map);
+  FuzzTarget target;
+  target.name = "map_" + fs::path(member).stem().string();
+  target.seeds = {read_bytes(seed_map / member)};
+  target.text = false;
+  target.run = [seed_map, member, identity](const std::string& input, const fs::path& dir) {
+    const fs::path copy = dir / "map";
+    fs::remove_all(copy);
+    fs::copy(seed_map, copy);
+    write_bytes(copy / member, input);
+    recognition::PlaceMap::load(copy, identity);
+  };
+  return target;
+}
+
 /// state.json or mining.npy fuzzed inside an otherwise valid checkpoint folder.
 FuzzTarget checkpoint_target(const std::string& member, const fs::path& scratch, bool text) {
   const fs::path seed_dir = scratch / ("seed-ckpt-" + member);
@@ -260,6 +294,9 @@ std::vector<FuzzTarget> fuzz_targets(const fs::path& scratch) {
   targets.push_back(bank_target("meta.json", scratch, true));
   targets.push_back(bank_target("descriptors.npy", scratch, false));
   targets.push_back(bank_target("index.faiss", scratch, false));
+  for (const char* member : {"has_pose.npy", "travelled.npy", "clouds.bin"}) {
+    targets.push_back(map_target(member, scratch));
+  }
   targets.push_back(checkpoint_target("state.json", scratch, true));
   targets.push_back(checkpoint_target("mining.npy", scratch, false));
   targets.push_back(file_target("yaml_config", "experiment.yaml", yaml_seeds(), read_config, true));

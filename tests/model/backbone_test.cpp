@@ -136,6 +136,30 @@ TEST(Backbone, LoadsTheTinyExportAndReadsItsContract) {
   EXPECT_NEAR(token.var(false).item<double>(), 1.0, 1e-2);
 }
 
+TEST(Backbone, NonFiniteWeightsAreRefusedNamingTheTensor) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(path, 1);
+  TempDir dir;
+  auto module = torch::jit::load(path.string());
+  std::string poisoned;
+  {
+    torch::NoGradGuard no_grad;
+    for (const auto& parameter : module.named_parameters()) {
+      if (parameter.name.find("blocks") == std::string::npos) continue;
+      parameter.value.view(-1)[3] = std::nan("");  // what a diverged pretraining leaves
+      poisoned = parameter.name;
+      break;
+    }
+  }
+  ASSERT_FALSE(poisoned.empty());
+  const auto file = dir / "nan.pt";
+  module.save(file.string());
+  const std::string message = load_error(file);
+  EXPECT_THAT(message, HasSubstr("holds non-finite weights (NaN or infinity) in 1 tensor(s), "
+                                 "the first '" +
+                                 poisoned + "'"));
+  EXPECT_THAT(message, HasSubstr("nan.pt"));
+}
+
 TEST(Backbone, MissingFileIsReported) {
   TempDir dir;
   const auto message = load_error(dir / "absent.pt");

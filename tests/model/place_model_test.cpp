@@ -253,4 +253,47 @@ TEST(Checkpoint, MismatchesAreReportedClearly) {
               HasSubstr("absent.ckpt' does not exist"));
 }
 
+TEST(Checkpoint, RecordsWhatItWasTrainedOnAndRefusesAnotherInput) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(path, 1);
+  TempDir dir;
+  auto config = lidarpr::model::testing::tiny_config(path);
+  config.head.type = HeadType::kMeanStd;
+  PlaceModel model(config, 1);
+  model.set_input({"bev", "00000000000000a1"});
+  const auto file = dir / "model.pt";
+  model.save_checkpoint(file);
+  PlaceModel restored(config, 2);
+  EXPECT_TRUE(restored.input().empty());
+  restored.load_checkpoint(file);
+  EXPECT_EQ(restored.input(), (lidarpr::model::ModelInput{"bev", "00000000000000a1"}));
+  lidarpr::model::require_trained_on(restored, {"bev", "00000000000000a1"}, file);
+  EXPECT_THAT(message_of([&] {
+                lidarpr::model::require_trained_on(restored, {"range", "00000000000000a1"}, file);
+              }),
+              HasSubstr("was trained on bev images, not on the range images described here"));
+  EXPECT_THAT(message_of([&] {
+                lidarpr::model::require_trained_on(restored, {"bev", "00000000000000a2"}, file);
+              }),
+              HasSubstr("made with other projection or preprocessing settings (settings hash "
+                        "00000000000000a1, here 00000000000000a2)"));
+}
+
+TEST(Checkpoint, NonFiniteWeightsAreNeverWrittenNorLoaded) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(path, 1);
+  TempDir dir;
+  auto config = lidarpr::model::testing::tiny_config(path);
+  PlaceModel model(config, 1);
+  initialise(model, images(2, 3, 64, 64));
+  const auto file = dir / "model.pt";
+  model.save_checkpoint(file);
+  const std::string good = lidarpr::testing::read_text(file);
+  {
+    torch::NoGradGuard no_grad;
+    model.lora_parameters()[1].view(-1)[0] = std::nan("");
+  }
+  EXPECT_THAT(message_of([&] { model.save_checkpoint(file); }),
+              HasSubstr("refusing to write model checkpoint"));
+  EXPECT_EQ(lidarpr::testing::read_text(file), good);  // the last good one is kept
+}
+
 }  // namespace

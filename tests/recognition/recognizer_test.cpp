@@ -7,6 +7,8 @@
 #include <memory>
 
 #include "model/model_fixture.h"
+#include "model/place_model.h"
+#include "projection/cache_key.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/place_recognizer.h"
 #include "sim/simulator.h"
@@ -153,6 +155,31 @@ TEST(PlaceRecognizer, SaveAndLoadGiveIdenticalAnswers) {
   EXPECT_TRUE(decision.verification.has_value());
 }
 
+TEST(ModelScanDescriber, ACheckpointTrainedOnOtherImagesIsRefused) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  ModelDescriberOptions options = describer_options(backbone);
+  {
+    model::PlaceModel trained(options.model, options.seed);
+    trained.set_input({"bev", projection::settings_hash(options.preprocess, options.projection,
+                                                        projection::ProjectionKind::kBev)});
+    trained.save_checkpoint(work / "model.pt");
+  }
+  options.checkpoint = work / "model.pt";
+  const ModelScanDescriber bev(options);  // the images it was trained on
+  EXPECT_EQ(bev.identity().projection, "bev");
+  EXPECT_EQ(bev.identity().backbone_checksum.size(), 16u);
+  EXPECT_EQ(bev.identity().checkpoint_checksum.size(), 16u);
+  ModelDescriberOptions range = options;
+  range.kind = projection::ProjectionKind::kRange;
+  EXPECT_THAT(lidarpr::testing::message_of([&] { ModelScanDescriber describer(range); }),
+              HasSubstr("was trained on bev images, not on the range images described here"));
+  ModelDescriberOptions wider = options;
+  wider.projection.bev.half_extent = 30.0;
+  EXPECT_THAT(lidarpr::testing::message_of([&] { ModelScanDescriber describer(wider); }),
+              HasSubstr("made with other projection or preprocessing settings"));
+}
+
 /// A describer for the policy's logic: the scan's centroid as a unit 4-vector, so scans of
 /// one place are near and scans of places far apart are not.
 class CentroidDescriber : public ScanDescriber {
@@ -172,7 +199,7 @@ class CentroidDescriber : public ScanDescriber {
   }
 
  private:
-  DescriberIdentity identity_{"centroid", 4, "", ""};
+  DescriberIdentity identity_{"centroid", 4, "", "", "", ""};
 };
 
 Eigen::Isometry3d at_x(double x) {

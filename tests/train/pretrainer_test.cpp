@@ -1,5 +1,6 @@
 #include "train/pretrainer.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -255,6 +256,22 @@ TEST(Pretrainer, WritesABackboneThatLoadsWithItsProvenance) {
   const model::Backbone reloaded(file, c10::Device(c10::kCPU));
   EXPECT_EQ(reloaded.info().provenance.at("pretrain_identity"), "fedcba9876543210");
   EXPECT_EQ(reloaded.info().provenance.at("pretrain_data"), "world0: blobs");
+}
+
+TEST(Pretrainer, ADivergingStepStopsWithTheStepNamed) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  World world(5, kWide);
+  auto settings = tiny_settings(backbone, 20);
+  settings.pretrain.lr = 1e30;
+  settings.pretrain.schedule.warmup_steps = 0;
+  Pretrainer pretrainer(settings, pools_of({&world}));
+  std::int64_t completed = 0;
+  const std::atomic<bool> stop{false};
+  const std::string message = lidarpr::testing::message_of(
+      [&] { pretrainer.run(stop, [&](const PretrainStep& step) { completed = step.step; }); });
+  EXPECT_THAT(message, HasSubstr(fmt::format("pretraining diverged at step {} (pool world0): the ",
+                                             completed + 1)));
+  EXPECT_LT(completed, 20);
 }
 
 TEST(Pretrainer, BadSettingsAreNamed) {

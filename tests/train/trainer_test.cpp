@@ -1,5 +1,6 @@
 #include "train/trainer.h"
 
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <torch/torch.h>
@@ -261,6 +262,32 @@ TEST(Trainer, WhiteningIsFittedAfterTrainingIntoBestAndLast) {
     const auto image =
         torch::from_blob(pixels.data(), {1, kShape.channels, kShape.height, kShape.width});
     EXPECT_EQ(loaded.describe(image).size(1), 16);
+  }
+}
+
+TEST(Trainer, ADivergingStepStopsTrainingBeforeTheWeightsOrACheckpointChange) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone);
+  TempDir dir;
+  auto config = testing::tiny_experiment(backbone);
+  config.train.epochs = 2;
+  config.train.optimizer.lora.lr = 1e30;  // the first step blows the weights up
+  config.train.optimizer.head.lr = 1e30;
+  const auto set = frames();
+  const testing::BlobSource source(set, kShape, 5);
+  Trainer trainer(config, "config-a", dir.path(), set, source);
+  std::size_t completed = 0;
+  TrainHooks hooks;
+  hooks.after_step = [&](const StepRecord&) { ++completed; };
+  const std::atomic<bool> stop{false};
+  const std::string message =
+      lidarpr::testing::message_of([&] { trainer.run(false, stop, hooks); });
+  EXPECT_THAT(message,
+              HasSubstr(fmt::format("training diverged at epoch 1, step {}: the ", completed + 1)));
+  EXPECT_THAT(message, HasSubstr("the step was not applied and the last checkpoint is kept"));
+  EXPECT_GE(completed, 1u);
+  // No checkpoint of the diverged weights was written.
+  for (const auto& entry : std::filesystem::directory_iterator(dir / "checkpoints")) {
+    EXPECT_NE(entry.path().filename().string().rfind("ckpt-", 0), 0u) << entry.path();
   }
 }
 

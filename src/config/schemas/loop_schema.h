@@ -54,8 +54,9 @@ struct SchemaOf<recognition::LoopPolicy> {
     f.add("top_k", &C::top_k, "candidates a query returns").min(1);
     f.add("threshold", &C::threshold,
           "accept a candidate below this squared descriptor distance (unset: the calibrated "
-          "threshold of loop.threshold_file)")
-        .greater_than(0.0);
+          "threshold of loop.threshold_file); distances lie in [0, 4]")
+        .greater_than(0.0)
+        .max(recognition::kMaxAcceptanceThreshold);
     f.add("verification", &C::verification, "geometric verification of accepted closures");
   }
 };

@@ -156,7 +156,7 @@ class SyntheticDescriber : public rec::ScanDescriber {
   }
 
  private:
-  rec::DescriberIdentity identity_{"synthetic", 256, "", ""};
+  rec::DescriberIdentity identity_{"synthetic", 256, "", "", "", ""};
 };
 
 std::vector<float> unit_vector(lidarpr::Rng& rng) {

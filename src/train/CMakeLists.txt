@@ -1,6 +1,8 @@
 # train: pose-aware tuples, hard-negative mining, the tuple loader, logs (CSV,
-# TensorBoard, curves PNG), checkpoints and the training loop. Only trainer.cpp and
-# triplet_loss.cpp include torch; the rest is torch-free and unit-tested without a model.
+# TensorBoard, curves PNG), checkpoints, the training loop and the pretrainer. Torch is
+# included by the trainer (trainer.cpp, trainer_checkpoints.cpp, trainer_impl.h), the
+# pretrainer, the losses (triplet_loss, info_nce), gradient_buckets and gradient_norm; the
+# rest is torch-free and unit-tested without a model.
 add_library(lidarpr_train STATIC
   batch_loader.cpp
   cache_source.cpp
@@ -20,6 +22,8 @@ add_library(lidarpr_train STATIC
   tensor_yaw.cpp
   tensorboard.cpp
   trainer.cpp
+  trainer_checkpoints.cpp
+  training_log.cpp
   triplet_loss.cpp
   tuples.cpp
   validation.cpp)

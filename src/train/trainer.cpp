@@ -1,6 +1,5 @@
 #include "train/trainer.h"
 
-#include <ATen/core/Generator.h>
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
@@ -9,7 +8,6 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <sstream>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -22,14 +20,12 @@
 #include "model/place_model.h"
 #include "train/batch_loader.h"
 #include "train/checkpoint_store.h"
-#include "train/curves.h"
 #include "train/epoch_plan.h"
 #include "train/gradient_buckets.h"
 #include "train/gradient_norm.h"
 #include "train/mining.h"
-#include "train/scalar_table.h"
 #include "train/schedule.h"
-#include "train/tensorboard.h"
+#include "train/trainer_impl.h"
 #include "train/triplet_loss.h"
 #include "train/tuples.h"
 #include "train/validation.h"
@@ -40,27 +36,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 /// Scratch file of the pool's descriptor bank in the run folder, when it is too large for memory.
 const char* const kBankScratch = "descriptor_bank.f32";
-
-const std::vector<std::string> kStepColumns = {
-    "step",      "epoch",   "step_in_epoch", "loss",         "tuples",
-    "violating", "lr_lora", "lr_head",       "tuples_per_s", "seconds"};
-const std::vector<std::string> kEpochColumns = {"epoch",
-                                                "step",
-                                                "loss",
-                                                "violating_share",
-                                                "mined_violating_share",
-                                                "recall_at_1",
-                                                "data_wait_share",
-                                                "tuples_per_s",
-                                                "seconds"};
-
-double seconds_since(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
 
 data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size_t end) {
   data::FrameSet out;
@@ -77,101 +54,11 @@ data::FrameSet subset(const data::FrameSet& frames, std::size_t begin, std::size
   return out;
 }
 
-void write_table(const fs::path& path, const ScalarTable& table) {
-  atomic_write_file(path, table.to_csv());
-}
-
-ScalarTable read_table(const fs::path& path, const std::vector<std::string>& columns) {
-  if (!fs::exists(path)) return ScalarTable(columns);
-  return ScalarTable::from_csv(read_file(path), columns, path.string());
-}
-
 }  // namespace
 
 std::string config_hash(const std::string& config_text) {
   return hex64(checksum64(config_text));
 }
-
-struct Trainer::Impl {
-  Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
-       const FrameSource& frame_source, std::size_t validation_session_frames,
-       distributed::ProcessGroup* process_group);
-
-  /// Rank 0 (or the only process) writes checkpoints, tables, TensorBoard and curves.
-  bool writer() const { return group == nullptr || group->rank() == 0; }
-  /// Copies rank 0's trainable parameters to every rank (no-op in one process).
-  void synchronize_parameters();
-  /// Sums the gradients of the trainable parameters over the ranks.
-  /// The data-parallel gradient sums of the step's last backward (made at the first step,
-  /// after a resume has loaded the parameters the hooks attach to).
-  GradientBuckets& gradient_buckets();
-  /// Ranks other than 0 drop out other units: their LoRA dropout stream is rank 0's
-  /// derived by the rank (after a resume too, from rank 0's saved stream).
-  void derive_rank_dropout_stream() {
-    if (group == nullptr || group->rank() == 0 || !model.lora()) return;
-    Rng stream(0);
-    stream.set_state(model.lora()->dropout_rng_state());
-    model.lora()->set_dropout_rng_state(
-        stream.derive(static_cast<std::uint64_t>(group->rank())).state());
-  }
-  void scalar(const std::string& tag, std::int64_t step, double value) {
-    if (events) events->add_scalar(tag, step, value);
-  }
-
-  void build_optimizer();
-  std::vector<at::Tensor> trainable() const;
-  void initialize_head();
-  /// Descriptors [frames.size(), D] of `frames` (indices into the source), L2-normalised;
-  /// in the run folder's scratch file `scratch_name` when larger than
-  /// train.mining.bank_memory_mb.
-  FloatBuffer describe(const std::vector<std::size_t>& frames, const std::string& label,
-                       const std::string& scratch_name);
-  /// Replaces `bank` by the pool's descriptors with the current weights (the old bank and
-  /// its scratch file go first, so two never coexist); `step` is the bank_step to record.
-  void describe_pool(const std::string& label, std::int64_t step);
-  void mine(int epoch);
-  double validate();
-  /// One optimiser step on this rank's `batch`, part of a step of `step_tuples` tuples.
-  StepRecord train_step(const ImageBatch& batch, int epoch, std::int64_t total_steps,
-                        std::int64_t step_tuples);
-  void save(bool is_best, TrainSummary& summary);
-  void write_logs();
-  void resume_from_checkpoint();
-  /// model.head.whitening_dim > 0: fits PCA-whitening on the pool's descriptors with the
-  /// weights of each of `best` and `last`, and stores it in their model.pt.
-  void fit_whitening_into_checkpoints();
-
-  TrainerSettings config;
-  const TrainConfig& tc;
-  std::string config_text;
-  std::string hash;
-  fs::path run_dir;
-  data::FrameSet frames;
-  const FrameSource& source;
-  TrainSplit split;
-  std::vector<std::size_t> pool_frames;
-  std::vector<std::size_t> validation_frames;
-  std::unique_ptr<TupleSampler> sampler;
-  ValidationTargets targets;
-  model::PlaceModel model;
-  std::unique_ptr<torch::optim::AdamW> optimizer;
-  bool has_lora_group = false;
-  Rng order_rng;
-  MiningState mining;
-  TrainerState state;
-  ScalarTable steps_table{kStepColumns};
-  ScalarTable epochs_table{kEpochColumns};
-  std::unique_ptr<EventWriter> events;
-  std::unique_ptr<CheckpointStore> store;
-  FloatBuffer bank;  ///< Pool descriptors at global step bank_step
-  std::int64_t bank_step = -1;
-  std::size_t descriptor_dim = 0;
-  distributed::ProcessGroup* group = nullptr;
-  std::unique_ptr<GradientBuckets> buckets;
-  /// Time after backward waiting for the gradient and loss sums, this epoch: the
-  /// communication that backward did not hide.
-  double all_reduce_seconds = 0.0;
-};
 
 Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, data::FrameSet all,
                     const FrameSource& frame_source, std::size_t validation_session_frames,
@@ -187,6 +74,7 @@ Trainer::Impl::Impl(const TrainerSettings& cfg, std::string text, fs::path dir, 
       order_rng(Rng(config.seed).derive("train.order")),
       group(process_group) {
   model.set_input(config.input);
+  log = TrainingLog(run_dir, writer());
   if (source.size() != frames.size()) {
     fail("the training image source has {} frames but {} poses were given", source.size(),
          frames.size());
@@ -497,137 +385,6 @@ StepRecord Trainer::Impl::train_step(const ImageBatch& batch, int epoch, std::in
   return record;
 }
 
-void Trainer::Impl::write_logs() {
-  if (!writer()) return;
-  write_table(run_dir / "steps.csv", steps_table);
-  write_table(run_dir / "epochs.csv", epochs_table);
-  if (steps_table.empty()) return;
-  const auto steps = steps_table.column("step");
-  const auto losses = steps_table.column("loss");
-  std::vector<double> epoch_x;
-  for (double e : epochs_table.column("epoch")) epoch_x.push_back(e + 1);
-  write_curves_png(
-      run_dir / "curves.png",
-      {{"loss per step",
-        {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}}},
-       {"loss per epoch", {{"loss", epoch_x, epochs_table.column("loss")}}},
-       {"validation and margin",
-        {{"val Recall@1", epoch_x, epochs_table.column("recall_at_1")},
-         {"violating share", epoch_x, epochs_table.column("violating_share")}}}});
-}
-
-void Trainer::Impl::save(bool is_best, TrainSummary& summary) {
-  if (!writer()) return;
-  if (model.lora()) state.lora_dropout_rng_state = model.lora()->dropout_rng_state();
-  const auto folder = store->write(state, mining, is_best, [&](const fs::path& dir) {
-    model.save_checkpoint(dir / "model.pt");
-    torch::serialize::OutputArchive archive;
-    optimizer->save(archive);
-    auto generator = at::detail::getDefaultCPUGenerator();
-    {
-      std::lock_guard<std::mutex> lock(generator.mutex());
-      archive.write("cpu_generator_state", generator.get_state());
-    }
-    std::ostringstream bytes;
-    archive.save_to(bytes);
-    atomic_write_file(dir / "optimizer.pt", bytes.str());
-  });
-  summary.last_checkpoint = folder;
-  if (is_best) summary.best_checkpoint = folder;
-  write_logs();
-}
-
-void Trainer::Impl::fit_whitening_into_checkpoints() {
-  if (config.model.head.whitening_dim <= 0) return;
-  // Every rank describes its share of the pool; rank 0 alone stores the result.
-  std::vector<fs::path> folders;
-  for (const char* link : {"last", "best"}) {
-    const auto folder = store->link(link);
-    if (folder && std::find(folders.begin(), folders.end(), *folder) == folders.end())
-      folders.push_back(*folder);
-  }
-  // Whitening is fitted once, after training (as NetVLAD's PCA-whitening is): training
-  // through a whitening that moves with the weights would change what the loss sees.
-  for (const auto& folder : folders) {
-    model.load_checkpoint(folder / "model.pt");  // without whitening: unwhitened descriptors
-    if (model.whitening_fitted()) continue;      // a finished run resumed again
-    // bank_step -1: the bank is not the live weights' any more.
-    describe_pool(fmt::format("whitening descriptors ({})", folder.filename().string()), -1);
-    const auto descriptors = torch::from_blob(
-        bank.data(),
-        {static_cast<std::int64_t>(pool_frames.size()), static_cast<std::int64_t>(descriptor_dim)},
-        torch::kFloat32);
-    model.fit_whitening(descriptors);
-    if (!writer()) continue;
-    model.save_checkpoint(folder / "model.pt");
-    spdlog::info("{}: PCA-whitening {} -> {} fitted on the {} training frames and stored",
-                 folder.string(), descriptor_dim, config.model.head.whitening_dim,
-                 pool_frames.size());
-  }
-}
-
-void Trainer::Impl::resume_from_checkpoint() {
-  const auto last = store->link("last");
-  if (!last) {
-    fail("nothing to resume in {}: no checkpoint (expected the link {})", run_dir.string(),
-         (store->folder() / "last").string());
-  }
-  state = CheckpointStore::read_state(*last, &mining);
-  if (state.config_hash != hash) {
-    fail(
-        "checkpoint {} was written with config {} but {}/config.yaml now hashes to {}: the run's "
-        "config was "
-        "edited; resume needs the config it started with",
-        last->string(), state.config_hash, run_dir.string(), hash);
-  }
-  if (!mining.empty() && mining.tuples.size() != sampler->anchors().size()) {
-    fail(
-        "checkpoint {} holds {} mined tuples but the training frames give {} anchors: the data "
-        "changed",
-        last->string(), mining.tuples.size(), sampler->anchors().size());
-  }
-  const std::size_t pool = sampler->pool_size();
-  for (std::size_t t = 0; t < mining.tuples.size(); ++t) {
-    const Tuple& tuple = mining.tuples[t];
-    bool in_range = tuple.anchor < pool && tuple.positive < pool;
-    for (const std::size_t negative : tuple.negatives) in_range = in_range && negative < pool;
-    if (!in_range) {
-      fail("{}: mined tuple {} names a frame outside the {} training frames: the file is corrupt",
-           (*last / "mining.npy").string(), t, pool);
-    }
-  }
-  model.load_checkpoint(*last / "model.pt");
-  build_optimizer();
-  torch::serialize::InputArchive archive;
-  const fs::path optimizer_path = *last / "optimizer.pt";
-  try {
-    std::istringstream bytes(read_file(optimizer_path));
-    archive.load_from(bytes);
-    optimizer->load(archive);
-  } catch (const c10::Error& error) {
-    const std::string what = error.what_without_backtrace();
-    fail("{} is not a readable optimiser state (truncated or corrupt: {})", optimizer_path.string(),
-         what.substr(0, what.find('\n')).substr(0, 200));
-  }
-  at::Tensor generator_state;
-  if (archive.try_read("cpu_generator_state", generator_state)) {
-    auto generator = at::detail::getDefaultCPUGenerator();
-    std::lock_guard<std::mutex> lock(generator.mutex());
-    generator.set_state(generator_state);
-  }
-  order_rng.set_state(state.order_rng_state);
-  if (model.lora() && !state.lora_dropout_rng_state.empty()) {
-    model.lora()->set_dropout_rng_state(state.lora_dropout_rng_state);
-    derive_rank_dropout_stream();
-  }
-  steps_table = read_table(run_dir / "steps.csv", kStepColumns);
-  steps_table.drop_rows_after("step", static_cast<double>(state.global_step));
-  epochs_table = read_table(run_dir / "epochs.csv", kEpochColumns);
-  epochs_table.drop_rows_after("epoch", static_cast<double>(state.epoch - 1));
-  spdlog::info("resuming from {}: epoch {}, step {} of the epoch, {} steps done", last->string(),
-               state.epoch + 1, state.step_in_epoch, state.global_step);
-}
-
 Trainer::Trainer(const TrainerSettings& config, std::string config_text, fs::path run_dir,
                  data::FrameSet frames, const FrameSource& source,
                  std::size_t validation_session_frames, distributed::ProcessGroup* group)
@@ -641,213 +398,197 @@ double Trainer::validate() {
   return impl_->validate();
 }
 
+void Trainer::Impl::begin_run(bool resume) {
+  store = std::make_unique<CheckpointStore>(run_dir);
+  if (resume) {
+    resume_from_checkpoint();
+  } else {
+    if (store->link("last")) {
+      fail("{} already holds checkpoints: continue it with `lidarpr train --resume {}`",
+           run_dir.string(), run_dir.string());
+    }
+    initialize_head();
+  }
+  synchronize_parameters();
+  log.open_events();
+}
+
+EpochRecord Trainer::Impl::begin_epoch(int epoch) {
+  EpochRecord record;
+  record.epoch = epoch;
+  const auto mined_share = [&] {
+    return static_cast<double>(mining.violating) /
+           static_cast<double>(std::max<std::size_t>(1, mining.tuples.size()));
+  };
+  if (state.step_in_epoch == 0) {
+    state.order_rng_state = order_rng.state();
+    if (mining_due(tc.mining, epoch)) {
+      mine(epoch);
+      record.mined_violating_share = mined_share();
+    }
+  } else {
+    order_rng.set_state(state.order_rng_state);
+    if (state.mining_epoch == epoch) record.mined_violating_share = mined_share();
+  }
+  return record;
+}
+
+EpochSteps Trainer::Impl::run_steps(const EpochPlan& plan, int epoch, std::int64_t total_steps,
+                                    const std::atomic<bool>& stop, const TrainHooks& hooks,
+                                    TrainSummary& summary) {
+  const std::size_t batch_tuples = static_cast<std::size_t>(tc.batch_tuples);
+  EpochSteps out;
+  out.steps = plan.steps(batch_tuples);
+  std::vector<std::vector<ImageRequest>> batches;
+  std::vector<std::int64_t> step_tuples;
+  batches.reserve(out.steps);
+  const std::size_t per_tuple = 2 + static_cast<std::size_t>(tc.tuples.negatives);
+  const std::size_t ranks = group != nullptr ? static_cast<std::size_t>(group->size()) : 1;
+  const std::size_t rank = group != nullptr ? static_cast<std::size_t>(group->rank()) : 0;
+  for (std::size_t s = 0; s < out.steps; ++s) {
+    // Each rank loads its contiguous share of the step's tuples.
+    std::vector<ImageRequest> images = plan.step_images(s, batch_tuples);
+    const std::size_t count = images.size() / per_tuple;
+    const std::size_t first = count * rank / ranks, last = count * (rank + 1) / ranks;
+    batches.emplace_back(images.begin() + static_cast<std::ptrdiff_t>(first * per_tuple),
+                         images.begin() + static_cast<std::ptrdiff_t>(last * per_tuple));
+    step_tuples.push_back(static_cast<std::int64_t>(count));
+  }
+  // Epoch totals include the steps a resumed run did before its interruption.
+  out.totals = log.totals(epoch);
+  const auto start = Clock::now();
+  all_reduce_seconds = 0.0;
+  BatchLoader loader(source, std::move(batches), state.step_in_epoch, tc.data.workers,
+                     tc.data.prefetch_batches);
+  ProgressBar bar(fmt::format("epoch {}/{}", epoch + 1, tc.epochs), out.steps - state.step_in_epoch,
+                  config.output.progress, config.output.progress_interval);
+  for (std::size_t s = state.step_in_epoch; s < out.steps; ++s) {
+    const auto step_start = Clock::now();
+    auto batch = loader.next();
+    LIDARPR_CHECK(batch.has_value(), "loader ended at step {} of {}", s, out.steps);
+    StepRecord step = train_step(*batch, epoch, total_steps, step_tuples[s]);
+    step.seconds = seconds_since(step_start);
+    ++state.global_step;
+    state.step_in_epoch = s + 1;
+    step.global_step = state.global_step;
+    step.step_in_epoch = s + 1;
+    step.steps_in_epoch = out.steps;
+    const double tuples = static_cast<double>(step.tuples);
+    out.totals.loss_sum += step.loss * tuples;
+    out.totals.violating += static_cast<double>(step.violating);
+    out.totals.tuples += tuples;
+    out.session_tuples += tuples;
+    log.add_step(step, has_lora_group ? tc.optimizer.lora.lr * step.lr_factor : 0.0,
+                 tc.optimizer.head.lr * step.lr_factor);
+    summary.steps.push_back(step);
+    const double elapsed = seconds_since(start);
+    bar.set_status(fmt::format("loss {:.4f} | {:.1f} tuples/s | data wait {:.0f}%", step.loss,
+                               out.session_tuples / std::max(1e-9, elapsed),
+                               100.0 * loader.wait_seconds() / std::max(1e-9, elapsed)));
+    bar.advance();
+    if (hooks.after_step) hooks.after_step(step);
+    // Every rank stops at the same step when any of them was asked to.
+    const bool stop_now =
+        group != nullptr ? group->any(stop.load(), "sharing the stop request") : stop.load();
+    if (stop_now) {
+      out.stop_requested = true;
+      break;
+    }
+  }
+  bar.finish();
+  out.wait_seconds = loader.wait_seconds();
+  out.seconds = seconds_since(start);
+  return out;
+}
+
+bool Trainer::Impl::validate_epoch(EpochRecord& record) {
+  const int epoch = record.epoch;
+  if (validation_frames.empty()) {
+    state.best_epoch = epoch;  // no validation: best follows last
+    return true;
+  }
+  if ((epoch + 1) % tc.validation.every != 0 && epoch + 1 != tc.epochs) return false;
+  record.recall_at_1 = validate();
+  if (!(record.recall_at_1 > state.best_recall)) {
+    spdlog::info("epoch {}: validation Recall@1 {:.4f}, `best` stays epoch {} ({:.4f})", epoch + 1,
+                 record.recall_at_1, state.best_epoch + 1, state.best_recall);
+    return false;
+  }
+  spdlog::info(
+      "epoch {}: validation Recall@1 {:.4f} beats the best so far ({}): `best` is now this epoch",
+      epoch + 1, record.recall_at_1,
+      state.best_recall < 0
+          ? std::string("none")
+          : fmt::format("{:.4f} at epoch {}", state.best_recall, state.best_epoch + 1));
+  state.best_recall = record.recall_at_1;
+  state.best_epoch = epoch;
+  return true;
+}
+
+bool Trainer::Impl::finish_epoch(EpochRecord& record, const EpochSteps& steps,
+                                 Clock::time_point start) {
+  const int epoch = record.epoch;
+  record.steps = steps.steps;
+  record.loss = steps.totals.loss_sum / std::max(1.0, steps.totals.tuples);
+  record.violating_share = steps.totals.violating / std::max(1.0, steps.totals.tuples);
+  record.data_wait_share = steps.wait_seconds / std::max(1e-9, steps.seconds);
+  record.tuples_per_second = steps.session_tuples / std::max(1e-9, steps.seconds);
+  const bool is_best = validate_epoch(record);
+  record.seconds = seconds_since(start);
+  state.epoch = epoch + 1;
+  state.step_in_epoch = 0;
+  state.order_rng_state = order_rng.state();
+  const double all_reduce_share = all_reduce_seconds / std::max(1e-9, steps.seconds);
+  log.add_epoch(record, state.global_step,
+                group != nullptr ? std::optional<double>(all_reduce_share) : std::nullopt);
+  spdlog::info(
+      "epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data "
+      "wait {:.1f}%{}{}",
+      epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
+      100.0 * record.data_wait_share,
+      group != nullptr
+          ? fmt::format(", all-reduce {:.1f}% ({} ranks)", 100.0 * all_reduce_share, group->size())
+          : std::string(),
+      record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1)
+                              : std::string());
+  return is_best;
+}
+
 TrainSummary Trainer::run(bool resume, const std::atomic<bool>& stop, const TrainHooks& hooks) {
   Impl& m = *impl_;
-  const TrainConfig& tc = m.tc;
-  m.store = std::make_unique<CheckpointStore>(m.run_dir);
-  if (resume) {
-    m.resume_from_checkpoint();
-  } else {
-    if (m.store->link("last")) {
-      fail("{} already holds checkpoints: continue it with `lidarpr train --resume {}`",
-           m.run_dir.string(), m.run_dir.string());
-    }
-    m.initialize_head();
-  }
-  m.synchronize_parameters();
-  if (m.writer()) m.events = std::make_unique<EventWriter>(m.run_dir / "tensorboard");
-  const std::size_t batch_tuples = static_cast<std::size_t>(tc.batch_tuples);
+  m.begin_run(resume);
+  const std::size_t batch_tuples = static_cast<std::size_t>(m.tc.batch_tuples);
   const std::size_t steps_per_epoch =
       (m.sampler->anchors().size() + batch_tuples - 1) / batch_tuples;
-  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * tc.epochs;
+  const std::int64_t total_steps = static_cast<std::int64_t>(steps_per_epoch) * m.tc.epochs;
   TrainSummary summary;
   summary.best_recall = m.state.best_recall;
   summary.best_epoch = m.state.best_epoch;
-
-  while (m.state.epoch < tc.epochs) {
+  while (m.state.epoch < m.tc.epochs) {
     const int epoch = m.state.epoch;
     const auto epoch_start = Clock::now();
-    EpochRecord record;
-    record.epoch = epoch;
-    if (m.state.step_in_epoch == 0) {
-      m.state.order_rng_state = m.order_rng.state();
-      if (mining_due(tc.mining, epoch)) {
-        m.mine(epoch);
-        record.mined_violating_share =
-            static_cast<double>(m.mining.violating) /
-            static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
-      }
-    } else {
-      m.order_rng.set_state(m.state.order_rng_state);
-      if (m.state.mining_epoch == epoch) {  // mined before the interruption
-        record.mined_violating_share =
-            static_cast<double>(m.mining.violating) /
-            static_cast<double>(std::max<std::size_t>(1, m.mining.tuples.size()));
-      }
-    }
-    const EpochPlan plan = plan_epoch(*m.sampler, m.mining, tc.augment, epoch, m.order_rng);
-    const std::size_t steps = plan.steps(batch_tuples);
-    std::vector<std::vector<ImageRequest>> batches;
-    std::vector<std::int64_t> step_tuples;
-    batches.reserve(steps);
-    const std::size_t per_tuple = 2 + static_cast<std::size_t>(tc.tuples.negatives);
-    const std::size_t ranks = m.group != nullptr ? static_cast<std::size_t>(m.group->size()) : 1;
-    const std::size_t rank = m.group != nullptr ? static_cast<std::size_t>(m.group->rank()) : 0;
-    for (std::size_t s = 0; s < steps; ++s) {
-      // Each rank loads its contiguous share of the step's tuples.
-      std::vector<ImageRequest> images = plan.step_images(s, batch_tuples);
-      const std::size_t count = images.size() / per_tuple;
-      const std::size_t first = count * rank / ranks, last = count * (rank + 1) / ranks;
-      batches.emplace_back(images.begin() + static_cast<std::ptrdiff_t>(first * per_tuple),
-                           images.begin() + static_cast<std::ptrdiff_t>(last * per_tuple));
-      step_tuples.push_back(static_cast<std::int64_t>(count));
-    }
-
-    // Epoch totals include the steps a resumed run did before its interruption.
-    double loss_sum = 0.0, tuples_done = 0.0, violating_sum = 0.0;
-    for (const auto& row : m.steps_table.rows()) {
-      if (static_cast<int>(row[1]) != epoch) continue;
-      loss_sum += row[3] * row[4];
-      tuples_done += row[4];
-      violating_sum += row[5];
-    }
-
-    const auto train_start = Clock::now();
-    m.all_reduce_seconds = 0.0;
-    double wait_seconds = 0.0;
-    double session_tuples = 0.0;
-    bool stop_requested = false;
-    {
-      BatchLoader loader(m.source, std::move(batches), m.state.step_in_epoch, tc.data.workers,
-                         tc.data.prefetch_batches);
-      ProgressBar bar(fmt::format("epoch {}/{}", epoch + 1, tc.epochs),
-                      steps - m.state.step_in_epoch, m.config.output.progress,
-                      m.config.output.progress_interval);
-      const double session_tuples_before = tuples_done;
-      for (std::size_t s = m.state.step_in_epoch; s < steps; ++s) {
-        const auto step_start = Clock::now();
-        auto batch = loader.next();
-        LIDARPR_CHECK(batch.has_value(), "loader ended at step {} of {}", s, steps);
-        StepRecord step = m.train_step(*batch, epoch, total_steps, step_tuples[s]);
-        step.seconds = seconds_since(step_start);
-        ++m.state.global_step;
-        m.state.step_in_epoch = s + 1;
-        step.global_step = m.state.global_step;
-        step.step_in_epoch = s + 1;
-        step.steps_in_epoch = steps;
-        const double tuples = static_cast<double>(step.tuples);
-        loss_sum += step.loss * tuples;
-        violating_sum += static_cast<double>(step.violating);
-        tuples_done += tuples;
-        const double violating_share = static_cast<double>(step.violating) / tuples;
-        const double rate = tuples / std::max(1e-9, step.seconds);
-        m.steps_table.add_row({static_cast<double>(step.global_step), static_cast<double>(epoch),
-                               static_cast<double>(s + 1), step.loss, tuples,
-                               static_cast<double>(step.violating),
-                               m.has_lora_group ? tc.optimizer.lora.lr * step.lr_factor : 0.0,
-                               tc.optimizer.head.lr * step.lr_factor, rate, step.seconds});
-        m.scalar("train/loss", step.global_step, step.loss);
-        m.scalar("train/violating_share", step.global_step, violating_share);
-        m.scalar("train/lr_factor", step.global_step, step.lr_factor);
-        summary.steps.push_back(step);
-        const double elapsed = seconds_since(train_start);
-        bar.set_status(fmt::format("loss {:.4f} | {:.1f} tuples/s | data wait {:.0f}%", step.loss,
-                                   (tuples_done - session_tuples_before) / std::max(1e-9, elapsed),
-                                   100.0 * loader.wait_seconds() / std::max(1e-9, elapsed)));
-        bar.advance();
-        if (hooks.after_step) hooks.after_step(step);
-        // Every rank stops at the same step when any of them was asked to.
-        const bool stop_now = m.group != nullptr
-                                  ? m.group->any(stop.load(), "sharing the stop request")
-                                  : stop.load();
-        if (stop_now) {
-          stop_requested = true;
-          break;
-        }
-      }
-      bar.finish();
-      wait_seconds = loader.wait_seconds();
-      session_tuples = tuples_done - session_tuples_before;
-    }
-    const double train_seconds = seconds_since(train_start);
+    EpochRecord record = m.begin_epoch(epoch);
+    const EpochPlan plan = plan_epoch(*m.sampler, m.mining, m.tc.augment, epoch, m.order_rng);
+    const EpochSteps steps = m.run_steps(plan, epoch, total_steps, stop, hooks, summary);
     summary.global_step = m.state.global_step;
-    if (stop_requested && m.state.step_in_epoch < steps) {
+    if (steps.stop_requested && m.state.step_in_epoch < steps.steps) {
       m.save(false, summary);
       summary.interrupted = true;
       if (m.writer())
         spdlog::warn(
             "interrupted at epoch {}, step {}/{}: saved {}; continue with `lidarpr train --resume "
             "{}`",
-            epoch + 1, m.state.step_in_epoch, steps, summary.last_checkpoint.string(),
+            epoch + 1, m.state.step_in_epoch, steps.steps, summary.last_checkpoint.string(),
             m.run_dir.string());
       return summary;
     }
-
-    record.steps = steps;
-    record.loss = loss_sum / std::max(1.0, tuples_done);
-    record.violating_share = violating_sum / std::max(1.0, tuples_done);
-    record.data_wait_share = wait_seconds / std::max(1e-9, train_seconds);
-    record.tuples_per_second = session_tuples / std::max(1e-9, train_seconds);
-    bool is_best = false;
-    const bool validate_now = (epoch + 1) % tc.validation.every == 0 || epoch + 1 == tc.epochs;
-    if (!m.validation_frames.empty() && validate_now) {
-      record.recall_at_1 = m.validate();
-      if (record.recall_at_1 > m.state.best_recall) {
-        is_best = true;
-        spdlog::info(
-            "epoch {}: validation Recall@1 {:.4f} beats the best so far ({}): `best` is now this "
-            "epoch",
-            epoch + 1, record.recall_at_1,
-            m.state.best_recall < 0
-                ? std::string("none")
-                : fmt::format("{:.4f} at epoch {}", m.state.best_recall, m.state.best_epoch + 1));
-        m.state.best_recall = record.recall_at_1;
-        m.state.best_epoch = epoch;
-      } else {
-        spdlog::info("epoch {}: validation Recall@1 {:.4f}, `best` stays epoch {} ({:.4f})",
-                     epoch + 1, record.recall_at_1, m.state.best_epoch + 1, m.state.best_recall);
-      }
-    } else if (m.validation_frames.empty()) {
-      is_best = true;  // no validation: best follows last
-      m.state.best_epoch = epoch;
-    }
-    record.seconds = seconds_since(epoch_start);
-    m.state.epoch = epoch + 1;
-    m.state.step_in_epoch = 0;
-    m.state.order_rng_state = m.order_rng.state();
-    m.epochs_table.add_row({static_cast<double>(epoch), static_cast<double>(m.state.global_step),
-                            record.loss, record.violating_share, record.mined_violating_share,
-                            record.recall_at_1, record.data_wait_share, record.tuples_per_second,
-                            record.seconds});
-    m.scalar("epoch/loss", m.state.global_step, record.loss);
-    m.scalar("epoch/violating_share", m.state.global_step, record.violating_share);
-    if (record.mined_violating_share >= 0)
-      m.scalar("epoch/mined_violating_share", m.state.global_step, record.mined_violating_share);
-    if (record.recall_at_1 >= 0)
-      m.scalar("val/recall_at_1", m.state.global_step, record.recall_at_1);
-    m.scalar("epoch/data_wait_share", m.state.global_step, record.data_wait_share);
-    m.scalar("epoch/tuples_per_s", m.state.global_step, record.tuples_per_second);
-    const double all_reduce_share = m.all_reduce_seconds / std::max(1e-9, train_seconds);
-    if (m.group != nullptr)
-      m.scalar("epoch/all_reduce_share", m.state.global_step, all_reduce_share);
-    spdlog::info(
-        "epoch {}/{}: loss {:.4f}, {:.1f}% of tuples violate the margin, {:.1f} tuples/s, data "
-        "wait "
-        "{:.1f}%{}{}",
-        epoch + 1, tc.epochs, record.loss, 100.0 * record.violating_share, record.tuples_per_second,
-        100.0 * record.data_wait_share,
-        m.group != nullptr ? fmt::format(", all-reduce {:.1f}% ({} ranks)",
-                                         100.0 * all_reduce_share, m.group->size())
-                           : std::string(),
-        record.recall_at_1 >= 0 ? fmt::format(", val Recall@1 {:.4f}", record.recall_at_1)
-                                : std::string());
-    m.save(is_best, summary);
+    m.save(m.finish_epoch(record, steps, epoch_start), summary);
     summary.epochs.push_back(record);
     summary.epochs_completed = m.state.epoch;
     summary.best_recall = m.state.best_recall;
     summary.best_epoch = m.state.best_epoch;
-    if (stop_requested) {
-      summary.interrupted = m.state.epoch < tc.epochs;
+    if (steps.stop_requested) {
+      summary.interrupted = m.state.epoch < m.tc.epochs;
       if (summary.interrupted && m.writer()) {
         spdlog::warn(
             "interrupted after epoch {}: saved {}; continue with `lidarpr train --resume {}`",

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "data/revisit_criteria.h"
 
 namespace lidarpr::data {
@@ -19,6 +20,16 @@ enum class DatasetFormat {
   kHelipr,  ///< <root>/<Seq>/LiDAR/<Sensor>/<t_ns>.bin, <root>/<Seq>/LiDAR_GT/<Sensor>_gt.txt
   kGeneric,  ///< <root>/<sequence>/<scans>/*.{pcd,bin} plus one pose file
 };
+
+/// The formats' names as the config and banks write them: "kitti", "nclt", "helipr",
+/// "generic".
+inline const EnumNames<DatasetFormat>& dataset_format_names() {
+  static const EnumNames<DatasetFormat> names{{DatasetFormat::kKitti, "kitti"},
+                                              {DatasetFormat::kNclt, "nclt"},
+                                              {DatasetFormat::kHelipr, "helipr"},
+                                              {DatasetFormat::kGeneric, "generic"}};
+  return names;
+}
 
 /// How NCLT scans are turned into points. The HDL-32E on the NCLT Segway is mounted upside
 /// down: the file's +z points to the ground, and the beam table (dataset-formats.md) holds

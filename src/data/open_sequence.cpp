@@ -19,17 +19,7 @@ std::string describe_selection(const FrameSelectionConfig& selection) {
 }  // namespace detail
 
 std::string format_name(DatasetFormat format) {
-  switch (format) {
-    case DatasetFormat::kKitti:
-      return "kitti";
-    case DatasetFormat::kNclt:
-      return "nclt";
-    case DatasetFormat::kHelipr:
-      return "helipr";
-    case DatasetFormat::kGeneric:
-      return "generic";
-  }
-  return "?";
+  return dataset_format_names().name(format);
 }
 
 std::unique_ptr<Sequence> open_sequence(const DatasetConfig& config,

@@ -61,10 +61,6 @@ SensorModel uniform_sensor_model(std::string name, double fov_up_deg, double fov
   return model;
 }
 
-std::vector<std::string> sensor_model_names() {
-  return {"hdl64e", "hdl64e_fov", "hdl32e", "vlp16", "xt32", "xt32m2x"};
-}
-
 SensorModel sensor_model_preset(const std::string& name) {
   if (name == "hdl64e") {
     // The paper's released code: np.linspace(2, -24.8, 64).
@@ -106,10 +102,9 @@ SensorModel sensor_model_preset(const std::string& name) {
     model.azimuth_samples = 2000;
     return model;
   }
-  fail(
-      "unknown sensor model '{}' (expected one of: hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, "
-      "xt32m2x, or a custom table)",
-      name);
+  LIDARPR_CHECK(!is_sensor_model_name(name), "sensor preset '{}' has a name but no table", name);
+  fail("unknown sensor model '{}' (expected one of: {}, or a custom table)", name,
+       fmt::join(sensor_model_names(), ", "));
 }
 
 SensorModel sensor_model_from_config(const SensorConfig& config,

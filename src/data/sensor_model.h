@@ -4,6 +4,7 @@
 /// Used by the range and front-view projections (row = nearest beam) and by the simulator
 /// (one ray per beam and azimuth step). Tables are in ../shared/docs/dataset-formats.md.
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -29,8 +30,19 @@ struct SensorModel {
   int nearest_row(double elevation_deg) const;
 };
 
-/// Names accepted by sensor_model_preset, e.g. "hdl64e".
-std::vector<std::string> sensor_model_names();
+/// Names accepted by sensor_model_preset, e.g. "hdl64e": the one list the presets, their
+/// error message and the config schemas (dataset.sensor.model, simulation.sensor) read.
+inline const std::vector<std::string>& sensor_model_names() {
+  static const std::vector<std::string> names = {"hdl64e", "hdl64e_fov", "hdl32e",
+                                                 "vlp16",  "xt32",       "xt32m2x"};
+  return names;
+}
+
+/// True when `name` is one of sensor_model_names().
+inline bool is_sensor_model_name(const std::string& name) {
+  const auto& names = sensor_model_names();
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
 
 /// A built-in model. "hdl64e" is the paper's table (linspace(+2.0, -24.8, 64));
 /// "hdl64e_fov" the common +3/-25 uniform table; "hdl32e", "vlp16", "xt32", "xt32m2x" as

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
+
 namespace lidarpr::eval {
 
 /// How database and queries are chosen (docs/evaluation.md, "Regimes").
@@ -155,27 +157,22 @@ struct EvalConfig {
   GroundTruthFile ground_truth_file = GroundTruthFile::kNone;
 };
 
-/// "intra", "inter", "time_window", "map".
+/// The regimes' names: "intra", "inter", "time_window", "map".
+inline const EnumNames<Regime>& regime_names() {
+  static const EnumNames<Regime> names{{Regime::kIntra, "intra"},
+                                       {Regime::kInter, "inter"},
+                                       {Regime::kTimeWindow, "time_window"},
+                                       {Regime::kMap, "map"}};
+  return names;
+}
+
 inline const char* regime_name(Regime regime) {
-  switch (regime) {
-    case Regime::kIntra:
-      return "intra";
-    case Regime::kInter:
-      return "inter";
-    case Regime::kTimeWindow:
-      return "time_window";
-    case Regime::kMap:
-      return "map";
-  }
-  return "?";
+  return regime_names().name(regime).c_str();
 }
 
 /// The regime named `name` (as regime_name() writes it), or nullopt.
 inline std::optional<Regime> parse_regime(const std::string& name) {
-  for (Regime regime : {Regime::kIntra, Regime::kInter, Regime::kTimeWindow, Regime::kMap}) {
-    if (name == regime_name(regime)) return regime;
-  }
-  return std::nullopt;
+  return regime_names().find(name);
 }
 
 }  // namespace lidarpr::eval

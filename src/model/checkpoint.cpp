@@ -68,20 +68,6 @@ void require_finite_tensor(const at::Tensor& tensor, const std::string& name,
 constexpr const char* kFormat = "lidarpr-model-checkpoint";
 constexpr int kVersion = 1;
 
-std::string head_name(HeadType type) {
-  switch (type) {
-    case HeadType::kNetVlad:
-      return "netvlad";
-    case HeadType::kMeanStd:
-      return "mean_std";
-    case HeadType::kGem:
-      return "gem";
-    case HeadType::kCls:
-      return "cls";
-  }
-  return "?";
-}
-
 /// The config keys that shape the trained tensors, flattened as YAML paths.
 nlohmann::json shaping_config(const ModelConfig& config) {
   nlohmann::json out;
@@ -92,7 +78,7 @@ nlohmann::json shaping_config(const ModelConfig& config) {
     out["model.lora.alpha"] = config.lora.alpha;
     out["model.lora.targets"] = config.lora.targets;
   }
-  out["model.head.type"] = head_name(config.head.type);
+  out["model.head.type"] = head_type_names().name(config.head.type);
   if (config.head.type == HeadType::kNetVlad)
     out["model.head.netvlad.clusters"] = config.head.netvlad.clusters;
   if (config.head.type == HeadType::kGem) out["model.head.gem.learn_p"] = config.head.gem.learn_p;

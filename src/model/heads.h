@@ -36,7 +36,7 @@ class NetVladHead : public Head {
 
   at::Tensor forward(const BackboneTokens& tokens) override;
   std::int64_t output_dim() const override { return channels_ * clusters_; }
-  std::string kind() const override { return "netvlad"; }
+  std::string kind() const override { return head_type_names().name(HeadType::kNetVlad); }
   bool needs_initialization() const override { return !initialized_; }
 
   /// Initialises from local features [N, C] (N >= K; normalised here): c_k = k-means
@@ -67,7 +67,7 @@ class MeanStdHead : public Head {
   explicit MeanStdHead(std::int64_t channels) : channels_(channels) {}
   at::Tensor forward(const BackboneTokens& tokens) override;
   std::int64_t output_dim() const override { return 2 * channels_; }
-  std::string kind() const override { return "mean_std"; }
+  std::string kind() const override { return head_type_names().name(HeadType::kMeanStd); }
 
  private:
   std::int64_t channels_;
@@ -80,7 +80,7 @@ class GemHead : public Head {
   GemHead(std::int64_t channels, const GemConfig& config);
   at::Tensor forward(const BackboneTokens& tokens) override;
   std::int64_t output_dim() const override { return channels_; }
-  std::string kind() const override { return "gem"; }
+  std::string kind() const override { return head_type_names().name(HeadType::kGem); }
   double p() const;
 
  private:
@@ -94,7 +94,7 @@ class ClsHead : public Head {
   explicit ClsHead(std::int64_t channels) : channels_(channels) {}
   at::Tensor forward(const BackboneTokens& tokens) override;
   std::int64_t output_dim() const override { return channels_; }
-  std::string kind() const override { return "cls"; }
+  std::string kind() const override { return head_type_names().name(HeadType::kCls); }
 
  private:
   std::int64_t channels_;

@@ -6,6 +6,8 @@
 
 #include <string>
 
+#include "core/enum_names.h"
+
 namespace lidarpr::model {
 
 /// LoRA on the backbone's Linear layers (Hu et al. 2021): W = W0 + (alpha / rank) * B A.
@@ -26,6 +28,15 @@ enum class HeadType {
   kGem,      ///< Generalised-mean pooling of patch tokens, C values
   kCls,      ///< The CLS token, C values
 };
+
+/// The heads' names as the config, checkpoints and describer names write them.
+inline const EnumNames<HeadType>& head_type_names() {
+  static const EnumNames<HeadType> names{{HeadType::kNetVlad, "netvlad"},
+                                         {HeadType::kMeanStd, "mean_std"},
+                                         {HeadType::kGem, "gem"},
+                                         {HeadType::kCls, "cls"}};
+  return names;
+}
 
 struct NetVladConfig {
   int clusters = 64;                  ///< K (the paper's code: 32)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "core/enum_names.h"
 #include "data/scan.h"
 
 namespace lidarpr::projection {
@@ -17,14 +18,30 @@ enum class ProjectionKind { kBev, kPolar, kRange, kFront };
 inline constexpr std::array<ProjectionKind, 4> kAllProjections = {
     ProjectionKind::kBev, ProjectionKind::kPolar, ProjectionKind::kRange, ProjectionKind::kFront};
 
-/// "bev", "polar", "range", "front".
+/// The projections' names: "bev", "polar", "range", "front". Inline, as every name table:
+/// the config schemas read it without linking this module.
+inline const EnumNames<ProjectionKind>& projection_kind_names() {
+  static const EnumNames<ProjectionKind> names{{ProjectionKind::kBev, "bev"},
+                                               {ProjectionKind::kPolar, "polar"},
+                                               {ProjectionKind::kRange, "range"},
+                                               {ProjectionKind::kFront, "front"}};
+  return names;
+}
 std::string projection_name(ProjectionKind kind);
 /// Inverse of projection_name; throws lidarpr::Error listing the valid names.
 ProjectionKind parse_projection(const std::string& name);
 
 /// Per-pixel quantities a projection can carry.
 enum class Channel { kZ, kRange, kIntensity, kCurvature, kDensity };
-/// "z", "range", "intensity", "curvature", "density".
+/// The channels' names: "z", "range", "intensity", "curvature", "density".
+inline const EnumNames<Channel>& channel_kind_names() {
+  static const EnumNames<Channel> names{{Channel::kZ, "z"},
+                                        {Channel::kRange, "range"},
+                                        {Channel::kIntensity, "intensity"},
+                                        {Channel::kCurvature, "curvature"},
+                                        {Channel::kDensity, "density"}};
+  return names;
+}
 std::string channel_name(Channel channel);
 /// Inverse of channel_name; throws lidarpr::Error listing the valid names.
 Channel parse_channel(const std::string& name);

@@ -7,10 +7,13 @@
 #include <string>
 #include <vector>
 
+#include "data/dataset_config.h"
+
 namespace lidarpr::sim {
 
 enum class WorldPreset { kOutdoor, kWarehouse };
-enum class DatasetFormat { kKitti, kNclt, kHelipr, kGeneric };
+/// The dataset layouts the simulator writes are the ones the data layer reads.
+using data::DatasetFormat;
 enum class TrajectorySource { kGenerated, kFile };
 enum class TrajectoryShape { kLoop, kFigureEight, kOutAndBack };
 enum class FrameSpacing { kDistance, kTime };

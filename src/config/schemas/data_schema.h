@@ -4,6 +4,7 @@
 
 #include "config/schema.h"
 #include "data/dataset_config.h"
+#include "data/sensor_model.h"
 
 namespace lidarpr::config {
 
@@ -15,10 +16,9 @@ struct SchemaOf<data::SensorConfig> {
           "vlp16, xt32, xt32m2x; empty = the dataset's own sensor")
         .check(
             [](const std::string& name) {
-              return name.empty() || name == "hdl64e" || name == "hdl64e_fov" || name == "hdl32e" ||
-                     name == "vlp16" || name == "xt32" || name == "xt32m2x";
+              return name.empty() || data::is_sensor_model_name(name);
             },
-            "empty or one of hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, xt32m2x");
+            "empty or one of " + fmt::format("{}", fmt::join(data::sensor_model_names(), ", ")));
     f.add("elevations_deg", &data::SensorConfig::elevations_deg,
           "custom beam table [deg] by laser id; overrides model")
         .range(-90.0, 90.0);
@@ -125,11 +125,7 @@ struct SchemaOf<data::RevisitCriteria> {
 template <>
 struct SchemaOf<data::DatasetConfig> {
   static void describe(Fields<data::DatasetConfig>& f) {
-    f.add_enum("format", &data::DatasetConfig::format,
-               {{"kitti", data::DatasetFormat::kKitti},
-                {"nclt", data::DatasetFormat::kNclt},
-                {"helipr", data::DatasetFormat::kHelipr},
-                {"generic", data::DatasetFormat::kGeneric}},
+    f.add_enum("format", &data::DatasetConfig::format, data::dataset_format_names().pairs(),
                "dataset layout (see docs: KITTI odometry, NCLT, HeLiPR, generic PCD/bin + poses)");
     f.add("root", &data::DatasetConfig::root, "dataset root folder");
     f.add("sequences", &data::DatasetConfig::sequences,

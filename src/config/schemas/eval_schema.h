@@ -13,6 +13,17 @@
 namespace lidarpr::config {
 
 /// "paper (...), bevplace (...), ..." for the preset key's description.
+/// A batch entry's regime: one of the regimes' names, or empty for eval.regime.
+inline std::vector<std::string> regime_choices() {
+  std::vector<std::string> choices = {""};
+  for (const auto& name : eval::regime_names().names()) choices.push_back(name);
+  return choices;
+}
+
+inline std::string regime_choice_text() {
+  return eval::regime_names().joined(", ", " or ") + "; empty = eval.regime";
+}
+
 inline std::string preset_list() {
   std::string text;
   for (const auto& preset : eval_presets()) {
@@ -141,8 +152,7 @@ struct SchemaOf<eval::BatchEntry> {
         .required()
         .non_empty();
     f.add("database_bank", &C::database_bank, "database bank folder (inter regime only)");
-    f.add("regime", &C::regime, "intra, inter, time_window or map; empty = eval.regime")
-        .one_of({"", "intra", "inter", "time_window", "map"});
+    f.add("regime", &C::regime, regime_choice_text()).one_of(regime_choices());
     f.add("sequence", &C::sequence, "split lookup name; empty = the bank's meta.json sequence");
     f.add("preset", &C::preset,
           "evaluate this entry under this eval preset instead of eval.preset (keys written in "
@@ -154,8 +164,9 @@ struct SchemaOf<eval::BatchEntry> {
     f.check(
         "database_bank",
         [](const C& e) {
-          return e.regime == "inter" ? !e.database_bank.empty()
-                                     : e.regime.empty() || e.database_bank.empty();
+          return e.regime == eval::regime_name(eval::Regime::kInter)
+                     ? !e.database_bank.empty()
+                     : e.regime.empty() || e.database_bank.empty();
         },
         "a database bank when regime is inter, and none for other regimes");
   }
@@ -197,8 +208,7 @@ struct SchemaOf<eval::BatchGrid> {
               });
             },
             "preset names (or \"\"): " + preset_list());
-    f.add("regime", &C::regime, "intra, inter, time_window or map; empty = eval.regime")
-        .one_of({"", "intra", "inter", "time_window", "map"});
+    f.add("regime", &C::regime, regime_choice_text()).one_of(regime_choices());
     f.add("bank", &C::bank,
           "bank folder template, e.g. banks/{dataset}_{sequence}_{describer} (placeholders "
           "{dataset} {sequence} {describer} {projection} {head} {preset})")
@@ -224,11 +234,7 @@ struct SchemaOf<eval::EvalConfig> {
           "named protocol whose keys fill this section (config keys written here win): " +
               preset_list())
         .one_of(preset_values());
-    f.add_enum("regime", &C::regime,
-               {{"intra", eval::Regime::kIntra},
-                {"inter", eval::Regime::kInter},
-                {"time_window", eval::Regime::kTimeWindow},
-                {"map", eval::Regime::kMap}},
+    f.add_enum("regime", &C::regime, eval::regime_names().pairs(),
                "database/query choice: intra (split), inter (sessions), time_window, map "
                "(leave-one-out)");
     f.add("positive_distance", &C::positive_distance,

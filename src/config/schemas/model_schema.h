@@ -64,12 +64,7 @@ template <>
 struct SchemaOf<model::HeadConfig> {
   static void describe(Fields<model::HeadConfig>& f) {
     using C = model::HeadConfig;
-    f.add_enum("type", &C::type,
-               {{"netvlad", model::HeadType::kNetVlad},
-                {"mean_std", model::HeadType::kMeanStd},
-                {"gem", model::HeadType::kGem},
-                {"cls", model::HeadType::kCls}},
-               "descriptor head");
+    f.add_enum("type", &C::type, model::head_type_names().pairs(), "descriptor head");
     f.add("netvlad", &C::netvlad, "NetVLAD head (type netvlad)");
     f.add("gem", &C::gem, "GeM pooling head (type gem)");
     f.add("whitening_dim", &C::whitening_dim,

@@ -8,6 +8,7 @@
 
 #include "config/schema.h"
 #include "projection/projection_config.h"
+#include "projection/types.h"
 
 namespace lidarpr::config {
 
@@ -15,8 +16,7 @@ namespace projection_detail {
 
 inline bool known_channels(const std::vector<std::string>& channels) {
   for (const auto& c : channels) {
-    if (c != "z" && c != "range" && c != "intensity" && c != "curvature" && c != "density")
-      return false;
+    if (!projection::channel_kind_names().find(c)) return false;
   }
   return true;
 }
@@ -44,10 +44,10 @@ template <typename T>
 void add_image_keys(Fields<T>& f) {
   f.add("enabled", &T::enabled, "build this projection (cache, preview, training)");
   f.add("channels", &T::channels,
-        "channels in order, from z, range, intensity, curvature, density (one for a 1-channel "
-        "variant)")
+        "channels in order, from " + projection::channel_kind_names().joined() +
+            " (one for a 1-channel variant)")
       .non_empty()
-      .check(known_channels, "a list of z, range, intensity, curvature, density");
+      .check(known_channels, "a list of " + projection::channel_kind_names().joined());
   f.add("height", &T::height, "output tensor height [px] (a multiple of the 16-px ViT patch)")
       .check(multiple_of_16, "a positive multiple of 16");
   f.add("width", &T::width, "output tensor width [px] (a multiple of the 16-px ViT patch)")

@@ -5,6 +5,7 @@
 #include <set>
 
 #include "config/schema.h"
+#include "data/sensor_model.h"
 #include "sim/sim_config.h"
 
 namespace lidarpr::config {
@@ -97,14 +98,11 @@ struct SchemaOf<sim::SimulationConfig> {
         "world", &T::world,
         {{"outdoor", sim::WorldPreset::kOutdoor}, {"warehouse", sim::WorldPreset::kWarehouse}},
         "world preset: streets with buildings, trees, cars; or a warehouse hall with a yard");
-    f.add_enum("format", &T::format,
-               {{"kitti", sim::DatasetFormat::kKitti},
-                {"nclt", sim::DatasetFormat::kNclt},
-                {"helipr", sim::DatasetFormat::kHelipr},
-                {"generic", sim::DatasetFormat::kGeneric}},
+    f.add_enum("format", &T::format, data::dataset_format_names().pairs(),
                "native dataset layout written under root");
     f.add("root", &T::root, "dataset root folder written by `lidarpr simulate`").non_empty();
-    f.add("sensor", &T::sensor, "sensor model: hdl64e, hdl64e_fov, hdl32e, vlp16, xt32, xt32m2x")
+    f.add("sensor", &T::sensor,
+          fmt::format("sensor model: {}", fmt::join(data::sensor_model_names(), ", ")))
         .non_empty();
     f.add("threads", &T::threads, "worker threads; 0 = all hardware threads").range(0, 256);
     f.add("road_width", &T::road_width, "road width outdoors, aisle width in the warehouse [m]")

@@ -179,10 +179,16 @@ lidarpr_add_test(scancontext
 lidarpr_add_test(recognition
   recognition/map_validation_test.cpp
   recognition/recognizer_test.cpp
+  recognition/threshold_calibration_test.cpp
   model/model_fixture.cpp
   LIBS lidarpr::recognition lidarpr::sim GTest::gmock)
 target_include_directories(test_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_recognition PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+
+# The experiment library's rules (what `lidarpr run` reuses), without the CLI.
+lidarpr_add_test(experiment
+  experiment/up_to_date_test.cpp
+  LIBS lidarpr::experiment GTest::gmock)
 
 # The quickstart (README's main command) in miniature: every stage end to end.
 add_test(NAME Quickstart.Miniature

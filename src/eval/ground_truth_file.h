@@ -6,8 +6,8 @@
 ///
 /// The hash is XXH3-64 of the canonical text "query_id,database_id\n" per pair in that
 /// order (decimal frame ids, no header): two evaluations share it exactly when they share
-/// every pair, whatever produced them (tests/eval/ground_truth_file_test.cpp recomputes it
-/// from the CSV with Python).
+/// every pair, whatever produced them (EvalCli.WritesTheGroundTruthThatItsHashNames in
+/// tests/eval/cli_eval_test.cpp recomputes it from the CSV).
 
 #include <cstdint>
 #include <filesystem>

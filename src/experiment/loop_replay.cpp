@@ -17,6 +17,7 @@
 #include "core/version.h"
 #include "data/open_sequence.h"
 #include "eval/plot.h"
+#include "experiment/stages.h"
 #include "projection/types.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/odometry_drift.h"
@@ -213,10 +214,7 @@ double load_map(const LoopReplayOptions& options, const recognition::LoopPolicy&
 
 std::unique_ptr<data::Sequence> open_replayed(const ExperimentConfig& config,
                                               const std::string& name) {
-  const auto& names = config.dataset.sequences;
-  if (std::find(names.begin(), names.end(), name) == names.end()) {
-    fail("--sequence {}: not one of dataset.sequences [{}]", name, fmt::join(names, ", "));
-  }
+  require_listed(config, name, "--sequence");
   auto sequence = data::open_sequence(config.dataset, name);
   sequence->require_poses("a loop-closure replay (pose estimates and ground truth come from them)");
   return sequence;

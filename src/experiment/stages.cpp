@@ -31,7 +31,8 @@ projection::CacheSettings settings_of(const ExperimentConfig& config) {
   return {config.preprocess, config.projection, config.cache};
 }
 
-/// Fails unless `name` is one of dataset.sequences; `key` names the config key that gave it.
+}  // namespace
+
 void require_listed(const ExperimentConfig& config, const std::string& name,
                     const std::string& key) {
   const auto& sequences = config.dataset.sequences;
@@ -39,8 +40,6 @@ void require_listed(const ExperimentConfig& config, const std::string& name,
     fail("{}: '{}' is not one of dataset.sequences [{}]", key, name, fmt::join(sequences, ", "));
   }
 }
-
-}  // namespace
 
 void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences) {
   const auto settings = settings_of(config);

@@ -19,6 +19,11 @@
 
 namespace lidarpr::experiment {
 
+/// Fails unless `name` is one of dataset.sequences; `key` names the config key or option
+/// that gave it ("run.sequences", "--sequence").
+void require_listed(const ExperimentConfig& config, const std::string& name,
+                    const std::string& key);
+
 /// `lidarpr cache build`: builds, resumes or repairs the cache files of `sequences` (names
 /// of dataset.sequences), one report line per sequence.
 void build_caches(const ExperimentConfig& config, const std::vector<std::string>& sequences);

@@ -134,12 +134,7 @@ std::vector<std::string> stage_sequences(const ExperimentConfig& config) {
   if (names.empty())
     fail(
         "dataset.sequences and run.sequences are empty: name the sequences to export and evaluate");
-  for (const auto& name : names) {
-    const auto& all = config.dataset.sequences;
-    if (std::find(all.begin(), all.end(), name) == all.end()) {
-      fail("run.sequences: '{}' is not one of dataset.sequences [{}]", name, fmt::join(all, ", "));
-    }
-  }
+  for (const auto& name : names) require_listed(config, name, "run.sequences");
   return names;
 }
 

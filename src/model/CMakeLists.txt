@@ -1,5 +1,8 @@
 # model: the DINOv3 TorchScript backbone (LibTorch), LoRA, descriptor heads, the place
-# model and its checkpoints. The only library besides the trainer that sees torch.
+# model and its checkpoints. It links torch publicly; of the other modules, train,
+# describe (model_describer.cpp, sequence_describer.cpp), recognition
+# (model_scan_describer.cpp) and distributed (process_group.cpp) include torch in those
+# sources only: their headers stay torch-free.
 add_library(lidarpr_model STATIC
   backbone.cpp
   checkpoint.cpp

@@ -1,4 +1,6 @@
-// The only translation unit of lidarpr that includes PCL (its headers are heavy).
+// RANSAC ground removal: the projection module's one translation unit that includes PCL
+// (its headers are heavy); recognition's geometric_verification_pcl.cpp and sim's
+// pcd_writer.cpp are the others.
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/ransac.h>

@@ -5,6 +5,7 @@
 
 #include "config/loader.h"
 #include "core/error.h"
+#include "support/error_matchers.h"
 
 namespace lidarpr::config {
 namespace {
@@ -90,12 +91,7 @@ TrainConfig bind_text(const std::string& yaml, std::vector<std::string> override
 }
 
 std::string error_of(const std::string& yaml, std::vector<std::string> overrides = {}) {
-  try {
-    bind_text(yaml, std::move(overrides));
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "no error";
+  return lidarpr::testing::message_of([&] { bind_text(yaml, std::move(overrides)); });
 }
 
 TEST(Schema, AbsentKeysKeepTheStructDefaults) {

@@ -8,6 +8,7 @@
 #include "config/value.h"
 #include "core/error.h"
 #include "data/sensor_model.h"
+#include "support/error_matchers.h"
 
 namespace lidarpr::data {
 namespace {
@@ -19,12 +20,7 @@ DatasetConfig bind(const std::string& yaml) {
 }
 
 std::string error_of(const std::string& yaml) {
-  try {
-    bind(yaml);
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "(no error)";
+  return lidarpr::testing::message_of([&] { bind(yaml); });
 }
 
 TEST(DatasetConfig, BindsEveryKey) {

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "model/device.h"
 #include "model/model_fixture.h"
+#include "support/error_matchers.h"
 #include "support/test_support.h"
 
 namespace {
@@ -20,12 +21,7 @@ using lidarpr::testing::TempDir;
 using ::testing::HasSubstr;
 
 std::string load_error(const std::filesystem::path& path) {
-  try {
-    Backbone backbone(path, c10::Device(c10::kCPU));
-  } catch (const Error& error) {
-    return error.what();
-  }
-  return "no error";
+  return lidarpr::testing::message_of([&] { Backbone backbone(path, c10::Device(c10::kCPU)); });
 }
 
 /// Deliberately broken backbones, scripted in one Python run and cached in the build folder.

@@ -4,6 +4,7 @@
 
 #include "config/experiment.h"
 #include "core/error.h"
+#include "support/error_matchers.h"
 
 namespace {
 
@@ -11,12 +12,7 @@ using lidarpr::config::load_experiment;
 using ::testing::HasSubstr;
 
 std::string error_of(const std::vector<std::string>& overrides) {
-  try {
-    load_experiment(std::nullopt, overrides);
-  } catch (const lidarpr::Error& error) {
-    return error.what();
-  }
-  return "no error";
+  return lidarpr::testing::message_of([&] { load_experiment(std::nullopt, overrides); });
 }
 
 TEST(ModelConfig, DefaultsAndOverrides) {

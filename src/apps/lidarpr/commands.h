@@ -41,7 +41,8 @@ std::unique_ptr<distributed::ProcessGroup> join_world(const ExperimentConfig& co
 /// `lidarpr config show|keys`.
 void register_config_commands(CLI::App& app);
 
-/// `lidarpr dataset info|check <config>`: describe and validate the scan source.
+/// `lidarpr dataset info|check|stats <config>`: describe and validate the scan source, and
+/// what its scans look like through the pipeline (`stats --compare` against another).
 void register_dataset_commands(CLI::App& app);
 
 /// `lidarpr cache build|verify|preview <config>`: the projection-tensor cache.
@@ -50,7 +51,8 @@ void register_cache_commands(CLI::App& app);
 /// `lidarpr simulate <config>`: writes a synthetic dataset.
 void register_simulate_commands(CLI::App& app);
 
-/// `lidarpr eval --bank` and `lidarpr eval-batch` (descriptor banks).
+/// `lidarpr eval --bank`, `lidarpr eval <config> [--nproc-per-node N]` (the model's banks,
+/// described in shares) and `lidarpr eval-batch` (descriptor banks).
 void register_eval_commands(CLI::App& app);
 
 /// `lidarpr export <config>`: descriptor banks computed with the place model.

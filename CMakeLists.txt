@@ -30,6 +30,7 @@ set(LIDARPR_DEPS_BUNDLE "" CACHE PATH "Dependency bundle of scripts/device_bundl
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(LidarprWarnings)
+include(LidarprHeaders)
 include(LidarprDependencies)
 include(LidarprVersion)
 

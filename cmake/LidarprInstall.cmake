@@ -8,7 +8,10 @@ include(GNUInstallDirs)
 set(LIDARPR_INSTALLED_LIBRARIES
   core config data scancontext sim sim_pcd projection distributed model train eval describe
   recognition
-  experiment)
+  experiment
+  # the header-only parts (cmake/LidarprHeaders.cmake) the libraries above link
+  data_headers eval_headers model_headers projection_headers recognition_headers
+  scancontext_headers sim_headers train_headers distributed_headers)
 foreach(module IN LISTS LIDARPR_INSTALLED_LIBRARIES)
   set_target_properties(lidarpr_${module} PROPERTIES EXPORT_NAME ${module})
 endforeach()

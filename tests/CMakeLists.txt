@@ -224,6 +224,11 @@ set_tests_properties(Install.ExampleBuildsAgainstTheInstalledPackage PROPERTIES
 # The committed .clang-format is the code's style: every C++ file must follow it.
 add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)
 set_tests_properties(Style.ClangFormat PROPERTIES LABELS style SKIP_RETURN_CODE 77)
+# CMake states the layering: every cross-module include has a declared edge, none is unused,
+# no cycle, and docs/architecture.md's edge list is the build's (scripts/check_layering.py).
+add_test(NAME Style.Layering
+         COMMAND ${LIDARPR_PYTHON_FOR_TOOLS} ${PROJECT_SOURCE_DIR}/scripts/check_layering.py)
+set_tests_properties(Style.Layering PROPERTIES LABELS style)
 
 # The GPU check of scripts/device_check.sh (issue 18): its descriptor benchmark, and the whole
 # script at toy sizes on the CPU against this build (the tests it would run are run above).

@@ -24,3 +24,5 @@ target_link_libraries(lidarpr_data
 # PCL's reader trusts.
 lidarpr_set_warnings(lidarpr_data)
 add_library(lidarpr::data ALIAS lidarpr_data)
+# Header-only part others include without linking data: dataset_config.h, sensor_model.h (preset names), scan.h, revisit_criteria.h.
+lidarpr_headers(data DEPENDS lidarpr::core)

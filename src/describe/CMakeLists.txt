@@ -9,6 +9,6 @@ add_library(lidarpr_describe STATIC
   sequence_describer.cpp)
 target_link_libraries(lidarpr_describe
   PUBLIC lidarpr::eval lidarpr::scancontext lidarpr::model lidarpr::projection lidarpr::data
-         lidarpr::config)
+         lidarpr::config lidarpr::core)
 lidarpr_set_warnings(lidarpr_describe)
 add_library(lidarpr::describe ALIAS lidarpr_describe)

@@ -19,3 +19,5 @@ target_link_libraries(lidarpr_eval
 target_include_directories(lidarpr_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_eval)
 add_library(lidarpr::eval ALIAS lidarpr_eval)
+# Header-only part others include without linking eval: eval_config.h (regime names).
+lidarpr_headers(eval DEPENDS lidarpr::core)

@@ -14,7 +14,7 @@ add_library(lidarpr_experiment STATIC
   up_to_date.cpp)
 target_link_libraries(lidarpr_experiment
   PUBLIC lidarpr::recognition lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection lidarpr::sim
-         lidarpr::data lidarpr::config lidarpr::core
+         lidarpr::distributed lidarpr::data lidarpr::config lidarpr::core
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_experiment)
 add_library(lidarpr::experiment ALIAS lidarpr_experiment)

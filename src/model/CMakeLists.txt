@@ -15,3 +15,5 @@ target_link_libraries(lidarpr_model
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_model)
 add_library(lidarpr::model ALIAS lidarpr_model)
+# Header-only part others include without linking model: model_config.h (head names), torch_compat.h (for sources that include torch themselves).
+lidarpr_headers(model DEPENDS lidarpr::core)

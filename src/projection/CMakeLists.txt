@@ -29,3 +29,5 @@ else()
   target_sources(lidarpr_projection PRIVATE ground_plane_without_pcl.cpp)
 endif()
 add_library(lidarpr::projection ALIAS lidarpr_projection)
+# Header-only part others include without linking projection: projection_config.h, types.h (projection and channel names).
+lidarpr_headers(projection DEPENDS lidarpr::data_headers lidarpr::core)

@@ -26,3 +26,5 @@ else()
   target_sources(lidarpr_recognition PRIVATE geometric_verification_without_pcl.cpp)
 endif()
 add_library(lidarpr::recognition ALIAS lidarpr_recognition)
+# Header-only part others include without linking recognition: loop_config.h.
+lidarpr_headers(recognition DEPENDS lidarpr::core)

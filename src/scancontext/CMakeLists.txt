@@ -5,3 +5,5 @@ add_library(lidarpr_scancontext STATIC scan_context.cpp)
 target_link_libraries(lidarpr_scancontext PUBLIC lidarpr::data lidarpr::core)
 lidarpr_set_warnings(lidarpr_scancontext)
 add_library(lidarpr::scancontext ALIAS lidarpr_scancontext)
+# Header-only part others include without linking scancontext: scan_context.h (ScanContextConfig).
+lidarpr_headers(scancontext DEPENDS lidarpr::data_headers lidarpr::core)

@@ -30,3 +30,5 @@ endif()
 lidarpr_set_warnings(lidarpr_sim_pcd)
 target_link_libraries(lidarpr_sim PUBLIC lidarpr_sim_pcd)
 add_library(lidarpr::sim ALIAS lidarpr_sim)
+# Header-only part others include without linking sim: sim_config.h.
+lidarpr_headers(sim DEPENDS lidarpr::data_headers lidarpr::core)

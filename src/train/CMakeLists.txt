@@ -34,3 +34,5 @@ target_link_libraries(lidarpr_train
 target_include_directories(lidarpr_train SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_train)
 add_library(lidarpr::train ALIAS lidarpr_train)
+# Header-only part others include without linking train: train_config.h, pretrain_config.h.
+lidarpr_headers(train DEPENDS lidarpr::model_headers lidarpr::distributed_headers lidarpr::core)

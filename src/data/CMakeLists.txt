@@ -16,6 +16,7 @@ add_library(lidarpr_data STATIC
   sensor_model.cpp
   sequence.cpp
   sequence_summary.cpp
+  stamped_frames.cpp
   text_table.cpp)
 target_link_libraries(lidarpr_data
   PUBLIC lidarpr::core Eigen3::Eigen

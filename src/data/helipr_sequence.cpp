@@ -9,6 +9,7 @@
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
 #include "data/sequence_formats.h"
+#include "data/stamped_frames.h"
 
 namespace lidarpr::data::detail {
 namespace {
@@ -67,35 +68,9 @@ std::unique_ptr<Sequence> open_helipr_sequence(const DatasetConfig& config,
     track.emplace(read_helipr_ground_truth(gt_path));
     if (track->empty()) fail("HeLiPR ground truth {} holds no pose", gt_path.string());
   }
-  std::vector<FrameInfo> frames;
-  frames.reserve(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    const std::int64_t stamp = numeric_stem(files[i], "the scan time in nanoseconds");
-    FrameInfo frame;
-    frame.frame_id = static_cast<std::int64_t>(i);
-    frame.timestamp_s = static_cast<double>(stamp) * 1e-9;
-    frame.scan_path = files[i];
-    if (track) {
-      const auto pose = track->at(stamp);
-      if (!pose) {
-        ++report.dropped_without_pose;
-        continue;
-      }
-      frame.T_world_sensor = *pose;
-    }
-    frames.push_back(std::move(frame));
-  }
-  if (track && frames.empty()) {
-    fail(
-        "HeLiPR sequence {}: none of the {} scans lies within the ground-truth span of {} "
-        "(t_ns {} .. {})",
-        name, files.size(), gt_path.string(), track->first_stamp(), track->last_stamp());
-  }
-  if (report.dropped_without_pose > 0) {
-    spdlog::warn(
-        "helipr/{}: {} of {} scans lie outside the ground-truth time span and were dropped", name,
-        report.dropped_without_pose, files.size());
-  }
+  std::vector<FrameInfo> frames = stamped_frames(
+      {"helipr", name, "HeLiPR", files, 1e-9, "the scan time in nanoseconds", "t_ns", gt_path},
+      track, [](const Eigen::Isometry3d& T_world_sensor) { return T_world_sensor; }, report);
   std::string missing;
   if (!has_poses) missing = fmt::format("{} not found", gt_path.string());
   const std::string provenance =

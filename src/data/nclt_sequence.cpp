@@ -10,6 +10,7 @@
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
 #include "data/sequence_formats.h"
+#include "data/stamped_frames.h"
 
 namespace lidarpr::data::detail {
 namespace {
@@ -94,34 +95,9 @@ std::unique_ptr<Sequence> open_nclt_sequence(const DatasetConfig& config, const 
   const Eigen::Isometry3d H = nclt_body_to_velodyne();
   const Eigen::Isometry3d C = axes_to_file(config.nclt_axes);
 
-  std::vector<FrameInfo> frames;
-  frames.reserve(files.size());
-  for (std::size_t i = 0; i < files.size(); ++i) {
-    const std::int64_t utime = numeric_stem(files[i], "the scan time in microseconds");
-    FrameInfo frame;
-    frame.frame_id = static_cast<std::int64_t>(i);
-    frame.timestamp_s = static_cast<double>(utime) * 1e-6;
-    frame.scan_path = files[i];
-    if (track) {
-      const auto T_world_body = track->at(utime);
-      if (!T_world_body) {
-        ++report.dropped_without_pose;
-        continue;
-      }
-      frame.T_world_sensor = *T_world_body * H * C;
-    }
-    frames.push_back(std::move(frame));
-  }
-  if (track && frames.empty()) {
-    fail(
-        "NCLT sequence {}: none of the {} scans lies within the ground-truth span of {} "
-        "(utime {} .. {})",
-        name, files.size(), gt_path.string(), track->first_stamp(), track->last_stamp());
-  }
-  if (report.dropped_without_pose > 0) {
-    spdlog::warn("nclt/{}: {} of {} scans lie outside the ground-truth time span and were dropped",
-                 name, report.dropped_without_pose, files.size());
-  }
+  std::vector<FrameInfo> frames = stamped_frames(
+      {"nclt", name, "NCLT", files, 1e-6, "the scan time in microseconds", "utime", gt_path}, track,
+      [&](const Eigen::Isometry3d& T_world_body) { return T_world_body * H * C; }, report);
   if (report.dropped_nan_pose_rows > 0) {
     spdlog::debug("nclt/{}: dropped {} NaN rows of {}", name, report.dropped_nan_pose_rows,
                   gt_path.string());

@@ -96,42 +96,46 @@ Scan read_nclt_scan(const std::filesystem::path& path, NcltAxes axes, ScanReadSt
   return scan;  // Integer coordinates: always finite.
 }
 
-Scan read_helipr_velodyne_scan(const std::filesystem::path& path, ScanReadStats* stats) {
+namespace {
+
+/// HeLiPR records: x, y, z, intensity as float32 first, then the sensor's own ring and time
+/// fields, which `ring_and_time(record, ring, time)` reads.
+template <typename RingAndTime>
+Scan read_helipr_records(const std::filesystem::path& path, std::size_t record_bytes,
+                         const char* layout, ScanReadStats* stats, RingAndTime ring_and_time) {
   thread_local std::vector<unsigned char> buffer;
-  const std::size_t count =
-      read_record_file(path, kHeliprVelodyneRecordBytes, "HeLiPR Velodyne (22-byte)", buffer);
+  const std::size_t count = read_record_file(path, record_bytes, layout, buffer);
   record_count(stats, count);
   Scan scan;
   scan.points.resize(count);
   scan.ring.resize(count);
   scan.time.resize(count);
   for (std::size_t i = 0; i < count; ++i) {
-    const unsigned char* r = buffer.data() + i * kHeliprVelodyneRecordBytes;
+    const unsigned char* r = buffer.data() + i * record_bytes;
     std::memcpy(&scan.points[i], r, 16);
-    scan.ring[i] = load<std::uint16_t>(r + 16);
-    scan.time[i] = load<float>(r + 18);
+    ring_and_time(r, scan.ring[i], scan.time[i]);
   }
   drop_non_finite_points(scan, path, stats);
   return scan;
 }
 
+}  // namespace
+
+Scan read_helipr_velodyne_scan(const std::filesystem::path& path, ScanReadStats* stats) {
+  return read_helipr_records(path, kHeliprVelodyneRecordBytes, "HeLiPR Velodyne (22-byte)", stats,
+                             [](const unsigned char* r, std::uint16_t& ring, float& time) {
+                               ring = load<std::uint16_t>(r + 16);
+                               time = load<float>(r + 18);
+                             });
+}
+
 Scan read_helipr_ouster_scan(const std::filesystem::path& path, ScanReadStats* stats) {
-  thread_local std::vector<unsigned char> buffer;
-  const std::size_t count =
-      read_record_file(path, kHeliprOusterRecordBytes, "HeLiPR Ouster (26-byte)", buffer);
-  record_count(stats, count);
-  Scan scan;
-  scan.points.resize(count);
-  scan.ring.resize(count);
-  scan.time.resize(count);
-  for (std::size_t i = 0; i < count; ++i) {
-    const unsigned char* r = buffer.data() + i * kHeliprOusterRecordBytes;
-    std::memcpy(&scan.points[i], r, 16);
-    scan.time[i] = static_cast<float>(static_cast<double>(load<std::uint32_t>(r + 16)) * 1e-9);
-    scan.ring[i] = load<std::uint16_t>(r + 22);  // after reflectivity (r + 20)
-  }
-  drop_non_finite_points(scan, path, stats);
-  return scan;
+  return read_helipr_records(
+      path, kHeliprOusterRecordBytes, "HeLiPR Ouster (26-byte)", stats,
+      [](const unsigned char* r, std::uint16_t& ring, float& time) {
+        time = static_cast<float>(static_cast<double>(load<std::uint32_t>(r + 16)) * 1e-9);
+        ring = load<std::uint16_t>(r + 22);  // after reflectivity (r + 20)
+      });
 }
 
 }  // namespace lidarpr::data

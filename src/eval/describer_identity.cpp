@@ -17,16 +17,18 @@ std::string shown(const std::string& value) {
 }  // namespace
 
 std::vector<std::string> identity_differences(const DescriberIdentity& found,
-                                              const DescriberIdentity& expected) {
+                                              const DescriberIdentity& expected,
+                                              const std::string& expected_label) {
   std::vector<std::string> out;
   const auto compare = [&](const char* what, const std::string& theirs, const std::string& ours) {
     if (theirs != ours) {
-      out.push_back(fmt::format("{} {} (this recognizer: {})", what, shown(theirs), shown(ours)));
+      out.push_back(
+          fmt::format("{} {} ({}: {})", what, shown(theirs), expected_label, shown(ours)));
     }
   };
   compare("describer", found.name, expected.name);
   if (found.dimension != expected.dimension) {
-    out.push_back(fmt::format("descriptor dimension {} (this recognizer: {})", found.dimension,
+    out.push_back(fmt::format("descriptor dimension {} ({}: {})", found.dimension, expected_label,
                               expected.dimension));
   }
   compare("backbone checksum", found.backbone_checksum, expected.backbone_checksum);

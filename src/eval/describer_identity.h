@@ -29,10 +29,11 @@ struct DescriberIdentity {
 };
 
 /// What differs between `found` (a map's, a threshold's) and `expected` (the recognizer's
-/// own), one readable line per field; empty when they are the
+/// own, or the one `expected_label` names), one readable line per field; empty when they are the
 /// same. A field that `found` does not record is a difference too, named as such.
-std::vector<std::string> identity_differences(const DescriberIdentity& found,
-                                              const DescriberIdentity& expected);
+std::vector<std::string> identity_differences(
+    const DescriberIdentity& found, const DescriberIdentity& expected,
+    const std::string& expected_label = "this recognizer");
 
 /// Throws lidarpr::Error "`found_label` was made by another model: <differences>" unless
 /// the two are the same; `remedy` ends the message (e.g. "calibrate again").

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "eval/describer_identity.h"
 #include "eval/positives.h"
 #include "eval/rerank.h"
 #include "eval/retrieval.h"
@@ -326,6 +327,17 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
   if (db.descriptors.dim != queries.descriptors.dim) {
     fail("query descriptors have dimension {} but database descriptors {}", queries.descriptors.dim,
          db.descriptors.dim);
+  }
+  if (&db != &queries) {
+    // Two banks of other describers (another checkpoint, backbone or projection) hold
+    // descriptors whose distances mean nothing to each other.
+    const auto differences =
+        identity_differences(identity_of(db.meta, db.descriptors.dim),
+                             identity_of(queries.meta, queries.descriptors.dim), "the queries");
+    if (!differences.empty()) {
+      fail("the database bank was made by another model than the query bank: {}",
+           fmt::join(differences, "; "));
+    }
   }
   normalize_if_needed(queries, config);
   if (&db != &queries) normalize_if_needed(db, config);

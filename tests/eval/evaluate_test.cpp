@@ -138,6 +138,21 @@ TEST(Evaluate, InterWithStridesEqualsNaiveReference) {
   EXPECT_GT(result.metrics.recall_at[0].recall, 0.9);
 }
 
+TEST(Evaluate, InterBanksOfAnotherModelAreRefused) {
+  DescriptorBank database = make_bank({});
+  DescriptorBank queries = make_bank({});
+  database.meta.checkpoint_checksum = "00000000000000c1";
+  queries.meta.checkpoint_checksum = "00000000000000c2";
+  try {
+    evaluate(queries, &database, config_for(Regime::kInter));
+    FAIL() << "banks of two checkpoints were compared";
+  } catch (const Error& error) {
+    EXPECT_THAT(error.what(), HasSubstr("the database bank was made by another model than the "
+                                        "query bank: checkpoint checksum '00000000000000c1' (the "
+                                        "queries: '00000000000000c2')"));
+  }
+}
+
 TEST(Evaluate, InterWithoutDatabaseBankFails) {
   DescriptorBank bank = make_bank({});
   try {

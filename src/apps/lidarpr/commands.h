@@ -25,6 +25,10 @@ struct ConfigArguments {
 /// Adds the config file positional (required or optional) and the repeatable --set.
 std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool file_required);
 
+/// --checkpoint and --projection of a command that describes with the place model (`eval`
+/// without --bank, `export`): one wording for both.
+void add_model_options(CLI::App& command, std::string& checkpoint, std::string& projection);
+
 /// Loads and validates the config, then applies its `output` settings (log level).
 config::LoadedExperiment load_config(const ConfigArguments& arguments);
 

@@ -145,13 +145,7 @@ void register_eval_commands(CLI::App& app) {
                    "inter); without it the model computes the descriptors");
   eval->add_option("--database-bank", options->database_bank,
                    "database bank folder (eval.regime inter, with --bank)");
-  eval->add_option(
-      "--checkpoint", options->checkpoint,
-      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
-      "initialised by k-means on the first sequence)");
-  eval->add_option("--projection", options->projection,
-                   "cached projection fed to the model: bev, polar, range or front (default: "
-                   "train.data.projection)");
+  add_model_options(*eval, options->checkpoint, options->projection);
   eval->add_option("--sequence", options->sequences,
                    "sequence name(s) to evaluate (default: dataset.sequences)");
   eval->add_option("--database-sequence", options->database_sequence,

@@ -68,15 +68,9 @@ void register_export_commands(CLI::App& app) {
                          "index.faiss) of the dataset's sequences, computed with the place model");
   auto arguments = add_config_arguments(*command, true);
   auto options = std::make_shared<ExportOptions>();
-  command->add_option(
-      "--checkpoint", options->checkpoint,
-      "model checkpoint written by `lidarpr train` (default: the untrained model, NetVLAD "
-      "initialised by k-means on the first sequence)");
+  add_model_options(*command, options->checkpoint, options->projection);
   command->add_option("--sequence", options->sequences,
                       "sequence name(s) to export (default: dataset.sequences)");
-  command->add_option("--projection", options->projection,
-                      "cached projection fed to the model: bev, polar, range or front (default: "
-                      "train.data.projection)");
   command->add_option("--out", options->out,
                       "bank folder (one sequence) or parent of one folder per sequence (default: "
                       "<run folder>/banks/<sequence>)");

@@ -25,6 +25,15 @@ std::shared_ptr<ConfigArguments> add_config_arguments(CLI::App& command, bool fi
   return arguments;
 }
 
+void add_model_options(CLI::App& command, std::string& checkpoint, std::string& projection) {
+  command.add_option("--checkpoint", checkpoint,
+                     "model checkpoint written by `lidarpr train` (default: the untrained model, "
+                     "NetVLAD initialised by k-means on the first sequence)");
+  command.add_option("--projection", projection,
+                     "cached projection fed to the model: bev, polar, range or front (default: "
+                     "train.data.projection)");
+}
+
 config::LoadedExperiment load_config(const ConfigArguments& arguments) {
   std::optional<std::filesystem::path> file;
   if (!arguments.file.empty()) file = arguments.file;

@@ -12,7 +12,7 @@
 #   bash scripts/device_bundle.sh [ARCHIVE]     (default: .cache/device-bundle.tar.xz)
 #
 # Prints the archive's size and the size unpacked. Fails, naming the package, when one is
-# not installed (sudo bash scripts/install_deps.sh installs them all).
+# not installed (bash scripts/install_deps.sh installs them all).
 set -euo pipefail
 
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -27,7 +27,7 @@ mkdir -p "${bundle}/include" "${bundle}/lib"
 
 version_of() {
   dpkg-query -W -f='${Version}' "$1" 2>/dev/null || {
-    echo "device_bundle.sh: Debian package $1 is not installed (sudo bash scripts/install_deps.sh)" >&2
+    echo "device_bundle.sh: Debian package $1 is not installed (bash scripts/install_deps.sh)" >&2
     exit 1
   }
 }

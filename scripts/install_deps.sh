@@ -20,14 +20,6 @@ PACKAGES=(
   python3 python3-torch python3-numpy python3-sklearn python3-scipy
 )
 
-if [[ ${EUID} -ne 0 ]]; then
-  if command -v sudo >/dev/null 2>&1; then
-    exec sudo --preserve-env=DEBIAN_FRONTEND bash "$0" "$@"
-  fi
-  echo "install_deps.sh: run as root (apt-get needs it)" >&2
-  exit 1
-fi
-
 missing=()
 for package in "${PACKAGES[@]}"; do
   if ! dpkg-query -W -f='${Status}' "${package}" 2>/dev/null | grep -q "install ok installed"; then
@@ -38,6 +30,16 @@ done
 if [[ ${#missing[@]} -eq 0 ]]; then
   echo "install_deps.sh: all ${#PACKAGES[@]} packages already installed"
   exit 0
+fi
+
+# Only installing needs root: a user whose machine has everything goes on without sudo.
+if [[ ${EUID} -ne 0 ]]; then
+  if command -v sudo >/dev/null 2>&1; then
+    exec sudo --preserve-env=DEBIAN_FRONTEND bash "$0" "$@"
+  fi
+  echo "install_deps.sh: ${#missing[@]} packages are missing (${missing[*]}): run as root" \
+    "or with sudo (apt-get needs it)" >&2
+  exit 1
 fi
 
 echo "install_deps.sh: installing ${#missing[@]} packages: ${missing[*]}"

@@ -80,13 +80,6 @@ class EnumNames {
     return out;
   }
 
-  /// Every value, in table order.
-  std::vector<E> values() const {
-    std::vector<E> out;
-    for (const auto& entry : entries_) out.push_back(entry.first);
-    return out;
-  }
-
  private:
   std::vector<std::pair<E, std::string>> entries_;
 };

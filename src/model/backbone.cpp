@@ -133,20 +133,15 @@ Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device)
 
   // Frozen: only LoRA and the head are trained. A non-finite weight (a diverged
   // pretraining, a damaged file) would turn every descriptor into NaN: refused here.
-  std::size_t non_finite_tensors = 0;
-  std::string first_non_finite;
-  for (const auto& parameter : module_.named_parameters()) {
-    parameter.value.requires_grad_(false);
-    info_.parameter_count += parameter.value.numel();
-    if (!torch::isfinite(parameter.value).all().item<bool>()) {
-      if (non_finite_tensors++ == 0) first_non_finite = parameter.name;
-    }
+  for (auto parameter : module_.parameters()) {
+    parameter.requires_grad_(false);
+    info_.parameter_count += parameter.numel();
   }
-  if (non_finite_tensors > 0) {
+  if (const auto bad = non_finite_parameters(module_); !bad.empty()) {
     fail(
         "backbone '{}' holds non-finite weights (NaN or infinity) in {} tensor(s), the first "
         "'{}': a diverged training or a damaged file; export or pretrain it again",
-        path.string(), non_finite_tensors, first_non_finite);
+        path.string(), bad.size(), bad.front());
   }
   module_.eval();
 
@@ -184,6 +179,14 @@ Backbone::Backbone(const std::filesystem::path& path, const c10::Device& device)
   if (tokens.patch_map.scalar_type() != at::kFloat) {
     contract_error(path, "the patch map is not float32");
   }
+}
+
+std::vector<std::string> non_finite_parameters(const torch::jit::Module& module) {
+  std::vector<std::string> names;
+  for (const auto& parameter : module.named_parameters()) {
+    if (!torch::isfinite(parameter.value).all().item<bool>()) names.push_back(parameter.name);
+  }
+  return names;
 }
 
 BackboneTokens Backbone::forward(const at::Tensor& images) {

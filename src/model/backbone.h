@@ -37,4 +37,8 @@ class Backbone {
   torch::jit::Module module_;
 };
 
+/// Names of `module`'s parameters holding a NaN or infinity, in module order: the one
+/// check the loader (refusing such a file) and the pretrainer (refusing to write one) share.
+std::vector<std::string> non_finite_parameters(const torch::jit::Module& module);
+
 }  // namespace lidarpr::model

@@ -209,11 +209,9 @@ PretrainSummary Pretrainer::run(const std::atomic<bool>& stop,
 void Pretrainer::save_backbone(const std::filesystem::path& path,
                                const std::vector<std::pair<std::string, std::string>>& provenance) {
   auto& module = impl_->model.backbone().module();
-  for (const auto& parameter : module.named_parameters()) {
-    if (!torch::isfinite(parameter.value).all().item<bool>()) {
-      fail("refusing to write backbone {}: weight '{}' holds a non-finite value", path.string(),
-           parameter.name);
-    }
+  if (const auto bad = model::non_finite_parameters(module); !bad.empty()) {
+    fail("refusing to write backbone {}: weight '{}' holds a non-finite value", path.string(),
+         bad.front());
   }
   for (const auto& [name, text] : provenance) {
     if (module.hasattr(name)) {

@@ -1,8 +1,5 @@
 #include "describe/model_describer.h"
 
-#include <torch/torch.h>
-
-#include <cstring>
 #include <utility>
 
 #include "core/error.h"
@@ -37,16 +34,8 @@ void ModelDescriber::describe(const std::vector<std::size_t>& frames, float* out
   pixels_.resize(frames.size() * per_frame);
   for (std::size_t b = 0; b < frames.size(); ++b)
     cache_.read(frames[b], pixels_.data() + b * per_frame);
-  const auto images = torch::from_blob(
-      pixels_.data(), {static_cast<std::int64_t>(frames.size()), shape[0], shape[1], shape[2]},
-      torch::kFloat32);
-  const auto descriptors = model_.describe(images).contiguous();
-  LIDARPR_CHECK(
-      descriptors.dim() == 2 && descriptors.size(0) == static_cast<std::int64_t>(frames.size()) &&
-          descriptors.size(1) == static_cast<std::int64_t>(dimension_),
-      "PlaceModel::describe returned shape [{}, {}] for {} frames of D = {}", descriptors.size(0),
-      descriptors.dim() > 1 ? descriptors.size(1) : 0, frames.size(), dimension_);
-  std::memcpy(out, descriptors.data_ptr<float>(), frames.size() * dimension_ * sizeof(float));
+  model_.describe_into(pixels_.data(), static_cast<std::int64_t>(frames.size()), shape[0], shape[1],
+                       shape[2], out, /*l2_normalize=*/false);
 }
 
 }  // namespace lidarpr::describe

@@ -22,32 +22,7 @@
 #include "projection/sequence_source.h"
 
 namespace lidarpr::describe {
-namespace {
-
 namespace fs = std::filesystem;
-
-/// The cache settings with only `kind` enabled: a cache file's key depends on its own
-/// section alone, so this builds exactly the file the full config would, and no other.
-projection::CacheSettings settings_for(const ExperimentConfig& config,
-                                       projection::ProjectionKind kind) {
-  projection::CacheSettings settings{config.preprocess, config.projection, config.cache};
-  auto& p = settings.projection;
-  p.bev.enabled = kind == projection::ProjectionKind::kBev;
-  p.polar.enabled = kind == projection::ProjectionKind::kPolar;
-  p.range.enabled = kind == projection::ProjectionKind::kRange;
-  p.front.enabled = kind == projection::ProjectionKind::kFront;
-  return settings;
-}
-
-/// Up to `count` frame indices of [0, total), evenly spread.
-std::vector<std::size_t> spread(std::size_t total, std::size_t count) {
-  count = std::min(total, count);
-  std::vector<std::size_t> chosen;
-  for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * total / count);
-  return chosen;
-}
-
-}  // namespace
 
 std::string projection_hash(const ExperimentConfig& config, projection::ProjectionKind kind) {
   return projection::settings_hash(config.preprocess, config.projection, kind);
@@ -91,27 +66,28 @@ struct SequenceDescriber::Impl {
 
   /// NetVLAD of the untrained model: k-means over patch features of `cache`'s frames.
   void initialize_head(const projection::ProjectionCache& cache, const std::string& sequence_id) {
-    const auto chosen =
-        spread(cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
+    const auto chosen = model::evenly_spread(
+        cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
     spdlog::info("untrained model: NetVLAD k-means on patch features of {} frames of {}",
                  chosen.size(), sequence_id);
-    Rng rng = Rng(config.seed).derive("describe.head_init");
     const auto shape = cache.shape();
     const std::size_t batch = static_cast<std::size_t>(std::max(1, config.model.batch_size));
     std::vector<float> pixels;
-    std::vector<at::Tensor> features;
-    for (std::size_t start = 0; start < chosen.size(); start += batch) {
-      const std::size_t count = std::min(batch, chosen.size() - start);
-      pixels.resize(count * cache.values_per_frame());
-      for (std::size_t b = 0; b < count; ++b) {
-        cache.read(chosen[start + b], pixels.data() + b * cache.values_per_frame());
-      }
-      const auto images = torch::from_blob(
-          pixels.data(), {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
-          torch::kFloat32);
-      features.push_back(model.sample_patch_features(images, rng));
-    }
-    model.initialize_head(torch::cat(features, 0));
+    std::size_t start = 0;
+    model.initialize_head_from(
+        [&]() -> at::Tensor {
+          if (start >= chosen.size()) return {};
+          const std::size_t count = std::min(batch, chosen.size() - start);
+          pixels.resize(count * cache.values_per_frame());
+          for (std::size_t b = 0; b < count; ++b) {
+            cache.read(chosen[start + b], pixels.data() + b * cache.values_per_frame());
+          }
+          start += count;
+          return torch::from_blob(pixels.data(),
+                                  {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
+                                  torch::kFloat32);
+        },
+        Rng(config.seed).derive("describe.head_init"));
   }
 };
 
@@ -173,7 +149,8 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   const ExperimentConfig& config = impl_->config;
   const auto sequence = open_for_description(config, name, purpose);
   const auto source = projection::frame_source(*sequence);
-  const auto settings = settings_for(config, impl_->kind);
+  const projection::CacheSettings settings{
+      config.preprocess, projection::only_enabled(config.projection, impl_->kind), config.cache};
   const auto report = projection::build_cache(source, settings, config.output.progress);
   spdlog::info("{} {} cache: {} frames, {} computed, {} reused", sequence->id(),
                projection::projection_name(impl_->kind), report.frames, report.computed,

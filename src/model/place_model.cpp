@@ -3,6 +3,9 @@
 #include <spdlog/spdlog.h>
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cstring>
+
 #include "core/error.h"
 #include "model/autocast_scope.h"
 #include "model/device.h"
@@ -187,6 +190,13 @@ void PlaceModel::train(bool on) {
   if (on && impl_->lora) impl_->lora->unmerge();
 }
 
+std::vector<std::size_t> evenly_spread(std::size_t total, std::size_t count) {
+  count = std::min(total, count);
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * total / count);
+  return chosen;
+}
+
 at::Tensor PlaceModel::forward(const at::Tensor& images) {
   auto descriptors = impl_->head->forward(impl_->tokens(images));
   if (impl_->whitening.fitted()) descriptors = impl_->whitening.apply(descriptors);
@@ -209,6 +219,27 @@ at::Tensor PlaceModel::describe(const at::Tensor& images) {
   }
   if (was_training) train(true);
   return torch::cat(parts, 0);
+}
+
+void PlaceModel::describe_into(const float* pixels, std::int64_t count, std::int64_t channels,
+                               std::int64_t height, std::int64_t width, float* out,
+                               bool l2_normalize) {
+  if (count == 0) return;
+  // from_blob wants a mutable pointer; the images are only read.
+  const auto images = torch::from_blob(const_cast<float*>(pixels), {count, channels, height, width},
+                                       torch::kFloat32);
+  auto descriptors = describe(images);
+  if (l2_normalize) {
+    descriptors = torch::nn::functional::normalize(
+        descriptors, torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-12));
+  }
+  descriptors = descriptors.contiguous();
+  LIDARPR_CHECK(descriptors.dim() == 2 && descriptors.size(0) == count &&
+                    descriptors.size(1) == descriptor_dim(),
+                "PlaceModel::describe returned shape {} for {} images of D = {}",
+                shape_text(descriptors), count, descriptor_dim());
+  std::memcpy(out, descriptors.data_ptr<float>(),
+              static_cast<std::size_t>(descriptors.numel()) * sizeof(float));
 }
 
 BackboneTokens PlaceModel::features(const at::Tensor& images) {
@@ -249,6 +280,15 @@ void PlaceModel::initialize_head(const at::Tensor& local_features) {
   netvlad->initialize(local_features, impl_->config.head.netvlad.kmeans_iterations, kmeans_rng);
   spdlog::info("model: NetVLAD initialised by k-means ({} clusters, {} features, alpha {:.3g})",
                impl_->config.head.netvlad.clusters, local_features.size(0), netvlad->alpha());
+}
+
+void PlaceModel::initialize_head_from(const std::function<at::Tensor()>& next_images, Rng rng) {
+  std::vector<at::Tensor> features;
+  for (at::Tensor images = next_images(); images.defined(); images = next_images()) {
+    features.push_back(sample_patch_features(images, rng));
+  }
+  if (features.empty()) fail("NetVLAD initialisation: no images to take patch features from");
+  initialize_head(torch::cat(features, 0));
 }
 
 void PlaceModel::fit_whitening(const at::Tensor& descriptors) {

@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -36,6 +37,10 @@ struct ParameterCounts {
   std::int64_t adapter = 0;       ///< Trainable input-adapter parameters (1x1 conv)
   std::int64_t trainable() const { return lora + head + adapter; }
 };
+
+/// Up to `count` frame indices of [0, total), evenly spread (i * total / count): the frames
+/// whose patch features initialise a NetVLAD head.
+std::vector<std::size_t> evenly_spread(std::size_t total, std::size_t count);
 
 class PlaceModel {
  public:
@@ -71,6 +76,14 @@ class PlaceModel {
   /// The training mode is restored afterwards.
   at::Tensor describe(const at::Tensor& images);
 
+  /// describe() of `count` images [count, channels, height, width] float32 that lie
+  /// row-major at `pixels` (read in place, not copied), written row-major to `out`
+  /// (count x descriptor_dim() floats), L2-normalised first when `l2_normalize`. The one
+  /// pixels -> descriptor step of the trainer's banks, `lidarpr export` and the online
+  /// recognizer, so the three give the same descriptor for the same image.
+  void describe_into(const float* pixels, std::int64_t count, std::int64_t channels,
+                     std::int64_t height, std::int64_t width, float* out, bool l2_normalize);
+
   /// Backbone tokens (no gradients, no dropout) of `images` (as forward()), on device().
   BackboneTokens features(const at::Tensor& images);
 
@@ -84,6 +97,12 @@ class PlaceModel {
   /// sample_patch_features() of training frames) sets the clusters and the assignment.
   /// Other heads need no initialisation and reject the call.
   void initialize_head(const at::Tensor& local_features);
+  /// The NetVLAD initialisation of every front end (trainer, `lidarpr export`, online
+  /// recognizer): sample_patch_features() of each batch `next_images` returns ([B, C, H, W],
+  /// any device) until it returns an undefined tensor, then initialize_head() on them all.
+  /// The positions are drawn from `rng`; each front end passes its own stream, so runs of
+  /// earlier versions reproduce.
+  void initialize_head_from(const std::function<at::Tensor()>& next_images, Rng rng);
 
   /// Fits PCA-whitening to config.head.whitening_dim on training descriptors [N, D0] as
   /// returned by describe() before whitening; later descriptors are whitened.

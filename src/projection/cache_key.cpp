@@ -88,6 +88,14 @@ std::uint64_t cache_key(const std::string& key_text) {
   return key == 0 ? 1 : key;
 }
 
+ProjectionConfig only_enabled(ProjectionConfig projection, ProjectionKind kind) {
+  projection.bev.enabled = kind == ProjectionKind::kBev;
+  projection.polar.enabled = kind == ProjectionKind::kPolar;
+  projection.range.enabled = kind == ProjectionKind::kRange;
+  projection.front.enabled = kind == ProjectionKind::kFront;
+  return projection;
+}
+
 std::string settings_hash(const PreprocessConfig& preprocess, const ProjectionConfig& projection,
                           ProjectionKind kind) {
   return hex64(checksum64(canonical_text(preprocess) + canonical_text(kind, projection)));

@@ -32,6 +32,11 @@ std::string cache_key_text(const std::string& dataset_identity, const std::strin
 std::string settings_hash(const PreprocessConfig& preprocess, const ProjectionConfig& projection,
                           ProjectionKind kind);
 
+/// `projection` with only the section of `kind` enabled: what a describer of `kind`
+/// projects, and cache settings that build exactly the file of `kind` (a cache file's key
+/// depends on its own section alone).
+ProjectionConfig only_enabled(ProjectionConfig projection, ProjectionKind kind);
+
 /// checksum64 of the key text, never 0 (0 means "no expectation" to the reader).
 std::uint64_t cache_key(const std::string& key_text);
 

@@ -22,16 +22,6 @@ double milliseconds_since(std::chrono::steady_clock::time_point start) {
       .count();
 }
 
-/// The projection settings with only `kind` enabled: the projector builds that one alone.
-projection::ProjectionConfig only(projection::ProjectionConfig config,
-                                  projection::ProjectionKind kind) {
-  config.bev.enabled = kind == projection::ProjectionKind::kBev;
-  config.polar.enabled = kind == projection::ProjectionKind::kPolar;
-  config.range.enabled = kind == projection::ProjectionKind::kRange;
-  config.front.enabled = kind == projection::ProjectionKind::kFront;
-  return config;
-}
-
 }  // namespace
 
 struct ModelScanDescriber::Impl {
@@ -42,11 +32,16 @@ struct ModelScanDescriber::Impl {
 
   explicit Impl(const ModelDescriberOptions& o)
       : options(o),
-        projector(o.preprocess, only(o.projection, o.kind), o.sensor),
+        projector(o.preprocess, projection::only_enabled(o.projection, o.kind), o.sensor),
         model(o.model, o.seed) {}
 
-  at::Tensor tensor_of(projection::Image& image) const {
+  /// The image rounded as the cache stores it, so that online descriptors equal offline ones.
+  void round_like_cache(projection::Image& image) const {
     projection::round_like_cache(options.tensor_dtype, image.data.data(), image.data.size());
+  }
+
+  at::Tensor tensor_of(projection::Image& image) const {
+    round_like_cache(image);
     return torch::from_blob(image.data.data(), {1, image.channels, image.height, image.width},
                             torch::kFloat32);
   }
@@ -113,10 +108,13 @@ std::vector<float> ModelScanDescriber::describe(const data::Scan& scan, StageTim
   auto images = m.projector.project(processed);
   if (times != nullptr) times->project_ms += milliseconds_since(start);
   start = std::chrono::steady_clock::now();
-  const at::Tensor descriptor = m.model.describe(m.tensor_of(images.front())).contiguous();
+  auto& image = images.front();
+  m.round_like_cache(image);
+  std::vector<float> descriptor(m.identity.dimension);
+  m.model.describe_into(image.data.data(), 1, image.channels, image.height, image.width,
+                        descriptor.data(), /*l2_normalize=*/false);
   if (times != nullptr) times->describe_ms += milliseconds_since(start);
-  const float* values = descriptor.data_ptr<float>();
-  return std::vector<float>(values, values + descriptor.numel());
+  return descriptor;
 }
 
 void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {
@@ -126,13 +124,15 @@ void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {
          m.model.head_kind());
   }
   if (scans.empty()) fail("initialize_head: no scans given");
-  Rng rng = Rng(m.options.seed).derive("recognition.head_init");
-  std::vector<at::Tensor> features;
-  for (const auto& scan : scans) {
-    auto images = m.projector.project(scan);
-    features.push_back(m.model.sample_patch_features(m.tensor_of(images.front()), rng));
-  }
-  m.model.initialize_head(torch::cat(features, 0));
+  std::size_t next = 0;
+  projection::Image image;
+  m.model.initialize_head_from(
+      [&]() -> at::Tensor {
+        if (next == scans.size()) return {};
+        image = std::move(m.projector.project(scans[next++]).front());
+        return m.tensor_of(image);
+      },
+      Rng(m.options.seed).derive("recognition.head_init"));
   m.model.eval();
   spdlog::info("untrained model: NetVLAD k-means on patch features of {} scans", scans.size());
 }

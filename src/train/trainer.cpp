@@ -8,6 +8,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include "core/atomic_file.h"
 #include "core/checksum.h"
@@ -190,18 +191,9 @@ FloatBuffer Trainer::Impl::describe(const std::vector<std::size_t>& list, const 
   ProgressBar bar(label, share.size(), config.output.progress, config.output.progress_interval);
   std::size_t row = first;
   while (auto batch = loader.next()) {
-    const auto images = torch::from_blob(
-        batch->pixels.data(),
-        {static_cast<std::int64_t>(batch->count), shape.channels, shape.height, shape.width},
-        torch::kFloat32);
-    auto descriptors = model.describe(images.to(model.device()));
-    descriptors = torch::nn::functional::normalize(
-                      descriptors, torch::nn::functional::NormalizeFuncOptions().dim(1).eps(1e-12))
-                      .contiguous();
-    LIDARPR_CHECK(static_cast<std::size_t>(descriptors.size(1)) == descriptor_dim,
-                  "descriptor dim {} vs {}", descriptors.size(1), descriptor_dim);
-    std::memcpy(out.data() + row * descriptor_dim, descriptors.data_ptr<float>(),
-                batch->count * descriptor_dim * sizeof(float));
+    model.describe_into(batch->pixels.data(), static_cast<std::int64_t>(batch->count),
+                        shape.channels, shape.height, shape.width,
+                        out.data() + row * descriptor_dim, /*l2_normalize=*/true);
     row += batch->count;
     bar.advance(batch->count);
   }
@@ -241,26 +233,25 @@ GradientBuckets& Trainer::Impl::gradient_buckets() {
 
 void Trainer::Impl::initialize_head() {
   if (!model.head_needs_initialization()) return;
-  const std::size_t count =
-      std::min<std::size_t>(pool_frames.size(), static_cast<std::size_t>(tc.head_init_frames));
-  std::vector<std::size_t> chosen;
-  for (std::size_t i = 0; i < count; ++i) chosen.push_back(i * pool_frames.size() / count);
+  const auto chosen = model::evenly_spread(
+      pool_frames.size(), static_cast<std::size_t>(std::max(0, tc.head_init_frames)));
   spdlog::info("initialising the NetVLAD head: k-means on patch features of {} training frames",
-               count);
-  Rng rng = Rng(config.seed).derive("train.head_init");
+               chosen.size());
   const ImageShape shape = source.shape();
   BatchLoader loader(
       source, frame_batches(chosen, static_cast<std::size_t>(std::max(1, config.model.batch_size))),
       0, tc.data.workers, tc.data.prefetch_batches);
-  std::vector<at::Tensor> features;
-  while (auto batch = loader.next()) {
-    const auto images = torch::from_blob(
-        batch->pixels.data(),
-        {static_cast<std::int64_t>(batch->count), shape.channels, shape.height, shape.width},
-        torch::kFloat32);
-    features.push_back(model.sample_patch_features(images.to(model.device()), rng));
-  }
-  model.initialize_head(torch::cat(features, 0));
+  std::optional<ImageBatch> batch;
+  model.initialize_head_from(
+      [&]() -> at::Tensor {
+        batch = loader.next();
+        if (!batch) return {};
+        return torch::from_blob(
+            batch->pixels.data(),
+            {static_cast<std::int64_t>(batch->count), shape.channels, shape.height, shape.width},
+            torch::kFloat32);
+      },
+      Rng(config.seed).derive("train.head_init"));
   build_optimizer();  // the head's parameters may have been replaced
 }
 

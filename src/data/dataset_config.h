@@ -42,6 +42,13 @@ enum class NcltAxes {
   kRaw,      ///< (x, y, z) as stored: z toward the ground
 };
 
+/// The axes' names as the config writes them: "paper", "upright", "raw".
+inline const EnumNames<NcltAxes>& nclt_axes_names() {
+  static const EnumNames<NcltAxes> names{
+      {NcltAxes::kPaper, "paper"}, {NcltAxes::kUpright, "upright"}, {NcltAxes::kRaw, "raw"}};
+  return names;
+}
+
 /// The sensor model of a dataset. Default: the format's own sensor (KITTI hdl64e, NCLT
 /// hdl32e, HeLiPR Velodyne vlp16); the generic format needs `model` or a custom table.
 struct SensorConfig {

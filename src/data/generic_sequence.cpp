@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "data/open_sequence.h"
 #include "data/poses.h"
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
@@ -16,7 +17,7 @@ class GenericSequence final : public Sequence {
  public:
   GenericSequence(const DatasetConfig& config, const std::string& name, bool has_poses,
                   std::vector<FrameInfo> frames, std::string provenance)
-      : Sequence("generic/" + name, sensor_model_from_config(config.sensor, ""), has_poses),
+      : Sequence("generic/" + name, dataset_sensor_model(config), has_poses),
         pcd_(config.generic.scan_format == ScanFormat::kPcd),
         provenance_(std::move(provenance)) {
     missing_poses_reason_ = "dataset.generic.pose_format is none";

@@ -5,6 +5,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/error.h"
+#include "data/open_sequence.h"
 #include "data/poses.h"
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
@@ -19,10 +20,7 @@ class HeliprSequence final : public Sequence {
   HeliprSequence(const DatasetConfig& config, const std::string& name, bool has_poses,
                  std::vector<FrameInfo> frames, const OpenReport& report, std::string missing,
                  std::string provenance)
-      : Sequence("helipr/" + name,
-                 sensor_model_from_config(config.sensor,
-                                          config.helipr.sensor == "Velodyne" ? "vlp16" : ""),
-                 has_poses),
+      : Sequence("helipr/" + name, dataset_sensor_model(config), has_poses),
         ouster_(config.helipr.sensor == "Ouster"),
         provenance_(std::move(provenance)) {
     report_ = report;

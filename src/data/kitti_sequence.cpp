@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "data/open_sequence.h"
 #include "data/poses.h"
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
@@ -16,7 +17,7 @@ class KittiSequence final : public Sequence {
  public:
   KittiSequence(const DatasetConfig& config, const std::string& name, bool has_poses,
                 std::vector<FrameInfo> frames, std::string missing_reason, std::string provenance)
-      : Sequence("kitti/" + name, sensor_model_from_config(config.sensor, "hdl64e"), has_poses),
+      : Sequence("kitti/" + name, dataset_sensor_model(config), has_poses),
         provenance_(std::move(provenance)) {
     missing_poses_reason_ = std::move(missing_reason);
     report_.scans_on_disk = frames.size();

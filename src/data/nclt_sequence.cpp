@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/error.h"
+#include "data/open_sequence.h"
 #include "data/poses.h"
 #include "data/scan_listing.h"
 #include "data/scan_readers.h"
@@ -37,6 +38,8 @@ Eigen::Isometry3d axes_to_file(NcltAxes axes) {
   return C;
 }
 
+}  // namespace
+
 /// The HDL-32E table holds in file axes; turned upside down (paper, upright) every beam's
 /// elevation changes sign.
 SensorModel nclt_sensor(const DatasetConfig& config) {
@@ -50,12 +53,14 @@ SensorModel nclt_sensor(const DatasetConfig& config) {
   return model;
 }
 
+namespace {
+
 class NcltSequence final : public Sequence {
  public:
   NcltSequence(const DatasetConfig& config, const std::string& name, bool has_poses,
                std::vector<FrameInfo> frames, const OpenReport& report, std::string missing,
                std::string provenance)
-      : Sequence("nclt/" + name, nclt_sensor(config), has_poses),
+      : Sequence("nclt/" + name, dataset_sensor_model(config), has_poses),
         axes_(config.nclt_axes),
         provenance_(std::move(provenance)) {
     report_ = report;

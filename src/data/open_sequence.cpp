@@ -22,6 +22,22 @@ std::string format_name(DatasetFormat format) {
   return dataset_format_names().name(format);
 }
 
+SensorModel dataset_sensor_model(const DatasetConfig& config) {
+  switch (config.format) {
+    case DatasetFormat::kKitti:
+      return sensor_model_from_config(config.sensor, "hdl64e");
+    case DatasetFormat::kNclt:
+      return detail::nclt_sensor(config);
+    case DatasetFormat::kHelipr:
+      return sensor_model_from_config(config.sensor,
+                                      config.helipr.sensor == "Velodyne" ? "vlp16" : "");
+    case DatasetFormat::kGeneric:
+      return sensor_model_from_config(config.sensor, "");
+  }
+  LIDARPR_CHECK(false, "dataset format {} has no sensor rule", static_cast<int>(config.format));
+  return {};
+}
+
 std::unique_ptr<Sequence> open_sequence(const DatasetConfig& config,
                                         const std::string& sequence_name) {
   if (config.root.empty()) fail("dataset.root is empty: set it to the dataset's root folder");

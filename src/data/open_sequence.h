@@ -7,6 +7,7 @@
 #include <string>
 
 #include "data/dataset_config.h"
+#include "data/sensor_model.h"
 #include "data/sequence.h"
 
 namespace lidarpr::data {
@@ -23,6 +24,12 @@ std::unique_ptr<Sequence> open_sequence(const DatasetConfig& config,
 /// timestamp, scan file name and size. Stable across runs and machines for the same data
 /// (the absolute root path is part of it).
 std::string dataset_identity(const Sequence& sequence);
+
+/// The beam table a sequence of `config` carries (Sequence::sensor()), without opening
+/// one: dataset.sensor when set, else the format's own sensor (KITTI HDL-64E, NCLT
+/// HDL-32E in the configured axes, HeLiPR Velodyne VLP-16; Ouster and generic data have
+/// none and need dataset.sensor). What a projector of scans read outside a sequence needs.
+SensorModel dataset_sensor_model(const DatasetConfig& config);
 
 /// The format's name as written in YAML ("kitti", "nclt", "helipr", "generic").
 std::string format_name(DatasetFormat format);

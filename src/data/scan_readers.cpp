@@ -138,4 +138,33 @@ Scan read_helipr_ouster_scan(const std::filesystem::path& path, ScanReadStats* s
       });
 }
 
+Scan read_scan_file(const std::filesystem::path& path, std::optional<ScanFileFormat> format,
+                    NcltAxes axes, ScanReadStats* stats) {
+  if (!format) {
+    const std::string extension = path.extension().string();
+    if (extension == ".pcd") {
+      format = ScanFileFormat::kPcd;
+    } else if (extension == ".bin") {
+      format = ScanFileFormat::kKitti;
+    } else {
+      fail("{}: cannot tell the scan format from the extension '{}'; name one of: {}",
+           path.string(), extension, scan_file_format_names().joined());
+    }
+  }
+  switch (*format) {
+    case ScanFileFormat::kKitti:
+      return read_kitti_scan(path, stats);
+    case ScanFileFormat::kNclt:
+      return read_nclt_scan(path, axes, stats);
+    case ScanFileFormat::kHeliprVelodyne:
+      return read_helipr_velodyne_scan(path, stats);
+    case ScanFileFormat::kHeliprOuster:
+      return read_helipr_ouster_scan(path, stats);
+    case ScanFileFormat::kPcd:
+      return read_pcd_scan(path, stats);
+  }
+  LIDARPR_CHECK(false, "scan file format {} has no reader", static_cast<int>(*format));
+  return {};
+}
+
 }  // namespace lidarpr::data

@@ -8,7 +8,9 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 
+#include "core/enum_names.h"
 #include "data/dataset_config.h"
 #include "data/scan.h"
 
@@ -59,5 +61,24 @@ Scan read_pcd_scan(const std::filesystem::path& path, ScanReadStats* stats = nul
 /// Removes points with a NaN/Inf coordinate (and their ring/time entries), adding the
 /// count to `stats`; then throws naming `path` when nothing is left.
 void drop_non_finite_points(Scan& scan, const std::filesystem::path& path, ScanReadStats* stats);
+
+/// The formats one scan file can be in, for reading a file outside a dataset sequence.
+enum class ScanFileFormat { kKitti, kNclt, kHeliprVelodyne, kHeliprOuster, kPcd };
+
+/// "kitti" (also any N x 4 float32 .bin), "nclt", "helipr_velodyne", "helipr_ouster", "pcd".
+inline const EnumNames<ScanFileFormat>& scan_file_format_names() {
+  static const EnumNames<ScanFileFormat> names{{ScanFileFormat::kKitti, "kitti"},
+                                               {ScanFileFormat::kNclt, "nclt"},
+                                               {ScanFileFormat::kHeliprVelodyne, "helipr_velodyne"},
+                                               {ScanFileFormat::kHeliprOuster, "helipr_ouster"},
+                                               {ScanFileFormat::kPcd, "pcd"}};
+  return names;
+}
+
+/// Reads one scan file with the decoder of `format`; without one, by the extension (.pcd:
+/// PCD, .bin: KITTI records; anything else is refused, naming the file and the formats).
+/// `axes` applies to NCLT files only.
+Scan read_scan_file(const std::filesystem::path& path, std::optional<ScanFileFormat> format,
+                    NcltAxes axes = NcltAxes::kPaper, ScanReadStats* stats = nullptr);
 
 }  // namespace lidarpr::data

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "data/dataset_config.h"
+#include "data/sensor_model.h"
 #include "data/sequence.h"
 
 namespace lidarpr::data::detail {
@@ -16,6 +17,9 @@ std::unique_ptr<Sequence> open_helipr_sequence(const DatasetConfig& config,
                                                const std::string& name);
 std::unique_ptr<Sequence> open_generic_sequence(const DatasetConfig& config,
                                                 const std::string& name);
+
+/// The HDL-32E table of NCLT in the configured axes (dataset.sensor when set).
+SensorModel nclt_sensor(const DatasetConfig& config);
 
 /// "selection first=0 last=- every=1 min_distance=0": part of each provenance text.
 std::string describe_selection(const FrameSelectionConfig& selection);

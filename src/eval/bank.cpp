@@ -86,15 +86,14 @@ class IndexFileComparer : public faiss::IOWriter {
   std::int64_t first_difference_ = -1;
 };
 
-/// Fails unless `dir`/index.faiss is exactly the IndexFlatL2 of the bank's descriptors.
+/// Fails unless `dir`/index.faiss, when there is one, is exactly the IndexFlatL2 of the
+/// bank's descriptors. It is written for FAISS users and never required: a bank written
+/// with numpy alone (a researcher's own descriptors) has none and is searched all the same.
 void verify_index_file(const fs::path& dir, const DescriptorBank& bank) {
   const fs::path path = dir / "index.faiss";
   std::error_code error;
-  if (!fs::is_regular_file(path, error)) {
-    fail(
-        "missing index.faiss (lidarpr export writes it beside descriptors.npy for FAISS users): "
-        "re-export the bank");
-  }
+  if (!fs::exists(path, error)) return;
+  if (!fs::is_regular_file(path, error)) fail("{}: not a regular file", path.string());
   faiss::IndexFlatL2 index(static_cast<faiss::Index::idx_t>(bank.descriptors.dim));
   index.add(static_cast<faiss::Index::idx_t>(bank.size()), bank.descriptors.values.data());
   IndexFileComparer comparer(path);
@@ -377,6 +376,13 @@ DescriptorBank read_bank(const fs::path& dir) {
 std::unique_ptr<faiss::Index> read_bank_index(const fs::path& dir) {
   const fs::path path = dir / "index.faiss";
   read_bank(dir);  // verifies index.faiss byte for byte before FAISS parses it
+  std::error_code status;
+  if (!fs::is_regular_file(path, status)) {
+    fail(
+        "{}: the bank has no index.faiss (write it with lidarpr export, or build an "
+        "IndexFlatL2 of descriptors.npy)",
+        path.string());
+  }
   try {
     return std::unique_ptr<faiss::Index>(faiss::read_index(path.string().c_str()));
   } catch (const faiss::FaissException& error) {

@@ -368,7 +368,7 @@ std::vector<std::size_t> ProjectionCache::blank_frames(std::size_t count) const 
   return blank;
 }
 
-void ProjectionCache::read(std::size_t index, float* out) const {
+const std::uint8_t* ProjectionCache::stored_values(std::size_t index) const {
   const RecordState state = check(index);
   if (state != RecordState::kValid) {
     fail(
@@ -377,8 +377,11 @@ void ProjectionCache::read(std::size_t index, float* out) const {
         path_.string(), layout_.frame_ids[index], index,
         state == RecordState::kMissing ? "missing" : "corrupt");
   }
-  decode_payload(layout_.dtype, base_ + records_offset_ + index * record_size_ + kRecordHeader,
-                 layout_.values(), out);
+  return base_ + records_offset_ + index * record_size_ + kRecordHeader;
+}
+
+void ProjectionCache::read(std::size_t index, float* out) const {
+  decode_payload(layout_.dtype, stored_values(index), layout_.values(), out);
 }
 
 std::vector<float> ProjectionCache::read(std::size_t index) const {

@@ -75,6 +75,10 @@ class ProjectionCache {
   /// its checksum (naming the file, frame and the command that repairs it).
   void read(std::size_t index, float* out) const;
   std::vector<float> read(std::size_t index) const;
+  /// The stored values of frame `index` in the mapped file ([C, H, W] of layout().dtype,
+  /// values_per_frame() of them, valid while this cache lives), after the checks read()
+  /// makes: a view without a copy, for readers that decode themselves (numpy).
+  const std::uint8_t* stored_values(std::size_t index) const;
 
   RecordState check(std::size_t index) const;
 

@@ -168,9 +168,12 @@ TEST(Bank, IndexFaissIsVerifiedAgainstTheDescriptors) {
   EXPECT_THAT(
       [&] { read_bank(dir); },
       lidarpr::testing::ThrowsError(HasSubstr("is not the FAISS IndexFlatL2 of descriptors.npy")));
+  // Written for FAISS users, never required: a bank of numpy files alone is read.
+  write_npy(dir / "descriptors.npy", DType::kFloat32, bank.descriptors.values.data(), {50, 12});
   fs::remove(index);
-  EXPECT_THAT([&] { read_bank(dir); },
-              lidarpr::testing::ThrowsError(HasSubstr("missing index.faiss")));
+  EXPECT_EQ(read_bank(dir).descriptors.values, bank.descriptors.values);
+  EXPECT_THAT([&] { read_bank_index(dir); },
+              lidarpr::testing::ThrowsError(HasSubstr("has no index.faiss")));
 }
 
 TEST(Bank, NonFiniteValuesAreRefused) {

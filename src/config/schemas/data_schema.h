@@ -134,10 +134,7 @@ struct SchemaOf<data::DatasetConfig> {
     f.add("sensor", &data::DatasetConfig::sensor, "sensor model (beam table, range limits)");
     f.add("selection", &data::DatasetConfig::selection,
           "frame selection: range, then stride, then travelled distance");
-    f.add_enum("nclt_axes", &data::DatasetConfig::nclt_axes,
-               {{"paper", data::NcltAxes::kPaper},
-                {"upright", data::NcltAxes::kUpright},
-                {"raw", data::NcltAxes::kRaw}},
+    f.add_enum("nclt_axes", &data::DatasetConfig::nclt_axes, data::nclt_axes_names().pairs(),
                "NCLT point axes: paper = (x,-y,-z) as the paper's code; upright = paper with the "
                "origin at the optical centre (z - 1.03 m); raw = as stored (z toward the ground)");
     f.add("helipr", &data::DatasetConfig::helipr, "HeLiPR options");

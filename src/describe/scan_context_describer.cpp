@@ -3,14 +3,12 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
-#include <atomic>
-#include <exception>
-#include <mutex>
 #include <thread>
 #include <vector>
 
 #include "core/checksum.h"
 #include "core/error.h"
+#include "core/parallel_for.h"
 #include "core/progress.h"
 #include "data/open_sequence.h"
 #include "scancontext/scan_context.h"
@@ -71,31 +69,15 @@ eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Pur
   bank.rerank.width = width;
   bank.rerank.values.assign(n * width, 0.0f);
   ProgressBar bar("scan context " + sequence->id(), n, config_.output.progress);
-  std::atomic<std::size_t> next{0};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto work = [&] {
-    for (std::size_t i = next++; i < n; i = next++) {
-      try {
-        const auto context = scancontext::make_scan_context(sequence->load_scan(i), c);
-        const auto key = scancontext::ring_key(context);
-        std::copy(key.begin(), key.end(), bank.descriptors.row(i));
-        std::copy(context.values.begin(), context.values.end(),
-                  bank.rerank.values.begin() + static_cast<std::ptrdiff_t>(i * width));
-        bar.advance();
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        next = n;
-      }
-    }
-  };
-  std::vector<std::thread> threads;
-  const unsigned count = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
-  for (unsigned t = 1; t < count; ++t) threads.emplace_back(work);
-  work();
-  for (auto& thread : threads) thread.join();
-  if (error) std::rethrow_exception(error);
+  const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+  parallel_for(n, threads, [&](std::size_t i) {
+    const auto context = scancontext::make_scan_context(sequence->load_scan(i), c);
+    const auto key = scancontext::ring_key(context);
+    std::copy(key.begin(), key.end(), bank.descriptors.row(i));
+    std::copy(context.values.begin(), context.values.end(),
+              bank.rerank.values.begin() + static_cast<std::ptrdiff_t>(i * width));
+    bar.advance();
+  });
   bar.finish();
   bank.validate("Scan Context bank of " + sequence->id());
   spdlog::info("{}: Scan Context of {} frames ({} x {})", sequence->id(), n, c.rings, c.sectors);

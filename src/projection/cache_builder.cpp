@@ -2,16 +2,13 @@
 
 #include <spdlog/spdlog.h>
 
-#include <atomic>
 #include <chrono>
-#include <exception>
-#include <mutex>
 #include <optional>
-#include <thread>
 
 #include "core/checksum.h"
 #include "core/error.h"
 #include "core/file_lock.h"
+#include "core/parallel_for.h"
 #include "core/progress.h"
 #include "core/run_directory.h"
 #include "core/threads.h"
@@ -134,40 +131,29 @@ CacheBuildReport build_cache(const FrameSource& source, const CacheSettings& set
   const int threads = static_cast<int>(std::min<std::size_t>(
       worker_count(settings.cache.threads), std::max<std::size_t>(todo.size(), 1)));
   ProgressBar bar("cache " + source.sequence_id, todo.size(), progress);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  const auto work = [&] {
-    while (!stop.load()) {
-      const std::size_t t = next.fetch_add(1);
-      if (t >= todo.size()) return;
-      const std::size_t i = todo[t];
-      try {
-        with_context(fmt::format("frame '{}' (index {}) of sequence '{}'", source.frame_ids[i], i,
-                                 source.sequence_id),
-                     [&] {
-                       const auto scan = source.load_scan(i);
-                       const auto images = pipeline.project(pipeline.preprocess(scan));
-                       for (std::size_t k = 0; k < writers.size(); ++k) {
-                         if (!writers[k]->valid()[i]) writers[k]->write(i, images[k].data.data());
-                       }
-                     });
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(error_mutex);
-        if (!error) error = std::current_exception();
-        stop.store(true);
-        return;
-      }
-      bar.advance();
-    }
+  // Records written before a failure are flushed all the same: a rerun reuses them.
+  const auto flush_all = [&] {
+    for (auto& writer : writers) writer->flush();
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
-  for (auto& writer : writers) writer->flush();
-  if (error) std::rethrow_exception(error);
+  try {
+    parallel_for(todo.size(), static_cast<unsigned>(threads), [&](std::size_t t) {
+      const std::size_t i = todo[t];
+      with_context(fmt::format("frame '{}' (index {}) of sequence '{}'", source.frame_ids[i], i,
+                               source.sequence_id),
+                   [&] {
+                     const auto scan = source.load_scan(i);
+                     const auto images = pipeline.project(pipeline.preprocess(scan));
+                     for (std::size_t k = 0; k < writers.size(); ++k) {
+                       if (!writers[k]->valid()[i]) writers[k]->write(i, images[k].data.data());
+                     }
+                   });
+      bar.advance();
+    });
+  } catch (...) {
+    flush_all();
+    throw;
+  }
+  flush_all();
   bar.finish();
 
   for (std::size_t k = 0; k < writers.size(); ++k) {

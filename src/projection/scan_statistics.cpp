@@ -1,14 +1,12 @@
 #include "projection/scan_statistics.h"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
-#include <exception>
 #include <mutex>
-#include <thread>
 
 #include "core/distribution.h"
 #include "core/error.h"
+#include "core/parallel_for.h"
 #include "data/sequence.h"
 #include "projection/preprocess.h"
 
@@ -223,28 +221,12 @@ DatasetStatistics measure_sequence(const data::Sequence& sequence,
                                    const std::function<void()>& advance) {
   const auto frames = evenly_spaced_frames(sequence.size(), statistician.options().frames);
   std::vector<ScanMeasurement> measured(frames.size());
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;  // guards `failure` and `advance`
-  std::exception_ptr failure;
-  auto work = [&] {
-    for (std::size_t k = next++; k < frames.size(); k = next++) {
-      try {
-        measured[k] = statistician.measure(sequence.load_scan(frames[k]));
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(mutex);
-        if (!failure) failure = std::current_exception();
-        next = frames.size();
-        return;
-      }
-      std::lock_guard<std::mutex> lock(mutex);
-      if (advance) advance();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::max(1, threads); ++t) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
-  if (failure) std::rethrow_exception(failure);
+  std::mutex advance_mutex;
+  parallel_for(frames.size(), static_cast<unsigned>(std::max(1, threads)), [&](std::size_t k) {
+    measured[k] = statistician.measure(sequence.load_scan(frames[k]));
+    std::lock_guard<std::mutex> lock(advance_mutex);
+    if (advance) advance();
+  });
 
   DatasetStatistics out;
   out.label = sequence.id();

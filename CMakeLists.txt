@@ -23,6 +23,7 @@ option(LIDARPR_WITH_PCL "Build the features that need PCL" ON)
 option(LIDARPR_WITH_OPENCV "Build the features that need OpenCV" ON)
 # LibTorch's c10d Gloo header includes Gloo's own headers, which some LibTorch packages (pip
 # wheels) may not ship; without them a CUDA build keeps NCCL and leaves Gloo out.
+option(LIDARPR_BUILD_PYTHON "Build the `lidarpr` Python package when pybind11 is found" ON)
 option(LIDARPR_WITH_GLOO "Build c10d's Gloo backend (CPU data-parallel training)" ON)
 # A folder made by scripts/device_bundle.sh: Debian's headers and static libraries of every
 # other dependency, for a machine where only a compiler, CMake and a LibTorch are installed.
@@ -44,6 +45,9 @@ endif()
 
 add_subdirectory(src)
 include(LidarprInstall)
+if(LIDARPR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(LIDARPR_BUILD_TESTS)
   enable_testing()

@@ -12,7 +12,7 @@ if ! command -v clang-format >/dev/null 2>&1; then
 fi
 mapfile -t files < <(git ls-files --cached --others --exclude-standard -- 'src/*.cpp' 'src/*.h' 'tests/*.cpp' 'tests/*.h' \
   'benchmarks/*.cpp' 'benchmarks/*.h' 'examples/*.cpp' 'examples/*.h' 2>/dev/null ||
-  find src tests benchmarks examples -name '*.cpp' -o -name '*.h' 2>/dev/null)
+  find src python tests benchmarks examples -name '*.cpp' -o -name '*.h' 2>/dev/null)
 if [[ "${1:-}" == "--fix" ]]; then
   clang-format -i "${files[@]}"
   exit 0

@@ -18,6 +18,9 @@ PACKAGES=(
   libgloo-dev
   # Python side: DINOv3 export script, numpy and scipy cross-checks in tests
   python3 python3-torch python3-numpy python3-sklearn python3-scipy
+  # the `lidarpr` Python package (pybind11) and its tests: pytest, faiss to read banks'
+  # index.faiss, matplotlib for the examples
+  python3-dev pybind11-dev python3-pybind11 python3-pytest python3-faiss python3-matplotlib
 )
 
 missing=()

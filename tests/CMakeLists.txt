@@ -242,3 +242,22 @@ add_test(NAME DeviceCheck.ReducedOnCpu
 set_tests_properties(DeviceCheck.ReducedOnCpu PROPERTIES LABELS device TIMEOUT 600
                      SKIP_REGULAR_EXPRESSION "SKIPPED:")
 add_dependencies(lidarpr_device_bench lidarpr)
+
+# The Python package's tests (pytest, tests/python), one ctest entry per file, run by the
+# interpreter the package is built for, against the build tree's package and CLI.
+if(TARGET _lidarpr)
+  file(GLOB LIDARPR_PYTHON_TESTS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/python/test_*.py")
+  foreach(test_file IN LISTS LIDARPR_PYTHON_TESTS)
+    get_filename_component(test_name "${test_file}" NAME_WE)
+    add_test(NAME Python.${test_name}
+             COMMAND "${LIDARPR_PYTHON_FOR_TOOLS}" -m pytest -q -p no:cacheprovider "${test_file}")
+    set_tests_properties(Python.${test_name} PROPERTIES
+      LABELS python
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;LIDARPR_BINARY=$<TARGET_FILE:lidarpr>;LIDARPR_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+  endforeach()
+else()
+  # Without pybind11 the package is not built: a skip for a user, a failure under CI=true.
+  add_test(NAME Python.PackageBuilt
+           COMMAND sh -c "echo 'the lidarpr Python package was not built (pybind11 not found)'; [ \"$CI\" != true ] && [ \"$CI\" != 1 ] && exit 77; exit 1")
+  set_tests_properties(Python.PackageBuilt PROPERTIES LABELS python SKIP_RETURN_CODE 77)
+endif()

@@ -16,6 +16,16 @@ require_torch "${python}"
 
 cmake --install "${build}" --prefix "${work}/prefix" >"${work}/install.log"
 echo "installed: $(find "${work}/prefix" -type f | wc -l) files"
+
+# The Python package lands where Debian's python3 looks under a prefix (for /usr/local it
+# is on sys.path with no variable); it must import from there, away from the build tree.
+if [[ -f "${build}/python/lidarpr/__init__.py" ]]; then
+  site=$(find "${work}/prefix/lib" -maxdepth 3 -type d -name dist-packages | head -n 1)
+  [[ -n "${site}" && -f "${site}/lidarpr/__init__.pyi" ]] ||
+    { echo "the lidarpr Python package was not installed under ${work}/prefix/lib"; exit 1; }
+  (cd "${work}" && PYTHONPATH="${site}" "${python}" -c \
+    "import lidarpr, pathlib; assert pathlib.Path(lidarpr.__file__).is_relative_to('${site}'); print('python package:', lidarpr.__version__, lidarpr.__file__)")
+fi
 cmake -S "${source_dir}/examples/loop_closure" -B "${work}/example" \
   -DCMAKE_PREFIX_PATH="${work}/prefix" -DCMAKE_BUILD_TYPE=Release >"${work}/configure.log" ||
   { cat "${work}/configure.log"; exit 1; }

@@ -1,0 +1,61 @@
+"""lidarpr: LiDAR place recognition with 2-D projections and visual foundation models.
+
+The C++ core (scans, projections, descriptor banks, the evaluator, Scan Context), with
+numpy arrays in and out. Every error is a ``lidarpr.Error`` (a ``ValueError``) whose
+message names the file, key or argument and what was expected.
+
+Evaluating your own descriptors under lidarpr's protocol::
+
+    import lidarpr
+    bank = lidarpr.Bank(descriptors, poses, timestamps, sequence="00")
+    print(lidarpr.evaluate(bank)["summary"])
+"""
+
+from ._lidarpr import (  # noqa: F401  (the public names)
+    Bank,
+    Cache,
+    Config,
+    Error,
+    Projector,
+    ScanContext,
+    Sequence,
+    __version__,
+    build_info,
+    evaluate,
+    load_bank,
+    load_config,
+    open_cache,
+    open_sequence,
+    make_scan_context,
+    read_scan,
+    scan_context_distance,
+    set_log_level,
+)
+
+__all__ = [
+    "Bank",
+    "Cache",
+    "Config",
+    "Error",
+    "Projector",
+    "ScanContext",
+    "Sequence",
+    "__version__",
+    "build_info",
+    "evaluate",
+    "load_bank",
+    "load_config",
+    "open_cache",
+    "open_sequence",
+    "make_scan_context",
+    "read_scan",
+    "scan_context_distance",
+    "set_log_level",
+]
+
+# Shown as lidarpr.Bank, lidarpr.Error, ... rather than the extension's own name.
+for _name in __all__:
+    _value = globals()[_name]
+    if isinstance(_value, type):
+        _value.__module__ = "lidarpr"
+del _name, _value

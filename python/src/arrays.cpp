@@ -1,0 +1,80 @@
+#include "arrays.h"
+
+#include <fmt/format.h>
+
+#include <cstdint>
+#include <cstring>
+
+#include "core/error.h"
+
+namespace lidarpr::python {
+
+namespace {
+
+template <typename T>
+const char* dtype_name() {
+  if constexpr (std::is_same_v<T, float>) return "float32";
+  if constexpr (std::is_same_v<T, double>) return "float64";
+  if constexpr (std::is_same_v<T, std::int64_t>) return "int64";
+  return "?";
+}
+
+}  // namespace
+
+std::string shape_text(const py::array& array) {
+  std::string text = "(";
+  for (py::ssize_t i = 0; i < array.ndim(); ++i) {
+    text += (i > 0 ? ", " : "") + std::to_string(array.shape(i));
+  }
+  return text + (array.ndim() == 1 ? ",)" : ")");
+}
+
+template <typename T>
+void require_array(const py::array& array, int ndim, const std::string& what) {
+  if (!py::dtype::of<T>().is(array.dtype())) {
+    fail("{}: expected a {} array, got dtype {} (convert with .astype(numpy.{}))", what,
+         dtype_name<T>(), std::string(py::str(array.dtype())), dtype_name<T>());
+  }
+  if (array.ndim() != ndim) {
+    fail("{}: expected {} dimensions, got shape {}", what, ndim, shape_text(array));
+  }
+  if (!(array.flags() & py::array::c_style)) {
+    fail("{}: the array is not C-contiguous (a transposed or sliced view); pass "
+         "numpy.ascontiguousarray({})", what, what);
+  }
+}
+
+template void require_array<float>(const py::array&, int, const std::string&);
+template void require_array<double>(const py::array&, int, const std::string&);
+template void require_array<std::int64_t>(const py::array&, int, const std::string&);
+
+data::Scan scan_from_points(const py::array& points, const std::string& what) {
+  require_array<float>(points, 2, what);
+  const auto rows = static_cast<std::size_t>(points.shape(0));
+  const auto columns = points.shape(1);
+  if (columns != 3 && columns != 4) {
+    fail("{}: expected (N, 3) or (N, 4) columns x, y, z[, intensity], got shape {}", what,
+         shape_text(points));
+  }
+  data::Scan scan;
+  scan.points.resize(rows);
+  const auto* values = static_cast<const float*>(points.data());
+  if (columns == 4) {
+    std::memcpy(static_cast<void*>(scan.points.data()), values, rows * sizeof(data::Point));
+  } else {
+    for (std::size_t i = 0; i < rows; ++i) {
+      scan.points[i] = {values[3 * i], values[3 * i + 1], values[3 * i + 2], 0.0f};
+    }
+  }
+  return scan;
+}
+
+py::array_t<float> points_to_numpy(data::Scan&& scan) {
+  auto* owned = new std::vector<data::Point>(std::move(scan.points));
+  py::capsule free_when_done(owned,
+                             [](void* p) { delete static_cast<std::vector<data::Point>*>(p); });
+  return py::array_t<float>({static_cast<py::ssize_t>(owned->size()), py::ssize_t{4}},
+                            reinterpret_cast<float*>(owned->data()), free_when_done);
+}
+
+}  // namespace lidarpr::python

@@ -1,0 +1,90 @@
+// lidarpr.Error and lidarpr.Config.
+
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <spdlog/spdlog.h>
+
+#include <exception>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "bindings.h"
+#include "core/error.h"
+
+namespace lidarpr::python {
+
+std::shared_ptr<Config> config_or_defaults(const std::shared_ptr<Config>& config) {
+  if (config) return config;
+  return std::make_shared<Config>(Config{config::load_experiment(std::nullopt, {})});
+}
+
+void bind_errors(py::module_& m) {
+  static py::exception<Error> error(m, "Error", PyExc_ValueError);
+  error.doc() =
+      "Bad input to lidarpr (a file, a config key, an array): the message names it and says "
+      "what was expected. A ValueError.";
+  // Every C++ exception becomes lidarpr.Error with its message: a Python caller never sees
+  // a C++ type, and an internal error (a bug) says so in its text.
+  py::register_exception_translator([](std::exception_ptr thrown) {
+    try {
+      if (thrown) std::rethrow_exception(thrown);
+    } catch (const Error& e) {
+      error(e.what());
+    } catch (const InternalError& e) {
+      error((std::string("internal error in lidarpr (please report it): ") + e.what()).c_str());
+    } catch (const std::bad_alloc&) {
+      PyErr_SetString(PyExc_MemoryError, "lidarpr: out of memory");
+    } catch (const py::error_already_set&) {
+      throw;
+    } catch (const py::builtin_exception&) {
+      throw;
+    } catch (const std::exception& e) {
+      error(e.what());
+    }
+  });
+}
+
+void bind_config(py::module_& m) {
+  m.def(
+      "set_log_level",
+      [](const std::string& level) {
+        const auto parsed = spdlog::level::from_str(level);
+        if (parsed == spdlog::level::off && level != "off") {
+          fail("set_log_level: unknown level '{}' (expected trace, debug, info, warning, error, "
+               "critical or off)", level);
+        }
+        spdlog::set_level(parsed);
+      },
+      py::arg("level"),
+      "How much the C++ side logs to stderr: 'trace', 'debug', 'info' (the default), "
+      "'warning', 'error', 'critical' or 'off'.");
+
+  py::class_<Config, std::shared_ptr<Config>>(
+      m, "Config",
+      "An experiment config (YAML file with its bases, `--set`-style overrides, defaults), bound "
+      "and checked as the CLI does. Make it with lidarpr.load_config.")
+      .def_property_readonly(
+          "origin", [](const Config& c) { return c.loaded.origin; },
+          "The file it was loaded from, or 'defaults'.")
+      .def(
+          "render", [](const Config& c) { return config::render_experiment(c.get()); },
+          "The fully resolved config as YAML: every key, defaults included (what `lidarpr "
+          "config show` prints).")
+      .def("__repr__",
+           [](const Config& c) { return "<lidarpr.Config from " + c.loaded.origin + ">"; });
+
+  m.def(
+      "load_config",
+      [](const std::optional<std::filesystem::path>& path,
+         const std::vector<std::string>& overrides) {
+        return std::make_shared<Config>(Config{config::load_experiment(path, overrides)});
+      },
+      py::arg("path") = py::none(), py::arg("overrides") = std::vector<std::string>{},
+      "Loads a YAML experiment config (None: the defaults) and applies overrides such as "
+      "['eval.regime=inter', 'dataset.root=/data/kitti'], exactly as `lidarpr --config PATH "
+      "--set KEY=VALUE`. Raises lidarpr.Error listing every unknown key or bad value.");
+}
+
+}  // namespace lidarpr::python

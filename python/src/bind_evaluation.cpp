@@ -1,0 +1,148 @@
+// lidarpr.evaluate: the evaluator of `lidarpr eval --bank`, on banks in memory.
+
+#include <nlohmann/json.hpp>
+#include <pybind11/stl.h>
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arrays.h"
+#include "bindings.h"
+#include "eval/bank.h"
+#include "eval/evaluate.h"
+#include "eval/report.h"
+
+namespace lidarpr::python {
+namespace {
+
+using Bank = std::shared_ptr<eval::DescriptorBank>;
+
+/// The bank the evaluator may normalise in place: the caller's own when nothing would
+/// change it, else a copy (a Python caller's bank is never modified).
+eval::DescriptorBank* evaluable(const Bank& bank, const eval::EvalConfig& config,
+                                std::optional<eval::DescriptorBank>& copy) {
+  if (config.normalize && !bank->meta.normalized && bank->meta.normalizable) {
+    copy = *bank;
+    return &*copy;
+  }
+  return bank.get();
+}
+
+py::dict curve_arrays(const eval::PrCurve& curve) {
+  const std::size_t n = curve.points.size();
+  std::vector<double> threshold(n), precision(n), recall(n), f1(n);
+  std::vector<std::int64_t> tp(n), fp(n), fn(n), tn(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& p = curve.points[i];
+    threshold[i] = p.threshold;
+    precision[i] = p.precision;
+    recall[i] = p.recall;
+    f1[i] = p.f1;
+    tp[i] = static_cast<std::int64_t>(p.tp);
+    fp[i] = static_cast<std::int64_t>(p.fp);
+    fn[i] = static_cast<std::int64_t>(p.fn);
+    tn[i] = static_cast<std::int64_t>(p.tn);
+  }
+  const auto len = static_cast<py::ssize_t>(n);
+  py::dict d;
+  d["threshold"] = to_numpy(std::move(threshold), {len});
+  d["precision"] = to_numpy(std::move(precision), {len});
+  d["recall"] = to_numpy(std::move(recall), {len});
+  d["f1"] = to_numpy(std::move(f1), {len});
+  d["tp"] = to_numpy(std::move(tp), {len});
+  d["fp"] = to_numpy(std::move(fp), {len});
+  d["fn"] = to_numpy(std::move(fn), {len});
+  d["tn"] = to_numpy(std::move(tn), {len});
+  d["auc"] = curve.auc;
+  d["max_f1"] = curve.best.f1;
+  return d;
+}
+
+py::dict match_arrays(const eval::EvaluationResult& result) {
+  const std::size_t n = result.outcomes.size();
+  std::vector<std::int64_t> query_row(n), match_row(n), query_id(n), match_id(n), rank(n);
+  std::vector<float> distance(n);
+  std::vector<double> match_distance_m(n);
+  std::vector<bool> correct(n), neutral(n), has_positive(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& o = result.outcomes[i];
+    query_row[i] = static_cast<std::int64_t>(result.query_rows[i]);
+    match_row[i] = result.match_rows[i] == std::numeric_limits<std::size_t>::max()
+                       ? -1
+                       : static_cast<std::int64_t>(result.match_rows[i]);
+    query_id[i] = o.query_id;
+    match_id[i] = o.match_id;
+    rank[i] = o.first_correct_rank;
+    distance[i] = o.distance;
+    match_distance_m[i] = o.match_distance_m;
+    correct[i] = o.correct;
+    neutral[i] = o.neutral;
+    has_positive[i] = o.has_positive;
+  }
+  const auto len = static_cast<py::ssize_t>(n);
+  const auto flags = [&](const std::vector<bool>& values) {
+    py::array_t<bool> array({len});
+    auto view = array.mutable_unchecked<1>();
+    for (py::ssize_t i = 0; i < len; ++i) view(i) = values[static_cast<std::size_t>(i)];
+    return array;
+  };
+  py::dict d;
+  d["query_row"] = to_numpy(std::move(query_row), {len});
+  d["match_row"] = to_numpy(std::move(match_row), {len});
+  d["query_id"] = to_numpy(std::move(query_id), {len});
+  d["match_id"] = to_numpy(std::move(match_id), {len});
+  d["distance"] = to_numpy(std::move(distance), {len});
+  d["match_distance_m"] = to_numpy(std::move(match_distance_m), {len});
+  d["first_correct_rank"] = to_numpy(std::move(rank), {len});
+  d["correct"] = flags(correct);
+  d["neutral"] = flags(neutral);
+  d["has_positive"] = flags(has_positive);
+  return d;
+}
+
+}  // namespace
+
+void bind_evaluation(py::module_& m) {
+  m.def(
+      "evaluate",
+      [](const Bank& queries, const Bank& database, const std::shared_ptr<Config>& config) {
+        if (!queries) fail("evaluate: the query bank is None");
+        const auto loaded = config_or_defaults(config);
+        const eval::EvalConfig& eval_config = loaded->get().eval;
+        std::optional<eval::DescriptorBank> query_copy, database_copy;
+        eval::DescriptorBank* q = evaluable(queries, eval_config, query_copy);
+        eval::DescriptorBank* d =
+            database ? evaluable(database, eval_config, database_copy) : nullptr;
+        eval::EvaluationResult result;
+        {
+          py::gil_scoped_release release;
+          result = eval::evaluate(*q, d, eval_config);
+        }
+        const auto metrics_text = eval::metrics_json(result, eval_config).dump();
+        py::dict out;
+        out["metrics"] = py::module_::import("json").attr("loads")(metrics_text);
+        out["summary"] = eval::summary_line(result);
+        py::dict curves;
+        curves["paper"] = curve_arrays(result.metrics.paper);
+        curves["loop_closure"] = curve_arrays(result.metrics.loop_closure);
+        out["curves"] = curves;
+        out["matches"] = match_arrays(result);
+        return out;
+      },
+      py::arg("queries"), py::arg("database") = nullptr, py::arg("config") = nullptr,
+      "Evaluates a query bank (against `database` for the inter regime; itself otherwise) "
+      "under the config's `eval` section: regime, protocols, preset, thresholds (None: the "
+      "defaults). The same evaluator as `lidarpr eval --bank`, so the numbers are the same.\n\n"
+      "Returns a dict: 'metrics' (metrics.json's content: recall@k, max-F1 and PR-AUC of "
+      "both protocols, ...), 'summary' (the CLI's line), 'curves' ({'paper', 'loop_closure'}: "
+      "threshold, precision, recall, f1, tp, fp, fn, tn arrays, auc, max_f1) and 'matches' "
+      "(per evaluated query: query_row, match_row (-1: none), ids, squared-L2 distance, "
+      "correct, neutral, has_positive, first_correct_rank, match_distance_m). The banks are "
+      "not modified (a copy is normalised when eval.normalize asks for it).");
+}
+
+}  // namespace lidarpr::python

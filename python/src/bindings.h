@@ -1,0 +1,36 @@
+#pragma once
+/// \file
+/// The parts of the `lidarpr` Python module, one function per topic (module.cpp calls
+/// them in order), and the config object they share.
+
+#include <pybind11/pybind11.h>
+
+#include <memory>
+
+#include "config/experiment.h"
+
+namespace lidarpr::python {
+
+namespace py = pybind11;
+
+/// A loaded experiment config, as `lidarpr.Config`: what the CLI binds from a YAML file and
+/// `--set` overrides. Every object built from it copies the sections it needs.
+struct Config {
+  config::LoadedExperiment loaded;
+  const ExperimentConfig& get() const { return loaded.config; }
+};
+
+/// `config` or, when None, the defaults (the CLI's config without a file).
+std::shared_ptr<Config> config_or_defaults(const std::shared_ptr<Config>& config);
+
+void bind_errors(py::module_& m);
+void bind_config(py::module_& m);
+void bind_scans(py::module_& m);
+void bind_projection(py::module_& m);
+void bind_banks(py::module_& m);
+void bind_evaluation(py::module_& m);
+void bind_scan_context(py::module_& m);
+void bind_cache(py::module_& m);
+void bind_sequence(py::module_& m);
+
+}  // namespace lidarpr::python

@@ -33,10 +33,58 @@ constexpr int kLeft = 90, kRight = 30, kTop = 60, kBottom = 80;
 const cv::Scalar kBlack(0, 0, 0), kGrid(225, 225, 225), kWhite(255, 255, 255);
 constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
 
-/// Distinct colours (BGR), tab10-like.
-const cv::Scalar kPalette[] = {{180, 119, 31},  {14, 127, 255}, {44, 160, 44},   {40, 39, 214},
-                               {189, 103, 148}, {75, 86, 140},  {194, 119, 227}, {127, 127, 127},
-                               {34, 189, 188},  {207, 190, 23}};
+/// Distinct colours (BGR): matplotlib's tab10, then the light shades of tab20, so up to 20
+/// curves never share a colour.
+const cv::Scalar kPalette[] = {{180, 119, 31},  {14, 127, 255},  {44, 160, 44},   {40, 39, 214},
+                               {189, 103, 148}, {75, 86, 140},   {194, 119, 227}, {127, 127, 127},
+                               {34, 189, 188},  {207, 190, 23},  {232, 199, 174}, {120, 187, 255},
+                               {138, 223, 152}, {150, 152, 255}, {213, 176, 197}, {148, 156, 196},
+                               {210, 182, 247}, {199, 199, 199}, {141, 219, 219}, {229, 218, 158}};
+
+/// Line styles as on/off dash lengths [px] along the curve; {0, 0} is solid.
+struct LineStyle {
+  double on = 0, off = 0;
+};
+const LineStyle kStyles[] = {{0, 0}, {14, 7}, {3, 5}, {14, 5}};
+
+/// Curve c's colour and style: every curve its own colour, and the style changes from one
+/// curve to the next, so neighbours in the legend differ twice over.
+cv::Scalar curve_colour(std::size_t c) {
+  return kPalette[c % std::size(kPalette)];
+}
+LineStyle curve_style(std::size_t c) {
+  return kStyles[c % std::size(kStyles)];
+}
+
+/// A polyline in `style` (dashes measured along the whole path, so they run on across
+/// vertices).
+void draw_styled(cv::Mat& image, const std::vector<cv::Point>& points, const cv::Scalar& colour,
+                 LineStyle style, int thickness) {
+  if (points.size() < 2) return;
+  if (style.on <= 0) {
+    cv::polylines(image, points, false, colour, thickness, cv::LINE_AA);
+    return;
+  }
+  const double period = style.on + style.off;
+  double phase = 0;  // position within the current dash period
+  for (std::size_t i = 1; i < points.size(); ++i) {
+    const cv::Point2d a = points[i - 1], b = points[i];
+    const double length = std::hypot(b.x - a.x, b.y - a.y);
+    double at = 0;
+    while (at < length) {
+      const bool drawing = phase < style.on;
+      const double step = std::min(length - at, drawing ? style.on - phase : period - phase);
+      if (drawing) {
+        const cv::Point2d from = a + (b - a) * (at / length),
+                          to = a + (b - a) * ((at + step) / length);
+        cv::line(image, cv::Point(cvRound(from.x), cvRound(from.y)),
+                 cv::Point(cvRound(to.x), cvRound(to.y)), colour, thickness, cv::LINE_AA);
+      }
+      at += step;
+      phase = std::fmod(phase + step, period);
+    }
+  }
+}
 
 /// Maps data coordinates to pixels of the plot area.
 struct Frame {
@@ -137,20 +185,26 @@ std::string encode_png(const cv::Mat& image) {
 
 std::string render_pr_curves(const std::string& title, const std::vector<PlotCurve>& curves) {
   if (curves.empty()) fail("a precision-recall plot needs at least one curve");
-  cv::Mat image(kHeight, kWidth, CV_8UC3, kWhite);
+  cv::Mat plot(kHeight, kWidth, CV_8UC3, kWhite);
   const Frame f{0.0, 1.0, 0.0, 1.02};
-  draw_axes(image, f, title, "Recall", "Precision");
-  std::vector<std::pair<std::string, cv::Scalar>> legend;
+  draw_axes(plot, f, title, "Recall", "Precision");
   for (std::size_t c = 0; c < curves.size(); ++c) {
-    const cv::Scalar colour = kPalette[c % std::size(kPalette)];
     std::vector<cv::Point> points;
     for (std::size_t i = 0; i < curves[c].recall.size(); ++i) {
       points.push_back(f.to_pixel(curves[c].recall[i], curves[c].precision[i]));
     }
-    if (!points.empty()) cv::polylines(image, points, false, colour, 2, cv::LINE_AA);
-    legend.emplace_back(curves[c].label, colour);
+    draw_styled(plot, points, curve_colour(c), curve_style(c), 2);
   }
-  draw_legend(image, legend, true, f.to_pixel(0.0, 0.0) + cv::Point(10, -10));
+  // The legend in a band of its own below the axes: never over a curve, however many.
+  constexpr int kRow = 22;
+  cv::Mat band(kRow * static_cast<int>(curves.size()) + 16, kWidth, CV_8UC3, kWhite);
+  for (std::size_t c = 0; c < curves.size(); ++c) {
+    const int y = 18 + kRow * static_cast<int>(c);
+    draw_styled(band, {{kLeft, y - 5}, {kLeft + 44, y - 5}}, curve_colour(c), curve_style(c), 2);
+    put_text(band, curves[c].label, {kLeft + 54, y});
+  }
+  cv::Mat image;
+  cv::vconcat(plot, band, image);
   return encode_png(image);
 }
 

@@ -27,6 +27,34 @@ constexpr int kMargin = 50;
 const cv::Scalar kColours[] = {cv::Scalar(200, 120, 40), cv::Scalar(40, 40, 220),
                                cv::Scalar(40, 160, 40), cv::Scalar(160, 40, 160)};
 
+/// The x title centred under the plot area, the y title turned upright along its left side.
+void draw_axis_titles(cv::Mat& canvas, const cv::Rect& area, const CurvePanel& panel) {
+  constexpr double kScale = 0.45;
+  const cv::Scalar colour(0, 0, 0);
+  int baseline = 0;
+  if (!panel.x_label.empty()) {
+    const cv::Size size =
+        cv::getTextSize(panel.x_label, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline);
+    cv::putText(canvas, panel.x_label,
+                {area.x + (area.width - size.width) / 2, area.y + area.height + 36},
+                cv::FONT_HERSHEY_SIMPLEX, kScale, colour, 1, cv::LINE_AA);
+  }
+  if (!panel.y_label.empty()) {
+    const cv::Size size =
+        cv::getTextSize(panel.y_label, cv::FONT_HERSHEY_SIMPLEX, kScale, 1, &baseline);
+    cv::Mat strip(size.height + baseline + 4, size.width + 4, CV_8UC3, cv::Scalar(255, 255, 255));
+    cv::putText(strip, panel.y_label, {2, size.height + 2}, cv::FONT_HERSHEY_SIMPLEX, kScale,
+                colour, 1, cv::LINE_AA);
+    cv::Mat upright;
+    cv::rotate(strip, upright, cv::ROTATE_90_COUNTERCLOCKWISE);
+    const int top = area.y + (area.height - upright.rows) / 2;
+    const int left = area.x - upright.cols - 22;
+    if (top >= 0 && left >= 0 && top + upright.rows <= canvas.rows) {
+      upright.copyTo(canvas(cv::Rect(left, top, upright.cols, upright.rows)));
+    }
+  }
+}
+
 void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
   double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
   double y_min = x_min, y_max = -x_min;
@@ -64,6 +92,7 @@ void draw_panel(cv::Mat& canvas, int x0, const CurvePanel& panel) {
   label(fmt::format("{:.3g}", y_min), {x0 + 4, area.y + area.height});
   label(fmt::format("{:.4g}", x_min), {area.x, area.y + area.height + 16});
   label(fmt::format("{:.4g}", x_max), {area.x + area.width - 30, area.y + area.height + 16});
+  draw_axis_titles(canvas, area, panel);
   for (std::size_t c = 0; c < panel.curves.size(); ++c) {
     const auto& curve = panel.curves[c];
     const cv::Scalar colour = kColours[c % 4];

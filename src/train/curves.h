@@ -21,6 +21,8 @@ struct Curve {
 struct CurvePanel {
   std::string title;
   std::vector<Curve> curves;
+  std::string x_label;  ///< Axis titles, drawn under and beside the plot area
+  std::string y_label;
 };
 
 /// Draws the panels side by side and writes a PNG to `path` atomically.

@@ -111,11 +111,15 @@ void TrainingLog::write() const {
   write_curves_png(
       run_dir_ / "curves.png",
       {{"loss per step",
-        {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}}},
-       {"loss per epoch", {{"loss", epoch_x, epochs_.column("loss")}}},
+        {{"loss", steps, losses}, {"moving average", steps, moving_average(losses, 20)}},
+        "step",
+        "triplet loss"},
+       {"loss per epoch", {{"loss", epoch_x, epochs_.column("loss")}}, "epoch", "mean loss"},
        {"validation and margin",
         {{"val Recall@1", epoch_x, epochs_.column("recall_at_1")},
-         {"violating share", epoch_x, epochs_.column("violating_share")}}}});
+         {"violating share", epoch_x, epochs_.column("violating_share")}},
+        "epoch",
+        "Recall@1 / share of tuples"}});
 }
 
 }  // namespace lidarpr::train

@@ -3,8 +3,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <set>
 
 #include "core/error.h"
 #include "eval/eval_fixtures.h"
@@ -35,11 +37,34 @@ TEST(Plot, PrCurvesAreDrawnInDistinctColours) {
   const cv::Mat image = decode(render_pr_curves("test", {a, b}));
   ASSERT_FALSE(image.empty());
   EXPECT_EQ(image.cols, 900);
-  EXPECT_EQ(image.rows, 700);
+  EXPECT_EQ(image.rows, 700 + 2 * 22 + 16);              // the axes, then a legend band of two rows
   EXPECT_GT(count_colour(image, {180, 119, 31}), 300u);  // first palette colour
   EXPECT_GT(count_colour(image, {14, 127, 255}), 300u);  // second
   EXPECT_EQ(count_colour(decode(render_pr_curves("test", {a})), {14, 127, 255}), 0u);
+  // The legend is below the axes: its band holds both colours, the axes no legend box.
+  const cv::Mat band = image(cv::Rect(0, 700, 900, image.rows - 700));
+  EXPECT_GT(count_colour(band, {180, 119, 31}), 20u);
+  EXPECT_GT(count_colour(band, {14, 127, 255}), 20u);
   EXPECT_THROW(render_pr_curves("none", {}), Error);
+}
+
+TEST(Plot, ThirteenCurvesHaveThirteenColours) {
+  std::vector<PlotCurve> curves;
+  for (int c = 0; c < 13; ++c) {
+    curves.push_back(
+        {"curve " + std::to_string(c), {0.0, 1.0}, {0.05 + 0.07 * c, 0.05 + 0.07 * c}});
+  }
+  const cv::Mat image = decode(render_pr_curves("thirteen", curves));
+  ASSERT_EQ(image.rows, 700 + 13 * 22 + 16);
+  // Each legend entry's line, sampled at its start (inside the first dash of every style):
+  // thirteen different colours, where tab10 alone repeated its first three.
+  std::set<std::array<int, 3>> colours;
+  for (int c = 0; c < 13; ++c) {
+    const cv::Vec3b p = image.at<cv::Vec3b>(700 + 18 + 22 * c - 5, 90 + 1);
+    EXPECT_LT(p[0] + p[1] + p[2], 3 * 250) << "legend entry " << c << " has no line";
+    colours.insert({p[0], p[1], p[2]});
+  }
+  EXPECT_EQ(colours.size(), 13u);
 }
 
 TEST(Plot, TrajectoryColoursQueriesByOutcome) {

@@ -137,8 +137,8 @@ TEST(Curves, WritesAPng) {
     y.push_back(1.0 / (1 + i));
   }
   write_curves_png(dir / "curves.png",
-                   {{"loss", {{"step", x, y}, {"avg", x, moving_average(y, 5)}}},
-                    {"recall", {{"R@1", {0}, {0.5}}}}});
+                   {{"loss", {{"step", x, y}, {"avg", x, moving_average(y, 5)}}, "step", "loss"},
+                    {"recall", {{"R@1", {0}, {0.5}}}, "epoch", "Recall@1"}});
   const std::string png = read_file(dir / "curves.png");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");

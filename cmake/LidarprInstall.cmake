@@ -10,7 +10,7 @@ set(LIDARPR_INSTALLED_LIBRARIES
   recognition
   experiment
   # the header-only parts (cmake/LidarprHeaders.cmake) the libraries above link
-  data_headers eval_headers model_headers projection_headers recognition_headers
+  data_headers describe_headers eval_headers model_headers projection_headers recognition_headers
   scancontext_headers sim_headers train_headers distributed_headers)
 foreach(module IN LISTS LIDARPR_INSTALLED_LIBRARIES)
   set_target_properties(lidarpr_${module} PROPERTIES EXPORT_NAME ${module})

@@ -120,6 +120,25 @@ std::string render_experiment(const ExperimentConfig& config) {
   return to_yaml(encode_config(config));
 }
 
+describe::DescribeSettings describe_settings(const ExperimentConfig& config) {
+  describe::DescribeSettings settings;
+  settings.seed = config.seed;
+  settings.dataset = config.dataset;
+  settings.preprocess = config.preprocess;
+  settings.projection = config.projection;
+  settings.cache = config.cache;
+  settings.describer = config.describer;
+  settings.model = config.model;
+  settings.scan_context = config.scan_context;
+  settings.model_projection = config.train.data.projection;
+  settings.head_init_frames = config.train.head_init_frames;
+  settings.model_keys = render_keys(config, {"seed", "model.input_channels", "model.lora",
+                                             "model.head", "train.head_init_frames"});
+  settings.output = config.output;
+  settings.eval = config.eval;
+  return settings;
+}
+
 std::string render_keys(const ExperimentConfig& config, const std::vector<std::string>& keys) {
   const Value root = encode_config(config);
   std::string text;

@@ -9,6 +9,7 @@
 
 #include "config/experiment_config.h"
 #include "config/value.h"
+#include "describe/describe_settings.h"
 
 namespace lidarpr::config {
 
@@ -27,6 +28,9 @@ LoadedExperiment load_experiment(const std::optional<std::filesystem::path>& fil
 
 /// The fully resolved config as YAML (every key, defaults included).
 std::string render_experiment(const ExperimentConfig& config);
+
+/// The sections the describe module reads (`lidarpr export`, `eval` of the model, `run`).
+describe::DescribeSettings describe_settings(const ExperimentConfig& config);
 
 /// The resolved values of `keys` (dotted paths such as "train" or "eval.normalize"), one
 /// "key: value" block each, in the order given: the text a stage's up-to-date check

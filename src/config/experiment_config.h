@@ -7,10 +7,10 @@
 #include <cstdint>
 #include <string>
 
-#include "config/describer_config.h"
 #include "config/run_config.h"
 #include "core/output_config.h"
 #include "data/dataset_config.h"
+#include "describe/describer_kind.h"
 #include "eval/eval_config.h"
 #include "model/model_config.h"
 #include "projection/projection_config.h"

@@ -9,6 +9,9 @@ add_library(lidarpr_describe STATIC
   sequence_describer.cpp)
 target_link_libraries(lidarpr_describe
   PUBLIC lidarpr::eval lidarpr::scancontext lidarpr::model lidarpr::projection lidarpr::data
-         lidarpr::config lidarpr::core)
+         lidarpr::core)
 lidarpr_set_warnings(lidarpr_describe)
 add_library(lidarpr::describe ALIAS lidarpr_describe)
+# Header-only part config includes: describer_kind.h (the `describer` key), describe_settings.h.
+lidarpr_headers(describe DEPENDS lidarpr::data_headers lidarpr::eval_headers lidarpr::model_headers
+                lidarpr::projection_headers lidarpr::scancontext_headers lidarpr::core)

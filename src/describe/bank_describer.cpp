@@ -7,9 +7,9 @@
 
 namespace lidarpr::describe {
 
-std::unique_ptr<data::Sequence> open_for_description(const ExperimentConfig& config,
+std::unique_ptr<data::Sequence> open_for_description(const DescribeSettings& settings,
                                                      const std::string& name, Purpose purpose) {
-  auto sequence = data::open_sequence(config.dataset, name);
+  auto sequence = data::open_sequence(settings.dataset, name);
   if (purpose == Purpose::kEvaluation) sequence->require_poses("evaluation");
   if (sequence->empty()) fail("sequence {} has no frames: nothing to describe", sequence->id());
   return sequence;
@@ -25,16 +25,16 @@ eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
   return bank;
 }
 
-std::unique_ptr<BankDescriber> make_bank_describer(const ExperimentConfig& config,
+std::unique_ptr<BankDescriber> make_bank_describer(const DescribeSettings& settings,
                                                    const DescribeOptions& options) {
-  if (config.describer == DescriberKind::kScanContext) {
+  if (settings.describer == DescriberKind::kScanContext) {
     if (!options.checkpoint.empty()) {
       fail("describer: scan_context is training-free: --checkpoint {} has no meaning for it",
            options.checkpoint.string());
     }
-    return std::make_unique<ScanContextDescriber>(config);
+    return std::make_unique<ScanContextDescriber>(settings);
   }
-  return std::make_unique<SequenceDescriber>(config, options);
+  return std::make_unique<SequenceDescriber>(settings, options);
 }
 
 }  // namespace lidarpr::describe

@@ -8,9 +8,9 @@
 #include <memory>
 #include <string>
 
-#include "config/experiment_config.h"
 #include "core/error.h"
 #include "data/sequence.h"
+#include "describe/describe_settings.h"
 #include "eval/bank.h"
 #include "eval/descriptors.h"
 
@@ -49,7 +49,7 @@ class BankDescriber {
 
 /// Opens dataset sequence `name` to describe it: evaluation needs its poses, and a
 /// sequence without frames is an error.
-std::unique_ptr<data::Sequence> open_for_description(const ExperimentConfig& config,
+std::unique_ptr<data::Sequence> open_for_description(const DescribeSettings& settings,
                                                      const std::string& name, Purpose purpose);
 
 /// The frames of `sequence` as a bank without descriptors: poses, timestamps, frame ids.
@@ -59,7 +59,7 @@ struct DescribeOptions;
 
 /// The describer `config.describer` names: the place model (with `options`) or Scan
 /// Context (which takes no checkpoint: one given is an error).
-std::unique_ptr<BankDescriber> make_bank_describer(const ExperimentConfig& config,
+std::unique_ptr<BankDescriber> make_bank_describer(const DescribeSettings& settings,
                                                    const DescribeOptions& options);
 
 }  // namespace lidarpr::describe

@@ -98,11 +98,11 @@ eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequen
 }
 
 std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
-                                            const ExperimentConfig& config,
+                                            const DescribeSettings& settings,
                                             const ModelEvaluationOptions& options,
                                             const fs::path& out_dir, bool write) {
-  const auto& names = options.sequences.empty() ? config.dataset.sequences : options.sequences;
-  const auto targets = evaluation_targets(config.eval.regime, names, options.database_sequence);
+  const auto& names = options.sequences.empty() ? settings.dataset.sequences : options.sequences;
+  const auto targets = evaluation_targets(settings.eval.regime, names, options.database_sequence);
   std::map<std::string, eval::DescriptorBank> banks;  // each sequence is described once
   const auto bank = [&](const std::string& name) -> eval::DescriptorBank& {
     auto it = banks.find(name);
@@ -118,15 +118,15 @@ std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
   for (const auto& target : targets) {
     // The database first: an untrained NetVLAD without a chosen k-means sequence takes
     // the first sequence it describes.
-    const bool inter = config.eval.regime == eval::Regime::kInter;
+    const bool inter = settings.eval.regime == eval::Regime::kInter;
     eval::DescriptorBank* database = inter ? &bank(target.database) : nullptr;
     eval::DescriptorBank& queries = bank(target.queries);
     if (!write) continue;  // the writing rank evaluates
     ModelEvaluation evaluation{
-        target, eval::evaluate(queries, database, config.eval),
+        target, eval::evaluate(queries, database, settings.eval),
         targets.size() == 1 ? out_dir : out_dir / folder_name(target.queries)};
     eval::write_evaluation(evaluation.folder, evaluation.result, queries,
-                           database ? *database : queries, config.eval);
+                           database ? *database : queries, settings.eval);
     evaluations.push_back(std::move(evaluation));
   }
   return evaluations;

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "config/experiment_config.h"
 #include "describe/bank_describer.h"
+#include "describe/describe_settings.h"
 #include "describe/sequence_describer.h"
 #include "eval/evaluate.h"
 
@@ -53,7 +53,7 @@ struct ModelEvaluation {
 /// describes its share of the same banks in the same order, writes nothing and returns no
 /// evaluation.
 std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
-                                            const ExperimentConfig& config,
+                                            const DescribeSettings& settings,
                                             const ModelEvaluationOptions& options,
                                             const std::filesystem::path& out_dir,
                                             bool write = true);

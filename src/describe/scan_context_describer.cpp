@@ -25,19 +25,19 @@ std::string settings_text(const scancontext::ScanContextConfig& c) {
 
 }  // namespace
 
-ScanContextDescriber::ScanContextDescriber(const ExperimentConfig& config)
-    : config_(config), settings_hash_(hex64(checksum64(settings_text(config.scan_context)))) {
-  scancontext::check_config(config_.scan_context);
+ScanContextDescriber::ScanContextDescriber(const DescribeSettings& settings)
+    : settings_(settings), settings_hash_(hex64(checksum64(settings_text(settings.scan_context)))) {
+  scancontext::check_config(settings_.scan_context);
 }
 
 std::string ScanContextDescriber::describer_name() const {
-  return fmt::format("scan_context-{}x{}", config_.scan_context.rings,
-                     config_.scan_context.sectors);
+  return fmt::format("scan_context-{}x{}", settings_.scan_context.rings,
+                     settings_.scan_context.sectors);
 }
 
 eval::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
                                                      Purpose purpose) const {
-  return frames_with_meta(*open_for_description(config_, name, purpose), name);
+  return frames_with_meta(*open_for_description(settings_, name, purpose), name);
 }
 
 eval::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence& sequence,
@@ -46,16 +46,16 @@ eval::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence
   bank.meta.describer = describer_name();
   bank.meta.projection_hash = settings_hash_;
   bank.meta.model_hash = settings_hash_;
-  bank.meta.dataset = data::format_name(config_.dataset.format);
+  bank.meta.dataset = data::format_name(settings_.dataset.format);
   bank.meta.sequence = name;
   bank.meta.normalizable = false;
   return bank;
 }
 
 eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Purpose purpose) {
-  const auto sequence = open_for_description(config_, name, purpose);
+  const auto sequence = open_for_description(settings_, name, purpose);
   eval::DescriptorBank bank = frames_with_meta(*sequence, name);
-  const auto& c = config_.scan_context;
+  const auto& c = settings_.scan_context;
   const std::size_t n = sequence->size();
   const auto width = static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors);
   bank.descriptors = eval::DescriptorMatrix(n, static_cast<std::size_t>(c.rings));
@@ -68,7 +68,7 @@ eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Pur
                             {"candidates", c.candidates}};
   bank.rerank.width = width;
   bank.rerank.values.assign(n * width, 0.0f);
-  ProgressBar bar("scan context " + sequence->id(), n, config_.output.progress);
+  ProgressBar bar("scan context " + sequence->id(), n, settings_.output.progress);
   const unsigned threads = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
   parallel_for(n, threads, [&](std::size_t i) {
     const auto context = scancontext::make_scan_context(sequence->load_scan(i), c);

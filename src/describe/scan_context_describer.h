@@ -15,7 +15,7 @@ namespace lidarpr::describe {
 class ScanContextDescriber : public BankDescriber {
  public:
   /// Throws lidarpr::Error for bad scan_context settings.
-  explicit ScanContextDescriber(const ExperimentConfig& config);
+  explicit ScanContextDescriber(const DescribeSettings& settings);
 
   eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
   eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
@@ -27,7 +27,7 @@ class ScanContextDescriber : public BankDescriber {
   eval::DescriptorBank frames_with_meta(const data::Sequence& sequence,
                                         const std::string& name) const;
 
-  ExperimentConfig config_;
+  DescribeSettings settings_;
   std::string settings_hash_;  ///< hex64 of every scan_context key: the banks' projection_hash
 };
 

@@ -10,7 +10,6 @@
 #include <utility>
 #include <vector>
 
-#include "config/experiment.h"
 #include "core/checksum.h"
 #include "core/error.h"
 #include "core/rng.h"
@@ -24,12 +23,12 @@
 namespace lidarpr::describe {
 namespace fs = std::filesystem;
 
-std::string projection_hash(const ExperimentConfig& config, projection::ProjectionKind kind) {
-  return projection::settings_hash(config.preprocess, config.projection, kind);
+std::string projection_hash(const DescribeSettings& settings, projection::ProjectionKind kind) {
+  return projection::settings_hash(settings.preprocess, settings.projection, kind);
 }
 
 struct SequenceDescriber::Impl {
-  ExperimentConfig config;  // a copy: the describer may outlive the caller's config
+  DescribeSettings settings;  // a copy: the describer may outlive the caller's settings
   DescribeOptions options;
   projection::ProjectionKind kind;
   model::PlaceModel model;
@@ -38,16 +37,14 @@ struct SequenceDescriber::Impl {
   std::string init_sequence;  ///< Untrained NetVLAD: k-means source (empty: not chosen yet)
   eval::DescribeShare share;  ///< This process's part of a data-parallel export
 
-  Impl(const ExperimentConfig& c, DescribeOptions o)
-      : config(c),
+  Impl(const DescribeSettings& c, DescribeOptions o)
+      : settings(c),
         options(std::move(o)),
-        kind(projection::parse_projection(options.projection.empty() ? config.train.data.projection
+        kind(projection::parse_projection(options.projection.empty() ? settings.model_projection
                                                                      : options.projection)),
-        model(config.model, config.seed),
-        model_hash(hex64(
-            checksum64(config::render_keys(config, {"seed", "model.input_channels", "model.lora",
-                                                    "model.head", "train.head_init_frames"}) +
-                       "backbone: " + hex64(model.backbone_info().checksum) + "\n"))),
+        model(settings.model, settings.seed),
+        model_hash(hex64(checksum64(settings.model_keys +
+                                    "backbone: " + hex64(model.backbone_info().checksum) + "\n"))),
         init_sequence(options.head_init_sequence) {}
 
   /// Identity of a bank of `sequence` made by this describer (its rows aside).
@@ -55,11 +52,11 @@ struct SequenceDescriber::Impl {
     eval::BankMeta meta;
     meta.describer = describer;
     meta.checkpoint_checksum = checksum;
-    meta.projection_hash = projection_hash(config, kind);
+    meta.projection_hash = projection_hash(settings, kind);
     meta.projection = projection::projection_name(kind);
     meta.backbone_checksum = hex64(model.backbone_info().checksum);
     meta.model_hash = model_hash;
-    meta.dataset = data::format_name(config.dataset.format);
+    meta.dataset = data::format_name(settings.dataset.format);
     meta.sequence = sequence;
     return meta;
   }
@@ -67,11 +64,11 @@ struct SequenceDescriber::Impl {
   /// NetVLAD of the untrained model: k-means over patch features of `cache`'s frames.
   void initialize_head(const projection::ProjectionCache& cache, const std::string& sequence_id) {
     const auto chosen = model::evenly_spread(
-        cache.size(), static_cast<std::size_t>(std::max(1, config.train.head_init_frames)));
+        cache.size(), static_cast<std::size_t>(std::max(1, settings.head_init_frames)));
     spdlog::info("untrained model: NetVLAD k-means on patch features of {} frames of {}",
                  chosen.size(), sequence_id);
     const auto shape = cache.shape();
-    const std::size_t batch = static_cast<std::size_t>(std::max(1, config.model.batch_size));
+    const std::size_t batch = static_cast<std::size_t>(std::max(1, settings.model.batch_size));
     std::vector<float> pixels;
     std::size_t start = 0;
     model.initialize_head_from(
@@ -87,19 +84,19 @@ struct SequenceDescriber::Impl {
                                   {static_cast<std::int64_t>(count), shape[0], shape[1], shape[2]},
                                   torch::kFloat32);
         },
-        Rng(config.seed).derive("describe.head_init"));
+        Rng(settings.seed).derive("describe.head_init"));
   }
 };
 
-SequenceDescriber::SequenceDescriber(const ExperimentConfig& config, DescribeOptions options) {
+SequenceDescriber::SequenceDescriber(const DescribeSettings& settings, DescribeOptions options) {
   const fs::path checkpoint =
       options.checkpoint.empty() ? fs::path() : model::checkpoint_file(options.checkpoint);
-  impl_ = std::make_unique<Impl>(config, std::move(options));
+  impl_ = std::make_unique<Impl>(settings, std::move(options));
   if (!checkpoint.empty()) {
     impl_->model.load_checkpoint(checkpoint);
     model::require_trained_on(
         impl_->model,
-        {projection::projection_name(impl_->kind), projection_hash(impl_->config, impl_->kind)},
+        {projection::projection_name(impl_->kind), projection_hash(impl_->settings, impl_->kind)},
         checkpoint);
     if (impl_->model.head_needs_initialization()) {
       fail(
@@ -138,24 +135,25 @@ const std::string& SequenceDescriber::checkpoint_checksum() const {
 }
 
 eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
-  const ExperimentConfig& config = impl_->config;
-  eval::DescriptorBank bank = frames_bank(*open_for_description(config, name, purpose));
+  const DescribeSettings& settings = impl_->settings;
+  eval::DescriptorBank bank = frames_bank(*open_for_description(settings, name, purpose));
   bank.meta = impl_->bank_meta(describer_name(), name);
-  bank.meta.normalized = config.eval.normalize;
+  bank.meta.normalized = settings.eval.normalize;
   return bank;
 }
 
 eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpose purpose) {
-  const ExperimentConfig& config = impl_->config;
-  const auto sequence = open_for_description(config, name, purpose);
+  const DescribeSettings& settings = impl_->settings;
+  const auto sequence = open_for_description(settings, name, purpose);
   const auto source = projection::frame_source(*sequence);
-  const projection::CacheSettings settings{
-      config.preprocess, projection::only_enabled(config.projection, impl_->kind), config.cache};
-  const auto report = projection::build_cache(source, settings, config.output.progress);
+  const projection::CacheSettings cache_settings{
+      settings.preprocess, projection::only_enabled(settings.projection, impl_->kind),
+      settings.cache};
+  const auto report = projection::build_cache(source, cache_settings, settings.output.progress);
   spdlog::info("{} {} cache: {} frames, {} computed, {} reused", sequence->id(),
                projection::projection_name(impl_->kind), report.frames, report.computed,
                report.reused);
-  const auto cache = projection::open_cache(source, settings, impl_->kind);
+  const auto cache = projection::open_cache(source, cache_settings, impl_->kind);
   LIDARPR_CHECK(cache.size() == sequence->size(), "cache {} holds {} frames, sequence {} has {}",
                 cache.path().string(), cache.size(), sequence->id(), sequence->size());
   check_channels(impl_->model, cache);  // before the k-means, which would fail less clearly
@@ -165,10 +163,10 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
       impl_->init_sequence = name;
       impl_->initialize_head(cache, sequence->id());
     } else {
-      const auto init = open_for_description(config, impl_->init_sequence, Purpose::kExport);
+      const auto init = open_for_description(settings, impl_->init_sequence, Purpose::kExport);
       const auto init_source = projection::frame_source(*init);
-      projection::build_cache(init_source, settings, config.output.progress);
-      impl_->initialize_head(projection::open_cache(init_source, settings, impl_->kind),
+      projection::build_cache(init_source, cache_settings, settings.output.progress);
+      impl_->initialize_head(projection::open_cache(init_source, cache_settings, impl_->kind),
                              init->id());
     }
   }
@@ -179,8 +177,8 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   ModelDescriber describer(impl_->model, cache, meta.describer);
   return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
                              std::move(frames.frame_ids), std::move(meta),
-                             static_cast<std::size_t>(std::max(1, config.eval.batch_size)),
-                             config.eval.normalize, config.output.progress, impl_->share);
+                             static_cast<std::size_t>(std::max(1, settings.eval.batch_size)),
+                             settings.eval.normalize, settings.output.progress, impl_->share);
 }
 
 void SequenceDescriber::share_work(eval::DescribeShare share) {

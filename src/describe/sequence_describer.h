@@ -17,8 +17,8 @@
 #include <memory>
 #include <string>
 
-#include "config/experiment_config.h"
 #include "describe/bank_describer.h"
+#include "describe/describe_settings.h"
 #include "eval/bank.h"
 #include "projection/types.h"
 
@@ -41,7 +41,7 @@ class SequenceDescriber : public BankDescriber {
   /// Loads the backbone (model.backbone on model.device) and the checkpoint when given.
   /// Throws lidarpr::Error for a missing checkpoint file, a checkpoint made for another
   /// backbone or head, or an unknown projection name.
-  SequenceDescriber(const ExperimentConfig& config, DescribeOptions options);
+  SequenceDescriber(const DescribeSettings& settings, DescribeOptions options);
   ~SequenceDescriber() override;
   SequenceDescriber(const SequenceDescriber&) = delete;
   SequenceDescriber& operator=(const SequenceDescriber&) = delete;
@@ -72,6 +72,6 @@ class SequenceDescriber : public BankDescriber {
 
 /// hex64 of the preprocessing and projection settings that shape the tensors of `kind`
 /// (independent of the dataset, so banks of different sequences can be compared).
-std::string projection_hash(const ExperimentConfig& config, projection::ProjectionKind kind);
+std::string projection_hash(const DescribeSettings& settings, projection::ProjectionKind kind);
 
 }  // namespace lidarpr::describe

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "config/experiment.h"
 #include "core/error.h"
 #include "core/logging.h"
 #include "describe/sequence_describer.h"
@@ -166,8 +167,8 @@ void run_experiment(const config::LoadedExperiment& loaded, const RunOptions& op
       report.skipped(Stage::kExport, status.why);
     } else if (report.running(Stage::kExport, options.force ? "--force" : status.why)) {
       reset_logging();
-      const auto describer =
-          describe::make_bank_describer(config, {checkpoint, "", stage_sequences(config).front()});
+      const auto describer = describe::make_bank_describer(
+          config::describe_settings(config), {checkpoint, "", stage_sequences(config).front()});
       for (const auto& sequence : stale) {
         export_banks(*describer,
                      {{sequence, bank_store(config) / describe::folder_name(sequence)}});

@@ -190,7 +190,8 @@ std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
   describe::DescribeOptions describe_options = model;
   if (describe_options.head_init_sequence.empty())
     describe_options.head_init_sequence = targets.front().database;
-  const auto describer = describe::make_bank_describer(config, describe_options);
+  const describe::DescribeSettings settings = config::describe_settings(config);
+  const auto describer = describe::make_bank_describer(settings, describe_options);
   for (const auto& target : targets) {
     describer->frames_of(target.queries, describe::Purpose::kEvaluation);
     if (target.database != target.queries)
@@ -199,7 +200,7 @@ std::filesystem::path evaluate_with_model(const ExperimentConfig& config,
   if (group != nullptr) share_description(*describer, *group);
   const bool writer = group == nullptr || group->rank() == 0;
   const auto run_dir = writer ? start_run(config) : std::filesystem::path();
-  const auto evaluations = describe::evaluate_model(*describer, config, options, run_dir, writer);
+  const auto evaluations = describe::evaluate_model(*describer, settings, options, run_dir, writer);
   for (const auto& evaluation : evaluations) {
     spdlog::info("wrote metrics.json, matches.csv, pr_curve.csv{} to {}",
                  config.eval.plots ? ", pr_curve.png, trajectory.png" : "",

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "config/experiment.h"
 #include "core/atomic_file.h"
 #include "core/build_features.h"
 #include "core/checksum.h"
@@ -31,6 +32,11 @@ namespace fs = std::filesystem;
 using lidarpr::testing::TempDir;
 using ::testing::HasSubstr;
 
+/// What describe reads of a test's experiment config.
+DescribeSettings settings_of(const ExperimentConfig& config) {
+  return config::describe_settings(config);
+}
+
 /// metrics.json without its wall time.
 nlohmann::json metrics_without_time(const fs::path& dir) {
   auto json = nlohmann::json::parse(read_file(dir / "metrics.json"));
@@ -42,7 +48,7 @@ TEST(SequenceDescriber, BankHoldsUnitNormDescriptorsOfEveryFrame) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
   const auto config = testing::tiny_experiment(backbone, work.path());
-  SequenceDescriber describer(config, {});
+  SequenceDescriber describer(settings_of(config), {});
   const auto bank = describer.describe("00", Purpose::kEvaluation);
   const auto sequence = data::open_sequence(config.dataset, "00");
 
@@ -70,7 +76,8 @@ TEST(SequenceDescriber, BankHoldsUnitNormDescriptorsOfEveryFrame) {
 
   EXPECT_EQ(bank.meta.describer, "dinov3-netvlad-bev-untrained-kmeans-00");
   EXPECT_EQ(bank.meta.checkpoint_checksum, "");
-  EXPECT_EQ(bank.meta.projection_hash, projection_hash(config, projection::ProjectionKind::kBev));
+  EXPECT_EQ(bank.meta.projection_hash,
+            projection_hash(settings_of(config), projection::ProjectionKind::kBev));
   EXPECT_EQ(bank.meta.projection_hash.size(), 16u);
   EXPECT_EQ(bank.meta.dataset, "kitti");
   EXPECT_EQ(bank.meta.sequence, "00");
@@ -90,19 +97,22 @@ TEST(SequenceDescriber, UntrainedModelIsReproducibleFromTheSeed) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
   auto config = testing::tiny_experiment(backbone, work.path());
-  const auto first = SequenceDescriber(config, {}).describe("00", Purpose::kEvaluation);
-  const auto again = SequenceDescriber(config, {}).describe("00", Purpose::kEvaluation);
+  const auto first =
+      SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
+  const auto again =
+      SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
   EXPECT_EQ(first.descriptors.values, again.descriptors.values);
   // The k-means sequence chosen up front: "01" described by the model initialised on "00".
-  SequenceDescriber initialised_on_00(config, {"", "", "00"});
+  SequenceDescriber initialised_on_00(settings_of(config), {"", "", "00"});
   const auto other_session = initialised_on_00.describe("01", Purpose::kEvaluation);
   EXPECT_EQ(other_session.meta.describer, "dinov3-netvlad-bev-untrained-kmeans-00");
-  SequenceDescriber initialised_on_01(config, {});
+  SequenceDescriber initialised_on_01(settings_of(config), {});
   EXPECT_NE(initialised_on_01.describe("01", Purpose::kEvaluation).descriptors.values,
             other_session.descriptors.values);
   EXPECT_EQ(initialised_on_01.describer_name(), "dinov3-netvlad-bev-untrained-kmeans-01");
   config.seed = 8;
-  const auto other = SequenceDescriber(config, {}).describe("00", Purpose::kEvaluation);
+  const auto other =
+      SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
   EXPECT_NE(first.descriptors.values, other.descriptors.values);
 }
 
@@ -110,15 +120,16 @@ TEST(SequenceDescriber, OtherProjectionAndPolarShape) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
   const auto config = testing::tiny_experiment(backbone, work.path());
-  SequenceDescriber describer(config, {"", "polar", ""});
+  SequenceDescriber describer(settings_of(config), {"", "polar", ""});
   EXPECT_EQ(describer.projection(), projection::ProjectionKind::kPolar);
   const auto bank = describer.describe("00", Purpose::kExport);
   EXPECT_EQ(bank.meta.describer, "dinov3-netvlad-polar-untrained-kmeans-00");
-  EXPECT_NE(bank.meta.projection_hash, projection_hash(config, projection::ProjectionKind::kBev));
+  EXPECT_NE(bank.meta.projection_hash,
+            projection_hash(settings_of(config), projection::ProjectionKind::kBev));
   EXPECT_GT(bank.size(), 0u);
 
   try {
-    SequenceDescriber bad(config, {"", "sideways", ""});
+    SequenceDescriber bad(settings_of(config), {"", "sideways", ""});
     FAIL() << "an unknown projection was accepted";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("sideways"));
@@ -129,7 +140,7 @@ TEST(SequenceDescriber, ExportedBankRoundTripsAndNumpyReadsIt) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
   const auto config = testing::tiny_experiment(backbone, work.path());
-  SequenceDescriber describer(config, {});
+  SequenceDescriber describer(settings_of(config), {});
   const auto bank = describer.describe("00", Purpose::kExport);
   const auto dir = work / "bank";
   eval::write_bank(dir, bank);
@@ -175,10 +186,10 @@ TEST(ModelEvaluation, EqualsEvaluationOfTheExportedBank) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;
   const auto config = testing::tiny_experiment(backbone, work.path());
-  SequenceDescriber describer(config, {});
+  SequenceDescriber describer(settings_of(config), {});
   ModelEvaluationOptions options;
   options.bank_root = work / "banks";
-  const auto evaluations = evaluate_model(describer, config, options, work / "model");
+  const auto evaluations = evaluate_model(describer, settings_of(config), options, work / "model");
   ASSERT_EQ(evaluations.size(), 1u);
   EXPECT_EQ(evaluations[0].folder, work / "model");
   const auto& metrics = evaluations[0].result.metrics;
@@ -208,23 +219,24 @@ TEST(ModelEvaluation, ReusesAMatchingBankAndRecomputesAStaleOne) {
   const auto meta = work / "banks" / "00" / "meta.json";
   const DescribeOptions init_on_00{"", "", "00"};  // the describer's name is known up front
   {
-    SequenceDescriber describer(config, init_on_00);
+    SequenceDescriber describer(settings_of(config), init_on_00);
     bank_of(describer, "00", Purpose::kEvaluation, options.bank_root);
   }
   const auto written = fs::last_write_time(meta);
   const std::string before = read_file(work / "banks" / "00" / "descriptors.npy");
   {
-    SequenceDescriber describer(config, init_on_00);
+    SequenceDescriber describer(settings_of(config), init_on_00);
     const auto bank = bank_of(describer, "00", Purpose::kEvaluation, options.bank_root);
     EXPECT_EQ(fs::last_write_time(meta), written);
     EXPECT_GT(bank.size(), 0u);
   }
   config.preprocess.max_range = 30.0;  // another projection hash
-  SequenceDescriber describer(config, init_on_00);
+  SequenceDescriber describer(settings_of(config), init_on_00);
   const auto bank = bank_of(describer, "00", Purpose::kEvaluation, options.bank_root);
   EXPECT_EQ(eval::read_bank(work / "banks" / "00").meta.projection_hash,
-            projection_hash(config, describer.projection()));
-  EXPECT_EQ(bank.meta.projection_hash, projection_hash(config, describer.projection()));
+            projection_hash(settings_of(config), describer.projection()));
+  EXPECT_EQ(bank.meta.projection_hash,
+            projection_hash(settings_of(config), describer.projection()));
   EXPECT_NE(read_file(work / "banks" / "00" / "descriptors.npy"), before);
 }
 
@@ -237,20 +249,20 @@ TEST(ModelEvaluation, UntrainedBankOfOtherModelSettingsIsNotReused) {
   const DescribeOptions init_on_00{"", "", "00"};
   std::string first_hash;
   {
-    SequenceDescriber describer(config, init_on_00);
+    SequenceDescriber describer(settings_of(config), init_on_00);
     first_hash = bank_of(describer, "00", Purpose::kEvaluation, root).meta.model_hash;
   }
   EXPECT_EQ(first_hash.size(), 16u);
   const std::string before = read_file(root / "00" / "descriptors.npy");
   config.model.head.netvlad.clusters += 2;  // another D, the same describer name
-  SequenceDescriber describer(config, init_on_00);
+  SequenceDescriber describer(settings_of(config), init_on_00);
   const auto bank = bank_of(describer, "00", Purpose::kEvaluation, root);
   EXPECT_NE(bank.meta.model_hash, first_hash);
   EXPECT_EQ(eval::read_bank(root / "00").meta.model_hash, bank.meta.model_hash);
   EXPECT_NE(read_file(root / "00" / "descriptors.npy"), before);
   // Another seed changes the k-means and LoRA draws: not reused either.
   config.seed += 1;
-  SequenceDescriber reseeded(config, init_on_00);
+  SequenceDescriber reseeded(settings_of(config), init_on_00);
   EXPECT_NE(bank_of(reseeded, "00", Purpose::kEvaluation, root).meta.model_hash,
             bank.meta.model_hash);
 }
@@ -260,8 +272,8 @@ TEST(ModelEvaluation, InterRegimeSearchesTheDatabaseSession) {
   auto config = testing::tiny_experiment(backbone, work.path());
   config.dataset.sequences = {"00", "01"};
   config.eval.regime = eval::Regime::kInter;
-  SequenceDescriber describer(config, {});
-  const auto evaluations = evaluate_model(describer, config, {}, work / "out");
+  SequenceDescriber describer(settings_of(config), {});
+  const auto evaluations = evaluate_model(describer, settings_of(config), {}, work / "out");
   ASSERT_EQ(evaluations.size(), 1u);
   EXPECT_EQ(evaluations[0].result.sequence, "01");
   EXPECT_EQ(evaluations[0].result.database_sequence, "00");
@@ -272,7 +284,7 @@ TEST(ModelEvaluation, InterRegimeSearchesTheDatabaseSession) {
 
   // Several intra evaluations go to one folder per sequence.
   config.eval.regime = eval::Regime::kMap;
-  const auto maps = evaluate_model(describer, config, {}, work / "maps");
+  const auto maps = evaluate_model(describer, settings_of(config), {}, work / "maps");
   ASSERT_EQ(maps.size(), 2u);
   EXPECT_TRUE(fs::is_regular_file(work / "maps" / "00" / "metrics.json"));
   EXPECT_TRUE(fs::is_regular_file(work / "maps" / "01" / "metrics.json"));
@@ -316,12 +328,13 @@ TEST(SequenceDescriber, LoadsACheckpointAndRecordsItsChecksum) {
   config.model.head.type = model::HeadType::kGem;  // saved without a k-means initialisation
   const auto checkpoint = work / "best";
   model::PlaceModel(config.model, config.seed).save_checkpoint(checkpoint);
-  SequenceDescriber describer(config, {checkpoint, "", ""});
+  SequenceDescriber describer(settings_of(config), {checkpoint, "", ""});
   const auto bank = describer.describe("00", Purpose::kEvaluation);
   EXPECT_EQ(bank.meta.checkpoint_checksum, hex64(checksum_file(checkpoint)));
   EXPECT_EQ(bank.meta.describer, "dinov3-gem-bev");
   // LoRA B = 0 in the saved model: the same descriptors as the untrained model's.
-  const auto untrained = SequenceDescriber(config, {}).describe("00", Purpose::kEvaluation);
+  const auto untrained =
+      SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
   ASSERT_EQ(untrained.descriptors.values.size(), bank.descriptors.values.size());
   for (std::size_t i = 0; i < bank.descriptors.values.size(); ++i) {
     ASSERT_NEAR(untrained.descriptors.values[i], bank.descriptors.values[i], 1e-5);
@@ -333,7 +346,7 @@ TEST(SequenceDescriber, MissingCheckpointIsAClearError) {
   TempDir work;
   const auto config = testing::tiny_experiment(backbone, work.path());
   try {
-    SequenceDescriber describer(config, {work / "nowhere" / "best", "", ""});
+    SequenceDescriber describer(settings_of(config), {work / "nowhere" / "best", "", ""});
     FAIL() << "a missing checkpoint was accepted";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(),
@@ -351,7 +364,7 @@ TEST(SequenceDescriber, CheckpointOfAnotherBackboneIsAClearError) {
   model::PlaceModel(config.model, config.seed).save_checkpoint(checkpoint);
   config.model.backbone = other.string();
   try {
-    SequenceDescriber describer(config, {checkpoint, "", ""});
+    SequenceDescriber describer(settings_of(config), {checkpoint, "", ""});
     FAIL() << "a checkpoint of another backbone was accepted";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("was trained on backbone"));
@@ -364,7 +377,7 @@ TEST(SequenceDescriber, ChannelMismatchNamesTheCacheAndTheKey) {
   TempDir work;
   auto config = testing::tiny_experiment(backbone, work.path());
   config.projection.bev.channels = {"z", "intensity"};  // NetVLAD: checked before its k-means
-  SequenceDescriber describer(config, {});
+  SequenceDescriber describer(settings_of(config), {});
   try {
     describer.describe("00", Purpose::kEvaluation);
     FAIL() << "2 channels were fed to a 3-channel model";
@@ -386,12 +399,12 @@ TEST(SequenceDescriber, SequenceWithoutPosesIsExportedButNotEvaluated) {
   auto config = testing::tiny_experiment(backbone, work.path());
   config.dataset.root = root.string();
   config.dataset.sequences = {"11"};
-  SequenceDescriber describer(config, {});
+  SequenceDescriber describer(settings_of(config), {});
   const auto bank = describer.describe("11", Purpose::kExport);
   EXPECT_GT(bank.size(), 0u);
   EXPECT_TRUE(bank.poses.back().matrix().isIdentity());
   try {
-    evaluate_model(describer, config, {}, work / "out");
+    evaluate_model(describer, settings_of(config), {}, work / "out");
     FAIL() << "a sequence without poses was evaluated";
   } catch (const Error& e) {
     EXPECT_THAT(e.what(), HasSubstr("evaluation"));

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
+#include "config/experiment.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
@@ -43,7 +44,7 @@ void run_export(const ConfigArguments& arguments, const ExportOptions& options) 
   // The model (backbone, checkpoint) is checked before a run folder is created.
   // An untrained NetVLAD takes its k-means clusters from the first sequence, for all of them.
   const auto describer = describe::make_bank_describer(
-      config, {options.checkpoint, options.projection, names.front()});
+      config::describe_settings(config), {options.checkpoint, options.projection, names.front()});
   if (group) experiment::share_description(*describer, *group);
   std::filesystem::path root = options.out;
   if (root.empty() && writer) root = experiment::start_run(config) / "banks";

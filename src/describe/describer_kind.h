@@ -2,7 +2,7 @@
 /// \file
 /// What describes the frames of an experiment (top-level key `describer`): the place model
 /// (sections `model`, `projection`, ...) or the training-free Scan Context baseline
-/// (section `scan_context`). Owned by config itself, like `run`: it chooses between modules.
+/// (section `scan_context`). Owned by describe, the module that chooses between them.
 
 namespace lidarpr {
 

@@ -18,6 +18,7 @@ message(STATUS "lidarpr: Python package for ${Python_EXECUTABLE} (${Python_VERSI
 
 pybind11_add_module(_lidarpr MODULE
   src/arrays.cpp
+  src/config_object.cpp
   src/bind_banks.cpp
   src/bind_cache.cpp
   src/bind_errors_config.cpp
@@ -32,8 +33,16 @@ target_link_libraries(_lidarpr PRIVATE
   nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(_lidarpr)
 
+# The online recognizer links the place model (LibTorch) and the experiment wiring: a module
+# of its own, imported on first use of lidarpr.PlaceRecognizer, so `import lidarpr` stays
+# light (0.16 s against 0.6 s with LibTorch loaded).
+pybind11_add_module(_online MODULE src/online_module.cpp src/arrays.cpp src/config_object.cpp)
+target_link_libraries(_online PRIVATE lidarpr::experiment)
+lidarpr_set_warnings(_online)
+
 set(LIDARPR_PYTHON_PACKAGE_DIR "${CMAKE_BINARY_DIR}/python/lidarpr")
-set_target_properties(_lidarpr PROPERTIES LIBRARY_OUTPUT_DIRECTORY "${LIDARPR_PYTHON_PACKAGE_DIR}")
+set_target_properties(_lidarpr _online PROPERTIES LIBRARY_OUTPUT_DIRECTORY
+                                                   "${LIDARPR_PYTHON_PACKAGE_DIR}")
 set(LIDARPR_PYTHON_SOURCES __init__.py __init__.pyi py.typed torch.py)
 foreach(file IN LISTS LIDARPR_PYTHON_SOURCES)
   configure_file("lidarpr/${file}" "${LIDARPR_PYTHON_PACKAGE_DIR}/${file}" COPYONLY)
@@ -43,6 +52,6 @@ endforeach()
 set(LIDARPR_PYTHON_INSTALL_DIR
     "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
     CACHE STRING "Where `cmake --install` puts the lidarpr package, relative to the prefix")
-install(TARGETS _lidarpr LIBRARY DESTINATION "${LIDARPR_PYTHON_INSTALL_DIR}/lidarpr")
+install(TARGETS _lidarpr _online LIBRARY DESTINATION "${LIDARPR_PYTHON_INSTALL_DIR}/lidarpr")
 list(TRANSFORM LIDARPR_PYTHON_SOURCES PREPEND "lidarpr/")
 install(FILES ${LIDARPR_PYTHON_SOURCES} DESTINATION "${LIDARPR_PYTHON_INSTALL_DIR}/lidarpr")

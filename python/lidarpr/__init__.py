@@ -53,6 +53,25 @@ __all__ = [
     "set_log_level",
 ]
 
+# The online recognizer lives in a module of its own (it loads LibTorch): imported when one of
+# its names is first used.
+_ONLINE = ("PlaceRecognizer", "LoopDecision", "Candidate", "Verification")
+
+
+def __getattr__(name):
+    if name in _ONLINE:
+        from . import _online
+
+        value = getattr(_online, name)
+        value.__module__ = "lidarpr"
+        return value
+    raise AttributeError(f"module 'lidarpr' has no attribute '{name}'")
+
+
+def __dir__():
+    return sorted(list(globals()) + list(_ONLINE))
+
+
 # Shown as lidarpr.Bank, lidarpr.Error, ... rather than the extension's own name.
 for _name in __all__:
     _value = globals()[_name]

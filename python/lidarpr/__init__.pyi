@@ -129,3 +129,66 @@ class Sequence:
     def revisits(self) -> List[npt.NDArray[np.int64]]: ...
 
 def open_sequence(config: Optional[Config], name: str) -> Sequence: ...
+
+class Candidate:
+    id: int
+    frame_id: int
+    descriptor_distance: float
+    pose_distance_m: float
+    gate_radius_m: float
+
+class Verification:
+    converged: bool
+    overlap: float
+    fitness: float
+    accepted: bool
+    @property
+    def T_candidate_query(self) -> npt.NDArray[np.float64]: ...
+
+class LoopDecision:
+    id: int
+    accepted: bool
+    candidate: Optional[Candidate]
+    verification: Optional[Verification]
+    reason: str
+    @property
+    def times(self) -> Dict[str, float]: ...
+
+class PlaceRecognizer:
+    def __init__(
+        self,
+        config: Optional[Config] = None,
+        checkpoint: Optional[_Path] = None,
+        sensor: Optional[str] = None,
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def describer(self) -> Dict[str, Any]: ...
+    threshold: Optional[float]
+    def describe(self, points: npt.NDArray[np.float32]) -> npt.NDArray[np.float32]: ...
+    def add(
+        self,
+        points: Optional[npt.NDArray[np.float32]] = None,
+        *,
+        pose: Optional[npt.NDArray[np.float64]] = None,
+        timestamp: float,
+        frame_id: Optional[int] = None,
+        descriptor: Optional[npt.NDArray[np.float32]] = None,
+    ) -> int: ...
+    def query(
+        self,
+        descriptor: npt.NDArray[np.float32],
+        *,
+        timestamp: float,
+        pose: Optional[npt.NDArray[np.float64]] = None,
+    ) -> List[Candidate]: ...
+    def process(
+        self,
+        points: npt.NDArray[np.float32],
+        *,
+        pose: Optional[npt.NDArray[np.float64]] = None,
+        timestamp: float,
+        frame_id: Optional[int] = None,
+    ) -> LoopDecision: ...
+    def save(self, folder: _Path) -> None: ...
+    def load(self, folder: _Path) -> None: ...

@@ -15,11 +15,6 @@
 
 namespace lidarpr::python {
 
-std::shared_ptr<Config> config_or_defaults(const std::shared_ptr<Config>& config) {
-  if (config) return config;
-  return std::make_shared<Config>(Config{config::load_experiment(std::nullopt, {})});
-}
-
 void bind_errors(py::module_& m) {
   static py::exception<Error> error(m, "Error", PyExc_ValueError);
   error.doc() =

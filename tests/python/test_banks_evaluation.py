@@ -55,7 +55,10 @@ def _metrics_of_cli(cli, folder, work, overrides=(), database=None):
 
 
 def _without_timing(metrics):
-    return {key: value for key, value in metrics.items() if key not in ("seconds",)}
+    """The numbers and settings: not the wall time, nor the build stamp (the CLI and the
+    package may be built at different commits of one tree)."""
+    return {key: value for key, value in metrics.items()
+            if key not in ("seconds", "lidarpr_version")}
 
 
 def test_evaluate_gives_the_numbers_of_lidarpr_eval(kitti00_bank, cli, tmp_path):

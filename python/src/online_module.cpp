@@ -1,0 +1,285 @@
+// lidarpr._online: the online PlaceRecognizer, a module of its own because it links the
+// place model (LibTorch): `import lidarpr` stays light, and this loads on first use of
+// lidarpr.PlaceRecognizer.
+
+#include <Eigen/Geometry>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "arrays.h"
+#include "bindings.h"
+#include "config/experiment.h"
+#include "core/error.h"
+#include "core/memory.h"
+#include "data/open_sequence.h"
+#include "data/sensor_model.h"
+#include "experiment/loop_replay.h"
+#include "recognition/place_recognizer.h"
+
+namespace lidarpr::python {
+namespace {
+
+using recognition::Candidate;
+using recognition::LoopDecision;
+using recognition::PlaceRecognizer;
+using recognition::VerificationResult;
+
+/// A (4, 4) float64 T_world_sensor (None: no pose estimate) as an isometry. Rigidity and
+/// finiteness are the recognizer's to check, so its message is the C++ caller's.
+std::optional<Eigen::Isometry3d> pose_of(const py::object& pose, const std::string& what) {
+  if (pose.is_none()) return std::nullopt;
+  const auto array = pose.cast<py::array>();
+  require_array<double>(array, 2, what);
+  if (array.shape(0) != 4 || array.shape(1) != 4) {
+    fail("{}: expected a (4, 4) float64 matrix, got {}", what, shape_text(array));
+  }
+  Eigen::Isometry3d T;
+  T.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(
+      static_cast<const double*>(array.data()));
+  return T;
+}
+
+py::array_t<double> matrix_of(const Eigen::Isometry3d& T) {
+  std::vector<double> values(16);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) values[static_cast<std::size_t>(r * 4 + c)] = T.matrix()(r, c);
+  }
+  return to_numpy(std::move(values), {4, 4});
+}
+
+std::vector<float> descriptor_of(const py::array& descriptor) {
+  require_array<float>(descriptor, 1, "descriptor");
+  const auto* values = static_cast<const float*>(descriptor.data());
+  return {values, values + descriptor.shape(0)};
+}
+
+py::dict times_of(const recognition::StageTimes& t) {
+  py::dict d;
+  d["preprocess_ms"] = t.preprocess_ms;
+  d["project_ms"] = t.project_ms;
+  d["describe_ms"] = t.describe_ms;
+  d["search_ms"] = t.search_ms;
+  d["verify_ms"] = t.verify_ms;
+  d["total_ms"] = t.total_ms();
+  return d;
+}
+
+void bind_results(py::module_& m) {
+  py::class_<Candidate>(m, "Candidate", "A map entry that passed the policy's gates.")
+      .def_readonly("id", &Candidate::id, "The entry's id in the map.")
+      .def_readonly("frame_id", &Candidate::frame_id)
+      .def_readonly("descriptor_distance", &Candidate::descriptor_distance,
+                    "Squared L2 between the L2-normalised descriptors, in [0, 4].")
+      .def_readonly("pose_distance_m", &Candidate::pose_distance_m,
+                    "Distance between the pose estimates [m]; NaN when one is missing.")
+      .def_readonly("gate_radius_m", &Candidate::gate_radius_m,
+                    "The radius the entry had to lie within [m]; NaN with the gate off.")
+      .def("__repr__", [](const Candidate& c) {
+        return "<Candidate id " + std::to_string(c.id) + " distance " +
+               std::to_string(c.descriptor_distance) + ">";
+      });
+  py::class_<VerificationResult>(m, "Verification", "The geometric check of a candidate.")
+      .def_readonly("converged", &VerificationResult::converged)
+      .def_readonly("overlap", &VerificationResult::overlap,
+                    "Share of the aligned query's points with a candidate point within the "
+                    "inlier distance.")
+      .def_readonly("fitness", &VerificationResult::fitness,
+                    "Mean squared distance of those inliers [m^2].")
+      .def_readonly("accepted", &VerificationResult::accepted)
+      .def_property_readonly(
+          "T_candidate_query",
+          [](const VerificationResult& v) { return matrix_of(v.T_candidate_query); },
+          "(4, 4) float64: p_candidate = T_candidate_query @ p_query.");
+  py::class_<LoopDecision>(m, "LoopDecision", "What process() decided for one scan.")
+      .def_readonly("id", &LoopDecision::id, "The id the scan got in the map.")
+      .def_readonly("accepted", &LoopDecision::accepted, "A loop closure was accepted.")
+      .def_readonly("candidate", &LoopDecision::candidate,
+                    "The best candidate (also when rejected), or None.")
+      .def_readonly("verification", &LoopDecision::verification,
+                    "The geometric verification when the candidate was verified, or None.")
+      .def_readonly("reason", &LoopDecision::reason, "Why it was not accepted; '' when it was.")
+      .def_property_readonly(
+          "times", [](const LoopDecision& d) { return times_of(d.times); },
+          "Wall time of each stage [ms] and their total.")
+      .def("__repr__", [](const LoopDecision& d) {
+        return "<LoopDecision id " + std::to_string(d.id) +
+               (d.accepted ? " accepted: entry " + std::to_string(d.candidate->id)
+                           : " rejected: " + d.reason) +
+               ">";
+      });
+}
+
+void bind_recognizer(py::module_& m) {
+  py::class_<PlaceRecognizer>(
+      m, "PlaceRecognizer",
+      "Online place recognition for a SLAM system: scans come in one by one with a pose "
+      "estimate and a timestamp, are described, compared with the map under the loop "
+      "policy, optionally verified, and added. Thread-safe as the C++ class: every method "
+      "may be called from any thread, and each releases the GIL while it works.")
+      .def(py::init([](const std::shared_ptr<Config>& config,
+                       const std::optional<std::filesystem::path>& checkpoint,
+                       const std::optional<std::string>& sensor) {
+             const ExperimentConfig& c = config_or_defaults(config)->get();
+             const data::SensorModel model =
+                 sensor ? data::sensor_model_preset(*sensor) : data::dataset_sensor_model(c.dataset);
+             return experiment::make_recognizer(c, checkpoint.value_or(std::filesystem::path()),
+                                                model, /*need_threshold=*/false);
+           }),
+           py::arg("config") = nullptr, py::arg("checkpoint") = py::none(),
+           py::arg("sensor") = py::none(),
+           "The recognizer of a config: the place model of model.* over "
+           "train.data.projection (checkpoint: a file or folder of `lidarpr train`; None: the "
+           "untrained model, which needs a head without initialisation such as mean_std), "
+           "loop.policy and loop.index. process() needs loop.policy.threshold (or set "
+           "`threshold`). sensor: a beam-table preset; None: the dataset's own.")
+      .def("__len__", &PlaceRecognizer::size)
+      .def_property_readonly(
+          "describer",
+          [](const PlaceRecognizer& r) {
+            const auto& id = r.describer();
+            py::dict d;
+            d["name"] = id.name;
+            d["dimension"] = id.dimension;
+            d["backbone_checksum"] = id.backbone_checksum;
+            d["checkpoint_checksum"] = id.checkpoint_checksum;
+            d["projection"] = id.projection;
+            d["projection_hash"] = id.projection_hash;
+            return d;
+          },
+          "What identifies its descriptors (a map of another describer is refused).")
+      .def_property(
+          "threshold",
+          [](const PlaceRecognizer& r) -> py::object {
+            const auto t = r.policy().threshold;
+            return t ? py::object(py::float_(*t)) : py::none();
+          },
+          [](PlaceRecognizer& r, std::optional<double> threshold) {
+            auto policy = r.policy();
+            policy.threshold = threshold;
+            r.set_policy(policy);
+          },
+          "The acceptance threshold on the squared descriptor distance, in (0, 4]; None: unset.")
+      .def(
+          "describe",
+          [](PlaceRecognizer& r, const py::array& points) {
+            const data::Scan scan = scan_from_points(points);
+            std::vector<float> descriptor;
+            {
+              py::gil_scoped_release release;
+              descriptor = r.describe(scan);
+            }
+            const auto n = static_cast<py::ssize_t>(descriptor.size());
+            return to_numpy(std::move(descriptor), {n});
+          },
+          py::arg("points"),
+          "(D,) float32 L2-normalised descriptor of an (N, 4) float32 scan, equal to the row "
+          "`lidarpr export` writes for it with the same checkpoint and settings.")
+      .def(
+          "add",
+          [](PlaceRecognizer& r, const py::object& points, const py::object& pose,
+             double timestamp, std::optional<std::int64_t> frame_id,
+             const py::object& descriptor) {
+            const auto T = pose_of(pose, "pose");
+            if (descriptor.is_none()) {
+              if (points.is_none()) fail("add: give the scan's points or its descriptor");
+              const data::Scan scan = scan_from_points(points.cast<py::array>());
+              py::gil_scoped_release release;
+              return r.add(scan, T, timestamp, frame_id);
+            }
+            const auto values = descriptor_of(descriptor.cast<py::array>());
+            std::optional<data::Scan> scan;
+            if (!points.is_none()) scan = scan_from_points(points.cast<py::array>());
+            py::gil_scoped_release release;
+            return r.add(values, T, timestamp, frame_id, scan ? &*scan : nullptr);
+          },
+          py::arg("points") = py::none(), py::kw_only(), py::arg("pose") = py::none(),
+          py::arg("timestamp"), py::arg("frame_id") = py::none(),
+          py::arg("descriptor") = py::none(),
+          "Adds a place: a scan (described here) or a descriptor made elsewhere (with its scan "
+          "too when it should be verifiable). pose: (4, 4) float64 T_world_sensor or None; "
+          "timestamp [s], not before the last entry's. Returns its id.")
+      .def(
+          "query",
+          [](const PlaceRecognizer& r, const py::array& descriptor, double timestamp,
+             const py::object& pose) {
+            recognition::QueryContext context{timestamp, pose_of(pose, "pose")};
+            const auto values = descriptor_of(descriptor);
+            py::gil_scoped_release release;
+            return r.query(values, context);
+          },
+          py::arg("descriptor"), py::kw_only(), py::arg("timestamp"),
+          py::arg("pose") = py::none(),
+          "The policy's candidates for a descriptor taken at `timestamp` (and `pose`), nearest "
+          "first, at most loop.policy.top_k.")
+      .def(
+          "process",
+          [](PlaceRecognizer& r, const py::array& points, const py::object& pose,
+             double timestamp, std::optional<std::int64_t> frame_id) {
+            const data::Scan scan = scan_from_points(points);
+            const auto T = pose_of(pose, "pose");
+            py::gil_scoped_release release;
+            return r.process(scan, T, timestamp, frame_id);
+          },
+          py::arg("points"), py::kw_only(), py::arg("pose") = py::none(), py::arg("timestamp"),
+          py::arg("frame_id") = py::none(),
+          "Describes the scan, queries the map, accepts the best candidate below the "
+          "threshold (verified when the policy verifies) and adds the scan. Returns a "
+          "LoopDecision.")
+      .def(
+          "save",
+          [](const PlaceRecognizer& r, const std::filesystem::path& folder) {
+            py::gil_scoped_release release;
+            r.save(folder);
+          },
+          py::arg("folder"),
+          "Writes the map atomically: a descriptor bank (load_bank reads it) plus its extras.")
+      .def(
+          "load",
+          [](PlaceRecognizer& r, const std::filesystem::path& folder) {
+            py::gil_scoped_release release;
+            r.load(folder);
+          },
+          py::arg("folder"),
+          "Replaces the map with a saved one, or a bank of `lidarpr export` made with the same "
+          "model and settings.");
+}
+
+/// lidarpr::Error of this module as the main module's lidarpr.Error, so a caller catches
+/// one type whichever module raised it.
+void translate_errors() {
+  // Kept for the life of the process (the translator may run at any time).
+  static py::handle error = py::object(py::module_::import("lidarpr._lidarpr").attr("Error")).release();
+  py::register_exception_translator([](std::exception_ptr thrown) {
+    try {
+      if (thrown) std::rethrow_exception(thrown);
+    } catch (const Error& e) {
+      PyErr_SetString(error.ptr(), e.what());
+    } catch (const InternalError& e) {
+      PyErr_SetString(error.ptr(),
+                      (std::string("internal error in lidarpr (please report it): ") + e.what())
+                          .c_str());
+    }
+  });
+}
+
+}  // namespace
+
+}  // namespace lidarpr::python
+
+PYBIND11_MODULE(_online, m) {
+  using namespace lidarpr::python;
+  m.doc() = "lidarpr's online PlaceRecognizer (LibTorch); use it as lidarpr.PlaceRecognizer.";
+  lidarpr::retain_freed_memory();
+  translate_errors();
+  bind_results(m);
+  bind_recognizer(m);
+}

@@ -1,0 +1,122 @@
+"""lidarpr.PlaceRecognizer (the online module) on real KITTI 00 scans with a tiny backbone."""
+
+import subprocess
+import sys
+import threading
+
+import numpy as np
+import pytest
+
+import lidarpr
+from conftest import SOURCE_DIR
+
+
+@pytest.fixture(scope="module")
+def setup(shared, cli, tmp_path_factory):
+    work = tmp_path_factory.mktemp("recognizer")
+    backbone = work / "tiny.pt"
+    subprocess.run([sys.executable, SOURCE_DIR / "scripts" / "export_dinov3.py", "--random-init",
+                    "--preset", "tiny", "--seed", "3", "-o", backbone], check=True,
+                   stdout=subprocess.DEVNULL)
+    path = work / "config.yaml"
+    path.write_text(
+        f"dataset: {{root: {shared / 'kitti'}, sequences: ['00'], selection: {{last: 5}}}}\n"
+        f"cache: {{root: {work / 'cache'}}}\n"
+        f"output: {{root: {work / 'runs'}, progress: 'off'}}\n"
+        "projection: {bev: {height: 64, width: 64}}\n"
+        f"model: {{backbone: {backbone}, head: {{type: mean_std}}, batch_size: 4}}\n"
+        "train: {data: {projection: bev}}\n"
+        "loop: {policy: {threshold: 0.5, exclude_recent_s: 0.15, radius_gate: false}}\n")
+    cli("export", path, "--out", work / "bank")
+    config = lidarpr.load_config(path)
+    sequence = lidarpr.open_sequence(config, "00")
+    return config, sequence, lidarpr.load_bank(work / "bank")
+
+
+def test_descriptors_equal_the_exported_bank(setup):
+    config, sequence, bank = setup
+    recognizer = lidarpr.PlaceRecognizer(config)
+    assert recognizer.describer["dimension"] == bank.descriptors.shape[1]
+    assert recognizer.describer["name"].startswith("dinov3-mean_std-bev")
+    for i in range(len(sequence)):
+        descriptor = recognizer.describe(sequence[i])
+        assert descriptor.dtype == np.float32
+        np.testing.assert_allclose(descriptor, bank.descriptors[i], atol=2e-6)
+        assert abs(np.linalg.norm(descriptor) - 1.0) < 1e-5
+
+
+def test_process_query_save_and_load(setup, tmp_path):
+    config, sequence, _ = setup
+    recognizer = lidarpr.PlaceRecognizer(config)
+    assert recognizer.threshold == 0.5
+    decisions = [recognizer.process(sequence[i], pose=sequence.poses[i],
+                                    timestamp=sequence.timestamps[i]) for i in range(len(sequence))]
+    assert [d.id for d in decisions] == list(range(6)) and len(recognizer) == 6
+    assert decisions[0].candidate is None and not decisions[0].accepted and decisions[0].reason
+    later = [d for d in decisions if d.candidate is not None]
+    assert later, "frames 0.3 s apart and more are candidates of each other"
+    for d in later:
+        assert 0 <= d.candidate.descriptor_distance <= 4
+        assert d.accepted == (d.candidate.descriptor_distance < 0.5) or d.reason
+        assert d.times["describe_ms"] > 0 and d.times["total_ms"] >= d.times["describe_ms"]
+    probe = recognizer.describe(sequence[5])
+    candidates = recognizer.query(probe, timestamp=sequence.timestamps[5] + 100.0)
+    assert candidates[0].id == 5 and candidates[0].descriptor_distance < 1e-6
+    recognizer.save(tmp_path / "map")
+    np.testing.assert_array_equal(lidarpr.load_bank(tmp_path / "map").descriptors.shape, (6, 128))
+    again = lidarpr.PlaceRecognizer(config)
+    again.load(tmp_path / "map")
+    assert len(again) == 6
+    assert [c.id for c in again.query(probe, timestamp=1e6)] == [c.id for c in candidates]
+
+
+def test_queries_from_several_threads_agree(setup):
+    config, sequence, _ = setup
+    recognizer = lidarpr.PlaceRecognizer(config)
+    for i in range(len(sequence)):
+        recognizer.add(sequence[i], pose=sequence.poses[i], timestamp=sequence.timestamps[i])
+    probes = [recognizer.describe(sequence[i]) for i in range(len(sequence))]
+    expected = [[c.id for c in recognizer.query(p, timestamp=1e6)] for p in probes]
+    results, errors = {}, []
+
+    def worker(k):
+        try:
+            for _ in range(20):
+                got = [[c.id for c in recognizer.query(p, timestamp=1e6)] for p in probes]
+                assert got == expected
+            results[k] = True
+        except Exception as error:  # noqa: BLE001 (reported below)
+            errors.append(error)
+
+    threads = [threading.Thread(target=worker, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and len(results) == 4
+
+
+def test_bad_input_is_a_lidarpr_error(setup):
+    config, sequence, _ = setup
+    recognizer = lidarpr.PlaceRecognizer(config)
+    recognizer.add(sequence[0], pose=sequence.poses[0], timestamp=10.0)
+    nan_pose = sequence.poses[1].copy()
+    nan_pose[0, 3] = np.nan
+    with pytest.raises(lidarpr.Error, match="pose"):
+        recognizer.add(sequence[1], pose=nan_pose, timestamp=11.0)
+    with pytest.raises(lidarpr.Error, match=r"pose: expected a \(4, 4\)"):
+        recognizer.add(sequence[1], pose=np.eye(3), timestamp=11.0)
+    with pytest.raises(lidarpr.Error, match="timestamp"):
+        recognizer.add(sequence[1], pose=sequence.poses[1], timestamp=9.0)
+    with pytest.raises(lidarpr.Error, match="128"):
+        recognizer.add(descriptor=np.ones(5, np.float32), timestamp=12.0)
+    with pytest.raises(lidarpr.Error, match="float32"):
+        recognizer.describe(sequence[1].astype(np.float64))
+    assert len(recognizer) == 1  # nothing refused was added
+    recognizer.threshold = None
+    with pytest.raises(lidarpr.Error, match="threshold"):
+        recognizer.process(sequence[1], pose=sequence.poses[1], timestamp=13.0)
+    with pytest.raises(lidarpr.Error):
+        recognizer.threshold = 7.0
+    with pytest.raises(lidarpr.Error, match="nowhere"):
+        recognizer.load(SOURCE_DIR / "nowhere")

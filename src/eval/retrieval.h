@@ -14,20 +14,13 @@
 #include <string>
 #include <vector>
 
+#include "core/matrix_view.h"
+
 namespace faiss {
 struct Index;
 }
 
 namespace lidarpr::eval {
-
-/// A read-only view of row-major [rows, dim] float32 data.
-struct MatrixView {
-  const float* data = nullptr;
-  std::size_t rows = 0;
-  std::size_t dim = 0;
-
-  const float* row(std::size_t i) const { return data + i * dim; }
-};
 
 /// Top-k result, [queries, k] row-major, best first. Slots without a candidate hold
 /// label -1 and distance +inf.

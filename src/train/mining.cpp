@@ -32,7 +32,7 @@ bool mining_due(const MiningConfig& config, int epoch) {
   return (epoch - config.first_epoch) % config.every == 0;
 }
 
-bool violates_margin(const Tuple& tuple, const DescriptorBankView& bank, double margin) {
+bool violates_margin(const Tuple& tuple, const MatrixView& bank, double margin) {
   const double d_pos =
       descriptor_distance(bank.row(tuple.anchor), bank.row(tuple.positive), bank.dim);
   double d_neg = std::numeric_limits<double>::infinity();
@@ -42,7 +42,7 @@ bool violates_margin(const Tuple& tuple, const DescriptorBankView& bank, double 
   return d_pos + margin > d_neg;
 }
 
-MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& bank,
+MiningState mine_tuples(const TupleSampler& sampler, const MatrixView& bank,
                         const MiningConfig& config, double margin, int epoch, const Rng& rng) {
   if (bank.rows != sampler.pool_size()) {
     fail("descriptor bank has {} rows but the training pool {} frames", bank.rows,

@@ -10,20 +10,12 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/matrix_view.h"
 #include "core/rng.h"
 #include "train/train_config.h"
 #include "train/tuples.h"
 
 namespace lidarpr::train {
-
-/// Descriptors of the whole pool: row-major [rows, dim] float32, row i = pool frame i,
-/// L2-normalised.
-struct DescriptorBankView {
-  const float* data = nullptr;
-  std::size_t rows = 0;
-  std::size_t dim = 0;
-  const float* row(std::size_t i) const { return data + i * dim; }
-};
 
 /// Euclidean distance between two rows of dimension `dim`.
 double descriptor_distance(const float* a, const float* b, std::size_t dim);
@@ -40,7 +32,7 @@ struct MiningState {
 /// Randomness (random positives, random share of negatives) comes from `rng.derive(anchor)`,
 /// so the result does not depend on the thread count. Distances are computed in blocks of
 /// anchors (BLAS-style, bounded memory) and the per-anchor selection runs in parallel.
-MiningState mine_tuples(const TupleSampler& sampler, const DescriptorBankView& bank,
+MiningState mine_tuples(const TupleSampler& sampler, const MatrixView& bank,
                         const MiningConfig& config, double margin, int epoch, const Rng& rng);
 
 /// True when mining is due at the start of `epoch` (first_epoch, then every `every`).
@@ -48,6 +40,6 @@ bool mining_due(const MiningConfig& config, int epoch);
 
 /// Triplet-margin violations of `tuple` in `bank`: whether d(a,p) + margin > d(a,n) for
 /// its hardest negative.
-bool violates_margin(const Tuple& tuple, const DescriptorBankView& bank, double margin);
+bool violates_margin(const Tuple& tuple, const MatrixView& bank, double margin);
 
 }  // namespace lidarpr::train

@@ -266,7 +266,7 @@ void Trainer::Impl::mine(int epoch) {
   if (bank_step != state.global_step) {
     describe_pool(fmt::format("mining bank (epoch {})", epoch + 1), state.global_step);
   }
-  const DescriptorBankView view{bank.data(), pool_frames.size(), descriptor_dim};
+  const MatrixView view{bank.data(), pool_frames.size(), descriptor_dim};
   mining = mine_tuples(
       *sampler, view, tc.mining, tc.loss.margin, epoch,
       Rng(config.seed).derive("train.mining").derive(static_cast<std::uint64_t>(epoch)));

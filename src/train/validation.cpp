@@ -43,7 +43,7 @@ ValidationTargets validation_targets(const data::FrameSet& queries, const data::
   return targets;
 }
 
-double recall_at_1(const DescriptorBankView& queries, const DescriptorBankView& database,
+double recall_at_1(const MatrixView& queries, const MatrixView& database,
                    const ValidationTargets& targets) {
   LIDARPR_CHECK(queries.rows == targets.positives.size(), "{} query rows, {} targets", queries.rows,
                 targets.positives.size());

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/matrix_view.h"
 #include "data/ground_truth.h"
 #include "train/mining.h"
 #include "train/train_config.h"
@@ -42,7 +43,7 @@ ValidationTargets validation_targets(const data::FrameSet& queries, const data::
 
 /// Recall@1 in [0, 1] over the queries that have a positive: the share whose nearest
 /// allowed database descriptor (L2) is a positive. Returns -1 when no query has one.
-double recall_at_1(const DescriptorBankView& queries, const DescriptorBankView& database,
+double recall_at_1(const MatrixView& queries, const MatrixView& database,
                    const ValidationTargets& targets);
 
 }  // namespace lidarpr::train

@@ -209,13 +209,13 @@ struct LoopBank {
   TupleSampler sampler{pool, testing::tuples_excluding(30)};
   std::size_t dim = 32;
   std::vector<float> values = position_bank(pool, dim, 3);
-  DescriptorBankView view() const { return {values.data(), pool.size(), dim}; }
+  MatrixView view() const { return {values.data(), pool.size(), dim}; }
 };
 
 TEST(Mining, MinedNegativesAreBeyondTheThresholdAndCloserThanRandomOnes) {
   const LoopBank loop;
   const auto& [pool, sampler, dim, values] = loop;
-  const DescriptorBankView bank = loop.view();
+  const MatrixView bank = loop.view();
   MiningConfig config;
   const MiningState mined = mine_tuples(sampler, bank, config, 0.1, 0, Rng(5));
   ASSERT_EQ(mined.tuples.size(), sampler.anchors().size());
@@ -256,7 +256,7 @@ TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
   const auto pool = testing::loop_frames(2, 100, 40.0);
   const TupleSampler sampler(pool, testing::tuples_excluding(20));
   const auto values = position_bank(pool, 16, 4);
-  const DescriptorBankView bank{values.data(), pool.size(), 16};
+  const MatrixView bank{values.data(), pool.size(), 16};
   MiningConfig config;
   config.positive = PositiveChoice::kNearest;
   config.random_fraction = 0.3;
@@ -280,7 +280,7 @@ TEST(Mining, NearestPositiveAndRandomShareAndDeterminism) {
 TEST(Mining, SemiHardNegativesAreTheNearestFartherThanThePositive) {
   LoopBank loop;
   auto& [pool, sampler, dim, values] = loop;
-  const DescriptorBankView bank = loop.view();
+  const MatrixView bank = loop.view();
   MiningConfig config;
   // Random positives do not depend on the bank: the positives of the first anchors are
   // moved opposite them (distance 2, the largest), so that every negative lies below

@@ -1,7 +1,8 @@
-# `cmake --install build [--prefix DIR]` installs the libraries, their headers, the lidarpr
-# executable and a CMake package: find_package(lidarpr) gives lidarpr::lidarpr (every
-# library; a SLAM system uses recognition/place_recognizer.h) and one target per module
-# (lidarpr::recognition, lidarpr::experiment, ...). examples/loop_closure builds against it.
+# `cmake --install build [--prefix DIR]` installs the libraries, the public headers, the
+# lidarpr executable and a CMake package: find_package(lidarpr) gives one target per module
+# (lidarpr::recognition is what a robot links: data, projection, model, scancontext, eval,
+# core; no yaml-cpp, sim, train or experiment) and lidarpr::lidarpr, every library.
+# examples/loop_closure builds against lidarpr::recognition alone.
 include(CMakePackageConfigHelpers)
 include(GNUInstallDirs)
 
@@ -22,14 +23,49 @@ set_target_properties(lidarpr_all PROPERTIES EXPORT_NAME lidarpr)
 add_library(lidarpr::lidarpr ALIAS lidarpr_all)
 
 list(TRANSFORM LIDARPR_INSTALLED_LIBRARIES PREPEND lidarpr_ OUTPUT_VARIABLE lidarpr_targets)
+# Users include <lidarpr/recognition/place_recognizer.h>; the headers themselves include
+# each other as "data/scan.h", so include/lidarpr is on the path as well.
 install(TARGETS ${lidarpr_targets} lidarpr_all EXPORT lidarprTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lidarpr)
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} ${CMAKE_INSTALL_INCLUDEDIR}/lidarpr)
 install(TARGETS lidarpr RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/src/
-        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lidarpr
-        FILES_MATCHING PATTERN "*.h"
-        PATTERN "apps" EXCLUDE)
+
+# The public surface: these headers and what they include, nothing else (no *_impl.h, no
+# schemas, no CLI, no trainer or describe internals). The bindings of python/ use only it.
+set(LIDARPR_PUBLIC_HEADERS
+  core/error.h core/memory.h core/version.h
+  data/scan.h data/scan_readers.h data/sensor_model.h data/poses.h data/scan_listing.h
+  data/open_sequence.h data/sequence.h data/ground_truth.h
+  projection/pipeline.h projection/cache_file.h projection/cache_key.h
+  scancontext/scan_context.h
+  model/model_config.h model/place_model.h
+  eval/bank.h eval/evaluate.h eval/report.h eval/describer_identity.h
+  recognition/place_recognizer.h recognition/model_scan_describer.h
+  recognition/threshold_calibration.h recognition/odometry_drift.h
+  config/experiment.h experiment/loop_replay.h)
+set(pending ${LIDARPR_PUBLIC_HEADERS})
+set(LIDARPR_INSTALLED_HEADERS "")
+while(pending)
+  list(POP_FRONT pending header)
+  if(header IN_LIST LIDARPR_INSTALLED_HEADERS)
+    continue()
+  endif()
+  list(APPEND LIDARPR_INSTALLED_HEADERS ${header})
+  file(STRINGS "${PROJECT_SOURCE_DIR}/src/${header}" includes REGEX "^#include \"[a-z_]+/")
+  foreach(line IN LISTS includes)
+    string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" included "${line}")
+    if(EXISTS "${PROJECT_SOURCE_DIR}/src/${included}")
+      list(APPEND pending ${included})
+    endif()
+  endforeach()
+endwhile()
+foreach(header IN LISTS LIDARPR_INSTALLED_HEADERS)
+  get_filename_component(folder ${header} DIRECTORY)
+  install(FILES "${PROJECT_SOURCE_DIR}/src/${header}"
+          DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/lidarpr/${folder})
+endforeach()
+list(LENGTH LIDARPR_INSTALLED_HEADERS installed_count)
+message(STATUS "lidarpr: ${installed_count} public headers are installed")
 install(EXPORT lidarprTargets NAMESPACE lidarpr::
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/lidarpr)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/lidarprConfig.cmake.in

@@ -3,19 +3,19 @@
 //   loop_closure <backbone.pt> <sequence folder: velodyne/*.bin, poses.txt, times.txt>
 //                <threshold> [checkpoint]
 // (poses.txt: KITTI 3x4 LiDAR poses, one line per scan, standing in for odometry.)
+#include <lidarpr/core/memory.h>
+#include <lidarpr/data/poses.h>
+#include <lidarpr/data/scan_listing.h>
+#include <lidarpr/data/scan_readers.h>
+#include <lidarpr/data/sensor_model.h>
+#include <lidarpr/recognition/model_scan_describer.h>
+#include <lidarpr/recognition/place_recognizer.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <memory>
-
-#include "core/memory.h"
-#include "data/poses.h"
-#include "data/scan_listing.h"
-#include "data/scan_readers.h"
-#include "data/sensor_model.h"
-#include "recognition/model_scan_describer.h"
-#include "recognition/place_recognizer.h"
 
 int main(int argc, char** argv) {
   if (argc < 4) {

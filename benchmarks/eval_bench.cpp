@@ -21,9 +21,9 @@ constexpr std::size_t kFrames = 30000;
 /// A 30k-frame drive at 10 Hz along a 3 km loop driven 1.5 times, so a third of the
 /// frames revisit; descriptors are uniform noise, L2-normalised (the cost does not depend
 /// on their content).
-eval::DescriptorBank synthetic_bank(std::size_t dim) {
-  eval::DescriptorBank bank;
-  bank.descriptors = eval::DescriptorMatrix(kFrames, dim);
+bank::DescriptorBank synthetic_bank(std::size_t dim) {
+  bank::DescriptorBank bank;
+  bank.descriptors = bank::DescriptorMatrix(kFrames, dim);
   Rng rng = Rng(1024).derive("eval.bench");
   for (float& v : bank.descriptors.values) {
     v = static_cast<float>(rng.next_u64() >> 40) * (1.0f / 16777216.0f) - 0.5f;
@@ -50,7 +50,7 @@ double peak_rss_gib() {
 void Eval(benchmark::State& state) {
   const auto dim = static_cast<std::size_t>(state.range(0));
   const auto regime = static_cast<eval::Regime>(state.range(1));
-  eval::DescriptorBank bank = synthetic_bank(dim);
+  bank::DescriptorBank bank = synthetic_bank(dim);
   eval::EvalConfig config;
   config.regime = regime;
   config.plots = false;

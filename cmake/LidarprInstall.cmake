@@ -1,13 +1,13 @@
 # `cmake --install build [--prefix DIR]` installs the libraries, the public headers, the
 # lidarpr executable and a CMake package: find_package(lidarpr) gives one target per module
-# (lidarpr::recognition is what a robot links: data, projection, model, scancontext, eval,
-# core; no yaml-cpp, sim, train or experiment) and lidarpr::lidarpr, every library.
+# (lidarpr::recognition is what a robot links: bank, data, projection, model, core; no
+# yaml-cpp, evaluator, sim, train or experiment) and lidarpr::lidarpr, every library.
 # examples/loop_closure builds against lidarpr::recognition alone.
 include(CMakePackageConfigHelpers)
 include(GNUInstallDirs)
 
 set(LIDARPR_INSTALLED_LIBRARIES
-  core config data scancontext sim sim_pcd projection distributed model train eval describe
+  core config data scancontext sim sim_pcd projection distributed model train bank eval describe
   recognition
   experiment
   # the header-only parts (cmake/LidarprHeaders.cmake) the libraries above link
@@ -33,13 +33,13 @@ install(TARGETS lidarpr RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 # The public surface: these headers and what they include, nothing else (no *_impl.h, no
 # schemas, no CLI, no trainer or describe internals). The bindings of python/ use only it.
 set(LIDARPR_PUBLIC_HEADERS
-  core/error.h core/memory.h core/version.h
+  core/error.h core/memory.h core/version.h core/checksum.h core/parallel_for.h core/threads.h
   data/scan.h data/scan_readers.h data/sensor_model.h data/poses.h data/scan_listing.h
   data/open_sequence.h data/sequence.h data/ground_truth.h
   projection/pipeline.h projection/cache_file.h projection/cache_key.h
   scancontext/scan_context.h
   model/model_config.h model/place_model.h
-  eval/bank.h eval/evaluate.h eval/report.h eval/describer_identity.h
+  bank/bank.h bank/describer_identity.h eval/evaluate.h eval/report.h
   recognition/place_recognizer.h recognition/model_scan_describer.h
   recognition/threshold_calibration.h recognition/odometry_drift.h
   config/experiment.h experiment/loop_replay.h)

@@ -16,6 +16,20 @@ if(NOT pybind11_FOUND)
 endif()
 message(STATUS "lidarpr: Python package for ${Python_EXECUTABLE} (${Python_VERSION})")
 
+# The bindings call only the public surface (cmake/LidarprInstall.cmake): a binding that
+# needs an internal header means the surface lacks something, so the build says so.
+file(GLOB binding_sources "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/*.h")
+foreach(source IN LISTS binding_sources)
+  file(STRINGS "${source}" includes REGEX "^#include \"[a-z_]+/")
+  foreach(line IN LISTS includes)
+    string(REGEX REPLACE "^#include \"([^\"]+)\".*" "\\1" included "${line}")
+    if(NOT included IN_LIST LIDARPR_INSTALLED_HEADERS)
+      message(FATAL_ERROR "${source} includes ${included}, which is not a public header: add it "
+                          "to LIDARPR_PUBLIC_HEADERS (cmake/LidarprInstall.cmake) or do without")
+    endif()
+  endforeach()
+endforeach()
+
 pybind11_add_module(_lidarpr MODULE
   src/arrays.cpp
   src/config_object.cpp
@@ -29,7 +43,7 @@ pybind11_add_module(_lidarpr MODULE
   src/bind_sequence.cpp
   src/module.cpp)
 target_link_libraries(_lidarpr PRIVATE
-  lidarpr::config lidarpr::data lidarpr::eval lidarpr::projection lidarpr::scancontext
+  lidarpr::bank lidarpr::config lidarpr::data lidarpr::eval lidarpr::projection lidarpr::scancontext
   nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(_lidarpr)
 

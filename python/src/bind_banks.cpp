@@ -13,7 +13,7 @@
 #include "arrays.h"
 #include "bindings.h"
 #include "core/error.h"
-#include "eval/bank.h"
+#include "bank/bank.h"
 
 namespace lidarpr::python {
 namespace {
@@ -21,7 +21,7 @@ namespace {
 static_assert(sizeof(Eigen::Isometry3d) == 16 * sizeof(double),
               "the poses view assumes Isometry3d is a plain column-major 4x4 matrix");
 
-using Bank = std::shared_ptr<eval::DescriptorBank>;
+using Bank = std::shared_ptr<bank::DescriptorBank>;
 
 Bank bank_from_arrays(const py::array& descriptors, const py::array& poses,
                       const py::array& timestamps, const py::object& frame_ids,
@@ -43,8 +43,8 @@ Bank bank_from_arrays(const py::array& descriptors, const py::array& poses,
     fail("timestamps: expected ({},) seconds (one per descriptor row), got {}", rows,
          shape_text(timestamps));
   }
-  auto bank = std::make_shared<eval::DescriptorBank>();
-  bank->descriptors = eval::DescriptorMatrix(rows, dim);
+  auto bank = std::make_shared<bank::DescriptorBank>();
+  bank->descriptors = bank::DescriptorMatrix(rows, dim);
   std::memcpy(bank->descriptors.values.data(), descriptors.data(), rows * dim * sizeof(float));
   const auto* p = static_cast<const double*>(poses.data());
   bank->poses.resize(rows);
@@ -75,7 +75,7 @@ Bank bank_from_arrays(const py::array& descriptors, const py::array& poses,
   return bank;
 }
 
-py::dict meta_dict(const eval::BankMeta& meta) {
+py::dict meta_dict(const bank::BankMeta& meta) {
   py::dict d;
   d["describer"] = meta.describer;
   d["checkpoint_checksum"] = meta.checkpoint_checksum;
@@ -95,7 +95,7 @@ py::dict meta_dict(const eval::BankMeta& meta) {
 }  // namespace
 
 void bind_banks(py::module_& m) {
-  py::class_<eval::DescriptorBank, Bank>(
+  py::class_<bank::DescriptorBank, Bank>(
       m, "Bank",
       "A descriptor bank: one L2-searchable descriptor per frame with its pose, timestamp and "
       "frame id, as `lidarpr export` writes it (descriptors.npy, poses.npy, timestamps.npy, "
@@ -110,11 +110,11 @@ void bind_banks(py::module_& m) {
            "frame_ids: (N,) int64 (None: 0..N-1). sequence names the session (splits and "
            "inter-sequence evaluation use it). The arrays are copied in and checked (finite, "
            "rigid poses).")
-      .def("__len__", &eval::DescriptorBank::size)
+      .def("__len__", &bank::DescriptorBank::size)
       .def_property_readonly(
           "descriptors",
           [](py::object self) {
-            auto& bank = self.cast<eval::DescriptorBank&>();
+            auto& bank = self.cast<bank::DescriptorBank&>();
             const auto rows = static_cast<py::ssize_t>(bank.descriptors.rows);
             const auto dim = static_cast<py::ssize_t>(bank.descriptors.dim);
             return py::array_t<float>({rows, dim}, bank.descriptors.values.data(), self);
@@ -123,7 +123,7 @@ void bind_banks(py::module_& m) {
       .def_property_readonly(
           "poses",
           [](py::object self) {
-            auto& bank = self.cast<eval::DescriptorBank&>();
+            auto& bank = self.cast<bank::DescriptorBank&>();
             const auto n = static_cast<py::ssize_t>(bank.poses.size());
             constexpr auto d = static_cast<py::ssize_t>(sizeof(double));
             // Column-major 4x4 matrices: element (i, row, col) at i*128 + col*32 + row*8.
@@ -135,7 +135,7 @@ void bind_banks(py::module_& m) {
       .def_property_readonly(
           "timestamps",
           [](py::object self) {
-            auto& bank = self.cast<eval::DescriptorBank&>();
+            auto& bank = self.cast<bank::DescriptorBank&>();
             return py::array_t<double>({static_cast<py::ssize_t>(bank.timestamps.size())},
                                        bank.timestamps.data(), self);
           },
@@ -143,29 +143,29 @@ void bind_banks(py::module_& m) {
       .def_property_readonly(
           "frame_ids",
           [](py::object self) {
-            auto& bank = self.cast<eval::DescriptorBank&>();
+            auto& bank = self.cast<bank::DescriptorBank&>();
             return py::array_t<std::int64_t>({static_cast<py::ssize_t>(bank.frame_ids.size())},
                                              bank.frame_ids.data(), self);
           },
           "(N,) int64 view.")
       .def_property_readonly(
-          "meta", [](const eval::DescriptorBank& bank) { return meta_dict(bank.meta); },
+          "meta", [](const bank::DescriptorBank& bank) { return meta_dict(bank.meta); },
           "meta.json's identity fields (describer, checksums, projection, dataset, sequence, "
           "normalized, ...), a copy.")
       .def_property_readonly(
-          "reranker", [](const eval::DescriptorBank& bank) { return bank.rerank.kind; },
+          "reranker", [](const bank::DescriptorBank& bank) { return bank.rerank.kind; },
           "The re-ranking data's kind ('scan_context'), empty when the bank has none.")
       .def(
           "save",
-          [](const eval::DescriptorBank& bank, const std::filesystem::path& folder) {
+          [](const bank::DescriptorBank& bank, const std::filesystem::path& folder) {
             py::gil_scoped_release release;
             bank.validate(folder.string());
-            eval::write_bank(folder, bank);
+            bank::write_bank(folder, bank);
           },
           py::arg("folder"),
           "Writes the bank to `folder` atomically (replacing a bank there), with index.faiss "
           "(faiss.read_index reads it), as `lidarpr export` does.")
-      .def("__repr__", [](const eval::DescriptorBank& bank) {
+      .def("__repr__", [](const bank::DescriptorBank& bank) {
         return "<lidarpr.Bank '" + bank.meta.describer + "' of " + bank.meta.sequence + ": " +
                std::to_string(bank.size()) + " x " + std::to_string(bank.descriptors.dim) + ">";
       });
@@ -174,7 +174,7 @@ void bind_banks(py::module_& m) {
       "load_bank",
       [](const std::filesystem::path& folder) {
         py::gil_scoped_release release;
-        return std::make_shared<eval::DescriptorBank>(eval::read_bank(folder));
+        return std::make_shared<bank::DescriptorBank>(bank::read_bank(folder));
       },
       py::arg("folder"),
       "Reads a bank folder written by `lidarpr export` or Bank.save (index.faiss is checked "

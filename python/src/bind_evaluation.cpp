@@ -12,19 +12,19 @@
 
 #include "arrays.h"
 #include "bindings.h"
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "eval/evaluate.h"
 #include "eval/report.h"
 
 namespace lidarpr::python {
 namespace {
 
-using Bank = std::shared_ptr<eval::DescriptorBank>;
+using Bank = std::shared_ptr<bank::DescriptorBank>;
 
 /// The bank the evaluator may normalise in place: the caller's own when nothing would
 /// change it, else a copy (a Python caller's bank is never modified).
-eval::DescriptorBank* evaluable(const Bank& bank, const eval::EvalConfig& config,
-                                std::optional<eval::DescriptorBank>& copy) {
+bank::DescriptorBank* evaluable(const Bank& bank, const eval::EvalConfig& config,
+                                std::optional<bank::DescriptorBank>& copy) {
   if (config.normalize && !bank->meta.normalized && bank->meta.normalizable) {
     copy = *bank;
     return &*copy;
@@ -109,13 +109,13 @@ py::dict match_arrays(const eval::EvaluationResult& result) {
 void bind_evaluation(py::module_& m) {
   m.def(
       "evaluate",
-      [](const Bank& queries, const Bank& database, const std::shared_ptr<Config>& config) {
+      [](const Bank& queries, const Bank& database, const py::object& config) {
         if (!queries) fail("evaluate: the query bank is None");
         const auto loaded = config_or_defaults(config);
         const eval::EvalConfig& eval_config = loaded->get().eval;
-        std::optional<eval::DescriptorBank> query_copy, database_copy;
-        eval::DescriptorBank* q = evaluable(queries, eval_config, query_copy);
-        eval::DescriptorBank* d =
+        std::optional<bank::DescriptorBank> query_copy, database_copy;
+        bank::DescriptorBank* q = evaluable(queries, eval_config, query_copy);
+        bank::DescriptorBank* d =
             database ? evaluable(database, eval_config, database_copy) : nullptr;
         eval::EvaluationResult result;
         {
@@ -133,7 +133,7 @@ void bind_evaluation(py::module_& m) {
         out["matches"] = match_arrays(result);
         return out;
       },
-      py::arg("queries"), py::arg("database") = nullptr, py::arg("config") = nullptr,
+      py::arg("queries"), py::arg("database") = nullptr, py::arg("config") = py::none(),
       "Evaluates a query bank (against `database` for the inter regime; itself otherwise) "
       "under the config's `eval` section: regime, protocols, preset, thresholds (None: the "
       "defaults). The same evaluator as `lidarpr eval --bank`, so the numbers are the same.\n\n"

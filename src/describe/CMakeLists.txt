@@ -8,7 +8,7 @@ add_library(lidarpr_describe STATIC
   scan_context_describer.cpp
   sequence_describer.cpp)
 target_link_libraries(lidarpr_describe
-  PUBLIC lidarpr::eval lidarpr::scancontext lidarpr::model lidarpr::projection lidarpr::data
+  PUBLIC lidarpr::bank lidarpr::eval lidarpr::scancontext lidarpr::model lidarpr::projection lidarpr::data
          lidarpr::core)
 lidarpr_set_warnings(lidarpr_describe)
 add_library(lidarpr::describe ALIAS lidarpr_describe)

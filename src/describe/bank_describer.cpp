@@ -15,8 +15,8 @@ std::unique_ptr<data::Sequence> open_for_description(const DescribeSettings& set
   return sequence;
 }
 
-eval::DescriptorBank frames_bank(const data::Sequence& sequence) {
-  eval::DescriptorBank bank;
+bank::DescriptorBank frames_bank(const data::Sequence& sequence) {
+  bank::DescriptorBank bank;
   for (const auto& frame : sequence.frames()) {
     bank.poses.push_back(frame.T_world_sensor);
     bank.timestamps.push_back(frame.timestamp_s);

@@ -8,11 +8,11 @@
 #include <memory>
 #include <string>
 
+#include "bank/bank.h"
+#include "bank/descriptors.h"
 #include "core/error.h"
 #include "data/sequence.h"
 #include "describe/describe_settings.h"
-#include "eval/bank.h"
-#include "eval/descriptors.h"
 
 namespace lidarpr::describe {
 
@@ -26,18 +26,18 @@ class BankDescriber {
 
   /// The bank of dataset sequence `sequence`: descriptors [N, D], poses, timestamps, frame
   /// ids, meta (and re-ranking data for describers that re-rank).
-  virtual eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) = 0;
+  virtual bank::DescriptorBank describe(const std::string& sequence, Purpose purpose) = 0;
 
   /// The bank of `sequence` without descriptors (descriptors.rows = 0): poses, timestamps,
   /// frame ids and the meta describe() gives it. Opens the sequence, reads no scan.
-  virtual eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const = 0;
+  virtual bank::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const = 0;
 
   /// The name banks carry in meta.json ("dinov3-netvlad-bev", "scan_context-20x60").
   virtual std::string describer_name() const = 0;
 
   /// Makes describe() compute only this process's share of a data-parallel description
   /// (`lidarpr export --nproc-per-node`). Describers that cannot share refuse ranks > 1.
-  virtual void share_work(eval::DescribeShare share) {
+  virtual void share_work(bank::DescribeShare share) {
     if (share.ranks > 1) {
       fail(
           "{}: a description shared by {} processes is built for the place model only; run "
@@ -53,7 +53,7 @@ std::unique_ptr<data::Sequence> open_for_description(const DescribeSettings& set
                                                      const std::string& name, Purpose purpose);
 
 /// The frames of `sequence` as a bank without descriptors: poses, timestamps, frame ids.
-eval::DescriptorBank frames_bank(const data::Sequence& sequence);
+bank::DescriptorBank frames_bank(const data::Sequence& sequence);
 
 struct DescribeOptions;
 

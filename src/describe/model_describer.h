@@ -1,13 +1,13 @@
 #pragma once
 /// \file
-/// The place model as an eval::Describer: frames are read as [C, H, W] float32 tensors from
+/// The place model as an bank::Describer: frames are read as [C, H, W] float32 tensors from
 /// a projection-tensor cache and described by PlaceModel::describe. Torch stays in the .cpp.
 
 #include <cstddef>
 #include <string>
 #include <vector>
 
-#include "eval/descriptors.h"
+#include "bank/descriptors.h"
 #include "projection/cache_file.h"
 
 namespace lidarpr::model {
@@ -20,7 +20,7 @@ namespace lidarpr::describe {
 /// model.input_channels channels.
 void check_channels(const model::PlaceModel& model, const projection::ProjectionCache& cache);
 
-class ModelDescriber : public eval::Describer {
+class ModelDescriber : public bank::Describer {
  public:
   /// Describes the frames of `cache` (row i = cache record i) with `model`; both must
   /// outlive this. Throws lidarpr::Error naming the cache file when its channel count is

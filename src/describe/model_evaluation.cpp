@@ -16,7 +16,7 @@ namespace fs = std::filesystem;
 
 /// Why a stored bank cannot stand for a fresh one (empty when it can): the meta that
 /// identifies the describer and the frames (ids, poses, timestamps) must be the same.
-std::string mismatch(const eval::DescriptorBank& stored, const eval::DescriptorBank& expected) {
+std::string mismatch(const bank::DescriptorBank& stored, const bank::DescriptorBank& expected) {
   const auto& a = stored.meta;
   const auto& b = expected.meta;
   if (a.describer != b.describer)
@@ -75,12 +75,12 @@ std::vector<EvaluationTarget> evaluation_targets(eval::Regime regime,
   return targets;
 }
 
-eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
+bank::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
                              const fs::path& bank_root, bool write) {
   const fs::path dir = bank_root.empty() ? fs::path() : bank_root / folder_name(sequence);
   if (!dir.empty() && fs::exists(dir / "meta.json")) {
-    eval::DescriptorBank stored = eval::read_bank(dir);
-    eval::DescriptorBank expected = describer.frames_of(sequence, purpose);
+    bank::DescriptorBank stored = bank::read_bank(dir);
+    bank::DescriptorBank expected = describer.frames_of(sequence, purpose);
     const std::string why = mismatch(stored, expected);
     if (why.empty()) {
       spdlog::info("{}: reusing the descriptor bank {}", sequence, dir.string());
@@ -89,9 +89,9 @@ eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequen
     spdlog::info("{}: the bank in {} is not reused ({}): recomputing it", sequence, dir.string(),
                  why);
   }
-  eval::DescriptorBank bank = describer.describe(sequence, purpose);
+  bank::DescriptorBank bank = describer.describe(sequence, purpose);
   if (!dir.empty() && write) {
-    eval::write_bank(dir, bank);
+    bank::write_bank(dir, bank);
     spdlog::info("{}: wrote the descriptor bank {}", sequence, dir.string());
   }
   return bank;
@@ -103,8 +103,8 @@ std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
                                             const fs::path& out_dir, bool write) {
   const auto& names = options.sequences.empty() ? settings.dataset.sequences : options.sequences;
   const auto targets = evaluation_targets(settings.eval.regime, names, options.database_sequence);
-  std::map<std::string, eval::DescriptorBank> banks;  // each sequence is described once
-  const auto bank = [&](const std::string& name) -> eval::DescriptorBank& {
+  std::map<std::string, bank::DescriptorBank> banks;  // each sequence is described once
+  const auto bank = [&](const std::string& name) -> bank::DescriptorBank& {
     auto it = banks.find(name);
     if (it == banks.end()) {
       it = banks
@@ -119,8 +119,8 @@ std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
     // The database first: an untrained NetVLAD without a chosen k-means sequence takes
     // the first sequence it describes.
     const bool inter = settings.eval.regime == eval::Regime::kInter;
-    eval::DescriptorBank* database = inter ? &bank(target.database) : nullptr;
-    eval::DescriptorBank& queries = bank(target.queries);
+    bank::DescriptorBank* database = inter ? &bank(target.database) : nullptr;
+    bank::DescriptorBank& queries = bank(target.queries);
     if (!write) continue;  // the writing rank evaluates
     ModelEvaluation evaluation{
         target, eval::evaluate(queries, database, settings.eval),

@@ -61,7 +61,7 @@ std::vector<ModelEvaluation> evaluate_model(BankDescriber& describer,
 /// The bank of `sequence` from `bank_root` when it exists and matches `describer` (see
 /// ModelEvaluationOptions::bank_root), else computed (and written there when bank_root is
 /// set and `write`).
-eval::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
+bank::DescriptorBank bank_of(BankDescriber& describer, const std::string& sequence, Purpose purpose,
                              const std::filesystem::path& bank_root, bool write = true);
 
 /// A sequence name as one path component ('/' becomes '-').

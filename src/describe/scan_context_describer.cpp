@@ -35,14 +35,14 @@ std::string ScanContextDescriber::describer_name() const {
                      settings_.scan_context.sectors);
 }
 
-eval::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
+bank::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,
                                                      Purpose purpose) const {
   return frames_with_meta(*open_for_description(settings_, name, purpose), name);
 }
 
-eval::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence& sequence,
+bank::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence& sequence,
                                                             const std::string& name) const {
-  eval::DescriptorBank bank = frames_bank(sequence);
+  bank::DescriptorBank bank = frames_bank(sequence);
   bank.meta.describer = describer_name();
   bank.meta.projection_hash = settings_hash_;
   bank.meta.model_hash = settings_hash_;
@@ -52,13 +52,13 @@ eval::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence
   return bank;
 }
 
-eval::DescriptorBank ScanContextDescriber::describe(const std::string& name, Purpose purpose) {
+bank::DescriptorBank ScanContextDescriber::describe(const std::string& name, Purpose purpose) {
   const auto sequence = open_for_description(settings_, name, purpose);
-  eval::DescriptorBank bank = frames_with_meta(*sequence, name);
+  bank::DescriptorBank bank = frames_with_meta(*sequence, name);
   const auto& c = settings_.scan_context;
   const std::size_t n = sequence->size();
   const auto width = static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors);
-  bank.descriptors = eval::DescriptorMatrix(n, static_cast<std::size_t>(c.rings));
+  bank.descriptors = bank::DescriptorMatrix(n, static_cast<std::size_t>(c.rings));
   bank.rerank.kind = "scan_context";
   bank.rerank.parameters = {{"rings", c.rings},
                             {"sectors", c.sectors},

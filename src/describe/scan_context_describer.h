@@ -17,14 +17,14 @@ class ScanContextDescriber : public BankDescriber {
   /// Throws lidarpr::Error for bad scan_context settings.
   explicit ScanContextDescriber(const DescribeSettings& settings);
 
-  eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
-  eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
+  bank::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
+  bank::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
   /// "scan_context-<rings>x<sectors>".
   std::string describer_name() const override;
 
  private:
   /// frames_bank() of the opened `sequence` with the meta of its bank.
-  eval::DescriptorBank frames_with_meta(const data::Sequence& sequence,
+  bank::DescriptorBank frames_with_meta(const data::Sequence& sequence,
                                         const std::string& name) const;
 
   DescribeSettings settings_;

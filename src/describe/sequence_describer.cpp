@@ -33,9 +33,9 @@ struct SequenceDescriber::Impl {
   projection::ProjectionKind kind;
   model::PlaceModel model;
   std::string checksum;
-  std::string model_hash;     ///< eval::BankMeta::model_hash of every bank this describer writes
+  std::string model_hash;     ///< bank::BankMeta::model_hash of every bank this describer writes
   std::string init_sequence;  ///< Untrained NetVLAD: k-means source (empty: not chosen yet)
-  eval::DescribeShare share;  ///< This process's part of a data-parallel export
+  bank::DescribeShare share;  ///< This process's part of a data-parallel export
 
   Impl(const DescribeSettings& c, DescribeOptions o)
       : settings(c),
@@ -48,8 +48,8 @@ struct SequenceDescriber::Impl {
         init_sequence(options.head_init_sequence) {}
 
   /// Identity of a bank of `sequence` made by this describer (its rows aside).
-  eval::BankMeta bank_meta(const std::string& describer, const std::string& sequence) const {
-    eval::BankMeta meta;
+  bank::BankMeta bank_meta(const std::string& describer, const std::string& sequence) const {
+    bank::BankMeta meta;
     meta.describer = describer;
     meta.checkpoint_checksum = checksum;
     meta.projection_hash = projection_hash(settings, kind);
@@ -134,15 +134,15 @@ const std::string& SequenceDescriber::checkpoint_checksum() const {
   return impl_->checksum;
 }
 
-eval::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
+bank::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
   const DescribeSettings& settings = impl_->settings;
-  eval::DescriptorBank bank = frames_bank(*open_for_description(settings, name, purpose));
+  bank::DescriptorBank bank = frames_bank(*open_for_description(settings, name, purpose));
   bank.meta = impl_->bank_meta(describer_name(), name);
   bank.meta.normalized = settings.eval.normalize;
   return bank;
 }
 
-eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpose purpose) {
+bank::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpose purpose) {
   const DescribeSettings& settings = impl_->settings;
   const auto sequence = open_for_description(settings, name, purpose);
   const auto source = projection::frame_source(*sequence);
@@ -171,17 +171,17 @@ eval::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
     }
   }
 
-  eval::DescriptorBank frames = frames_bank(*sequence);
-  eval::BankMeta meta = impl_->bank_meta(describer_name(), name);
+  bank::DescriptorBank frames = frames_bank(*sequence);
+  bank::BankMeta meta = impl_->bank_meta(describer_name(), name);
 
   ModelDescriber describer(impl_->model, cache, meta.describer);
-  return eval::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
+  return bank::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
                              std::move(frames.frame_ids), std::move(meta),
                              static_cast<std::size_t>(std::max(1, settings.eval.batch_size)),
                              settings.eval.normalize, settings.output.progress, impl_->share);
 }
 
-void SequenceDescriber::share_work(eval::DescribeShare share) {
+void SequenceDescriber::share_work(bank::DescribeShare share) {
   impl_->share = std::move(share);
 }
 

@@ -17,9 +17,9 @@
 #include <memory>
 #include <string>
 
+#include "bank/bank.h"
 #include "describe/bank_describer.h"
 #include "describe/describe_settings.h"
-#include "eval/bank.h"
 #include "projection/types.h"
 
 namespace lidarpr::describe {
@@ -50,17 +50,17 @@ class SequenceDescriber : public BankDescriber {
   /// descriptors [N, D] (L2-normalised when eval.normalize), T_world_sensor poses,
   /// timestamps [s], frame ids, and meta (describer, checkpoint checksum, projection
   /// hash, dataset format, sequence name). Computed in batches of eval.batch_size frames.
-  eval::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
+  bank::DescriptorBank describe(const std::string& sequence, Purpose purpose) override;
 
   /// The bank of `sequence` without descriptors (descriptors.rows = 0): poses, timestamps,
   /// frame ids and the meta (normalized included) describe() gives it. Opens the sequence (file
   /// lists, poses), no scans; refuses a sequence without poses for evaluation.
-  eval::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
+  bank::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
 
   /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint, and
   /// "-kmeans-<sequence>" for an untrained NetVLAD once its k-means sequence is known.
   std::string describer_name() const override;
-  void share_work(eval::DescribeShare share) override;
+  void share_work(bank::DescribeShare share) override;
   projection::ProjectionKind projection() const;
   /// hex64 of the checkpoint file; empty for the untrained model.
   const std::string& checkpoint_checksum() const;

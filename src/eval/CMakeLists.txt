@@ -1,10 +1,7 @@
 # eval: retrieval (FAISS, blocked exact search), ground truth, metrics of both protocols,
-# descriptor banks, reports, plots and batch evaluation.
+# reports, plots and batch evaluation, of the banks of module bank.
 add_library(lidarpr_eval STATIC
-  bank.cpp
   batch.cpp
-  describer_identity.cpp
-  descriptors.cpp
   evaluate.cpp
   ground_truth_file.cpp
   metrics.cpp
@@ -14,7 +11,7 @@ add_library(lidarpr_eval STATIC
   rerank.cpp
   retrieval.cpp)
 target_link_libraries(lidarpr_eval
-  PUBLIC lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
+  PUBLIC lidarpr::bank lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE lidarpr::scancontext faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
 target_include_directories(lidarpr_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_eval)

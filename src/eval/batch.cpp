@@ -29,10 +29,10 @@ class BankCache {
     }
   }
 
-  DescriptorBank& get(const std::string& path) {
+  bank::DescriptorBank& get(const std::string& path) {
     auto it = banks_.find(path);
     if (it == banks_.end()) {
-      it = banks_.emplace(path, std::make_unique<DescriptorBank>(loader_(path))).first;
+      it = banks_.emplace(path, std::make_unique<bank::DescriptorBank>(loader_(path))).first;
     }
     return *it->second;
   }
@@ -47,7 +47,7 @@ class BankCache {
  private:
   const BankLoader& loader_;
   std::map<std::string, std::size_t> last_use_;
-  std::map<std::string, std::unique_ptr<DescriptorBank>> banks_;
+  std::map<std::string, std::unique_ptr<bank::DescriptorBank>> banks_;
 };
 
 std::string number(double value) {
@@ -222,8 +222,8 @@ std::vector<BatchRow> run_batch(const EvalConfig& config, const fs::path& run_di
     try {
       with_context("eval.batch entry '" + entry.name + "'", [&] {
         if (entry.bank.empty()) fail("no bank given (key 'bank')");
-        DescriptorBank& queries = cache.get(entry.bank);
-        DescriptorBank* database =
+        bank::DescriptorBank& queries = cache.get(entry.bank);
+        bank::DescriptorBank* database =
             entry.database_bank.empty() ? nullptr : &cache.get(entry.database_bank);
         EvaluationResult result = evaluate(queries, database, entry_config);
         write_evaluation(run_dir / "entries" / entry.name, result, queries,

@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "eval/eval_config.h"
 #include "eval/metrics.h"
 #include "eval/plot.h"
@@ -32,13 +32,13 @@ struct BatchRow {
 
 /// Supplies the bank of a batch entry path. The default reads a bank folder; a describer
 /// integration can compute (and cache) descriptors instead.
-using BankLoader = std::function<DescriptorBank(const std::string& path)>;
+using BankLoader = std::function<bank::DescriptorBank(const std::string& path)>;
 
 /// Runs every entry of `config.batch`; each writes its files to
 /// `run_dir`/entries/<name>/. A bank used by several entries is loaded once and released
 /// after its last entry. Failing entries are logged and reported in their row.
 std::vector<BatchRow> run_batch(const EvalConfig& config, const std::filesystem::path& run_dir,
-                                const BankLoader& loader = read_bank);
+                                const BankLoader& loader = bank::read_bank);
 
 std::string summary_markdown(const std::vector<BatchRow>& rows, const std::vector<int>& ks);
 std::string summary_csv(const std::vector<BatchRow>& rows, const std::vector<int>& ks);

@@ -10,8 +10,8 @@
 #include <limits>
 #include <memory>
 
+#include "bank/describer_identity.h"
 #include "core/error.h"
-#include "eval/describer_identity.h"
 #include "eval/positives.h"
 #include "eval/rerank.h"
 #include "eval/retrieval.h"
@@ -31,7 +31,8 @@ struct Retrieval {
   std::size_t total_database = 0;
 };
 
-MatrixView view(const DescriptorMatrix& m, std::size_t begin = 0, std::size_t end = SIZE_MAX) {
+MatrixView view(const bank::DescriptorMatrix& m, std::size_t begin = 0,
+                std::size_t end = SIZE_MAX) {
   end = std::min(end, m.rows);
   return {m.row(begin), end > begin ? end - begin : 0, m.dim};
 }
@@ -48,7 +49,7 @@ std::size_t search_k(const EvalConfig& config, std::size_t database_rows, std::s
       1, std::min(database_rows, std::max({max_k(config), one_percent_k(database_rows), coarse})));
 }
 
-void check_sorted_times(const DescriptorBank& bank, const char* regime) {
+void check_sorted_times(const bank::DescriptorBank& bank, const char* regime) {
   for (std::size_t i = 1; i < bank.timestamps.size(); ++i) {
     if (bank.timestamps[i] < bank.timestamps[i - 1]) {
       fail(
@@ -59,11 +60,11 @@ void check_sorted_times(const DescriptorBank& bank, const char* regime) {
   }
 }
 
-std::string split_name(const DescriptorBank& bank, const EvalConfig& config) {
+std::string split_name(const bank::DescriptorBank& bank, const EvalConfig& config) {
   return config.sequence.empty() ? bank.meta.sequence : config.sequence;
 }
 
-Retrieval retrieve_intra(const DescriptorBank& bank, const EvalConfig& config,
+Retrieval retrieve_intra(const bank::DescriptorBank& bank, const EvalConfig& config,
                          EvaluationResult& result, std::size_t coarse) {
   const std::size_t n = bank.size();
   const std::string name = split_name(bank, config);
@@ -103,11 +104,11 @@ Retrieval retrieve_intra(const DescriptorBank& bank, const EvalConfig& config,
 /// Every stride-th row, as a matrix view (no copy when stride is 1) plus the row list.
 struct Strided {
   std::vector<std::size_t> rows;
-  DescriptorMatrix copy;
+  bank::DescriptorMatrix copy;
   MatrixView view;
 };
 
-Strided strided(const DescriptorMatrix& m, std::int64_t stride) {
+Strided strided(const bank::DescriptorMatrix& m, std::int64_t stride) {
   Strided s;
   for (std::size_t i = 0; i < m.rows; i += std::size_t(stride)) s.rows.push_back(i);
   if (stride == 1) {
@@ -119,7 +120,7 @@ Strided strided(const DescriptorMatrix& m, std::int64_t stride) {
   return s;
 }
 
-Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& database,
+Retrieval retrieve_inter(const bank::DescriptorBank& queries, const bank::DescriptorBank& database,
                          const EvalConfig& config, EvaluationResult& result, std::size_t coarse) {
   Strided db = strided(database.descriptors, config.inter.database_stride);
   Strided q = strided(queries.descriptors, config.inter.query_stride);
@@ -129,7 +130,7 @@ Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& da
   const std::size_t k = search_k(config, db.rows.size(), coarse);
   auto index = build_index(db.view, config.index);
   r.neighbours = search_index(*index, q.view, k);
-  db.copy = DescriptorMatrix();  // the index holds its own copy
+  db.copy = bank::DescriptorMatrix();  // the index holds its own copy
   for (auto& label : r.neighbours.labels) {
     if (label >= 0) label = static_cast<std::int64_t>(db.rows[std::size_t(label)]);
   }
@@ -141,7 +142,7 @@ Retrieval retrieve_inter(const DescriptorBank& queries, const DescriptorBank& da
   return r;
 }
 
-Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& config,
+Retrieval retrieve_time_window(const bank::DescriptorBank& bank, const EvalConfig& config,
                                EvaluationResult& result, std::size_t coarse) {
   check_sorted_times(bank, "time_window");
   const std::size_t n = bank.size();
@@ -204,7 +205,7 @@ Retrieval retrieve_time_window(const DescriptorBank& bank, const EvalConfig& con
   return r;
 }
 
-Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
+Retrieval retrieve_map(const bank::DescriptorBank& bank, const EvalConfig& config,
                        EvaluationResult& result, std::size_t coarse) {
   check_sorted_times(bank, "map");
   const std::size_t n = bank.size();
@@ -259,10 +260,10 @@ Retrieval retrieve_map(const DescriptorBank& bank, const EvalConfig& config,
   return r;
 }
 
-void normalize_if_needed(DescriptorBank& bank, const EvalConfig& config) {
+void normalize_if_needed(bank::DescriptorBank& bank, const EvalConfig& config) {
   if (!config.normalize || bank.meta.normalized || !bank.meta.normalizable) return;
   with_context("L2-normalising bank of sequence '" + bank.meta.sequence + "'",
-               [&] { l2_normalize(bank.descriptors); });
+               [&] { bank::l2_normalize(bank.descriptors); });
   bank.meta.normalized = true;
 }
 
@@ -310,7 +311,7 @@ std::vector<GroundTruthPair> ground_truth_pairs(const std::vector<QueryOutcome>&
 
 }  // namespace
 
-EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
+EvaluationResult evaluate(bank::DescriptorBank& queries, bank::DescriptorBank* database,
                           const EvalConfig& config) {
   const auto start = std::chrono::steady_clock::now();
   if (config.regime == Regime::kInter && database == nullptr) {
@@ -322,7 +323,7 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
     fail("a separate database bank is only used by the inter regime, not by '{}'",
          regime_name(config.regime));
   }
-  DescriptorBank& db = database != nullptr ? *database : queries;
+  bank::DescriptorBank& db = database != nullptr ? *database : queries;
   if (queries.size() == 0 || db.size() == 0) fail("cannot evaluate an empty descriptor bank");
   if (db.descriptors.dim != queries.descriptors.dim) {
     fail("query descriptors have dimension {} but database descriptors {}", queries.descriptors.dim,
@@ -331,9 +332,9 @@ EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
   if (&db != &queries) {
     // Two banks of other describers (another checkpoint, backbone or projection) hold
     // descriptors whose distances mean nothing to each other.
-    const auto differences =
-        identity_differences(identity_of(db.meta, db.descriptors.dim),
-                             identity_of(queries.meta, queries.descriptors.dim), "the queries");
+    const auto differences = bank::identity_differences(
+        bank::identity_of(db.meta, db.descriptors.dim),
+        bank::identity_of(queries.meta, queries.descriptors.dim), "the queries");
     if (!differences.empty()) {
       fail("the database bank was made by another model than the query bank: {}",
            fmt::join(differences, "; "));

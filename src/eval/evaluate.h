@@ -9,7 +9,7 @@
 #include <utility>
 #include <vector>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "eval/eval_config.h"
 #include "eval/metrics.h"
 
@@ -51,7 +51,7 @@ struct EvaluationResult {
 /// every regime but inter). Banks are L2-normalised in place when `config.normalize` and
 /// their meta says they are not. Throws lidarpr::Error for unusable input (a split beyond
 /// the sequence, unsorted timestamps for time-based regimes, dimensions that differ).
-EvaluationResult evaluate(DescriptorBank& queries, DescriptorBank* database,
+EvaluationResult evaluate(bank::DescriptorBank& queries, bank::DescriptorBank* database,
                           const EvalConfig& config);
 
 }  // namespace lidarpr::eval

@@ -239,7 +239,8 @@ Frame map_frame(const std::vector<Eigen::Vector3d>& positions) {
 }  // namespace
 
 std::string render_trajectory(const std::string& title, const EvaluationResult& result,
-                              const DescriptorBank& queries, const DescriptorBank& database) {
+                              const bank::DescriptorBank& queries,
+                              const bank::DescriptorBank& database) {
   std::vector<Eigen::Vector3d> all = queries.positions();
   if (&database != &queries) {
     for (const auto& p : database.positions()) all.push_back(p);
@@ -270,8 +271,8 @@ std::string render_trajectory(const std::string& title, const EvaluationResult& 
 }
 
 void plot_trajectory(const std::filesystem::path& png, const std::string& title,
-                     const EvaluationResult& result, const DescriptorBank& queries,
-                     const DescriptorBank& database) {
+                     const EvaluationResult& result, const bank::DescriptorBank& queries,
+                     const bank::DescriptorBank& database) {
   atomic_write_file(png, render_trajectory(title, result, queries, database));
 }
 
@@ -327,13 +328,13 @@ void plot_pr_curves(const std::filesystem::path&, const std::string&,
   build::warn_once_without("OpenCV", kPlots);
 }
 
-std::string render_trajectory(const std::string&, const EvaluationResult&, const DescriptorBank&,
-                              const DescriptorBank&) {
+std::string render_trajectory(const std::string&, const EvaluationResult&,
+                              const bank::DescriptorBank&, const bank::DescriptorBank&) {
   build::fail_without("OpenCV", "drawing a trajectory map", kInstead);
 }
 
 void plot_trajectory(const std::filesystem::path&, const std::string&, const EvaluationResult&,
-                     const DescriptorBank&, const DescriptorBank&) {
+                     const bank::DescriptorBank&, const bank::DescriptorBank&) {
   build::warn_once_without("OpenCV", kPlots);
 }
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "eval/evaluate.h"
 #include "eval/metrics.h"
 
@@ -35,11 +35,12 @@ void plot_pr_curves(const std::filesystem::path& png, const std::string& title,
 /// database frames grey, queries green (top-1 correct), red (wrong) or blue (no revisit
 /// in their database).
 std::string render_trajectory(const std::string& title, const EvaluationResult& result,
-                              const DescriptorBank& queries, const DescriptorBank& database);
+                              const bank::DescriptorBank& queries,
+                              const bank::DescriptorBank& database);
 
 void plot_trajectory(const std::filesystem::path& png, const std::string& title,
-                     const EvaluationResult& result, const DescriptorBank& queries,
-                     const DescriptorBank& database);
+                     const EvaluationResult& result, const bank::DescriptorBank& queries,
+                     const bank::DescriptorBank& database);
 
 /// A loop closure between trajectory frames `from` (the query) and `to` (the place it closed
 /// with), indices into the positions of render_loop_closures.

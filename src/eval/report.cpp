@@ -106,7 +106,7 @@ nlohmann::json metrics_json(const EvaluationResult& result, const EvalConfig& co
 }
 
 void write_evaluation(const fs::path& dir, const EvaluationResult& result,
-                      const DescriptorBank& queries, const DescriptorBank& database,
+                      const bank::DescriptorBank& queries, const bank::DescriptorBank& database,
                       const EvalConfig& config) {
   fs::create_directories(dir);
   atomic_write_file(dir / "metrics.json", metrics_json(result, config).dump(2) + "\n");

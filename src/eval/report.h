@@ -10,7 +10,7 @@
 #include <filesystem>
 #include <nlohmann/json_fwd.hpp>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "eval/evaluate.h"
 
 namespace lidarpr::eval {
@@ -21,7 +21,7 @@ nlohmann::json metrics_json(const EvaluationResult& result, const EvalConfig& co
 /// Writes every file of the evaluation to `dir` (created if needed), each atomically.
 /// `database` is the bank the matches point into (the query bank unless inter).
 void write_evaluation(const std::filesystem::path& dir, const EvaluationResult& result,
-                      const DescriptorBank& queries, const DescriptorBank& database,
+                      const bank::DescriptorBank& queries, const bank::DescriptorBank& database,
                       const EvalConfig& config);
 
 /// One line for the console: "intra 00: R@1 0.912, max-F1 0.954 / 0.901 (paper / loop), ...".

@@ -9,7 +9,7 @@ namespace {
 /// Scan Context: rerank.values holds each frame's [rings, sectors] matrix.
 class ScanContextReranker : public Reranker {
  public:
-  ScanContextReranker(const DescriptorBank& queries, const DescriptorBank& database)
+  ScanContextReranker(const bank::DescriptorBank& queries, const bank::DescriptorBank& database)
       : queries_(queries.rerank), database_(database.rerank) {
     config_.rings = static_cast<int>(queries_.parameter("rings"));
     config_.sectors = static_cast<int>(queries_.parameter("sectors"));
@@ -32,7 +32,7 @@ class ScanContextReranker : public Reranker {
   }
 
  private:
-  scancontext::ScanContext matrix(const RerankData& data, std::size_t row) const {
+  scancontext::ScanContext matrix(const bank::RerankData& data, std::size_t row) const {
     scancontext::ScanContext out;
     out.rings = config_.rings;
     out.sectors = config_.sectors;
@@ -41,15 +41,15 @@ class ScanContextReranker : public Reranker {
     return out;
   }
 
-  const RerankData& queries_;
-  const RerankData& database_;
+  const bank::RerankData& queries_;
+  const bank::RerankData& database_;
   scancontext::ScanContextConfig config_;
 };
 
 }  // namespace
 
-std::unique_ptr<Reranker> make_reranker(const DescriptorBank& queries,
-                                        const DescriptorBank& database) {
+std::unique_ptr<Reranker> make_reranker(const bank::DescriptorBank& queries,
+                                        const bank::DescriptorBank& database) {
   if (queries.rerank.empty() && database.rerank.empty()) return nullptr;
   if (queries.rerank.empty() || database.rerank.empty()) {
     fail(

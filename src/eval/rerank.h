@@ -10,7 +10,7 @@
 #include <cstddef>
 #include <memory>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 
 namespace lidarpr::eval {
 
@@ -27,7 +27,7 @@ class Reranker {
 /// The reranker `queries` and `database` name (nullptr when they carry no re-ranking
 /// data). Throws lidarpr::Error when only one of them does, when they name different
 /// kinds or parameters, or when the kind is unknown.
-std::unique_ptr<Reranker> make_reranker(const DescriptorBank& queries,
-                                        const DescriptorBank& database);
+std::unique_ptr<Reranker> make_reranker(const bank::DescriptorBank& queries,
+                                        const bank::DescriptorBank& database);
 
 }  // namespace lidarpr::eval

@@ -52,8 +52,8 @@ double read_threshold(const fs::path& file, const recognition::DescriberIdentity
       !json.contains("describer")) {
     fail("{}: not a threshold written by `lidarpr loop calibrate`", file.string());
   }
-  const auto differences = eval::identity_differences(
-      eval::identity_from_json(json["describer"], file.string()), identity);
+  const auto differences = bank::identity_differences(
+      bank::identity_from_json(json["describer"], file.string()), identity);
   if (!differences.empty()) {
     fail("{} was calibrated for another model: {}; calibrate again", file.string(),
          fmt::join(differences, "; "));
@@ -352,7 +352,7 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
       {"sequence", sequence->id()},
       {"scans", rows.size()},
       {"map_entries_loaded", loaded},
-      {"describer", eval::identity_to_json(recognizer->describer())},
+      {"describer", bank::identity_to_json(recognizer->describer())},
       {"threshold", summary.threshold},
       {"positive_distance_m", config.eval.positive_distance},
       {"counting", "loop_closure: every scan counts; accepted and a true revisit = TP"},
@@ -417,7 +417,7 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
   const nlohmann::json json = {{"format", kThresholdFormat},
                                {"version", 1},
                                {"threshold", calibration.threshold},
-                               {"describer", eval::identity_to_json(recognizer->describer())},
+                               {"describer", bank::identity_to_json(recognizer->describer())},
                                {"sequence", sequence->id()},
                                {"target", by_precision ? "precision" : "max_f1"},
                                {"target_precision", config.loop.calibration.target_precision},

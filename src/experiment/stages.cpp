@@ -163,7 +163,7 @@ void export_banks(describe::BankDescriber& describer, const std::vector<BankTarg
   for (const auto& target : targets) {
     const auto bank = describer.describe(target.sequence, describe::Purpose::kExport);
     if (!write) continue;
-    eval::write_bank(target.dir, bank);
+    bank::write_bank(target.dir, bank);
     fmt::print("{}: {} frames, D = {}, {} -> {}\n", target.sequence, bank.size(),
                bank.descriptors.dim, bank.meta.describer, target.dir.string());
   }

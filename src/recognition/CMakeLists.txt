@@ -9,7 +9,7 @@ add_library(lidarpr_recognition STATIC
   place_recognizer.cpp
   threshold_calibration.cpp)
 target_link_libraries(lidarpr_recognition
-  PUBLIC lidarpr::eval lidarpr::model lidarpr::projection lidarpr::data lidarpr::core
+  PUBLIC lidarpr::bank lidarpr::model lidarpr::projection lidarpr::data lidarpr::core
          Eigen3::Eigen
   PRIVATE faiss)
 lidarpr_set_warnings(lidarpr_recognition)

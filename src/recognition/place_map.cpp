@@ -199,7 +199,7 @@ std::vector<Neighbour> PlaceMap::search(const float* query, std::size_t k,
 }
 
 void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path&)>& extra) const {
-  eval::DescriptorBank bank;
+  bank::DescriptorBank bank;
   bank.descriptors.rows = size();
   bank.descriptors.dim = dimension();
   bank.descriptors.values = descriptors_;
@@ -222,7 +222,7 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   const bool any_cloud = std::any_of(clouds_.begin(), clouds_.end(),
                                      [](const auto& cloud) { return cloud.has_value(); });
   const auto n = static_cast<std::int64_t>(size());
-  eval::write_bank(dir, bank, [&](const fs::path& folder) {
+  bank::write_bank(dir, bank, [&](const fs::path& folder) {
     write_npy(folder / "has_pose.npy", has_pose, {n});
     write_npy(folder / "travelled.npy", travelled, {n});
     if (any_cloud) write_clouds(folder / "clouds.bin", clouds_);
@@ -232,8 +232,8 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
 
 PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
                         MapIndexConfig index) {
-  const eval::DescriptorBank bank = eval::read_bank(dir);  // rigid finite poses, equal lengths
-  eval::require_same_identity(eval::identity_of(bank.meta, bank.descriptors.dim), expected,
+  const bank::DescriptorBank bank = bank::read_bank(dir);  // rigid finite poses, equal lengths
+  bank::require_same_identity(bank::identity_of(bank.meta, bank.descriptors.dim), expected,
                               "map " + dir.string(),
                               "load it into the recognizer that made it, or build a new map");
   const std::size_t n = bank.size();

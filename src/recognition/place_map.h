@@ -26,7 +26,7 @@
 #include <string>
 #include <vector>
 
-#include "eval/bank.h"
+#include "bank/bank.h"
 #include "recognition/loop_config.h"
 #include "recognition/scan_describer.h"
 

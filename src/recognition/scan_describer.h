@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "bank/describer_identity.h"
 #include "data/scan.h"
-#include "eval/describer_identity.h"
 
 namespace lidarpr::recognition {
 
@@ -28,7 +28,7 @@ struct StageTimes {
 /// describers with the same identity give interchangeable descriptors (a map made by one is
 /// searched with the other). Its fields are those of a descriptor bank's meta.json, so a
 /// bank written by `lidarpr export` is a map of the same describer.
-using eval::DescriberIdentity;
+using bank::DescriberIdentity;
 
 class ScanDescriber {
  public:

@@ -7,12 +7,12 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "bank/bank.h"
 #include "config/experiment.h"
 #include "core/atomic_file.h"
 #include "core/build_features.h"
 #include "core/checksum.h"
 #include "describe/describe_fixture.h"
-#include "eval/bank.h"
 #include "model/model_fixture.h"
 #include "model/place_model.h"
 #include "support/test_support.h"
@@ -51,7 +51,7 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
       lidarpr(fmt::format("export '{}' --out '{}'", yaml.string(), (work / "bank").string())));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   EXPECT_THAT(exported.output, HasSubstr("00: 30 frames"));
-  const auto bank = eval::read_bank(work / "bank");
+  const auto bank = bank::read_bank(work / "bank");
   EXPECT_EQ(bank.meta.describer, "dinov3-netvlad-bev-untrained-kmeans-00");
 
   const auto from_bank =
@@ -81,13 +81,13 @@ TEST(DescribeCli, ExportThenEvaluateEqualsEvaluateFromTheModel) {
   mb.erase("seconds");
   EXPECT_EQ(ma, mb);
   // --banks kept the computed bank for the next run.
-  EXPECT_EQ(eval::read_bank(work / "store" / "00").descriptors.values, bank.descriptors.values);
+  EXPECT_EQ(bank::read_bank(work / "store" / "00").descriptors.values, bank.descriptors.values);
 
   // Default export target: <run>/banks/<sequence>.
   const auto default_out = run_command(lidarpr(
       fmt::format("export '{}' --set experiment=exported --projection polar", yaml.string())));
   ASSERT_EQ(default_out.exit_code, 0) << default_out.output;
-  const auto polar = eval::read_bank(only_run(work / "runs", "exported") / "banks" / "00");
+  const auto polar = bank::read_bank(only_run(work / "runs", "exported") / "banks" / "00");
   EXPECT_EQ(polar.meta.describer, "dinov3-netvlad-polar-untrained-kmeans-00");
 }
 
@@ -121,7 +121,7 @@ TEST(DescribeCli, EveryModelFlagWorks) {
                           yaml.string(), checkpoint.string(), (work / "banks").string())));
   ASSERT_EQ(exported.exit_code, 0) << exported.output;
   for (const char* name : {"00", "01"}) {
-    const auto bank = eval::read_bank(work / "banks" / name);
+    const auto bank = bank::read_bank(work / "banks" / name);
     EXPECT_EQ(bank.meta.sequence, name);
     EXPECT_EQ(bank.meta.describer, "dinov3-gem-bev");
     EXPECT_EQ(bank.meta.checkpoint_checksum, hex64(checksum_file(checkpoint)));

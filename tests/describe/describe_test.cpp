@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "bank/bank.h"
 #include "config/experiment.h"
 #include "core/atomic_file.h"
 #include "core/build_features.h"
@@ -19,7 +20,6 @@
 #include "describe/describe_fixture.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
-#include "eval/bank.h"
 #include "eval/report.h"
 #include "model/model_fixture.h"
 #include "model/place_model.h"
@@ -143,12 +143,12 @@ TEST(SequenceDescriber, ExportedBankRoundTripsAndNumpyReadsIt) {
   SequenceDescriber describer(settings_of(config), {});
   const auto bank = describer.describe("00", Purpose::kExport);
   const auto dir = work / "bank";
-  eval::write_bank(dir, bank);
+  bank::write_bank(dir, bank);
   for (const char* name : {"descriptors.npy", "poses.npy", "timestamps.npy", "frame_ids.npy",
                            "meta.json", "index.faiss"}) {
     EXPECT_TRUE(fs::is_regular_file(dir / name)) << name;
   }
-  const auto read = eval::read_bank(dir);
+  const auto read = bank::read_bank(dir);
   EXPECT_EQ(read.descriptors.values, bank.descriptors.values);
   EXPECT_EQ(read.descriptors.dim, bank.descriptors.dim);
   EXPECT_EQ(read.frame_ids, bank.frame_ids);
@@ -195,7 +195,7 @@ TEST(ModelEvaluation, EqualsEvaluationOfTheExportedBank) {
   const auto& metrics = evaluations[0].result.metrics;
   EXPECT_GT(evaluations[0].result.outcomes.size(), 0u);
 
-  auto bank = eval::read_bank(work / "banks" / "00");
+  auto bank = bank::read_bank(work / "banks" / "00");
   const auto result = eval::evaluate(bank, nullptr, config.eval);
   eval::write_evaluation(work / "bank", result, bank, bank, config.eval);
   EXPECT_EQ(metrics_without_time(work / "model"), metrics_without_time(work / "bank"));
@@ -233,7 +233,7 @@ TEST(ModelEvaluation, ReusesAMatchingBankAndRecomputesAStaleOne) {
   config.preprocess.max_range = 30.0;  // another projection hash
   SequenceDescriber describer(settings_of(config), init_on_00);
   const auto bank = bank_of(describer, "00", Purpose::kEvaluation, options.bank_root);
-  EXPECT_EQ(eval::read_bank(work / "banks" / "00").meta.projection_hash,
+  EXPECT_EQ(bank::read_bank(work / "banks" / "00").meta.projection_hash,
             projection_hash(settings_of(config), describer.projection()));
   EXPECT_EQ(bank.meta.projection_hash,
             projection_hash(settings_of(config), describer.projection()));
@@ -258,7 +258,7 @@ TEST(ModelEvaluation, UntrainedBankOfOtherModelSettingsIsNotReused) {
   SequenceDescriber describer(settings_of(config), init_on_00);
   const auto bank = bank_of(describer, "00", Purpose::kEvaluation, root);
   EXPECT_NE(bank.meta.model_hash, first_hash);
-  EXPECT_EQ(eval::read_bank(root / "00").meta.model_hash, bank.meta.model_hash);
+  EXPECT_EQ(bank::read_bank(root / "00").meta.model_hash, bank.meta.model_hash);
   EXPECT_NE(read_file(root / "00" / "descriptors.npy"), before);
   // Another seed changes the k-means and LoRA draws: not reused either.
   config.seed += 1;

@@ -32,11 +32,11 @@ BatchEntry entry(std::string name, std::string group, std::string bank, std::str
 class Batch : public ::testing::Test {
  protected:
   void SetUp() override {
-    write_bank(tmp_ / "a", testing::make_bank({}));
+    bank::write_bank(tmp_ / "a", testing::make_bank({}));
     testing::BankOptions other;
     other.seed = 5;
     other.sequence = "other";
-    write_bank(tmp_ / "b", testing::make_bank(other));
+    bank::write_bank(tmp_ / "b", testing::make_bank(other));
     config_.plots = true;
     config_.pr_points = 40;
     config_.intra.split["synthetic"] = 200;
@@ -60,7 +60,7 @@ TEST_F(Batch, FailingEntryIsReportedAndTheRestContinue) {
   std::map<std::string, int> loads;
   const BankLoader loader = [&](const std::string& path) {
     ++loads[path];
-    return read_bank(path);
+    return bank::read_bank(path);
   };
   const auto rows = run_batch(config_, run, loader);
   ASSERT_EQ(rows.size(), 4u);

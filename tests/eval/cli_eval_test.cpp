@@ -10,10 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "bank/bank.h"
 #include "core/atomic_file.h"
 #include "core/checksum.h"
 #include "core/npy.h"
-#include "eval/bank.h"
 #include "eval/eval_fixtures.h"
 #include "support/test_support.h"
 
@@ -32,7 +32,7 @@ fs::path only_run(const fs::path& root, const std::string& experiment) {
 
 TEST(EvalCli, EvaluatesABank) {
   lidarpr::testing::TempDir tmp;
-  write_bank(tmp / "bank", testing::make_bank({}));
+  bank::write_bank(tmp / "bank", testing::make_bank({}));
   const auto config = tmp.write("eval.yaml", fmt::format("experiment: cli\n"
                                                          "output: {{root: {}, progress: off}}\n"
                                                          "eval:\n"
@@ -61,7 +61,7 @@ TEST(EvalCli, EvaluatesABank) {
 
 TEST(EvalCli, ABankWhosePosesAreNotRigidIsRefused) {
   lidarpr::testing::TempDir tmp;
-  write_bank(tmp / "bank", testing::make_bank({}));
+  bank::write_bank(tmp / "bank", testing::make_bank({}));
   // Frame 5's rotation scaled by 1000: distances between poses would mean nothing.
   NpyArray poses = read_npy(tmp / "bank" / "poses.npy");
   std::vector<double> values(poses.data<double>(), poses.data<double>() + poses.element_count());
@@ -88,7 +88,7 @@ std::vector<std::string> csv_rows(const fs::path& path) {
 
 TEST(EvalCli, WritesTheGroundTruthThatItsHashNames) {
   lidarpr::testing::TempDir tmp;
-  write_bank(tmp / "bank", testing::make_bank({}));
+  bank::write_bank(tmp / "bank", testing::make_bank({}));
   auto run_eval = [&](const std::string& experiment, const std::string& flags) {
     return lidarpr::testing::run_command(fmt::format(
         "'{}' eval --bank '{}' --set output.root={} --set experiment={} --set eval.plots=false "
@@ -168,7 +168,7 @@ TEST(EvalCli, MissingBankIsAUserError) {
 
 TEST(EvalCli, BatchWithAMissingBankFinishesTheOthers) {
   lidarpr::testing::TempDir tmp;
-  write_bank(tmp / "bank", testing::make_bank({}));
+  bank::write_bank(tmp / "bank", testing::make_bank({}));
   const auto config =
       tmp.write("batch.yaml", fmt::format("experiment: batch\n"
                                           "output: {{root: {0}/runs, progress: off}}\n"
@@ -193,7 +193,7 @@ TEST(EvalCli, BatchWithAMissingBankFinishesTheOthers) {
 
 TEST(EvalCli, BatchGridRunsEveryPresetAndGroupsByDataset) {
   lidarpr::testing::TempDir tmp;
-  write_bank(tmp / "banks" / "model", testing::make_bank({}));
+  bank::write_bank(tmp / "banks" / "model", testing::make_bank({}));
   const auto config =
       tmp.write("grid.yaml", fmt::format("experiment: grid\n"
                                          "output: {{root: {0}/runs, progress: off}}\n"

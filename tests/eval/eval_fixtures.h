@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "bank/bank.h"
 #include "core/rng.h"
-#include "eval/bank.h"
 
 namespace lidarpr::eval::testing {
 
@@ -24,10 +24,10 @@ struct BankOptions {
   std::string sequence = "synthetic";
 };
 
-inline DescriptorBank make_bank(const BankOptions& o) {
-  DescriptorBank bank;
+inline bank::DescriptorBank make_bank(const BankOptions& o) {
+  bank::DescriptorBank bank;
   Rng rng = Rng(o.seed).derive("eval.test.noise");
-  bank.descriptors = DescriptorMatrix(o.frames, o.dim);
+  bank.descriptors = bank::DescriptorMatrix(o.frames, o.dim);
   // Random frequencies, the same for every bank (only the noise depends on the seed), so
   // descriptor components vary smoothly with x, y and two banks describe places alike.
   Rng field = Rng(1).derive("eval.test.field");

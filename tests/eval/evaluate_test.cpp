@@ -24,8 +24,8 @@ struct Reference {
 };
 
 /// Squared L2 between query row q and database row r, in double precision.
-double squared_distance(const DescriptorBank& queries, std::size_t q, const DescriptorBank& db,
-                        std::size_t r) {
+double squared_distance(const bank::DescriptorBank& queries, std::size_t q,
+                        const bank::DescriptorBank& db, std::size_t r) {
   double d = 0;
   for (std::size_t j = 0; j < db.descriptors.dim; ++j) {
     const double diff = double(queries.descriptors.row(q)[j]) - db.descriptors.row(r)[j];
@@ -35,7 +35,7 @@ double squared_distance(const DescriptorBank& queries, std::size_t q, const Desc
 }
 
 /// Naive per-query evaluation: brute force over the rows `eligible` allows.
-Reference naive(const DescriptorBank& queries, std::size_t q, const DescriptorBank& db,
+Reference naive(const bank::DescriptorBank& queries, std::size_t q, const bank::DescriptorBank& db,
                 const std::function<bool(std::size_t)>& eligible, double tau) {
   Reference ref;
   double best = 1e300;
@@ -57,8 +57,8 @@ Reference naive(const DescriptorBank& queries, std::size_t q, const DescriptorBa
   return ref;
 }
 
-void expect_matches_reference(const EvaluationResult& result, const DescriptorBank& queries,
-                              const DescriptorBank& db,
+void expect_matches_reference(const EvaluationResult& result, const bank::DescriptorBank& queries,
+                              const bank::DescriptorBank& db,
                               const std::function<bool(std::size_t, std::size_t)>& eligible) {
   ASSERT_FALSE(result.outcomes.empty());
   for (std::size_t i = 0; i < result.outcomes.size(); ++i) {
@@ -81,7 +81,7 @@ EvalConfig config_for(Regime regime) {
 }
 
 TEST(Evaluate, IntraSplitEqualsNaiveReference) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kIntra);
   config.intra.split["synthetic"] = 200;
   config.intra.gap_frames = 10;
@@ -99,7 +99,7 @@ TEST(Evaluate, IntraSplitEqualsNaiveReference) {
 }
 
 TEST(Evaluate, IntraFallsBackToSplitFraction) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kIntra);
   config.intra.split_fraction = 0.75;
   const EvaluationResult result = evaluate(bank, nullptr, config);
@@ -108,7 +108,7 @@ TEST(Evaluate, IntraFallsBackToSplitFraction) {
 }
 
 TEST(Evaluate, IntraSplitBeyondSequenceNamesTheKey) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kIntra);
   config.intra.split["synthetic"] = 400;
   try {
@@ -121,11 +121,11 @@ TEST(Evaluate, IntraSplitBeyondSequenceNamesTheKey) {
 }
 
 TEST(Evaluate, InterWithStridesEqualsNaiveReference) {
-  DescriptorBank database = make_bank({});
+  bank::DescriptorBank database = make_bank({});
   BankOptions other;
   other.seed = 99;  // same places, different descriptor noise
   other.sequence = "session2";
-  DescriptorBank queries = make_bank(other);
+  bank::DescriptorBank queries = make_bank(other);
   EvalConfig config = config_for(Regime::kInter);
   config.inter.database_stride = 2;
   config.inter.query_stride = 3;
@@ -139,8 +139,8 @@ TEST(Evaluate, InterWithStridesEqualsNaiveReference) {
 }
 
 TEST(Evaluate, InterBanksOfAnotherModelAreRefused) {
-  DescriptorBank database = make_bank({});
-  DescriptorBank queries = make_bank({});
+  bank::DescriptorBank database = make_bank({});
+  bank::DescriptorBank queries = make_bank({});
   database.meta.checkpoint_checksum = "00000000000000c1";
   queries.meta.checkpoint_checksum = "00000000000000c2";
   try {
@@ -154,7 +154,7 @@ TEST(Evaluate, InterBanksOfAnotherModelAreRefused) {
 }
 
 TEST(Evaluate, InterWithoutDatabaseBankFails) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   try {
     evaluate(bank, nullptr, config_for(Regime::kInter));
     FAIL() << "expected an error";
@@ -164,10 +164,10 @@ TEST(Evaluate, InterWithoutDatabaseBankFails) {
 }
 
 TEST(Evaluate, DimensionMismatchFails) {
-  DescriptorBank a = make_bank({});
+  bank::DescriptorBank a = make_bank({});
   BankOptions wide;
   wide.dim = 8;
-  DescriptorBank b = make_bank(wide);
+  bank::DescriptorBank b = make_bank(wide);
   try {
     evaluate(a, &b, config_for(Regime::kInter));
     FAIL() << "expected an error";
@@ -177,7 +177,7 @@ TEST(Evaluate, DimensionMismatchFails) {
 }
 
 TEST(Evaluate, TimeWindowEqualsNaivePerQueryReference) {
-  DescriptorBank bank = make_bank({});  // 40 s at 10 Hz, one lap per 20 s
+  bank::DescriptorBank bank = make_bank({});  // 40 s at 10 Hz, one lap per 20 s
   EvalConfig config = config_for(Regime::kTimeWindow);
   config.time_window.gap_s = 5.0;
   config.time_window.length_s = 22.0;
@@ -199,7 +199,7 @@ TEST(Evaluate, TimeWindowEqualsNaivePerQueryReference) {
 }
 
 TEST(Evaluate, TimeWindowWithoutLengthSearchesAllOlderFrames) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kTimeWindow);
   config.time_window.gap_s = 0.0;
   config.time_window.length_s = 0.0;
@@ -209,7 +209,7 @@ TEST(Evaluate, TimeWindowWithoutLengthSearchesAllOlderFrames) {
 }
 
 TEST(Evaluate, TimeWindowGapFramesAndFirstQuery) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kTimeWindow);
   config.time_window.gap_s = 0.0;
   config.time_window.gap_frames = 50;
@@ -247,7 +247,7 @@ struct Counts {
   std::size_t tp = 0, fp = 0, fn = 0, tn = 0;
 };
 
-Counts logg3d_counts(const DescriptorBank& bank, const std::vector<std::size_t>& query_rows,
+Counts logg3d_counts(const bank::DescriptorBank& bank, const std::vector<std::size_t>& query_rows,
                      const std::function<bool(std::size_t, std::size_t)>& eligible,
                      double threshold, double revisit_m, double not_revisit_m) {
   Counts c;
@@ -283,7 +283,7 @@ Counts logg3d_counts(const DescriptorBank& bank, const std::vector<std::size_t>&
 TEST(Evaluate, NeutralZoneCountsAsLogg3dNetDoes) {
   BankOptions options;
   options.noise = 0.35;  // enough confusion that some top-1s land 3-20 m away
-  DescriptorBank bank = make_bank(options);
+  bank::DescriptorBank bank = make_bank(options);
   EvalConfig config = config_for(Regime::kTimeWindow);
   config.time_window.gap_s = 5.0;
   config.positive_distance = 3.0;
@@ -313,7 +313,7 @@ TEST(Evaluate, NeutralZoneCountsAsLogg3dNetDoes) {
 }
 
 TEST(Evaluate, GroundTruthPairsAreEveryEligibleRevisit) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kMap);
   config.map.exclude_seconds = 0.0;
   config.map.exclude_frames = 30;
@@ -336,7 +336,7 @@ TEST(Evaluate, GroundTruthPairsAreEveryEligibleRevisit) {
 }
 
 TEST(Evaluate, TimeRegimesRejectUnsortedTimestamps) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   std::swap(bank.timestamps[10], bank.timestamps[11]);
   for (Regime regime : {Regime::kTimeWindow, Regime::kMap}) {
     try {
@@ -349,7 +349,7 @@ TEST(Evaluate, TimeRegimesRejectUnsortedTimestamps) {
 }
 
 TEST(Evaluate, MapLeaveOneOutEqualsNaiveReference) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kMap);
   config.map.exclude_seconds = 3.0;
   config.map.exclude_frames = 40;  // wider than 3 s = 30 frames: frames win
@@ -362,14 +362,14 @@ TEST(Evaluate, MapLeaveOneOutEqualsNaiveReference) {
 }
 
 TEST(Evaluate, MapExcludingEverythingFails) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   EvalConfig config = config_for(Regime::kMap);
   config.map.exclude_seconds = 1000.0;
   EXPECT_THROW(evaluate(bank, nullptr, config), Error);
 }
 
 TEST(Evaluate, PlanarDistanceIgnoresHeight) {
-  DescriptorBank bank = make_bank({});
+  bank::DescriptorBank bank = make_bank({});
   for (std::size_t i = 200; i < 400; ++i) bank.poses[i].translation().z() += 100.0;
   EvalConfig config = config_for(Regime::kIntra);
   config.intra.split["synthetic"] = 200;

@@ -68,7 +68,7 @@ TEST(Plot, ThirteenCurvesHaveThirteenColours) {
 }
 
 TEST(Plot, TrajectoryColoursQueriesByOutcome) {
-  const DescriptorBank bank = testing::make_bank({});
+  const bank::DescriptorBank bank = testing::make_bank({});
   EvaluationResult result;
   for (std::size_t i = 0; i < 30; ++i) {
     QueryOutcome o;

@@ -7,29 +7,29 @@
 #include <algorithm>
 #include <limits>
 
+#include "bank/descriptors.h"
 #include "core/error.h"
 #include "core/rng.h"
-#include "eval/descriptors.h"
 
 namespace lidarpr::eval {
 namespace {
 
 using ::testing::HasSubstr;
 
-DescriptorMatrix random_matrix(std::size_t rows, std::size_t dim, std::uint64_t seed) {
+bank::DescriptorMatrix random_matrix(std::size_t rows, std::size_t dim, std::uint64_t seed) {
   Rng rng(seed);
-  DescriptorMatrix m(rows, dim);
+  bank::DescriptorMatrix m(rows, dim);
   for (float& v : m.values) v = static_cast<float>(rng.normal());
-  l2_normalize(m);
+  bank::l2_normalize(m);
   return m;
 }
 
-MatrixView view(const DescriptorMatrix& m) {
+MatrixView view(const bank::DescriptorMatrix& m) {
   return {m.values.data(), m.rows, m.dim};
 }
 
 /// Slow reference: every allowed row, squared L2 in double, sorted.
-std::vector<std::pair<double, std::int64_t>> brute_force(const DescriptorMatrix& db,
+std::vector<std::pair<double, std::int64_t>> brute_force(const bank::DescriptorMatrix& db,
                                                          const float* query,
                                                          const RowRanges& allowed, std::size_t k) {
   std::vector<std::pair<double, std::int64_t>> all;
@@ -150,20 +150,20 @@ TEST(Retrieval, RowRanges) {
 }
 
 TEST(Descriptors, NormalizeRejectsZeroAndNaNRows) {
-  DescriptorMatrix m(2, 3);
+  bank::DescriptorMatrix m(2, 3);
   m.values = {3, 4, 0, 0, 0, 0};
   try {
-    l2_normalize(m);
+    bank::l2_normalize(m);
     FAIL() << "expected an error";
   } catch (const Error& error) {
     EXPECT_THAT(error.what(), HasSubstr("descriptor 1 is all zeros"));
   }
   EXPECT_FLOAT_EQ(m.values[0], 0.6f);
   m.values = {1, std::numeric_limits<float>::quiet_NaN(), 0, 1, 0, 0};
-  EXPECT_THROW(l2_normalize(m), Error);
+  EXPECT_THROW(bank::l2_normalize(m), Error);
 }
 
-class CountingDescriber : public Describer {
+class CountingDescriber : public bank::Describer {
  public:
   std::string name() const override { return "counting"; }
   std::size_t dimension() const override { return 2; }
@@ -179,20 +179,20 @@ class CountingDescriber : public Describer {
 
 TEST(Descriptors, ComputeInBatchesFillsEveryRow) {
   CountingDescriber describer;
-  const DescriptorMatrix m = compute_descriptors(describer, 10, 4, ProgressMode::kOff);
+  const bank::DescriptorMatrix m = bank::compute_descriptors(describer, 10, 4, ProgressMode::kOff);
   EXPECT_EQ(describer.max_batch, 4u);
   ASSERT_EQ(m.rows, 10u);
   for (std::size_t i = 0; i < 10; ++i) EXPECT_FLOAT_EQ(m.row(i)[0], float(i));
-  EXPECT_THROW(compute_descriptors(describer, 10, 0, ProgressMode::kOff), Error);
+  EXPECT_THROW(bank::compute_descriptors(describer, 10, 0, ProgressMode::kOff), Error);
 }
 
 TEST(Descriptors, SharesDescribeEveryOtherBatchAndSumToTheWhole) {
   // Two "ranks" in one process: each describes its batches; `sum` adds the other's rows.
-  DescriptorMatrix parts[2];
+  bank::DescriptorMatrix parts[2];
   for (std::size_t rank = 0; rank < 2; ++rank) {
     CountingDescriber describer;
-    parts[rank] = compute_descriptors(describer, 10, 4, ProgressMode::kOff,
-                                      {rank, 2, [](float*, std::size_t) {}});
+    parts[rank] = bank::compute_descriptors(describer, 10, 4, ProgressMode::kOff,
+                                            {rank, 2, [](float*, std::size_t) {}});
   }
   // Batches [0, 4) and [8, 10) are rank 0's, [4, 8) rank 1's; the rest stays zero.
   for (std::size_t i = 0; i < 10; ++i) {
@@ -202,12 +202,12 @@ TEST(Descriptors, SharesDescribeEveryOtherBatchAndSumToTheWhole) {
   }
   CountingDescriber describer;
   std::size_t summed = 0;
-  const DescriptorMatrix whole = compute_descriptors(describer, 10, 4, ProgressMode::kOff,
-                                                     {1, 2, [&](float* values, std::size_t count) {
-                                                        summed = count;
-                                                        for (std::size_t i = 0; i < count; ++i)
-                                                          values[i] += parts[0].values[i];
-                                                      }});
+  const bank::DescriptorMatrix whole = bank::compute_descriptors(
+      describer, 10, 4, ProgressMode::kOff, {1, 2, [&](float* values, std::size_t count) {
+                                               summed = count;
+                                               for (std::size_t i = 0; i < count; ++i)
+                                                 values[i] += parts[0].values[i];
+                                             }});
   EXPECT_EQ(summed, 20u);
   for (std::size_t i = 0; i < 10; ++i) EXPECT_FLOAT_EQ(whole.row(i)[0], float(i));
 }

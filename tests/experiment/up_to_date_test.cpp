@@ -7,9 +7,9 @@
 
 #include <filesystem>
 
+#include "bank/bank.h"
 #include "core/atomic_file.h"
 #include "core/checksum.h"
-#include "eval/bank.h"
 #include "support/error_matchers.h"
 #include "support/test_support.h"
 
@@ -31,14 +31,14 @@ ExperimentConfig config_in(const TempDir& work) {
 
 /// A two-frame bank of `sequence` in the store.
 void write_small_bank(const ExperimentConfig& config, const std::string& sequence, float value) {
-  eval::DescriptorBank bank;
-  bank.descriptors = eval::DescriptorMatrix(2, 3);
+  bank::DescriptorBank bank;
+  bank.descriptors = bank::DescriptorMatrix(2, 3);
   bank.descriptors.values = {value, 0, 0, 0, value, 0};
   bank.poses = {Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()};
   bank.timestamps = {0.0, 0.1};
   bank.frame_ids = {0, 1};
   bank.meta.sequence = sequence;
-  eval::write_bank(bank_store(config) / sequence, bank);
+  bank::write_bank(bank_store(config) / sequence, bank);
 }
 
 TEST(UpToDate, StagesCoverRunSequencesElseTheDatasets) {

@@ -6,6 +6,7 @@
 #include <cstring>
 #include <fstream>
 
+#include "bank/bank.h"
 #include "config/experiment.h"
 #include "config/value.h"
 #include "core/atomic_file.h"
@@ -13,7 +14,6 @@
 #include "core/rng.h"
 #include "data/poses.h"
 #include "data/scan_readers.h"
-#include "eval/bank.h"
 #include "projection/cache_file.h"
 #include "recognition/place_map.h"
 #include "train/checkpoint_store.h"
@@ -135,9 +135,9 @@ void read_cache(const fs::path& path) {
   }
 }
 
-eval::DescriptorBank small_bank() {
-  eval::DescriptorBank bank;
-  bank.descriptors = eval::DescriptorMatrix(4, 3);
+bank::DescriptorBank small_bank() {
+  bank::DescriptorBank bank;
+  bank.descriptors = bank::DescriptorMatrix(4, 3);
   for (std::size_t i = 0; i < bank.descriptors.values.size(); ++i) {
     bank.descriptors.values[i] = static_cast<float>(i % 5) * 0.25f;
   }
@@ -156,7 +156,7 @@ eval::DescriptorBank small_bank() {
 /// A bank member fuzzed inside an otherwise valid bank folder.
 FuzzTarget bank_target(const std::string& member, const fs::path& scratch, bool text) {
   const fs::path seed_bank = scratch / ("seed-bank-" + member);
-  eval::write_bank(seed_bank, small_bank());
+  bank::write_bank(seed_bank, small_bank());
   FuzzTarget target;
   target.name = "bank_" + fs::path(member).stem().string();
   target.seeds = {read_bytes(seed_bank / member)};
@@ -166,7 +166,7 @@ FuzzTarget bank_target(const std::string& member, const fs::path& scratch, bool 
     fs::remove_all(bank);
     fs::copy(seed_bank, bank);
     write_bytes(bank / member, input);
-    eval::read_bank(bank);
+    bank::read_bank(bank);
   };
   return target;
 }
@@ -179,7 +179,7 @@ FuzzTarget map_target(const std::string& member, const fs::path& scratch) {
   identity.name = "fuzz";
   identity.dimension = 3;
   recognition::PlaceMap map(identity);
-  const eval::DescriptorBank bank = small_bank();
+  const bank::DescriptorBank bank = small_bank();
   for (std::size_t i = 0; i < bank.size(); ++i) {
     recognition::MapEntry entry;
     entry.frame_id = bank.frame_ids[i];

@@ -169,10 +169,10 @@ TEST(ScanContext, AScanRotatedByKSectorsIsAtDistanceZeroAtShiftK) {
 
 /// A bank of the KITTI sample as ScanContextDescriber makes one: ring keys as descriptors,
 /// the matrices as re-ranking data.
-eval::DescriptorBank scan_context_bank(const std::vector<data::Scan>& scans,
+bank::DescriptorBank scan_context_bank(const std::vector<data::Scan>& scans,
                                        const ScanContextConfig& c) {
-  eval::DescriptorBank bank;
-  bank.descriptors = eval::DescriptorMatrix(scans.size(), static_cast<std::size_t>(c.rings));
+  bank::DescriptorBank bank;
+  bank.descriptors = bank::DescriptorMatrix(scans.size(), static_cast<std::size_t>(c.rings));
   bank.rerank.kind = "scan_context";
   bank.rerank.parameters = {{"rings", c.rings},
                             {"sectors", c.sectors},
@@ -202,7 +202,7 @@ TEST(ScanContext, TheEvaluatorReRanksTheRingKeyCandidates) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto scans = kitti_scans(shared, 34);
   const ScanContextConfig c;
-  eval::DescriptorBank bank = scan_context_bank(scans, c);
+  bank::DescriptorBank bank = scan_context_bank(scans, c);
   const auto keys = bank.descriptors.values;  // evaluate() must not normalise them
   eval::EvalConfig config;
   config.regime = eval::Regime::kMap;

@@ -11,12 +11,12 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
+#include "bank/bank.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
 #include "distributed/process_group.h"
 #include "distributed/world.h"
-#include "eval/bank.h"
 #include "eval/batch.h"
 #include "eval/evaluate.h"
 #include "eval/report.h"
@@ -96,10 +96,10 @@ void run_eval(const ConfigArguments& given_arguments, const EvalOptions& options
   const auto loaded = load_config(arguments);
   const eval::EvalConfig& config = loaded.config.eval;
   // Read the banks before creating a run folder, so a wrong path leaves nothing behind.
-  eval::DescriptorBank queries = eval::read_bank(options.bank);
-  std::unique_ptr<eval::DescriptorBank> database;
+  bank::DescriptorBank queries = bank::read_bank(options.bank);
+  std::unique_ptr<bank::DescriptorBank> database;
   if (!options.database_bank.empty()) {
-    database = std::make_unique<eval::DescriptorBank>(eval::read_bank(options.database_bank));
+    database = std::make_unique<bank::DescriptorBank>(bank::read_bank(options.database_bank));
   }
   const auto run_dir = experiment::start_run(loaded.config);
   const eval::EvaluationResult result = eval::evaluate(queries, database.get(), config);

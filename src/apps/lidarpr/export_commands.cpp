@@ -9,11 +9,11 @@
 #include <vector>
 
 #include "apps/lidarpr/commands.h"
+#include "bank/bank.h"
 #include "config/experiment.h"
 #include "core/error.h"
 #include "describe/model_evaluation.h"
 #include "describe/sequence_describer.h"
-#include "eval/bank.h"
 #include "experiment/run_folder.h"
 #include "experiment/stages.h"
 

@@ -1,4 +1,4 @@
-#include "eval/bank.h"
+#include "bank/bank.h"
 
 #include <faiss/Index.h>
 #include <faiss/IndexFlat.h>
@@ -21,7 +21,7 @@
 #include "core/version.h"
 #include "data/poses.h"
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 namespace fs = std::filesystem;
 
 namespace {
@@ -407,4 +407,4 @@ DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d
   return bank;
 }
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

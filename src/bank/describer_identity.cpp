@@ -1,13 +1,13 @@
-#include "eval/describer_identity.h"
+#include "bank/describer_identity.h"
 
 #include <fmt/format.h>
 
 #include <nlohmann/json.hpp>
 
+#include "bank/bank.h"
 #include "core/error.h"
-#include "eval/bank.h"
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 namespace {
 
 std::string shown(const std::string& value) {
@@ -86,4 +86,4 @@ DescriberIdentity identity_from_json(const nlohmann::json& json, const std::stri
   return identity;
 }
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

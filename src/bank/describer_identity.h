@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 
 struct BankMeta;
 
@@ -49,4 +49,4 @@ nlohmann::json identity_to_json(const DescriberIdentity& identity);
 /// the wrong type. Fields it lacks stay empty (and so differ from a describer's).
 DescriberIdentity identity_from_json(const nlohmann::json& json, const std::string& origin);
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

@@ -10,7 +10,7 @@
 
 #include "core/output_config.h"
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 
 /// Row-major [rows, dim] float32: component j of descriptor i is values[i * dim + j].
 struct DescriptorMatrix {
@@ -64,4 +64,4 @@ DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_cou
                                      ProgressMode progress = ProgressMode::kAuto,
                                      const DescribeShare& share = {});
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

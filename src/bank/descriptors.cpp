@@ -1,4 +1,4 @@
-#include "eval/descriptors.h"
+#include "bank/descriptors.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include "core/error.h"
 #include "core/progress.h"
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 
 DescriptorMatrix DescriptorMatrix::select(const std::vector<std::size_t>& indices) const {
   DescriptorMatrix out(indices.size(), dim);
@@ -55,4 +55,4 @@ DescriptorMatrix compute_descriptors(Describer& describer, std::size_t frame_cou
   return out;
 }
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

@@ -20,13 +20,13 @@
 #include <utility>
 #include <vector>
 
-#include "eval/descriptors.h"
+#include "bank/descriptors.h"
 
 namespace faiss {
 struct Index;
 }
 
-namespace lidarpr::eval {
+namespace lidarpr::bank {
 
 struct BankMeta {
   std::string describer;            ///< Describer name (model and head)
@@ -103,4 +103,4 @@ DescriptorBank describe_bank(Describer& describer, std::vector<Eigen::Isometry3d
                              ProgressMode progress = ProgressMode::kAuto,
                              const DescribeShare& share = {});
 
-}  // namespace lidarpr::eval
+}  // namespace lidarpr::bank

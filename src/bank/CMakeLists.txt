@@ -1,0 +1,12 @@
+# bank: descriptor banks (the folder `lidarpr export` writes and an online map is saved as),
+# the descriptor matrix and the describer identity. Below both eval and recognition: a robot
+# that saves and loads maps does not link the evaluator.
+add_library(lidarpr_bank STATIC
+  bank.cpp
+  describer_identity.cpp
+  descriptors.cpp)
+target_link_libraries(lidarpr_bank
+  PUBLIC lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE faiss)
+lidarpr_set_warnings(lidarpr_bank)
+add_library(lidarpr::bank ALIAS lidarpr_bank)

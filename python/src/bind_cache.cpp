@@ -71,6 +71,22 @@ void bind_cache(py::module_& m) {
       .def_property_readonly(
           "path", [](const ProjectionCache& c) { return c.path(); }, "The file.")
       .def(
+          "check",
+          [](const ProjectionCache& cache, py::ssize_t index) {
+            switch (cache.check(checked_index(cache, index))) {
+              case projection::RecordState::kValid:
+                return "valid";
+              case projection::RecordState::kMissing:
+                return "missing";
+              case projection::RecordState::kCorrupt:
+                return "corrupt";
+            }
+            return "corrupt";
+          },
+          py::arg("index"),
+          "Frame `index`'s record against its checksum: 'valid', 'missing' (never written) or "
+          "'corrupt' (its bytes differ from what was written); reads it, returns no data.")
+      .def(
           "view",
           [](py::object self, py::ssize_t index) {
             const auto& cache = self.cast<const ProjectionCache&>();

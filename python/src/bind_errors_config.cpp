@@ -72,14 +72,16 @@ void bind_config(py::module_& m) {
 
   m.def(
       "load_config",
-      [](const std::optional<std::filesystem::path>& path,
-         const std::vector<std::string>& overrides) {
-        return std::make_shared<Config>(Config{config::load_experiment(path, overrides)});
+      [](const std::optional<std::filesystem::path>& path, const py::object& overrides) {
+        return std::make_shared<Config>(
+            Config{config::load_experiment(path, overrides_of(overrides))});
       },
-      py::arg("path") = py::none(), py::arg("overrides") = std::vector<std::string>{},
-      "Loads a YAML experiment config (None: the defaults) and applies overrides such as "
-      "['eval.regime=inter', 'dataset.root=/data/kitti'], exactly as `lidarpr --config PATH "
-      "--set KEY=VALUE`. Raises lidarpr.Error listing every unknown key or bad value.");
+      py::arg("path") = py::none(), py::arg("overrides") = py::none(),
+      "Loads a YAML experiment config (None: the defaults) and applies overrides, a list such "
+      "as ['eval.regime=inter', 'dataset.root=/data/kitti'] or a dict such as {'eval': "
+      "{'regime': 'inter'}}, exactly as `lidarpr --config PATH --set KEY=VALUE`. Raises "
+      "lidarpr.Error listing every unknown key or bad value. Every function that takes a "
+      "config also takes such a dict, or None for the defaults.");
 }
 
 }  // namespace lidarpr::python

@@ -99,11 +99,11 @@ void bind_projection(py::module_& m) {
       "`preprocess` and `projection` sections. Its tensors equal the projection cache's "
       "records for the same settings, bit for bit (rounded through cache.dtype unless "
       "like_cache=False). Thread-safe; the GIL is released while it projects.")
-      .def(py::init([](const std::shared_ptr<Config>& config,
+      .def(py::init([](const py::object& config,
                        const std::optional<std::string>& sensor) {
              return std::make_unique<Projector>(config_or_defaults(config)->get(), sensor);
            }),
-           py::arg("config") = nullptr, py::arg("sensor") = py::none(),
+           py::arg("config") = py::none(), py::arg("sensor") = py::none(),
            "config: a lidarpr.Config (None: the defaults). sensor: a beam-table preset "
            "('hdl64e', 'hdl32e', 'vlp16', ...) for the range and front views; None: the "
            "dataset's own (dataset.format / dataset.sensor).")

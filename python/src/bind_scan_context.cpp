@@ -40,26 +40,26 @@ void bind_scan_context(py::module_& m) {
           },
           "(sectors,) float32: the column means, which give the coarse shift.");
 
-  const auto settings = [](const std::shared_ptr<Config>& config) {
+  const auto settings = [](const py::object& config) {
     return config_or_defaults(config)->get().scan_context;
   };
   m.def(
       "make_scan_context",
-      [settings](const py::array& points, const std::shared_ptr<Config>& config) {
+      [settings](const py::array& points, const py::object& config) {
         const auto c = settings(config);
         scancontext::check_config(c);
         const data::Scan scan = scan_from_points(points);
         py::gil_scoped_release release;
         return std::make_shared<ScanContext>(scancontext::make_scan_context(scan, c));
       },
-      py::arg("points"), py::arg("config") = nullptr,
+      py::arg("points"), py::arg("config") = py::none(),
       "points: (N, 4) or (N, 3) float32 [m] in the sensor frame. The config's scan_context "
       "section gives rings, sectors, max radius and lidar height (None: the original's "
       "20 x 60, 80 m, 2 m).");
   m.def(
       "scan_context_distance",
       [settings](const ScanContext& query, const ScanContext& candidate,
-                 const std::shared_ptr<Config>& config) {
+                 const py::object& config) {
         if (query.rings != candidate.rings || query.sectors != candidate.sectors) {
           fail("scan_context_distance: shapes differ ({} x {} and {} x {})", query.rings,
                query.sectors, candidate.rings, candidate.sectors);
@@ -67,7 +67,7 @@ void bind_scan_context(py::module_& m) {
         const auto alignment = scancontext::distance(query, candidate, settings(config));
         return std::make_pair(alignment.distance, alignment.shift);
       },
-      py::arg("query"), py::arg("candidate"), py::arg("config") = nullptr,
+      py::arg("query"), py::arg("candidate"), py::arg("config") = py::none(),
       "(distance, shift): the Scan Context distance in [0, 2] (0: the same place up to "
       "rotation) and the columns `candidate` is shifted by (yaw = shift * 360 / sectors "
       "degrees), searched as the original does (search_ratio of the config).");

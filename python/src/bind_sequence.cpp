@@ -124,8 +124,9 @@ void bind_sequence(py::module_& m) {
 
   m.def(
       "open_sequence",
-      [](const std::shared_ptr<Config>& config, const std::string& name) {
-        const auto& c = config_or_defaults(config)->get();
+      [](const py::object& config, const std::string& name) {
+        const auto held = config_or_defaults(config);  // keeps the config alive below
+        const ExperimentConfig& c = held->get();
         return std::make_shared<OpenSequence>(
             OpenSequence{data::open_sequence(c.dataset, name), c.dataset.ground_truth});
       },

@@ -6,6 +6,8 @@
 #include <pybind11/pybind11.h>
 
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "config/experiment.h"
 
@@ -20,8 +22,13 @@ struct Config {
   const ExperimentConfig& get() const { return loaded.config; }
 };
 
-/// `config` or, when None, the defaults (the CLI's config without a file).
-std::shared_ptr<Config> config_or_defaults(const std::shared_ptr<Config>& config);
+/// The config a binding was given: a lidarpr.Config, a dict of keys (nested, or dotted as
+/// {"dataset.root": ...}, applied to the defaults as `--set` would), or None (the defaults).
+/// Anything else is a lidarpr.Error.
+std::shared_ptr<Config> config_or_defaults(const py::object& config);
+
+/// `--set`-style overrides from a list of "key=value" strings or a dict of keys.
+std::vector<std::string> overrides_of(const py::object& overrides);
 
 void bind_errors(py::module_& m);
 void bind_config(py::module_& m);

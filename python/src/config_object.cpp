@@ -1,12 +1,73 @@
 #include <optional>
+#include <string>
+#include <vector>
+
+#include <pybind11/stl.h>
 
 #include "bindings.h"
+#include "core/error.h"
 
 namespace lidarpr::python {
+namespace {
 
-std::shared_ptr<Config> config_or_defaults(const std::shared_ptr<Config>& config) {
-  if (config) return config;
-  return std::make_shared<Config>(Config{config::load_experiment(std::nullopt, {})});
+/// A value of a config dict in the YAML flow syntax `--set` takes: strings as they are,
+/// booleans as true/false, everything else as JSON (numbers, lists, maps: JSON is YAML).
+std::string flow_text(const py::handle& value) {
+  if (py::isinstance<py::str>(value)) return value.cast<std::string>();
+  if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
+  if (value.is_none()) return "null";
+  return py::module_::import("json").attr("dumps")(value).cast<std::string>();
+}
+
+void flatten(const py::dict& dict, const std::string& prefix, std::vector<std::string>& out) {
+  for (const auto& [key, value] : dict) {
+    if (!py::isinstance<py::str>(key)) {
+      fail("config dict: keys are strings such as 'dataset.root', got {}",
+           std::string(py::repr(key)));
+    }
+    const std::string path = prefix.empty() ? key.cast<std::string>()
+                                            : prefix + "." + key.cast<std::string>();
+    if (py::isinstance<py::dict>(value)) {
+      flatten(value.cast<py::dict>(), path, out);
+    } else {
+      out.push_back(path + "=" + flow_text(value));
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> overrides_of(const py::object& overrides) {
+  if (overrides.is_none()) return {};
+  if (py::isinstance<py::dict>(overrides)) {
+    std::vector<std::string> out;
+    flatten(overrides.cast<py::dict>(), "", out);
+    return out;
+  }
+  if (py::isinstance<py::str>(overrides)) return {overrides.cast<std::string>()};
+  try {
+    return overrides.cast<std::vector<std::string>>();
+  } catch (const py::cast_error&) {
+    fail("overrides: expected a list of 'key=value' strings or a dict of keys, got {}",
+         std::string(py::str(py::type::of(overrides).attr("__name__"))));
+  }
+}
+
+std::shared_ptr<Config> config_or_defaults(const py::object& config) {
+  if (config.is_none()) {
+    return std::make_shared<Config>(Config{config::load_experiment(std::nullopt, {})});
+  }
+  if (py::isinstance<py::dict>(config)) {
+    return std::make_shared<Config>(
+        Config{config::load_experiment(std::nullopt, overrides_of(config))});
+  }
+  try {
+    return config.cast<std::shared_ptr<Config>>();
+  } catch (const py::cast_error&) {
+    fail("config: expected a lidarpr.Config (lidarpr.load_config), a dict of keys such as "
+         "{{'dataset.root': '/data/kitti'}}, or None for the defaults; got {}",
+         std::string(py::str(py::type::of(config).attr("__name__"))));
+  }
 }
 
 }  // namespace lidarpr::python

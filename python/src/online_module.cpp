@@ -125,16 +125,17 @@ void bind_recognizer(py::module_& m) {
       "estimate and a timestamp, are described, compared with the map under the loop "
       "policy, optionally verified, and added. Thread-safe as the C++ class: every method "
       "may be called from any thread, and each releases the GIL while it works.")
-      .def(py::init([](const std::shared_ptr<Config>& config,
+      .def(py::init([](const py::object& config,
                        const std::optional<std::filesystem::path>& checkpoint,
                        const std::optional<std::string>& sensor) {
-             const ExperimentConfig& c = config_or_defaults(config)->get();
+             const auto held = config_or_defaults(config);  // keeps the config alive below
+             const ExperimentConfig& c = held->get();
              const data::SensorModel model =
                  sensor ? data::sensor_model_preset(*sensor) : data::dataset_sensor_model(c.dataset);
              return experiment::make_recognizer(c, checkpoint.value_or(std::filesystem::path()),
                                                 model, /*need_threshold=*/false);
            }),
-           py::arg("config") = nullptr, py::arg("checkpoint") = py::none(),
+           py::arg("config") = py::none(), py::arg("checkpoint") = py::none(),
            py::arg("sensor") = py::none(),
            "The recognizer of a config: the place model of model.* over "
            "train.data.projection (checkpoint: a file or folder of `lidarpr train`; None: the "

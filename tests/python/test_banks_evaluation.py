@@ -133,3 +133,17 @@ def test_bad_bank_input_is_a_lidarpr_error(shared, tmp_path):
         lidarpr.load_config(overrides=["eval.regime=sideways"])
     with pytest.raises(lidarpr.Error, match="eval.nonsense"):
         lidarpr.load_config(overrides=["eval.nonsense=1"])
+
+
+def test_a_dict_stands_for_a_config(kitti00_bank):
+    as_dict = lidarpr.evaluate(kitti00_bank, config={"eval": {"regime": "time_window"}})
+    as_list = lidarpr.evaluate(kitti00_bank,
+                               config=lidarpr.load_config(overrides=["eval.regime=time_window"]))
+    assert _without_timing(as_dict["metrics"]) == _without_timing(as_list["metrics"])
+    assert as_dict["metrics"]["regime"] == "time_window"
+    assert lidarpr.evaluate(kitti00_bank, config={"eval.regime": "time_window"})["summary"] == (
+        as_list["summary"])
+    with pytest.raises(lidarpr.Error, match="eval.nonsense"):
+        lidarpr.evaluate(kitti00_bank, config={"eval.nonsense": 1})
+    with pytest.raises(lidarpr.Error, match="expected a lidarpr.Config"):
+        lidarpr.evaluate(kitti00_bank, config=42)

@@ -117,3 +117,13 @@ def test_project_all_equals_each_projection(built_cache, kitti_scans):
     assert list(every) == KINDS
     for kind in KINDS:
         np.testing.assert_array_equal(every[kind], projector.project(points, kind))
+
+
+def test_cache_records_report_their_state(built_cache, tmp_path):
+    _, files = built_cache
+    cache = lidarpr.open_cache(files["polar"])
+    assert [cache.check(i) for i in range(len(cache))] == ["valid"] * 3
+    data = bytearray(files["polar"].read_bytes())
+    data[-100] ^= 0xFF
+    (tmp_path / "bad.lpc").write_bytes(bytes(data))
+    assert lidarpr.open_cache(tmp_path / "bad.lpc").check(2) == "corrupt"

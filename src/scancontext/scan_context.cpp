@@ -16,6 +16,84 @@ double azimuth_deg(double x, double y) {
   return a >= 360.0 ? 0.0 : a;
 }
 
+/// The 1-based sector of azimuth `a` [deg] as the original bins it.
+int sector_of(double azimuth, int sectors) {
+  return std::clamp(static_cast<int>(std::ceil(azimuth / 360.0 * sectors)), 1, sectors);
+}
+
+/// ceil(t) for 0 <= t < 2^31, as an int: the same value as std::ceil, without the libm call
+/// that baseline x86-64 (no SSE4.1 roundsd) makes of it.
+int ceil_nonnegative(double t) {
+  const int i = static_cast<int>(t);
+  return i + (static_cast<double>(i) < t ? 1 : 0);
+}
+
+/// atan(z) for z in [0, 1] [rad] within 1.2e-5 (Abramowitz & Stegun 4.4.49, whose rounded
+/// coefficients give 1.15e-5 rather than the 1e-5 stated).
+double atan_unit(double z) {
+  const double z2 = z * z;
+  return z *
+         (0.9998660 + z2 * (-0.3302995 + z2 * (0.1801410 + z2 * (-0.0851330 + z2 * 0.0208351))));
+}
+
+}  // namespace
+
+namespace detail {
+
+namespace {
+
+/// The polynomial azimuth in [0, 2 pi) [rad].
+double approximate_azimuth_rad(double x, double y) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  const bool steep = ay > ax;
+  double a = atan_unit(steep ? ax / ay : ay / ax);
+  if (steep) a = M_PI / 2 - a;
+  if (x < 0) a = M_PI - a;
+  if (y < 0) a = -a;
+  return a < 0 ? a + 2 * M_PI : a;
+}
+
+}  // namespace
+
+double approximate_azimuth_deg(double x, double y) {
+  return approximate_azimuth_rad(x, y) * (180.0 / M_PI);
+}
+
+int sector_index(double x, double y, int sectors) {
+  if (x != 0 || y != 0) {
+    // The polynomial is within kApproximateAzimuthError of atan2; when the interval of that
+    // width around its bin position holds no bin edge (nor the 0/360 wrap), every azimuth in
+    // it, the exact one included, falls in the same bin, and atan2 is not needed. (The bin
+    // position is a product here, not the definition's division: the margin covers that.)
+    const double per_radian = sectors / (2 * M_PI);
+    const double t = approximate_azimuth_rad(x, y) * per_radian;
+    const double margin = kApproximateAzimuthError * (M_PI / 180.0) * per_radian;
+    if (t - margin > 0 && t + margin < sectors) {
+      const int low = ceil_nonnegative(t - margin);
+      if (low == ceil_nonnegative(t + margin)) return low;
+    }
+  }
+  return sector_of(azimuth_deg(x, y), sectors);
+}
+
+}  // namespace detail
+
+namespace {
+
+/// The 1-based ring of a point at `range` <= max_radius_m, exactly the definition's
+/// clamp(ceil(range / max_radius * rings), 1, rings): from a product when no ring edge is
+/// within rounding of it, from the definition's division otherwise.
+int ring_index(double range, double rings_per_metre, const ScanContextConfig& config) {
+  const double t = range * rings_per_metre;
+  constexpr double kMargin = 1e-9;  // far above the 1e-15 the product and division differ by
+  if (t - kMargin > 0) {
+    const int low = ceil_nonnegative(t - kMargin);
+    if (low == ceil_nonnegative(t + kMargin)) return std::clamp(low, 1, config.rings);
+  }
+  // range / max_radius * rings is in [0, rings] here: ceil_nonnegative is std::ceil's value.
+  return std::clamp(ceil_nonnegative(range / config.max_radius_m * config.rings), 1, config.rings);
+}
+
 }  // namespace
 
 void check_config(const ScanContextConfig& c) {
@@ -35,16 +113,15 @@ ScanContext make_scan_context(const data::Scan& scan, const ScanContextConfig& c
   out.rings = config.rings;
   out.sectors = config.sectors;
   constexpr float kEmpty = -std::numeric_limits<float>::infinity();
+  const double rings_per_metre = config.rings / config.max_radius_m;
   out.values.assign(
       static_cast<std::size_t>(config.rings) * static_cast<std::size_t>(config.sectors), kEmpty);
   for (const auto& p : scan.points) {
     const double x = p.x, y = p.y;
     const double range = std::sqrt(x * x + y * y);
     if (!std::isfinite(range) || !std::isfinite(p.z) || range > config.max_radius_m) continue;
-    const int ring = std::clamp(
-        static_cast<int>(std::ceil(range / config.max_radius_m * config.rings)), 1, config.rings);
-    const int sector = std::clamp(
-        static_cast<int>(std::ceil(azimuth_deg(x, y) / 360.0 * config.sectors)), 1, config.sectors);
+    const int ring = ring_index(range, rings_per_metre, config);
+    const int sector = detail::sector_index(x, y, config.sectors);
     float& bin =
         out.values[static_cast<std::size_t>(ring - 1) * static_cast<std::size_t>(config.sectors) +
                    static_cast<std::size_t>(sector - 1)];
@@ -76,26 +153,59 @@ std::vector<float> sector_key(const ScanContext& c) {
   return key;
 }
 
-double distance_at_shift(const ScanContext& query, const ScanContext& candidate, int shift) {
+namespace {
+
+/// A matrix by columns, with each column's norm: what every shift of the distance reuses.
+/// The sums run over the rings in the same order as the definition's, so every value is the
+/// one distance_at_shift's loops computed per shift before.
+struct Columns {
+  int rings = 0, sectors = 0;
+  std::vector<double> values;  ///< [sectors, rings]
+  std::vector<double> norms;   ///< sqrt of each column's sum of squares; 0 = empty column
+
+  explicit Columns(const ScanContext& c)
+      : rings(c.rings),
+        sectors(c.sectors),
+        values(static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors)),
+        norms(static_cast<std::size_t>(c.sectors)) {
+    for (int s = 0; s < sectors; ++s) {
+      double squares = 0;
+      for (int r = 0; r < rings; ++r) {
+        const double v = c.at(r, s);
+        values[static_cast<std::size_t>(s * rings + r)] = v;
+        squares += v * v;
+      }
+      norms[static_cast<std::size_t>(s)] = squares == 0 ? 0.0 : std::sqrt(squares);
+    }
+  }
+  const double* column(int s) const { return values.data() + static_cast<std::size_t>(s * rings); }
+};
+
+double distance_at_shift(const Columns& query, const Columns& candidate, int shift) {
   // Column c of the candidate lands at (c + shift) mod sectors, so column j of the shifted
   // candidate is its column (j - shift) mod sectors.
   const int n = query.sectors;
   double similarity = 0;
   int columns = 0;
-  for (int j = 0; j < n; ++j) {
-    const int c = ((j - shift) % n + n) % n;
-    double dot = 0, qq = 0, cc = 0;
-    for (int r = 0; r < query.rings; ++r) {
-      const double a = query.at(r, j), b = candidate.at(r, c);
-      dot += a * b;
-      qq += a * a;
-      cc += b * b;
-    }
-    if (qq == 0 || cc == 0) continue;
-    similarity += dot / (std::sqrt(qq) * std::sqrt(cc));
+  int c = ((-shift) % n + n) % n;  // the candidate column under query column 0
+  for (int j = 0; j < n; ++j, c = c + 1 == n ? 0 : c + 1) {
+    const double nq = query.norms[static_cast<std::size_t>(j)];
+    const double nc = candidate.norms[static_cast<std::size_t>(c)];
+    if (nq == 0 || nc == 0) continue;
+    const double* a = query.column(j);
+    const double* b = candidate.column(c);
+    double dot = 0;
+    for (int r = 0; r < query.rings; ++r) dot += a[r] * b[r];
+    similarity += dot / (nq * nc);
     ++columns;
   }
   return columns == 0 ? 1.0 : 1.0 - similarity / columns;
+}
+
+}  // namespace
+
+double distance_at_shift(const ScanContext& query, const ScanContext& candidate, int shift) {
+  return distance_at_shift(Columns(query), Columns(candidate), shift);
 }
 
 Alignment distance(const ScanContext& query, const ScanContext& candidate,
@@ -110,9 +220,9 @@ Alignment distance(const ScanContext& query, const ScanContext& candidate,
   double best_key_distance = std::numeric_limits<double>::infinity();
   for (int shift = 0; shift < n; ++shift) {
     double sum = 0;
-    for (int j = 0; j < n; ++j) {
-      const double d =
-          kq[static_cast<std::size_t>(j)] - kc[static_cast<std::size_t>(((j - shift) % n + n) % n)];
+    int c = ((-shift) % n + n) % n;
+    for (int j = 0; j < n; ++j, c = c + 1 == n ? 0 : c + 1) {
+      const double d = kq[static_cast<std::size_t>(j)] - kc[static_cast<std::size_t>(c)];
       sum += d * d;
     }
     if (sum < best_key_distance) {
@@ -128,9 +238,10 @@ Alignment distance(const ScanContext& query, const ScanContext& candidate,
   }
   std::sort(shifts.begin(), shifts.end());
   shifts.erase(std::unique(shifts.begin(), shifts.end()), shifts.end());
+  const Columns q(query), c(candidate);
   Alignment best{std::numeric_limits<double>::infinity(), 0};
   for (const int shift : shifts) {
-    const double d = distance_at_shift(query, candidate, shift);
+    const double d = distance_at_shift(q, c, shift);
     if (d < best.distance) best = {d, shift};
   }
   return best;

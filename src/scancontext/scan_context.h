@@ -68,4 +68,21 @@ Alignment distance(const ScanContext& query, const ScanContext& candidate,
 /// shifted by `shift` (the distance at one shift).
 double distance_at_shift(const ScanContext& query, const ScanContext& candidate, int shift);
 
+namespace detail {
+
+/// Bound on |approximate_azimuth_deg - exact azimuth| used to decide when the fast sector is
+/// certain [deg]: the polynomial is within 6.6e-4 deg (1.15e-5 rad); the margin is 15 times.
+inline constexpr double kApproximateAzimuthError = 1e-2;
+
+/// Azimuth of (x, y) in [0, 360) [deg] from a polynomial arctangent, within 6.6e-4 deg of
+/// atan2's (checked over the whole circle by the tests).
+double approximate_azimuth_deg(double x, double y);
+
+/// The 1-based sector of point (x, y) exactly as the original computes it,
+/// clamp(ceil(atan2-azimuth / 360 * sectors), 1, sectors): from the polynomial azimuth when
+/// it is certain, from atan2 near a sector edge.
+int sector_index(double x, double y, int sectors);
+
+}  // namespace detail
+
 }  // namespace lidarpr::scancontext

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <vector>
 
+#include "core/rng.h"
 #include "data/scan_readers.h"
 #include "eval/evaluate.h"
 #include "support/error_matchers.h"
@@ -234,6 +235,72 @@ TEST(ScanContext, TheEvaluatorReRanksTheRingKeyCandidates) {
     }
     EXPECT_EQ(result.match_rows[q], best) << "query " << q;
     EXPECT_NEAR(result.outcomes[q].distance, best_distance, 1e-6) << "query " << q;
+  }
+}
+
+// The fast sector (a polynomial azimuth, atan2 only near a bin edge) must be the
+// definition's sector for every point: random directions, directions on and a hair beside
+// every edge of 60 and 7 sectors, the axes, and huge and tiny coordinates.
+TEST(ScanContext, TheFastSectorIsTheDefinitionsEverywhere) {
+  const auto exact = [](double x, double y, int sectors) {
+    double a = std::atan2(y, x) * 180.0 / M_PI;
+    if (a < 0) a += 360.0;
+    if (a >= 360.0) a = 0.0;
+    return std::clamp(static_cast<int>(std::ceil(a / 360.0 * sectors)), 1, sectors);
+  };
+  double worst = 0;
+  Rng rng(5);
+  for (int k = 0; k < 200000; ++k) {
+    const double angle = rng.uniform(-M_PI, M_PI), r = std::pow(10.0, rng.uniform(-3, 3));
+    const double x = r * std::cos(angle), y = r * std::sin(angle);
+    for (const int sectors : {60, 7, 1}) {
+      ASSERT_EQ(detail::sector_index(x, y, sectors), exact(x, y, sectors)) << x << " " << y;
+    }
+    double a = std::atan2(y, x) * 180.0 / M_PI;
+    if (a < 0) a += 360.0;
+    double difference = std::abs(detail::approximate_azimuth_deg(x, y) - a);
+    worst = std::max(worst, std::min(difference, 360.0 - difference));
+  }
+  EXPECT_LT(worst, 7e-4);  // A&S 4.4.49 with its rounded coefficients: 1.15e-5 rad
+  EXPECT_LT(worst * 10, detail::kApproximateAzimuthError);
+  for (const int sectors : {60, 7}) {
+    for (int edge = 0; edge <= sectors; ++edge) {
+      const double base = 2 * M_PI * edge / sectors;
+      for (const double offset : {0.0, 1e-15, -1e-15, 1e-9, -1e-9, 1e-6, -1e-6, 1e-4, -1e-4}) {
+        const double x = 30 * std::cos(base + offset), y = 30 * std::sin(base + offset);
+        ASSERT_EQ(detail::sector_index(x, y, sectors), exact(x, y, sectors))
+            << "edge " << edge << " offset " << offset;
+      }
+    }
+  }
+  for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+           {1, 0}, {0, 1}, {-1, 0}, {0, -1}, {1, -0.0}, {-1, -0.0}, {1e-300, 1e-300}, {0, 0}}) {
+    EXPECT_EQ(detail::sector_index(x, y, 60), exact(x, y, 60)) << x << " " << y;
+  }
+}
+
+// Points on and a hair beside every ring edge and sector edge land in the definition's bins.
+TEST(ScanContext, PointsOnBinEdgesLandInTheDefinitionsBins) {
+  const ScanContextConfig config;
+  data::Scan scan;
+  float z = 0.0f;
+  for (int ring = 0; ring <= config.rings; ++ring) {
+    for (const double dr : {0.0, 1e-12, -1e-12, 1e-9, -1e-9, 1e-6, -1e-6}) {
+      const double range = ring * config.max_radius_m / config.rings + dr;
+      for (int sector = 0; sector < config.sectors; sector += 7) {
+        for (const double da : {0.0, 1e-12, -1e-9, 1e-6}) {
+          const double azimuth = 2 * M_PI * sector / config.sectors + da;
+          z += 0.01f;  // every point its own height, so a misplaced one changes a bin's max
+          scan.points.push_back({static_cast<float>(range * std::cos(azimuth)),
+                                 static_cast<float>(range * std::sin(azimuth)), z, 0.0f});
+        }
+      }
+    }
+  }
+  const ScanContext mine = make_scan_context(scan, config);
+  const auto ref = reference_matrix(scan, config);
+  for (std::size_t b = 0; b < ref.size(); ++b) {
+    ASSERT_EQ(mine.values[b], static_cast<float>(ref[b])) << "bin " << b;
   }
 }
 

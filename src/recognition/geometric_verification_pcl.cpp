@@ -1,14 +1,17 @@
 // The only translation unit of the recognition module that includes PCL.
 #include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
 #include <pcl/registration/icp.h>
+#include <spdlog/spdlog.h>
 
 #include <cmath>
 #include <limits>
+#include <mutex>
 
 #include "core/error.h"
 #include "recognition/geometric_verification.h"
@@ -17,6 +20,42 @@ namespace lidarpr::recognition {
 namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+/// PCL's console quiet while lidarpr registers: its registration prints "Not enough
+/// correspondences found" as an error to stderr for what is, here, an ordinary outcome (the
+/// candidate is not the place), which the result reports and lidarpr logs at debug level.
+/// The host's own verbosity is restored when the last registration in flight ends, so a
+/// SLAM system using PCL itself keeps its messages.
+class QuietPclConsole {
+ public:
+  QuietPclConsole() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (active()++ == 0) {
+      previous() = pcl::console::getVerbosityLevel();
+      pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
+    }
+  }
+  ~QuietPclConsole() {
+    std::lock_guard<std::mutex> lock(mutex());
+    if (--active() == 0) pcl::console::setVerbosityLevel(previous());
+  }
+  QuietPclConsole(const QuietPclConsole&) = delete;
+  QuietPclConsole& operator=(const QuietPclConsole&) = delete;
+
+ private:
+  static std::mutex& mutex() {
+    static std::mutex m;
+    return m;
+  }
+  static int& active() {
+    static int count = 0;
+    return count;
+  }
+  static pcl::console::VERBOSITY_LEVEL& previous() {
+    static pcl::console::VERBOSITY_LEVEL level = pcl::console::L_INFO;
+    return level;
+  }
+};
 
 Cloud::Ptr to_pcl(const VerificationCloud& cloud) {
   Cloud::Ptr out(new Cloud);
@@ -69,9 +108,16 @@ VerificationResult register_with(Registration& registration, const VerificationC
   registration.setTransformationEpsilon(1e-8);
   registration.setEuclideanFitnessEpsilon(1e-8);
   Cloud aligned;
-  registration.align(aligned, initial.matrix().cast<float>());
+  {
+    const QuietPclConsole quiet;
+    registration.align(aligned, initial.matrix().cast<float>());
+  }
   VerificationResult result;
   result.converged = registration.hasConverged();
+  if (!result.converged) {
+    spdlog::debug("verification: registration of {} onto {} points did not converge",
+                  source->size(), target->size());
+  }
   const Eigen::Matrix4f T = registration.getFinalTransformation();
   result.T_candidate_query.matrix() = T.cast<double>();
   score(source, target, T, config, result);

@@ -302,6 +302,26 @@ TEST(GeometricVerification, RecoversAKnownOffsetAndRejectsAnotherPlace) {
   }
 }
 
+// Clouds 500 m apart have no correspondence within 2 m: PCL's registration would print
+// "Not enough correspondences found" to stderr; lidarpr reports it in the result instead.
+TEST(GeometricVerification, ARegistrationWithoutCorrespondencesPrintsNothing) {
+  VerificationConfig config;
+  config.voxel_size_m = 0.3;
+  config.max_correspondence_m = 2.0;
+  const auto query = verification_cloud(simulation().scan(0, 4), config.voxel_size_m);
+  Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
+  far.translation() = Eigen::Vector3d(500, 0, 0);
+  for (const auto method : {VerificationMethod::kIcp, VerificationMethod::kGicp}) {
+    config.method = method;
+    ::testing::internal::CaptureStderr();
+    const auto result = verify(query, query, far, config);
+    const std::string printed = ::testing::internal::GetCapturedStderr();
+    EXPECT_FALSE(result.accepted);
+    EXPECT_EQ(result.overlap, 0.0);
+    EXPECT_EQ(printed, "") << "PCL printed past lidarpr's logging";
+  }
+}
+
 TEST(PlaceRecognizer, VerificationInProcessRejectsAWrongCandidate) {
   const auto& frames = simulation().sessions()[0].frames;
   LoopPolicy policy;

@@ -33,6 +33,7 @@ endforeach()
 pybind11_add_module(_lidarpr MODULE
   src/arrays.cpp
   src/config_object.cpp
+  src/error_translation.cpp
   src/bind_banks.cpp
   src/bind_cache.cpp
   src/bind_errors_config.cpp
@@ -50,7 +51,8 @@ lidarpr_set_warnings(_lidarpr)
 # The online recognizer links the place model (LibTorch) and the experiment wiring: a module
 # of its own, imported on first use of lidarpr.PlaceRecognizer, so `import lidarpr` stays
 # light (0.16 s against 0.6 s with LibTorch loaded).
-pybind11_add_module(_online MODULE src/online_module.cpp src/arrays.cpp src/config_object.cpp)
+pybind11_add_module(_online MODULE src/online_module.cpp src/arrays.cpp src/config_object.cpp
+                    src/error_translation.cpp)
 target_link_libraries(_online PRIVATE lidarpr::experiment)
 lidarpr_set_warnings(_online)
 

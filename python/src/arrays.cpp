@@ -30,23 +30,58 @@ std::string shape_text(const py::array& array) {
 }
 
 template <typename T>
-void require_array(const py::array& array, int ndim, const std::string& what) {
-  if (!py::dtype::of<T>().is(array.dtype())) {
+void require_array(const py::array& array, int ndim, const std::string& what,
+                   bool c_contiguous) {
+  if (!py::detail::npy_api::get().PyArray_EquivTypes_(array.dtype().ptr(),
+                                                       py::dtype::of<T>().ptr())) {
     fail("{}: expected a {} array, got dtype {} (convert with .astype(numpy.{}))", what,
          dtype_name<T>(), std::string(py::str(array.dtype())), dtype_name<T>());
   }
   if (array.ndim() != ndim) {
     fail("{}: expected {} dimensions, got shape {}", what, ndim, shape_text(array));
   }
-  if (!(array.flags() & py::array::c_style)) {
+  if (c_contiguous && !(array.flags() & py::array::c_style)) {
     fail("{}: the array is not C-contiguous (a transposed or sliced view); pass "
          "numpy.ascontiguousarray({})", what, what);
   }
 }
 
-template void require_array<float>(const py::array&, int, const std::string&);
-template void require_array<double>(const py::array&, int, const std::string&);
-template void require_array<std::int64_t>(const py::array&, int, const std::string&);
+template void require_array<float>(const py::array&, int, const std::string&, bool);
+template void require_array<double>(const py::array&, int, const std::string&, bool);
+template void require_array<std::int64_t>(const py::array&, int, const std::string&, bool);
+
+py::array as_array(const py::handle& object, const std::string& what) {
+  if (py::isinstance<py::array>(object)) return py::reinterpret_borrow<py::array>(object);
+  try {
+    return py::module_::import("numpy").attr("asarray")(object).cast<py::array>();
+  } catch (const py::error_already_set& error) {
+    fail("{}: not an array ({})", what, error.what());
+  }
+}
+
+std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t rows,
+                                           const std::string& what) {
+  require_array<double>(array, 3, what, /*c_contiguous=*/false);
+  if ((rows > 0 && static_cast<std::size_t>(array.shape(0)) != rows) || array.shape(1) != 4 ||
+      array.shape(2) != 4) {
+    fail("{}: expected ({}, 4, 4) float64 matrices, got {}", what,
+         rows > 0 ? std::to_string(rows) : std::string("N"), shape_text(array));
+  }
+  const auto typed = py::array_t<double>::ensure(array);
+  const auto view = typed.unchecked<3>();
+  std::vector<Eigen::Matrix4d> out(static_cast<std::size_t>(array.shape(0)));
+  for (py::ssize_t i = 0; i < array.shape(0); ++i) {
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) out[static_cast<std::size_t>(i)](r, c) = view(i, r, c);
+    }
+  }
+  return out;
+}
+
+py::array read_only(py::array array) {
+  py::detail::array_proxy(array.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+  return array;
+}
 
 data::Scan scan_from_points(const py::array& points, const std::string& what) {
   require_array<float>(points, 2, what);
@@ -59,6 +94,7 @@ data::Scan scan_from_points(const py::array& points, const std::string& what) {
   data::Scan scan;
   scan.points.resize(rows);
   const auto* values = static_cast<const float*>(points.data());
+  if (rows == 0) return scan;
   if (columns == 4) {
     std::memcpy(static_cast<void*>(scan.points.data()), values, rows * sizeof(data::Point));
   } else {

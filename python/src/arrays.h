@@ -12,16 +12,32 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "data/scan.h"
 
 namespace lidarpr::python {
 
 namespace py = pybind11;
 
-/// Throws lidarpr::Error unless `array` is C-contiguous, of dtype T and of `ndim` dims.
-/// `what` names the argument in the message ("points").
+/// Throws lidarpr::Error unless `array` is of dtype T (an equivalent dtype object counts,
+/// as after pickling; another byte order does not), of `ndim` dims and, when
+/// `c_contiguous`, C-contiguous. `what` names the argument in the message ("points").
 template <typename T>
-void require_array(const py::array& array, int ndim, const std::string& what);
+void require_array(const py::array& array, int ndim, const std::string& what,
+                   bool c_contiguous = true);
+
+/// `object` as a numpy array, or lidarpr::Error naming `what` (a ragged list, a string).
+py::array as_array(const py::handle& object, const std::string& what);
+
+/// (N, 4, 4) float64 matrices of any memory layout (a view with other strides is read as
+/// it is), row (i, r, c) as numpy indexes it; lidarpr::Error unless the shape is
+/// (`rows`, 4, 4). For `rows` = 0 any N is taken.
+std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t rows,
+                                           const std::string& what);
+
+/// Marks a view of C++ memory read-only: numpy must not write past the checks that made it.
+py::array read_only(py::array array);
 
 /// The shape of a checked array as "(3, 4)".
 std::string shape_text(const py::array& array);

@@ -4,6 +4,7 @@
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <memory>
@@ -32,12 +33,8 @@ Bank bank_from_arrays(const py::array& descriptors, const py::array& poses,
   const auto dim = static_cast<std::size_t>(descriptors.shape(1));
   if (rows == 0 || dim == 0) fail("descriptors: expected (N, D) with N, D >= 1, got {}",
                                   shape_text(descriptors));
-  require_array<double>(poses, 3, "poses");
-  if (static_cast<std::size_t>(poses.shape(0)) != rows || poses.shape(1) != 4 ||
-      poses.shape(2) != 4) {
-    fail("poses: expected ({}, 4, 4) T_world_sensor matrices (one per descriptor row), got {}",
-         rows, shape_text(poses));
-  }
+  // Any layout: a bank's own poses view (column-major matrices) is taken back as it is.
+  const std::vector<Eigen::Matrix4d> matrices = matrices_from(poses, rows, "poses");
   require_array<double>(timestamps, 1, "timestamps");
   if (static_cast<std::size_t>(timestamps.shape(0)) != rows) {
     fail("timestamps: expected ({},) seconds (one per descriptor row), got {}", rows,
@@ -46,20 +43,23 @@ Bank bank_from_arrays(const py::array& descriptors, const py::array& poses,
   auto bank = std::make_shared<bank::DescriptorBank>();
   bank->descriptors = bank::DescriptorMatrix(rows, dim);
   std::memcpy(bank->descriptors.values.data(), descriptors.data(), rows * dim * sizeof(float));
-  const auto* p = static_cast<const double*>(poses.data());
-  bank->poses.resize(rows);
-  for (std::size_t i = 0; i < rows; ++i) {
-    // numpy's (4, 4) rows are row-major; Eigen's matrix is column-major.
-    bank->poses[i].matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(
-        p + 16 * i);
+  for (std::size_t i = 0; i < rows * dim; ++i) {
+    if (!std::isfinite(bank->descriptors.values[i])) {
+      fail("descriptors: row {} holds a NaN or infinite value", i / dim);
+    }
   }
+  bank->poses.resize(rows);
+  for (std::size_t i = 0; i < rows; ++i) bank->poses[i].matrix() = matrices[i];
   const auto* t = static_cast<const double*>(timestamps.data());
   bank->timestamps.assign(t, t + rows);
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!std::isfinite(bank->timestamps[i])) fail("timestamps: row {} is not finite", i);
+  }
   if (frame_ids.is_none()) {
     bank->frame_ids.resize(rows);
     std::iota(bank->frame_ids.begin(), bank->frame_ids.end(), std::int64_t{0});
   } else {
-    const auto ids = frame_ids.cast<py::array>();
+    const auto ids = as_array(frame_ids, "frame_ids");
     require_array<std::int64_t>(ids, 1, "frame_ids");
     if (static_cast<std::size_t>(ids.shape(0)) != rows) {
       fail("frame_ids: expected ({},) int64, got {}", rows, shape_text(ids));
@@ -99,8 +99,8 @@ void bind_banks(py::module_& m) {
       m, "Bank",
       "A descriptor bank: one L2-searchable descriptor per frame with its pose, timestamp and "
       "frame id, as `lidarpr export` writes it (descriptors.npy, poses.npy, timestamps.npy, "
-      "frame_ids.npy, meta.json, index.faiss). The array properties are views of the bank's "
-      "own memory (no copy): keep the bank alive while you use them.")
+      "frame_ids.npy, meta.json, index.faiss). The array properties are read-only views of the "
+      "bank's own memory (no copy; a view keeps its bank alive); np.array(view) to edit.")
       .def(py::init(&bank_from_arrays), py::arg("descriptors"), py::arg("poses"),
            py::arg("timestamps"), py::arg("frame_ids") = py::none(),
            py::arg("describer") = "user", py::arg("dataset") = "", py::arg("sequence") = "",
@@ -108,8 +108,8 @@ void bind_banks(py::module_& m) {
            "A bank of your own descriptors. descriptors: (N, D) float32; poses: (N, 4, 4) "
            "float64 T_world_sensor [m]; timestamps: (N,) float64 [s], non-decreasing; "
            "frame_ids: (N,) int64 (None: 0..N-1). sequence names the session (splits and "
-           "inter-sequence evaluation use it). The arrays are copied in and checked (finite, "
-           "rigid poses).")
+           "inter-sequence evaluation use it). The arrays are copied in and checked (finite "
+           "descriptors and timestamps, rigid poses; any memory layout for poses).")
       .def("__len__", &bank::DescriptorBank::size)
       .def_property_readonly(
           "descriptors",
@@ -117,7 +117,7 @@ void bind_banks(py::module_& m) {
             auto& bank = self.cast<bank::DescriptorBank&>();
             const auto rows = static_cast<py::ssize_t>(bank.descriptors.rows);
             const auto dim = static_cast<py::ssize_t>(bank.descriptors.dim);
-            return py::array_t<float>({rows, dim}, bank.descriptors.values.data(), self);
+            return read_only(py::array_t<float>({rows, dim}, bank.descriptors.values.data(), self));
           },
           "(N, D) float32 view.")
       .def_property_readonly(
@@ -127,25 +127,26 @@ void bind_banks(py::module_& m) {
             const auto n = static_cast<py::ssize_t>(bank.poses.size());
             constexpr auto d = static_cast<py::ssize_t>(sizeof(double));
             // Column-major 4x4 matrices: element (i, row, col) at i*128 + col*32 + row*8.
-            return py::array_t<double>({n, py::ssize_t{4}, py::ssize_t{4}},
-                                       {16 * d, d, 4 * d},
-                                       n > 0 ? bank.poses.front().data() : nullptr, self);
+            return read_only(py::array_t<double>({n, py::ssize_t{4}, py::ssize_t{4}},
+                                                 {16 * d, d, 4 * d},
+                                                 n > 0 ? bank.poses.front().data() : nullptr,
+                                                 self));
           },
           "(N, 4, 4) float64 view of the T_world_sensor poses [m].")
       .def_property_readonly(
           "timestamps",
           [](py::object self) {
             auto& bank = self.cast<bank::DescriptorBank&>();
-            return py::array_t<double>({static_cast<py::ssize_t>(bank.timestamps.size())},
-                                       bank.timestamps.data(), self);
+            return read_only(py::array_t<double>(
+                {static_cast<py::ssize_t>(bank.timestamps.size())}, bank.timestamps.data(), self));
           },
           "(N,) float64 view [s].")
       .def_property_readonly(
           "frame_ids",
           [](py::object self) {
             auto& bank = self.cast<bank::DescriptorBank&>();
-            return py::array_t<std::int64_t>({static_cast<py::ssize_t>(bank.frame_ids.size())},
-                                             bank.frame_ids.data(), self);
+            return read_only(py::array_t<std::int64_t>(
+                {static_cast<py::ssize_t>(bank.frame_ids.size())}, bank.frame_ids.data(), self));
           },
           "(N,) int64 view.")
       .def_property_readonly(

@@ -32,11 +32,11 @@ py::dtype numpy_dtype(CacheDtype dtype) {
   return py::dtype::of<float>();
 }
 
-std::size_t checked_index(const ProjectionCache& cache, py::ssize_t index) {
+std::size_t checked_index(const ProjectionCache& cache, py::ssize_t given) {
   const auto size = static_cast<py::ssize_t>(cache.size());
-  if (index < 0) index += size;
+  const py::ssize_t index = given < 0 ? given + size : given;
   if (index < 0 || index >= size) {
-    throw py::index_error(fmt::format("frame {} of a cache of {} frames", index, size));
+    throw py::index_error(fmt::format("frame {} of a cache of {} frames", given, size));
   }
   return static_cast<std::size_t>(index);
 }
@@ -93,12 +93,10 @@ void bind_cache(py::module_& m) {
             const std::size_t i = checked_index(cache, index);
             const auto shape = cache.shape();
             const std::uint8_t* values = cache.stored_values(i);
-            py::array array(numpy_dtype(cache.layout().dtype),
-                            {py::ssize_t{shape[0]}, py::ssize_t{shape[1]}, py::ssize_t{shape[2]}},
-                            values, self);
             // The mapping is read-only: numpy must not offer to write into it.
-            py::detail::array_proxy(array.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
-            return array;
+            return read_only(py::array(
+                numpy_dtype(cache.layout().dtype),
+                {py::ssize_t{shape[0]}, py::ssize_t{shape[1]}, py::ssize_t{shape[2]}}, values, self));
           },
           py::arg("index"),
           "Frame `index` as stored: a read-only (C, H, W) view of the memory map in the "

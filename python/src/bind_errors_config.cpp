@@ -20,25 +20,7 @@ void bind_errors(py::module_& m) {
   error.doc() =
       "Bad input to lidarpr (a file, a config key, an array): the message names it and says "
       "what was expected. A ValueError.";
-  // Every C++ exception becomes lidarpr.Error with its message: a Python caller never sees
-  // a C++ type, and an internal error (a bug) says so in its text.
-  py::register_exception_translator([](std::exception_ptr thrown) {
-    try {
-      if (thrown) std::rethrow_exception(thrown);
-    } catch (const Error& e) {
-      error(e.what());
-    } catch (const InternalError& e) {
-      error((std::string("internal error in lidarpr (please report it): ") + e.what()).c_str());
-    } catch (const std::bad_alloc&) {
-      PyErr_SetString(PyExc_MemoryError, "lidarpr: out of memory");
-    } catch (const py::error_already_set&) {
-      throw;
-    } catch (const py::builtin_exception&) {
-      throw;
-    } catch (const std::exception& e) {
-      error(e.what());
-    }
-  });
+  translate_errors_into(error.ptr());
 }
 
 void bind_config(py::module_& m) {

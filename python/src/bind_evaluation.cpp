@@ -115,8 +115,12 @@ void bind_evaluation(py::module_& m) {
         const eval::EvalConfig& eval_config = loaded->get().eval;
         std::optional<bank::DescriptorBank> query_copy, database_copy;
         bank::DescriptorBank* q = evaluable(queries, eval_config, query_copy);
-        bank::DescriptorBank* d =
-            database ? evaluable(database, eval_config, database_copy) : nullptr;
+        // The same bank given twice is one bank (the intra regimes' own database).
+        bank::DescriptorBank* d = nullptr;
+        if (database) {
+          d = database.get() == queries.get() ? q
+                                              : evaluable(database, eval_config, database_copy);
+        }
         eval::EvaluationResult result;
         {
           py::gil_scoped_release release;

@@ -24,9 +24,9 @@ void bind_scan_context(py::module_& m) {
           "matrix",
           [](py::object self) {
             auto& c = self.cast<ScanContext&>();
-            return py::array_t<float>({c.rings, c.sectors}, c.values.data(), self);
+            return read_only(py::array_t<float>({c.rings, c.sectors}, c.values.data(), self));
           },
-          "(rings, sectors) float32 view: max height [m] (+ lidar height) per bin, 0 empty.")
+          "(rings, sectors) float32 read-only view: max height [m] (+ lidar height) per bin, 0 empty.")
       .def(
           "ring_key",
           [](const ScanContext& c) {

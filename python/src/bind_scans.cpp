@@ -28,9 +28,12 @@ void bind_scans(py::module_& m) {
         if (!fields) return points_to_numpy(std::move(scan));
         py::dict result;
         const bool has_ring = scan.has_ring(), has_time = scan.has_time();
-        const auto n = static_cast<py::ssize_t>(scan.size());
-        result["ring"] = has_ring ? py::object(to_numpy(std::move(scan.ring), {n})) : py::none();
-        result["time"] = has_time ? py::object(to_numpy(std::move(scan.time), {n})) : py::none();
+        const auto ring_n = static_cast<py::ssize_t>(scan.ring.size());
+        const auto time_n = static_cast<py::ssize_t>(scan.time.size());
+        result["ring"] =
+            has_ring ? py::object(to_numpy(std::move(scan.ring), {ring_n})) : py::none();
+        result["time"] =
+            has_time ? py::object(to_numpy(std::move(scan.time), {time_n})) : py::none();
         result["points"] = points_to_numpy(std::move(scan));
         return result;
       },

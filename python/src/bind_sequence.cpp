@@ -24,11 +24,11 @@ struct OpenSequence {
   data::RevisitCriteria ground_truth;
 };
 
-std::size_t checked_frame(const data::Sequence& sequence, py::ssize_t index) {
+std::size_t checked_frame(const data::Sequence& sequence, py::ssize_t given) {
   const auto size = static_cast<py::ssize_t>(sequence.size());
-  if (index < 0) index += size;
+  const py::ssize_t index = given < 0 ? given + size : given;
   if (index < 0 || index >= size) {
-    throw py::index_error("frame " + std::to_string(index) + " of " + sequence.id() + " (" +
+    throw py::index_error("frame " + std::to_string(given) + " of " + sequence.id() + " (" +
                           std::to_string(size) + " frames)");
   }
   return static_cast<std::size_t>(index);

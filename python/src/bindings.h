@@ -30,6 +30,10 @@ std::shared_ptr<Config> config_or_defaults(const py::object& config);
 /// `--set`-style overrides from a list of "key=value" strings or a dict of keys.
 std::vector<std::string> overrides_of(const py::object& overrides);
 
+/// Registers this module's translator of C++ exceptions into `error_type` (lidarpr.Error).
+/// Both modules call it, each for itself, with the one Python type.
+void translate_errors_into(PyObject* error_type);
+
 void bind_errors(py::module_& m);
 void bind_config(py::module_& m);
 void bind_scans(py::module_& m);

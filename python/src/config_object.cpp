@@ -12,11 +12,20 @@ namespace {
 
 /// A value of a config dict in the YAML flow syntax `--set` takes: strings as they are,
 /// booleans as true/false, everything else as JSON (numbers, lists, maps: JSON is YAML).
-std::string flow_text(const py::handle& value) {
+std::string flow_text(const py::handle& given, const std::string& key) {
+  py::object value = py::reinterpret_borrow<py::object>(given);
+  if (py::hasattr(value, "__fspath__")) value = py::module_::import("os").attr("fspath")(value);
+  // numpy scalars (np.float32(0.5), np.int64(3), np.bool_) as the Python values they hold
+  if (py::hasattr(value, "item") && py::hasattr(value, "dtype")) value = value.attr("item")();
   if (py::isinstance<py::str>(value)) return value.cast<std::string>();
   if (py::isinstance<py::bool_>(value)) return value.cast<bool>() ? "true" : "false";
   if (value.is_none()) return "null";
-  return py::module_::import("json").attr("dumps")(value).cast<std::string>();
+  try {
+    return py::module_::import("json").attr("dumps")(value).cast<std::string>();
+  } catch (const py::error_already_set&) {
+    fail("config dict: the value of '{}' ({}) is not a number, string, bool, list or dict", key,
+         std::string(py::str(py::type::of(value).attr("__name__"))));
+  }
 }
 
 void flatten(const py::dict& dict, const std::string& prefix, std::vector<std::string>& out) {
@@ -30,7 +39,7 @@ void flatten(const py::dict& dict, const std::string& prefix, std::vector<std::s
     if (py::isinstance<py::dict>(value)) {
       flatten(value.cast<py::dict>(), path, out);
     } else {
-      out.push_back(path + "=" + flow_text(value));
+      out.push_back(path + "=" + flow_text(value, path));
     }
   }
 }

@@ -21,6 +21,7 @@
 #include "core/error.h"
 #include "core/memory.h"
 #include "data/open_sequence.h"
+#include "data/poses.h"
 #include "data/sensor_model.h"
 #include "experiment/loop_replay.h"
 #include "recognition/place_recognizer.h"
@@ -33,18 +34,22 @@ using recognition::LoopDecision;
 using recognition::PlaceRecognizer;
 using recognition::VerificationResult;
 
-/// A (4, 4) float64 T_world_sensor (None: no pose estimate) as an isometry. Rigidity and
-/// finiteness are the recognizer's to check, so its message is the C++ caller's.
+/// A (4, 4) float64 T_world_sensor (None: no pose estimate) as an isometry, any memory
+/// layout (a row of a bank's poses view too). A pose that is not a finite rigid transform is
+/// refused here, naming the defect, before the map holds one it could not save.
 std::optional<Eigen::Isometry3d> pose_of(const py::object& pose, const std::string& what) {
   if (pose.is_none()) return std::nullopt;
-  const auto array = pose.cast<py::array>();
-  require_array<double>(array, 2, what);
-  if (array.shape(0) != 4 || array.shape(1) != 4) {
-    fail("{}: expected a (4, 4) float64 matrix, got {}", what, shape_text(array));
+  py::array array = as_array(pose, what);
+  if (array.ndim() != 2) {
+    fail("{}: expected a (4, 4) float64 matrix, got shape {}", what, shape_text(array));
+  }
+  array = array.attr("reshape")(1, array.shape(0), array.shape(1)).cast<py::array>();
+  const Eigen::Matrix4d matrix = matrices_from(array, 1, what).front();
+  if (const std::string defect = data::rigid_defect(matrix); !defect.empty()) {
+    fail("{}: not a rigid transform: {}", what, defect);
   }
   Eigen::Isometry3d T;
-  T.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(
-      static_cast<const double*>(array.data()));
+  T.matrix() = matrix;
   return T;
 }
 
@@ -56,7 +61,8 @@ py::array_t<double> matrix_of(const Eigen::Isometry3d& T) {
   return to_numpy(std::move(values), {4, 4});
 }
 
-std::vector<float> descriptor_of(const py::array& descriptor) {
+std::vector<float> descriptor_of(const py::handle& object) {
+  const py::array descriptor = as_array(object, "descriptor");
   require_array<float>(descriptor, 1, "descriptor");
   const auto* values = static_cast<const float*>(descriptor.data());
   return {values, values + descriptor.shape(0)};
@@ -132,6 +138,7 @@ void bind_recognizer(py::module_& m) {
              const ExperimentConfig& c = held->get();
              const data::SensorModel model =
                  sensor ? data::sensor_model_preset(*sensor) : data::dataset_sensor_model(c.dataset);
+             py::gil_scoped_release release;  // loading the backbone takes a while
              return experiment::make_recognizer(c, checkpoint.value_or(std::filesystem::path()),
                                                 model, /*need_threshold=*/false);
            }),
@@ -142,7 +149,7 @@ void bind_recognizer(py::module_& m) {
            "untrained model, which needs a head without initialisation such as mean_std), "
            "loop.policy and loop.index. process() needs loop.policy.threshold (or set "
            "`threshold`). sensor: a beam-table preset; None: the dataset's own.")
-      .def("__len__", &PlaceRecognizer::size)
+      .def("__len__", &PlaceRecognizer::size, py::call_guard<py::gil_scoped_release>())
       .def_property_readonly(
           "describer",
           [](const PlaceRecognizer& r) {
@@ -160,10 +167,15 @@ void bind_recognizer(py::module_& m) {
       .def_property(
           "threshold",
           [](const PlaceRecognizer& r) -> py::object {
-            const auto t = r.policy().threshold;
+            std::optional<double> t;
+            {
+              py::gil_scoped_release release;  // waits for a process() in flight
+              t = r.policy().threshold;
+            }
             return t ? py::object(py::float_(*t)) : py::none();
           },
           [](PlaceRecognizer& r, std::optional<double> threshold) {
+            py::gil_scoped_release release;
             auto policy = r.policy();
             policy.threshold = threshold;
             r.set_policy(policy);
@@ -192,13 +204,13 @@ void bind_recognizer(py::module_& m) {
             const auto T = pose_of(pose, "pose");
             if (descriptor.is_none()) {
               if (points.is_none()) fail("add: give the scan's points or its descriptor");
-              const data::Scan scan = scan_from_points(points.cast<py::array>());
+              const data::Scan scan = scan_from_points(as_array(points, "points"));
               py::gil_scoped_release release;
               return r.add(scan, T, timestamp, frame_id);
             }
-            const auto values = descriptor_of(descriptor.cast<py::array>());
+            const auto values = descriptor_of(descriptor);
             std::optional<data::Scan> scan;
-            if (!points.is_none()) scan = scan_from_points(points.cast<py::array>());
+            if (!points.is_none()) scan = scan_from_points(as_array(points, "points"));
             py::gil_scoped_release release;
             return r.add(values, T, timestamp, frame_id, scan ? &*scan : nullptr);
           },
@@ -254,24 +266,6 @@ void bind_recognizer(py::module_& m) {
           "model and settings.");
 }
 
-/// lidarpr::Error of this module as the main module's lidarpr.Error, so a caller catches
-/// one type whichever module raised it.
-void translate_errors() {
-  // Kept for the life of the process (the translator may run at any time).
-  static py::handle error = py::object(py::module_::import("lidarpr._lidarpr").attr("Error")).release();
-  py::register_exception_translator([](std::exception_ptr thrown) {
-    try {
-      if (thrown) std::rethrow_exception(thrown);
-    } catch (const Error& e) {
-      PyErr_SetString(error.ptr(), e.what());
-    } catch (const InternalError& e) {
-      PyErr_SetString(error.ptr(),
-                      (std::string("internal error in lidarpr (please report it): ") + e.what())
-                          .c_str());
-    }
-  });
-}
-
 }  // namespace
 
 }  // namespace lidarpr::python
@@ -280,7 +274,10 @@ PYBIND11_MODULE(_online, m) {
   using namespace lidarpr::python;
   m.doc() = "lidarpr's online PlaceRecognizer (LibTorch); use it as lidarpr.PlaceRecognizer.";
   lidarpr::retain_freed_memory();
-  translate_errors();
+  // This module's errors are the main module's lidarpr.Error (one type to catch); the
+  // reference is kept for the life of the process.
+  translate_errors_into(
+      py::object(py::module_::import("lidarpr._lidarpr").attr("Error")).release().ptr());
   bind_results(m);
   bind_recognizer(m);
 }

@@ -147,3 +147,26 @@ def test_a_dict_stands_for_a_config(kitti00_bank):
         lidarpr.evaluate(kitti00_bank, config={"eval.nonsense": 1})
     with pytest.raises(lidarpr.Error, match="expected a lidarpr.Config"):
         lidarpr.evaluate(kitti00_bank, config=42)
+
+
+def test_arrays_from_pickles_views_and_paths_are_taken(kitti00_bank, tmp_path):
+    import pickle
+    # A pickled array has a new (equal) dtype object; a bank's poses view is column-major.
+    d = pickle.loads(pickle.dumps(kitti00_bank.descriptors.copy()))
+    again = lidarpr.Bank(d, kitti00_bank.poses, kitti00_bank.timestamps, sequence="00")
+    np.testing.assert_array_equal(again.poses, kitti00_bank.poses)
+    assert not kitti00_bank.descriptors.flags.writeable  # views are read-only
+    with pytest.raises(ValueError):
+        kitti00_bank.descriptors[0, 0] = 1.0
+    same = lidarpr.evaluate(kitti00_bank, kitti00_bank)  # one bank given twice
+    assert _without_timing(same["metrics"]) == _without_timing(
+        lidarpr.evaluate(kitti00_bank)["metrics"])
+    config = lidarpr.load_config(overrides={"output.root": tmp_path / "runs",
+                                            "eval.intra.split_fraction": np.float32(0.5)})
+    assert str(tmp_path / "runs") in config.render()
+    with pytest.raises(lidarpr.Error, match="eval.regime.*object"):
+        lidarpr.load_config(overrides={"eval.regime": object()})
+    with pytest.raises(lidarpr.Error, match="row 3"):
+        bad = kitti00_bank.descriptors.copy()
+        bad[3, 0] = np.nan
+        lidarpr.Bank(bad, kitti00_bank.poses, kitti00_bank.timestamps)

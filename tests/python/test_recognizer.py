@@ -57,7 +57,9 @@ def test_process_query_save_and_load(setup, tmp_path):
     assert later, "frames 0.3 s apart and more are candidates of each other"
     for d in later:
         assert 0 <= d.candidate.descriptor_distance <= 4
-        assert d.accepted == (d.candidate.descriptor_distance < 0.5) or d.reason
+        # accepted exactly when below the threshold (no verification in this policy)
+        assert d.accepted == (d.candidate.descriptor_distance < 0.5)
+        assert (d.reason == "") == d.accepted
         assert d.times["describe_ms"] > 0 and d.times["total_ms"] >= d.times["describe_ms"]
     probe = recognizer.describe(sequence[5])
     candidates = recognizer.query(probe, timestamp=sequence.timestamps[5] + 100.0)
@@ -104,7 +106,11 @@ def test_bad_input_is_a_lidarpr_error(setup):
     nan_pose[0, 3] = np.nan
     with pytest.raises(lidarpr.Error, match="pose"):
         recognizer.add(sequence[1], pose=nan_pose, timestamp=11.0)
-    with pytest.raises(lidarpr.Error, match=r"pose: expected a \(4, 4\)"):
+    skewed = sequence.poses[1].copy()
+    skewed[:3, :3] *= 1.5
+    with pytest.raises(lidarpr.Error, match="pose: not a rigid transform"):
+        recognizer.add(sequence[1], pose=skewed, timestamp=11.0)
+    with pytest.raises(lidarpr.Error, match=r"pose: expected"):
         recognizer.add(sequence[1], pose=np.eye(3), timestamp=11.0)
     with pytest.raises(lidarpr.Error, match="timestamp"):
         recognizer.add(sequence[1], pose=sequence.poses[1], timestamp=9.0)

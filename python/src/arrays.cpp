@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cstdint>
 #include <cstring>
 
@@ -76,6 +78,10 @@ std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t r
     }
   }
   return out;
+}
+
+py::object from_json(const nlohmann::json& value) {
+  return py::module_::import("json").attr("loads")(value.dump());
 }
 
 py::array read_only(py::array array) {

@@ -4,6 +4,7 @@
 /// pointer is taken, so a wrong array is a lidarpr.Error naming the argument, never a
 /// silent conversion or a crash; results hand their C++ buffer to numpy without a copy.
 
+#include <nlohmann/json_fwd.hpp>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
@@ -35,6 +36,10 @@ py::array as_array(const py::handle& object, const std::string& what);
 /// (`rows`, 4, 4). For `rows` = 0 any N is taken.
 std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t rows,
                                            const std::string& what);
+
+/// A JSON value as the Python object json.loads makes of it: metrics.json's content and the
+/// describer identity reach Python with the keys and values the files carry.
+py::object from_json(const nlohmann::json& value);
 
 /// Marks a view of C++ memory read-only: numpy must not write past the checks that made it.
 py::array read_only(py::array array);

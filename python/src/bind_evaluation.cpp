@@ -126,9 +126,8 @@ void bind_evaluation(py::module_& m) {
           py::gil_scoped_release release;
           result = eval::evaluate(*q, d, eval_config);
         }
-        const auto metrics_text = eval::metrics_json(result, eval_config).dump();
         py::dict out;
-        out["metrics"] = py::module_::import("json").attr("loads")(metrics_text);
+        out["metrics"] = from_json(eval::metrics_json(result, eval_config));
         out["summary"] = eval::summary_line(result);
         py::dict curves;
         curves["paper"] = curve_arrays(result.metrics.paper);

@@ -3,6 +3,7 @@
 // lidarpr.PlaceRecognizer.
 
 #include <Eigen/Geometry>
+#include <nlohmann/json.hpp>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
@@ -17,6 +18,7 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "bank/describer_identity.h"
 #include "config/experiment.h"
 #include "core/error.h"
 #include "core/memory.h"
@@ -152,17 +154,7 @@ void bind_recognizer(py::module_& m) {
       .def("__len__", &PlaceRecognizer::size, py::call_guard<py::gil_scoped_release>())
       .def_property_readonly(
           "describer",
-          [](const PlaceRecognizer& r) {
-            const auto& id = r.describer();
-            py::dict d;
-            d["name"] = id.name;
-            d["dimension"] = id.dimension;
-            d["backbone_checksum"] = id.backbone_checksum;
-            d["checkpoint_checksum"] = id.checkpoint_checksum;
-            d["projection"] = id.projection;
-            d["projection_hash"] = id.projection_hash;
-            return d;
-          },
+          [](const PlaceRecognizer& r) { return from_json(bank::identity_to_json(r.describer())); },
           "What identifies its descriptors (a map of another describer is refused).")
       .def_property(
           "threshold",

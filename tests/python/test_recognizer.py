@@ -38,6 +38,8 @@ def test_descriptors_equal_the_exported_bank(setup):
     recognizer = lidarpr.PlaceRecognizer(config)
     assert recognizer.describer["dimension"] == bank.descriptors.shape[1]
     assert recognizer.describer["name"].startswith("dinov3-mean_std-bev")
+    assert recognizer.describer["projection"] == "bev"
+    assert len(recognizer.describer["backbone_checksum"]) == 16
     for i in range(len(sequence)):
         descriptor = recognizer.describe(sequence[i])
         assert descriptor.dtype == np.float32

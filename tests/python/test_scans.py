@@ -51,3 +51,38 @@ def test_bad_scan_input_is_a_lidarpr_error(tmp_path, kitti_scans):
     with pytest.raises(lidarpr.Error, match="truncated.bin"):
         lidarpr.read_scan(truncated)
     assert issubclass(lidarpr.Error, ValueError)
+
+
+def test_helipr_records_decode_as_the_format_defines(tmp_path):
+    # Velodyne (VLP-16): 22-byte packed records f32 x, y, z, intensity; u16 ring; f32 time [s].
+    velodyne = np.zeros(3, dtype=np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"),
+                                            ("i", "<f4"), ("ring", "<u2"), ("t", "<f4")]))
+    velodyne["x"], velodyne["y"], velodyne["z"] = [1.5, -2.0, 3.25], [0.5, 4.0, -1.0], [0.1, 0.2, 0.3]
+    velodyne["i"], velodyne["ring"], velodyne["t"] = [10, 20, 30], [0, 7, 15], [0.0, 0.05, 0.099]
+    path = tmp_path / "velodyne.bin"
+    velodyne.tofile(path)
+    scan = lidarpr.read_scan(path, format="helipr_velodyne", fields=True)
+    np.testing.assert_array_equal(scan["points"][:, 0], velodyne["x"])
+    np.testing.assert_array_equal(scan["points"][:, 3], velodyne["i"])
+    np.testing.assert_array_equal(scan["ring"], velodyne["ring"])
+    np.testing.assert_array_equal(scan["time"], velodyne["t"])
+    # Ouster: 26-byte records f32 x, y, z, intensity; u32 t [ns]; u16 reflectivity, ring, ambient.
+    ouster = np.zeros(2, dtype=np.dtype([("x", "<f4"), ("y", "<f4"), ("z", "<f4"), ("i", "<f4"),
+                                          ("t", "<u4"), ("refl", "<u2"), ("ring", "<u2"),
+                                          ("amb", "<u2")]))
+    ouster["x"], ouster["t"], ouster["ring"] = [7.0, 8.0], [0, 50_000_000], [3, 127]
+    path = tmp_path / "ouster.bin"
+    ouster.tofile(path)
+    scan = lidarpr.read_scan(path, format="helipr_ouster", fields=True)
+    np.testing.assert_array_equal(scan["points"][:, 0], [7.0, 8.0])
+    np.testing.assert_array_equal(scan["ring"], [3, 127])
+    np.testing.assert_allclose(scan["time"], [0.0, 0.05], rtol=1e-6)
+    with pytest.raises(lidarpr.Error, match="velodyne.bin"):  # 22-byte records, not 26
+        lidarpr.read_scan(tmp_path / "velodyne.bin", format="helipr_ouster")
+
+
+def test_log_levels_are_named():
+    lidarpr.set_log_level("warning")
+    lidarpr.set_log_level("info")
+    with pytest.raises(lidarpr.Error, match="unknown level 'loud'"):
+        lidarpr.set_log_level("loud")

@@ -22,5 +22,6 @@ lidarpr_add_benchmark(train_bench train_bench.cpp LIBS lidarpr::train lidarpr_te
 lidarpr_add_benchmark(recognition_bench recognition_bench.cpp
   LIBS lidarpr::recognition lidarpr_test_support)
 target_compile_definitions(recognition_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_PYTHON_FOR_TOOLS}")
+lidarpr_add_benchmark(map_bench map_bench.cpp LIBS lidarpr::recognition)
 lidarpr_add_benchmark(scancontext_bench scancontext_bench.cpp
   LIBS lidarpr::scancontext lidarpr_test_support faiss)

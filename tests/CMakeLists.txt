@@ -178,6 +178,7 @@ lidarpr_add_test(scancontext
 # and the tiny backbone of the model tests (shared fixture folder).
 lidarpr_add_test(recognition
   recognition/map_validation_test.cpp
+  recognition/place_map_search_test.cpp
   recognition/recognizer_test.cpp
   recognition/threshold_calibration_test.cpp
   model/model_fixture.cpp

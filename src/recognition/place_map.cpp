@@ -2,14 +2,20 @@
 
 #include <faiss/Index.h>
 #include <faiss/IndexFlat.h>
+#include <faiss/IndexHNSW.h>
 #include <faiss/impl/FaissException.h>
+#include <faiss/impl/IDSelector.h>
 #include <faiss/index_factory.h>
+#include <faiss/index_io.h>
 #include <faiss/utils/distances.h>
+#include <omp.h>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <numeric>
+#include <typeinfo>
 
 #include "core/atomic_file.h"
 #include "core/checked_size.h"
@@ -26,6 +32,150 @@ constexpr char kCloudMagic[8] = {'L', 'P', 'R', 'C', 'L', 'D', '0', '1'};
 /// Eligible sets up to this size are searched exhaustively over the stored descriptors
 /// (exact, and cheaper than filtering a whole-index search); larger ones through FAISS.
 constexpr std::size_t kExhaustiveLimit = 4096;
+/// An HNSW search with a selector keeping a share f of the entries looks at efSearch / f
+/// nodes to find as many eligible ones as without; when that is at least a quarter of the
+/// eligible set, scanning the set is about as cheap and exact.
+constexpr std::size_t kExhaustiveShare = 4;
+/// Side of a cell of the radius gate's grid [m]: about the policy's radius (10 m default).
+constexpr double kGridCell_m = 16.0;
+constexpr char kIndexFile[] = "map_index.faiss";
+
+/// FAISS's calls for one vector in one thread: its HNSW search and add open an OpenMP team
+/// whatever the count, and waking the second thread cost more than the search (8 ms against
+/// 0.05 ms for one query at 100k entries on 2 busy cores). The setting is the calling
+/// thread's own.
+class SingleThreaded {
+ public:
+  SingleThreaded() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
+  ~SingleThreaded() { omp_set_num_threads(saved_); }
+  SingleThreaded(const SingleThreaded&) = delete;
+  SingleThreaded& operator=(const SingleThreaded&) = delete;
+
+ private:
+  int saved_;
+};
+
+/// FAISS 1.7.3 sizes an HNSW search's queue by the index's efSearch, not by the one of
+/// SearchParametersHNSW (which only moves the stopping rule): the depth is set on the index.
+void set_hnsw_depth(faiss::Index* index, int ef_search) {
+  if (auto* hnsw = dynamic_cast<faiss::IndexHNSW*>(index)) hnsw->hnsw.efSearch = ef_search;
+}
+
+/// The grid cell of a coordinate [m], clamped so that any finite value has one.
+std::int32_t cell_of(double x) {
+  const double cell = std::floor(x / kGridCell_m);
+  return static_cast<std::int32_t>(std::clamp(cell, -2147483648.0, 2147483647.0));
+}
+
+std::uint64_t cell_key(std::int32_t ix, std::int32_t iy) {
+  return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(ix)) << 32) |
+         static_cast<std::uint32_t>(iy);
+}
+
+/// The index's float rows when it stores them (Flat; HNSW over a flat storage).
+const faiss::IndexFlat* flat_storage(const faiss::Index* index) {
+  if (const auto* flat = dynamic_cast<const faiss::IndexFlat*>(index)) return flat;
+  if (const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index)) {
+    return dynamic_cast<const faiss::IndexFlat*>(hnsw->storage);
+  }
+  return nullptr;
+}
+
+/// Bytes of an HNSW graph (links, levels, offsets); 0 for other indexes.
+std::size_t graph_bytes(const faiss::Index* index) {
+  const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index);
+  if (hnsw == nullptr) return 0;
+  const faiss::HNSW& g = hnsw->hnsw;
+  return g.neighbors.capacity() * sizeof(g.neighbors[0]) +
+         g.levels.capacity() * sizeof(g.levels[0]) + g.offsets.capacity() * sizeof(g.offsets[0]);
+}
+
+/// Whether `a` is an index of the kind `b` is (the same classes, HNSW with the same links
+/// per level), so that a saved index can stand for a new one made from the same factory.
+bool same_kind(const faiss::Index& a, const faiss::Index& b) {
+  if (typeid(a) != typeid(b) || a.d != b.d || a.metric_type != b.metric_type) return false;
+  const auto* ha = dynamic_cast<const faiss::IndexHNSW*>(&a);
+  const auto* hb = dynamic_cast<const faiss::IndexHNSW*>(&b);
+  if (ha == nullptr) return true;
+  if (ha->storage == nullptr || hb->storage == nullptr ||
+      ha->storage->metric_type != hb->storage->metric_type ||
+      ha->hnsw.cum_nneighbor_per_level != hb->hnsw.cum_nneighbor_per_level) {
+    return false;
+  }
+  // read_index gives the flat storage back as an IndexFlat, not the IndexFlatL2 written.
+  const bool flat_a = flat_storage(&a) != nullptr, flat_b = flat_storage(&b) != nullptr;
+  return flat_a || flat_b ? flat_a == flat_b : typeid(*ha->storage) == typeid(*hb->storage);
+}
+
+/// Fails unless the HNSW graph of `index` is consistent with its `n` entries: every
+/// offset, level and link within bounds (a damaged file would make searches read outside
+/// the graph).
+void check_graph(const faiss::IndexHNSW& index, std::size_t n, const fs::path& path) {
+  const faiss::HNSW& g = index.hnsw;
+  const auto bad = [&](const std::string& what) {
+    fail("{}: {} (a damaged index; delete it and the map's index is rebuilt)", path.string(), what);
+  };
+  const auto& cum = g.cum_nneighbor_per_level;
+  if (g.levels.size() != n || g.offsets.size() != n + 1 || g.offsets[0] != 0) {
+    bad(fmt::format("a graph of {} levels and {} offsets for {} entries", g.levels.size(),
+                    g.offsets.size(), n));
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const int level = g.levels[i];
+    if (level < 1 || static_cast<std::size_t>(level) >= cum.size() ||
+        g.offsets[i + 1] - g.offsets[i] != static_cast<std::size_t>(cum[level])) {
+      bad(fmt::format("entry {}: level {} and {} links", i, level,
+                      g.offsets[i + 1] - g.offsets[i]));
+    }
+  }
+  if (g.offsets[n] != g.neighbors.size()) {
+    bad(fmt::format("{} links for offsets up to {}", g.neighbors.size(), g.offsets[n]));
+  }
+  for (std::size_t j = 0; j < g.neighbors.size(); ++j) {
+    if (g.neighbors[j] < -1 || g.neighbors[j] >= static_cast<int>(n)) {
+      bad(fmt::format("link {} names entry {}", j, g.neighbors[j]));
+    }
+  }
+  const bool entry_ok = n == 0 ? g.entry_point == -1
+                               : g.entry_point >= 0 && g.entry_point < static_cast<int>(n) &&
+                                     g.max_level == g.levels[g.entry_point] - 1;
+  if (!entry_ok) bad(fmt::format("entry point {} at level {}", g.entry_point, g.max_level));
+}
+
+/// The saved index of a map, when `path` holds one of the kind `fresh` is and over exactly
+/// `descriptors` ([n, d]); nullptr when there is none or it is of another kind (the map's
+/// factory changed). Fails when it is damaged or holds other descriptors.
+std::unique_ptr<faiss::Index> read_saved_index(const fs::path& path, const faiss::Index& fresh,
+                                               const float* descriptors, std::size_t n) {
+  std::error_code error;
+  if (flat_storage(&fresh) == &fresh || !fs::exists(path, error)) return nullptr;  // Flat: a copy
+  std::unique_ptr<faiss::Index> index;
+  try {
+    index.reset(faiss::read_index(path.c_str()));
+  } catch (const faiss::FaissException& e) {
+    fail("{}: not a FAISS index FAISS can read ({})", path.string(), e.msg.substr(0, 200));
+  }
+  if (!same_kind(*index, fresh)) {
+    spdlog::info("{}: an index of another kind than the map's factory; rebuilding it",
+                 path.string());
+    return nullptr;
+  }
+  if (index->ntotal != static_cast<faiss::Index::idx_t>(n)) {
+    fail("{}: indexes {} entries, but descriptors.npy holds {}", path.string(), index->ntotal, n);
+  }
+  if (const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index.get())) {
+    check_graph(*hnsw, n, path);
+  }
+  const faiss::IndexFlat* storage = flat_storage(index.get());
+  if (storage != nullptr &&
+      (storage->ntotal != index->ntotal ||
+       std::memcmp(storage->get_xb(), descriptors,
+                   n * static_cast<std::size_t>(index->d) * sizeof(float)) != 0)) {
+    fail("{}: holds other descriptors than descriptors.npy (written with another map?)",
+         path.string());
+  }
+  return index;
+}
 
 std::unique_ptr<faiss::Index> make_index(const MapIndexConfig& config, std::size_t dimension) {
   if (config.factory == "Flat") {
@@ -54,7 +204,7 @@ bool nearer(const Neighbour& a, const Neighbour& b) {
 }
 
 void write_clouds(const fs::path& path,
-                  const std::vector<std::optional<VerificationCloud>>& clouds) {
+                  const std::vector<std::shared_ptr<const VerificationCloud>>& clouds) {
   std::string bytes(kCloudMagic, sizeof(kCloudMagic));
   const auto append = [&](const void* data, std::size_t size) {
     bytes.append(static_cast<const char*>(data), size);
@@ -123,6 +273,8 @@ PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index)
     : describer_(std::move(describer)), index_config_(std::move(index)) {
   if (describer_.dimension == 0) fail("a place map needs descriptors of dimension >= 1");
   index_ = make_index(index_config_, describer_.dimension);
+  storage_ = flat_storage(index_.get());
+  set_hnsw_depth(index_.get(), ef_search_);
 }
 
 PlaceMap::~PlaceMap() = default;
@@ -137,9 +289,13 @@ const MapEntry& PlaceMap::entry(std::int64_t id) const {
   return entries_[static_cast<std::size_t>(id)];
 }
 
+const float* PlaceMap::rows() const {
+  return storage_ != nullptr ? storage_->get_xb() : descriptors_.data();
+}
+
 const float* PlaceMap::descriptor(std::int64_t id) const {
   entry(id);  // checks the id
-  return descriptors_.data() + static_cast<std::size_t>(id) * dimension();
+  return rows() + static_cast<std::size_t>(id) * dimension();
 }
 
 const VerificationCloud* PlaceMap::cloud(std::int64_t id) const {
@@ -148,61 +304,279 @@ const VerificationCloud* PlaceMap::cloud(std::int64_t id) const {
   return cloud ? &*cloud : nullptr;
 }
 
+std::shared_ptr<const VerificationCloud> PlaceMap::shared_cloud(std::int64_t id) const {
+  entry(id);
+  return clouds_[static_cast<std::size_t>(id)];
+}
+
+void PlaceMap::replace_cloud(std::int64_t id, std::shared_ptr<const VerificationCloud> cloud) {
+  entry(id);
+  clouds_[static_cast<std::size_t>(id)] = std::move(cloud);
+}
+
+void PlaceMap::set_ef_search(int ef_search) {
+  if (ef_search < 1) fail("HNSW efSearch {}: expected >= 1", ef_search);
+  ef_search_ = ef_search;
+  set_hnsw_depth(index_.get(), ef_search_);
+}
+
 std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
                            std::optional<VerificationCloud> cloud) {
-  index_->add(1, descriptor);
-  descriptors_.insert(descriptors_.end(), descriptor, descriptor + dimension());
+  LIDARPR_CHECK(std::isfinite(entry.timestamp_s) &&
+                    (entries_.empty() || entry.timestamp_s >= entries_.back().timestamp_s),
+                "entry stamped {} after one stamped {}", entry.timestamp_s,
+                entries_.empty() ? 0.0 : entries_.back().timestamp_s);
+  {
+    SingleThreaded one;
+    index_->add(1, descriptor);
+  }
+  if (storage_ == nullptr) {
+    descriptors_.insert(descriptors_.end(), descriptor, descriptor + dimension());
+  }
   entries_.push_back(entry);
-  clouds_.push_back(std::move(cloud));
-  return static_cast<std::int64_t>(entries_.size()) - 1;
+  clouds_.push_back(cloud ? std::make_shared<const VerificationCloud>(std::move(*cloud)) : nullptr);
+  const auto id = static_cast<std::int64_t>(entries_.size()) - 1;
+  add_to_grid(id);
+  return id;
+}
+
+void PlaceMap::add_to_grid(std::int64_t id) {
+  const auto& pose = entries_[static_cast<std::size_t>(id)].T_world_sensor;
+  if (!pose) return;
+  const Eigen::Vector3d p = pose->translation();
+  grid_[cell_key(cell_of(p.x()), cell_of(p.y()))].push_back(id);
+}
+
+PlaceMap::Selection PlaceMap::select(const MapGates& gates) const {
+  Selection s;
+  // Timestamps never decrease with the id: the time limits are a range of ids.
+  const auto stamped_after = [&](double t) {
+    return static_cast<std::size_t>(
+        std::partition_point(entries_.begin(), entries_.end(),
+                             [&](const MapEntry& e) { return !(e.timestamp_s > t); }) -
+        entries_.begin());
+  };
+  s.end = std::min({gates.end_id, entries_.size(), stamped_after(gates.latest_s)});
+  s.begin = static_cast<std::size_t>(
+      std::partition_point(entries_.begin(), entries_.begin() + static_cast<std::ptrdiff_t>(s.end),
+                           [&](const MapEntry& e) { return e.timestamp_s < gates.earliest_s; }) -
+      entries_.begin());
+  if (!gates.radius || s.begin >= s.end) {
+    s.end = std::max(s.begin, s.end);
+    return s;
+  }
+  // The radius gate: entries of the cells the largest radius reaches, then each checked
+  // with its own radius (the expression PlaceRecognizer used over every entry).
+  const RadiusGate& g = *gates.radius;
+  s.use_ids = true;
+  const auto radius_of = [&](const MapEntry& e) {
+    return g.radius_m + g.drift_per_m * (g.travelled_m - e.travelled_m);
+  };
+  // The radius is linear in travelled_m, which never decreases: largest at one end.
+  const double largest = std::max(radius_of(entries_[s.begin]), radius_of(entries_[s.end - 1]));
+  if (!(largest >= 0)) return s;
+  const double reach = largest * (1 + 1e-9) + 1e-9;  // rounding of the norm against |dx|
+  const std::int32_t x0 = cell_of(g.centre_world.x() - reach);
+  const std::int32_t x1 = cell_of(g.centre_world.x() + reach);
+  const std::int32_t y0 = cell_of(g.centre_world.y() - reach);
+  const std::int32_t y1 = cell_of(g.centre_world.y() + reach);
+  const auto take = [&](const std::vector<std::int64_t>& ids) {
+    auto it = std::lower_bound(ids.begin(), ids.end(), static_cast<std::int64_t>(s.begin));
+    for (; it != ids.end() && *it < static_cast<std::int64_t>(s.end); ++it) {
+      const MapEntry& e = entries_[static_cast<std::size_t>(*it)];
+      const double distance = (g.centre_world - e.T_world_sensor->translation()).norm();
+      if (distance > radius_of(e)) continue;
+      s.ids.push_back(*it);
+    }
+  };
+  const double cells = (static_cast<double>(x1) - x0 + 1) * (static_cast<double>(y1) - y0 + 1);
+  if (cells <= static_cast<double>(grid_.size())) {
+    for (std::int32_t ix = x0;; ++ix) {
+      for (std::int32_t iy = y0;; ++iy) {
+        const auto it = grid_.find(cell_key(ix, iy));
+        if (it != grid_.end()) take(it->second);
+        if (iy == y1) break;
+      }
+      if (ix == x1) break;
+    }
+  } else {  // a radius wider than the map: every occupied cell within the square
+    for (const auto& [key, ids] : grid_) {
+      const auto ix = static_cast<std::int32_t>(static_cast<std::uint32_t>(key >> 32));
+      const auto iy = static_cast<std::int32_t>(static_cast<std::uint32_t>(key));
+      if (ix >= x0 && ix <= x1 && iy >= y0 && iy <= y1) take(ids);
+    }
+  }
+  std::sort(s.ids.begin(), s.ids.end());
+  return s;
+}
+
+std::vector<std::int64_t> PlaceMap::eligible_ids(const MapGates& gates) const {
+  Selection s = select(gates);
+  if (s.use_ids) return std::move(s.ids);
+  std::vector<std::int64_t> ids(s.end - s.begin);
+  std::iota(ids.begin(), ids.end(), static_cast<std::int64_t>(s.begin));
+  return ids;
+}
+
+std::vector<Neighbour> PlaceMap::search_exhaustive(const float* query, std::size_t k,
+                                                   const std::vector<std::int64_t>& ids) const {
+  // FAISS's scan of a list of ids: fvec_L2sqr, the kernel IndexFlatL2 uses; ids ascending,
+  // so of equal distances the smaller id is kept.
+  std::vector<float> distances(k);
+  std::vector<faiss::Index::idx_t> found(k);
+  faiss::knn_L2sqr_by_idx(query, rows(), ids.data(), dimension(), 1, ids.size(), k,
+                          distances.data(), found.data(), 0);
+  std::vector<Neighbour> out;
+  for (std::size_t r = 0; r < k; ++r) {
+    if (found[r] >= 0) out.push_back({found[r], distances[r]});
+  }
+  std::sort(out.begin(), out.end(), nearer);
+  return out;
+}
+
+std::vector<Neighbour> PlaceMap::search_index(
+    const float* query, std::size_t k, std::size_t count, const faiss::IDSelector* selector,
+    const std::function<bool(std::int64_t)>& eligible) const {
+  std::vector<float> distances(k);
+  std::vector<faiss::Index::idx_t> ids(k, -1);
+  const auto kk = static_cast<faiss::Index::idx_t>(k);
+  SingleThreaded one;
+  if (storage_ == index_.get()) {  // Flat: the selector restricts the exact scan
+    faiss::SearchParameters params;
+    params.sel = const_cast<faiss::IDSelector*>(selector);
+    index_->search(1, query, kk, distances.data(), ids.data(), &params);
+  } else if (dynamic_cast<const faiss::IndexHNSW*>(index_.get()) != nullptr) {
+    // Nodes outside the selection are walked but not returned: search as much deeper as
+    // the selection is smaller than the map (in FAISS 1.7.3 this only delays the stop; the
+    // queue keeps the index's efSearch).
+    faiss::SearchParametersHNSW params;
+    params.sel = const_cast<faiss::IDSelector*>(selector);
+    const double deeper = static_cast<double>(entries_.size()) / static_cast<double>(count);
+    params.efSearch = static_cast<int>(
+        std::min(1e6, std::ceil(std::max<double>(ef_search_, static_cast<double>(k)) * deeper)));
+    index_->search(1, query, kk, distances.data(), ids.data(), &params);
+  } else {
+    // An index without selectors in FAISS 1.7.3: ask for more until k eligible ones come.
+    std::vector<Neighbour> out;
+    for (std::size_t fetch = std::min(entries_.size(), 4 * k);; fetch *= 2) {
+      fetch = std::min(fetch, entries_.size());
+      std::vector<float> fetched_distances(fetch);
+      std::vector<faiss::Index::idx_t> fetched(fetch);
+      index_->search(1, query, static_cast<faiss::Index::idx_t>(fetch), fetched_distances.data(),
+                     fetched.data());
+      out.clear();
+      for (std::size_t r = 0; r < fetch && out.size() < k; ++r) {
+        if (fetched[r] >= 0 && eligible(fetched[r]))
+          out.push_back({fetched[r], fetched_distances[r]});
+      }
+      if (out.size() == k || fetch == entries_.size()) break;
+    }
+    std::sort(out.begin(), out.end(), nearer);
+    return out;
+  }
+  std::vector<Neighbour> out;
+  for (std::size_t r = 0; r < k; ++r) {
+    if (ids[r] < 0) continue;
+    LIDARPR_CHECK(eligible(ids[r]), "FAISS returned entry {}, which the selector excludes", ids[r]);
+    out.push_back({ids[r], distances[r]});
+  }
+  std::sort(out.begin(), out.end(), nearer);
+  return out;
+}
+
+std::vector<Neighbour> PlaceMap::search_selection(const float* query, std::size_t k,
+                                                  const Selection& s) const {
+  const std::size_t count = s.count();
+  if (k == 0 || count == 0) return {};
+  k = std::min(k, count);
+  const bool flat = storage_ == index_.get();
+  const double deeper = static_cast<double>(entries_.size()) / static_cast<double>(count);
+  const bool small =
+      count <= kExhaustiveLimit ||
+      static_cast<double>(kExhaustiveShare) * ef_search_ * deeper >= static_cast<double>(count);
+  const auto ids_of = [&] {
+    if (s.use_ids) return s.ids;
+    std::vector<std::int64_t> ids(count);
+    std::iota(ids.begin(), ids.end(), static_cast<std::int64_t>(s.begin));
+    return ids;
+  };
+  if (s.use_ids && (flat || small)) return search_exhaustive(query, k, s.ids);
+  if (!flat && small) return search_exhaustive(query, k, ids_of());
+  const auto in_range = [&](std::int64_t id) {
+    return id >= static_cast<std::int64_t>(s.begin) && id < static_cast<std::int64_t>(s.end);
+  };
+  std::vector<Neighbour> out;
+  if (!s.use_ids) {
+    const faiss::IDSelectorRange selector(static_cast<faiss::Index::idx_t>(s.begin),
+                                          static_cast<faiss::Index::idx_t>(s.end));
+    const bool every = s.begin == 0 && s.end == entries_.size();
+    out = search_index(query, k, count, every ? nullptr : &selector, in_range);
+  } else {
+    std::vector<std::uint8_t> bitmap((entries_.size() + 7) / 8, 0);
+    for (const std::int64_t id : s.ids) {
+      bitmap[static_cast<std::size_t>(id) / 8] |= static_cast<std::uint8_t>(1u << (id % 8));
+    }
+    const faiss::IDSelectorBitmap selector(bitmap.size(), bitmap.data());
+    out = search_index(query, k, count, &selector, [&](std::int64_t id) {
+      return std::binary_search(s.ids.begin(), s.ids.end(), id);
+    });
+  }
+  // An approximate search that came back short (a selection FAISS's graph walk missed):
+  // the eligible set, exhaustively.
+  if (out.size() < k) return search_exhaustive(query, k, ids_of());
+  return out;
+}
+
+std::vector<Neighbour> PlaceMap::search_gated(const float* query, std::size_t k,
+                                              const MapGates& gates) const {
+  return search_selection(query, k, select(gates));
 }
 
 std::vector<Neighbour> PlaceMap::search(const float* query, std::size_t k,
                                         const std::vector<std::uint8_t>& eligible) const {
-  std::vector<Neighbour> out;
-  if (k == 0 || entries_.empty()) return out;
+  if (k == 0 || entries_.empty()) return {};
   const bool all = eligible.empty();
   LIDARPR_CHECK(all || eligible.size() == entries_.size(), "eligible mask of {} for {} entries",
                 eligible.size(), entries_.size());
-  const std::size_t candidates =
-      all ? entries_.size()
-          : static_cast<std::size_t>(std::count(eligible.begin(), eligible.end(), 1));
-  if (candidates == 0) return out;
-  k = std::min(k, candidates);
-  if (!all && (candidates <= kExhaustiveLimit || index_config_.factory == "Flat")) {
-    // Exact over the eligible rows: the same squared L2 (and SIMD kernel) IndexFlatL2 uses.
-    out.reserve(candidates);
-    for (std::size_t i = 0; i < entries_.size(); ++i) {
-      if (eligible[i] == 0) continue;
-      out.push_back({static_cast<std::int64_t>(i),
-                     faiss::fvec_L2sqr(query, descriptors_.data() + i * dimension(), dimension())});
+  Selection s;
+  s.end = entries_.size();
+  if (!all) {
+    s.use_ids = true;
+    for (std::size_t i = 0; i < eligible.size(); ++i) {
+      if (eligible[i] != 0) s.ids.push_back(static_cast<std::int64_t>(i));
     }
-    std::partial_sort(out.begin(), out.begin() + static_cast<std::ptrdiff_t>(k), out.end(), nearer);
-    out.resize(k);
-    return out;
   }
-  // The index, asking for more until k eligible ones are found (all: at once).
-  for (std::size_t fetch = all ? k : std::min(entries_.size(), 4 * k);; fetch *= 2) {
-    fetch = std::min(fetch, entries_.size());
-    std::vector<float> distances(fetch);
-    std::vector<faiss::Index::idx_t> ids(fetch);
-    index_->search(1, query, static_cast<faiss::Index::idx_t>(fetch), distances.data(), ids.data());
-    out.clear();
-    for (std::size_t r = 0; r < fetch && out.size() < k; ++r) {
-      if (ids[r] < 0 || (!all && eligible[static_cast<std::size_t>(ids[r])] == 0)) continue;
-      out.push_back({ids[r], distances[r]});
+  return search_selection(query, k, s);
+}
+
+MapMemory PlaceMap::memory() const {
+  MapMemory m;
+  m.descriptors =
+      storage_ != nullptr ? storage_->codes.capacity() : descriptors_.capacity() * sizeof(float);
+  m.index = graph_bytes(index_.get());
+  if (storage_ == nullptr) {  // the index's own codes (e.g. HNSW over SQfp16)
+    const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index_.get());
+    const faiss::Index* inner = hnsw != nullptr ? hnsw->storage : index_.get();
+    if (const auto* codes = dynamic_cast<const faiss::IndexFlatCodes*>(inner)) {
+      m.index += codes->codes.capacity();
     }
-    if (out.size() == k || fetch == entries_.size()) break;
   }
-  std::sort(out.begin(), out.end(), nearer);
-  return out;
+  m.entries = entries_.capacity() * sizeof(MapEntry) + clouds_.capacity() * sizeof(clouds_[0]);
+  for (const auto& [key, ids] : grid_) {
+    m.grid += sizeof(key) + sizeof(ids) + ids.capacity() * sizeof(ids[0]) + 2 * sizeof(void*);
+  }
+  m.grid += grid_.bucket_count() * sizeof(void*);
+  for (const auto& cloud : clouds_) {
+    if (cloud) m.clouds += (cloud->xyz.capacity() + cloud->normals.capacity()) * sizeof(float);
+  }
+  return m;
 }
 
 void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path&)>& extra) const {
   bank::DescriptorBank bank;
   bank.descriptors.rows = size();
   bank.descriptors.dim = dimension();
-  bank.descriptors.values = descriptors_;
+  bank.descriptors.values.assign(rows(), rows() + size() * dimension());
   std::vector<std::uint8_t> has_pose;
   std::vector<double> travelled;
   for (const auto& e : entries_) {
@@ -220,12 +594,13 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank.meta.sequence = "online";
   bank.meta.normalized = true;
   const bool any_cloud = std::any_of(clouds_.begin(), clouds_.end(),
-                                     [](const auto& cloud) { return cloud.has_value(); });
+                                     [](const auto& cloud) { return cloud != nullptr; });
   const auto n = static_cast<std::int64_t>(size());
   bank::write_bank(dir, bank, [&](const fs::path& folder) {
     write_npy(folder / "has_pose.npy", has_pose, {n});
     write_npy(folder / "travelled.npy", travelled, {n});
     if (any_cloud) write_clouds(folder / "clouds.bin", clouds_);
+    if (storage_ != index_.get()) faiss::write_index(index_.get(), (folder / kIndexFile).c_str());
     if (extra) extra(folder);
   });
 }
@@ -292,14 +667,30 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
   if (fs::exists(dir / "clouds.bin")) clouds = read_clouds(dir / "clouds.bin", n);
 
   PlaceMap map(expected, std::move(index));
+  map.entries_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     MapEntry entry;
     entry.frame_id = bank.frame_ids[i];
     entry.timestamp_s = bank.timestamps[i];
     if (has_pose[i] != 0) entry.T_world_sensor = bank.poses[i];
     entry.travelled_m = travelled[i];
-    map.add(bank.descriptors.row(i), entry, std::move(clouds[i]));
+    map.entries_.push_back(entry);
+    map.add_to_grid(static_cast<std::int64_t>(i));
   }
+  map.clouds_.reserve(n);
+  for (auto& cloud : clouds) {
+    map.clouds_.push_back(cloud ? std::make_shared<const VerificationCloud>(std::move(*cloud))
+                                : nullptr);
+  }
+  const float* descriptors = bank.descriptors.values.data();
+  if (auto saved = read_saved_index(dir / kIndexFile, *map.index_, descriptors, n)) {
+    map.index_ = std::move(saved);
+    map.storage_ = flat_storage(map.index_.get());
+    set_hnsw_depth(map.index_.get(), map.ef_search_);
+  } else {
+    map.index_->add(static_cast<faiss::Index::idx_t>(n), descriptors);  // HNSW: on every core
+  }
+  if (map.storage_ == nullptr) map.descriptors_ = bank.descriptors.values;
   return map;
 }
 

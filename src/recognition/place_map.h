@@ -16,14 +16,23 @@
 ///   clouds.bin     the verification clouds, absent when none is kept:
 ///                  "LPRCLD01" | u64 entries | per entry: u64 points, points x float32[3]
 ///                  | u64 XXH3-64 of every byte before it
+///   map_index.faiss the approximate index (faiss::write_index), absent for Flat: read back
+///                  instead of rebuilt when it is of the kind asked for and holds exactly
+///                  the map's descriptors (a million-entry HNSW takes minutes to build);
+///                  rebuilt when it is of another kind; refused when damaged
+///
+/// Memory: the descriptors are kept once, by the index itself when it stores them as
+/// floats (Flat, HNSW over a flat storage), otherwise beside it.
 
 #include <Eigen/Geometry>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "bank/bank.h"
@@ -32,7 +41,9 @@
 
 namespace faiss {
 struct Index;
-}
+struct IndexFlat;
+struct IDSelector;
+}  // namespace faiss
 
 namespace lidarpr::recognition {
 
@@ -40,6 +51,9 @@ namespace lidarpr::recognition {
 /// in the sensor frame of its scan.
 struct VerificationCloud {
   std::vector<float> xyz;
+  /// Unit plane normal per point, laid out as xyz, for lidarpr's GICP (gicp.h); empty until
+  /// computed (prepare_for_registration), and not saved: a loaded map recomputes them.
+  std::vector<float> normals;
   std::size_t size() const { return xyz.size() / 3; }
 };
 
@@ -56,8 +70,45 @@ struct Neighbour {
   float distance = 0;
 };
 
+/// The radius gate of a loop policy: entry i passes when it has a pose estimate p_i and
+/// |centre_world - p_i| <= radius_m + drift_per_m * (travelled_m - travelled_i).
+struct RadiusGate {
+  Eigen::Vector3d centre_world = Eigen::Vector3d::Zero();  ///< The query's position [m]
+  double radius_m = 0;                                     ///< [m]
+  double drift_per_m = 0;  ///< Radius growth per metre travelled since the entry
+  double travelled_m = 0;  ///< Distance travelled up to the query [m]
+};
+
+/// Which entries a search may return. Entry i is eligible when i < end_id,
+/// earliest_s <= timestamp_i <= latest_s and it passes the radius gate, when there is one:
+/// the loop policy's gates (temporal exclusion, window, last N entries, uncertainty radius).
+/// The map applies them without visiting every entry: the time limits are a range of ids
+/// (timestamps never decrease with the id), the radius gate looks only at the entries of
+/// the grid cells that the largest radius reaches.
+struct MapGates {
+  std::size_t end_id = std::numeric_limits<std::size_t>::max();
+  double latest_s = std::numeric_limits<double>::infinity();     ///< [s]
+  double earliest_s = -std::numeric_limits<double>::infinity();  ///< [s]
+  std::optional<RadiusGate> radius;
+};
+
+/// Bytes a map holds, by part (capacity of its arrays, not the allocator's overhead).
+struct MapMemory {
+  std::size_t descriptors = 0;  ///< The float rows (in the index when it stores them)
+  std::size_t index = 0;        ///< The index beyond those rows (HNSW: graph links, levels)
+  std::size_t entries = 0;      ///< MapEntry, cloud slots (without the clouds' points)
+  std::size_t grid = 0;         ///< The spatial grid of the radius gate
+  std::size_t clouds = 0;       ///< Points of the verification clouds
+  std::size_t total() const { return descriptors + index + entries + grid + clouds; }
+};
+
 class PlaceMap {
  public:
+  /// Search depth of an HNSW index (faiss efSearch) unless set_ef_search() says otherwise.
+  /// Measured on 128-D maps (docs/benchmarks.md, loop): recall@1 0.99 at 100k entries,
+  /// 0.84 at 1M (efSearch 1024: 0.95, p95 3.2 ms); 1.00 at every size with the radius gate.
+  static constexpr int kDefaultEfSearch = 64;
+
   /// An empty map for descriptors of `describer`; throws lidarpr::Error for an index
   /// factory string FAISS does not know or whose index would need training.
   PlaceMap(DescriberIdentity describer, MapIndexConfig index = {});
@@ -72,11 +123,16 @@ class PlaceMap {
   const float* descriptor(std::int64_t id) const;
   /// The entry's verification cloud, nullptr when none was kept.
   const VerificationCloud* cloud(std::int64_t id) const;
+  /// The same, shared: it stays valid while the caller holds it, whatever the map does.
+  std::shared_ptr<const VerificationCloud> shared_cloud(std::int64_t id) const;
+  /// Replaces entry `id`'s cloud (e.g. by the same points with their normals).
+  void replace_cloud(std::int64_t id, std::shared_ptr<const VerificationCloud> cloud);
 
   /// Entries without a verification cloud (added without their scan, or saved so).
   std::size_t entries_without_cloud() const;
 
-  /// Appends an entry (its descriptor: dimension() floats); returns its id.
+  /// Appends an entry (its descriptor: dimension() floats); returns its id. Its timestamp
+  /// must be finite and not before the last entry's (a bug of the caller's otherwise).
   std::int64_t add(const float* descriptor, const MapEntry& entry,
                    std::optional<VerificationCloud> cloud = std::nullopt);
 
@@ -85,6 +141,23 @@ class PlaceMap {
   /// small eligible sets; otherwise as exact as the approximate index.
   std::vector<Neighbour> search(const float* query, std::size_t k,
                                 const std::vector<std::uint8_t>& eligible = {}) const;
+
+  /// The `k` nearest entries that pass `gates`, nearest first; ties by id. The gates reach
+  /// FAISS as an ID selector (no over-fetching): exact for the Flat index (the same ids and
+  /// distances as search() with the gates' mask) and for eligible sets of up to 4096
+  /// entries or a small share of the map (searched exhaustively); otherwise as exact as
+  /// the approximate index, which never returns an entry the gates exclude.
+  std::vector<Neighbour> search_gated(const float* query, std::size_t k,
+                                      const MapGates& gates) const;
+
+  /// The eligible ids of `gates`, ascending (what search_gated() searches among).
+  std::vector<std::int64_t> eligible_ids(const MapGates& gates) const;
+
+  /// HNSW search depth (faiss efSearch, >= 1); ignored by other indexes. Not saved.
+  void set_ef_search(int ef_search);
+  int ef_search() const { return ef_search_; }
+
+  MapMemory memory() const;
 
   /// Writes the map to folder `dir` atomically (replacing what is there); `extra(folder)`
   /// may add files of the caller's to it first (e.g. a replay's ground-truth poses).
@@ -100,12 +173,36 @@ class PlaceMap {
                        MapIndexConfig index = {});
 
  private:
+  /// Eligible ids as a range [begin, end) of ids, narrowed to `ids` (ascending) when
+  /// `use_ids`; `count` of them.
+  struct Selection {
+    std::size_t begin = 0, end = 0;
+    bool use_ids = false;
+    std::vector<std::int64_t> ids;
+    std::size_t count() const { return use_ids ? ids.size() : end - begin; }
+  };
+  Selection select(const MapGates& gates) const;
+  std::vector<Neighbour> search_selection(const float* query, std::size_t k,
+                                          const Selection& selection) const;
+  std::vector<Neighbour> search_exhaustive(const float* query, std::size_t k,
+                                           const std::vector<std::int64_t>& ids) const;
+  std::vector<Neighbour> search_index(const float* query, std::size_t k, std::size_t count,
+                                      const faiss::IDSelector* selector,
+                                      const std::function<bool(std::int64_t)>& eligible) const;
+  /// The float rows, row-major [size, dimension]: the index's own when it keeps them.
+  const float* rows() const;
+  void add_to_grid(std::int64_t id);
+
   DescriberIdentity describer_;
   MapIndexConfig index_config_;
   std::unique_ptr<faiss::Index> index_;
-  std::vector<float> descriptors_;  ///< row-major [size, dimension]
+  const faiss::IndexFlat* storage_ = nullptr;  ///< The index's float rows, when it has them
+  std::vector<float> descriptors_;  ///< row-major [size, dimension], when storage_ is null
   std::vector<MapEntry> entries_;
-  std::vector<std::optional<VerificationCloud>> clouds_;
+  std::vector<std::shared_ptr<const VerificationCloud>> clouds_;  ///< nullptr: none kept
+  /// Ids of the entries with a pose estimate, by grid cell of their x, y (ascending).
+  std::unordered_map<std::uint64_t, std::vector<std::int64_t>> grid_;
+  int ef_search_ = kDefaultEfSearch;
 };
 
 }  // namespace lidarpr::recognition

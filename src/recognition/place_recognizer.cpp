@@ -214,25 +214,19 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
     }
   }
   const bool gate = policy.radius_gate && context.T_world_sensor.has_value();
-  std::vector<std::uint8_t> eligible(n, 0);
-  const std::size_t recent_begin = n > static_cast<std::size_t>(policy.exclude_recent_entries)
-                                       ? n - static_cast<std::size_t>(policy.exclude_recent_entries)
-                                       : 0;
-  for (std::size_t i = 0; i < recent_begin; ++i) {
-    const MapEntry& e = map_.entry(static_cast<std::int64_t>(i));
-    if (e.timestamp_s > context.timestamp_s - policy.exclude_recent_s) continue;
-    if (policy.window_s > 0 && e.timestamp_s < context.timestamp_s - policy.window_s) continue;
-    if (gate) {
-      if (!e.T_world_sensor) continue;
-      const double radius = policy.radius_m + policy.drift_per_m * (travelled_now - e.travelled_m);
-      const double distance =
-          (context.T_world_sensor->translation() - e.T_world_sensor->translation()).norm();
-      if (distance > radius) continue;
-    }
-    eligible[i] = 1;
+  // The policy's gates, applied by the map without visiting every entry (place_map.h).
+  MapGates gates;
+  gates.end_id = n > static_cast<std::size_t>(policy.exclude_recent_entries)
+                     ? n - static_cast<std::size_t>(policy.exclude_recent_entries)
+                     : 0;
+  gates.latest_s = context.timestamp_s - policy.exclude_recent_s;
+  if (policy.window_s > 0) gates.earliest_s = context.timestamp_s - policy.window_s;
+  if (gate) {
+    gates.radius = RadiusGate{context.T_world_sensor->translation(), policy.radius_m,
+                              policy.drift_per_m, travelled_now};
   }
   const auto neighbours =
-      map_.search(descriptor.data(), static_cast<std::size_t>(policy.top_k), eligible);
+      map_.search_gated(descriptor.data(), static_cast<std::size_t>(policy.top_k), gates);
   std::vector<Candidate> out;
   for (const auto& neighbour : neighbours) {
     const MapEntry& e = map_.entry(neighbour.id);

@@ -187,7 +187,7 @@ FuzzTarget map_target(const std::string& member, const fs::path& scratch) {
     if (i != 2) entry.T_world_sensor = bank.poses[i];  // one entry without a pose estimate
     entry.travelled_m = static_cast<double>(i);
     map.add(bank.descriptors.row(i), entry,
-            recognition::VerificationCloud{{0.5f * static_cast<float>(i), 1, 2, 3, 4, 5}});
+            recognition::VerificationCloud{{0.5f * static_cast<float>(i), 1, 2, 3, 4, 5}, {}});
   }
   map.save(seed_map);
   FuzzTarget target;

@@ -54,7 +54,7 @@ fs::path save_map(const TempDir& work) {
     entry.timestamp_s = i;
     entry.T_world_sensor = at_x(10.0 * i);
     entry.travelled_m = 10.0 * i;
-    map.add(descriptor.data(), entry, VerificationCloud{{0, 0, 0, 1, 1, 1}});
+    map.add(descriptor.data(), entry, VerificationCloud{{0, 0, 0, 1, 1, 1}, {}});
   }
   const fs::path dir = work / "map";
   map.save(dir);

@@ -1,0 +1,279 @@
+// PlaceMap::search_gated against the exhaustive references: the policy's gates applied to
+// every entry as PlaceRecognizer applied them (a mask, searched by PlaceMap::search), and a
+// brute force over that mask. Flat must give the same ids and distances; HNSW must never
+// return an entry the gates exclude. A saved HNSW index is read back, not rebuilt, and a
+// damaged one is refused.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+#include "bank/bank.h"
+#include "core/rng.h"
+#include "recognition/place_map.h"
+#include "support/error_matchers.h"
+#include "support/test_support.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+namespace fs = std::filesystem;
+using lidarpr::testing::message_of;
+using lidarpr::testing::TempDir;
+using ::testing::HasSubstr;
+
+constexpr std::size_t kDimension = 16;
+
+DescriberIdentity identity() {
+  DescriberIdentity id;
+  id.name = "synthetic";
+  id.dimension = kDimension;
+  return id;
+}
+
+std::vector<float> unit_vector(Rng& rng) {
+  std::vector<float> v(kDimension);
+  double norm = 0;
+  for (auto& x : v) {
+    x = static_cast<float>(rng.normal());
+    norm += x * x;
+  }
+  for (auto& x : v) x = static_cast<float>(x / std::sqrt(norm));
+  return v;
+}
+
+/// `n` entries 0.1 s and 1 m apart around a 500 m square loop (laps), every 7th without a
+/// pose estimate, every 50th a copy of the descriptor before (ties to break by id), and a
+/// run of equal timestamps.
+PlaceMap make_map(const std::string& factory, std::size_t n) {
+  PlaceMap map(identity(), MapIndexConfig{factory});
+  Rng rng(5);
+  std::vector<float> previous;
+  double travelled = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::vector<float> d = i % 50 == 1 ? previous : unit_vector(rng);
+    MapEntry e;
+    e.frame_id = static_cast<std::int64_t>(i);
+    e.timestamp_s = i >= 100 && i < 110 ? 10.0 : 0.1 * static_cast<double>(i);
+    if (i % 7 != 3) {
+      const double s = std::fmod(static_cast<double>(i), 500.0);
+      Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+      pose.translation() = Eigen::Vector3d(s < 250 ? s : 250, s < 250 ? 0 : s - 250, 0.5);
+      e.T_world_sensor = pose;
+    }
+    travelled += 1.0;
+    e.travelled_m = travelled;
+    map.add(d.data(), e);
+    previous = d;
+  }
+  return map;
+}
+
+/// The gates applied to every entry, as PlaceRecognizer::query_locked did.
+std::vector<std::uint8_t> naive_mask(const PlaceMap& map, const MapGates& g) {
+  std::vector<std::uint8_t> mask(map.size(), 0);
+  for (std::size_t i = 0; i < map.size() && i < g.end_id; ++i) {
+    const MapEntry& e = map.entry(static_cast<std::int64_t>(i));
+    if (e.timestamp_s > g.latest_s) continue;
+    if (e.timestamp_s < g.earliest_s) continue;
+    if (g.radius) {
+      if (!e.T_world_sensor) continue;
+      const double radius =
+          g.radius->radius_m + g.radius->drift_per_m * (g.radius->travelled_m - e.travelled_m);
+      const double distance = (g.radius->centre_world - e.T_world_sensor->translation()).norm();
+      if (distance > radius) continue;
+    }
+    mask[i] = 1;
+  }
+  return mask;
+}
+
+/// Brute force over the mask, nearest first, ties by id (distances in double).
+std::vector<std::int64_t> brute_force(const PlaceMap& map, const float* query, std::size_t k,
+                                      const std::vector<std::uint8_t>& mask) {
+  std::vector<std::pair<double, std::int64_t>> all;
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    if (mask[i] == 0) continue;
+    const float* row = map.descriptor(static_cast<std::int64_t>(i));
+    double d = 0;
+    for (std::size_t j = 0; j < kDimension; ++j) d += (query[j] - row[j]) * (query[j] - row[j]);
+    all.emplace_back(d, static_cast<std::int64_t>(i));
+  }
+  std::sort(all.begin(), all.end());
+  std::vector<std::int64_t> ids;
+  for (std::size_t r = 0; r < std::min(k, all.size()); ++r) ids.push_back(all[r].second);
+  return ids;
+}
+
+RadiusGate radius_gate(double x, double y, double radius_m, double drift_per_m = 0,
+                       double travelled_m = 20001) {
+  return {Eigen::Vector3d(x, y, 0), radius_m, drift_per_m, travelled_m};
+}
+
+/// Gates from every regime: none, time only (large ranges), last entries, radius gates
+/// keeping a few, thousands, or (with drift) most entries, and ones keeping nothing.
+std::vector<MapGates> gate_cases() {
+  std::vector<MapGates> cases(12);
+  cases[1].latest_s = 1970.0;
+  cases[2].latest_s = 1500.05;
+  cases[2].earliest_s = 300.0;
+  cases[3].end_id = 15000;
+  cases[3].latest_s = 10.0;  // the run of equal timestamps
+  cases[4].latest_s = 1970.0;
+  cases[4].radius = radius_gate(120.3, 0.4, 10);
+  cases[5].latest_s = 1970.0;
+  cases[5].radius = radius_gate(250, 100, 60);  // about 120 of every 500 entries
+  cases[6].latest_s = 1970.0;
+  cases[6].radius = radius_gate(30, 0, 5, 0.02);  // grows to 400 m for the first entries
+  cases[7].radius = radius_gate(1e7, 1e7, 10);    // far from every entry
+  cases[8].latest_s = -1;                         // before every entry
+  cases[9].end_id = 0;
+  cases[10].radius = radius_gate(0, 0, 1e9);  // wider than the map: every cell visited
+  cases[11].latest_s = 1970.0;
+  cases[11].radius = radius_gate(120, 0, 10);
+  cases[11].radius->centre_world.z() = 0.5;
+  return cases;
+}
+
+constexpr std::size_t kEntries = 20000;
+
+TEST(PlaceMapSearch, FlatWithGatesGivesTheExhaustiveResultsExactly) {
+  const PlaceMap map = make_map("Flat", kEntries);
+  Rng rng(9);
+  for (const MapGates& gates : gate_cases()) {
+    const auto mask = naive_mask(map, gates);
+    std::vector<std::int64_t> expected_ids;
+    for (std::size_t i = 0; i < mask.size(); ++i) {
+      if (mask[i] != 0) expected_ids.push_back(static_cast<std::int64_t>(i));
+    }
+    EXPECT_EQ(map.eligible_ids(gates), expected_ids);
+    for (int q = 0; q < 8; ++q) {
+      // Half the queries are stored descriptors (distance 0, and a tie with the copies).
+      const std::vector<float> query =
+          q % 2 == 0 ? unit_vector(rng)
+                     : std::vector<float>(map.descriptor(1 + 50 * q),
+                                          map.descriptor(1 + 50 * q) + kDimension);
+      for (const std::size_t k : {std::size_t{1}, std::size_t{5}, std::size_t{120}}) {
+        const auto gated = map.search_gated(query.data(), k, gates);
+        const auto exhaustive = map.search(query.data(), k, mask);
+        ASSERT_EQ(gated.size(), exhaustive.size());
+        ASSERT_EQ(gated.size(), std::min(k, expected_ids.size()));
+        for (std::size_t r = 0; r < gated.size(); ++r) {
+          EXPECT_EQ(gated[r].id, exhaustive[r].id) << "rank " << r << ", k " << k;
+          EXPECT_EQ(gated[r].distance, exhaustive[r].distance);
+        }
+        std::vector<std::int64_t> ids;
+        for (const auto& n : gated) ids.push_back(n.id);
+        EXPECT_EQ(ids, brute_force(map, query.data(), k, mask)) << "k " << k;
+      }
+    }
+  }
+}
+
+TEST(PlaceMapSearch, TiesAreBrokenById) {
+  const PlaceMap map = make_map("Flat", kEntries);
+  MapGates gates;
+  gates.latest_s = 1970.0;
+  const std::vector<float> query(map.descriptor(50 * 7), map.descriptor(50 * 7) + kDimension);
+  const auto found = map.search_gated(query.data(), 2, gates);
+  ASSERT_EQ(found.size(), 2u);
+  EXPECT_EQ(found[0].id, 350);  // entry 351 is its copy: the same distance, 0
+  EXPECT_EQ(found[1].id, 351);
+  EXPECT_EQ(found[0].distance, found[1].distance);
+}
+
+TEST(PlaceMapSearch, HnswNeverReturnsAnIneligibleEntry) {
+  PlaceMap map = make_map("HNSW32", kEntries);
+  Rng rng(13);
+  std::size_t queries = 0, same_first = 0;
+  for (const MapGates& gates : gate_cases()) {
+    const auto mask = naive_mask(map, gates);
+    const auto eligible = static_cast<std::size_t>(std::count(mask.begin(), mask.end(), 1));
+    for (int q = 0; q < 8; ++q) {
+      const auto query = unit_vector(rng);
+      for (const int ef : {1, 64}) {
+        map.set_ef_search(ef);
+        const auto found = map.search_gated(query.data(), 5, gates);
+        ASSERT_EQ(found.size(), std::min<std::size_t>(5, eligible));
+        for (std::size_t r = 0; r < found.size(); ++r) {
+          EXPECT_EQ(mask[static_cast<std::size_t>(found[r].id)], 1) << "id " << found[r].id;
+          if (r > 0) {
+            EXPECT_LE(found[r - 1].distance, found[r].distance);
+          }
+        }
+        if (ef == 64 && !found.empty()) {
+          ++queries;
+          same_first += found[0].id == brute_force(map, query.data(), 1, mask)[0] ? 1 : 0;
+        }
+      }
+    }
+  }
+  EXPECT_GE(static_cast<double>(same_first), 0.9 * static_cast<double>(queries));
+}
+
+TEST(PlaceMapSearch, EmptyMapAndZeroK) {
+  const PlaceMap empty(identity(), MapIndexConfig{"HNSW32"});
+  const auto query = std::vector<float>(kDimension, 0.25f);
+  EXPECT_TRUE(empty.search_gated(query.data(), 5, MapGates{}).empty());
+  EXPECT_TRUE(empty.eligible_ids(MapGates{}).empty());
+  const PlaceMap map = make_map("Flat", 10);
+  EXPECT_TRUE(map.search_gated(query.data(), 0, MapGates{}).empty());
+  EXPECT_EQ(map.search_gated(query.data(), 50, MapGates{}).size(), 10u);
+}
+
+TEST(PlaceMapSearch, ASavedHnswIndexIsReadBackAndTheMapStaysABank) {
+  TempDir work;
+  const PlaceMap map = make_map("HNSW32", 6000);
+  const fs::path dir = work / "map";
+  map.save(dir);
+  ASSERT_TRUE(fs::exists(dir / "map_index.faiss"));
+  EXPECT_EQ(bank::read_bank(dir).size(), 6000u);  // index.faiss is still the exact Flat one
+
+  const PlaceMap loaded = PlaceMap::load(dir, identity(), MapIndexConfig{"HNSW32"});
+  Rng rng(17);
+  MapGates gates;
+  gates.latest_s = 500.0;
+  for (int q = 0; q < 20; ++q) {
+    const auto query = unit_vector(rng);
+    const auto before = map.search_gated(query.data(), 5, gates);
+    const auto after = loaded.search_gated(query.data(), 5, gates);
+    ASSERT_EQ(before.size(), after.size());
+    for (std::size_t r = 0; r < before.size(); ++r) {
+      EXPECT_EQ(before[r].id, after[r].id);  // the same graph, not a rebuilt one
+      EXPECT_EQ(before[r].distance, after[r].distance);
+    }
+  }
+  EXPECT_GT(loaded.memory().index, 6000u * 64 * sizeof(int));  // the graph: >= 64 links each
+  // Another factory: the saved index is of another kind and is rebuilt.
+  EXPECT_EQ(PlaceMap::load(dir, identity(), MapIndexConfig{"HNSW16"}).size(), 6000u);
+  EXPECT_EQ(PlaceMap::load(dir, identity(), MapIndexConfig{"Flat"}).size(), 6000u);
+}
+
+TEST(PlaceMapSearch, ADamagedOrForeignSavedIndexIsRefused) {
+  TempDir work;
+  make_map("HNSW32", 300).save(work / "small");
+  make_map("HNSW32", 400).save(work / "map");
+  fs::copy_file(work / "small" / "map_index.faiss", work / "map" / "map_index.faiss",
+                fs::copy_options::overwrite_existing);
+  EXPECT_THAT(message_of([&] { PlaceMap::load(work / "map", identity(), {"HNSW32"}); }),
+              HasSubstr("map_index.faiss: indexes 300 entries, but descriptors.npy holds 400"));
+  fs::resize_file(work / "map" / "map_index.faiss", 1000);
+  EXPECT_THAT(message_of([&] { PlaceMap::load(work / "map", identity(), {"HNSW32"}); }),
+              HasSubstr("map_index.faiss: not a FAISS index"));
+}
+
+TEST(PlaceMapSearch, ANonMonotonicTimestampIsABug) {
+  PlaceMap map(identity());
+  const auto d = std::vector<float>(kDimension, 0.25f);
+  MapEntry e;
+  e.timestamp_s = 2;
+  map.add(d.data(), e);
+  e.timestamp_s = 1;
+  EXPECT_ANY_THROW(map.add(d.data(), e));
+}
+
+}  // namespace
+}  // namespace lidarpr::recognition

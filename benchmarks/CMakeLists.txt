@@ -25,3 +25,5 @@ target_compile_definitions(recognition_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_P
 lidarpr_add_benchmark(map_bench map_bench.cpp LIBS lidarpr::recognition)
 lidarpr_add_benchmark(scancontext_bench scancontext_bench.cpp
   LIBS lidarpr::scancontext lidarpr_test_support faiss)
+lidarpr_add_benchmark(verification_bench verification_bench.cpp
+  LIBS lidarpr::recognition lidarpr_test_support)

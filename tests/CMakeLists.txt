@@ -39,6 +39,7 @@ lidarpr_add_test(core
   core/distribution_test.cpp
   core/npz_test.cpp
   core/file_lock_test.cpp
+  core/serial_worker_test.cpp
   LIBS lidarpr::core GTest::gmock)
 
 lidarpr_add_test(config
@@ -181,6 +182,7 @@ lidarpr_add_test(recognition
   recognition/place_map_search_test.cpp
   recognition/recognizer_test.cpp
   recognition/threshold_calibration_test.cpp
+  recognition/verification_test.cpp
   model/model_fixture.cpp
   LIBS lidarpr::recognition lidarpr::sim GTest::gmock)
 target_include_directories(test_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})

@@ -77,6 +77,7 @@ py::dict times_of(const recognition::StageTimes& t) {
   d["describe_ms"] = t.describe_ms;
   d["search_ms"] = t.search_ms;
   d["verify_ms"] = t.verify_ms;
+  d["queue_ms"] = t.queue_ms;
   d["total_ms"] = t.total_ms();
   return d;
 }
@@ -103,6 +104,8 @@ void bind_results(py::module_& m) {
       .def_readonly("fitness", &VerificationResult::fitness,
                     "Mean squared distance of those inliers [m^2].")
       .def_readonly("accepted", &VerificationResult::accepted)
+      .def_readonly("iterations", &VerificationResult::iterations,
+                    "Registration iterations (fast_gicp; 0 for PCL's methods).")
       .def_property_readonly(
           "T_candidate_query",
           [](const VerificationResult& v) { return matrix_of(v.T_candidate_query); },
@@ -115,13 +118,20 @@ void bind_results(py::module_& m) {
       .def_readonly("verification", &LoopDecision::verification,
                     "The geometric verification when the candidate was verified, or None.")
       .def_readonly("reason", &LoopDecision::reason, "Why it was not accepted; '' when it was.")
+      .def_readonly("pending", &LoopDecision::pending,
+                    "The candidate waits for verification in the worker; take_verified() "
+                    "gives the verified decision (same id) later.")
+      .def_readonly("process_ms", &LoopDecision::process_ms, "Wall time of process() [ms].")
+      .def_readonly("decided_ms", &LoopDecision::decided_ms,
+                    "From the start of process() until the decision was final [ms].")
       .def_property_readonly(
           "times", [](const LoopDecision& d) { return times_of(d.times); },
           "Wall time of each stage [ms] and their total.")
       .def("__repr__", [](const LoopDecision& d) {
         return "<LoopDecision id " + std::to_string(d.id) +
-               (d.accepted ? " accepted: entry " + std::to_string(d.candidate->id)
-                           : " rejected: " + d.reason) +
+               (d.pending    ? " pending: entry " + std::to_string(d.candidate->id)
+                : d.accepted ? " accepted: entry " + std::to_string(d.candidate->id)
+                             : " rejected: " + d.reason) +
                ">";
       });
 }
@@ -238,7 +248,17 @@ void bind_recognizer(py::module_& m) {
           py::arg("frame_id") = py::none(),
           "Describes the scan, queries the map, accepts the best candidate below the "
           "threshold (verified when the policy verifies) and adds the scan. Returns a "
-          "LoopDecision.")
+          "LoopDecision: pending when its candidate is verified in the worker "
+          "(loop.policy.verification.asynchronous), see take_verified().")
+      .def("take_verified", &PlaceRecognizer::take_verified,
+           py::call_guard<py::gil_scoped_release>(),
+           "The verified decisions the worker delivered since the last call, in the order "
+           "verified (a list of LoopDecision).")
+      .def("wait_verified", &PlaceRecognizer::wait_verified,
+           py::call_guard<py::gil_scoped_release>(),
+           "Blocks until every verification queued so far has been delivered.")
+      .def_property_readonly("pending_verifications", &PlaceRecognizer::pending_verifications,
+                             "Verifications queued or running.")
       .def(
           "save",
           [](const PlaceRecognizer& r, const std::filesystem::path& folder) {

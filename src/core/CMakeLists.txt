@@ -18,6 +18,7 @@ add_library(lidarpr_core STATIC
   progress.cpp
   rng.cpp
   run_directory.cpp
+  serial_worker.cpp
   ${LIDARPR_VERSION_CPP})
 add_dependencies(lidarpr_core lidarpr_version_info)
 set_source_files_properties(${LIDARPR_VERSION_CPP} PROPERTIES GENERATED TRUE)

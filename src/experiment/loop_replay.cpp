@@ -8,6 +8,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <unordered_map>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -127,6 +128,13 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
   recognition::OdometryDrift drift(config.loop.odometry,
                                    Rng(config.seed).derive("loop.odometry").derive(sequence.id()));
   std::vector<ReplayRow> rows;
+  // Verified decisions of the worker replace the pending ones process() returned.
+  std::unordered_map<std::int64_t, std::size_t> row_of_id;
+  const auto take_verified = [&] {
+    for (auto& verified : recognizer.take_verified()) {
+      rows.at(row_of_id.at(verified.id)).decision = std::move(verified);
+    }
+  };
   ProgressBar bar("loop " + sequence.id(), sequence.size(), config.output.progress);
   const auto wall_start = std::chrono::steady_clock::now();
   const double first_stamp = sequence.empty() ? 0 : sequence.frame(0).timestamp_s;
@@ -167,9 +175,13 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
       row.correct = row.truth_distance_m < tau;
     }
     truth.push_back(position);
+    row_of_id[row.decision.id] = rows.size();
     rows.push_back(std::move(row));
+    take_verified();
     bar.advance();
   }
+  recognizer.wait_verified();
+  take_verified();
   bar.finish();
   return rows;
 }
@@ -225,8 +237,11 @@ void write_rows(const fs::path& run_dir, const std::vector<ReplayRow>& rows) {
       "frame_id,timestamp_s,candidate_frame_id,descriptor_distance,pose_distance_m,gate_radius_m,"
       "accepted,reason,verified,overlap,fitness_m2,rel_x_m,rel_y_m,rel_z_m,rel_yaw_deg,"
       "truth_distance_m,true_revisit_exists,correct\n";
+  // total_ms: what the sensor's thread waits (reading the scan and process()); decided_ms:
+  // until the decision is final (a verification in the worker delivered).
   std::string latency =
-      "frame_id,read_ms,preprocess_ms,project_ms,describe_ms,search_ms,verify_ms,total_ms\n";
+      "frame_id,read_ms,preprocess_ms,project_ms,describe_ms,search_ms,verify_ms,queue_ms,"
+      "total_ms,decided_ms\n";
   for (const ReplayRow& r : rows) {
     const auto& d = r.decision;
     std::string candidate = ",,,";
@@ -250,9 +265,10 @@ void write_rows(const fs::path& run_dir, const std::vector<ReplayRow>& rows) {
                          candidate, d.accepted ? 1 : 0, reason, verification, r.truth_distance_m,
                          r.revisit_exists ? 1 : 0, r.correct ? 1 : 0);
     const auto& t = d.times;
-    latency += fmt::format("{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame_id,
-                           r.read_ms, t.preprocess_ms, t.project_ms, t.describe_ms, t.search_ms,
-                           t.verify_ms, r.read_ms + t.total_ms());
+    latency += fmt::format("{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
+                           r.frame_id, r.read_ms, t.preprocess_ms, t.project_ms, t.describe_ms,
+                           t.search_ms, t.verify_ms, t.queue_ms, r.read_ms + d.process_ms,
+                           r.read_ms + d.decided_ms);
   }
   atomic_write_file(run_dir / "loops.csv", loops);
   atomic_write_file(run_dir / "latency.csv", latency);
@@ -319,11 +335,13 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   summary.scans = rows.size();
   summary.threshold = *recognizer->policy().threshold;
   summary.scans_per_second = seconds > 0 ? static_cast<double>(rows.size()) / seconds : 0;
-  std::vector<double> totals, reads, preprocess, project, describe, search, verify;
+  std::vector<double> totals, decided, reads, preprocess, project, describe, search, verify, queue;
   std::vector<eval::LoopEdge> edges;
+  std::size_t queue_full = 0;
   for (const ReplayRow& r : rows) {
     const auto& d = r.decision;
     const bool accepted = d.accepted;
+    if (d.reason.rfind("verification queue full", 0) == 0) ++queue_full;
     if (accepted && r.correct) {
       ++summary.counts.true_positives;
     } else if (accepted) {
@@ -343,9 +361,12 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
     describe.push_back(d.times.describe_ms);
     search.push_back(d.times.search_ms);
     verify.push_back(d.times.verify_ms);
-    totals.push_back(r.read_ms + d.times.total_ms());
+    queue.push_back(d.times.queue_ms);
+    totals.push_back(r.read_ms + d.process_ms);
+    decided.push_back(r.read_ms + d.decided_ms);
   }
   summary.total = summarize(totals);
+  summary.decided = summarize(decided);
   write_rows(run_dir, rows);
   const auto& c = summary.counts;
   const nlohmann::json metrics = {
@@ -371,7 +392,13 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
         {"describe", latency_json(summarize(describe))},
         {"search", latency_json(summarize(search))},
         {"verify", latency_json(summarize(verify))},
-        {"total", latency_json(summary.total)}}},
+        {"queue", latency_json(summarize(queue))},
+        {"total", latency_json(summary.total)},
+        {"decided", latency_json(summary.decided)}}},
+      {"verification",
+       {{"asynchronous", recognizer->policy().verification.asynchronous},
+        {"queue_capacity", recognizer->policy().verification.queue_capacity},
+        {"rejected_queue_full", queue_full}}},
       {"lidarpr_version", version_string()}};
   atomic_write_file(run_dir / "metrics.json", metrics.dump(2) + "\n");
   if (config.eval.plots && !truth.empty()) {
@@ -389,10 +416,11 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   fmt::print(
       "{}: {} scans at {:.1f} scans/s; accepted {} closures ({} true, {} false), missed {}: "
       "precision {:.3f}, recall {:.3f} (threshold {:.4f}); latency p50 {:.1f} ms, p95 {:.1f} ms, "
-      "max {:.1f} ms\n",
+      "max {:.1f} ms (decided: p50 {:.1f} ms, p95 {:.1f} ms)\n",
       sequence->id(), rows.size(), summary.scans_per_second, c.true_positives + c.false_positives,
       c.true_positives, c.false_positives, c.false_negatives, c.precision(), c.recall(),
-      summary.threshold, summary.total.p50, summary.total.p95, summary.total.max);
+      summary.threshold, summary.total.p50, summary.total.p95, summary.total.max,
+      summary.decided.p50, summary.decided.p95);
   return summary;
 }
 

@@ -49,7 +49,8 @@ struct LoopReplaySummary {
   std::size_t scans = 0;
   recognition::ClosureCounts counts;
   double threshold = 0;
-  LatencySummary total;         ///< Read to decision
+  LatencySummary total;         ///< Reading the scan and process(): what the sensor's thread waits
+  LatencySummary decided;       ///< Reading the scan until the decision is final (verified)
   double scans_per_second = 0;  ///< Sustained over the replay (wall time)
 };
 

@@ -3,6 +3,8 @@
 # the loop-closure policy and geometric verification. No YAML, no CLI, no run folders:
 # a robot's process links it directly (installed as part of lidarpr::lidarpr).
 add_library(lidarpr_recognition STATIC
+  geometric_verification.cpp
+  gicp.cpp
   model_scan_describer.cpp
   odometry_drift.cpp
   place_map.cpp

@@ -1,21 +1,14 @@
-// Geometric verification in a build without PCL (LIDARPR_WITH_PCL=OFF): the place
-// recognizer calls these only when loop.verification.method is icp or gicp.
+// PCL's registration in a build without PCL (LIDARPR_WITH_PCL=OFF): the recognizer calls it
+// only when loop.policy.verification.method is icp or gicp; fast_gicp needs no PCL.
 #include "core/build_features.h"
-#include "recognition/geometric_verification.h"
+#include "recognition/pcl_registration.h"
 
 namespace lidarpr::recognition {
 
-namespace {
-constexpr const char* kInstead = "set loop.verification.method: none, or build with PCL";
-}  // namespace
-
-VerificationCloud verification_cloud(const data::Scan&, double) {
-  build::fail_without("PCL", "loop.verification (ICP/GICP)", kInstead);
-}
-
-VerificationResult verify(const VerificationCloud&, const VerificationCloud&,
-                          const Eigen::Isometry3d&, const VerificationConfig&) {
-  build::fail_without("PCL", "loop.verification (ICP/GICP)", kInstead);
+PclRegistration register_with_pcl(const VerificationCloud&, const VerificationCloud&,
+                                  const Eigen::Isometry3d&, const VerificationConfig&) {
+  build::fail_without("PCL", "loop.policy.verification.method icp and gicp",
+                      "use method fast_gicp (lidarpr's own), or build with PCL");
 }
 
 }  // namespace lidarpr::recognition

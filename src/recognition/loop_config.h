@@ -13,9 +13,10 @@
 namespace lidarpr::recognition {
 
 enum class VerificationMethod {
-  kNone,  ///< Accept on the descriptor distance alone
-  kIcp,   ///< PCL IterativeClosestPoint (point to point)
-  kGicp,  ///< PCL GeneralizedIterativeClosestPoint (plane to plane)
+  kNone,      ///< Accept on the descriptor distance alone
+  kIcp,       ///< PCL IterativeClosestPoint (point to point)
+  kGicp,      ///< PCL GeneralizedIterativeClosestPoint (plane to plane)
+  kFastGicp,  ///< lidarpr's GICP (gicp.h): plane to plane, normals kept per place, no PCL
 };
 
 /// Geometric verification of an accepted candidate: the current scan is registered onto
@@ -34,9 +35,20 @@ struct VerificationConfig {
   /// convergence, which should exceed the error of the initial relative pose.
   double max_correspondence_m = 2.0;
   int max_iterations = 50;
+  /// fast_gicp: each point's plane is fitted to this many nearest points of its cloud.
+  int normal_neighbours = 20;
   double inlier_distance_m = 0.5;  ///< [m]
   double min_overlap = 0.5;        ///< Share of the query's points that are inliers
   double max_fitness = 0.1;        ///< Mean squared inlier distance [m^2]
+  /// Verify in the recognizer's worker thread: process() returns at once with the decision
+  /// pending, and the verified decision is delivered later (place_recognizer.h). false:
+  /// process() verifies before it returns.
+  bool asynchronous = true;
+  /// Verifications waiting for the worker at most. A candidate arriving when that many wait
+  /// is rejected unverified at once (reason "verification queue full"): the scans of one
+  /// revisit come in runs, so a later scan of the run gets its turn, and the delay of a
+  /// delivered decision stays bounded by about queue_capacity verifications.
+  int queue_capacity = 8;
 };
 
 /// The largest acceptance threshold that means something: squared L2 distances between

@@ -53,6 +53,8 @@ void check_policy(const LoopPolicy& p) {
     require(v.max_correspondence_m > 0, "verification.max_correspondence_m", v.max_correspondence_m,
             "> 0");
     require(v.max_iterations >= 1, "verification.max_iterations", v.max_iterations, ">= 1");
+    require(v.normal_neighbours >= 3, "verification.normal_neighbours", v.normal_neighbours,
+            ">= 3");
     require(v.max_fitness > 0, "verification.max_fitness", v.max_fitness, "> 0");
     require(v.inlier_distance_m > 0, "verification.inlier_distance_m", v.inlier_distance_m, "> 0");
     require(v.min_overlap >= 0 && v.min_overlap <= 1, "verification.min_overlap", v.min_overlap,
@@ -69,7 +71,14 @@ PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopP
   check_policy(policy_);
 }
 
-PlaceRecognizer::~PlaceRecognizer() = default;
+PlaceRecognizer::~PlaceRecognizer() {
+  // The queued verifications are run and delivered while everything they use still exists.
+  std::shared_ptr<SerialWorker> last;
+  {
+    std::lock_guard lock(worker_mutex_);
+    last = std::move(worker_);
+  }
+}
 
 const DescriberIdentity& PlaceRecognizer::describer() const {
   return describer_->identity();
@@ -130,22 +139,32 @@ std::int64_t PlaceRecognizer::add(const data::Scan& scan,
     check_entry(T_world_sensor, timestamp_s);  // before the (slow) description
   }
   const auto descriptor = describe(scan);
+  auto cloud = cloud_for(&scan, policy());
   std::unique_lock lock(map_mutex_);
-  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, &scan);
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
 }
 
 std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
                                   const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                   double timestamp_s, std::optional<std::int64_t> frame_id,
                                   const data::Scan* scan) {
+  auto cloud = cloud_for(scan, policy());
   std::unique_lock lock(map_mutex_);
-  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, scan);
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
+}
+
+std::optional<VerificationCloud> PlaceRecognizer::cloud_for(const data::Scan* scan,
+                                                            const LoopPolicy& policy) {
+  if (scan == nullptr || policy.verification.method == VerificationMethod::kNone) {
+    return std::nullopt;
+  }
+  return verification_cloud(*scan, policy.verification.voxel_size_m);
 }
 
 std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
                                          const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                          double timestamp_s, std::optional<std::int64_t> frame_id,
-                                         const data::Scan* scan) {
+                                         std::optional<VerificationCloud> cloud) {
   if (descriptor.size() != map_.dimension()) {
     fail("a descriptor of {} values cannot join a map of {}-dimensional descriptors ({})",
          descriptor.size(), map_.dimension(), describer().name);
@@ -165,10 +184,6 @@ std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
       entry.travelled_m +=
           (T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
     }
-  }
-  std::optional<VerificationCloud> cloud;
-  if (scan != nullptr && policy_.verification.method != VerificationMethod::kNone) {
-    cloud = verification_cloud(*scan, policy_.verification.voxel_size_m);
   }
   return map_.add(descriptor.data(), entry, std::move(cloud));
 }
@@ -249,6 +264,7 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
 LoopDecision PlaceRecognizer::process(const data::Scan& scan,
                                       const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                       double timestamp_s, std::optional<std::int64_t> frame_id) {
+  const auto start = std::chrono::steady_clock::now();
   LoopPolicy policy;
   {
     std::shared_lock lock(map_mutex_);
@@ -262,49 +278,162 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
   }
   LoopDecision decision;
   const auto descriptor = describe(scan, &decision.times);
-  std::unique_lock lock(map_mutex_);
-  const auto candidates =
-      query_locked(descriptor, {timestamp_s, T_world_sensor}, policy, &decision.times.search_ms);
-  if (candidates.empty()) {
-    decision.reason = "no candidate passed the gates";
-  } else {
-    decision.candidate = candidates.front();
-    const float distance = decision.candidate->descriptor_distance;
-    if (!(distance < *policy.threshold)) {
-      decision.reason = fmt::format("descriptor distance {:.4f} >= threshold {:.4f}", distance,
-                                    *policy.threshold);
-    } else if (policy.verification.method == VerificationMethod::kNone) {
-      decision.accepted = true;
+  const auto cloud_start = std::chrono::steady_clock::now();
+  auto cloud = cloud_for(&scan, policy);
+  decision.times.verify_ms += milliseconds_since(cloud_start);
+  std::optional<VerificationJob> job;
+  {
+    std::unique_lock lock(map_mutex_);
+    const auto candidates =
+        query_locked(descriptor, {timestamp_s, T_world_sensor}, policy, &decision.times.search_ms);
+    if (candidates.empty()) {
+      decision.reason = "no candidate passed the gates";
     } else {
-      const VerificationCloud* target = map_.cloud(decision.candidate->id);
-      if (target == nullptr || target->size() == 0) {
-        decision.reason = "verification: the candidate has no cloud (added without its scan)";
+      decision.candidate = candidates.front();
+      const float distance = decision.candidate->descriptor_distance;
+      if (!(distance < *policy.threshold)) {
+        decision.reason = fmt::format("descriptor distance {:.4f} >= threshold {:.4f}", distance,
+                                      *policy.threshold);
+      } else if (policy.verification.method == VerificationMethod::kNone) {
+        decision.accepted = true;
       } else {
-        const auto start = std::chrono::steady_clock::now();
-        const VerificationCloud source = verification_cloud(scan, policy.verification.voxel_size_m);
-        const MapEntry& candidate = map_.entry(decision.candidate->id);
-        Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
-        if (T_world_sensor && candidate.T_world_sensor) {
-          initial = candidate.T_world_sensor->inverse() * *T_world_sensor;
-        }
-        decision.verification = verify(source, *target, initial, policy.verification);
-        decision.times.verify_ms += milliseconds_since(start);
-        decision.accepted = decision.verification->accepted;
-        if (!decision.accepted) {
-          const auto& v = *decision.verification;
-          const auto& c = policy.verification;
-          decision.reason =
-              !v.converged ? std::string("verification: the registration did not converge")
-              : v.overlap < c.min_overlap
-                  ? fmt::format("verification: overlap {:.3f} < {:.3f}", v.overlap, c.min_overlap)
-                  : fmt::format("verification: fitness {:.4f} m^2 > {:.4f} m^2", v.fitness,
-                                c.max_fitness);
+        const VerificationCloud* target = map_.cloud(decision.candidate->id);
+        if (target == nullptr || target->size() == 0) {
+          decision.reason = "verification: the candidate has no cloud (added without its scan)";
+        } else {
+          const MapEntry& candidate = map_.entry(decision.candidate->id);
+          job.emplace();
+          if (T_world_sensor && candidate.T_world_sensor) {
+            job->initial_T_candidate_query = candidate.T_world_sensor->inverse() * *T_world_sensor;
+          }
+          job->config = policy.verification;
+          job->process_start = start;
         }
       }
     }
+    decision.id = add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
   }
-  decision.id = add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, &scan);
+  if (job && !policy.verification.asynchronous) {
+    job->decision = std::move(decision);
+    job->submitted = std::chrono::steady_clock::now();
+    decision = run_verification(*job);
+  } else if (job) {
+    decision.pending = true;
+    decision.process_ms = milliseconds_since(start);
+    job->decision = decision;
+    job->submitted = std::chrono::steady_clock::now();
+    const auto capacity = static_cast<std::size_t>(policy.verification.queue_capacity);
+    if (!worker(capacity)->try_submit(
+            [this, queued = std::move(*job)] { deliver(run_verification(queued)); })) {
+      decision.pending = false;
+      decision.reason = fmt::format(
+          "verification queue full ({} waiting): the candidate was rejected unverified", capacity);
+    }
+  }
+  decision.process_ms = milliseconds_since(start);
+  if (!decision.pending) decision.decided_ms = decision.process_ms;
   return decision;
+}
+
+LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
+  LoopDecision decision = job.decision;
+  const auto begin = std::chrono::steady_clock::now();
+  decision.times.queue_ms =
+      std::chrono::duration<double, std::milli>(begin - job.submitted).count();
+  try {
+    const auto query = prepared_cloud(decision.id, job.config);
+    const auto target = prepared_cloud(decision.candidate->id, job.config);
+    decision.verification = verify(*query, *target, job.initial_T_candidate_query, job.config);
+    const auto& v = *decision.verification;
+    const auto& c = job.config;
+    decision.accepted = v.accepted;
+    decision.reason =
+        v.accepted     ? std::string()
+        : !v.converged ? std::string("verification: the registration did not converge")
+        : v.overlap < c.min_overlap
+            ? fmt::format("verification: overlap {:.3f} < {:.3f}", v.overlap, c.min_overlap)
+            : fmt::format("verification: fitness {:.4f} m^2 > {:.4f} m^2", v.fitness,
+                          c.max_fitness);
+  } catch (const std::exception& error) {
+    decision.accepted = false;
+    decision.reason = fmt::format("verification failed: {}", error.what());
+  }
+  decision.times.verify_ms += milliseconds_since(begin);
+  decision.pending = false;
+  decision.decided_ms = milliseconds_since(job.process_start);
+  return decision;
+}
+
+std::shared_ptr<const VerificationCloud> PlaceRecognizer::prepared_cloud(
+    std::int64_t id, const VerificationConfig& config) {
+  std::shared_ptr<const VerificationCloud> cloud;
+  {
+    std::shared_lock lock(map_mutex_);
+    cloud = map_.shared_cloud(id);
+  }
+  if (cloud == nullptr) fail("map entry {} has no verification cloud", id);
+  VerificationCloud prepared;
+  prepared.xyz = cloud->xyz;
+  prepared.normals = cloud->normals;
+  prepare_for_registration(prepared, config);
+  if (prepared.normals.size() == cloud->normals.size()) return cloud;  // nothing was missing
+  auto kept = std::make_shared<const VerificationCloud>(std::move(prepared));
+  std::unique_lock lock(map_mutex_);
+  map_.replace_cloud(id, kept);
+  return kept;
+}
+
+void PlaceRecognizer::deliver(LoopDecision decision) {
+  std::function<void(const LoopDecision&)> callback;
+  {
+    std::lock_guard lock(delivered_mutex_);
+    if (!on_verified_) {
+      delivered_.push_back(std::move(decision));
+      return;
+    }
+    callback = on_verified_;
+  }
+  try {
+    callback(decision);
+  } catch (const std::exception& error) {
+    spdlog::error("the on_verified callback threw for entry {}: {}", decision.id, error.what());
+  }
+}
+
+std::shared_ptr<SerialWorker> PlaceRecognizer::worker(std::size_t capacity) {
+  std::shared_ptr<SerialWorker> replaced;  // destroyed (its queue run) after the lock is released
+  std::lock_guard lock(worker_mutex_);
+  if (worker_ == nullptr || worker_->capacity() != capacity) {
+    replaced = std::move(worker_);
+    worker_ = std::make_shared<SerialWorker>(capacity);
+  }
+  return worker_;
+}
+
+std::vector<LoopDecision> PlaceRecognizer::take_verified() {
+  std::lock_guard lock(delivered_mutex_);
+  std::vector<LoopDecision> out;
+  out.swap(delivered_);
+  return out;
+}
+
+void PlaceRecognizer::set_on_verified(std::function<void(const LoopDecision&)> callback) {
+  std::lock_guard lock(delivered_mutex_);
+  on_verified_ = std::move(callback);
+}
+
+void PlaceRecognizer::wait_verified() {
+  std::shared_ptr<SerialWorker> current;
+  {
+    std::lock_guard lock(worker_mutex_);
+    current = worker_;
+  }
+  if (current != nullptr) current->wait_idle();
+}
+
+std::size_t PlaceRecognizer::pending_verifications() const {
+  std::lock_guard lock(worker_mutex_);
+  return worker_ == nullptr ? 0 : worker_->outstanding();
 }
 
 void PlaceRecognizer::save(const std::filesystem::path& dir,
@@ -314,6 +443,7 @@ void PlaceRecognizer::save(const std::filesystem::path& dir,
 }
 
 void PlaceRecognizer::load(const std::filesystem::path& dir) {
+  wait_verified();  // their entries' ids belong to the map being replaced
   PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_);  // the old map stays on error
   const std::size_t without_cloud = loaded.entries_without_cloud();
   if (policy().verification.method != VerificationMethod::kNone && without_cloud > 0) {

@@ -9,16 +9,31 @@
 ///
 ///   recognition::PlaceRecognizer recognizer(
 ///       std::make_unique<recognition::ModelScanDescriber>(options), policy);
+///   recognizer.set_on_verified([&](const LoopDecision& verified) {   // worker thread
+///     if (verified.accepted) add_loop_edge(verified.id, verified.candidate->id,
+///                                          verified.verification->T_candidate_query);
+///   });
 ///   for (each scan) {
 ///     const auto decision = recognizer.process(scan, T_world_sensor, stamp_s);
-///     if (decision.accepted) add_loop_edge(decision.id, decision.candidate->id,
-///                                          decision.verification->T_candidate_query);
+///     if (decision.accepted) add_loop_edge(...);   // decided without verification
+///     // decision.pending: a candidate is being verified; on_verified gets the verdict
 ///   }
+///   recognizer.wait_verified();
 ///   recognizer.save("map/");   // a descriptor bank; load() it in the next session
+///
+/// Verification (policy.verification) runs in a worker thread by default, so process()
+/// costs the description and the search only: the decision comes back pending, and the
+/// verified one (same id) is delivered when ready, to the callback of set_on_verified() or,
+/// without one, to take_verified() (a poll). With verification.asynchronous false,
+/// process() verifies before it returns. The worker's queue is bounded
+/// (verification.queue_capacity): a candidate arriving when it is full is rejected
+/// unverified, and that decision is final at once.
 ///
 /// Thread safety: every method may be called from any thread. Calls that change the map
 /// (add, process, load) run one at a time; query() and the accessors run concurrently with
-/// each other. describe() calls are serialised (the model is not re-entrant).
+/// each other. describe() calls are serialised (the model is not re-entrant). The
+/// on_verified callback runs on the worker thread, one call at a time; it may call any
+/// method but wait_verified() and load().
 ///
 /// Errors: every bad input (an empty scan, a non-finite pose, a timestamp before the last
 /// entry's, a descriptor of the wrong size, a map of another model, process() without an
@@ -26,6 +41,7 @@
 /// recognizer as it was.
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -36,6 +52,7 @@
 #include <string>
 #include <vector>
 
+#include "core/serial_worker.h"
 #include "data/scan.h"
 #include "recognition/geometric_verification.h"
 #include "recognition/loop_config.h"
@@ -68,7 +85,14 @@ struct LoopDecision {
   std::optional<Candidate> candidate;  ///< The best candidate, also when it was rejected
   std::optional<VerificationResult> verification;  ///< When the candidate was verified
   std::string reason;  ///< Why it was not accepted (empty when accepted)
+  /// The candidate waits for verification in the worker: not accepted for now; the verified
+  /// decision (same id, pending false) is delivered later.
+  bool pending = false;
   StageTimes times;
+  double process_ms = 0;  ///< Wall time of the process() call [ms]
+  /// From the start of process() until the decision was final [ms]: process_ms, or for a
+  /// verified decision of the worker the time until its delivery.
+  double decided_ms = 0;
 };
 
 class PlaceRecognizer {
@@ -109,26 +133,58 @@ class PlaceRecognizer {
                                const LoopPolicy& policy) const;
 
   /// Describes the scan, queries the map, accepts the best candidate when its distance is
-  /// below policy.threshold (and it passes verification when the policy verifies), then
-  /// adds the scan to the map. Throws for a policy without a threshold.
+  /// below policy.threshold (and it passes verification when the policy verifies: pending
+  /// when verified asynchronously), then adds the scan to the map. Throws for a policy
+  /// without a threshold.
   LoopDecision process(const data::Scan& scan,
                        const std::optional<Eigen::Isometry3d>& T_world_sensor, double timestamp_s,
                        std::optional<std::int64_t> frame_id = std::nullopt);
+
+  /// The verified decisions delivered since the last call, in the order verified; none
+  /// while a callback is set (it receives them instead).
+  std::vector<LoopDecision> take_verified();
+  /// Has each verified decision delivered to `callback` on the worker thread from now on
+  /// (an empty function: back to take_verified()). An exception it throws is logged.
+  void set_on_verified(std::function<void(const LoopDecision&)> callback);
+  /// Blocks until every verification queued so far has been delivered.
+  void wait_verified();
+  /// Verifications queued or running.
+  std::size_t pending_verifications() const;
 
   /// Writes the map to `dir` (a descriptor bank plus the map's extras, place_map.h);
   /// `extra(folder)` may add files of the caller's before the folder is swapped in.
   void save(const std::filesystem::path& dir,
             const std::function<void(const std::filesystem::path&)>& extra = {}) const;
   /// Replaces the map with the one in `dir` (saved by save(), or a bank of `lidarpr
-  /// export` made with the same model and settings). Later ids continue after its last.
+  /// export` made with the same model and settings), after the queued verifications are
+  /// delivered. Later ids continue after its last.
   void load(const std::filesystem::path& dir);
 
  private:
+  /// A verification handed to the worker (or run at once when synchronous).
+  struct VerificationJob {
+    LoopDecision decision;  ///< process()'s, pending
+    Eigen::Isometry3d initial_T_candidate_query = Eigen::Isometry3d::Identity();
+    VerificationConfig config;
+    std::chrono::steady_clock::time_point process_start, submitted;
+  };
+
   /// add() once the descriptor is known and checked; caller holds the write lock.
   std::int64_t add_locked(const std::vector<float>& descriptor,
                           const std::optional<Eigen::Isometry3d>& T_world_sensor,
                           double timestamp_s, std::optional<std::int64_t> frame_id,
-                          const data::Scan* scan);
+                          std::optional<VerificationCloud> cloud);
+  /// The scan's verification cloud when `policy` verifies.
+  static std::optional<VerificationCloud> cloud_for(const data::Scan* scan,
+                                                    const LoopPolicy& policy);
+  /// The decision of `job` once verified (never throws: a failure is a rejection).
+  LoopDecision run_verification(const VerificationJob& job);
+  /// Entry `id`'s cloud with what `config` registers with (computed once, then kept).
+  std::shared_ptr<const VerificationCloud> prepared_cloud(std::int64_t id,
+                                                          const VerificationConfig& config);
+  void deliver(LoopDecision decision);
+  /// The worker, (re)made for `capacity` (a shared handle: waiting on it needs no lock).
+  std::shared_ptr<SerialWorker> worker(std::size_t capacity);
   std::vector<Candidate> query_locked(const std::vector<float>& descriptor,
                                       const QueryContext& context, const LoopPolicy& policy,
                                       double* search_ms) const;
@@ -141,6 +197,11 @@ class PlaceRecognizer {
   PlaceMap map_;
   mutable std::shared_mutex map_mutex_;
   std::mutex describe_mutex_;
+  std::mutex delivered_mutex_;
+  std::vector<LoopDecision> delivered_;
+  std::function<void(const LoopDecision&)> on_verified_;
+  mutable std::mutex worker_mutex_;
+  std::shared_ptr<SerialWorker> worker_;  ///< Last: stopped (its queue run) before the rest
 };
 
 /// Throws lidarpr::Error naming the key when `policy` is not usable.

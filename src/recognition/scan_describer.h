@@ -18,7 +18,12 @@ struct StageTimes {
   double project_ms = 0;     ///< The 2-D projection
   double describe_ms = 0;    ///< The model's forward pass (or a baseline's descriptor)
   double search_ms = 0;      ///< Candidate gating and the index search
-  double verify_ms = 0;      ///< Geometric verification of the accepted candidate
+  /// Geometric verification of the accepted candidate: the scan's voxel cloud in process(),
+  /// then the registration (in the worker when asynchronous) and, the first time a cloud is
+  /// registered, its plane normals
+  double verify_ms = 0;
+  /// Waiting in the verification worker's queue (not work, not in total_ms())
+  double queue_ms = 0;
   double total_ms() const {
     return preprocess_ms + project_ms + describe_ms + search_ms + verify_ms;
   }

@@ -7,7 +7,9 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 
 #include "cli/tiny_experiment.h"
@@ -104,6 +106,47 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
   EXPECT_GT(metrics["latency"]["total"]["p95_ms"].get<double>(), 0.0);
   ASSERT_TRUE(fs::is_regular_file(run / "map" / "descriptors.npy"));
   EXPECT_TRUE(fs::is_regular_file(run / "map" / "ground_truth_poses.npy"));
+
+  // Verified closures: in the worker (process() returns them pending, the replay waits for
+  // the verdicts) or in process(); the same decisions either way when the queue never fills.
+  std::map<bool, nlohmann::json> verified;
+  for (const bool asynchronous : {true, false}) {
+    result = lidarpr(
+        fmt::format("loop '{}' --sequence 00 --set loop.policy.verification.method=fast_gicp --set "
+                    "loop.policy.verification.queue_capacity=64 --set "
+                    "loop.policy.verification.asynchronous={}",
+                    file.string(), asynchronous));
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("(decided: p50 "));
+    const fs::path verified_run = newest_run(runs);
+    verified[asynchronous] =
+        nlohmann::json::parse(testing::read_text(verified_run / "metrics.json"));
+    EXPECT_EQ(verified[asynchronous]["verification"]["asynchronous"], asynchronous);
+    EXPECT_EQ(verified[asynchronous]["verification"]["rejected_queue_full"], 0);
+    EXPECT_GE(verified[asynchronous]["latency"]["decided"]["max_ms"].get<double>(),
+              verified[asynchronous]["latency"]["total"]["max_ms"].get<double>() - 1e-9);
+    const std::string latency = testing::read_text(verified_run / "latency.csv");
+    EXPECT_THAT(latency, HasSubstr(",verify_ms,queue_ms,total_ms,decided_ms\n"));
+    // Every accepted closure was verified (column 9 of loops.csv: verified).
+    std::ifstream loops(verified_run / "loops.csv");
+    std::string line;
+    std::getline(loops, line);
+    int accepted = 0;
+    while (std::getline(loops, line)) {
+      std::vector<std::string> cells;
+      std::stringstream fields(line);
+      for (std::string cell; std::getline(fields, cell, ',');) cells.push_back(cell);
+      ASSERT_GE(cells.size(), 9u) << line;
+      if (cells[6] == "1") {
+        ++accepted;
+        EXPECT_EQ(cells[8], "1") << line;
+      }
+    }
+    EXPECT_GT(accepted, 0);
+  }
+  for (const char* key : {"true_positives", "false_positives", "false_negatives"}) {
+    EXPECT_EQ(verified[true][key], verified[false][key]) << key;
+  }
 
   // The saved map is the next replay's start: session 01 closes loops with session 00.
   result = lidarpr(

@@ -74,6 +74,36 @@ def test_process_query_save_and_load(setup, tmp_path):
     assert [c.id for c in again.query(probe, timestamp=1e6)] == [c.id for c in candidates]
 
 
+def test_verification_in_the_worker_delivers_what_process_would_have_decided(setup):
+    """fast_gicp on the last scans of the sample (consecutive frames, the same place): the
+    asynchronous recognizer returns its decisions pending and delivers, after
+    wait_verified(), the decisions a synchronous one returns from process()."""
+    config, sequence, _ = setup
+    runs = {}
+    for asynchronous in (False, True):
+        policy = {"verification": {"method": "fast_gicp", "asynchronous": asynchronous},
+                  "threshold": 4.0}
+        overrides = {"loop": {"policy": policy}}
+        recognizer = lidarpr.PlaceRecognizer(lidarpr.load_config(config.origin, overrides))
+        returned = [recognizer.process(sequence[i], pose=sequence.poses[i],
+                                       timestamp=sequence.timestamps[i]) for i in range(len(sequence))]
+        recognizer.wait_verified()
+        assert recognizer.pending_verifications == 0
+        runs[asynchronous] = (returned, recognizer.take_verified())
+    sync_returned, sync_delivered = runs[False]
+    async_returned, async_delivered = runs[True]
+    assert sync_delivered == []
+    verified = [d for d in sync_returned if d.verification is not None]
+    assert verified and all(d.accepted for d in verified), [d.reason for d in verified]
+    assert [d.id for d in async_returned if d.pending] == [d.id for d in verified]
+    assert [d.id for d in async_delivered] == [d.id for d in verified]
+    for a, s in zip(async_delivered, verified):
+        assert not a.pending and a.accepted
+        np.testing.assert_array_equal(a.verification.T_candidate_query,
+                                      s.verification.T_candidate_query)
+        assert a.decided_ms >= a.process_ms > 0 and a.times["verify_ms"] > 0
+
+
 def test_queries_from_several_threads_agree(setup):
     config, sequence, _ = setup
     recognizer = lidarpr.PlaceRecognizer(config)

@@ -3,8 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <future>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include "model/model_fixture.h"
 #include "model/place_model.h"
@@ -112,6 +116,7 @@ TEST(PlaceRecognizer, SaveAndLoadGiveIdenticalAnswers) {
   TempDir dir;
   LoopPolicy policy = gated_policy();
   policy.verification.method = VerificationMethod::kIcp;  // clouds are kept and saved too
+  policy.verification.asynchronous = false;               // process() returns it verified
   PlaceRecognizer first(std::make_unique<ModelScanDescriber>(describer_options(backbone)), policy);
   const auto& frames = simulation().sessions()[0].frames;
   std::vector<std::vector<float>> descriptors;
@@ -275,9 +280,12 @@ TEST(GeometricVerification, RecoversAKnownOffsetAndRejectsAnotherPlace) {
   config.voxel_size_m = 0.3;
   config.max_correspondence_m = 2.0;
   config.max_iterations = 60;
-  for (const auto method : {VerificationMethod::kIcp, VerificationMethod::kGicp}) {
+  for (const auto method :
+       {VerificationMethod::kIcp, VerificationMethod::kGicp, VerificationMethod::kFastGicp}) {
     config.method = method;
-    const std::string name = method == VerificationMethod::kIcp ? "icp" : "gicp";
+    const std::string name = method == VerificationMethod::kIcp    ? "icp"
+                             : method == VerificationMethod::kGicp ? "gicp"
+                                                                   : "fast_gicp";
     // Frame 4 of both sessions: the same stretch of road, 3.5 m apart, the world changed
     // a little (session 1: change 0.3). The start is the truth off by 0.6 m and 4 deg.
     const auto query = verification_cloud(simulation().scan(1, 4), config.voxel_size_m);
@@ -311,7 +319,8 @@ TEST(GeometricVerification, ARegistrationWithoutCorrespondencesPrintsNothing) {
   const auto query = verification_cloud(simulation().scan(0, 4), config.voxel_size_m);
   Eigen::Isometry3d far = Eigen::Isometry3d::Identity();
   far.translation() = Eigen::Vector3d(500, 0, 0);
-  for (const auto method : {VerificationMethod::kIcp, VerificationMethod::kGicp}) {
+  for (const auto method :
+       {VerificationMethod::kIcp, VerificationMethod::kGicp, VerificationMethod::kFastGicp}) {
     config.method = method;
     ::testing::internal::CaptureStderr();
     const auto result = verify(query, query, far, config);
@@ -331,6 +340,7 @@ TEST(PlaceRecognizer, VerificationInProcessRejectsAWrongCandidate) {
   policy.verification.method = VerificationMethod::kIcp;
   policy.verification.voxel_size_m = 0.3;
   policy.verification.max_correspondence_m = 2.0;
+  policy.verification.asynchronous = false;
   PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
   // The map holds frame 9, but the odometry (drifted) put it where frame 4 is; the query is
   // frame 4, 25 m from frame 9: the gates and the threshold let it through, the geometry
@@ -352,6 +362,128 @@ TEST(PlaceRecognizer, VerificationInProcessRejectsAWrongCandidate) {
                  frames[4].T_world_sensor.inverse() * frames[19].T_world_sensor);
   EXPECT_LT(meters, 0.3);
   EXPECT_LT(degrees, 2.0);
+}
+
+/// The map and queries of VerificationInProcessRejectsAWrongCandidate, verified with
+/// fast_gicp: frame 9 stored at frame 4's pose estimate, then frames 4 (another place) and
+/// 19 (frame 4's twin) processed.
+LoopPolicy ungated_fast_gicp() {
+  LoopPolicy policy;
+  policy.exclude_recent_s = 0;
+  policy.radius_gate = false;
+  policy.threshold = 4.0;  // every candidate goes to verification
+  policy.verification.method = VerificationMethod::kFastGicp;
+  policy.verification.voxel_size_m = 0.3;
+  return policy;
+}
+
+struct VerifiedRun {
+  std::vector<LoopDecision> returned, delivered;
+};
+VerifiedRun run_verified(bool asynchronous, int queue_capacity = 8) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy = ungated_fast_gicp();
+  policy.verification.asynchronous = asynchronous;
+  policy.verification.queue_capacity = queue_capacity;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+  recognizer.add(simulation().scan(0, 9), frames[4].T_world_sensor, 0.0);
+  VerifiedRun run;
+  run.returned.push_back(
+      recognizer.process(simulation().scan(0, 4), frames[4].T_world_sensor, 1.0));
+  run.returned.push_back(
+      recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 2.0));
+  recognizer.wait_verified();
+  run.delivered = recognizer.take_verified();
+  EXPECT_EQ(recognizer.pending_verifications(), 0u);
+  return run;
+}
+
+TEST(PlaceRecognizer, AsynchronousVerificationDeliversWhatSynchronousDecides) {
+  const VerifiedRun sync = run_verified(false), async = run_verified(true);
+  ASSERT_EQ(sync.returned.size(), 2u);
+  EXPECT_TRUE(sync.delivered.empty());  // nothing was pending
+  EXPECT_FALSE(sync.returned[0].accepted);
+  EXPECT_TRUE(sync.returned[1].accepted) << sync.returned[1].reason;
+  // Asynchronous: process() returned both pending, unverified, not accepted ...
+  for (const auto& d : async.returned) {
+    EXPECT_TRUE(d.pending);
+    EXPECT_FALSE(d.accepted);
+    EXPECT_FALSE(d.verification);
+    EXPECT_EQ(d.decided_ms, 0.0);
+  }
+  // ... and the worker delivered, in order, the decisions process() made synchronously, to
+  // the last bit of the registration.
+  ASSERT_EQ(async.delivered.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto& a = async.delivered[k];
+    const auto& s = sync.returned[k];
+    EXPECT_EQ(a.id, s.id);
+    EXPECT_FALSE(a.pending);
+    EXPECT_EQ(a.accepted, s.accepted);
+    EXPECT_EQ(a.reason, s.reason);
+    ASSERT_TRUE(a.verification && s.verification);
+    EXPECT_TRUE(a.verification->T_candidate_query.isApprox(s.verification->T_candidate_query, 0.0));
+    EXPECT_EQ(a.verification->overlap, s.verification->overlap);
+    EXPECT_GE(a.decided_ms, async.returned[k].process_ms);
+    EXPECT_GT(a.times.verify_ms, 0.0);
+  }
+}
+
+TEST(PlaceRecognizer, AFullVerificationQueueRejectsTheNewCandidateAtOnce) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy = ungated_fast_gicp();
+  policy.verification.queue_capacity = 1;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+  // The callback holds the worker on the first verified decision until released, so the
+  // queue's state is known: one delivering, one waiting, the next one refused.
+  std::promise<void> release, entered;
+  std::shared_future<void> released = release.get_future().share();
+  std::future<void> first_delivery = entered.get_future();
+  std::mutex mutex;
+  std::vector<LoopDecision> received;
+  recognizer.set_on_verified([&](const LoopDecision& d) {
+    {
+      std::lock_guard lock(mutex);
+      if (received.empty()) entered.set_value();
+      received.push_back(d);
+    }
+    released.wait();
+  });
+  recognizer.add(simulation().scan(0, 4), frames[4].T_world_sensor, 0.0);
+  std::vector<LoopDecision> returned;
+  for (int k = 0; k < 3; ++k) {
+    returned.push_back(
+        recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 1.0 + k));
+    if (k == 0) first_delivery.wait();  // the worker holds the first; the queue is empty
+  }
+  EXPECT_TRUE(returned[0].pending);
+  EXPECT_TRUE(returned[1].pending);
+  EXPECT_FALSE(returned[2].pending);
+  EXPECT_FALSE(returned[2].accepted);
+  EXPECT_THAT(returned[2].reason, HasSubstr("verification queue full (1 waiting)"));
+  EXPECT_EQ(returned[2].decided_ms, returned[2].process_ms);
+  release.set_value();
+  recognizer.wait_verified();
+  EXPECT_TRUE(recognizer.take_verified().empty());  // the callback took them
+  ASSERT_EQ(received.size(), 2u);
+  EXPECT_EQ(received[0].id, returned[0].id);
+  EXPECT_EQ(received[1].id, returned[1].id);
+  EXPECT_TRUE(received[0].accepted) << received[0].reason;
+}
+
+TEST(PlaceRecognizer, DestroyingItDeliversTheQueuedVerifications) {
+  const auto& frames = simulation().sessions()[0].frames;
+  const LoopPolicy policy = ungated_fast_gicp();
+  std::vector<std::int64_t> delivered;
+  {
+    PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+    recognizer.set_on_verified([&](const LoopDecision& d) { delivered.push_back(d.id); });
+    recognizer.add(simulation().scan(0, 4), frames[4].T_world_sensor, 0.0);
+    for (int k = 0; k < 3; ++k) {
+      recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 1.0 + k);
+    }
+  }
+  EXPECT_EQ(delivered, (std::vector<std::int64_t>{1, 2, 3}));
 }
 
 TEST(PlaceRecognizer, BadInputsAreErrorsAndLeaveTheStateUnchanged) {

@@ -14,9 +14,11 @@ struct SchemaOf<recognition::VerificationConfig> {
     f.add_enum("method", &C::method,
                {{"none", recognition::VerificationMethod::kNone},
                 {"icp", recognition::VerificationMethod::kIcp},
-                {"gicp", recognition::VerificationMethod::kGicp}},
-               "geometric verification of an accepted closure: none, icp (PCL, point to point) "
-               "or gicp (PCL generalized ICP)");
+                {"gicp", recognition::VerificationMethod::kGicp},
+                {"fast_gicp", recognition::VerificationMethod::kFastGicp}},
+               "geometric verification of an accepted closure: none, fast_gicp (lidarpr's "
+               "generalized ICP: plane normals kept per place, no PCL), icp (PCL, point to "
+               "point) or gicp (PCL generalized ICP)");
     f.add("voxel_size_m", &C::voxel_size_m,
           "voxel size of the clouds kept for verification [m] (0 = every point)")
         .min(0.0);
@@ -24,6 +26,9 @@ struct SchemaOf<recognition::VerificationConfig> {
           "correspondences farther apart are ignored while registering [m]")
         .greater_than(0.0);
     f.add("max_iterations", &C::max_iterations, "registration iterations at most").min(1);
+    f.add("normal_neighbours", &C::normal_neighbours,
+          "fast_gicp: nearest points each point's plane is fitted to")
+        .min(3);
     f.add("inlier_distance_m", &C::inlier_distance_m,
           "after registration, a query point with a candidate point this near is an inlier [m]")
         .greater_than(0.0);
@@ -31,6 +36,13 @@ struct SchemaOf<recognition::VerificationConfig> {
         .range(0.0, 1.0);
     f.add("max_fitness", &C::max_fitness, "mean squared inlier distance at most [m^2]")
         .greater_than(0.0);
+    f.add("asynchronous", &C::asynchronous,
+          "verify in a worker thread: process() returns at once, the verified decision is "
+          "delivered later (false: process() waits for it)");
+    f.add("queue_capacity", &C::queue_capacity,
+          "verifications waiting at most; a candidate arriving when the queue is full is "
+          "rejected unverified")
+        .min(1);
   }
 };
 

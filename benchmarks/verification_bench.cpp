@@ -1,0 +1,149 @@
+// Geometric verification of the 17 real KITTI 00 loop pairs of ../shared (docs/benchmarks.md,
+// section loop), one thread, 0.5 m voxels, the default VerificationConfig:
+// - BM_VerificationCloud: a raw HDL-64E scan (about 122k points) to its voxel cloud;
+// - BM_PrepareNormals: the plane normals of one voxel cloud (fast_gicp: once per place);
+// - BM_Verify/<method>: one verification (registration and scoring) of a pair from the
+//   official KITTI poses' relative pose, the pairs in turn; fast_gicp on prepared clouds,
+//   PCL's gicp and icp as the recognizer calls them. Counters: accepted pairs and the
+//   largest horizontal / yaw error against the pairs' reference pose (of the last round);
+// - BM_VerifyFromOffGuess: fast_gicp from the reference moved 1.5 m, 0.5 m and 5 deg.
+//   build/benchmarks/verification_bench
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "core/build_features.h"
+#include "recognition/geometric_verification.h"
+#include "support/kitti_loop_pairs.h"
+#include "support/test_support.h"
+
+namespace {
+
+namespace rec = lidarpr::recognition;
+
+struct Pair {
+  lidarpr::data::Scan raw;
+  rec::VerificationCloud query, candidate;
+  Eigen::Isometry3d reference, from_official_poses;
+};
+
+rec::VerificationConfig config_for(rec::VerificationMethod method) {
+  rec::VerificationConfig config;
+  config.method = method;
+  return config;
+}
+
+const std::vector<Pair>& pairs() {
+  static const std::vector<Pair> all = [] {
+    std::vector<Pair> out;
+    const auto shared = lidarpr::testing::shared_dir();
+    if (!shared) return out;
+    const auto config = config_for(rec::VerificationMethod::kFastGicp);
+    for (auto& p : lidarpr::testing::read_kitti_loop_pairs(*shared)) {
+      Pair pair;
+      pair.query = rec::verification_cloud(p.query, config.voxel_size_m);
+      pair.candidate = rec::verification_cloud(p.candidate, config.voxel_size_m);
+      rec::prepare_for_registration(pair.query, config);
+      rec::prepare_for_registration(pair.candidate, config);
+      pair.raw = std::move(p.query);
+      pair.reference = p.reference;
+      pair.from_official_poses = p.from_official_poses;
+      out.push_back(std::move(pair));
+    }
+    return out;
+  }();
+  return all;
+}
+
+bool have_pairs(benchmark::State& state) {
+  if (pairs().empty()) state.SkipWithError("../shared not found (LIDARPR_SHARED_DIR)");
+  return !pairs().empty();
+}
+
+void BM_VerificationCloud(benchmark::State& state) {
+  if (!have_pairs(state)) return;
+  std::size_t i = 0, points = 0;
+  for (auto _ : state) {
+    const auto cloud = rec::verification_cloud(pairs()[i % pairs().size()].raw, 0.5);
+    points = cloud.size();
+    benchmark::DoNotOptimize(cloud.xyz.data());
+    ++i;
+  }
+  state.counters["voxel_points"] = static_cast<double>(points);
+}
+BENCHMARK(BM_VerificationCloud)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_PrepareNormals(benchmark::State& state) {
+  if (!have_pairs(state)) return;
+  const auto config = config_for(rec::VerificationMethod::kFastGicp);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    rec::VerificationCloud cloud;
+    cloud.xyz = pairs()[i % pairs().size()].query.xyz;
+    rec::prepare_for_registration(cloud, config);
+    benchmark::DoNotOptimize(cloud.normals.data());
+    ++i;
+  }
+}
+BENCHMARK(BM_PrepareNormals)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void verify_pairs(benchmark::State& state, rec::VerificationMethod method, bool off_guess) {
+  if (!have_pairs(state)) return;
+  if (method != rec::VerificationMethod::kFastGicp && !lidarpr::build::kWithPcl) {
+    state.SkipWithError("built without PCL");
+    return;
+  }
+  const auto config = config_for(method);
+  std::vector<rec::VerificationResult> last(pairs().size());
+  std::size_t i = 0, iterations = 0;
+  for (auto _ : state) {
+    const Pair& pair = pairs()[i % pairs().size()];
+    Eigen::Isometry3d guess = pair.from_official_poses;
+    if (off_guess) {
+      guess = pair.reference;
+      guess.pretranslate(Eigen::Vector3d(1.5, 0.5, 0.0));
+      guess.prerotate(Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    }
+    last[i % pairs().size()] = rec::verify(pair.query, pair.candidate, guess, config);
+    iterations += static_cast<std::size_t>(last[i % pairs().size()].iterations);
+    ++i;
+  }
+  double accepted = 0, worst_m = 0, worst_deg = 0;
+  for (std::size_t k = 0; k < pairs().size(); ++k) {
+    const auto error =
+        lidarpr::testing::planar_error(last[k].T_candidate_query, pairs()[k].reference);
+    accepted += last[k].accepted ? 1 : 0;
+    worst_m = std::max(worst_m, error.translation_m);
+    worst_deg = std::max(worst_deg, error.yaw_deg);
+  }
+  state.counters["accepted"] = accepted;
+  state.counters["max_err_m"] = worst_m;
+  state.counters["max_err_deg"] = worst_deg;
+  state.counters["iterations"] = static_cast<double>(iterations) / static_cast<double>(i);
+}
+
+void BM_Verify(benchmark::State& state) {
+  const auto method = static_cast<rec::VerificationMethod>(state.range(0));
+  verify_pairs(state, method, false);
+  state.SetLabel(method == rec::VerificationMethod::kFastGicp ? "fast_gicp"
+                 : method == rec::VerificationMethod::kGicp   ? "PCL gicp"
+                                                              : "PCL icp");
+}
+BENCHMARK(BM_Verify)
+    ->Arg(static_cast<int>(rec::VerificationMethod::kFastGicp))
+    ->Arg(static_cast<int>(rec::VerificationMethod::kGicp))
+    ->Arg(static_cast<int>(rec::VerificationMethod::kIcp))
+    ->Iterations(34)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+void BM_VerifyFromOffGuess(benchmark::State& state) {
+  verify_pairs(state, rec::VerificationMethod::kFastGicp, true);
+}
+BENCHMARK(BM_VerifyFromOffGuess)->Iterations(34)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace
+
+BENCHMARK_MAIN();

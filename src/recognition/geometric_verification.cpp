@@ -1,0 +1,146 @@
+#include "recognition/geometric_verification.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <utility>
+
+#include "core/error.h"
+#include "recognition/gicp.h"
+#include "recognition/pcl_registration.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+/// Voxel coordinates are packed 21 bits each into one key, offset to be non-negative.
+constexpr std::int64_t kVoxelBits = 21;
+constexpr std::int64_t kVoxelOffset = std::int64_t{1} << (kVoxelBits - 1);
+
+/// Overlap and fitness of `query` moved by `T` onto `candidate` (config.inlier_distance_m).
+void score(const VerificationCloud& query, const GicpTarget& candidate, const Eigen::Isometry3d& T,
+           const VerificationConfig& config, VerificationResult& result) {
+  const auto limit = static_cast<float>(config.inlier_distance_m * config.inlier_distance_m);
+  const Eigen::Matrix3f R = T.linear().cast<float>();
+  const Eigen::Vector3f t = T.translation().cast<float>();
+  std::size_t inliers = 0;
+  double sum = 0;
+  for (std::size_t i = 0; i < query.size(); ++i) {
+    const Eigen::Vector3f p = R * Eigen::Vector3f(&query.xyz[3 * i]) + t;
+    float squared = 0;
+    // The bound is inclusive, as the inlier test (<= limit): nudge it past float rounding.
+    if (candidate.nearest(p.data(), std::nextafter(limit, 2 * limit), &squared) >= 0 &&
+        squared <= limit) {
+      ++inliers;
+      sum += squared;
+    }
+  }
+  const auto n = static_cast<double>(query.size());
+  result.overlap = query.size() == 0 ? 0.0 : static_cast<double>(inliers) / n;
+  result.fitness =
+      inliers > 0 ? sum / static_cast<double>(inliers) : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+VerificationCloud verification_cloud(const data::Scan& scan, double voxel_size_m) {
+  VerificationCloud out;
+  const auto finite = [](const data::Point& p) {
+    return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  };
+  if (!(voxel_size_m > 0)) {
+    out.xyz.reserve(3 * scan.size());
+    for (const auto& p : scan.points) {
+      if (!finite(p)) continue;
+      out.xyz.insert(out.xyz.end(), {p.x, p.y, p.z});
+    }
+    return out;
+  }
+  // (voxel key, point) sorted by key: each run of one key is a voxel.
+  const double inverse = 1.0 / voxel_size_m;
+  std::vector<std::pair<std::int64_t, std::uint32_t>> keyed;
+  keyed.reserve(scan.size());
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    const auto& p = scan.points[i];
+    if (!finite(p)) continue;
+    std::int64_t key = 0;
+    bool inside = true;
+    for (const float c : {p.x, p.y, p.z}) {
+      const double v = std::floor(static_cast<double>(c) * inverse);
+      inside = inside && v >= -kVoxelOffset && v < kVoxelOffset;
+      key = (key << kVoxelBits) | (inside ? static_cast<std::int64_t>(v) + kVoxelOffset : 0);
+    }
+    if (inside) keyed.emplace_back(key, static_cast<std::uint32_t>(i));
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (std::size_t begin = 0; begin < keyed.size();) {
+    std::size_t end = begin;
+    double sx = 0, sy = 0, sz = 0;
+    for (; end < keyed.size() && keyed[end].first == keyed[begin].first; ++end) {
+      const auto& p = scan.points[keyed[end].second];
+      sx += p.x;
+      sy += p.y;
+      sz += p.z;
+    }
+    const auto count = static_cast<double>(end - begin);
+    out.xyz.insert(out.xyz.end(), {static_cast<float>(sx / count), static_cast<float>(sy / count),
+                                   static_cast<float>(sz / count)});
+    begin = end;
+  }
+  return out;
+}
+
+void prepare_for_registration(VerificationCloud& cloud, const VerificationConfig& config) {
+  if (config.method == VerificationMethod::kFastGicp && cloud.normals.size() != cloud.xyz.size()) {
+    cloud.normals = plane_normals(cloud.xyz, config.normal_neighbours);
+  }
+}
+
+VerificationResult verify(const VerificationCloud& query, const VerificationCloud& candidate,
+                          const Eigen::Isometry3d& initial_T_candidate_query,
+                          const VerificationConfig& config) {
+  if (config.method == VerificationMethod::kNone) {
+    fail("geometric verification was asked for with loop.policy.verification.method none");
+  }
+  if (query.size() == 0 || candidate.size() == 0) {
+    fail("geometric verification needs two clouds with points (got {} and {})", query.size(),
+         candidate.size());
+  }
+  VerificationResult result;
+  if (config.method == VerificationMethod::kFastGicp) {
+    // Normals the map did not keep are computed here, for this call only.
+    VerificationCloud query_prepared, candidate_prepared;
+    const auto prepared = [&](const VerificationCloud& cloud,
+                              VerificationCloud& copy) -> const VerificationCloud& {
+      if (cloud.normals.size() == cloud.xyz.size()) return cloud;
+      copy = cloud;
+      prepare_for_registration(copy, config);
+      return copy;
+    };
+    const VerificationCloud& source = prepared(query, query_prepared);
+    const VerificationCloud& target = prepared(candidate, candidate_prepared);
+    const GicpTarget tree(target.xyz, target.normals);
+    GicpSettings settings;
+    settings.max_correspondence_m = config.max_correspondence_m;
+    settings.max_iterations = config.max_iterations;
+    const GicpResult aligned =
+        tree.align(source.xyz, source.normals, initial_T_candidate_query, settings);
+    result.converged = aligned.converged;
+    result.iterations = aligned.iterations;
+    result.T_candidate_query = aligned.T_target_source;
+    score(source, tree, result.T_candidate_query, config, result);
+  } else {
+    const PclRegistration aligned =
+        register_with_pcl(query, candidate, initial_T_candidate_query, config);
+    result.converged = aligned.converged;
+    result.T_candidate_query = aligned.T_candidate_query;
+    const std::vector<float> no_normals;
+    const GicpTarget tree(candidate.xyz, no_normals);
+    score(query, tree, result.T_candidate_query, config, result);
+  }
+  result.accepted = result.converged && result.overlap >= config.min_overlap &&
+                    result.fitness <= config.max_fitness;
+  return result;
+}
+
+}  // namespace lidarpr::recognition

@@ -1,0 +1,189 @@
+// Geometric verification on the 17 real KITTI 00 loop pairs of ../shared: lidarpr's GICP
+// against the pairs' reference relative pose (SemanticKITTI-style poses) and against PCL's
+// GICP on the same clouds, from the official poses' relative pose and from guesses off by
+// 1.5 m / 0.5 m / 5 deg; and the voxel grid and plane normals against direct computations.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <tuple>
+
+#include "core/build_features.h"
+#include "core/rng.h"
+#include "recognition/geometric_verification.h"
+#include "recognition/gicp.h"
+#include "support/kitti_loop_pairs.h"
+#include "support/test_support.h"
+
+namespace lidarpr::recognition {
+namespace {
+
+using lidarpr::testing::planar_error;
+
+/// Translation [m] and rotation [deg] of a^-1 * b.
+std::pair<double, double> pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  const Eigen::Isometry3d d = a.inverse() * b;
+  return {d.translation().norm(), Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI};
+}
+
+struct PreparedPair {
+  std::string name;
+  VerificationCloud query, candidate;
+  Eigen::Isometry3d reference, from_official_poses;
+};
+
+VerificationConfig fast_gicp() {
+  VerificationConfig config;  // the defaults a user gets, at 0.5 m voxels
+  config.method = VerificationMethod::kFastGicp;
+  return config;
+}
+
+const std::vector<PreparedPair>& prepared_pairs(const std::filesystem::path& shared) {
+  static const std::vector<PreparedPair> pairs = [&] {
+    std::vector<PreparedPair> out;
+    for (auto& pair : lidarpr::testing::read_kitti_loop_pairs(shared)) {
+      PreparedPair p;
+      p.name = pair.candidate_frame + "-" + pair.query_frame;
+      p.query = verification_cloud(pair.query, fast_gicp().voxel_size_m);
+      p.candidate = verification_cloud(pair.candidate, fast_gicp().voxel_size_m);
+      prepare_for_registration(p.query, fast_gicp());
+      prepare_for_registration(p.candidate, fast_gicp());
+      p.reference = pair.reference;
+      p.from_official_poses = pair.from_official_poses;
+      out.push_back(std::move(p));
+    }
+    return out;
+  }();
+  return pairs;
+}
+
+TEST(FastGicp, RecoversTheReferencePoseOfEveryRealLoopPair) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto& pairs = prepared_pairs(shared);
+  ASSERT_EQ(pairs.size(), 17u);
+  for (const auto& pair : pairs) {
+    // The official poses start some pairs more than a metre off (their inlier share in the
+    // pairs file is 0.07-0.15 against 0.68-0.95 for the reference poses).
+    const auto result = verify(pair.query, pair.candidate, pair.from_official_poses, fast_gicp());
+    EXPECT_TRUE(result.accepted) << pair.name << " overlap " << result.overlap << " fitness "
+                                 << result.fitness;
+    const auto error = planar_error(result.T_candidate_query, pair.reference);
+    EXPECT_LT(error.translation_m, 0.3) << pair.name;
+    EXPECT_LT(error.yaw_deg, 1.0) << pair.name;
+  }
+}
+
+TEST(FastGicp, ConvergesFromGuessesOffBy1p5mAnd0p5mAnd5Degrees) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  for (const auto& pair : prepared_pairs(shared)) {
+    for (const double sx : {-1.0, 1.0}) {
+      for (const double sy : {-1.0, 1.0}) {
+        for (const double syaw : {-1.0, 1.0}) {
+          Eigen::Isometry3d guess = pair.reference;
+          guess.pretranslate(Eigen::Vector3d(1.5 * sx, 0.5 * sy, 0.0));
+          guess.prerotate(Eigen::AngleAxisd(syaw * 5.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+          const auto result = verify(pair.query, pair.candidate, guess, fast_gicp());
+          const auto error = planar_error(result.T_candidate_query, pair.reference);
+          const auto from = ::testing::Message()
+                            << pair.name << " " << sx << " " << sy << " " << syaw;
+          EXPECT_TRUE(result.accepted) << from;
+          EXPECT_LT(error.translation_m, 0.3) << from;
+          EXPECT_LT(error.yaw_deg, 1.0) << from;
+        }
+      }
+    }
+  }
+}
+
+TEST(FastGicp, AgreesWithPclGicpOnTheRealLoopPairs) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  if (!build::kWithPcl) LIDARPR_SKIP() << "built without PCL";
+  VerificationConfig pcl = fast_gicp();
+  pcl.method = VerificationMethod::kGicp;
+  for (const auto& pair : prepared_pairs(shared)) {
+    const auto ours = verify(pair.query, pair.candidate, pair.from_official_poses, fast_gicp());
+    const auto theirs = verify(pair.query, pair.candidate, pair.from_official_poses, pcl);
+    const auto [meters, degrees] = pose_error(ours.T_candidate_query, theirs.T_candidate_query);
+    EXPECT_LT(meters, 0.1) << pair.name;
+    EXPECT_LT(degrees, 0.3) << pair.name;
+    EXPECT_NEAR(ours.overlap, theirs.overlap, 0.03) << pair.name;
+  }
+}
+
+TEST(FastGicp, RejectsThePairsScansSwappedForOtherPlaces) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto& pairs = prepared_pairs(shared);
+  // Pair 0's query (frame 4524, near the start) against pair 11's candidate (frame 558,
+  // elsewhere): only the road surface finds partners, not the buildings.
+  const auto right = verify(pairs[0].query, pairs[0].candidate, pairs[0].reference, fast_gicp());
+  const auto wrong = verify(pairs[0].query, pairs[11].candidate, pairs[0].reference, fast_gicp());
+  EXPECT_FALSE(wrong.accepted) << "overlap " << wrong.overlap;
+  EXPECT_LT(wrong.overlap, right.overlap - 0.3);
+}
+
+TEST(VerificationCloud, IsTheCentroidOfEachOccupiedVoxel) {
+  data::Scan scan;
+  Rng rng(5);
+  for (int i = 0; i < 3000; ++i) {
+    scan.points.push_back({static_cast<float>(rng.uniform(-20, 20)),
+                           static_cast<float>(rng.uniform(-20, 20)),
+                           static_cast<float>(rng.uniform(-2, 3)), 0.0f});
+  }
+  scan.points.push_back({NAN, 0, 0, 0});
+  const double voxel = 0.5;
+  // The direct computation: a std::map from voxel coordinates to sums.
+  std::map<std::tuple<long, long, long>, std::array<double, 4>> sums;
+  for (const auto& p : scan.points) {
+    if (!std::isfinite(p.x)) continue;
+    auto& s = sums[{static_cast<long>(std::floor(p.x / voxel)),
+                    static_cast<long>(std::floor(p.y / voxel)),
+                    static_cast<long>(std::floor(p.z / voxel))}];
+    s[0] += p.x;
+    s[1] += p.y;
+    s[2] += p.z;
+    s[3] += 1;
+  }
+  const auto cloud = verification_cloud(scan, voxel);
+  ASSERT_EQ(cloud.size(), sums.size());
+  std::size_t i = 0;
+  for (const auto& [key, s] : sums) {  // std::map's order is the key order, as the cloud's
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_NEAR(cloud.xyz[3 * i + static_cast<std::size_t>(d)],
+                  s[static_cast<std::size_t>(d)] / s[3], 1e-5);
+    }
+    ++i;
+  }
+  EXPECT_EQ(verification_cloud(scan, 0.0).size(), 3000u);
+}
+
+TEST(PlaneNormals, AreThoseOfTheSurfaceThePointsLieOn) {
+  // A tilted plane z = 0.3 x - 0.2 y, sampled on a grid, and a sphere of radius 10.
+  std::vector<float> plane, sphere;
+  for (int u = -20; u <= 20; ++u) {
+    for (int v = -20; v <= 20; ++v) {
+      const double x = 0.25 * u, y = 0.25 * v;
+      plane.insert(plane.end(), {static_cast<float>(x), static_cast<float>(y),
+                                 static_cast<float>(0.3 * x - 0.2 * y)});
+      const double theta = 0.05 * (u + 21), phi = 0.15 * (v + 21);
+      sphere.insert(sphere.end(), {static_cast<float>(10 * std::sin(theta) * std::cos(phi)),
+                                   static_cast<float>(10 * std::sin(theta) * std::sin(phi)),
+                                   static_cast<float>(10 * std::cos(theta))});
+    }
+  }
+  const Eigen::Vector3d expected = Eigen::Vector3d(-0.3, 0.2, 1.0).normalized();
+  const auto normals = plane_normals(plane, 20);
+  for (std::size_t i = 0; i < plane.size() / 3; ++i) {
+    const Eigen::Vector3d n(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]);
+    EXPECT_NEAR(std::abs(n.dot(expected)), 1.0, 1e-5) << i;
+  }
+  const auto radial = plane_normals(sphere, 10);
+  for (std::size_t i = 0; i < sphere.size() / 3; ++i) {
+    const Eigen::Vector3d p(sphere[3 * i], sphere[3 * i + 1], sphere[3 * i + 2]);
+    const Eigen::Vector3d n(radial[3 * i], radial[3 * i + 1], radial[3 * i + 2]);
+    EXPECT_GT(std::abs(n.dot(p.normalized())), 0.99) << i;
+  }
+}
+
+}  // namespace
+}  // namespace lidarpr::recognition

@@ -1,5 +1,7 @@
 // Streams the scans of a KITTI-format sequence through lidarpr's online recognizer and prints
-// the loop closures it accepts. What a SLAM system does with lidarpr, without YAML or CLI:
+// the loop closures it accepts, each verified geometrically (lidarpr's GICP) in the
+// recognizer's worker thread while the scans keep coming. What a SLAM system does with
+// lidarpr, without YAML or CLI:
 //   loop_closure <backbone.pt> <sequence folder: velodyne/*.bin, poses.txt, times.txt>
 //                <threshold> [checkpoint]
 // (poses.txt: KITTI 3x4 LiDAR poses, one line per scan, standing in for odometry.)
@@ -11,6 +13,7 @@
 #include <lidarpr/recognition/model_scan_describer.h>
 #include <lidarpr/recognition/place_recognizer.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -36,20 +39,29 @@ int main(int argc, char** argv) {
     rec::LoopPolicy policy;
     policy.exclude_recent_s = 3.0;
     policy.threshold = std::atof(argv[3]);
+    policy.verification.method = rec::VerificationMethod::kFastGicp;  // off the sensor's path
     rec::PlaceRecognizer recognizer(std::make_unique<rec::ModelScanDescriber>(options), policy);
+    // The verdicts arrive on the worker's thread; a SLAM system adds its loop edge here.
+    recognizer.set_on_verified([](const rec::LoopDecision& d) {
+      if (!d.accepted) return;
+      const auto& T = d.verification->T_candidate_query;
+      std::printf(
+          "loop closure: scan %lld -> scan %lld (distance %.4f, overlap %.2f, "
+          "x %.2f m y %.2f m yaw %.1f deg, decided after %.0f ms)\n",
+          static_cast<long long>(d.id), static_cast<long long>(d.candidate->id),
+          d.candidate->descriptor_distance, d.verification->overlap, T.translation().x(),
+          T.translation().y(), std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * 180.0 / M_PI,
+          d.decided_ms);
+    });
 
     const auto scans = lidarpr::data::list_scan_files(folder / "velodyne", ".bin", "scan folder");
     const auto poses = lidarpr::data::read_kitti_poses(folder / "poses.txt");
     const auto times = lidarpr::data::read_kitti_times(folder / "times.txt");
     for (std::size_t i = 0; i < scans.size() && i < poses.size() && i < times.size(); ++i) {
-      const auto decision =
-          recognizer.process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
-      if (decision.accepted) {
-        std::printf("loop closure: scan %zu -> scan %lld (distance %.4f)\n", i,
-                    static_cast<long long>(decision.candidate->id),
-                    decision.candidate->descriptor_distance);
-      }
+      // Returns at once: a candidate below the threshold is verified in the worker.
+      recognizer.process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
     }
+    recognizer.wait_verified();
     std::printf("%zu scans, map of %zu places\n", scans.size(), recognizer.size());
   } catch (const std::exception& error) {
     std::fprintf(stderr, "error: %s\n", error.what());

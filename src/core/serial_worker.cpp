@@ -4,8 +4,7 @@
 
 namespace lidarpr {
 
-SerialWorker::SerialWorker(std::size_t capacity) : capacity_(capacity) {
-  LIDARPR_CHECK(capacity >= 1, "a SerialWorker needs room for one task, got capacity {}", capacity);
+SerialWorker::SerialWorker() {
   thread_ = std::thread([this] { run(); });
 }
 
@@ -18,10 +17,11 @@ SerialWorker::~SerialWorker() {
   thread_.join();
 }
 
-bool SerialWorker::try_submit(std::function<void()> task) {
+bool SerialWorker::try_submit(std::function<void()> task, std::size_t capacity) {
+  LIDARPR_CHECK(capacity >= 1, "a SerialWorker queue needs room for one task, got {}", capacity);
   {
     std::lock_guard lock(mutex_);
-    if (queue_.size() >= capacity_) return false;
+    if (queue_.size() >= capacity) return false;
     queue_.push_back(std::move(task));
   }
   wake_.notify_one();
@@ -48,6 +48,7 @@ void SerialWorker::run() {
     running_task_ = true;
     lock.unlock();
     task();
+    task = nullptr;  // its captures destroyed without the lock held
     lock.lock();
     running_task_ = false;
     if (queue_.empty()) idle_.notify_all();

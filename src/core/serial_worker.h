@@ -16,26 +16,28 @@ namespace lidarpr {
 
 class SerialWorker {
  public:
-  /// At most `capacity` tasks wait (the one running not counted); capacity >= 1.
-  explicit SerialWorker(std::size_t capacity);
-  /// Runs every task still queued, then joins the thread.
+  SerialWorker();
+  /// Runs every task still queued, then joins the thread. Must not run on the worker's
+  /// thread (from a task).
   ~SerialWorker();
   SerialWorker(const SerialWorker&) = delete;
   SerialWorker& operator=(const SerialWorker&) = delete;
 
-  /// Queues `task`; false (and `task` dropped) when `capacity` tasks already wait. A task
-  /// must not throw: an exception escaping it terminates the process, as in std::thread.
-  bool try_submit(std::function<void()> task);
+  /// Queues `task` unless `capacity` (>= 1) tasks already wait (the one running not
+  /// counted): false then, and `task` dropped. The bound is per call, so a caller may change
+  /// it between calls. A task must not throw: an exception escaping it terminates the
+  /// process, as in std::thread.
+  bool try_submit(std::function<void()> task, std::size_t capacity);
   /// Blocks until no task waits or runs. Must not be called from a task.
   void wait_idle();
   /// Tasks waiting or running.
   std::size_t outstanding() const;
-  std::size_t capacity() const { return capacity_; }
+  /// True on the worker's own thread (inside a task).
+  bool on_worker_thread() const { return std::this_thread::get_id() == thread_.get_id(); }
 
  private:
   void run();
 
-  const std::size_t capacity_;
   mutable std::mutex mutex_;
   std::condition_variable wake_, idle_;
   std::deque<std::function<void()>> queue_;

@@ -336,6 +336,7 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   summary.threshold = *recognizer->policy().threshold;
   summary.scans_per_second = seconds > 0 ? static_cast<double>(rows.size()) / seconds : 0;
   std::vector<double> totals, decided, reads, preprocess, project, describe, search, verify, queue;
+  std::vector<double> verdicts;  // decided, over the scans whose candidate was verified
   std::vector<eval::LoopEdge> edges;
   std::size_t queue_full = 0;
   for (const ReplayRow& r : rows) {
@@ -364,9 +365,11 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
     queue.push_back(d.times.queue_ms);
     totals.push_back(r.read_ms + d.process_ms);
     decided.push_back(r.read_ms + d.decided_ms);
+    if (d.verification) verdicts.push_back(r.read_ms + d.decided_ms);
   }
   summary.total = summarize(totals);
   summary.decided = summarize(decided);
+  summary.verdict = summarize(verdicts);
   write_rows(run_dir, rows);
   const auto& c = summary.counts;
   const nlohmann::json metrics = {
@@ -394,7 +397,8 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
         {"verify", latency_json(summarize(verify))},
         {"queue", latency_json(summarize(queue))},
         {"total", latency_json(summary.total)},
-        {"decided", latency_json(summary.decided)}}},
+        {"decided", latency_json(summary.decided)},
+        {"verdict", latency_json(summary.verdict)}}},
       {"verification",
        {{"asynchronous", recognizer->policy().verification.asynchronous},
         {"queue_capacity", recognizer->policy().verification.queue_capacity},
@@ -416,11 +420,11 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   fmt::print(
       "{}: {} scans at {:.1f} scans/s; accepted {} closures ({} true, {} false), missed {}: "
       "precision {:.3f}, recall {:.3f} (threshold {:.4f}); latency p50 {:.1f} ms, p95 {:.1f} ms, "
-      "max {:.1f} ms (decided: p50 {:.1f} ms, p95 {:.1f} ms)\n",
+      "max {:.1f} ms (verified closures decided after p50 {:.1f} ms, p95 {:.1f} ms)\n",
       sequence->id(), rows.size(), summary.scans_per_second, c.true_positives + c.false_positives,
       c.true_positives, c.false_positives, c.false_negatives, c.precision(), c.recall(),
       summary.threshold, summary.total.p50, summary.total.p95, summary.total.max,
-      summary.decided.p50, summary.decided.p95);
+      summary.verdict.p50, summary.verdict.p95);
   return summary;
 }
 

@@ -50,7 +50,8 @@ struct LoopReplaySummary {
   recognition::ClosureCounts counts;
   double threshold = 0;
   LatencySummary total;         ///< Reading the scan and process(): what the sensor's thread waits
-  LatencySummary decided;       ///< Reading the scan until the decision is final (verified)
+  LatencySummary decided;       ///< Reading the scan until the decision is final, every scan
+  LatencySummary verdict;       ///< The same over the scans whose candidate was verified
   double scans_per_second = 0;  ///< Sustained over the replay (wall time)
 };
 

@@ -35,7 +35,8 @@ VerificationCloud verification_cloud(const data::Scan& scan, double voxel_size_m
 
 /// Adds what config.method registers with and the cloud lacks: the plane normals of
 /// lidarpr's GICP (config.normal_neighbours); nothing for PCL's methods, which compute their
-/// own at every registration. Done once per place, when it is added to the map.
+/// own at every registration. The recognizer does it once per place, the first time the
+/// place's cloud is registered, and keeps the result in the map.
 void prepare_for_registration(VerificationCloud& cloud, const VerificationConfig& config);
 
 /// Registers `query` onto `candidate` with config.method from `initial_T_candidate_query`

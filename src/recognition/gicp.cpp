@@ -129,7 +129,9 @@ std::int64_t GicpTarget::nearest(const float* point, float max_squared_m2,
                                  float* squared_m2) const {
   NearestWithin result(max_squared_m2);
   tree_->index.findNeighbors(result, point, nanoflann::SearchParams(10, 0.0f, false));
-  if (squared_m2 != nullptr) *squared_m2 = result.worstDist();
+  if (squared_m2 != nullptr) {
+    *squared_m2 = result.index() < 0 ? std::numeric_limits<float>::infinity() : result.worstDist();
+  }
   return result.index();
 }
 

@@ -52,7 +52,8 @@ class GicpTarget {
   GicpTarget& operator=(const GicpTarget&) = delete;
 
   std::size_t size() const;
-  /// The nearest target point to (x, y, z) within sqrt(max_squared_m2): its index, or -1.
+  /// The nearest target point to (x, y, z) closer than sqrt(max_squared_m2): its index and
+  /// squared distance, or -1 and +inf.
   std::int64_t nearest(const float* point, float max_squared_m2, float* squared_m2) const;
 
   /// Registers `source` (xyz and normals as above) onto the target from `initial`. Throws

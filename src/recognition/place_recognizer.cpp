@@ -55,6 +55,7 @@ void check_policy(const LoopPolicy& p) {
     require(v.max_iterations >= 1, "verification.max_iterations", v.max_iterations, ">= 1");
     require(v.normal_neighbours >= 3, "verification.normal_neighbours", v.normal_neighbours,
             ">= 3");
+    require(v.queue_capacity >= 1, "verification.queue_capacity", v.queue_capacity, ">= 1");
     require(v.max_fitness > 0, "verification.max_fitness", v.max_fitness, "> 0");
     require(v.inlier_distance_m > 0, "verification.inlier_distance_m", v.inlier_distance_m, "> 0");
     require(v.min_overlap >= 0 && v.min_overlap <= 1, "verification.min_overlap", v.min_overlap,
@@ -71,14 +72,9 @@ PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopP
   check_policy(policy_);
 }
 
-PlaceRecognizer::~PlaceRecognizer() {
-  // The queued verifications are run and delivered while everything they use still exists.
-  std::shared_ptr<SerialWorker> last;
-  {
-    std::lock_guard lock(worker_mutex_);
-    last = std::move(worker_);
-  }
-}
+// worker_, the last member, is destroyed first: the queued verifications are run and
+// delivered while everything they use still exists.
+PlaceRecognizer::~PlaceRecognizer() = default;
 
 const DescriberIdentity& PlaceRecognizer::describer() const {
   return describer_->identity();
@@ -308,6 +304,7 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
           }
           job->config = policy.verification;
           job->process_start = start;
+          job->map_generation = map_generation_;
         }
       }
     }
@@ -318,20 +315,29 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
     job->submitted = std::chrono::steady_clock::now();
     decision = run_verification(*job);
   } else if (job) {
+    // process_ms is taken once, before the hand-over: the delivered copy carries the same.
     decision.pending = true;
     decision.process_ms = milliseconds_since(start);
     job->decision = decision;
     job->submitted = std::chrono::steady_clock::now();
     const auto capacity = static_cast<std::size_t>(policy.verification.queue_capacity);
-    if (!worker(capacity)->try_submit(
-            [this, queued = std::move(*job)] { deliver(run_verification(queued)); })) {
-      decision.pending = false;
-      decision.reason = fmt::format(
-          "verification queue full ({} waiting): the candidate was rejected unverified", capacity);
-    }
+    const bool queued = worker_.try_submit(
+        [this, queued_job = std::move(*job)] {
+          try {
+            deliver(run_verification(queued_job));
+          } catch (...) {  // a task must not throw (it would end the process)
+            spdlog::error("the verification of entry {} was lost (out of memory?)",
+                          queued_job.decision.id);
+          }
+        },
+        capacity);
+    if (queued) return decision;
+    decision.pending = false;
+    decision.reason = fmt::format(
+        "verification queue full ({} waiting): the candidate was rejected unverified", capacity);
   }
   decision.process_ms = milliseconds_since(start);
-  if (!decision.pending) decision.decided_ms = decision.process_ms;
+  decision.decided_ms = decision.process_ms;
   return decision;
 }
 
@@ -341,8 +347,8 @@ LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
   decision.times.queue_ms =
       std::chrono::duration<double, std::milli>(begin - job.submitted).count();
   try {
-    const auto query = prepared_cloud(decision.id, job.config);
-    const auto target = prepared_cloud(decision.candidate->id, job.config);
+    const auto query = prepared_cloud(decision.id, job.config, job.map_generation);
+    const auto target = prepared_cloud(decision.candidate->id, job.config, job.map_generation);
     decision.verification = verify(*query, *target, job.initial_T_candidate_query, job.config);
     const auto& v = *decision.verification;
     const auto& c = job.config;
@@ -365,21 +371,25 @@ LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
 }
 
 std::shared_ptr<const VerificationCloud> PlaceRecognizer::prepared_cloud(
-    std::int64_t id, const VerificationConfig& config) {
+    std::int64_t id, const VerificationConfig& config, std::uint64_t generation) {
   std::shared_ptr<const VerificationCloud> cloud;
   {
     std::shared_lock lock(map_mutex_);
+    if (map_generation_ != generation) {
+      fail("the map was replaced (load) before entry {} was verified", id);
+    }
     cloud = map_.shared_cloud(id);
   }
   if (cloud == nullptr) fail("map entry {} has no verification cloud", id);
+  const bool needs_normals =
+      config.method == VerificationMethod::kFastGicp && cloud->normals.size() != cloud->xyz.size();
+  if (!needs_normals) return cloud;
   VerificationCloud prepared;
   prepared.xyz = cloud->xyz;
-  prepared.normals = cloud->normals;
   prepare_for_registration(prepared, config);
-  if (prepared.normals.size() == cloud->normals.size()) return cloud;  // nothing was missing
   auto kept = std::make_shared<const VerificationCloud>(std::move(prepared));
   std::unique_lock lock(map_mutex_);
-  map_.replace_cloud(id, kept);
+  if (map_generation_ == generation) map_.replace_cloud(id, kept);
   return kept;
 }
 
@@ -392,22 +402,21 @@ void PlaceRecognizer::deliver(LoopDecision decision) {
       return;
     }
     callback = on_verified_;
+    ++callbacks_running_;
   }
   try {
     callback(decision);
   } catch (const std::exception& error) {
     spdlog::error("the on_verified callback threw for entry {}: {}", decision.id, error.what());
+  } catch (...) {
+    spdlog::error("the on_verified callback threw for entry {} (not a std::exception)",
+                  decision.id);
   }
-}
-
-std::shared_ptr<SerialWorker> PlaceRecognizer::worker(std::size_t capacity) {
-  std::shared_ptr<SerialWorker> replaced;  // destroyed (its queue run) after the lock is released
-  std::lock_guard lock(worker_mutex_);
-  if (worker_ == nullptr || worker_->capacity() != capacity) {
-    replaced = std::move(worker_);
-    worker_ = std::make_shared<SerialWorker>(capacity);
+  {
+    std::lock_guard lock(delivered_mutex_);
+    --callbacks_running_;
   }
-  return worker_;
+  callback_done_.notify_all();
 }
 
 std::vector<LoopDecision> PlaceRecognizer::take_verified() {
@@ -418,22 +427,21 @@ std::vector<LoopDecision> PlaceRecognizer::take_verified() {
 }
 
 void PlaceRecognizer::set_on_verified(std::function<void(const LoopDecision&)> callback) {
-  std::lock_guard lock(delivered_mutex_);
+  std::unique_lock lock(delivered_mutex_);
   on_verified_ = std::move(callback);
+  // The previous callback may be running on the worker: the caller may free what it uses
+  // once this returns. (From the callback itself it is running, and waiting would hang.)
+  if (!worker_.on_worker_thread()) {
+    callback_done_.wait(lock, [this] { return callbacks_running_ == 0; });
+  }
 }
 
 void PlaceRecognizer::wait_verified() {
-  std::shared_ptr<SerialWorker> current;
-  {
-    std::lock_guard lock(worker_mutex_);
-    current = worker_;
-  }
-  if (current != nullptr) current->wait_idle();
+  worker_.wait_idle();
 }
 
 std::size_t PlaceRecognizer::pending_verifications() const {
-  std::lock_guard lock(worker_mutex_);
-  return worker_ == nullptr ? 0 : worker_->outstanding();
+  return worker_.outstanding();
 }
 
 void PlaceRecognizer::save(const std::filesystem::path& dir,
@@ -462,6 +470,7 @@ void PlaceRecognizer::load(const std::filesystem::path& dir) {
   }
   std::unique_lock lock(map_mutex_);
   map_ = std::move(loaded);
+  ++map_generation_;  // verifications queued since wait_verified() above refer to the old one
 }
 
 }  // namespace lidarpr::recognition

@@ -32,8 +32,10 @@
 /// Thread safety: every method may be called from any thread. Calls that change the map
 /// (add, process, load) run one at a time; query() and the accessors run concurrently with
 /// each other. describe() calls are serialised (the model is not re-entrant). The
-/// on_verified callback runs on the worker thread, one call at a time; it may call any
-/// method but wait_verified() and load().
+/// on_verified callback runs on the worker thread, one call at a time, with no lock held; it
+/// may call any method but wait_verified() and load(), and must not destroy the recognizer.
+/// A verification queued while a load() replaces the map (and every id with it) is delivered
+/// rejected, its reason saying so.
 ///
 /// Errors: every bad input (an empty scan, a non-finite pose, a timestamp before the last
 /// entry's, a descriptor of the wrong size, a map of another model, process() without an
@@ -42,6 +44,7 @@
 
 #include <Eigen/Geometry>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -144,7 +147,8 @@ class PlaceRecognizer {
   /// while a callback is set (it receives them instead).
   std::vector<LoopDecision> take_verified();
   /// Has each verified decision delivered to `callback` on the worker thread from now on
-  /// (an empty function: back to take_verified()). An exception it throws is logged.
+  /// (an empty function: back to take_verified()). Returns once the previous callback is no
+  /// longer running (unless called from it). An exception it throws is logged.
   void set_on_verified(std::function<void(const LoopDecision&)> callback);
   /// Blocks until every verification queued so far has been delivered.
   void wait_verified();
@@ -167,6 +171,7 @@ class PlaceRecognizer {
     Eigen::Isometry3d initial_T_candidate_query = Eigen::Isometry3d::Identity();
     VerificationConfig config;
     std::chrono::steady_clock::time_point process_start, submitted;
+    std::uint64_t map_generation = 0;  ///< The map the ids belong to (load() makes a new one)
   };
 
   /// add() once the descriptor is known and checked; caller holds the write lock.
@@ -179,12 +184,12 @@ class PlaceRecognizer {
                                                     const LoopPolicy& policy);
   /// The decision of `job` once verified (never throws: a failure is a rejection).
   LoopDecision run_verification(const VerificationJob& job);
-  /// Entry `id`'s cloud with what `config` registers with (computed once, then kept).
+  /// Entry `id`'s cloud with what `config` registers with (computed once, then kept), from
+  /// map `generation`; throws when load() has replaced that map since.
   std::shared_ptr<const VerificationCloud> prepared_cloud(std::int64_t id,
-                                                          const VerificationConfig& config);
+                                                          const VerificationConfig& config,
+                                                          std::uint64_t generation);
   void deliver(LoopDecision decision);
-  /// The worker, (re)made for `capacity` (a shared handle: waiting on it needs no lock).
-  std::shared_ptr<SerialWorker> worker(std::size_t capacity);
   std::vector<Candidate> query_locked(const std::vector<float>& descriptor,
                                       const QueryContext& context, const LoopPolicy& policy,
                                       double* search_ms) const;
@@ -197,11 +202,15 @@ class PlaceRecognizer {
   PlaceMap map_;
   mutable std::shared_mutex map_mutex_;
   std::mutex describe_mutex_;
+  std::uint64_t map_generation_ = 0;  ///< Counts load()s; guarded by map_mutex_
   std::mutex delivered_mutex_;
+  std::condition_variable callback_done_;
   std::vector<LoopDecision> delivered_;
   std::function<void(const LoopDecision&)> on_verified_;
-  mutable std::mutex worker_mutex_;
-  std::shared_ptr<SerialWorker> worker_;  ///< Last: stopped (its queue run) before the rest
+  int callbacks_running_ = 0;  ///< Guarded by delivered_mutex_
+  /// One worker for the recognizer's life (the queue's bound is given per submission).
+  /// Last: stopped, its queue run and delivered, before the members above go.
+  SerialWorker worker_;
 };
 
 /// Throws lidarpr::Error naming the key when `policy` is not usable.

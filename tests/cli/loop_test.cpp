@@ -117,7 +117,7 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
                     "loop.policy.verification.asynchronous={}",
                     file.string(), asynchronous));
     ASSERT_EQ(result.exit_code, 0) << result.output;
-    EXPECT_THAT(result.output, HasSubstr("(decided: p50 "));
+    EXPECT_THAT(result.output, HasSubstr("(verified closures decided after p50 "));
     const fs::path verified_run = newest_run(runs);
     verified[asynchronous] =
         nlohmann::json::parse(testing::read_text(verified_run / "metrics.json"));
@@ -125,6 +125,7 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
     EXPECT_EQ(verified[asynchronous]["verification"]["rejected_queue_full"], 0);
     EXPECT_GE(verified[asynchronous]["latency"]["decided"]["max_ms"].get<double>(),
               verified[asynchronous]["latency"]["total"]["max_ms"].get<double>() - 1e-9);
+    EXPECT_GT(verified[asynchronous]["latency"]["verdict"]["p50_ms"].get<double>(), 0.0);
     const std::string latency = testing::read_text(verified_run / "latency.csv");
     EXPECT_THAT(latency, HasSubstr(",verify_ms,queue_ms,total_ms,decided_ms\n"));
     // Every accepted closure was verified (column 9 of loops.csv: verified).

@@ -433,14 +433,15 @@ TEST(PlaceRecognizer, AFullVerificationQueueRejectsTheNewCandidateAtOnce) {
   const auto& frames = simulation().sessions()[0].frames;
   LoopPolicy policy = ungated_fast_gicp();
   policy.verification.queue_capacity = 1;
-  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
   // The callback holds the worker on the first verified decision until released, so the
-  // queue's state is known: one delivering, one waiting, the next one refused.
+  // queue's state is known: one delivering, one waiting, the next one refused. (Declared
+  // before the recognizer, whose destructor runs the queue, so they outlive it.)
   std::promise<void> release, entered;
   std::shared_future<void> released = release.get_future().share();
   std::future<void> first_delivery = entered.get_future();
   std::mutex mutex;
   std::vector<LoopDecision> received;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
   recognizer.set_on_verified([&](const LoopDecision& d) {
     {
       std::lock_guard lock(mutex);
@@ -484,6 +485,53 @@ TEST(PlaceRecognizer, DestroyingItDeliversTheQueuedVerifications) {
     }
   }
   EXPECT_EQ(delivered, (std::vector<std::int64_t>{1, 2, 3}));
+}
+
+TEST(PlaceRecognizer, ACallbackThatThrowsIsLoggedAndDeliveryGoesOn) {
+  const auto& frames = simulation().sessions()[0].frames;
+  std::vector<std::int64_t> delivered;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), ungated_fast_gicp());
+  recognizer.set_on_verified([&](const LoopDecision& d) {
+    delivered.push_back(d.id);
+    if (d.id == 1) throw std::runtime_error("the SLAM back end refused the edge");
+  });
+  recognizer.add(simulation().scan(0, 4), frames[4].T_world_sensor, 0.0);
+  for (int k = 0; k < 2; ++k) {
+    recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 1.0 + k);
+  }
+  recognizer.wait_verified();
+  EXPECT_EQ(delivered, (std::vector<std::int64_t>{1, 2}));
+  // A queue bound changed between scans applies to the next submission, nothing is lost.
+  LoopPolicy tighter = recognizer.policy();
+  tighter.verification.queue_capacity = 2;
+  recognizer.set_policy(tighter);
+  recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 3.0);
+  recognizer.set_on_verified({});  // back to polling, once the running callback is done
+  recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 4.0);
+  recognizer.wait_verified();
+  const auto polled = recognizer.take_verified();
+  ASSERT_EQ(delivered.size() + polled.size(), 4u);
+  EXPECT_EQ(polled.back().id, 4);
+  tighter.verification.queue_capacity = 0;
+  EXPECT_THAT([&] { recognizer.set_policy(tighter); },
+              ThrowsError(HasSubstr("verification.queue_capacity")));
+}
+
+TEST(PlaceRecognizer, LoadWaitsForTheQueuedVerifications) {
+  const auto& frames = simulation().sessions()[0].frames;
+  TempDir dir;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), ungated_fast_gicp());
+  recognizer.add(simulation().scan(0, 4), frames[4].T_world_sensor, 0.0);
+  recognizer.save(dir / "map");
+  for (int k = 0; k < 3; ++k) {
+    recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 1.0 + k);
+  }
+  recognizer.load(dir / "map");  // the three verdicts are delivered first, on the old map
+  EXPECT_EQ(recognizer.pending_verifications(), 0u);
+  const auto delivered = recognizer.take_verified();
+  ASSERT_EQ(delivered.size(), 3u);
+  for (const auto& d : delivered) EXPECT_TRUE(d.accepted) << d.reason;
+  EXPECT_EQ(recognizer.size(), 1u);
 }
 
 TEST(PlaceRecognizer, BadInputsAreErrorsAndLeaveTheStateUnchanged) {

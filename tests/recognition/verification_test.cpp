@@ -68,9 +68,11 @@ TEST(FastGicp, RecoversTheReferencePoseOfEveryRealLoopPair) {
     const auto result = verify(pair.query, pair.candidate, pair.from_official_poses, fast_gicp());
     EXPECT_TRUE(result.accepted) << pair.name << " overlap " << result.overlap << " fitness "
                                  << result.fitness;
+    // The bound is 0.3 m / 1 deg; the pairs come out within 0.07 m / 0.25 deg, so a
+    // tighter one catches a regression that the would let through.
     const auto error = planar_error(result.T_candidate_query, pair.reference);
-    EXPECT_LT(error.translation_m, 0.3) << pair.name;
-    EXPECT_LT(error.yaw_deg, 1.0) << pair.name;
+    EXPECT_LT(error.translation_m, 0.1) << pair.name;
+    EXPECT_LT(error.yaw_deg, 0.35) << pair.name;
   }
 }
 
@@ -88,8 +90,8 @@ TEST(FastGicp, ConvergesFromGuessesOffBy1p5mAnd0p5mAnd5Degrees) {
           const auto from = ::testing::Message()
                             << pair.name << " " << sx << " " << sy << " " << syaw;
           EXPECT_TRUE(result.accepted) << from;
-          EXPECT_LT(error.translation_m, 0.3) << from;
-          EXPECT_LT(error.yaw_deg, 1.0) << from;
+          EXPECT_LT(error.translation_m, 0.1) << from;
+          EXPECT_LT(error.yaw_deg, 0.35) << from;
         }
       }
     }

@@ -26,4 +26,4 @@ lidarpr_add_benchmark(map_bench map_bench.cpp LIBS lidarpr::recognition)
 lidarpr_add_benchmark(scancontext_bench scancontext_bench.cpp
   LIBS lidarpr::scancontext lidarpr_test_support faiss)
 lidarpr_add_benchmark(verification_bench verification_bench.cpp
-  LIBS lidarpr::recognition lidarpr_test_support)
+  LIBS lidarpr::recognition lidarpr::scancontext lidarpr_test_support)

@@ -6,7 +6,9 @@
 //   official KITTI poses' relative pose, the pairs in turn; fast_gicp on prepared clouds,
 //   PCL's gicp and icp as the recognizer calls them. Counters: accepted pairs and the
 //   largest horizontal / yaw error against the pairs' reference pose (of the last round);
-// - BM_VerifyFromOffGuess: fast_gicp from the reference moved 1.5 m, 0.5 m and 5 deg.
+// - BM_VerifyFromOffGuess: fast_gicp from the reference moved 1.5 m, 0.5 m and 5 deg;
+// - BM_VerifyFromScanContextYaw: fast_gicp from Scan Context's yaw alone (no translation):
+//   the start of a revisit without a usable pose estimate (issue 31).
 //   build/benchmarks/verification_bench
 #include <benchmark/benchmark.h>
 
@@ -16,6 +18,7 @@
 
 #include "core/build_features.h"
 #include "recognition/geometric_verification.h"
+#include "scancontext/scan_context.h"
 #include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
 
@@ -27,6 +30,7 @@ struct Pair {
   lidarpr::data::Scan raw;
   rec::VerificationCloud query, candidate;
   Eigen::Isometry3d reference, from_official_poses;
+  double scan_context_yaw_deg = 0;  ///< relative_yaw_deg of the raw scans' alignment
 };
 
 rec::VerificationConfig config_for(rec::VerificationMethod method) {
@@ -47,6 +51,12 @@ const std::vector<Pair>& pairs() {
       pair.candidate = rec::verification_cloud(p.candidate, config.voxel_size_m);
       rec::prepare_for_registration(pair.query, config);
       rec::prepare_for_registration(pair.candidate, config);
+      const lidarpr::scancontext::ScanContextConfig sc;
+      pair.scan_context_yaw_deg = lidarpr::scancontext::relative_yaw_deg(
+          lidarpr::scancontext::distance(lidarpr::scancontext::make_scan_context(p.query, sc),
+                                         lidarpr::scancontext::make_scan_context(p.candidate, sc),
+                                         sc),
+          sc);
       pair.raw = std::move(p.query);
       pair.reference = p.reference;
       pair.from_official_poses = p.from_official_poses;
@@ -89,7 +99,9 @@ void BM_PrepareNormals(benchmark::State& state) {
 }
 BENCHMARK(BM_PrepareNormals)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-void verify_pairs(benchmark::State& state, rec::VerificationMethod method, bool off_guess) {
+enum class Start { kOfficialPoses, kOffGuess, kScanContextYaw };
+
+void verify_pairs(benchmark::State& state, rec::VerificationMethod method, Start from) {
   if (!have_pairs(state)) return;
   if (method != rec::VerificationMethod::kFastGicp && !lidarpr::build::kWithPcl) {
     state.SkipWithError("built without PCL");
@@ -101,10 +113,15 @@ void verify_pairs(benchmark::State& state, rec::VerificationMethod method, bool 
   for (auto _ : state) {
     const Pair& pair = pairs()[i % pairs().size()];
     Eigen::Isometry3d guess = pair.from_official_poses;
-    if (off_guess) {
+    if (from == Start::kOffGuess) {
       guess = pair.reference;
       guess.pretranslate(Eigen::Vector3d(1.5, 0.5, 0.0));
       guess.prerotate(Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    } else if (from == Start::kScanContextYaw) {
+      guess = Eigen::Isometry3d::Identity();
+      guess.linear() =
+          Eigen::AngleAxisd(pair.scan_context_yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
     }
     last[i % pairs().size()] = rec::verify(pair.query, pair.candidate, guess, config);
     iterations += static_cast<std::size_t>(last[i % pairs().size()].iterations);
@@ -126,7 +143,7 @@ void verify_pairs(benchmark::State& state, rec::VerificationMethod method, bool 
 
 void BM_Verify(benchmark::State& state) {
   const auto method = static_cast<rec::VerificationMethod>(state.range(0));
-  verify_pairs(state, method, false);
+  verify_pairs(state, method, Start::kOfficialPoses);
   state.SetLabel(method == rec::VerificationMethod::kFastGicp ? "fast_gicp"
                  : method == rec::VerificationMethod::kGicp   ? "PCL gicp"
                                                               : "PCL icp");
@@ -140,9 +157,17 @@ BENCHMARK(BM_Verify)
     ->UseRealTime();
 
 void BM_VerifyFromOffGuess(benchmark::State& state) {
-  verify_pairs(state, rec::VerificationMethod::kFastGicp, true);
+  verify_pairs(state, rec::VerificationMethod::kFastGicp, Start::kOffGuess);
 }
 BENCHMARK(BM_VerifyFromOffGuess)->Iterations(34)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_VerifyFromScanContextYaw(benchmark::State& state) {
+  verify_pairs(state, rec::VerificationMethod::kFastGicp, Start::kScanContextYaw);
+}
+BENCHMARK(BM_VerifyFromScanContextYaw)
+    ->Iterations(17)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 }  // namespace
 

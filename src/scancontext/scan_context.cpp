@@ -208,6 +208,12 @@ double distance_at_shift(const ScanContext& query, const ScanContext& candidate,
   return distance_at_shift(Columns(query), Columns(candidate), shift);
 }
 
+double relative_yaw_deg(const Alignment& alignment, const ScanContextConfig& config) {
+  const double yaw = -360.0 * alignment.shift / config.sectors;
+  const double wrapped = std::remainder(yaw, 360.0);  // in [-180, 180]
+  return wrapped == -180.0 ? 180.0 : wrapped + 0.0;   // + 0.0: no -0 for shift 0
+}
+
 Alignment distance(const ScanContext& query, const ScanContext& candidate,
                    const ScanContextConfig& config) {
   if (query.rings != candidate.rings || query.sectors != candidate.sectors) {

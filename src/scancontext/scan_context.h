@@ -68,6 +68,14 @@ Alignment distance(const ScanContext& query, const ScanContext& candidate,
 /// shifted by `shift` (the distance at one shift).
 double distance_at_shift(const ScanContext& query, const ScanContext& candidate, int shift);
 
+/// The yaw the alignment stands for: the rotation about z of `query`'s sensor frame in
+/// `candidate`'s (that of T_candidate_query, counter-clockwise positive), in (-180, 180]
+/// [deg]. A structure at azimuth theta in the candidate's frame is at theta - yaw in the
+/// query's, where the alignment finds it `shift` columns to the right: yaw = -shift * 360 /
+/// sectors, to one sector's width (6 deg by default) plus what the translation between the
+/// two scans turns nearby structures by. Checked against the 17 real KITTI 00 loop pairs.
+double relative_yaw_deg(const Alignment& alignment, const ScanContextConfig& config);
+
 namespace detail {
 
 /// Bound on |approximate_azimuth_deg - exact azimuth| used to decide when the fast sector is

@@ -13,6 +13,7 @@
 #include "core/rng.h"
 #include "recognition/geometric_verification.h"
 #include "recognition/gicp.h"
+#include "scancontext/scan_context.h"
 #include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
 
@@ -95,6 +96,30 @@ TEST(FastGicp, ConvergesFromGuessesOffBy1p5mAnd0p5mAnd5Degrees) {
         }
       }
     }
+  }
+}
+
+// A revisit without a usable pose estimate (another session, a kidnapped robot): the start
+// is Scan Context's yaw (scancontext::relative_yaw_deg, within 3.1 deg on these pairs) and
+// no translation, though the pairs lie 0.4-4.4 m apart.
+TEST(FastGicp, VerifiesEveryRealPairFromScanContextsYawAlone) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto raw = lidarpr::testing::read_kitti_loop_pairs(shared);
+  const auto& pairs = prepared_pairs(shared);
+  const scancontext::ScanContextConfig sc;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const double yaw = scancontext::relative_yaw_deg(
+        scancontext::distance(scancontext::make_scan_context(raw[k].query, sc),
+                              scancontext::make_scan_context(raw[k].candidate, sc), sc),
+        sc);
+    Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+    guess.linear() =
+        Eigen::AngleAxisd(yaw * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    const auto result = verify(pairs[k].query, pairs[k].candidate, guess, fast_gicp());
+    const auto error = planar_error(result.T_candidate_query, pairs[k].reference);
+    EXPECT_TRUE(result.accepted) << pairs[k].name << " from yaw " << yaw;
+    EXPECT_LT(error.translation_m, 0.1) << pairs[k].name;
+    EXPECT_LT(error.yaw_deg, 0.35) << pairs[k].name;
   }
 }
 

@@ -7,12 +7,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "core/rng.h"
 #include "data/scan_readers.h"
 #include "eval/evaluate.h"
 #include "support/error_matchers.h"
+#include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
 
 namespace lidarpr::scancontext {
@@ -162,10 +164,38 @@ TEST(ScanContext, AScanRotatedByKSectorsIsAtDistanceZeroAtShiftK) {
       const auto turned = make_scan_context(rotated, config);
       const Alignment a = distance(turned, original, config);
       EXPECT_EQ(a.shift, k);
+      // The query is the original turned by +6k deg: p_turned = R(6k) p, so the query's
+      // frame is at yaw -6k in the candidate's.
+      EXPECT_DOUBLE_EQ(relative_yaw_deg(a, config), std::remainder(-6.0 * k, 360.0)) << k;
       EXPECT_LT(a.distance, 2e-3) << k;
       EXPECT_GT(distance_at_shift(turned, original, (k + 5) % 60), 20 * a.distance + 1e-3) << k;
     }
   }
+}
+
+// Scan Context's shift as a yaw estimate, on the 17 real loop pairs of ../shared against
+// their reference yaw (SemanticKITTI-style poses; -31 to +4 deg).
+TEST(ScanContext, TheShiftGivesTheYawOfTheRealLoopPairs) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const ScanContextConfig config;
+  const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
+  ASSERT_EQ(pairs.size(), 17u);
+  double worst = 0;
+  for (const auto& pair : pairs) {
+    const auto a = distance(make_scan_context(pair.query, config),
+                            make_scan_context(pair.candidate, config), config);
+    const double reference =
+        std::atan2(pair.reference.linear()(1, 0), pair.reference.linear()(0, 0)) * 180.0 / M_PI;
+    const double error = std::abs(std::remainder(relative_yaw_deg(a, config) - reference, 360.0));
+    std::printf("%s-%s: reference %.2f deg, shift %d, Scan Context %.1f deg, error %.2f\n",
+                pair.candidate_frame.c_str(), pair.query_frame.c_str(), reference, a.shift,
+                relative_yaw_deg(a, config), error);
+    worst = std::max(worst, error);
+    // Half a sector (3 deg) of quantisation, and what the pairs' 0.4-4.4 m of translation
+    // turns the structures by: measured 3.07 deg at most.
+    EXPECT_LE(error, 3.5) << pair.candidate_frame << "-" << pair.query_frame;
+  }
+  std::printf("largest error %.2f deg\n", worst);
 }
 
 /// A bank of the KITTI sample as ScanContextDescriber makes one: ring keys as descriptors,

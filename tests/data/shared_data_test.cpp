@@ -3,35 +3,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include "data/ground_truth.h"
 #include "data/open_sequence.h"
 #include "data/scan_readers.h"
+#include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
 
 namespace lidarpr::data {
 namespace {
-
-struct LoopPair {
-  std::int64_t i, j;
-  double distance_m;
-};
-
-std::vector<LoopPair> read_loop_pairs(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::vector<LoopPair> pairs;
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::istringstream fields(line);
-    LoopPair pair{};
-    fields >> pair.i >> pair.j >> pair.distance_m;
-    pairs.push_back(pair);
-  }
-  return pairs;
-}
 
 TEST(SharedKitti, RealScansPosesAndLoopPairs) {
   LIDARPR_REQUIRE_SHARED(shared);
@@ -62,7 +42,7 @@ TEST(SharedKitti, RealScansPosesAndLoopPairs) {
   // ground truth finds each pair (tau 5 m, 2-D, excluding 300 frames).
   std::map<std::int64_t, std::size_t> index_of;
   for (std::size_t k = 0; k < seq->size(); ++k) index_of[seq->frame(k).frame_id] = k;
-  const auto pairs = read_loop_pairs(shared / "data/kitti/sequences/00/loop_pairs.txt");
+  const auto pairs = lidarpr::testing::read_kitti_loop_pair_list(shared);
   ASSERT_EQ(pairs.size(), 17u);
   RevisitCriteria criteria;
   criteria.planar = true;
@@ -70,14 +50,16 @@ TEST(SharedKitti, RealScansPosesAndLoopPairs) {
   const FrameSet frames = frame_set_of(*seq);
   const auto positives = find_positives(frames, frames, criteria, true);
   for (const auto& pair : pairs) {
-    const auto a = index_of.at(pair.i), b = index_of.at(pair.j);
+    const auto a = index_of.at(std::stoll(pair.candidate_frame));
+    const auto b = index_of.at(std::stoll(pair.query_frame));
     const double d =
         (seq->frame(a).T_world_sensor.translation() - seq->frame(b).T_world_sensor.translation())
             .head<2>()
             .norm();
-    EXPECT_LT(d, 5.0) << pair.i << " " << pair.j;
-    EXPECT_NEAR(d, pair.distance_m, 1.0) << pair.i << " " << pair.j;
-    EXPECT_THAT(positives[a], ::testing::Contains(b)) << pair.i << " " << pair.j;
+    EXPECT_LT(d, 5.0) << pair.candidate_frame << " " << pair.query_frame;
+    EXPECT_NEAR(d, pair.distance_m, 1.0) << pair.candidate_frame << " " << pair.query_frame;
+    EXPECT_THAT(positives[a], ::testing::Contains(b))
+        << pair.candidate_frame << " " << pair.query_frame;
   }
 }
 

@@ -17,12 +17,14 @@
 #include "recognition/place_recognizer.h"
 #include "sim/simulator.h"
 #include "support/error_matchers.h"
+#include "support/pose_errors.h"
 #include "support/test_support.h"
 #include "support/tiny_world.h"
 
 namespace lidarpr::recognition {
 namespace {
 
+using lidarpr::testing::pose_error;
 using lidarpr::testing::TempDir;
 using lidarpr::testing::ThrowsError;
 using ::testing::HasSubstr;
@@ -265,12 +267,6 @@ TEST(PlaceRecognizer, GatesFollowThePolicy) {
             (std::vector<std::int64_t>{0, 1}));
   counted.top_k = 1;
   EXPECT_EQ(ids(recognizer.query(query, {10.0, at_x(0)}, counted)), (std::vector<std::int64_t>{0}));
-}
-
-/// Relative pose error: translation [m] and rotation angle [deg].
-std::pair<double, double> pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  const Eigen::Isometry3d delta = a.inverse() * b;
-  return {delta.translation().norm(), Eigen::AngleAxisd(delta.rotation()).angle() * 180.0 / M_PI};
 }
 
 TEST(GeometricVerification, RecoversAKnownOffsetAndRejectsAnotherPlace) {

@@ -21,12 +21,7 @@ namespace lidarpr::recognition {
 namespace {
 
 using lidarpr::testing::planar_error;
-
-/// Translation [m] and rotation [deg] of a^-1 * b.
-std::pair<double, double> pose_error(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  const Eigen::Isometry3d d = a.inverse() * b;
-  return {d.translation().norm(), Eigen::AngleAxisd(d.linear()).angle() * 180.0 / M_PI};
-}
+using lidarpr::testing::pose_error;
 
 struct PreparedPair {
   std::string name;

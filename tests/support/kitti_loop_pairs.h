@@ -16,12 +16,14 @@
 #include "data/poses.h"
 #include "data/scan.h"
 #include "data/scan_readers.h"
+#include "support/pose_errors.h"
 
 namespace lidarpr::testing {
 
 struct KittiLoopPair {
   std::string candidate_frame, query_frame;  ///< "000094", "004524": i and j of the file
-  data::Scan candidate, query;               ///< The raw scans (Velodyne frame)
+  double distance_m = 0;                     ///< The file's horizontal distance of the two
+  data::Scan candidate, query;  ///< The raw scans (Velodyne frame); empty from the list alone
   /// The file's T_i_j (tx, ty, yaw from the SemanticKITTI-style poses): p_i = T * p_j, so
   /// the query's frame in the candidate's, the pose a registration should recover.
   Eigen::Isometry3d reference = Eigen::Isometry3d::Identity();
@@ -30,9 +32,9 @@ struct KittiLoopPair {
   Eigen::Isometry3d from_official_poses = Eigen::Isometry3d::Identity();
 };
 
-/// The pairs, in the file's order (17 of them). Throws std::runtime_error when the file is
-/// unreadable or names a scan that is missing.
-inline std::vector<KittiLoopPair> read_kitti_loop_pairs(const std::filesystem::path& shared) {
+/// The pairs of the file, in its order (17 of them), without their scans. Throws
+/// std::runtime_error when the file is unreadable or a line is not a pair.
+inline std::vector<KittiLoopPair> read_kitti_loop_pair_list(const std::filesystem::path& shared) {
   const std::filesystem::path root = shared / "data/kitti";
   const auto poses = data::read_kitti_poses(root / "poses/00.txt");
   const auto Tr = data::read_kitti_calib_tr(root / "sequences/00/calib.txt");
@@ -44,8 +46,8 @@ inline std::vector<KittiLoopPair> read_kitti_loop_pairs(const std::filesystem::p
     if (line.empty() || line[0] == '#') continue;
     std::istringstream fields(line);
     KittiLoopPair pair;
-    double distance = 0, tx = 0, ty = 0, yaw_deg = 0;
-    fields >> pair.candidate_frame >> pair.query_frame >> distance >> tx >> ty >> yaw_deg;
+    double tx = 0, ty = 0, yaw_deg = 0;
+    fields >> pair.candidate_frame >> pair.query_frame >> pair.distance_m >> tx >> ty >> yaw_deg;
     if (!fields) throw std::runtime_error("loop_pairs.txt: bad line '" + line + "'");
     pair.reference.linear() =
         Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -55,31 +57,21 @@ inline std::vector<KittiLoopPair> read_kitti_loop_pairs(const std::filesystem::p
     };
     pair.from_official_poses =
         velodyne(pair.candidate_frame).inverse() * velodyne(pair.query_frame);
-    const auto scan = [&](const std::string& frame) {
-      return data::read_kitti_scan(root / "sequences/00/velodyne" / (frame + ".bin"));
-    };
-    pair.candidate = scan(pair.candidate_frame);
-    pair.query = scan(pair.query_frame);
     pairs.push_back(std::move(pair));
   }
   return pairs;
 }
 
-/// Horizontal translation [m] and yaw [deg] between two relative poses: the components
-/// the pairs file's reference holds (its z, roll and pitch are zero, the real ones are not:
-/// KITTI 00's roads are not flat, so a full 3-D comparison would count the slope as error).
-struct PlanarError {
-  double translation_m = 0, yaw_deg = 0;
-};
-inline PlanarError planar_error(const Eigen::Isometry3d& estimate,
-                                const Eigen::Isometry3d& reference) {
-  const auto yaw = [](const Eigen::Isometry3d& T) {
-    return std::atan2(T.linear()(1, 0), T.linear()(0, 0));
-  };
-  double dyaw = yaw(estimate) - yaw(reference);
-  dyaw = std::remainder(dyaw, 2 * M_PI);
-  return {(estimate.translation() - reference.translation()).head<2>().norm(),
-          std::abs(dyaw) * 180.0 / M_PI};
+/// The pairs with their scans. Throws std::runtime_error as above, or lidarpr::Error for a
+/// scan that is missing.
+inline std::vector<KittiLoopPair> read_kitti_loop_pairs(const std::filesystem::path& shared) {
+  auto pairs = read_kitti_loop_pair_list(shared);
+  const auto folder = shared / "data/kitti/sequences/00/velodyne";
+  for (auto& pair : pairs) {
+    pair.candidate = data::read_kitti_scan(folder / (pair.candidate_frame + ".bin"));
+    pair.query = data::read_kitti_scan(folder / (pair.query_frame + ".bin"));
+  }
+  return pairs;
 }
 
 }  // namespace lidarpr::testing

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <map>
 #include <tuple>
 
@@ -13,7 +14,9 @@
 #include "core/rng.h"
 #include "recognition/geometric_verification.h"
 #include "recognition/gicp.h"
+#include "recognition/place_recognizer.h"
 #include "scancontext/scan_context.h"
+#include "support/error_matchers.h"
 #include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
 
@@ -22,6 +25,8 @@ namespace {
 
 using lidarpr::testing::planar_error;
 using lidarpr::testing::pose_error;
+using lidarpr::testing::ThrowsError;
+using ::testing::HasSubstr;
 
 struct PreparedPair {
   std::string name;
@@ -142,6 +147,37 @@ TEST(FastGicp, RejectsThePairsScansSwappedForOtherPlaces) {
   const auto wrong = verify(pairs[0].query, pairs[11].candidate, pairs[0].reference, fast_gicp());
   EXPECT_FALSE(wrong.accepted) << "overlap " << wrong.overlap;
   EXPECT_LT(wrong.overlap, right.overlap - 0.3);
+}
+
+TEST(FastGicp, BadSettingsAndCloudsAreNamed) {
+  const std::vector<float> xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+  EXPECT_THAT([&] { plane_normals(xyz, 2); },
+              ThrowsError(HasSubstr("loop.policy.verification.normal_neighbours must be >= 3")));
+  const std::vector<float> two_normals = {0, 0, 1, 0, 0, 1};
+  EXPECT_THAT([&] { GicpTarget(xyz, two_normals); },
+              ThrowsError(HasSubstr("12 coordinates and 6 normal components")));
+  const std::vector<float> none;
+  const GicpTarget searched_only(xyz, none);
+  EXPECT_THAT([&] { searched_only.align(xyz, plane_normals(xyz, 3), {}, GicpSettings{}); },
+              ThrowsError(HasSubstr("a target without normals cannot be aligned onto")));
+  float squared = 0;
+  const float far[3] = {100, 0, 0};
+  EXPECT_EQ(searched_only.nearest(far, 4.0f, &squared), -1);
+  EXPECT_EQ(squared, std::numeric_limits<float>::infinity());
+  const float near[3] = {1.1f, 0.9f, 0};
+  EXPECT_EQ(searched_only.nearest(near, 4.0f, &squared), 3);
+  EXPECT_NEAR(squared, 0.02f, 1e-6);
+  VerificationConfig config = fast_gicp();
+  const VerificationCloud empty;
+  VerificationCloud cloud;
+  cloud.xyz = xyz;
+  EXPECT_THAT([&] { verify(empty, cloud, Eigen::Isometry3d::Identity(), config); },
+              ThrowsError(HasSubstr("two clouds with points (got 0 and 4)")));
+  LoopPolicy policy;
+  policy.verification = config;
+  policy.verification.normal_neighbours = 2;
+  EXPECT_THAT([&] { check_policy(policy); },
+              ThrowsError(HasSubstr("loop.policy.verification.normal_neighbours: got 2")));
 }
 
 TEST(VerificationCloud, IsTheCentroidOfEachOccupiedVoxel) {

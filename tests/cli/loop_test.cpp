@@ -148,10 +148,10 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
   for (const char* key : {"true_positives", "false_positives", "false_negatives"}) {
     EXPECT_EQ(verified[true][key], verified[false][key]) << key;
   }
-  result = lidarpr(fmt::format(
-      "loop '{}' --sequence 00 --set loop.policy.verification.method=fast_gicp --set "
-      "loop.policy.verification.queue_capacity=0",
-      file.string()));
+  result = lidarpr(
+      fmt::format("loop '{}' --sequence 00 --set loop.policy.verification.method=fast_gicp --set "
+                  "loop.policy.verification.queue_capacity=0",
+                  file.string()));
   EXPECT_EQ(result.exit_code, 1) << result.output;
   EXPECT_THAT(result.output, HasSubstr("loop.policy.verification.queue_capacity"));
 

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
+#include <nanoflann.hpp>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,7 @@
 #include "data/sensor_model.h"
 #include "projection/cache_builder.h"
 #include "projection/curvature.h"
+#include "projection/nearest_neighbours.h"
 #include "projection/pipeline.h"
 #include "projection/preprocess.h"
 
@@ -137,6 +139,63 @@ void BM_CurvatureExact(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_CurvatureExact)->Unit(benchmark::kMillisecond);
+
+/// The exact path as it was up to aab276a, the reference of docs/benchmarks.md's figure:
+/// one nanoflann K-NN query per point (leaf size 16), then the same covariance.
+struct PointsAdaptor {
+  const std::vector<lidarpr::data::Point>& points;
+  std::size_t kdtree_get_point_count() const { return points.size(); }
+  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    const auto& p = points[i];
+    return dim == 0 ? p.x : (dim == 1 ? p.y : p.z);
+  }
+  template <class Box>
+  bool kdtree_get_bbox(Box& /*box*/) const {
+    return false;
+  }
+};
+
+void BM_CurvatureExactNanoflann(benchmark::State& state) {
+  if (!have_scans(state)) return;
+  using Tree =
+      nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, PointsAdaptor>,
+                                          PointsAdaptor, 3, std::uint32_t>;
+  constexpr std::size_t k = 30;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& points = processed()[i++ % processed().size()].points;
+    const PointsAdaptor adaptor{points};
+    Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+    std::vector<std::uint32_t> index(k);
+    std::vector<float> dist(k);
+    std::vector<lidarpr::data::Point> neighbourhood(k);
+    std::vector<float> kappa(points.size());
+    for (std::size_t p = 0; p < points.size(); ++p) {
+      const float query[3] = {points[p].x, points[p].y, points[p].z};
+      const std::size_t found = tree.knnSearch(query, k, index.data(), dist.data());
+      for (std::size_t j = 0; j < found; ++j) neighbourhood[j] = points[index[j]];
+      kappa[p] = static_cast<float>(pr::covariance_curvature(neighbourhood));
+    }
+    benchmark::DoNotOptimize(kappa);
+  }
+}
+BENCHMARK(BM_CurvatureExactNanoflann)->Unit(benchmark::kMillisecond);
+
+/// The exact path's k = 30 neighbourhoods alone (the tree and the search, no covariance).
+void BM_KNearestAll(benchmark::State& state) {
+  if (!have_scans(state)) return;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& scan = processed()[i++ % processed().size()];
+    std::size_t checksum = 0;
+    pr::for_each_k_nearest(scan.points, 30,
+                           [&](std::size_t point, const pr::Neighbourhood& neighbours) {
+                             checksum += point + neighbours.index[0];
+                           });
+    benchmark::DoNotOptimize(checksum);
+  }
+}
+BENCHMARK(BM_KNearestAll)->Unit(benchmark::kMillisecond);
 
 void BM_Project(benchmark::State& state) {
   if (!have_scans(state)) return;

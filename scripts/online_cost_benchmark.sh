@@ -2,7 +2,8 @@
 # Issue 32's figures in one run on one machine, each beside its reference (docs/benchmarks.md,
 # section loop): Scan Context per scan and per pair (best of 5) against the original
 # implementation's figures on this machine kind; fast_gicp against PCL's GICP and ICP as the
-# recognizer used them, on the 17 real KITTI 00 loop pairs; the exact curvature; the map's
+# recognizer used them, on the 17 real KITTI 00 loop pairs; the exact curvature beside the
+# per-point nanoflann search it replaced; the map's
 # search, Flat against HNSW32, at 10k, 100k and 1M places. Needs a build with benchmarks
 # (LIDARPR_BUILD_BENCHMARKS=ON) and ../shared. The 1M maps are built once (HNSW32: about two
 # minutes) and cached in $LIDARPR_MAP_BENCH_CACHE (default /tmp/lidarpr-map-bench, ~3 GB);
@@ -40,10 +41,11 @@ def runs(name):
 
 PER_MS = {"ms": 1.0, "us": 1e3, "ns": 1e6}
 
-def best(name, prefix, unit):
-    """The fastest repetition of `prefix`, in `unit`."""
+def best(name, prefix, unit, whole_name=False):
+    """The fastest repetition of `prefix` (or of exactly that name), in `unit`."""
     return min(b["real_time"] * PER_MS[unit] / PER_MS[b["time_unit"]]
-               for b in runs(name) if b["name"].startswith(prefix))
+               for b in runs(name)
+               if (b["name"] == prefix if whole_name else b["name"].startswith(prefix)))
 
 print("| figure | lidarpr now | reference | target (issue 32) |")
 print("|---|---:|---:|---:|")
@@ -65,8 +67,9 @@ print(f"| the same from a guess 1.5 m / 0.5 m / 5 deg off | {off['real_time']:.1
 other = {b["name"].split("/")[0]: b for b in runs("verification")}
 print(f"| per place, once: voxel cloud / plane normals | {other['BM_VerificationCloud']['real_time']:.1f}"
       f" / {other['BM_PrepareNormals']['real_time']:.1f} ms | | |")
-print(f"| exact curvature K = 30, one HDL-64E scan (best of 3) | {best('curvature', 'BM_CurvatureExact', 'ms'):.0f} ms"
-      " | lidarpr at ccec9bf about 120 ms | <= 60 ms |")
+print(f"| exact curvature K = 30, one HDL-64E scan (best of 3) | {best('curvature', 'BM_CurvatureExact', 'ms', whole_name=True):.0f} ms"
+      f" | nanoflann per point (lidarpr up to aab276a) {best('curvature', 'BM_CurvatureExactNanoflann', 'ms'):.0f} ms;"
+      " at ccec9bf about 120 ms | <= 60 ms |")
 print()
 print("| places | gates | Flat p50 / p95 [ms], recall@1 | HNSW32 (efSearch 64) p50 / p95 [ms], recall@1 |")
 print("|---:|---|---:|---:|")

@@ -113,6 +113,7 @@ lidarpr_add_test(projection
   projection/cache_cli_test.cpp
   projection/cache_test.cpp
   projection/curvature_test.cpp
+  projection/nearest_neighbours_test.cpp
   projection/preprocess_test.cpp
   projection/paper_orientation_test.cpp
   projection/projector_test.cpp

@@ -9,6 +9,7 @@ add_library(lidarpr_projection STATIC
   half.cpp
   image_ops.cpp
   names.cpp
+  nearest_neighbours.cpp
   pipeline.cpp
   preprocess.cpp
   scan_statistics.cpp
@@ -16,7 +17,7 @@ add_library(lidarpr_projection STATIC
   sequence_source.cpp)
 target_link_libraries(lidarpr_projection
   PUBLIC lidarpr::core lidarpr::data
-  PRIVATE nanoflann::nanoflann ${OpenCV_LIBS})
+  PRIVATE ${OpenCV_LIBS})
 target_include_directories(lidarpr_projection SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_projection)
 lidarpr_source_if(lidarpr_projection LIDARPR_WITH_OPENCV preview.cpp preview_without_opencv.cpp)

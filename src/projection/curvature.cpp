@@ -5,9 +5,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
-#include <nanoflann.hpp>
 
 #include "core/error.h"
+#include "projection/nearest_neighbours.h"
 
 namespace lidarpr::projection {
 namespace {
@@ -58,9 +58,10 @@ struct MomentSums {
 };
 
 struct Moments : MomentSums<double> {
-  /// lambda_min / trace of the covariance; 0 when undefined. The exact path takes the
-  /// closed form's arccos and cosine from libm; the fast path (`approximate_trig`) from
-  /// smallest_root_cosine, several times cheaper and within 1e-8 of libm.
+  /// lambda_min / trace of the covariance; 0 when undefined. covariance_curvature (the
+  /// tests' reference) takes the closed form's arccos and cosine from libm; both per-point
+  /// paths (`approximate_trig`) from smallest_root_cosine, several times cheaper and within
+  /// 1e-8 of libm.
   double kappa(bool approximate_trig = false) const {
     if (n < 3) return 0.0;
     const double mx = sx / n, my = sy / n, mz = sz / n;
@@ -87,19 +88,6 @@ struct Moments : MomentSums<double> {
     }
     const double smallest = q + 2.0 * p * cosine;
     return std::clamp(smallest / trace, 0.0, 1.0 / 3.0);
-  }
-};
-
-struct CloudAdaptor {
-  const std::vector<data::Point>& points;
-  std::size_t kdtree_get_point_count() const { return points.size(); }
-  float kdtree_get_pt(std::size_t i, std::size_t dim) const {
-    const auto& p = points[i];
-    return dim == 0 ? p.x : (dim == 1 ? p.y : p.z);
-  }
-  template <class Box>
-  bool kdtree_get_bbox(Box& /*box*/) const {
-    return false;
   }
 };
 
@@ -190,9 +178,42 @@ Moments window_moments(const float* d2, const float* dx, const float* dy, const 
   return m;
 }
 
-using KdTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<float, CloudAdaptor>,
-                                        CloudAdaptor, 3, std::uint32_t>;
+/// Two doubles in one SIMD register (SSE2 on x86-64, NEON on ARM).
+using Double2 = double __attribute__((vector_size(16)));
+
+/// Moments of a neighbourhood's offsets from `origin`, in double, two neighbours at a time
+/// (the order of the sums is the only difference from one at a time: ~1e-16 relative).
+Moments neighbourhood_moments(const Neighbourhood& neighbours, const data::Point& origin) {
+  MomentSums<Double2> lanes;
+  const Double2 one = {1, 1};
+  std::size_t j = 0;
+  for (; j + 2 <= neighbours.count; j += 2) {
+    const Double2 x = {static_cast<double>(neighbours.x[j]) - origin.x,
+                       static_cast<double>(neighbours.x[j + 1]) - origin.x};
+    const Double2 y = {static_cast<double>(neighbours.y[j]) - origin.y,
+                       static_cast<double>(neighbours.y[j + 1]) - origin.y};
+    const Double2 z = {static_cast<double>(neighbours.z[j]) - origin.z,
+                       static_cast<double>(neighbours.z[j + 1]) - origin.z};
+    lanes.add(x, y, z, one);
+  }
+  Moments m;
+  m.n = lanes.n[0] + lanes.n[1];
+  m.sx = lanes.sx[0] + lanes.sx[1];
+  m.sy = lanes.sy[0] + lanes.sy[1];
+  m.sz = lanes.sz[0] + lanes.sz[1];
+  m.sxx = lanes.sxx[0] + lanes.sxx[1];
+  m.sxy = lanes.sxy[0] + lanes.sxy[1];
+  m.sxz = lanes.sxz[0] + lanes.sxz[1];
+  m.syy = lanes.syy[0] + lanes.syy[1];
+  m.syz = lanes.syz[0] + lanes.syz[1];
+  m.szz = lanes.szz[0] + lanes.szz[1];
+  for (; j < neighbours.count; ++j) {
+    m.add(static_cast<double>(neighbours.x[j]) - origin.x,
+          static_cast<double>(neighbours.y[j]) - origin.y,
+          static_cast<double>(neighbours.z[j]) - origin.z, 1.0);
+  }
+  return m;
+}
 
 }  // namespace
 
@@ -208,22 +229,11 @@ std::vector<float> curvature_exact(const std::vector<data::Point>& points, int k
   if (k < 3) fail("preprocess.curvature.k must be >= 3, got {}", k);
   std::vector<float> kappa(points.size(), 0.0f);
   if (points.size() < 3) return kappa;
-  const std::size_t kk = std::min<std::size_t>(static_cast<std::size_t>(k), points.size());
-  const CloudAdaptor adaptor{points};
-  KdTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));  // builds the index
-  std::vector<std::uint32_t> index(kk);
-  std::vector<float> dist(kk);
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const auto& p = points[i];
-    const float query[3] = {p.x, p.y, p.z};
-    const std::size_t found = tree.knnSearch(query, kk, index.data(), dist.data());
-    Moments m;
-    for (std::size_t j = 0; j < found; ++j) {
-      const auto& q = points[index[j]];
-      m.add(q.x - p.x, q.y - p.y, q.z - p.z, 1.0);
-    }
-    kappa[i] = static_cast<float>(m.kappa());
-  }
+  for_each_k_nearest(
+      points, static_cast<std::size_t>(k), [&](std::size_t i, const Neighbourhood& neighbours) {
+        kappa[i] = static_cast<float>(
+            neighbourhood_moments(neighbours, points[i]).kappa(/*approximate_trig=*/true));
+      });
   return kappa;
 }
 

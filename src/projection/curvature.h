@@ -5,7 +5,8 @@
 /// ~0 on planes and lines, up to 1/3 for isotropic scatter. Normalised per scan by min-max.
 ///
 /// Two neighbourhoods:
-/// - exact: the K nearest neighbours in 3-D (the point itself included), from a KD-tree;
+/// - exact: the K nearest neighbours in 3-D (the point itself included), exact, from
+///   for_each_k_nearest (nearest_neighbours.h);
 /// - fast: the scan's beam x azimuth grid. Each point's candidates are the points in the
 ///   cells within `fast_row_radius` beam rows and `fast_col_radius` azimuth columns of its
 ///   own cell, closer than `fast_max_distance` in 3-D; when more than K remain, the K

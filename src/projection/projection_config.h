@@ -40,7 +40,7 @@ struct GroundConfig {
 };
 
 enum class CurvatureMethod {
-  kExact,  ///< K nearest neighbours from a KD-tree (nanoflann): the paper's definition
+  kExact,  ///< the exact K nearest neighbours (nearest_neighbours.h): the paper's definition
   kFast,   ///< neighbours from the beam x azimuth grid of the scan (see curvature.h)
 };
 

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "core/error.h"
 #include "data/sensor_model.h"
@@ -199,6 +200,37 @@ TEST(Curvature, FastPathMatchesBruteForceWindow) {
     EXPECT_NEAR(kappa[i], covariance_curvature(nn), 1e-6)
         << "point " << i << ", " << nn.size() << " neighbours";
   }
+}
+
+// The exact path on a real KITTI scan against the brute-force neighbourhood and libm's
+// closed form (covariance_curvature), every 211th point.
+TEST(Curvature, ExactMatchesBruteForceOnARealKittiScan) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto files = test::kitti_scans(shared, 1);
+  if (files.empty()) LIDARPR_SKIP() << "KITTI sample not present";
+  const auto sensor = data::sensor_model_preset("hdl64e");
+  const auto scan = select_points(data::read_kitti_scan(files[0]), PreprocessConfig{}, sensor);
+  const int k = 30;
+  const auto kappa = curvature_exact(scan.points, k);
+  ASSERT_EQ(kappa.size(), scan.size());
+  double largest_error = 0;
+  for (std::size_t i = 0; i < scan.size(); i += 211) {
+    const auto& p = scan.points[i];
+    std::vector<std::pair<float, std::size_t>> d;
+    for (std::size_t j = 0; j < scan.size(); ++j) {
+      const auto& q = scan.points[j];
+      const float dx = q.x - p.x, dy = q.y - p.y, dz = q.z - p.z;
+      d.push_back({dx * dx + dy * dy + dz * dz, j});
+    }
+    std::partial_sort(d.begin(), d.begin() + k, d.end());
+    std::vector<data::Point> nn;
+    for (int j = 0; j < k; ++j) nn.push_back(scan.points[d[static_cast<std::size_t>(j)].second]);
+    const double expected = covariance_curvature(nn);
+    largest_error = std::max(largest_error, std::abs(kappa[i] - expected));
+    EXPECT_NEAR(kappa[i], expected, 1e-5) << "point " << i;
+  }
+  std::printf("[ exact ] %zu points, largest |kappa - reference| %.2e\n", scan.size(),
+              largest_error);
 }
 
 // Fast path against the exact path on the real KITTI sample: the agreement figures in

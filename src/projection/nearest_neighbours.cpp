@@ -19,34 +19,34 @@ constexpr float kPruneSlack = 1.0f + 1e-5f;
 /// a sum and a square away from the distances it bounds).
 constexpr float kBoundSlack = 1.0f + 1e-4f;
 
+/// Four floats in one SIMD register (GCC/Clang vector extension; as in curvature.cpp).
+using Float4 = float __attribute__((vector_size(16)));
+constexpr std::size_t kLanes = 4;
+
+/// An axis-aligned box, x, y, z in the first three lanes (the fourth 0 in both corners).
 struct Box {
-  float lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  Float4 lo = {0, 0, 0, 0}, hi = {0, 0, 0, 0};
 };
 
-/// Squared distance from (x, y, z) to the box (0 inside).
-float box_distance2(const Box& box, float x, float y, float z) {
-  const float p[3] = {x, y, z};
-  float d2 = 0;
-  for (int a = 0; a < 3; ++a) {
-    const float gap = std::max(std::max(box.lo[a] - p[a], p[a] - box.hi[a]), 0.0f);
-    d2 += gap * gap;
-  }
-  return d2;
+/// The squared length of the gaps per axis, each the larger of `below` and `above` when
+/// positive (0 where the intervals overlap), the three axes at once.
+float squared_gap(Float4 below, Float4 above) {
+  const Float4 zero = {0, 0, 0, 0};
+  Float4 gap = below > above ? below : above;
+  gap = gap > zero ? gap : zero;
+  const Float4 squares = gap * gap;
+  return (squares[0] + squares[1]) + squares[2];
+}
+
+/// Squared distance from `point` (x, y, z, 0) to the box (0 inside).
+float box_distance2(const Box& box, Float4 point) {
+  return squared_gap(box.lo - point, point - box.hi);
 }
 
 /// Squared distance between two boxes (0 when they touch or overlap).
 float box_box_distance2(const Box& a, const Box& b) {
-  float d2 = 0;
-  for (int axis = 0; axis < 3; ++axis) {
-    const float gap = std::max(std::max(a.lo[axis] - b.hi[axis], b.lo[axis] - a.hi[axis]), 0.0f);
-    d2 += gap * gap;
-  }
-  return d2;
+  return squared_gap(a.lo - b.hi, b.lo - a.hi);
 }
-
-/// Four floats in one SIMD register (GCC/Clang vector extension; as in curvature.cpp).
-using Float4 = float __attribute__((vector_size(16)));
-constexpr std::size_t kLanes = 4;
 
 /// A point's candidate neighbours: squared distances and tree positions side by side, the
 /// distances padded with +inf to whole lane blocks for the counting loop.
@@ -255,7 +255,7 @@ class LeafTree {
     for (int a = 0; a < 3; ++a) {
       node.box.lo[a] = std::numeric_limits<float>::infinity();
       node.box.hi[a] = -std::numeric_limits<float>::infinity();
-    }
+    }  // lane 3 stays 0
     for (std::uint32_t i = begin; i < end; ++i) {
       const float* c = entries_[i].xyz;
       for (int a = 0; a < 3; ++a) {
@@ -322,7 +322,7 @@ void for_each_k_nearest(const std::vector<data::Point>& points, std::size_t k,
   }
   if (points.empty()) return;
   const std::size_t kk = std::min(k, points.size());
-  const std::size_t leaf_min = 32;
+  const std::size_t leaf_min = 32;  // leaves of 32-63 points: the fastest of 8-40 on KITTI scans
   const LeafTree tree(points, kk, leaf_min);
   const float* xs = tree.x.data();
   const float* ys = tree.y.data();
@@ -355,6 +355,7 @@ void for_each_k_nearest(const std::vector<data::Point>& points, std::size_t k,
     float px = 0, py = 0, pz = 0;
     for (std::uint32_t q = begin; q < end; ++q) {
       const float qx = xs[q], qy = ys[q], qz = zs[q];
+      const Float4 point = {qx, qy, qz, 0};
       // The previous point's k neighbours lie within its k-th distance plus the step
       // between the two points (triangle inequality): a bound before the first distance.
       float limit2 = std::numeric_limits<float>::infinity();
@@ -367,7 +368,7 @@ void for_each_k_nearest(const std::vector<data::Point>& points, std::size_t k,
       for (const auto& [box_d2, id] : near) {
         if (box_d2 > limit2 * kPruneSlack) break;
         const auto& other = tree.nodes[id];
-        if (box_distance2(other.box, qx, qy, qz) > limit2 * kPruneSlack) continue;
+        if (box_distance2(other.box, point) > limit2 * kPruneSlack) continue;
         candidates.add_within(xs, ys, zs, other.begin, other.end, qx, qy, qz, limit2);
         if (candidates.size() > tighten_at || (std::isinf(limit2) && candidates.size() >= kk)) {
           limit2 = candidates.keep_nearest(kk, limit2);

@@ -4,14 +4,15 @@
 /// point itself included: the neighbourhoods of the exact curvature (paper, Methods).
 ///
 /// All queries are the cloud's points, so they are answered a leaf at a time rather than a
-/// point at a time: a KD-tree whose leaves hold between k and 2k - 1 points (median splits
-/// on the widest axis); for every leaf, the leaves that can hold a neighbour of any of its
-/// points are found once (a bound from the leaf's own points), and each point then scans
-/// only those of them that its own bound reaches, tightening the bound as it goes. No
-/// approximation: a leaf is skipped only when its box lies beyond the point's current k-th
-/// distance. Distances are computed in float as nanoflann's L2_Simple_Adaptor computes them
-/// (dx * dx + dy * dy + dz * dz); among equal distances at the k-th place, the point
-/// earlier in the tree's order is kept.
+/// point at a time: a KD-tree with leaves of 32-63 points (median splits on the widest
+/// axis); for every leaf, the leaves that can hold a neighbour of any of its points are
+/// found once (within the diagonal of the smallest node around it holding k points) and
+/// sorted by distance; each point then scans those that its own bound reaches, starting
+/// from the bound its predecessor's k-th distance gives (triangle inequality) and
+/// tightening it as it goes. No approximation: a leaf is skipped only when its box lies
+/// beyond the point's current k-th distance. Distances are computed in float as nanoflann's
+/// L2_Simple_Adaptor computes them (dx * dx + dy * dy + dz * dz); among equal distances at the k-th
+/// place, the point earlier in the tree's order is kept.
 
 #include <cstddef>
 #include <cstdint>

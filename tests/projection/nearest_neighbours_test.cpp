@@ -94,6 +94,7 @@ TEST(KNearest, MatchesBruteForceOnAUniformCloud) {
   expect_exact(points, 30);
   expect_exact(points, 1);
   expect_exact(points, 7);
+  expect_exact(points, 100, 3);  // more neighbours than a leaf holds
 }
 
 TEST(KNearest, SameNeighboursAsBruteForceWhenNoDistancesTie) {

@@ -15,6 +15,7 @@
 // the default policy (10 m, no drift: about 20 entries per lap), 2 = a radius gate with drift
 // (10 m + 0.001 m/m travelled: about 1 km around the query for the first lap).
 //
+// Indexes: Flat, HNSW32 (efSearch the third argument), IVF1024,Flat (nprobe the third).
 // Counters: p50 / p95 per query [ms] (gates included), recall@1 against the exact search of
 // the same gates (the gates applied to every entry, as PlaceRecognizer::query_locked did
 // before, then PlaceMap::search over that mask), mean eligible entries, mask_ms (that walk of
@@ -141,7 +142,7 @@ BuiltMap& map_of(std::size_t entries, const std::string& factory) {
     // FAISS 1.7.3 adds one vector to an HNSW in O(entries) (a lock and a visited flag per
     // entry are made for every add call), so a 1M map is not grown entry by entry here: the
     // Flat map's folder is loaded with this factory, which builds the graph in one call on
-    // every core.
+    // every core (an IVF: trained on every entry, then filled).
     map_of(entries, "Flat");
     const auto start = Clock::now();
     slot.map = std::make_unique<rec::PlaceMap>(
@@ -239,12 +240,14 @@ const Reference& reference_of(std::size_t entries, int gates) {
   return it->second;
 }
 
-void map_search(benchmark::State& state, const std::string& factory, int ef_search) {
+/// `depth`: efSearch for HNSW, nprobe for IVF, 0 for the map's default.
+void map_search(benchmark::State& state, const std::string& factory, int depth) {
   const auto entries = static_cast<std::size_t>(state.range(0));
   const int gates = static_cast<int>(state.range(1));
   BuiltMap& built = map_of(entries, factory);
   rec::PlaceMap& map = *built.map;
-  if (ef_search > 0) map.set_ef_search(ef_search);
+  const bool ivf = factory.rfind("IVF", 0) == 0;
+  if (depth > 0) ivf ? map.set_nprobe(depth) : map.set_ef_search(depth);
   const auto queries = queries_of(entries, gates);
   const Reference& reference = reference_of(entries, gates);
   std::vector<double> ms;
@@ -268,9 +271,9 @@ void map_search(benchmark::State& state, const std::string& factory, int ef_sear
   if (!std::isnan(built.build_s)) state.counters["build_s"] = built.build_s;
   const char* names[] = {"exclusion 30 s", "exclusion + radius 10 m",
                          "exclusion + radius 10 m + 0.001 m/m"};
-  state.SetLabel(fmt::format("{}{}, {}", factory,
-                             ef_search > 0 ? fmt::format(" efSearch {}", ef_search) : "",
-                             names[gates]));
+  state.SetLabel(fmt::format(
+      "{}{}, {}", factory,
+      depth > 0 ? fmt::format(" {} {}", ivf ? "nprobe" : "efSearch", depth) : "", names[gates]));
 }
 
 void BM_MapSearchFlat(benchmark::State& state) {
@@ -278,6 +281,9 @@ void BM_MapSearchFlat(benchmark::State& state) {
 }
 void BM_MapSearchHnsw(benchmark::State& state) {
   map_search(state, "HNSW32", static_cast<int>(state.range(2)));
+}
+void BM_MapSearchIvf(benchmark::State& state) {
+  map_search(state, "IVF1024,Flat", static_cast<int>(state.range(2)));
 }
 BENCHMARK(BM_MapSearchFlat)
     ->ArgsProduct({{10000, 100000, 1000000}, {0, 1, 2}})
@@ -289,12 +295,54 @@ BENCHMARK(BM_MapSearchHnsw)
     ->Iterations(kQueries)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+BENCHMARK(BM_MapSearchIvf)
+    ->ArgsProduct({{10000, 100000, 1000000}, {0, 1, 2}, {4, 8, 16, 32, 64}})
+    ->Iterations(kQueries)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+/// A map grown online, entry after entry as a robot adds them: the total time, a typical
+/// add and the longest one (an IVF's trainings happen inside add()).
+void BM_MapGrow(benchmark::State& state) {
+  const auto entries = static_cast<std::size_t>(state.range(0));
+  const std::string factory = state.range(1) == 0 ? "Flat" : "IVF1024,Flat";
+  std::vector<double> ms;
+  double total_s = 0;
+  for (auto _ : state) {
+    rec::PlaceMap map(identity(), rec::MapIndexConfig{factory});
+    lidarpr::Rng rng = lidarpr::Rng(1024).derive("map_bench.visits");
+    ms.clear();
+    ms.reserve(entries);
+    const auto start = Clock::now();
+    for (std::size_t i = 0; i < entries; ++i) {
+      rec::MapEntry e;
+      e.frame_id = static_cast<std::int64_t>(i);
+      e.timestamp_s = 0.1 * static_cast<double>(i);
+      const auto d = visit(i, rng);
+      const auto added = Clock::now();
+      map.add(d.data(), e);
+      ms.push_back(1e3 * seconds_since(added));
+    }
+    total_s = seconds_since(start);
+  }
+  state.counters["total_s"] = total_s;
+  state.counters["add_p50_ms"] = percentile(ms, 0.5);
+  state.counters["add_p99_ms"] = percentile(ms, 0.99);
+  state.counters["add_max_ms"] = *std::max_element(ms.begin(), ms.end());
+  state.SetLabel(factory);
+}
+BENCHMARK(BM_MapGrow)
+    ->ArgsProduct({{100000, 1000000}, {0, 1}})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 /// Save and load of the map (load with the saved HNSW graph, and without it: rebuilt), and
 /// its memory per place by part [bytes].
 void BM_MapSaveLoad(benchmark::State& state) {
   const auto entries = static_cast<std::size_t>(state.range(0));
-  const std::string factory = state.range(1) == 0 ? "Flat" : "HNSW32";
+  const std::string factory =
+      state.range(1) == 0 ? "Flat" : (state.range(1) == 1 ? "HNSW32" : "IVF1024,Flat");
   const rec::PlaceMap& map = *map_of(entries, factory).map;
   const fs::path dir = cache_dir() / fmt::format("saveload_{}_{}", entries, factory);
   double save_s = 0, load_s = 0, rebuild_s = 0;
@@ -333,7 +381,7 @@ void BM_MapSaveLoad(benchmark::State& state) {
   state.SetLabel(factory);
 }
 BENCHMARK(BM_MapSaveLoad)
-    ->ArgsProduct({{10000, 100000, 1000000}, {0, 1}})
+    ->ArgsProduct({{10000, 100000, 1000000}, {0, 1, 2}})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

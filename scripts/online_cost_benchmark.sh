@@ -3,10 +3,10 @@
 # section loop): Scan Context per scan and per pair (best of 5) against the original
 # implementation's figures on this machine kind; fast_gicp against PCL's GICP and ICP as the
 # recognizer used them, on the 17 real KITTI 00 loop pairs; the exact curvature beside the
-# per-point nanoflann search it replaced; the map's
-# search, Flat against HNSW32, at 10k, 100k and 1M places. Needs a build with benchmarks
+# per-point nanoflann search it replaced; the map's search, Flat against HNSW32 and
+# IVF1024,Flat, at 10k, 100k and 1M places. Needs a build with benchmarks
 # (LIDARPR_BUILD_BENCHMARKS=ON) and ../shared. The 1M maps are built once (HNSW32: about two
-# minutes) and cached in $LIDARPR_MAP_BENCH_CACHE (default /tmp/lidarpr-map-bench, ~3 GB);
+# minutes, IVF: seconds) and cached in $LIDARPR_MAP_BENCH_CACHE (default /tmp/lidarpr-map-bench, ~3 GB);
 # --no-1m leaves them out.
 #   bash scripts/online_cost_benchmark.sh [--no-1m]
 set -euo pipefail
@@ -30,7 +30,7 @@ run verification "${BENCH}/verification_bench"
 run curvature "${BENCH}/projection_bench" --benchmark_filter='BM_CurvatureExact' \
   --benchmark_repetitions=3
 run map "${BENCH}/map_bench" \
-  --benchmark_filter="BM_MapSearchFlat/(${sizes})/[01]/|BM_MapSearchHnsw/(${sizes})/[01]/64/"
+  --benchmark_filter="BM_MapSearchFlat/(${sizes})/[01]/|BM_MapSearchHnsw/(${sizes})/[01]/64/|BM_MapSearchIvf/(${sizes})/[01]/16/"
 "${PYTHON}" - "${out}" <<'PY'
 import json, sys
 folder = sys.argv[1]
@@ -71,17 +71,18 @@ print(f"| exact curvature K = 30, one HDL-64E scan (best of 3) | {best('curvatur
       f" | nanoflann per point (lidarpr up to aab276a) {best('curvature', 'BM_CurvatureExactNanoflann', 'ms'):.0f} ms;"
       " at ccec9bf about 120 ms | <= 60 ms |")
 print()
-print("| places | gates | Flat p50 / p95 [ms], recall@1 | HNSW32 (efSearch 64) p50 / p95 [ms], recall@1 |")
-print("|---:|---|---:|---:|")
+print("| places | gates | Flat p50 / p95 [ms], recall@1 | HNSW32 (efSearch 64) | IVF1024,Flat (nprobe 16) |")
+print("|---:|---|---:|---:|---:|")
 gates = {"0": "exclusion 30 s only", "1": "exclusion + radius 10 m"}
 cells = {}
 for b in runs("map"):
     parts = b["name"].split("/")
-    cells[(int(parts[1]), parts[2], "Flat" in parts[0])] = (
+    index = parts[0].replace("BM_MapSearch", "")
+    cells[(int(parts[1]), parts[2], index)] = (
         f"{b['p50_ms']:.2f} / {b['p95_ms']:.2f}, {b['recall_at_1']:.3f}")
 for size, gate in sorted({(k[0], k[1]) for k in cells}):
-    print(f"| {size:,} | {gates[gate]} | {cells.get((size, gate, True), '')} | "
-          f"{cells.get((size, gate, False), '')} |")
+    row = " | ".join(cells.get((size, gate, index), "") for index in ("Flat", "Hnsw", "Ivf"))
+    print(f"| {size:,} | {gates[gate]} | {row} |")
 print("\nTargets (issue 32): p95 <= 5 ms and recall@1 >= 0.99 against the exact search of the "
       "same gates, at 1M places.")
 PY

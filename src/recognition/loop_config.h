@@ -83,8 +83,9 @@ struct LoopPolicy {
 
 /// The map's search index.
 struct MapIndexConfig {
-  /// FAISS index_factory string: "Flat" (exact, the default) or an approximate index that
-  /// needs no training ("HNSW32", ...); searched with candidates filtered by the policy.
+  /// FAISS index_factory string: "Flat" (exact, the default), an approximate index that
+  /// needs no training ("HNSW32", ...) or an IVF ("IVF1024,Flat": trained by the map as it
+  /// grows, see place_map.h); searched with the policy's gates as an ID selector.
   std::string factory = "Flat";
 };
 

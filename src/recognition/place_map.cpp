@@ -3,6 +3,8 @@
 #include <faiss/Index.h>
 #include <faiss/IndexFlat.h>
 #include <faiss/IndexHNSW.h>
+#include <faiss/IndexIVF.h>
+#include <faiss/IndexIVFFlat.h>
 #include <faiss/impl/FaissException.h>
 #include <faiss/impl/IDSelector.h>
 #include <faiss/index_factory.h>
@@ -12,6 +14,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <numeric>
@@ -39,6 +42,21 @@ constexpr std::size_t kExhaustiveShare = 4;
 /// Side of a cell of the radius gate's grid [m]: about the policy's radius (10 m default).
 constexpr double kGridCell_m = 16.0;
 constexpr char kIndexFile[] = "map_index.faiss";
+/// An IVF index is trained once the map holds this many entries per list (FAISS warns
+/// below 39): before, the map is searched exactly (at 1024 lists, 41k entries: ~2 ms).
+constexpr std::size_t kTrainPerList = 40;
+/// k-means runs on at most this many entries per list (FAISS subsamples, seeded).
+constexpr int kTrainSamplePerList = 64;
+/// And is trained again from every entry whenever the map has grown this many times since,
+/// so that its lists follow places the robot reached later.
+constexpr std::size_t kRetrainGrowth = 4;
+
+faiss::IndexIVF* ivf_of(faiss::Index* index) {
+  return dynamic_cast<faiss::IndexIVF*>(index);
+}
+const faiss::IndexIVF* ivf_of(const faiss::Index* index) {
+  return dynamic_cast<const faiss::IndexIVF*>(index);
+}
 
 /// FAISS's calls for one vector in one thread: its HNSW search and add open an OpenMP team
 /// whatever the count, and waking the second thread cost more than the search (8 ms against
@@ -94,6 +112,14 @@ std::size_t graph_bytes(const faiss::Index* index) {
 /// per level), so that a saved index can stand for a new one made from the same factory.
 bool same_kind(const faiss::Index& a, const faiss::Index& b) {
   if (typeid(a) != typeid(b) || a.d != b.d || a.metric_type != b.metric_type) return false;
+  if (const auto* ia = ivf_of(&a)) {
+    const auto* ib = ivf_of(&b);
+    // Flat quantizers only (index_factory's "IVF<n>,..."; read back as IndexFlat).
+    const auto* qa = dynamic_cast<const faiss::IndexFlat*>(ia->quantizer);
+    const auto* qb = dynamic_cast<const faiss::IndexFlat*>(ib->quantizer);
+    return ia->nlist == ib->nlist && ia->code_size == ib->code_size && qa != nullptr &&
+           qb != nullptr && qa->metric_type == qb->metric_type;
+  }
   const auto* ha = dynamic_cast<const faiss::IndexHNSW*>(&a);
   const auto* hb = dynamic_cast<const faiss::IndexHNSW*>(&b);
   if (ha == nullptr) return true;
@@ -142,6 +168,46 @@ void check_graph(const faiss::IndexHNSW& index, std::size_t n, const fs::path& p
   if (!entry_ok) bad(fmt::format("entry point {} at level {}", g.entry_point, g.max_level));
 }
 
+/// Fails unless the inverted lists of `index` hold each of the map's `n` entries exactly
+/// once (ids in range; an IVF-Flat's codes equal to the map's descriptors): a damaged file
+/// would make searches return entries that do not exist.
+void check_lists(const faiss::IndexIVF& index, const float* descriptors, std::size_t n,
+                 const fs::path& path) {
+  const auto bad = [&](const std::string& what) {
+    fail("{}: {} (a damaged index; delete it and the map's index is rebuilt)", path.string(), what);
+  };
+  if (index.quantizer == nullptr ||
+      index.quantizer->ntotal != static_cast<faiss::Index::idx_t>(index.nlist)) {
+    bad(fmt::format("{} centroids for {} lists", index.quantizer ? index.quantizer->ntotal : 0,
+                    index.nlist));
+  }
+  const bool flat_codes = dynamic_cast<const faiss::IndexIVFFlat*>(&index) != nullptr;
+  const std::size_t row_bytes = static_cast<std::size_t>(index.d) * sizeof(float);
+  std::vector<std::uint8_t> seen(n, 0);
+  for (std::size_t list = 0; list < index.nlist; ++list) {
+    const std::size_t size = index.invlists->list_size(list);
+    const faiss::Index::idx_t* ids = index.invlists->get_ids(list);
+    const std::uint8_t* codes = index.invlists->get_codes(list);
+    for (std::size_t j = 0; j < size; ++j) {
+      const faiss::Index::idx_t id = ids[j];
+      if (id < 0 || static_cast<std::size_t>(id) >= n || seen[static_cast<std::size_t>(id)]) {
+        bad(fmt::format("list {} holds entry {} (of {}, each once)", list, id, n));
+      }
+      seen[static_cast<std::size_t>(id)] = 1;
+      if (flat_codes &&
+          std::memcmp(codes + j * index.code_size,
+                      descriptors + static_cast<std::size_t>(id) * index.d, row_bytes) != 0) {
+        fail("{}: holds other descriptors than descriptors.npy (written with another map?)",
+             path.string());
+      }
+    }
+  }
+  if (std::find(seen.begin(), seen.end(), 0) != seen.end()) {
+    bad(fmt::format("entry {} is in no list",
+                    std::find(seen.begin(), seen.end(), 0) - seen.begin()));
+  }
+}
+
 /// The saved index of a map, when `path` holds one of the kind `fresh` is and over exactly
 /// `descriptors` ([n, d]); nullptr when there is none or it is of another kind (the map's
 /// factory changed). Fails when it is damaged or holds other descriptors.
@@ -160,12 +226,14 @@ std::unique_ptr<faiss::Index> read_saved_index(const fs::path& path, const faiss
                  path.string());
     return nullptr;
   }
+  if (!index->is_trained && index->ntotal == 0) return nullptr;  // an IVF not yet trained
   if (index->ntotal != static_cast<faiss::Index::idx_t>(n)) {
     fail("{}: indexes {} entries, but descriptors.npy holds {}", path.string(), index->ntotal, n);
   }
   if (const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index.get())) {
     check_graph(*hnsw, n, path);
   }
+  if (const auto* ivf = ivf_of(index.get())) check_lists(*ivf, descriptors, n, path);
   const faiss::IndexFlat* storage = flat_storage(index.get());
   if (storage != nullptr &&
       (storage->ntotal != index->ntotal ||
@@ -189,11 +257,13 @@ std::unique_ptr<faiss::Index> make_index(const MapIndexConfig& config, std::size
     fail("loop.index.factory '{}': FAISS does not know it ({})", config.factory,
          error.msg.substr(0, 200));
   }
-  if (!index->is_trained) {
+  if (auto* ivf = ivf_of(index.get())) {
+    ivf->cp.max_points_per_centroid = kTrainSamplePerList;
+  } else if (!index->is_trained) {
     fail(
         "loop.index.factory '{}' needs training before entries can be added, which an "
-        "incremental map cannot give it: use Flat (exact) or an index without training, e.g. "
-        "HNSW32",
+        "incremental map cannot give it: use Flat (exact), an index without training (e.g. "
+        "HNSW32) or an IVF (e.g. IVF1024,Flat), which the map trains itself",
         config.factory);
   }
   return index;
@@ -314,6 +384,29 @@ void PlaceMap::replace_cloud(std::int64_t id, std::shared_ptr<const Verification
   clouds_[static_cast<std::size_t>(id)] = std::move(cloud);
 }
 
+void PlaceMap::set_nprobe(int nprobe) {
+  if (nprobe < 1) fail("IVF nprobe {}: expected >= 1", nprobe);
+  nprobe_ = nprobe;
+}
+
+std::size_t PlaceMap::train_size() const {
+  const faiss::IndexIVF* ivf = ivf_of(index_.get());
+  if (ivf == nullptr) return 0;
+  return trained_size_ == 0 ? kTrainPerList * ivf->nlist : kRetrainGrowth * trained_size_;
+}
+
+void PlaceMap::train_index() {
+  const auto start = std::chrono::steady_clock::now();
+  auto fresh = make_index(index_config_, dimension());
+  const auto n = static_cast<faiss::Index::idx_t>(size());
+  fresh->train(n, rows());  // k-means on a seeded sample, on every core
+  fresh->add(n, rows());
+  index_ = std::move(fresh);
+  trained_size_ = size();
+  spdlog::info("map index {}: trained on {} entries in {:.1f} s", index_config_.factory, size(),
+               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
 void PlaceMap::set_ef_search(int ef_search) {
   if (ef_search < 1) fail("HNSW efSearch {}: expected >= 1", ef_search);
   ef_search_ = ef_search;
@@ -326,17 +419,22 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
                     (entries_.empty() || entry.timestamp_s >= entries_.back().timestamp_s),
                 "entry stamped {} after one stamped {}", entry.timestamp_s,
                 entries_.empty() ? 0.0 : entries_.back().timestamp_s);
-  {
+  if (index_->is_trained) {  // an IVF not yet trained holds nothing: searched exactly
     SingleThreaded one;
     index_->add(1, descriptor);
   }
   if (storage_ == nullptr) {
     descriptors_.insert(descriptors_.end(), descriptor, descriptor + dimension());
   }
+
   entries_.push_back(entry);
   clouds_.push_back(cloud ? std::make_shared<const VerificationCloud>(std::move(*cloud)) : nullptr);
   const auto id = static_cast<std::int64_t>(entries_.size()) - 1;
   add_to_grid(id);
+  // An IVF is (re)trained from every entry when enough have come (the old index, which
+  // holds every entry but this one's training, stays if that fails).
+  const std::size_t train_at = train_size();
+  if (train_at > 0 && size() >= train_at) train_index();
   return id;
 }
 
@@ -445,6 +543,11 @@ std::vector<Neighbour> PlaceMap::search_index(
     faiss::SearchParameters params;
     params.sel = const_cast<faiss::IDSelector*>(selector);
     index_->search(1, query, kk, distances.data(), ids.data(), &params);
+  } else if (ivf_of(index_.get()) != nullptr) {  // the selector filters the probed lists
+    faiss::SearchParametersIVF params;
+    params.sel = const_cast<faiss::IDSelector*>(selector);
+    params.nprobe = static_cast<std::size_t>(nprobe_);
+    index_->search(1, query, kk, distances.data(), ids.data(), &params);
   } else if (dynamic_cast<const faiss::IndexHNSW*>(index_.get()) != nullptr) {
     // Nodes outside the selection are walked but not returned: search as much deeper as
     // the selection is smaller than the map (in FAISS 1.7.3 this only delays the stop; the
@@ -491,9 +594,15 @@ std::vector<Neighbour> PlaceMap::search_selection(const float* query, std::size_
   k = std::min(k, count);
   const bool flat = storage_ == index_.get();
   const double deeper = static_cast<double>(entries_.size()) / static_cast<double>(count);
+  const faiss::IndexIVF* ivf = ivf_of(index_.get());
+  // Exhaustive when cheaper than the index would be: an IVF scans about nprobe of its
+  // lists (and is searched exactly until it is trained).
   const bool small =
-      count <= kExhaustiveLimit ||
-      static_cast<double>(kExhaustiveShare) * ef_search_ * deeper >= static_cast<double>(count);
+      count <= kExhaustiveLimit || !index_->is_trained ||
+      (ivf != nullptr ? static_cast<double>(count) * static_cast<double>(ivf->nlist) <=
+                            static_cast<double>(nprobe_) * static_cast<double>(entries_.size())
+                      : static_cast<double>(kExhaustiveShare) * ef_search_ * deeper >=
+                            static_cast<double>(count));
   const auto ids_of = [&] {
     if (s.use_ids) return s.ids;
     std::vector<std::int64_t> ids(count);
@@ -554,6 +663,13 @@ MapMemory PlaceMap::memory() const {
   m.descriptors =
       storage_ != nullptr ? storage_->codes.capacity() : descriptors_.capacity() * sizeof(float);
   m.index = graph_bytes(index_.get());
+  if (const faiss::IndexIVF* ivf = ivf_of(index_.get())) {  // lists (codes, ids), centroids
+    for (std::size_t list = 0; list < ivf->nlist; ++list) {
+      m.index += ivf->invlists->list_size(list) * (ivf->code_size + sizeof(faiss::Index::idx_t));
+    }
+    m.index += static_cast<std::size_t>(ivf->quantizer->ntotal) * static_cast<std::size_t>(ivf->d) *
+               sizeof(float);
+  }
   if (storage_ == nullptr) {  // the index's own codes (e.g. HNSW over SQfp16)
     const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index_.get());
     const faiss::Index* inner = hnsw != nullptr ? hnsw->storage : index_.get();
@@ -687,10 +803,12 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
     map.index_ = std::move(saved);
     map.storage_ = flat_storage(map.index_.get());
     set_hnsw_depth(map.index_.get(), map.ef_search_);
-  } else {
+    if (ivf_of(map.index_.get()) != nullptr) map.trained_size_ = n;
+  } else if (ivf_of(map.index_.get()) == nullptr) {
     map.index_->add(static_cast<faiss::Index::idx_t>(n), descriptors);  // HNSW: on every core
   }
   if (map.storage_ == nullptr) map.descriptors_ = bank.descriptors.values;
+  if (map.trained_size_ == 0 && map.train_size() > 0 && n >= map.train_size()) map.train_index();
   return map;
 }
 

@@ -22,7 +22,8 @@
 ///                  rebuilt when it is of another kind; refused when damaged
 ///
 /// Memory: the descriptors are kept once, by the index itself when it stores them as
-/// floats (Flat, HNSW over a flat storage), otherwise beside it.
+/// floats (Flat, HNSW over a flat storage), otherwise beside it (an IVF-Flat's lists hold
+/// a second copy).
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -108,9 +109,17 @@ class PlaceMap {
   /// Measured on 128-D maps (docs/benchmarks.md, loop): recall@1 0.99 at 100k entries,
   /// 0.84 at 1M (efSearch 1024: 0.95, p95 3.2 ms); 1.00 at every size with the radius gate.
   static constexpr int kDefaultEfSearch = 64;
+  /// Lists an IVF index searches per query unless set_nprobe() says otherwise. Measured on
+  /// 128-D maps of 1M entries with IVF1024,Flat (docs/benchmarks.md, loop): recall@1 1.00
+  /// without a radius gate at p95 ~1 ms.
+  static constexpr int kDefaultNprobe = 16;
 
   /// An empty map for descriptors of `describer`; throws lidarpr::Error for an index
-  /// factory string FAISS does not know or whose index would need training.
+  /// factory string FAISS does not know or whose index would need training other than an
+  /// IVF's. An IVF (e.g. "IVF1024,Flat") is trained by the map itself: searched exactly
+  /// until it holds 40 entries per list, then trained (k-means on at most 64 entries per
+  /// list, seeded) and trained again from every entry each time the map has grown 4 times
+  /// (in add(), which then takes seconds: 1M entries at 1024 lists, ~6 s on 2 cores).
   PlaceMap(DescriberIdentity describer, MapIndexConfig index = {});
   ~PlaceMap();
   PlaceMap(PlaceMap&&) noexcept;
@@ -156,6 +165,12 @@ class PlaceMap {
   /// HNSW search depth (faiss efSearch, >= 1); ignored by other indexes. Not saved.
   void set_ef_search(int ef_search);
   int ef_search() const { return ef_search_; }
+  /// IVF lists searched per query (faiss nprobe, >= 1); ignored by other indexes. Not saved.
+  void set_nprobe(int nprobe);
+  int nprobe() const { return nprobe_; }
+  /// The map size at which an IVF index is trained next (0 for other indexes): 40 entries
+  /// per list first, then every time the map has grown 4 times since the last training.
+  std::size_t train_size() const;
 
   MapMemory memory() const;
 
@@ -192,6 +207,8 @@ class PlaceMap {
   /// The float rows, row-major [size, dimension]: the index's own when it keeps them.
   const float* rows() const;
   void add_to_grid(std::int64_t id);
+  /// A new index of the map's factory, trained on every entry and holding them.
+  void train_index();
 
   DescriberIdentity describer_;
   MapIndexConfig index_config_;
@@ -203,6 +220,8 @@ class PlaceMap {
   /// Ids of the entries with a pose estimate, by grid cell of their x, y (ascending).
   std::unordered_map<std::uint64_t, std::vector<std::int64_t>> grid_;
   int ef_search_ = kDefaultEfSearch;
+  int nprobe_ = kDefaultNprobe;
+  std::size_t trained_size_ = 0;  ///< Entries at the IVF's last training; 0: not trained
 };
 
 }  // namespace lidarpr::recognition

@@ -1,8 +1,8 @@
 // PlaceMap::search_gated against the exhaustive references: the policy's gates applied to
 // every entry as PlaceRecognizer applied them (a mask, searched by PlaceMap::search), and a
 // brute force over that mask. Flat must give the same ids and distances; HNSW must never
-// return an entry the gates exclude. A saved HNSW index is read back, not rebuilt, and a
-// damaged one is refused.
+// return an entry the gates exclude; an IVF probing every list must be exact. A saved HNSW
+// or IVF index is read back, not rebuilt, and a damaged or foreign one is refused.
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -224,6 +224,23 @@ TEST(PlaceMapSearch, EmptyMapAndZeroK) {
   EXPECT_EQ(map.search_gated(query.data(), 50, MapGates{}).size(), 10u);
 }
 
+/// 20 random queries give the same ids and distances from both maps (a time gate on).
+void expect_identical_searches(const PlaceMap& a, const PlaceMap& b, std::uint64_t seed) {
+  Rng rng(seed);
+  MapGates gates;
+  gates.latest_s = 500.0;
+  for (int q = 0; q < 20; ++q) {
+    const auto query = unit_vector(rng);
+    const auto from_a = a.search_gated(query.data(), 5, gates);
+    const auto from_b = b.search_gated(query.data(), 5, gates);
+    ASSERT_EQ(from_a.size(), from_b.size());
+    for (std::size_t r = 0; r < from_a.size(); ++r) {
+      EXPECT_EQ(from_a[r].id, from_b[r].id) << "query " << q << ", rank " << r;
+      EXPECT_EQ(from_a[r].distance, from_b[r].distance);
+    }
+  }
+}
+
 TEST(PlaceMapSearch, ASavedHnswIndexIsReadBackAndTheMapStaysABank) {
   TempDir work;
   const PlaceMap map = make_map("HNSW32", 6000);
@@ -233,19 +250,7 @@ TEST(PlaceMapSearch, ASavedHnswIndexIsReadBackAndTheMapStaysABank) {
   EXPECT_EQ(bank::read_bank(dir).size(), 6000u);  // index.faiss is still the exact Flat one
 
   const PlaceMap loaded = PlaceMap::load(dir, identity(), MapIndexConfig{"HNSW32"});
-  Rng rng(17);
-  MapGates gates;
-  gates.latest_s = 500.0;
-  for (int q = 0; q < 20; ++q) {
-    const auto query = unit_vector(rng);
-    const auto before = map.search_gated(query.data(), 5, gates);
-    const auto after = loaded.search_gated(query.data(), 5, gates);
-    ASSERT_EQ(before.size(), after.size());
-    for (std::size_t r = 0; r < before.size(); ++r) {
-      EXPECT_EQ(before[r].id, after[r].id);  // the same graph, not a rebuilt one
-      EXPECT_EQ(before[r].distance, after[r].distance);
-    }
-  }
+  expect_identical_searches(map, loaded, 17);                  // the same graph, not a rebuilt one
   EXPECT_GT(loaded.memory().index, 6000u * 64 * sizeof(int));  // the graph: >= 64 links each
   // Another factory: the saved index is of another kind and is rebuilt.
   EXPECT_EQ(PlaceMap::load(dir, identity(), MapIndexConfig{"HNSW16"}).size(), 6000u);
@@ -263,6 +268,93 @@ TEST(PlaceMapSearch, ADamagedOrForeignSavedIndexIsRefused) {
   fs::resize_file(work / "map" / "map_index.faiss", 1000);
   EXPECT_THAT(message_of([&] { PlaceMap::load(work / "map", identity(), {"HNSW32"}); }),
               HasSubstr("map_index.faiss: not a FAISS index"));
+}
+
+/// The same results up to the order of equal distances: the distances rank by rank, and
+/// the ids of every rank whose distance is not the last one's (ties there may keep either).
+void expect_same_results(const std::vector<Neighbour>& got, const std::vector<Neighbour>& want) {
+  ASSERT_EQ(got.size(), want.size());
+  for (std::size_t r = 0; r < got.size(); ++r) {
+    EXPECT_EQ(got[r].distance, want[r].distance) << "rank " << r;
+    if (got[r].distance != want.back().distance) {
+      EXPECT_EQ(got[r].id, want[r].id) << "rank " << r;
+    }
+  }
+}
+
+TEST(PlaceMapSearch, AnIvfTrainsItselfAsTheMapGrows) {
+  PlaceMap map(identity(), MapIndexConfig{"IVF64,Flat"});
+  EXPECT_EQ(map.train_size(), 64u * 40);  // 40 entries per list
+  EXPECT_EQ(map.memory().index, 0u);
+  PlaceMap grown = make_map("IVF64,Flat", 2559);
+  EXPECT_EQ(grown.train_size(), 2560u);
+  EXPECT_EQ(grown.memory().index, 0u);  // searched exactly until then
+  const auto d = std::vector<float>(kDimension, 0.25f);
+  MapEntry e;
+  e.timestamp_s = 1e6;
+  grown.add(d.data(), e);
+  EXPECT_EQ(grown.train_size(), 4u * 2560);  // trained again when 4 times larger
+  // The lists hold every entry (codes and ids) and the centroids.
+  EXPECT_EQ(grown.memory().index, 2560u * (kDimension * 4 + 8) + 64u * kDimension * 4);
+}
+
+// Probing every list makes an IVF exact: the results of the Flat map, before its training
+// (searched exhaustively), after one and after a second.
+TEST(PlaceMapSearch, AnIvfProbingEveryListGivesTheFlatResults) {
+  for (const std::size_t n : {std::size_t{2000}, std::size_t{3000}, kEntries}) {
+    const PlaceMap flat = make_map("Flat", n);
+    PlaceMap ivf = make_map("IVF64,Flat", n);
+    ivf.set_nprobe(64);
+    Rng rng(21);
+    for (const MapGates& gates : gate_cases()) {
+      const auto mask = naive_mask(flat, gates);
+      for (int q = 0; q < 4; ++q) {
+        const auto query = unit_vector(rng);
+        for (const std::size_t k : {std::size_t{1}, std::size_t{5}}) {
+          const auto got = ivf.search_gated(query.data(), k, gates);
+          for (const auto& found : got) {
+            EXPECT_EQ(mask[static_cast<std::size_t>(found.id)], 1) << "id " << found.id;
+          }
+          expect_same_results(got, flat.search_gated(query.data(), k, gates));
+        }
+      }
+    }
+  }
+}
+
+TEST(PlaceMapSearch, ASavedIvfIsReadBackAndAForeignOneRefused) {
+  TempDir work;
+  PlaceMap map = make_map("IVF64,Flat", 6000);
+  map.save(work / "map");
+  ASSERT_TRUE(fs::exists(work / "map" / "map_index.faiss"));
+  PlaceMap loaded = PlaceMap::load(work / "map", identity(), MapIndexConfig{"IVF64,Flat"});
+  EXPECT_EQ(loaded.train_size(), 4u * 6000);   // the saved index, trained on all 6000
+  expect_identical_searches(map, loaded, 23);  // the same lists at the default nprobe 16
+  Rng rng(29);
+  // A small map is saved before its training and loads as one.
+  make_map("IVF64,Flat", 500).save(work / "small");
+  EXPECT_EQ(PlaceMap::load(work / "small", identity(), {"IVF64,Flat"}).size(), 500u);
+  // Lists of another map of as many entries: refused, naming the file.
+  PlaceMap other(identity(), MapIndexConfig{"IVF64,Flat"});
+  for (std::size_t i = 0; i < 6000; ++i) {
+    MapEntry e;
+    e.timestamp_s = static_cast<double>(i);
+    other.add(unit_vector(rng).data(), e);
+  }
+  other.save(work / "other");
+  fs::copy_file(work / "other" / "map_index.faiss", work / "map" / "map_index.faiss",
+                fs::copy_options::overwrite_existing);
+  EXPECT_THAT(message_of([&] { PlaceMap::load(work / "map", identity(), {"IVF64,Flat"}); }),
+              HasSubstr("map_index.faiss: holds other descriptors than descriptors.npy"));
+  // Another number of lists: of another kind, so rebuilt (and trained) from the map.
+  EXPECT_EQ(PlaceMap::load(work / "map", identity(), {"IVF32,Flat"}).train_size(), 4u * 6000);
+}
+
+TEST(PlaceMapSearch, AnIndexThatNeedsTrainingOtherThanAnIvfIsRefused) {
+  EXPECT_THAT(message_of([] { PlaceMap(identity(), MapIndexConfig{"PQ4"}); }),
+              HasSubstr("loop.index.factory 'PQ4' needs training"));
+  EXPECT_THAT(message_of([] { PlaceMap(identity(), MapIndexConfig{"IVF64,Flat"}).set_nprobe(0); }),
+              HasSubstr("IVF nprobe 0: expected >= 1"));
 }
 
 TEST(PlaceMapSearch, ANonMonotonicTimestampIsABug) {

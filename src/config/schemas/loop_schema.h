@@ -77,7 +77,8 @@ template <>
 struct SchemaOf<recognition::MapIndexConfig> {
   static void describe(Fields<recognition::MapIndexConfig>& f) {
     f.add("factory", &recognition::MapIndexConfig::factory,
-          "FAISS index_factory string of the map: Flat (exact) or one without training (HNSW32)")
+          "FAISS index_factory string of the map: Flat (exact), one without training (HNSW32) "
+          "or an IVF the map trains as it grows (IVF1024,Flat: for maps of about 1M places)")
         .non_empty();
   }
 };

@@ -21,6 +21,9 @@ option(LIDARPR_USE_CCACHE "Use ccache when it is installed" ON)
 # fails with a message that names the build option.
 option(LIDARPR_WITH_PCL "Build the features that need PCL" ON)
 option(LIDARPR_WITH_OPENCV "Build the features that need OpenCV" ON)
+# Ceres (libceres-dev) serves the pose graph (src/posegraph) only; a build without it has no
+# posegraph library and keeps everything else.
+option(LIDARPR_WITH_CERES "Build the pose graph (needs Ceres)" ON)
 # LibTorch's c10d Gloo header includes Gloo's own headers, which some LibTorch packages (pip
 # wheels) may not ship; without them a CUDA build keeps NCCL and leaves Gloo out.
 option(LIDARPR_BUILD_PYTHON "Build the `lidarpr` Python package when pybind11 is found" ON)

@@ -25,5 +25,8 @@ target_compile_definitions(recognition_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_P
 lidarpr_add_benchmark(map_bench map_bench.cpp LIBS lidarpr::recognition)
 lidarpr_add_benchmark(scancontext_bench scancontext_bench.cpp
   LIBS lidarpr::scancontext lidarpr_test_support faiss)
+if(LIDARPR_WITH_CERES)
+  lidarpr_add_benchmark(posegraph_bench posegraph_bench.cpp LIBS lidarpr::posegraph lidarpr::eval)
+endif()
 lidarpr_add_benchmark(verification_bench verification_bench.cpp
   LIBS lidarpr::recognition lidarpr::scancontext lidarpr_test_support)

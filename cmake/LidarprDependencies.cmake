@@ -47,6 +47,13 @@ else()
                  "ICP/GICP verification and PCD writing fail with a message")
 endif()
 
+if(LIDARPR_WITH_CERES)
+  lidarpr_require_package(Ceres "libceres-dev")
+else()
+  message(STATUS "lidarpr: built without Ceres (LIDARPR_WITH_CERES=OFF): no pose graph "
+                 "(src/posegraph)")
+endif()
+
 # LibTorch: Debian's CPU build by default; an official CUDA LibTorch replaces it when its
 # folder is given through CMAKE_PREFIX_PATH.
 lidarpr_require_package(Torch "libtorch-dev, or an official LibTorch via CMAKE_PREFIX_PATH")

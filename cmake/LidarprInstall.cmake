@@ -13,12 +13,18 @@ set(LIDARPR_INSTALLED_LIBRARIES
   # the header-only parts (cmake/LidarprHeaders.cmake) the libraries above link
   data_headers describe_headers eval_headers model_headers projection_headers recognition_headers
   scancontext_headers sim_headers train_headers distributed_headers)
+if(LIDARPR_WITH_CERES)
+  list(APPEND LIDARPR_INSTALLED_LIBRARIES posegraph)
+endif()
 foreach(module IN LISTS LIDARPR_INSTALLED_LIBRARIES)
   set_target_properties(lidarpr_${module} PROPERTIES EXPORT_NAME ${module})
 endforeach()
 # The umbrella target a robot's process links.
 add_library(lidarpr_all INTERFACE)
 target_link_libraries(lidarpr_all INTERFACE lidarpr_recognition lidarpr_experiment)
+if(LIDARPR_WITH_CERES)
+  target_link_libraries(lidarpr_all INTERFACE lidarpr_posegraph)
+endif()
 set_target_properties(lidarpr_all PROPERTIES EXPORT_NAME lidarpr)
 add_library(lidarpr::lidarpr ALIAS lidarpr_all)
 
@@ -42,7 +48,10 @@ set(LIDARPR_PUBLIC_HEADERS
   bank/bank.h bank/describer_identity.h eval/evaluate.h eval/report.h
   recognition/place_recognizer.h recognition/model_scan_describer.h
   recognition/threshold_calibration.h recognition/odometry_drift.h
-  config/experiment.h experiment/loop_replay.h)
+  config/experiment.h experiment/loop_replay.h eval/trajectory_error.h)
+if(LIDARPR_WITH_CERES)
+  list(APPEND LIDARPR_PUBLIC_HEADERS posegraph/pose_graph.h)
+endif()
 set(pending ${LIDARPR_PUBLIC_HEADERS})
 set(LIDARPR_INSTALLED_HEADERS "")
 while(pending)

@@ -10,6 +10,8 @@ PACKAGES=(
   # core libraries
   libyaml-cpp-dev libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libxxhash-dev
   libeigen3-dev libnanoflann-dev
+  # the pose graph's solver (src/posegraph; LIDARPR_WITH_CERES=OFF builds without it)
+  libceres-dev
   # point clouds, images, retrieval, deep learning
   libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
   # static reference BLAS / LAPACK for the GPU machines' dependency bundle (scripts/device_bundle.sh)

@@ -150,6 +150,7 @@ lidarpr_add_test(eval
   eval/evaluate_test.cpp
   eval/metrics_test.cpp
   eval/retrieval_test.cpp
+  eval/trajectory_error_test.cpp
   LIBS lidarpr::eval faiss ${OpenCV_LIBS} GTest::gmock)
 target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(LIDARPR_WITH_OPENCV)  # the plots are decoded again with OpenCV
@@ -188,6 +189,12 @@ lidarpr_add_test(recognition
   LIBS lidarpr::recognition lidarpr::scancontext lidarpr::sim GTest::gmock)
 target_include_directories(test_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_recognition PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
+
+if(LIDARPR_WITH_CERES)
+  lidarpr_add_test(posegraph
+    posegraph/pose_graph_test.cpp
+    LIBS lidarpr::posegraph GTest::gmock)
+endif()
 
 # The experiment library's rules (what `lidarpr run` reuses), without the CLI.
 lidarpr_add_test(experiment

@@ -8,7 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-build_info: str  # lidarpr 0.1.0 (git ..., Torch ..., CPU build; PCL, OpenCV)
+build_info: str  # lidarpr 0.1.0 (git ..., Torch ..., CPU build; PCL, OpenCV, Ceres)
 _Path = Union[str, PathLike]
 
 class Error(ValueError): ...

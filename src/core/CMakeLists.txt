@@ -29,6 +29,7 @@ target_link_libraries(lidarpr_core
   PRIVATE lidarpr_xxhash)
 # Which optional dependencies the build has (core/build_features.h), for every module.
 target_compile_definitions(lidarpr_core PUBLIC
-  LIDARPR_HAVE_PCL=$<BOOL:${LIDARPR_WITH_PCL}> LIDARPR_HAVE_OPENCV=$<BOOL:${LIDARPR_WITH_OPENCV}>)
+  LIDARPR_HAVE_PCL=$<BOOL:${LIDARPR_WITH_PCL}> LIDARPR_HAVE_OPENCV=$<BOOL:${LIDARPR_WITH_OPENCV}>
+  LIDARPR_HAVE_CERES=$<BOOL:${LIDARPR_WITH_CERES}>)
 lidarpr_set_warnings(lidarpr_core)
 add_library(lidarpr::core ALIAS lidarpr_core)

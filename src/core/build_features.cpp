@@ -27,10 +27,10 @@ std::string option_name(std::string_view library) {
 }  // namespace
 
 std::string_view features_summary() {
-  if (kWithPcl && kWithOpenCv) return "PCL, OpenCV";
-  if (kWithPcl) return "PCL, no OpenCV";
-  if (kWithOpenCv) return "no PCL, OpenCV";
-  return "no PCL, no OpenCV";
+  static const std::string summary = std::string(kWithPcl ? "PCL" : "no PCL") +
+                                     (kWithOpenCv ? ", OpenCV" : ", no OpenCV") +
+                                     (kWithCeres ? ", Ceres" : ", no Ceres");
+  return summary;
 }
 
 void fail_without(std::string_view library, std::string_view what, std::string_view instead) {

@@ -15,7 +15,7 @@ struct VersionInfo {
 
 const VersionInfo& version_info();
 
-/// One line: "lidarpr 0.1.0 (git abc123, Torch 1.13.1, CPU build; PCL, OpenCV)".
+/// One line: "lidarpr 0.1.0 (git abc123, Torch 1.13.1, CPU build; PCL, OpenCV, Ceres)".
 std::string version_string();
 
 }  // namespace lidarpr

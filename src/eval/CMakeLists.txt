@@ -1,5 +1,6 @@
 # eval: retrieval (FAISS, blocked exact search), ground truth, metrics of both protocols,
-# reports, plots and batch evaluation, of the banks of module bank.
+# reports, plots and batch evaluation, of the banks of module bank; trajectory errors (ATE,
+# KITTI relative error) of estimated poses.
 add_library(lidarpr_eval STATIC
   batch.cpp
   evaluate.cpp
@@ -9,7 +10,8 @@ add_library(lidarpr_eval STATIC
   positives.cpp
   report.cpp
   rerank.cpp
-  retrieval.cpp)
+  retrieval.cpp
+  trajectory_error.cpp)
 target_link_libraries(lidarpr_eval
   PUBLIC lidarpr::bank lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE lidarpr::scancontext faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})

@@ -1,0 +1,214 @@
+#include "posegraph/pose_graph.h"
+
+#include <ceres/ceres.h>
+
+#include <Eigen/Cholesky>
+#include <chrono>
+#include <cmath>
+#include <memory>
+
+#include "core/error.h"
+#include "data/poses.h"
+
+namespace lidarpr::posegraph {
+namespace {
+
+/// The 6-vector error of an edge (pose_graph.h), whitened by the upper Cholesky factor of
+/// its information (e^T I e = |U e|^2), for Ceres's automatic differentiation.
+class EdgeError {
+ public:
+  EdgeError(const Eigen::Isometry3d& T_ab, const Matrix6d& information)
+      : t_ab_(T_ab.translation()),
+        q_ab_(Eigen::Quaterniond(T_ab.rotation()).normalized()),
+        sqrt_information_(information.llt().matrixU()) {}
+
+  template <typename T>
+  bool operator()(const T* p_a, const T* q_a, const T* p_b, const T* q_b, T* residual) const {
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> position_a(p_a), position_b(p_b);
+    const Eigen::Map<const Eigen::Quaternion<T>> rotation_a(q_a), rotation_b(q_b);
+    const Eigen::Quaternion<T> inverse_a = rotation_a.conjugate();
+    // The pose of b in a's frame, as the current estimates have it.
+    const Eigen::Matrix<T, 3, 1> t_ab_estimate = inverse_a * (position_b - position_a);
+    const Eigen::Quaternion<T> q_ab_estimate = inverse_a * rotation_b;
+    // Measured against estimated: T_ab^-1 T_ab_estimate.
+    const Eigen::Quaternion<T> q_measured = q_ab_.template cast<T>();
+    const Eigen::Quaternion<T> delta = q_measured.conjugate() * q_ab_estimate;
+    Eigen::Map<Eigen::Matrix<T, 6, 1>> e(residual);
+    e.template head<3>() = q_measured.conjugate() * (t_ab_estimate - t_ab_.template cast<T>());
+    e.template tail<3>() = T(2.0) * delta.vec();
+    e.applyOnTheLeft(sqrt_information_.template cast<T>());
+    return true;
+  }
+
+ private:
+  Eigen::Vector3d t_ab_;
+  Eigen::Quaterniond q_ab_;
+  Matrix6d sqrt_information_;
+};
+
+/// Why `information` cannot weigh an edge, empty when it can.
+std::string information_defect(const Matrix6d& information) {
+  if (!information.allFinite()) return "holds a value that is not finite";
+  const double largest = information.cwiseAbs().maxCoeff();
+  if ((information - information.transpose()).cwiseAbs().maxCoeff() > 1e-9 * largest) {
+    return "is not symmetric";
+  }
+  const Eigen::LLT<Matrix6d> llt(information);
+  if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().minCoeff() > 0)) {
+    return "is not positive definite";
+  }
+  return {};
+}
+
+ceres::LossFunction* make_loop_loss(const PoseGraphConfig& config) {
+  // Ceres's losses take their scale in the residual's units (standard deviations here):
+  // Cauchy rho(s) = a^2 log(1 + s / a^2), Huber quadratic up to |e| = a.
+  switch (config.loop_loss) {
+    case LoopLoss::kNone:
+      return nullptr;
+    case LoopLoss::kHuber:
+      return new ceres::HuberLoss(config.loop_loss_scale);
+    case LoopLoss::kCauchy:
+      return new ceres::CauchyLoss(config.loop_loss_scale);
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+PoseGraph::PoseGraph(PoseGraphConfig config) : config_(config) {
+  if (!(config_.loop_loss_scale > 0) || !std::isfinite(config_.loop_loss_scale)) {
+    fail("pose graph: loop_loss_scale must be finite and > 0, got {}", config_.loop_loss_scale);
+  }
+  if (config_.max_iterations < 1) {
+    fail("pose graph: max_iterations must be >= 1, got {}", config_.max_iterations);
+  }
+  if (!(config_.max_time_s >= 0) || !std::isfinite(config_.max_time_s)) {
+    fail("pose graph: max_time_s must be finite and >= 0 (0: no budget), got {}",
+         config_.max_time_s);
+  }
+}
+
+std::int64_t PoseGraph::add_node(const Eigen::Isometry3d& T_world_node) {
+  const std::string defect = data::rigid_defect(T_world_node.matrix());
+  if (!defect.empty()) fail("pose graph: node {}'s pose {}", poses_.size(), defect);
+  poses_.push_back(
+      {T_world_node.translation(), Eigen::Quaterniond(T_world_node.rotation()).normalized()});
+  return static_cast<std::int64_t>(poses_.size()) - 1;
+}
+
+void PoseGraph::add_odometry_edge(std::int64_t from, std::int64_t to,
+                                  const Eigen::Isometry3d& T_from_to, const Matrix6d& information) {
+  add_edge(from, to, T_from_to, information, /*loop=*/false);
+}
+
+void PoseGraph::add_loop_edge(std::int64_t from, std::int64_t to,
+                              const Eigen::Isometry3d& T_from_to, const Matrix6d& information) {
+  add_edge(from, to, T_from_to, information, /*loop=*/true);
+}
+
+void PoseGraph::add_edge(std::int64_t from, std::int64_t to, const Eigen::Isometry3d& T_from_to,
+                         const Matrix6d& information, bool loop) {
+  const char* kind = loop ? "loop edge" : "odometry edge";
+  const auto nodes = static_cast<std::int64_t>(poses_.size());
+  for (const std::int64_t id : {from, to}) {
+    if (id < 0 || id >= nodes) {
+      fail("pose graph: {} {} -> {} names node {}, but the graph holds nodes 0 to {}", kind, from,
+           to, id, nodes - 1);
+    }
+  }
+  if (from == to) fail("pose graph: {} from node {} to itself", kind, from);
+  const std::string defect = data::rigid_defect(T_from_to.matrix());
+  if (!defect.empty())
+    fail("pose graph: {} {} -> {}: the relative pose {}", kind, from, to, defect);
+  const std::string bad_information = information_defect(information);
+  if (!bad_information.empty()) {
+    fail("pose graph: {} {} -> {}: the information matrix {}", kind, from, to, bad_information);
+  }
+  edges_.push_back({from, to, T_from_to, information, loop});
+}
+
+OptimizationReport PoseGraph::optimize() {
+  OptimizationReport report;
+  if (poses_.size() < 2 || edges_.empty()) return report;
+  // Ceres optimises the blocks in place: a copy, written back only after the solve.
+  std::vector<NodeState> state = poses_;
+  ceres::Problem problem;
+  for (const Edge& edge : edges_) {
+    auto* cost = new ceres::AutoDiffCostFunction<EdgeError, 6, 3, 4, 3, 4>(
+        new EdgeError(edge.T_from_to, edge.information));
+    NodeState& a = state[static_cast<std::size_t>(edge.from)];
+    NodeState& b = state[static_cast<std::size_t>(edge.to)];
+    problem.AddResidualBlock(cost, edge.loop ? make_loop_loss(config_) : nullptr, a.position.data(),
+                             a.rotation.coeffs().data(), b.position.data(),
+                             b.rotation.coeffs().data());
+  }
+  for (NodeState& node : state) {
+    if (problem.HasParameterBlock(node.rotation.coeffs().data())) {
+      problem.SetManifold(node.rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
+    }
+  }
+  if (problem.HasParameterBlock(state[0].position.data())) {
+    problem.SetParameterBlockConstant(state[0].position.data());
+    problem.SetParameterBlockConstant(state[0].rotation.coeffs().data());
+  }
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  options.max_num_iterations = config_.max_iterations;
+  if (config_.max_time_s > 0) options.max_solver_time_in_seconds = config_.max_time_s;
+  options.num_threads = 1;  // beside odometry; and a run repeats bit for bit
+  options.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  const auto start = std::chrono::steady_clock::now();
+  ceres::Solve(options, &problem, &summary);
+  report.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (summary.termination_type == ceres::FAILURE) {
+    fail("pose graph: the solver failed ({})", summary.message);
+  }
+  for (NodeState& node : state) node.rotation.normalize();
+  poses_ = std::move(state);
+  report.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  report.initial_cost = summary.initial_cost;
+  report.final_cost = summary.final_cost;
+  report.converged = summary.termination_type == ceres::CONVERGENCE;
+  return report;
+}
+
+Eigen::Isometry3d PoseGraph::pose(std::int64_t id) const {
+  if (id < 0 || static_cast<std::size_t>(id) >= poses_.size()) {
+    fail("pose graph: node {} does not exist (the graph holds nodes 0 to {})", id,
+         static_cast<std::int64_t>(poses_.size()) - 1);
+  }
+  const NodeState& node = poses_[static_cast<std::size_t>(id)];
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = node.rotation.toRotationMatrix();
+  T.translation() = node.position;
+  return T;
+}
+
+std::vector<Eigen::Isometry3d> PoseGraph::poses() const {
+  std::vector<Eigen::Isometry3d> out;
+  out.reserve(poses_.size());
+  for (std::size_t i = 0; i < poses_.size(); ++i) out.push_back(pose(static_cast<std::int64_t>(i)));
+  return out;
+}
+
+double PoseGraph::whitened_error(const Edge& edge) const {
+  const EdgeError error(edge.T_from_to, edge.information);
+  const NodeState& a = poses_[static_cast<std::size_t>(edge.from)];
+  const NodeState& b = poses_[static_cast<std::size_t>(edge.to)];
+  Eigen::Matrix<double, 6, 1> e;
+  error(a.position.data(), a.rotation.coeffs().data(), b.position.data(),
+        b.rotation.coeffs().data(), e.data());
+  return e.norm();
+}
+
+std::vector<double> PoseGraph::loop_edge_errors() const {
+  std::vector<double> out;
+  for (const Edge& edge : edges_) {
+    if (edge.loop) out.push_back(whitened_error(edge));
+  }
+  return out;
+}
+
+}  // namespace lidarpr::posegraph

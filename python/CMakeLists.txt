@@ -46,6 +46,10 @@ pybind11_add_module(_lidarpr MODULE
 target_link_libraries(_lidarpr PRIVATE
   lidarpr::bank lidarpr::config lidarpr::data lidarpr::eval lidarpr::projection lidarpr::scancontext
   nlohmann_json::nlohmann_json)
+if(LIDARPR_WITH_CERES)  # lidarpr.PoseGraph
+  target_sources(_lidarpr PRIVATE src/bind_posegraph.cpp)
+  target_link_libraries(_lidarpr PRIVATE lidarpr::posegraph)
+endif()
 lidarpr_set_warnings(_lidarpr)
 
 # The online recognizer links the place model (LibTorch) and the experiment wiring: a module

@@ -12,6 +12,8 @@ Evaluating your own descriptors under lidarpr's protocol::
 """
 
 from ._lidarpr import (  # noqa: F401  (the public names)
+    absolute_trajectory_error,
+    kitti_relative_error,
     Bank,
     Cache,
     Config,
@@ -33,6 +35,8 @@ from ._lidarpr import (  # noqa: F401  (the public names)
 )
 
 __all__ = [
+    "absolute_trajectory_error",
+    "kitti_relative_error",
     "Bank",
     "Cache",
     "Config",
@@ -52,6 +56,14 @@ __all__ = [
     "scan_context_distance",
     "set_log_level",
 ]
+
+# The pose graph is in a build with Ceres (LIDARPR_WITH_CERES) only.
+try:
+    from ._lidarpr import PoseGraph  # noqa: F401
+
+    __all__.append("PoseGraph")
+except ImportError:
+    pass
 
 # The online recognizer lives in a module of its own (it loads LibTorch): imported when one of
 # its names is first used.

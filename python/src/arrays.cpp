@@ -8,6 +8,7 @@
 #include <cstring>
 
 #include "core/error.h"
+#include "data/poses.h"
 
 namespace lidarpr::python {
 
@@ -78,6 +79,53 @@ std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t r
     }
   }
   return out;
+}
+
+std::optional<Eigen::Isometry3d> pose_of(const py::object& pose, const std::string& what) {
+  if (pose.is_none()) return std::nullopt;
+  py::array array = as_array(pose, what);
+  if (array.ndim() != 2) {
+    fail("{}: expected a (4, 4) float64 matrix, got shape {}", what, shape_text(array));
+  }
+  array = array.attr("reshape")(1, array.shape(0), array.shape(1)).cast<py::array>();
+  const Eigen::Matrix4d matrix = matrices_from(array, 1, what).front();
+  if (const std::string defect = data::rigid_defect(matrix); !defect.empty()) {
+    fail("{}: not a rigid transform: {}", what, defect);
+  }
+  Eigen::Isometry3d T;
+  T.matrix() = matrix;
+  return T;
+}
+
+py::array_t<double> matrix_of(const Eigen::Isometry3d& T) {
+  std::vector<double> values(16);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) values[static_cast<std::size_t>(r * 4 + c)] = T.matrix()(r, c);
+  }
+  return to_numpy(std::move(values), {4, 4});
+}
+
+std::vector<Eigen::Isometry3d> poses_of(const py::handle& poses, const std::string& what) {
+  const std::vector<Eigen::Matrix4d> matrices = matrices_from(as_array(poses, what), 0, what);
+  std::vector<Eigen::Isometry3d> out(matrices.size());
+  for (std::size_t i = 0; i < matrices.size(); ++i) {
+    if (const std::string defect = data::rigid_defect(matrices[i]); !defect.empty()) {
+      fail("{}[{}]: not a rigid transform: {}", what, i, defect);
+    }
+    out[i].matrix() = matrices[i];
+  }
+  return out;
+}
+
+py::array_t<double> matrices_of(const std::vector<Eigen::Isometry3d>& poses) {
+  std::vector<double> values;
+  values.reserve(poses.size() * 16);
+  for (const auto& T : poses) {
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) values.push_back(T.matrix()(r, c));
+    }
+  }
+  return to_numpy(std::move(values), {static_cast<py::ssize_t>(poses.size()), 4, 4});
 }
 
 py::object from_json(const nlohmann::json& value) {

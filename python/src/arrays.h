@@ -14,6 +14,8 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <optional>
 
 #include "data/scan.h"
 
@@ -36,6 +38,21 @@ py::array as_array(const py::handle& object, const std::string& what);
 /// (`rows`, 4, 4). For `rows` = 0 any N is taken.
 std::vector<Eigen::Matrix4d> matrices_from(const py::array& array, std::size_t rows,
                                            const std::string& what);
+
+/// A (4, 4) float64 T_world_sensor (None: no pose estimate) as an isometry, any memory
+/// layout (a row of a bank's poses view too). A pose that is not a finite rigid transform is
+/// refused here, naming `what` and the defect.
+std::optional<Eigen::Isometry3d> pose_of(const py::object& pose, const std::string& what);
+
+/// A pose as a (4, 4) float64 array.
+py::array_t<double> matrix_of(const Eigen::Isometry3d& T);
+
+/// (N, 4, 4) float64 poses as isometries, each a finite rigid transform (lidarpr::Error
+/// naming `what`, the row and the defect otherwise).
+std::vector<Eigen::Isometry3d> poses_of(const py::handle& poses, const std::string& what);
+
+/// Poses as an (N, 4, 4) float64 array.
+py::array_t<double> matrices_of(const std::vector<Eigen::Isometry3d>& poses);
 
 /// A JSON value as the Python object json.loads makes of it: metrics.json's content and the
 /// describer identity reach Python with the keys and values the files carry.

@@ -1,4 +1,5 @@
-// lidarpr.evaluate: the evaluator of `lidarpr eval --bank`, on banks in memory.
+// lidarpr.evaluate: the evaluator of `lidarpr eval --bank`, on banks in memory; the
+// trajectory errors (ATE, KITTI relative error) of estimated poses.
 
 #include <nlohmann/json.hpp>
 #include <pybind11/stl.h>
@@ -15,6 +16,7 @@
 #include "bank/bank.h"
 #include "eval/evaluate.h"
 #include "eval/report.h"
+#include "eval/trajectory_error.h"
 
 namespace lidarpr::python {
 namespace {
@@ -146,6 +148,31 @@ void bind_evaluation(py::module_& m) {
       "(per evaluated query: query_row, match_row (-1: none), ids, squared-L2 distance, "
       "correct, neutral, has_positive, first_correct_rank, match_distance_m). The banks are "
       "not modified (a copy is normalised when eval.normalize asks for it).");
+  m.def(
+      "absolute_trajectory_error",
+      [](const py::object& estimate, const py::object& truth, bool aligned) {
+        return eval::absolute_trajectory_error(poses_of(estimate, "estimate"),
+                                               poses_of(truth, "truth"), aligned);
+      },
+      py::arg("estimate"), py::arg("truth"), py::arg("aligned") = true,
+      "ATE [m] of (N, 4, 4) estimated poses against the truth's: the RMSE of the position "
+      "differences after the rigid transform that best maps one onto the other (Umeyama, no "
+      "scale), or from the first pose when aligned is False.");
+  m.def(
+      "kitti_relative_error",
+      [](const py::object& estimate, const py::object& truth) {
+        const eval::RelativeError e =
+            eval::kitti_relative_error(poses_of(estimate, "estimate"), poses_of(truth, "truth"));
+        py::dict d;
+        d["translation_percent"] = e.translation_percent;
+        d["rotation_deg_per_100m"] = e.rotation_deg_per_100m;
+        d["segments"] = e.segments;
+        return d;
+      },
+      py::arg("estimate"), py::arg("truth"),
+      "KITTI's relative error (the odometry devkit's): segments of 100-800 m of ground-truth "
+      "path from every 10th frame; mean translation error [%] and rotation error [deg / 100 "
+      "m], and the number of segments.");
 }
 
 }  // namespace lidarpr::python

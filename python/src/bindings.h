@@ -43,5 +43,7 @@ void bind_evaluation(py::module_& m);
 void bind_scan_context(py::module_& m);
 void bind_cache(py::module_& m);
 void bind_sequence(py::module_& m);
+/// A build with Ceres only (LIDARPR_HAVE_CERES).
+void bind_posegraph(py::module_& m);
 
 }  // namespace lidarpr::python

@@ -23,4 +23,7 @@ PYBIND11_MODULE(_lidarpr, m) {
   bind_scan_context(m);
   bind_cache(m);
   bind_sequence(m);
+#if LIDARPR_HAVE_CERES
+  bind_posegraph(m);
+#endif
 }

@@ -36,33 +36,6 @@ using recognition::LoopDecision;
 using recognition::PlaceRecognizer;
 using recognition::VerificationResult;
 
-/// A (4, 4) float64 T_world_sensor (None: no pose estimate) as an isometry, any memory
-/// layout (a row of a bank's poses view too). A pose that is not a finite rigid transform is
-/// refused here, naming the defect, before the map holds one it could not save.
-std::optional<Eigen::Isometry3d> pose_of(const py::object& pose, const std::string& what) {
-  if (pose.is_none()) return std::nullopt;
-  py::array array = as_array(pose, what);
-  if (array.ndim() != 2) {
-    fail("{}: expected a (4, 4) float64 matrix, got shape {}", what, shape_text(array));
-  }
-  array = array.attr("reshape")(1, array.shape(0), array.shape(1)).cast<py::array>();
-  const Eigen::Matrix4d matrix = matrices_from(array, 1, what).front();
-  if (const std::string defect = data::rigid_defect(matrix); !defect.empty()) {
-    fail("{}: not a rigid transform: {}", what, defect);
-  }
-  Eigen::Isometry3d T;
-  T.matrix() = matrix;
-  return T;
-}
-
-py::array_t<double> matrix_of(const Eigen::Isometry3d& T) {
-  std::vector<double> values(16);
-  for (int r = 0; r < 4; ++r) {
-    for (int c = 0; c < 4; ++c) values[static_cast<std::size_t>(r * 4 + c)] = T.matrix()(r, c);
-  }
-  return to_numpy(std::move(values), {4, 4});
-}
-
 std::vector<float> descriptor_of(const py::handle& object) {
   const py::array descriptor = as_array(object, "descriptor");
   require_array<float>(descriptor, 1, "descriptor");

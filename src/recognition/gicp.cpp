@@ -7,6 +7,8 @@
 #include <nanoflann.hpp>
 
 #include "core/error.h"
+#include "data/scan.h"
+#include "projection/nearest_neighbours.h"
 
 namespace lidarpr::recognition {
 namespace {
@@ -71,33 +73,36 @@ std::vector<float> plane_normals(const std::vector<float>& xyz, int neighbours) 
   std::vector<float> normals(xyz.size(), 0.0f);
   for (std::size_t i = 0; i < n; ++i) normals[3 * i + 2] = 1.0f;
   if (n < 3) return normals;
-  const XyzAdaptor adaptor{xyz};
-  XyzTree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(kLeafSize));
-  const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(neighbours), n);
-  std::vector<std::uint32_t> index(k);
-  std::vector<float> squared(k);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::size_t found = tree.knnSearch(&xyz[3 * i], k, index.data(), squared.data());
-    if (found < 3) continue;
-    // Covariance about the neighbourhood's mean, in double around the query point (the
-    // offsets are metres, their squares well inside float's range, but sums of 20 are not).
-    const Eigen::Vector3d origin = vector_at(xyz, i);
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-    for (std::size_t j = 0; j < found; ++j) {
-      const Eigen::Vector3d d = vector_at(xyz, index[j]) - origin;
-      sum += d;
-      outer.noalias() += d * d.transpose();
-    }
-    const double count = static_cast<double>(found);
-    const Eigen::Matrix3d covariance = outer / count - (sum / count) * (sum / count).transpose();
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
-    solver.computeDirect(covariance);
-    const Eigen::Vector3d normal = solver.eigenvectors().col(0).normalized();
-    if (!normal.allFinite()) continue;
-    for (int d = 0; d < 3; ++d)
-      normals[3 * i + static_cast<std::size_t>(d)] = static_cast<float>(normal[d]);
-  }
+  std::vector<data::Point> points(n);
+  for (std::size_t i = 0; i < n; ++i) points[i] = {xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2], 0};
+  // Every point's neighbourhood at once (projection/nearest_neighbours.h), as the exact
+  // curvature takes its own: a leaf at a time rather than a tree search per point.
+  projection::for_each_k_nearest(
+      points, static_cast<std::size_t>(neighbours),
+      [&](std::size_t i, const projection::Neighbourhood& found) {
+        if (found.count < 3) return;
+        // Covariance about the neighbourhood's mean, in double around the query point (the
+        // offsets are metres, their squares well inside float's range, but sums of 20 are
+        // not).
+        const Eigen::Vector3d origin = vector_at(xyz, i);
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+        for (std::size_t j = 0; j < found.count; ++j) {
+          const Eigen::Vector3d d = Eigen::Vector3d(found.x[j], found.y[j], found.z[j]) - origin;
+          sum += d;
+          outer.noalias() += d * d.transpose();
+        }
+        const double count = static_cast<double>(found.count);
+        const Eigen::Matrix3d covariance =
+            outer / count - (sum / count) * (sum / count).transpose();
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver;
+        solver.computeDirect(covariance);
+        const Eigen::Vector3d normal = solver.eigenvectors().col(0).normalized();
+        if (!normal.allFinite()) return;
+        for (int d = 0; d < 3; ++d) {
+          normals[3 * i + static_cast<std::size_t>(d)] = static_cast<float>(normal[d]);
+        }
+      });
   return normals;
 }
 

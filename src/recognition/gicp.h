@@ -1,13 +1,14 @@
 #pragma once
 /// \file
 /// lidarpr's generalized ICP (Segal, Haehnel and Thrun, "Generalized-ICP", RSS 2009) on Eigen
-/// and nanoflann: the plane-to-plane model, in which each point's covariance is that of a
-/// plane through it, C = R diag(eps, 1, 1) R^T with the plane's normal as R's first column
-/// (eq. 8 of the paper; eps = 0.001 as in PCL's GeneralizedIterativeClosestPoint), solved by
-/// Gauss-Newton on SE(3) with correspondences re-found (nearest neighbour within a distance)
-/// at every iteration. The normals are a property of a cloud alone, so a map computes them
-/// once per place (plane_normals) instead of once per registration, which is where PCL's
-/// implementation spends most of its time; see docs/benchmarks.md, section loop.
+/// and nanoflann (the normals' neighbourhoods from projection/nearest_neighbours.h): the
+/// plane-to-plane model, in which each point's covariance is that of a plane through it, C = R
+/// diag(eps, 1, 1) R^T with the plane's normal as R's first column (eq. 8 of the paper; eps = 0.001
+/// as in PCL's GeneralizedIterativeClosestPoint), solved by Gauss-Newton on SE(3) with
+/// correspondences re-found (nearest neighbour within a distance) at every iteration. The normals
+/// are a property of a cloud alone, so a map computes them once per place (plane_normals) instead
+/// of once per registration, which is where PCL's implementation spends most of its time; see
+/// docs/benchmarks.md, section loop.
 
 #include <Eigen/Geometry>
 #include <cstdint>

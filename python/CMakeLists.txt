@@ -19,6 +19,9 @@ message(STATUS "lidarpr: Python package for ${Python_EXECUTABLE} (${Python_VERSI
 # The bindings call only the public surface (cmake/LidarprInstall.cmake): a binding that
 # needs an internal header means the surface lacks something, so the build says so.
 file(GLOB binding_sources "${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp" "${CMAKE_CURRENT_SOURCE_DIR}/src/*.h")
+if(NOT LIDARPR_WITH_CERES)  # not compiled, and its header is not installed
+  list(FILTER binding_sources EXCLUDE REGEX "bind_posegraph\\.cpp$")
+endif()
 foreach(source IN LISTS binding_sources)
   file(STRINGS "${source}" includes REGEX "^#include \"[a-z_]+/")
   foreach(line IN LISTS includes)

@@ -28,6 +28,7 @@
 #include "data/sensor_model.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/place_recognizer.h"
+#include "support/random_vectors.h"
 #include "support/test_support.h"
 
 namespace {
@@ -160,14 +161,7 @@ class SyntheticDescriber : public rec::ScanDescriber {
 };
 
 std::vector<float> unit_vector(lidarpr::Rng& rng) {
-  std::vector<float> v(256);
-  double norm = 0;
-  for (auto& x : v) {
-    x = static_cast<float>(rng.normal());
-    norm += x * x;
-  }
-  for (auto& x : v) x = static_cast<float>(x / std::sqrt(norm));
-  return v;
+  return lidarpr::testing::random_unit_vector(rng, 256);
 }
 
 /// One map per (entries, index), kept: filling 100k entries of HNSW32 takes a while.

@@ -53,10 +53,7 @@ std::string information_defect(const Matrix6d& information) {
   if ((information - information.transpose()).cwiseAbs().maxCoeff() > 1e-9 * largest) {
     return "is not symmetric";
   }
-  const Eigen::LLT<Matrix6d> llt(information);
-  if (llt.info() != Eigen::Success || !(llt.matrixL().toDenseMatrix().diagonal().minCoeff() > 0)) {
-    return "is not positive definite";
-  }
+  if (Eigen::LLT<Matrix6d>(information).info() != Eigen::Success) return "is not positive definite";
   return {};
 }
 

@@ -135,8 +135,8 @@ class Candidates {
       repeats = halve ? 0 : (side == last_side ? repeats + 1 : 1);
       last_side = side;
     }
-    // Those at most lo are kept, in place; the undecided ones (lo, hi] go to the boundary
-    // list, of which the k - count_lo nearest are kept.
+    // Those at most lo are kept; the undecided ones (lo, hi] go to the boundary list, of
+    // which the k - count_lo nearest are kept after them.
     std::size_t kept = 0, undecided = 0;
     {
       // Into the spare arrays (restrict: no aliasing for the compiler to fear), then swapped.

@@ -15,6 +15,7 @@
 #include "core/rng.h"
 #include "recognition/place_map.h"
 #include "support/error_matchers.h"
+#include "support/random_vectors.h"
 #include "support/test_support.h"
 
 namespace lidarpr::recognition {
@@ -35,14 +36,7 @@ DescriberIdentity identity() {
 }
 
 std::vector<float> unit_vector(Rng& rng) {
-  std::vector<float> v(kDimension);
-  double norm = 0;
-  for (auto& x : v) {
-    x = static_cast<float>(rng.normal());
-    norm += x * x;
-  }
-  for (auto& x : v) x = static_cast<float>(x / std::sqrt(norm));
-  return v;
+  return lidarpr::testing::random_unit_vector(rng, kDimension);
 }
 
 /// `n` entries 0.1 s and 1 m apart around a 500 m square loop (laps), every 7th without a

@@ -186,7 +186,7 @@ lidarpr_add_test(recognition
   recognition/threshold_calibration_test.cpp
   recognition/verification_test.cpp
   model/model_fixture.cpp
-  LIBS lidarpr::recognition lidarpr::scancontext lidarpr::sim GTest::gmock)
+  LIBS lidarpr::recognition lidarpr::scancontext lidarpr::sim faiss GTest::gmock)
 target_include_directories(test_recognition PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_recognition PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 

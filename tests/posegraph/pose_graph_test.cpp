@@ -317,6 +317,14 @@ TEST(PoseGraph, BadInputIsNamedAndLeavesTheGraphAsItWas) {
   PoseGraphConfig bad;
   bad.loop_loss_scale = 0;
   EXPECT_THAT(message_of([&] { PoseGraph{bad}; }), HasSubstr("loop_loss_scale must be"));
+  PoseGraphConfig no_iterations;
+  no_iterations.max_iterations = 0;
+  EXPECT_THAT(message_of([&] { PoseGraph{no_iterations}; }),
+              HasSubstr("max_iterations must be >= 1, got 0"));
+  PoseGraphConfig negative_budget;
+  negative_budget.max_time_s = -1;
+  EXPECT_THAT(message_of([&] { PoseGraph{negative_budget}; }),
+              HasSubstr("max_time_s must be finite and >= 0 (0: no budget), got -1"));
   // Nothing to optimise: no change, no error.
   EXPECT_EQ(graph.optimize().iterations, 0);
   EXPECT_TRUE(graph.pose(1).isApprox(planar_pose(1, 0, 0)));

@@ -3,12 +3,17 @@
 // brute force over that mask. Flat must give the same ids and distances; HNSW must never
 // return an entry the gates exclude; an IVF probing every list must be exact. A saved HNSW
 // or IVF index is read back, not rebuilt, and a damaged or foreign one is refused.
+#include <faiss/IndexIVF.h>
+#include <faiss/index_io.h>
+#include <faiss/invlists/InvertedLists.h>
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 #include <vector>
 
 #include "bank/bank.h"
@@ -342,6 +347,26 @@ TEST(PlaceMapSearch, ASavedIvfIsReadBackAndAForeignOneRefused) {
               HasSubstr("map_index.faiss: holds other descriptors than descriptors.npy"));
   // Another number of lists: of another kind, so rebuilt (and trained) from the map.
   EXPECT_EQ(PlaceMap::load(work / "map", identity(), {"IVF32,Flat"}).train_size(), 4u * 6000);
+}
+
+// Inverted lists that name an entry the map does not have (a damaged or hostile file) are
+// refused on load, before a search could return that entry.
+TEST(PlaceMapSearch, AnIvfWhoseListsNameAMissingEntryIsRefused) {
+  TempDir work;
+  make_map("IVF64,Flat", 3000).save(work / "map");
+  const fs::path file = work / "map" / "map_index.faiss";
+  std::unique_ptr<faiss::Index> index(faiss::read_index(file.c_str()));
+  auto* ivf = dynamic_cast<faiss::IndexIVF*>(index.get());
+  ASSERT_NE(ivf, nullptr);
+  auto* lists = dynamic_cast<faiss::ArrayInvertedLists*>(ivf->invlists);
+  ASSERT_NE(lists, nullptr);
+  std::size_t list = 0;
+  while (lists->ids[list].empty()) ++list;
+  lists->ids[list][0] = 3005;
+  faiss::write_index(index.get(), file.c_str());
+  EXPECT_THAT(message_of([&] { PlaceMap::load(work / "map", identity(), {"IVF64,Flat"}); }),
+              HasSubstr(fmt::format(
+                  "map_index.faiss: list {} holds entry 3005 (of 3000, each once)", list)));
 }
 
 TEST(PlaceMapSearch, AnIndexThatNeedsTrainingOtherThanAnIvfIsRefused) {

@@ -12,7 +12,7 @@ set(LIDARPR_INSTALLED_LIBRARIES
   experiment
   # the header-only parts (cmake/LidarprHeaders.cmake) the libraries above link
   data_headers describe_headers eval_headers model_headers projection_headers recognition_headers
-  scancontext_headers sim_headers train_headers distributed_headers)
+  scancontext_headers sim_headers train_headers distributed_headers posegraph_headers)
 if(LIDARPR_WITH_CERES)
   list(APPEND LIDARPR_INSTALLED_LIBRARIES posegraph)
 endif()
@@ -48,9 +48,10 @@ set(LIDARPR_PUBLIC_HEADERS
   bank/bank.h bank/describer_identity.h eval/evaluate.h eval/report.h
   recognition/place_recognizer.h recognition/model_scan_describer.h
   recognition/threshold_calibration.h recognition/odometry_drift.h
-  config/experiment.h experiment/loop_replay.h eval/trajectory_error.h)
+  config/experiment.h experiment/loop_replay.h eval/trajectory_error.h
+  posegraph/pose_graph_config.h)
 if(LIDARPR_WITH_CERES)
-  list(APPEND LIDARPR_PUBLIC_HEADERS posegraph/pose_graph.h)
+  list(APPEND LIDARPR_PUBLIC_HEADERS posegraph/pose_graph.h posegraph/information.h)
 endif()
 set(pending ${LIDARPR_PUBLIC_HEADERS})
 set(LIDARPR_INSTALLED_HEADERS "")

@@ -181,6 +181,7 @@ lidarpr_add_test(scancontext
 # and the tiny backbone of the model tests (shared fixture folder).
 lidarpr_add_test(recognition
   recognition/map_validation_test.cpp
+  recognition/odometry_drift_test.cpp
   recognition/place_map_search_test.cpp
   recognition/recognizer_test.cpp
   recognition/threshold_calibration_test.cpp
@@ -192,6 +193,7 @@ target_compile_definitions(test_recognition PRIVATE LIDARPR_MODEL_TEST_DIR="${CM
 
 if(LIDARPR_WITH_CERES)
   lidarpr_add_test(posegraph
+    posegraph/information_test.cpp
     posegraph/pose_graph_test.cpp
     LIBS lidarpr::posegraph GTest::gmock)
 endif()

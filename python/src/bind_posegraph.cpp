@@ -2,7 +2,9 @@
 // build with Ceres.
 
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -45,6 +47,16 @@ LoopLoss loss_of(const std::string& name) {
   fail("loop_loss '{}': expected one of cauchy, huber, none", name);
 }
 
+posegraph::PoseGraphConfig graph_config(const std::string& loop_loss, double loop_loss_scale,
+                                        int max_iterations, double max_time_s) {
+  posegraph::PoseGraphConfig config;
+  config.loop_loss = loss_of(loop_loss);
+  config.loop_loss_scale = loop_loss_scale;
+  config.max_iterations = max_iterations;
+  config.max_time_s = max_time_s;
+  return config;
+}
+
 }  // namespace
 
 void bind_posegraph(py::module_& m) {
@@ -55,12 +67,8 @@ void bind_posegraph(py::module_& m) {
       "is held fixed. Information matrices are (6, 6), translation then rotation.")
       .def(py::init([](const std::string& loop_loss, double loop_loss_scale, int max_iterations,
                        double max_time_s) {
-             posegraph::PoseGraphConfig config;
-             config.loop_loss = loss_of(loop_loss);
-             config.loop_loss_scale = loop_loss_scale;
-             config.max_iterations = max_iterations;
-             config.max_time_s = max_time_s;
-             return PoseGraph(config);
+             return PoseGraph(
+                 graph_config(loop_loss, loop_loss_scale, max_iterations, max_time_s));
            }),
            py::arg("loop_loss") = "cauchy", py::arg("loop_loss_scale") = 3.0,
            py::arg("max_iterations") = 100, py::arg("max_time_s") = 0.0,
@@ -120,7 +128,22 @@ void bind_posegraph(py::module_& m) {
             return to_numpy(std::move(errors), {n});
           },
           "(L,) float64: each loop edge's whitened error sqrt(e^T I e) at the current "
-          "poses, in the order added (a false closure stands out by many standard deviations).");
+          "poses, in the order added (a false closure stands out by many standard deviations).")
+      .def(
+          "save", [](const PoseGraph& g, const std::filesystem::path& dir) { g.save(dir); },
+          py::arg("dir"),
+          "Writes nodes.npy (N, 7: x y z qx qy qz qw) and edges.npy (E, 46: from, to, loop, "
+          "the measurement's 7, the information's 36) into the folder.")
+      .def_static(
+          "load",
+          [](const std::filesystem::path& dir, const std::string& loop_loss,
+             double loop_loss_scale, int max_iterations, double max_time_s) {
+            return PoseGraph::load(dir, graph_config(loop_loss, loop_loss_scale, max_iterations,
+                                                     max_time_s));
+          },
+          py::arg("dir"), py::arg("loop_loss") = "cauchy", py::arg("loop_loss_scale") = 3.0,
+          py::arg("max_iterations") = 100, py::arg("max_time_s") = 0.0,
+          "The graph save() wrote, solved with these settings (those of the constructor).");
 }
 
 }  // namespace lidarpr::python

@@ -13,7 +13,7 @@ add_library(lidarpr_config STATIC
 target_link_libraries(lidarpr_config
   PUBLIC lidarpr::core lidarpr::data_headers lidarpr::describe_headers lidarpr::eval_headers
          lidarpr::model_headers
-         lidarpr::projection_headers lidarpr::recognition_headers lidarpr::scancontext_headers
+         lidarpr::posegraph_headers lidarpr::projection_headers lidarpr::recognition_headers lidarpr::scancontext_headers
          lidarpr::sim_headers lidarpr::train_headers
   PRIVATE yaml-cpp)
 lidarpr_set_warnings(lidarpr_config)

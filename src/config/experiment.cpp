@@ -14,6 +14,7 @@
 #include "config/schemas/loop_schema.h"
 #include "config/schemas/model_schema.h"
 #include "config/schemas/output_schema.h"
+#include "config/schemas/pose_graph_schema.h"
 #include "config/schemas/pretrain_schema.h"
 #include "config/schemas/projection_schema.h"
 #include "config/schemas/run_schema.h"
@@ -67,6 +68,8 @@ struct SchemaOf<ExperimentConfig> {
     f.add("loop", &ExperimentConfig::loop,
           "online loop closure (`lidarpr loop`, the recognition library): policy, "
           "verification, map index, replay odometry, threshold calibration");
+    f.add("pose_graph", &ExperimentConfig::pose_graph,
+          "the pose graph of `lidarpr loop --optimize`: solver, robust loss, edge noise");
   }
 };
 

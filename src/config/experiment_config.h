@@ -13,6 +13,7 @@
 #include "describe/describer_kind.h"
 #include "eval/eval_config.h"
 #include "model/model_config.h"
+#include "posegraph/pose_graph_config.h"
 #include "projection/projection_config.h"
 #include "recognition/loop_config.h"
 #include "scancontext/scan_context.h"
@@ -37,7 +38,8 @@ struct ExperimentConfig {
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs
   recognition::LoopConfig loop;      ///< Online recognition: policy, verification, map index
-  train::PretrainConfig pretrain;    ///< `lidarpr pretrain`: a backbone trained on other worlds
+  posegraph::PoseGraphSettings pose_graph;  ///< The pose graph of `lidarpr loop --optimize`
+  train::PretrainConfig pretrain;  ///< `lidarpr pretrain`: a backbone trained on other worlds
   // eval stays last: with a member after it GCC 12 reports a false -Wmaybe-uninitialized
   // on eval.intra.split when a default ExperimentConfig is built.
   eval::EvalConfig eval;  ///< Retrieval regimes, metrics, batch evaluation

@@ -1,5 +1,7 @@
 #include "data/poses.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -252,6 +254,31 @@ std::optional<Eigen::Isometry3d> PoseTrack::at(std::int64_t stamp) const {
   pose.linear() = qa.slerp(f, qb).toRotationMatrix();
   pose.translation() = (1.0 - f) * a.pose.translation() + f * b.pose.translation();
   return pose;
+}
+
+std::string format_kitti_poses(const std::vector<Eigen::Isometry3d>& poses) {
+  std::string text;
+  for (const auto& T : poses) {
+    const Eigen::Matrix4d& m = T.matrix();
+    for (int r = 0; r < 3; ++r) {
+      for (int c = 0; c < 4; ++c) {
+        text += fmt::format("{:.9e}", m(r, c));
+        text += (r == 2 && c == 3) ? '\n' : ' ';
+      }
+    }
+  }
+  return text;
+}
+
+std::string format_tum_poses(const std::vector<StampedPose>& poses) {
+  std::string text = "# timestamp tx ty tz qx qy qz qw\n";
+  for (const auto& p : poses) {
+    const Eigen::Vector3d t = p.pose.translation();
+    const Eigen::Quaterniond q(p.pose.rotation());
+    text += fmt::format("{:.6f} {:.6f} {:.6f} {:.6f} {:.9f} {:.9f} {:.9f} {:.9f}\n", p.time_s,
+                        t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  }
+  return text;
 }
 
 }  // namespace lidarpr::data

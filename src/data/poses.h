@@ -51,6 +51,13 @@ Eigen::Isometry3d kitti_velodyne_pose(const Eigen::Isometry3d& T_w_cam0,
 /// increasing t. Quaternions are normalised; a zero quaternion is an error.
 std::vector<StampedPose> read_tum_poses(const std::filesystem::path& path);
 
+/// The text of a KITTI poses file holding `poses` (3x4 row-major per line, 9 significant
+/// digits: what read_kitti_poses reads back within 1e-9 relative).
+std::string format_kitti_poses(const std::vector<Eigen::Isometry3d>& poses);
+
+/// The text of a TUM trajectory file (`t x y z qx qy qz qw`, a header comment first).
+std::string format_tum_poses(const std::vector<StampedPose>& poses);
+
 /// HeLiPR `<Sensor>_gt.txt`: `t_ns x y z qx qy qz qw`, strictly increasing t_ns.
 std::vector<TimedPose> read_helipr_ground_truth(const std::filesystem::path& path);
 

@@ -276,16 +276,13 @@ void plot_trajectory(const std::filesystem::path& png, const std::string& title,
   atomic_write_file(png, render_trajectory(title, result, queries, database));
 }
 
-std::string render_loop_closures(const std::string& title,
-                                 const std::vector<Eigen::Vector3d>& positions,
-                                 const std::vector<LoopEdge>& edges) {
-  const Frame f = map_frame(positions);
-  cv::Mat image(kHeight, kWidth, CV_8UC3, kWhite);
-  draw_axes(image, f, title, "x [m]", "y [m]");
-  const cv::Scalar grey(150, 150, 150), green(60, 170, 40), red(40, 40, 220);
-  std::vector<cv::Point> path;
-  for (const auto& p : positions) path.push_back(f.to_pixel(p.x(), p.y()));
-  cv::polylines(image, path, false, grey, 1, cv::LINE_AA);
+namespace {
+
+/// Draws the closures between `positions` (green true, red false); returns {true, false}.
+std::pair<std::size_t, std::size_t> draw_closures(cv::Mat& image, const Frame& f,
+                                                  const std::vector<Eigen::Vector3d>& positions,
+                                                  const std::vector<LoopEdge>& edges) {
+  const cv::Scalar green(60, 170, 40), red(40, 40, 220);
   std::size_t correct = 0, wrong = 0;
   for (const LoopEdge& edge : edges) {
     if (edge.from >= positions.size() || edge.to >= positions.size()) {
@@ -298,18 +295,59 @@ std::string render_loop_closures(const std::string& title,
              2, cv::LINE_AA);
     (edge.correct ? correct : wrong) += 1;
   }
-  draw_legend(image,
-              {{fmt::format("true closure ({})", correct), green},
-               {fmt::format("false closure ({})", wrong), red},
-               {"trajectory", grey}},
-              false, f.to_pixel(f.x0, f.y0) + cv::Point(10, -10));
-  return encode_png(image);
+  return {correct, wrong};
+}
+
+void draw_path(cv::Mat& image, const Frame& f, const std::vector<Eigen::Vector3d>& positions,
+               const cv::Scalar& colour) {
+  std::vector<cv::Point> path;
+  for (const auto& p : positions) path.push_back(f.to_pixel(p.x(), p.y()));
+  cv::polylines(image, path, false, colour, 2, cv::LINE_AA);
+}
+
+}  // namespace
+
+std::string render_loop_closures(const std::string& title,
+                                 const std::vector<Eigen::Vector3d>& positions,
+                                 const std::vector<LoopEdge>& edges) {
+  return render_trajectories(title, {{"trajectory", positions}}, edges);
 }
 
 void plot_loop_closures(const std::filesystem::path& png, const std::string& title,
                         const std::vector<Eigen::Vector3d>& positions,
                         const std::vector<LoopEdge>& edges) {
   atomic_write_file(png, render_loop_closures(title, positions, edges));
+}
+
+std::string render_trajectories(const std::string& title, const std::vector<LabelledPath>& paths,
+                                const std::vector<LoopEdge>& edges) {
+  // Grey for the first path (the closures are drawn on it), then orange, blue and purple:
+  // told apart from the green and red of the closures.
+  const std::vector<cv::Scalar> colours{
+      {150, 150, 150}, {0, 140, 255}, {200, 110, 20}, {160, 50, 150}};
+  if (paths.empty() || paths.size() > colours.size()) {
+    fail("a trajectory figure draws 1 to {} paths, got {}", colours.size(), paths.size());
+  }
+  std::vector<Eigen::Vector3d> everything;
+  for (const auto& path : paths) {
+    everything.insert(everything.end(), path.positions.begin(), path.positions.end());
+  }
+  const Frame f = map_frame(everything);
+  cv::Mat image(kHeight, kWidth, CV_8UC3, kWhite);
+  draw_axes(image, f, title, "x [m]", "y [m]");
+  for (std::size_t i = paths.size(); i-- > 0;) draw_path(image, f, paths[i].positions, colours[i]);
+  const auto [correct, wrong] = draw_closures(image, f, paths.front().positions, edges);
+  std::vector<std::pair<std::string, cv::Scalar>> legend{
+      {fmt::format("true closure ({})", correct), {60, 170, 40}},
+      {fmt::format("false closure ({})", wrong), {40, 40, 220}}};
+  for (std::size_t i = 0; i < paths.size(); ++i) legend.emplace_back(paths[i].label, colours[i]);
+  draw_legend(image, legend, false, f.to_pixel(f.x0, f.y0) + cv::Point(10, -10));
+  return encode_png(image);
+}
+
+void plot_trajectories(const std::filesystem::path& png, const std::string& title,
+                       const std::vector<LabelledPath>& paths, const std::vector<LoopEdge>& edges) {
+  atomic_write_file(png, render_trajectories(title, paths, edges));
 }
 
 #else  // a build without OpenCV draws nothing: the numbers are in the CSV / JSON beside
@@ -345,6 +383,16 @@ std::string render_loop_closures(const std::string&, const std::vector<Eigen::Ve
 
 void plot_loop_closures(const std::filesystem::path&, const std::string&,
                         const std::vector<Eigen::Vector3d>&, const std::vector<LoopEdge>&) {
+  build::warn_once_without("OpenCV", kPlots);
+}
+
+std::string render_trajectories(const std::string&, const std::vector<LabelledPath>&,
+                                const std::vector<LoopEdge>&) {
+  build::fail_without("OpenCV", "drawing a trajectory figure", kInstead);
+}
+
+void plot_trajectories(const std::filesystem::path&, const std::string&,
+                       const std::vector<LabelledPath>&, const std::vector<LoopEdge>&) {
   build::warn_once_without("OpenCV", kPlots);
 }
 

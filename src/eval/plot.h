@@ -59,4 +59,19 @@ void plot_loop_closures(const std::filesystem::path& png, const std::string& tit
                         const std::vector<Eigen::Vector3d>& positions,
                         const std::vector<LoopEdge>& edges);
 
+/// One path of render_trajectories.
+struct LabelledPath {
+  std::string label;
+  std::vector<Eigen::Vector3d> positions;
+};
+
+/// PNG bytes of several estimates of one trajectory overlaid (x-y, equal axes): the first
+/// (the ground truth) grey with the loop closures drawn on it as render_loop_closures does,
+/// the others in their own colours (at most 4 paths). Throws lidarpr::Error for no path.
+std::string render_trajectories(const std::string& title, const std::vector<LabelledPath>& paths,
+                                const std::vector<LoopEdge>& edges);
+
+void plot_trajectories(const std::filesystem::path& png, const std::string& title,
+                       const std::vector<LabelledPath>& paths, const std::vector<LoopEdge>& edges);
+
 }  // namespace lidarpr::eval

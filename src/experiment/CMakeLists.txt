@@ -12,9 +12,13 @@ add_library(lidarpr_experiment STATIC
   stages.cpp
   training_data.cpp
   up_to_date.cpp)
+lidarpr_source_if(lidarpr_experiment LIDARPR_WITH_CERES loop_graph.cpp loop_graph_without_ceres.cpp)
+if(LIDARPR_WITH_CERES)
+  target_link_libraries(lidarpr_experiment PUBLIC lidarpr::posegraph)
+endif()
 target_link_libraries(lidarpr_experiment
   PUBLIC lidarpr::recognition lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection lidarpr::sim
-         lidarpr::distributed lidarpr::data lidarpr::config lidarpr::core
+         lidarpr::distributed lidarpr::data lidarpr::config lidarpr::posegraph_headers lidarpr::core
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_experiment)
 add_library(lidarpr::experiment ALIAS lidarpr_experiment)

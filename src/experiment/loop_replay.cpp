@@ -17,7 +17,10 @@
 #include "core/rng.h"
 #include "core/version.h"
 #include "data/open_sequence.h"
+#include "data/poses.h"
 #include "eval/plot.h"
+#include "eval/trajectory_error.h"
+#include "experiment/loop_graph.h"
 #include "experiment/stages.h"
 #include "projection/types.h"
 #include "recognition/model_scan_describer.h"
@@ -110,7 +113,53 @@ struct ReplayRow {
   double truth_distance_m = std::nan("");  ///< Between the query and its candidate (ground truth)
   bool revisit_exists = false;             ///< An entry within the temporal gates is a true revisit
   bool correct = false;                    ///< The candidate is a true revisit
+  Eigen::Isometry3d estimate = Eigen::Isometry3d::Identity();  ///< The odometry's pose
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();     ///< The ground truth's
+  double optimize_ms = 0;  ///< Pose-graph optimisations run while this scan was the latest
 };
+
+/// Scans of a replay of `scans` at which a false closure is injected, in order: drawn from
+/// the second half, where places 50 m back exist.
+std::vector<std::size_t> injection_scans(std::size_t scans, int count, Rng rng) {
+  std::vector<std::size_t> out;
+  if (count <= 0 || scans < 4) return out;
+  for (int i = 0; i < count; ++i) {
+    out.push_back(scans / 2 + static_cast<std::size_t>(rng.uniform_index(scans - scans / 2)));
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+/// Adds a false closure to node `query_node` from a random earlier node at least 50 m away
+/// (ground truth), or the farthest when none is, as pose_graph.inject_false_closures
+/// describes; false when there is no earlier node.
+bool inject_false_closure(LoopGraph& graph, const std::vector<Eigen::Vector3d>& node_truth,
+                          std::int64_t query_node, Rng& rng, double& optimize_ms) {
+  constexpr double kFalseClosureDistance = 50.0;
+  std::vector<std::int64_t> far;
+  for (std::int64_t j = 0; j < query_node; ++j) {
+    if ((node_truth[static_cast<std::size_t>(j)] - node_truth[static_cast<std::size_t>(query_node)])
+            .norm() > kFalseClosureDistance) {
+      far.push_back(j);
+    }
+  }
+  std::int64_t pick = -1;
+  if (!far.empty()) {
+    pick = far[static_cast<std::size_t>(rng.uniform_index(far.size()))];
+  } else {  // a small world: the farthest scan
+    double farthest = 0;
+    for (std::int64_t j = 0; j < query_node; ++j) {
+      const double d = (node_truth[static_cast<std::size_t>(j)] -
+                        node_truth[static_cast<std::size_t>(query_node)])
+                           .norm();
+      if (d > farthest) farthest = d, pick = j;
+    }
+  }
+  if (pick < 0) return false;
+  optimize_ms +=
+      graph.add_closure(pick, query_node, Eigen::Isometry3d::Identity(), 0.0, true).time_ms;
+  return true;
+}
 
 /// Ground-truth distance of two positions (planar when eval.planar).
 double truth_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool planar) {
@@ -120,9 +169,12 @@ double truth_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool p
 
 /// Replays the sequence into the recognizer. `truth` holds the ground-truth position of
 /// every map entry (in id order) and grows with the replay.
+/// With `graph`, each scan becomes a node and each verified closure between replayed scans a
+/// loop edge, optimised when it arrives.
 std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const data::Sequence& sequence, PlaceRecognizer& recognizer,
-                              std::vector<Eigen::Vector3d>& truth, double time_offset) {
+                              std::vector<Eigen::Vector3d>& truth, double time_offset,
+                              LoopGraph* graph = nullptr) {
   const auto& policy = recognizer.policy();
   const double tau = config.eval.positive_distance;
   recognition::OdometryDrift drift(config.loop.odometry,
@@ -130,8 +182,28 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
   std::vector<ReplayRow> rows;
   // Verified decisions of the worker replace the pending ones process() returned.
   std::unordered_map<std::int64_t, std::size_t> row_of_id;
+  // Map entries before the replay's first scan (a loaded map) are not nodes of the graph.
+  const auto first_id = static_cast<std::int64_t>(truth.size());
+  std::vector<Eigen::Vector3d> node_truth;
+  Rng injection_rng = Rng(config.seed).derive("pose_graph.inject").derive(sequence.id());
+  const auto injections =
+      graph ? injection_scans(sequence.size(), config.pose_graph.inject_false_closures,
+                              injection_rng.derive("scans"))
+            : std::vector<std::size_t>{};
+  std::size_t next_injection = 0;
+  // A final accepted closure between replayed scans joins the graph, the latest row paying
+  // for the optimisation.
+  const auto close_loop = [&](const LoopDecision& d) {
+    if (graph == nullptr || !d.accepted || !d.verification || d.candidate->id < first_id) return;
+    rows.back().optimize_ms +=
+        graph
+            ->add_closure(d.candidate->id - first_id, d.id - first_id,
+                          d.verification->T_candidate_query, d.verification->fitness)
+            .time_ms;
+  };
   const auto take_verified = [&] {
     for (auto& verified : recognizer.take_verified()) {
+      close_loop(verified);
       rows.at(row_of_id.at(verified.id)).decision = std::move(verified);
     }
   };
@@ -175,8 +247,20 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
       row.correct = row.truth_distance_m < tau;
     }
     truth.push_back(position);
+    row.estimate = estimate;
+    row.truth = frame.T_world_sensor;
     row_of_id[row.decision.id] = rows.size();
     rows.push_back(std::move(row));
+    if (graph) {
+      graph->add_scan(estimate);
+      node_truth.push_back(position);
+      if (!rows.back().decision.pending) close_loop(rows.back().decision);
+      for (; next_injection < injections.size() && injections[next_injection] == i;
+           ++next_injection) {
+        inject_false_closure(*graph, node_truth, static_cast<std::int64_t>(graph->size()) - 1,
+                             injection_rng, rows.back().optimize_ms);
+      }
+    }
     take_verified();
     bar.advance();
   }
@@ -238,10 +322,11 @@ void write_rows(const fs::path& run_dir, const std::vector<ReplayRow>& rows) {
       "accepted,reason,verified,overlap,fitness_m2,rel_x_m,rel_y_m,rel_z_m,rel_yaw_deg,"
       "truth_distance_m,true_revisit_exists,correct\n";
   // total_ms: what the sensor's thread waits (reading the scan and process()); decided_ms:
-  // until the decision is final (a verification in the worker delivered).
+  // until the decision is final (a verification in the worker delivered); optimize_ms: the
+  // pose-graph optimisations run after this scan (0 without --optimize).
   std::string latency =
       "frame_id,read_ms,preprocess_ms,project_ms,describe_ms,search_ms,verify_ms,queue_ms,"
-      "total_ms,decided_ms\n";
+      "total_ms,decided_ms,optimize_ms\n";
   for (const ReplayRow& r : rows) {
     const auto& d = r.decision;
     std::string candidate = ",,,";
@@ -265,13 +350,100 @@ void write_rows(const fs::path& run_dir, const std::vector<ReplayRow>& rows) {
                          candidate, d.accepted ? 1 : 0, reason, verification, r.truth_distance_m,
                          r.revisit_exists ? 1 : 0, r.correct ? 1 : 0);
     const auto& t = d.times;
-    latency += fmt::format("{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n",
-                           r.frame_id, r.read_ms, t.preprocess_ms, t.project_ms, t.describe_ms,
-                           t.search_ms, t.verify_ms, t.queue_ms, r.read_ms + d.process_ms,
-                           r.read_ms + d.decided_ms);
+    latency += fmt::format(
+        "{},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f},{:.3f}\n", r.frame_id,
+        r.read_ms, t.preprocess_ms, t.project_ms, t.describe_ms, t.search_ms, t.verify_ms,
+        t.queue_ms, r.read_ms + d.process_ms, r.read_ms + d.decided_ms, r.optimize_ms);
   }
   atomic_write_file(run_dir / "loops.csv", loops);
   atomic_write_file(run_dir / "latency.csv", latency);
+}
+
+nlohmann::json trajectory_errors_json(const std::vector<Eigen::Isometry3d>& estimate,
+                                      const std::vector<Eigen::Isometry3d>& truth) {
+  nlohmann::json json = {
+      {"ate_from_first_pose_m", eval::absolute_trajectory_error(estimate, truth, false)}};
+  if (estimate.size() >= 3) {
+    json["ate_aligned_m"] = eval::absolute_trajectory_error(estimate, truth, true);
+  }
+  const auto relative = eval::kitti_relative_error(estimate, truth);
+  if (relative.segments > 0) {
+    json["kitti_translation_percent"] = relative.translation_percent;
+    json["kitti_rotation_deg_per_100m"] = relative.rotation_deg_per_100m;
+  }
+  json["kitti_segments"] = relative.segments;
+  return json;
+}
+
+/// Writes the trajectories of an optimised replay (KITTI and TUM) and returns metrics.json's
+/// pose_graph section: both trajectories' errors and what the graph kept.
+nlohmann::json write_trajectories(const ExperimentConfig& config,
+                                  const std::vector<ReplayRow>& rows, const LoopGraph& graph,
+                                  const fs::path& run_dir, LoopReplaySummary& summary) {
+  std::vector<Eigen::Isometry3d> truth, odometry;
+  std::vector<data::StampedPose> odometry_tum, optimized_tum;
+  const auto optimized = graph.poses();
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    truth.push_back(rows[i].truth);
+    odometry.push_back(rows[i].estimate);
+    odometry_tum.push_back({rows[i].timestamp_s, rows[i].estimate});
+    optimized_tum.push_back({rows[i].timestamp_s, optimized[i]});
+  }
+  atomic_write_file(run_dir / "poses_ground_truth_kitti.txt", data::format_kitti_poses(truth));
+  atomic_write_file(run_dir / "poses_odometry_kitti.txt", data::format_kitti_poses(odometry));
+  atomic_write_file(run_dir / "poses_optimized_kitti.txt", data::format_kitti_poses(optimized));
+  atomic_write_file(run_dir / "poses_odometry_tum.txt", data::format_tum_poses(odometry_tum));
+  atomic_write_file(run_dir / "poses_optimized_tum.txt", data::format_tum_poses(optimized_tum));
+
+  // A closure is wrong when its measured relative pose is off the ground truth's by more
+  // than kWrongClosure (a registration onto a look-alike, or an injected one); one between
+  // scans farther apart than eval.positive_distance but registered right is not.
+  constexpr double kWrongTranslationM = 1.0, kWrongRotationDeg = 2.0;
+  const auto errors = graph.closure_errors();
+  std::size_t wrong = 0, injected = 0, wrong_within_scale = 0, beyond_scale = 0, far_apart = 0;
+  for (std::size_t k = 0; k < graph.closures().size(); ++k) {
+    const auto& closure = graph.closures()[k];
+    const auto& T_candidate = truth[static_cast<std::size_t>(closure.candidate_node)];
+    const auto& T_query = truth[static_cast<std::size_t>(closure.query_node)];
+    const Eigen::Isometry3d error =
+        closure.T_candidate_query.inverse() * (T_candidate.inverse() * T_query);
+    const double rotation_deg = Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI;
+    const bool is_wrong =
+        error.translation().norm() > kWrongTranslationM || rotation_deg > kWrongRotationDeg;
+    const bool within = errors[k] <= graph.loss_scale();
+    beyond_scale += within ? 0 : 1;
+    injected += closure.injected ? 1 : 0;
+    wrong += (is_wrong && !closure.injected) ? 1 : 0;
+    wrong_within_scale += (is_wrong && within) ? 1 : 0;
+    far_apart += truth_distance(T_query.translation(), T_candidate.translation(),
+                                config.eval.planar) >= config.eval.positive_distance
+                     ? 1
+                     : 0;
+  }
+  std::vector<double> optimize_ms;
+  for (const auto& r : rows) {
+    if (r.optimize_ms > 0) optimize_ms.push_back(r.optimize_ms);
+  }
+  nlohmann::json json = {
+      {"nodes", graph.size()},
+      {"closures", graph.closures().size()},
+      {"wrong_closures", wrong},
+      {"wrong_closure_rule", fmt::format("measured relative pose off the ground truth's by > {} m "
+                                         "or > {} deg",
+                                         kWrongTranslationM, kWrongRotationDeg)},
+      {"closures_beyond_positive_distance", far_apart},
+      {"injected_false_closures", injected},
+      {"closures_beyond_loss_scale", beyond_scale},
+      {"wrong_closures_within_loss_scale", wrong_within_scale},
+      {"loss_scale", graph.loss_scale()},
+      {"optimize", latency_json(summarize(optimize_ms))},
+      {"odometry", trajectory_errors_json(odometry, truth)},
+      {"optimized", trajectory_errors_json(optimized, truth)}};
+  if (json["odometry"].contains("ate_aligned_m")) {
+    summary.odometry_ate_m = json["odometry"]["ate_aligned_m"].get<double>();
+    summary.optimized_ate_m = json["optimized"]["ate_aligned_m"].get<double>();
+  }
+  return json;
 }
 
 std::vector<recognition::CalibrationSample> samples_of(const std::vector<ReplayRow>& rows) {
@@ -324,11 +496,20 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
                               const fs::path& run_dir) {
   const auto sequence = open_replayed(config, options.sequence);
   const auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor());
+  std::unique_ptr<LoopGraph> graph;
+  if (options.optimize || config.pose_graph.optimize) {
+    if (recognizer->policy().verification.method == recognition::VerificationMethod::kNone) {
+      fail(
+          "pose_graph.optimize (--optimize) needs verified closures, whose registrations give "
+          "the loop edges their relative poses: set loop.policy.verification.method (fast_gicp)");
+    }
+    graph = std::make_unique<LoopGraph>(config.pose_graph);
+  }
   std::vector<Eigen::Vector3d> truth;
   const double offset = load_map(options, recognizer->policy(), *recognizer, truth);
   const std::size_t loaded = truth.size();
   const auto start = std::chrono::steady_clock::now();
-  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset);
+  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset, graph.get());
   const double seconds = milliseconds_since(start) / 1000.0;
 
   LoopReplaySummary summary;
@@ -336,7 +517,8 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   summary.threshold = *recognizer->policy().threshold;
   summary.scans_per_second = seconds > 0 ? static_cast<double>(rows.size()) / seconds : 0;
   std::vector<double> totals, decided, reads, preprocess, project, describe, search, verify, queue;
-  std::vector<double> verdicts;  // decided, over the scans whose candidate was verified
+  std::vector<double> verdicts;           // decided, over the scans whose candidate was verified
+  std::vector<double> with_optimization;  // total plus the optimisations run at that scan
   std::vector<eval::LoopEdge> edges;
   std::size_t queue_full = 0;
   for (const ReplayRow& r : rows) {
@@ -364,6 +546,7 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
     verify.push_back(d.times.verify_ms);
     queue.push_back(d.times.queue_ms);
     totals.push_back(r.read_ms + d.process_ms);
+    with_optimization.push_back(r.read_ms + d.process_ms + r.optimize_ms);
     decided.push_back(r.read_ms + d.decided_ms);
     if (d.verification) verdicts.push_back(r.read_ms + d.decided_ms);
   }
@@ -372,7 +555,7 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
   summary.verdict = summarize(verdicts);
   write_rows(run_dir, rows);
   const auto& c = summary.counts;
-  const nlohmann::json metrics = {
+  nlohmann::json metrics = {
       {"sequence", sequence->id()},
       {"scans", rows.size()},
       {"map_entries_loaded", loaded},
@@ -404,17 +587,34 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
         {"queue_capacity", recognizer->policy().verification.queue_capacity},
         {"rejected_queue_full", queue_full}}},
       {"lidarpr_version", version_string()}};
+  if (graph) {
+    metrics["latency"]["total_with_optimization"] = latency_json(summarize(with_optimization));
+    metrics["pose_graph"] = write_trajectories(config, rows, *graph, run_dir, summary);
+  }
   atomic_write_file(run_dir / "metrics.json", metrics.dump(2) + "\n");
   if (config.eval.plots && !truth.empty()) {
-    eval::plot_loop_closures(run_dir / "trajectory.png",
-                             fmt::format("{}: accepted loop closures", sequence->id()), truth,
-                             edges);
+    const auto title = fmt::format("{}: accepted loop closures", sequence->id());
+    if (graph) {
+      eval::LabelledPath odometry{"odometry", {}}, optimized{"optimised", {}};
+      // The replay's scans only; the ground truth (the first path) holds a loaded map too.
+      odometry.positions = std::vector<Eigen::Vector3d>(truth.begin(), truth.begin() + loaded);
+      for (const auto& r : rows) odometry.positions.push_back(r.estimate.translation());
+      optimized.positions = std::vector<Eigen::Vector3d>(truth.begin(), truth.begin() + loaded);
+      for (const auto& T : graph->poses()) optimized.positions.push_back(T.translation());
+      eval::plot_trajectories(run_dir / "trajectory.png", title,
+                              {{"ground truth", truth}, odometry, optimized}, edges);
+    } else {
+      eval::plot_loop_closures(run_dir / "trajectory.png", title, truth, edges);
+    }
   }
   if (options.save_map) {
     recognizer->save(run_dir / "map", [&](const fs::path& folder) {
       std::vector<double> positions;
       for (const auto& p : truth) positions.insert(positions.end(), {p.x(), p.y(), p.z()});
       write_npy(folder / kGroundTruthFile, positions, {static_cast<std::int64_t>(truth.size()), 3});
+      // The replay's trajectory as optimised: its nodes are the entries after the loaded
+      // map's (map_entries_loaded in metrics.json).
+      if (graph) graph->save(folder / "pose_graph");
     });
   }
   fmt::print(
@@ -425,6 +625,12 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
       c.true_positives, c.false_positives, c.false_negatives, c.precision(), c.recall(),
       summary.threshold, summary.total.p50, summary.total.p95, summary.total.max,
       summary.verdict.p50, summary.verdict.p95);
+  if (summary.odometry_ate_m) {
+    fmt::print(
+        "{}: ATE {:.2f} m with odometry alone, {:.2f} m optimised ({} closures in the graph)\n",
+        sequence->id(), *summary.odometry_ate_m, *summary.optimized_ate_m,
+        graph->closures().size());
+  }
   return summary;
 }
 

@@ -38,6 +38,9 @@ struct LoopReplayOptions {
   std::filesystem::path map;         ///< Load this map first (a saved map or an exported bank)
   bool save_map = false;             ///< Write the map to <run folder>/map at the end
   bool realtime = false;             ///< Feed scans at their recorded rate
+  /// Build and optimise the pose graph of the replay (also pose_graph.optimize): the
+  /// odometry-only and optimised trajectories and their errors against the ground truth.
+  bool optimize = false;
 };
 
 /// Percentiles of one stage's time per scan [ms].
@@ -53,10 +56,15 @@ struct LoopReplaySummary {
   LatencySummary decided;       ///< Reading the scan until the decision is final, every scan
   LatencySummary verdict;       ///< The same over the scans whose candidate was verified
   double scans_per_second = 0;  ///< Sustained over the replay (wall time)
+  /// With optimisation: the ATE [m] after SE(3) alignment of odometry alone and optimised.
+  std::optional<double> odometry_ate_m, optimized_ate_m;
 };
 
 /// Replays `options.sequence` into `run_dir`: loops.csv, latency.csv, metrics.json,
-/// trajectory.png, and map/ with `save_map`. Prints a summary.
+/// trajectory.png, and map/ with `save_map` (with the pose graph in map/pose_graph when
+/// optimised); with optimisation also the trajectories
+/// (poses_{ground_truth,odometry,optimized}_kitti.txt, poses_{odometry,optimized}_tum.txt)
+/// and their errors in metrics.json (pose_graph). Prints a summary.
 LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const std::filesystem::path& run_dir);
 

@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "core/error.h"
+#include "core/npy.h"
 #include "data/poses.h"
 
 namespace lidarpr::posegraph {
@@ -206,6 +207,94 @@ std::vector<double> PoseGraph::loop_edge_errors() const {
     if (edge.loop) out.push_back(whitened_error(edge));
   }
   return out;
+}
+
+namespace {
+
+constexpr std::int64_t kNodeColumns = 7;   // x y z qx qy qz qw
+constexpr std::int64_t kEdgeColumns = 46;  // from to loop, 7 of the measurement, 36 information
+
+Eigen::Isometry3d pose_of_row(const double* row) {
+  // Normalised as add_node() keeps its quaternions; a non-unit one is refused below.
+  const Eigen::Quaterniond q(row[6], row[3], row[4], row[5]);
+  if (!(std::abs(q.norm() - 1.0) <= 1e-6)) {
+    fail("the quaternion ({}, {}, {}, {}) is not of unit length (|q| = {})", row[3], row[4], row[5],
+         row[6], q.norm());
+  }
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = q.normalized().toRotationMatrix();
+  T.translation() = Eigen::Vector3d(row[0], row[1], row[2]);
+  return T;
+}
+
+void put_pose(std::vector<double>& out, const Eigen::Vector3d& t, const Eigen::Quaterniond& q) {
+  out.insert(out.end(), {t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()});
+}
+
+const double* rows_of(const NpyArray& array, const std::filesystem::path& file,
+                      std::int64_t columns) {
+  if (array.dtype != DType::kFloat64 || array.shape.size() != 2 || array.shape[1] != columns) {
+    fail("{}: expected a float64 array of shape [n, {}]", file.string(), columns);
+  }
+  return array.data<double>();
+}
+
+}  // namespace
+
+void PoseGraph::save(const std::filesystem::path& dir) const {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) fail("cannot create the pose graph's folder {}: {}", dir.string(), error.message());
+  std::vector<double> nodes;
+  nodes.reserve(poses_.size() * kNodeColumns);
+  for (const NodeState& node : poses_) put_pose(nodes, node.position, node.rotation);
+  std::vector<double> edges;
+  edges.reserve(edges_.size() * kEdgeColumns);
+  for (const Edge& edge : edges_) {
+    edges.insert(edges.end(), {static_cast<double>(edge.from), static_cast<double>(edge.to),
+                               edge.loop ? 1.0 : 0.0});
+    put_pose(edges, edge.T_from_to.translation(),
+             Eigen::Quaterniond(edge.T_from_to.rotation()).normalized());
+    for (int r = 0; r < 6; ++r) {
+      for (int c = 0; c < 6; ++c) edges.push_back(edge.information(r, c));
+    }
+  }
+  write_npy(dir / "nodes.npy", nodes, {static_cast<std::int64_t>(poses_.size()), kNodeColumns});
+  write_npy(dir / "edges.npy", edges, {static_cast<std::int64_t>(edges_.size()), kEdgeColumns});
+}
+
+PoseGraph PoseGraph::load(const std::filesystem::path& dir, PoseGraphConfig config) {
+  PoseGraph graph(config);
+  const auto nodes_file = dir / "nodes.npy", edges_file = dir / "edges.npy";
+  const NpyArray nodes = read_npy(nodes_file);
+  const double* node_rows = rows_of(nodes, nodes_file, kNodeColumns);
+  for (std::int64_t i = 0; i < nodes.shape[0]; ++i) {
+    with_context(fmt::format("{}: node {}", nodes_file.string(), i),
+                 [&] { graph.add_node(pose_of_row(node_rows + i * kNodeColumns)); });
+  }
+  const NpyArray edges = read_npy(edges_file);
+  const double* edge_rows = rows_of(edges, edges_file, kEdgeColumns);
+  for (std::int64_t i = 0; i < edges.shape[0]; ++i) {
+    with_context(fmt::format("{}: edge {}", edges_file.string(), i), [&] {
+      const double* row = edge_rows + i * kEdgeColumns;
+      std::int64_t ids[2];
+      for (int k = 0; k < 2; ++k) {
+        // Ids are stored as doubles: exact integers, and within the graph's nodes.
+        if (!(row[k] >= 0) || row[k] != std::floor(row[k]) ||
+            row[k] >= static_cast<double>(graph.size())) {
+          fail("{} {} is not a node of the graph (nodes 0 to {})", k == 0 ? "from" : "to", row[k],
+               static_cast<std::int64_t>(graph.size()) - 1);
+        }
+        ids[k] = static_cast<std::int64_t>(row[k]);
+      }
+      if (row[2] != 0.0 && row[2] != 1.0) fail("loop flag {} is neither 0 nor 1", row[2]);
+      const Eigen::Isometry3d measured = pose_of_row(row + 3);
+      const Matrix6d information =
+          Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>>(row + 10);
+      graph.add_edge(ids[0], ids[1], measured, information, row[2] == 1.0);
+    });
+  }
+  return graph;
 }
 
 }  // namespace lidarpr::posegraph

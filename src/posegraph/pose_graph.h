@@ -24,27 +24,14 @@
 #include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <vector>
+
+#include "posegraph/pose_graph_config.h"
 
 namespace lidarpr::posegraph {
 
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
-
-enum class LoopLoss {
-  kNone,    ///< squared, as the odometry edges (a false closure bends the whole graph)
-  kHuber,   ///< quadratic up to the scale, then linear
-  kCauchy,  ///< logarithmic beyond the scale (the default)
-};
-
-struct PoseGraphConfig {
-  LoopLoss loop_loss = LoopLoss::kCauchy;
-  /// Scale of the loop loss, in standard deviations of the whitened error (sqrt(e^T I e)):
-  /// 3, about the 90 % quantile of a 6-DoF error (sqrt of chi2(6) 0.9 = 10.6), so that a
-  /// closure within its uncertainty pulls at full strength.
-  double loop_loss_scale = 3.0;
-  int max_iterations = 100;  ///< Levenberg-Marquardt iterations per optimize()
-  double max_time_s = 0;     ///< wall-time budget of one optimize() [s]; 0: none
-};
 
 struct Edge {
   std::int64_t from = 0, to = 0;
@@ -91,6 +78,17 @@ class PoseGraph {
   /// The whitened error sqrt(e^T I e) of every loop edge at the current poses, in the order
   /// they were added: a few standard deviations for a consistent closure.
   std::vector<double> loop_edge_errors() const;
+
+  /// Writes the graph into folder `dir` (created when missing; each file written to a
+  /// temporary and renamed): nodes.npy [N, 7] float64, each node's current estimate as
+  /// x y z qx qy qz qw; edges.npy [E, 46] float64, each edge as from, to, loop (0 / 1),
+  /// tx ty tz qx qy qz qw of its measurement and its 36 information values row-major. Saved
+  /// beside a map (`lidarpr loop --optimize --save-map`), it is the map's trajectory.
+  void save(const std::filesystem::path& dir) const;
+  /// The graph save() wrote, solved with `config`. Throws lidarpr::Error naming the file and
+  /// row for a missing file, a wrong shape, a node id that is not an existing node, or any
+  /// value add_node() / add_edge() refuse.
+  static PoseGraph load(const std::filesystem::path& dir, PoseGraphConfig config = {});
 
  private:
   /// Position and unit quaternion (x, y, z, w: Eigen's storage) of a node, Ceres's blocks.

@@ -20,12 +20,16 @@ enum class VerificationMethod {
 };
 
 /// Geometric verification of an accepted candidate: the current scan is registered onto
-/// the candidate's, starting from the relative pose of the two pose estimates (identity
-/// without them). After registration, a query point is an inlier when a candidate point lies
-/// within inlier_distance_m; overlap = inliers / query points, fitness = their mean squared
-/// distance. The closure is rejected when the registration does not converge, the overlap
-/// is below min_overlap (another place: little of the scan finds a match) or the fitness is
-/// above max_fitness (a loose fit).
+/// the candidate's. It starts from the relative pose of the two pose estimates when both
+/// exist and are trusted: the drift the policy allows since the candidate (drift_per_m
+/// times the distance travelled) is within max_correspondence_m, the basin of the
+/// registration. Otherwise (a long loop, no estimates) the translation is unknown: it starts
+/// at zero translation with the estimates' relative rotation, then, when that fails and the
+/// budget allows, with no rotation either (the describer has no yaw of its own). After
+/// registration, a query point is an inlier when a candidate point lies within inlier_distance_m;
+/// overlap = inliers / query points, fitness = their mean squared distance. The closure is rejected
+/// when the registration does not converge, the overlap is below min_overlap (another place: little
+/// of the scan finds a match) or the fitness is above max_fitness (a loose fit).
 struct VerificationConfig {
   VerificationMethod method = VerificationMethod::kNone;
   /// Clouds kept in the map for verification are voxel-downsampled to this [m] (memory:
@@ -49,6 +53,12 @@ struct VerificationConfig {
   /// revisit come in runs, so a later scan of the run gets its turn, and the delay of a
   /// delivered decision stays bounded by about queue_capacity verifications.
   int queue_capacity = 8;
+  /// Candidates below the threshold verified in turn, nearest first, until one passes: a
+  /// revisit whose best match is a look-alike can still close with its second.
+  int max_candidates = 3;
+  /// Registrations one scan may cost at most (over its candidates and initial guesses): the
+  /// budget that bounds a verification's time.
+  int max_registrations = 4;
 };
 
 /// The largest acceptance threshold that means something: squared L2 distances between
@@ -91,9 +101,14 @@ struct MapIndexConfig {
 
 /// Simulated odometry for replays: pose estimates are the ground truth degraded by a
 /// seeded random walk, so the radius gate is exercised as on a robot.
+/// Besides the random walk, a systematic part as real odometry has (a scale error from
+/// the registration's bias, a heading that creeps one way): its error grows with the
+/// distance, not with its square root.
 struct OdometryDriftConfig {
   double translation_noise = 0.01;    ///< Std of the per-frame translation error / distance moved
   double yaw_noise_deg_per_m = 0.01;  ///< Std of the per-frame yaw error per metre moved [deg/m]
+  double scale_error = 0.0;           ///< Each step's translation is scaled by 1 + this
+  double yaw_bias_deg_per_m = 0.0;    ///< Yaw added per metre moved, always the same way [deg/m]
 };
 
 /// How `lidarpr loop calibrate` picks the acceptance threshold on a validation session.

@@ -3,7 +3,8 @@
 /// Pose estimates for replays: the ground truth degraded by a seeded random walk, as a
 /// robot's odometry drifts. Each step's true relative motion gets a translation error of
 /// std translation_noise * |step| per axis and a yaw error of std yaw_noise_deg_per_m *
-/// |step|, and the errors accumulate: estimate_k = estimate_{k-1} * noisy(step_k).
+/// |step|, plus the systematic part (a scale error of the translation, a yaw bias per metre),
+/// and the errors accumulate: estimate_k = estimate_{k-1} * noisy(step_k).
 
 #include <Eigen/Geometry>
 #include <optional>

@@ -249,8 +249,8 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
         context.T_world_sensor && e.T_world_sensor
             ? (context.T_world_sensor->translation() - e.T_world_sensor->translation()).norm()
             : kNaN;
-    c.gate_radius_m =
-        gate ? policy.radius_m + policy.drift_per_m * (travelled_now - e.travelled_m) : kNaN;
+    c.travelled_since_m = std::max(0.0, travelled_now - e.travelled_m);
+    c.gate_radius_m = gate ? policy.radius_m + policy.drift_per_m * c.travelled_since_m : kNaN;
     out.push_back(c);
   }
   if (search_ms != nullptr) *search_ms += milliseconds_since(start);
@@ -293,15 +293,12 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
       } else if (policy.verification.method == VerificationMethod::kNone) {
         decision.accepted = true;
       } else {
-        const VerificationCloud* target = map_.cloud(decision.candidate->id);
-        if (target == nullptr || target->size() == 0) {
+        auto attempts = verification_attempts(candidates, T_world_sensor, policy);
+        if (attempts.empty()) {
           decision.reason = "verification: the candidate has no cloud (added without its scan)";
         } else {
-          const MapEntry& candidate = map_.entry(decision.candidate->id);
           job.emplace();
-          if (T_world_sensor && candidate.T_world_sensor) {
-            job->initial_T_candidate_query = candidate.T_world_sensor->inverse() * *T_world_sensor;
-          }
+          job->attempts = std::move(attempts);
           job->config = policy.verification;
           job->process_start = start;
           job->map_generation = map_generation_;
@@ -341,25 +338,86 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
   return decision;
 }
 
+std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_attempts(
+    const std::vector<Candidate>& candidates,
+    const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const {
+  const VerificationConfig& config = policy.verification;
+  std::vector<VerificationAttempt> attempts;
+  int registrations = 0;
+  for (const Candidate& candidate : candidates) {
+    if (static_cast<int>(attempts.size()) >= config.max_candidates ||
+        registrations >= config.max_registrations) {
+      break;
+    }
+    if (!(candidate.descriptor_distance < *policy.threshold)) break;  // nearest first
+    const VerificationCloud* target = map_.cloud(candidate.id);
+    if (target == nullptr || target->size() == 0) continue;
+    const MapEntry& entry = map_.entry(candidate.id);
+    VerificationAttempt attempt{candidate, {}};
+    if (T_world_sensor && entry.T_world_sensor) {
+      const Eigen::Isometry3d relative = entry.T_world_sensor->inverse() * *T_world_sensor;
+      const bool trusted =
+          policy.drift_per_m * candidate.travelled_since_m <= config.max_correspondence_m;
+      if (trusted) {
+        attempt.initial_T_candidate_query.push_back(relative);
+      } else {
+        // The drift may exceed the basin: the translation is unknown, the rotation drifts
+        // less (and a revisit in the same direction needs none).
+        Eigen::Isometry3d rotation_only = Eigen::Isometry3d::Identity();
+        rotation_only.linear() = relative.linear();
+        attempt.initial_T_candidate_query.push_back(rotation_only);
+        attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
+      }
+    } else {
+      attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
+    }
+    const int left = config.max_registrations - registrations;
+    if (static_cast<int>(attempt.initial_T_candidate_query.size()) > left) {
+      attempt.initial_T_candidate_query.resize(static_cast<std::size_t>(left));
+    }
+    registrations += static_cast<int>(attempt.initial_T_candidate_query.size());
+    attempts.push_back(std::move(attempt));
+  }
+  return attempts;
+}
+
 LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
   LoopDecision decision = job.decision;
   const auto begin = std::chrono::steady_clock::now();
   decision.times.queue_ms =
       std::chrono::duration<double, std::milli>(begin - job.submitted).count();
+  const auto& c = job.config;
+  const auto reason_of = [&](const VerificationResult& v) {
+    return !v.converged ? std::string("verification: the registration did not converge")
+           : v.overlap < c.min_overlap
+               ? fmt::format("verification: overlap {:.3f} < {:.3f}", v.overlap, c.min_overlap)
+               : fmt::format("verification: fitness {:.4f} m^2 > {:.4f} m^2", v.fitness,
+                             c.max_fitness);
+  };
   try {
-    const auto query = prepared_cloud(decision.id, job.config, job.map_generation);
-    const auto target = prepared_cloud(decision.candidate->id, job.config, job.map_generation);
-    decision.verification = verify(*query, *target, job.initial_T_candidate_query, job.config);
-    const auto& v = *decision.verification;
-    const auto& c = job.config;
-    decision.accepted = v.accepted;
-    decision.reason =
-        v.accepted     ? std::string()
-        : !v.converged ? std::string("verification: the registration did not converge")
-        : v.overlap < c.min_overlap
-            ? fmt::format("verification: overlap {:.3f} < {:.3f}", v.overlap, c.min_overlap)
-            : fmt::format("verification: fitness {:.4f} m^2 > {:.4f} m^2", v.fitness,
-                          c.max_fitness);
+    const auto query = prepared_cloud(decision.id, c, job.map_generation);
+    for (const VerificationAttempt& attempt : job.attempts) {
+      const auto target = prepared_cloud(attempt.candidate.id, c, job.map_generation);
+      for (const Eigen::Isometry3d& initial : attempt.initial_T_candidate_query) {
+        auto result = verify(*query, *target, initial, c);
+        ++decision.registrations;
+        // The first attempt's result stands for a decision that none passes.
+        if (result.accepted || !decision.verification) {
+          decision.candidate = attempt.candidate;
+          decision.verification = std::move(result);
+          decision.accepted = decision.verification->accepted;
+          decision.reason = decision.accepted ? std::string() : reason_of(*decision.verification);
+        }
+        if (decision.accepted) break;
+      }
+      if (decision.accepted) break;
+    }
+    if (!decision.accepted && decision.registrations > 1) {
+      decision.reason += fmt::format(
+          " (the nearest candidate's first; none of {} registrations over {} "
+          "candidates passed)",
+          decision.registrations, job.attempts.size());
+    }
   } catch (const std::exception& error) {
     decision.accepted = false;
     decision.reason = fmt::format("verification failed: {}", error.what());

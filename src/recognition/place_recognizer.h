@@ -73,6 +73,8 @@ struct Candidate {
   double pose_distance_m = 0;
   /// The uncertainty radius the entry had to fall within [m]; NaN when the gate was off.
   double gate_radius_m = 0;
+  /// Distance the pose estimates travelled from the entry to the query [m] (0 without them).
+  double travelled_since_m = 0;
 };
 
 /// Where and when the query was taken.
@@ -85,9 +87,12 @@ struct QueryContext {
 struct LoopDecision {
   std::int64_t id = -1;  ///< The id the scan got in the map
   bool accepted = false;
-  std::optional<Candidate> candidate;  ///< The best candidate, also when it was rejected
-  std::optional<VerificationResult> verification;  ///< When the candidate was verified
-  std::string reason;  ///< Why it was not accepted (empty when accepted)
+  /// The best candidate, also when it was rejected; after verification the one that passed
+  /// (the best that was tried when none did).
+  std::optional<Candidate> candidate;
+  std::optional<VerificationResult> verification;  ///< Of `candidate`, when it was verified
+  int registrations = 0;  ///< Registrations the verification ran (over candidates and guesses)
+  std::string reason;     ///< Why it was not accepted (empty when accepted)
   /// The candidate waits for verification in the worker: not accepted for now; the verified
   /// decision (same id, pending false) is delivered later.
   bool pending = false;
@@ -165,10 +170,15 @@ class PlaceRecognizer {
   void load(const std::filesystem::path& dir);
 
  private:
+  /// One candidate to verify and the initial relative poses to register from, in turn.
+  struct VerificationAttempt {
+    Candidate candidate;
+    std::vector<Eigen::Isometry3d> initial_T_candidate_query;
+  };
   /// A verification handed to the worker (or run at once when synchronous).
   struct VerificationJob {
-    LoopDecision decision;  ///< process()'s, pending
-    Eigen::Isometry3d initial_T_candidate_query = Eigen::Isometry3d::Identity();
+    LoopDecision decision;                      ///< process()'s, pending
+    std::vector<VerificationAttempt> attempts;  ///< Nearest candidate first
     VerificationConfig config;
     std::chrono::steady_clock::time_point process_start, submitted;
     std::uint64_t map_generation = 0;  ///< The map the ids belong to (load() makes a new one)
@@ -195,6 +205,12 @@ class PlaceRecognizer {
                                       double* search_ms) const;
   void check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
                    double timestamp_s) const;
+  /// The candidates of `candidates` below the threshold that have a cloud, with their initial
+  /// guesses (loop_config.h, VerificationConfig), within the policy's budget; caller holds
+  /// the lock.
+  std::vector<VerificationAttempt> verification_attempts(
+      const std::vector<Candidate>& candidates,
+      const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const;
 
   std::unique_ptr<ScanDescriber> describer_;
   LoopPolicy policy_;

@@ -14,6 +14,7 @@
 
 #include "cli/tiny_experiment.h"
 #include "core/atomic_file.h"
+#include "core/build_features.h"
 #include "core/npy.h"
 #include "model/model_fixture.h"
 #include "support/test_support.h"
@@ -127,7 +128,7 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
               verified[asynchronous]["latency"]["total"]["max_ms"].get<double>() - 1e-9);
     EXPECT_GT(verified[asynchronous]["latency"]["verdict"]["p50_ms"].get<double>(), 0.0);
     const std::string latency = testing::read_text(verified_run / "latency.csv");
-    EXPECT_THAT(latency, HasSubstr(",verify_ms,queue_ms,total_ms,decided_ms\n"));
+    EXPECT_THAT(latency, HasSubstr(",verify_ms,queue_ms,total_ms,decided_ms,optimize_ms\n"));
     // Every accepted closure was verified (column 9 of loops.csv: verified).
     std::ifstream loops(verified_run / "loops.csv");
     std::string line;
@@ -148,6 +149,52 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
   for (const char* key : {"true_positives", "false_positives", "false_negatives"}) {
     EXPECT_EQ(verified[true][key], verified[false][key]) << key;
   }
+  // --optimize: the replay's pose graph, its trajectories and their errors; a false closure
+  // injected on purpose is survived with the robust loss and bends the graph without it.
+  result = lidarpr(fmt::format("loop '{}' --sequence 00 --optimize", file.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("needs verified closures"));
+  const auto optimized = [&](const std::string& loss) {
+    return lidarpr(
+        fmt::format("loop '{}' --sequence 00 --optimize --save-map --set "
+                    "loop.policy.verification.method=fast_gicp "
+                    "--set pose_graph.inject_false_closures=1 --set pose_graph.solver.loop_loss={}",
+                    file.string(), loss));
+  };
+  result = optimized("cauchy");
+  if (!build::kWithCeres) {
+    EXPECT_EQ(result.exit_code, 1) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("LIDARPR_WITH_CERES=OFF"));
+  } else {
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("m with odometry alone, "));
+    const fs::path optimized_run = newest_run(runs);
+    EXPECT_EQ(lines(optimized_run / "poses_optimized_kitti.txt"), 30u);
+    EXPECT_EQ(lines(optimized_run / "poses_odometry_kitti.txt"), 30u);
+    EXPECT_EQ(lines(optimized_run / "poses_ground_truth_kitti.txt"), 30u);
+    EXPECT_EQ(lines(optimized_run / "poses_optimized_tum.txt"), 31u);  // and a header
+    EXPECT_EQ(lines(optimized_run / "poses_odometry_tum.txt"), 31u);
+    // The graph is saved with the map: its nodes are the replay's scans.
+    EXPECT_EQ(read_npy(optimized_run / "map" / "pose_graph" / "nodes.npy").shape,
+              (std::vector<std::int64_t>{30, 7}));
+    const auto robust =
+        nlohmann::json::parse(testing::read_text(optimized_run / "metrics.json"))["pose_graph"];
+    EXPECT_EQ(robust["nodes"], 30);
+    EXPECT_EQ(robust["injected_false_closures"], 1);
+    EXPECT_GE(robust["closures"].get<int>(), 2) << robust.dump();
+    EXPECT_EQ(robust["wrong_closures_within_loss_scale"], 0) << robust.dump();
+    EXPECT_GE(robust["closures_beyond_loss_scale"].get<int>(), 1) << robust.dump();
+    EXPECT_LT(robust["optimized"]["ate_aligned_m"].get<double>(), 1.0) << robust.dump();
+    EXPECT_GT(robust["optimize"]["p50_ms"].get<double>(), 0.0);
+    result = optimized("none");
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    const auto squared =
+        nlohmann::json::parse(testing::read_text(newest_run(runs) / "metrics.json"))["pose_graph"];
+    EXPECT_GT(squared["optimized"]["ate_aligned_m"].get<double>(),
+              3 * robust["optimized"]["ate_aligned_m"].get<double>() + 0.5)
+        << squared.dump();
+  }
+
   result = lidarpr(
       fmt::format("loop '{}' --sequence 00 --set loop.policy.verification.method=fast_gicp --set "
                   "loop.policy.verification.queue_capacity=0",

@@ -70,6 +70,34 @@ TEST(KittiPoses, ReadsLinesAndRejectsMalformedOnes) {
               HasSubstr("gap.txt:2: blank line inside the file"));
 }
 
+TEST(PoseFiles, WrittenTrajectoriesReadBack) {
+  TempDir dir;
+  std::vector<Eigen::Isometry3d> poses;
+  std::vector<StampedPose> stamped;
+  for (int k = 0; k < 5; ++k) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.translation() = Eigen::Vector3d(1234.5678 * k, -0.001 * k, 3.25);
+    T.linear() = (Eigen::AngleAxisd(0.7 * k, Eigen::Vector3d::UnitZ()) *
+                  Eigen::AngleAxisd(0.01 * k, Eigen::Vector3d::UnitX()))
+                     .toRotationMatrix();
+    poses.push_back(T);
+    stamped.push_back({100.0 + 0.1 * k, T});
+  }
+  const auto kitti = dir.write("poses.txt", format_kitti_poses(poses));
+  const auto back = read_kitti_poses(kitti);
+  ASSERT_EQ(back.size(), poses.size());
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    EXPECT_LT((back[k].matrix() - poses[k].matrix()).cwiseAbs().maxCoeff(), 1e-5) << k;
+  }
+  const auto tum = dir.write("poses_tum.txt", format_tum_poses(stamped));
+  const auto tum_back = read_tum_poses(tum);
+  ASSERT_EQ(tum_back.size(), stamped.size());
+  for (std::size_t k = 0; k < stamped.size(); ++k) {
+    EXPECT_NEAR(tum_back[k].time_s, stamped[k].time_s, 1e-6);
+    EXPECT_LT((tum_back[k].pose.matrix() - poses[k].matrix()).cwiseAbs().maxCoeff(), 1e-6) << k;
+  }
+}
+
 TEST(KittiTimes, MustStrictlyIncrease) {
   TempDir dir;
   EXPECT_EQ(read_kitti_times(dir.write("t.txt", "0\n0.1037\n0.2073\n")).size(), 3u);

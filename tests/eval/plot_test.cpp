@@ -84,5 +84,33 @@ TEST(Plot, TrajectoryColoursQueriesByOutcome) {
   EXPECT_GT(count_colour(image, {200, 120, 30}), 20u);  // no revisit
 }
 
+TEST(Plot, TrajectoriesOverlayTheirPathsAndTheClosures) {
+  // The truth a 40 m square; the odometry the same square drifted 8 m north-east, the
+  // optimised one 1 m off: each path drawn in its colour, the closures on the truth.
+  std::vector<Eigen::Vector3d> truth, odometry, optimized;
+  for (int k = 0; k < 160; ++k) {
+    const double s = k % 40;
+    const int side = (k / 40) % 4;
+    const Eigen::Vector3d p = side == 0   ? Eigen::Vector3d(s, 0, 0)
+                              : side == 1 ? Eigen::Vector3d(40, s, 0)
+                              : side == 2 ? Eigen::Vector3d(40 - s, 40, 0)
+                                          : Eigen::Vector3d(0, 40 - s, 0);
+    truth.push_back(p);
+    odometry.push_back(p + Eigen::Vector3d(8, 8, 0) * (k / 160.0));
+    optimized.push_back(p + Eigen::Vector3d(1, 0, 0));
+  }
+  const std::vector<LoopEdge> edges{{150, 10, true}, {120, 60, false}};
+  const cv::Mat image = decode(render_trajectories(
+      "paths", {{"ground truth", truth}, {"odometry", odometry}, {"optimised", optimized}}, edges));
+  ASSERT_FALSE(image.empty());
+  EXPECT_GT(count_colour(image, {0, 140, 255}, 20), 100u);   // odometry, orange
+  EXPECT_GT(count_colour(image, {200, 110, 20}, 20), 100u);  // optimised, blue
+  EXPECT_GT(count_colour(image, {60, 170, 40}, 20), 20u);    // the true closure
+  EXPECT_GT(count_colour(image, {40, 40, 220}, 20), 20u);    // the false one
+  EXPECT_THROW(render_trajectories("none", {}, {}), Error);
+  EXPECT_THROW(render_trajectories("five", std::vector<LabelledPath>(5, {"x", truth}), {}), Error);
+  EXPECT_THROW(render_trajectories("edge", {{"truth", truth}}, {{500, 1, true}}), Error);
+}
+
 }  // namespace
 }  // namespace lidarpr::eval

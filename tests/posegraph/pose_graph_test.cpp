@@ -13,8 +13,10 @@
 #include <vector>
 
 #include "core/error.h"
+#include "core/npy.h"
 #include "core/rng.h"
 #include "support/error_matchers.h"
+#include "support/test_support.h"
 
 namespace lidarpr::posegraph {
 namespace {
@@ -269,6 +271,72 @@ TEST(PoseGraph, TheRobustLossSurvivesFalseClosures) {
   ASSERT_EQ(errors.size(), drive.loops.size() + wrong.size());
   for (std::size_t i = 0; i < drive.loops.size(); ++i) EXPECT_LT(errors[i], 5.0) << "edge " << i;
   for (std::size_t i = drive.loops.size(); i < errors.size(); ++i) EXPECT_GT(errors[i], 50.0);
+}
+
+TEST(PoseGraph, SavedAndLoadedItOptimisesToTheSameTrajectory) {
+  const Drive drive = circle_drive(5);
+  PoseGraph graph = graph_of(drive, {}, 7);
+  lidarpr::testing::TempDir dir;
+  graph.save(dir / "graph");
+  PoseGraph loaded = PoseGraph::load(dir / "graph");
+  ASSERT_EQ(loaded.size(), graph.size());
+  ASSERT_EQ(loaded.edges().size(), graph.edges().size());
+  for (std::size_t k = 0; k < graph.edges().size(); ++k) {
+    const Edge &a = graph.edges()[k], &b = loaded.edges()[k];
+    EXPECT_EQ(a.from, b.from);
+    EXPECT_EQ(a.to, b.to);
+    EXPECT_EQ(a.loop, b.loop);
+    EXPECT_LT((a.T_from_to.matrix() - b.T_from_to.matrix()).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_EQ(a.information, b.information);
+  }
+  graph.optimize();
+  loaded.optimize();
+  EXPECT_LT(position_rmse(loaded.poses(), graph.poses()), 1e-9);
+  // Saved after optimising, the estimates are the optimum's.
+  graph.save(dir / "optimised");
+  EXPECT_LT(position_rmse(PoseGraph::load(dir / "optimised").poses(), graph.poses()), 1e-12);
+}
+
+TEST(PoseGraph, ACorruptedSavedGraphIsNamed) {
+  PoseGraph graph;
+  graph.add_node(planar_pose(0, 0, 0));
+  graph.add_node(planar_pose(1, 0, 0.1));
+  graph.add_odometry_edge(0, 1, planar_pose(1, 0, 0.1), Matrix6d::Identity());
+  lidarpr::testing::TempDir dir;
+  graph.save(dir.path());
+  const auto edges = read_npy(dir / "edges.npy");
+  const auto rewrite_edge = [&](int column, double value) {
+    std::vector<double> row(edges.data<double>(), edges.data<double>() + 46);
+    row[static_cast<std::size_t>(column)] = value;
+    write_npy(dir / "edges.npy", row, {1, 46});
+  };
+  const auto load_error = [&] {
+    try {
+      PoseGraph::load(dir.path());
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  rewrite_edge(1, 5.0);
+  EXPECT_THAT(load_error(), HasSubstr("edges.npy: edge 0: to 5 is not a node of the graph"));
+  rewrite_edge(1, 0.5);
+  EXPECT_THAT(load_error(), HasSubstr("to 0.5 is not a node"));
+  rewrite_edge(2, 0.5);
+  EXPECT_THAT(load_error(), HasSubstr("loop flag 0.5 is neither 0 nor 1"));
+  rewrite_edge(9, 2.0);  // qw
+  EXPECT_THAT(load_error(), HasSubstr("is not of unit length"));
+  rewrite_edge(10, -1.0);  // information(0, 0)
+  EXPECT_THAT(load_error(), HasSubstr("the information matrix is not"));
+  write_npy(dir / "edges.npy", std::vector<double>(45, 0.0), {1, 45});
+  EXPECT_THAT(load_error(), HasSubstr("expected a float64 array of shape [n, 46]"));
+  std::vector<double> nodes(14, 0.0);
+  nodes[0] = std::nan("");
+  nodes[6] = nodes[13] = 1.0;
+  write_npy(dir / "nodes.npy", nodes, {2, 7});
+  EXPECT_THAT(load_error(), HasSubstr("nodes.npy: node 0"));
+  std::filesystem::remove(dir / "nodes.npy");
+  EXPECT_THAT(load_error(), HasSubstr("nodes.npy"));
 }
 
 TEST(PoseGraph, TheIterationBudgetIsKept) {

@@ -85,6 +85,25 @@ def test_closures_correct_the_drift_and_survive_a_false_one():
     assert errors[-1] > 50 and errors[:-1].max() < 5
 
 
+def test_a_saved_graph_loads_with_its_edges_and_estimates(tmp_path):
+    truth, odometry, loops = drive()
+    graph = graph_of(truth, odometry, loops)
+    graph.optimize()
+    graph.save(tmp_path / "graph")
+    nodes = np.load(tmp_path / "graph" / "nodes.npy")
+    edges = np.load(tmp_path / "graph" / "edges.npy")
+    assert nodes.shape == (len(truth), 7) and edges.shape == (len(truth) - 1 + len(loops), 46)
+    np.testing.assert_allclose(nodes[:, :3], graph.poses()[:, :3, 3], atol=1e-12)
+    assert edges[:, 2].sum() == len(loops)  # the loop flags
+    loaded = lidarpr.PoseGraph.load(tmp_path / "graph", loop_loss="huber")
+    np.testing.assert_allclose(loaded.poses(), graph.poses(), atol=1e-12)
+    np.testing.assert_allclose(loaded.loop_edge_errors(), graph.loop_edge_errors(), atol=1e-9)
+    edges[0, 1] = 10**6
+    np.save(tmp_path / "graph" / "edges.npy", edges)
+    with pytest.raises(lidarpr.Error, match="edge 0: to 1e[+]06 is not a node|edge 0: to 1000000 is not a node"):
+        lidarpr.PoseGraph.load(tmp_path / "graph")
+
+
 def test_trajectory_errors_against_closed_forms():
     n = 1000
     truth = np.array([planar(i, 0, 0) for i in range(n)])

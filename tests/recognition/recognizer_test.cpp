@@ -373,6 +373,74 @@ LoopPolicy ungated_fast_gicp() {
   return policy;
 }
 
+TEST(PlaceRecognizer, WhenTheNearestCandidateFailsVerificationTheNextIsTried) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy = ungated_fast_gicp();
+  policy.verification.asynchronous = false;
+  // The nearest entry holds the query's own descriptor but frame 9's cloud (a look-alike,
+  // 25 m away); the next holds frame 4's (frame 19's first-lap twin).
+  const auto query = simulation().scan(0, 19);
+  const auto run = [&](int max_candidates, int max_registrations) {
+    policy.verification.max_candidates = max_candidates;
+    policy.verification.max_registrations = max_registrations;
+    PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+    const auto look_alike = simulation().scan(0, 9);
+    const auto twin = simulation().scan(0, 4);
+    recognizer.add(recognizer.describe(query), frames[4].T_world_sensor, 0.0, 9, &look_alike);
+    recognizer.add(recognizer.describe(twin), frames[4].T_world_sensor, 1.0, 4, &twin);
+    return recognizer.process(query, frames[19].T_world_sensor, 2.0);
+  };
+  const auto only_the_nearest = run(1, 4);
+  EXPECT_FALSE(only_the_nearest.accepted);
+  EXPECT_EQ(only_the_nearest.candidate->id, 0);
+  EXPECT_EQ(only_the_nearest.registrations, 1);
+  const auto budget_spent = run(3, 1);  // one registration: the second candidate not reached
+  EXPECT_FALSE(budget_spent.accepted);
+  EXPECT_EQ(budget_spent.registrations, 1);
+  const auto next = run(3, 4);
+  EXPECT_TRUE(next.accepted) << next.reason;
+  ASSERT_TRUE(next.candidate && next.verification);
+  EXPECT_EQ(next.candidate->id, 1);
+  EXPECT_EQ(next.candidate->frame_id, 4);
+  EXPECT_EQ(next.registrations, 2);
+  const auto [meters, degrees] =
+      pose_error(next.verification->T_candidate_query,
+                 frames[4].T_world_sensor.inverse() * frames[19].T_world_sensor);
+  EXPECT_LT(meters, 0.3);
+  EXPECT_LT(degrees, 2.0);
+}
+
+TEST(PlaceRecognizer, EstimatesDriftedBeyondTheBasinAreNotTheInitialGuess) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy = ungated_fast_gicp();
+  policy.verification.max_correspondence_m = 2.0;
+  policy.verification.asynchronous = false;
+  // Frame 4 stored where the odometry had drifted it, 20 m off: the estimates' relative pose
+  // is 20 m wrong. Trusted (no drift allowed), registration starts there and fails; with
+  // drift_per_m the 20 m travelled since allow more than the basin, so it starts from zero
+  // translation and finds the twin.
+  Eigen::Isometry3d drifted = frames[4].T_world_sensor;
+  drifted.translation() += Eigen::Vector3d(14.0, 14.0, 0.0);
+  const auto run = [&](double drift_per_m) {
+    policy.drift_per_m = drift_per_m;
+    PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
+    recognizer.add(simulation().scan(0, 4), drifted, 0.0);
+    return recognizer.process(simulation().scan(0, 19), frames[19].T_world_sensor, 1.0);
+  };
+  const auto trusted = run(0.0);
+  EXPECT_FALSE(trusted.accepted);
+  EXPECT_EQ(trusted.registrations, 1);
+  const auto untrusted = run(1.0);
+  ASSERT_TRUE(untrusted.candidate);
+  EXPECT_GT(untrusted.candidate->travelled_since_m, 15.0);
+  EXPECT_TRUE(untrusted.accepted) << untrusted.reason;
+  const auto [meters, degrees] =
+      pose_error(untrusted.verification->T_candidate_query,
+                 frames[4].T_world_sensor.inverse() * frames[19].T_world_sensor);
+  EXPECT_LT(meters, 0.3);
+  EXPECT_LT(degrees, 2.0);
+}
+
 struct VerifiedRun {
   std::vector<LoopDecision> returned, delivered;
 };

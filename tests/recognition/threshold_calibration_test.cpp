@@ -7,7 +7,6 @@
 #include <cmath>
 #include <vector>
 
-#include "recognition/odometry_drift.h"
 #include "support/error_matchers.h"
 
 namespace lidarpr::recognition {
@@ -70,49 +69,6 @@ TEST(ThresholdCalibration, NoCandidateAtAllIsAnError) {
   const std::vector<CalibrationSample> empty = {{false, 0, false, true}, {false, 0, false, false}};
   EXPECT_THAT([&] { calibrate_threshold(empty, CalibrationConfig{}); },
               lidarpr::testing::ThrowsError(HasSubstr("no query of the validation session")));
-}
-
-Eigen::Isometry3d straight(double x) {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  pose.translation().x() = x;
-  return pose;
-}
-
-TEST(OdometryDrift, WithoutNoiseTheEstimateIsTheTruth) {
-  OdometryDrift drift({0.0, 0.0}, Rng(3));
-  for (int i = 0; i < 20; ++i) {
-    Eigen::Isometry3d truth = straight(1.5 * i);
-    truth.rotate(Eigen::AngleAxisd(0.1 * i, Eigen::Vector3d::UnitZ()));
-    EXPECT_TRUE(drift.next(truth).isApprox(truth, 1e-12)) << i;
-  }
-}
-
-TEST(OdometryDrift, ErrorsGrowAsARandomWalkOfTheDistance) {
-  // 100 steps of 1 m along x. Per step the translation error has std 0.01 m per axis and
-  // the yaw error std 0.2 deg: after 100 steps the heading error has std 0.2 * sqrt(100) =
-  // 2 deg, and with yaw off the lateral error std 0.01 * sqrt(100) = 0.1 m.
-  const int runs = 400;
-  double heading2 = 0, lateral2 = 0;
-  for (int run = 0; run < runs; ++run) {
-    OdometryDrift turning({0.0, 0.2}, Rng(100 + static_cast<std::uint64_t>(run)));
-    OdometryDrift sliding({0.01, 0.0}, Rng(900 + static_cast<std::uint64_t>(run)));
-    Eigen::Isometry3d turned, slid;
-    for (int i = 0; i <= 100; ++i) {
-      turned = turning.next(straight(i));
-      slid = sliding.next(straight(i));
-    }
-    const double heading_deg =
-        std::atan2(turned.linear()(1, 0), turned.linear()(0, 0)) * 180.0 / M_PI;
-    heading2 += heading_deg * heading_deg;
-    lateral2 += slid.translation().y() * slid.translation().y();
-  }
-  EXPECT_NEAR(std::sqrt(heading2 / runs), 2.0, 0.2);
-  EXPECT_NEAR(std::sqrt(lateral2 / runs), 0.1, 0.01);
-  // One seed, one trajectory.
-  OdometryDrift a({0.02, 0.1}, Rng(5)), b({0.02, 0.1}, Rng(5));
-  for (int i = 0; i < 10; ++i) {
-    EXPECT_TRUE(a.next(straight(i)).isApprox(b.next(straight(i)), 0.0));
-  }
 }
 
 }  // namespace

@@ -21,6 +21,7 @@ struct LoopArguments {
   std::string map;
   bool save_map = false;
   bool realtime = false;
+  bool optimize = false;
 };
 
 experiment::LoopReplayOptions options_of(const LoopArguments& arguments) {
@@ -33,6 +34,7 @@ experiment::LoopReplayOptions options_of(const LoopArguments& arguments) {
   options.map = arguments.map;
   options.save_map = arguments.save_map;
   options.realtime = arguments.realtime;
+  options.optimize = arguments.optimize;
   return options;
 }
 
@@ -52,12 +54,17 @@ void register_loop_commands(CLI::App& app) {
   auto* loop = app.add_subcommand(
       "loop",
       "Replay a sequence as a sensor stream through online loop closure (section `loop`): "
-      "loops.csv, latency.csv, metrics.json, trajectory.png");
+      "loops.csv, latency.csv, metrics.json, trajectory.png; with --optimize the corrected "
+      "trajectory");
   auto arguments = add_config_arguments(*loop, false);
   auto options = std::make_shared<LoopArguments>();
   add_model_options(*loop, *options);
   loop->add_flag("--save-map", options->save_map, "write the map to <run folder>/map at the end");
   loop->add_flag("--realtime", options->realtime, "feed the scans at their recorded rate");
+  loop->add_flag("--optimize", options->optimize,
+                 "build the pose graph and optimise it after every verified closure (section "
+                 "pose_graph): the odometry and optimised trajectories and their ATE / KITTI "
+                 "relative error");
   loop->callback([loop, arguments, options] {
     if (!loop->get_subcommands().empty()) return;  // `loop calibrate` ran
     if (arguments->file.empty()) {

@@ -43,6 +43,12 @@ struct SchemaOf<recognition::VerificationConfig> {
           "verifications waiting at most; a candidate arriving when the queue is full is "
           "rejected unverified")
         .min(1);
+    f.add("max_candidates", &C::max_candidates,
+          "candidates below the threshold verified in turn, nearest first, until one passes")
+        .min(1);
+    f.add("max_registrations", &C::max_registrations,
+          "registrations one scan may cost at most, over its candidates and initial guesses")
+        .min(1);
   }
 };
 
@@ -93,6 +99,11 @@ struct SchemaOf<recognition::OdometryDriftConfig> {
     f.add("yaw_noise_deg_per_m", &C::yaw_noise_deg_per_m,
           "replays: std of each frame's yaw error per metre moved [deg/m]")
         .min(0.0);
+    f.add("scale_error", &C::scale_error,
+          "replays: systematic scale error of each step's translation (0.01: 1 % too long)")
+        .greater_than(-1.0);
+    f.add("yaw_bias_deg_per_m", &C::yaw_bias_deg_per_m,
+          "replays: systematic yaw added per metre moved [deg/m]");
   }
 };
 

@@ -13,18 +13,24 @@ LoopGraph::LoopGraph(const posegraph::PoseGraphSettings& settings)
 LoopGraph::~LoopGraph() = default;
 
 void LoopGraph::add_scan(const Eigen::Isometry3d& T_world_estimate) {
-  if (graph_->size() == 0) {
-    graph_->add_node(T_world_estimate);
-  } else {
-    // The odometry's step, chained onto the latest node as optimised: after a closure the
-    // scans that follow start from the corrected pose, not from where the drift put them.
+  const Eigen::Isometry3d placed = predict(T_world_estimate);
+  const std::int64_t id = graph_->add_node(placed);
+  if (id > 0) {
     const Eigen::Isometry3d step = last_estimate_.inverse() * T_world_estimate;
-    const auto previous = static_cast<std::int64_t>(graph_->size()) - 1;
-    const std::int64_t id = graph_->add_node(graph_->pose(previous) * step);
-    graph_->add_odometry_edge(previous, id, step,
+    graph_->add_odometry_edge(id - 1, id, step,
                               posegraph::odometry_information(step, settings_.odometry));
   }
   last_estimate_ = T_world_estimate;
+}
+
+Eigen::Isometry3d LoopGraph::predict(const Eigen::Isometry3d& T_world_estimate) const {
+  if (graph_->size() == 0) return T_world_estimate;
+  // The odometry's step, chained onto the latest node as optimised: after a closure the
+  // scans that follow start from the corrected pose, not from where the drift put them.
+  Eigen::Isometry3d placed = graph_->pose(static_cast<std::int64_t>(graph_->size()) - 1) *
+                             (last_estimate_.inverse() * T_world_estimate);
+  placed.linear() = Eigen::Quaterniond(placed.rotation()).normalized().toRotationMatrix();
+  return placed;
 }
 
 std::size_t LoopGraph::size() const {

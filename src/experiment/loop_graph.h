@@ -46,6 +46,9 @@ class LoopGraph {
   /// The next scan's node, with the odometry edge from the one before: placed by the
   /// odometry's step from the latest node's current (optimised) pose.
   void add_scan(const Eigen::Isometry3d& T_world_estimate);
+  /// Where add_scan() would place a scan whose odometry estimate is `T_world_estimate`: the
+  /// back end's current estimate of it, what a SLAM system hands its place recognizer.
+  Eigen::Isometry3d predict(const Eigen::Isometry3d& T_world_estimate) const;
   std::size_t size() const;
 
   /// A loop edge measuring the query's pose in the candidate's frame, weighed by the fit;

@@ -237,8 +237,11 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
       if (policy.window_s > 0 && t < row.timestamp_s - policy.window_s) continue;
       row.revisit_exists = truth_distance(position, truth[j], config.eval.planar) < tau;
     }
+    // With a pose graph the recognizer gets the back end's estimate (the odometry corrected
+    // by the closures so far), as in a SLAM system; the odometry alone otherwise.
+    const Eigen::Isometry3d handed = graph ? graph->predict(estimate) : estimate;
     row.decision = with_context(fmt::format("frame {} of {}", frame.frame_id, sequence.id()), [&] {
-      return recognizer.process(scan, estimate, row.timestamp_s, frame.frame_id);
+      return recognizer.process(scan, handed, row.timestamp_s, frame.frame_id);
     });
     if (row.decision.candidate) {
       row.truth_distance_m =

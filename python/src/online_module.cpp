@@ -60,11 +60,17 @@ void bind_results(py::module_& m) {
       .def_readonly("id", &Candidate::id, "The entry's id in the map.")
       .def_readonly("frame_id", &Candidate::frame_id)
       .def_readonly("descriptor_distance", &Candidate::descriptor_distance,
-                    "Squared L2 between the L2-normalised descriptors, in [0, 4].")
+                    "Squared L2 between the L2-normalised descriptors, in [0, 4]; Scan "
+                    "Context's own distance (in [0, 2]) for describer scan_context.")
       .def_readonly("pose_distance_m", &Candidate::pose_distance_m,
                     "Distance between the pose estimates [m]; NaN when one is missing.")
       .def_readonly("gate_radius_m", &Candidate::gate_radius_m,
                     "The radius the entry had to lie within [m]; NaN with the gate off.")
+      .def_readonly("travelled_since_m", &Candidate::travelled_since_m,
+                    "Distance the pose estimates travelled from the entry to the query [m].")
+      .def_readonly("yaw_deg", &Candidate::yaw_deg,
+                    "The query's yaw in the entry's frame by the describer's own comparison "
+                    "[deg] (Scan Context's shift), or None.")
       .def("__repr__", [](const Candidate& c) {
         return "<Candidate id " + std::to_string(c.id) + " distance " +
                std::to_string(c.descriptor_distance) + ">";
@@ -91,6 +97,8 @@ void bind_results(py::module_& m) {
       .def_readonly("verification", &LoopDecision::verification,
                     "The geometric verification when the candidate was verified, or None.")
       .def_readonly("reason", &LoopDecision::reason, "Why it was not accepted; '' when it was.")
+      .def_readonly("registrations", &LoopDecision::registrations,
+                    "Registrations the verification ran (over candidates and initial guesses).")
       .def_readonly("pending", &LoopDecision::pending,
                     "The candidate waits for verification in the worker; take_verified() "
                     "gives the verified decision (same id) later.")

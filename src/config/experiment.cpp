@@ -52,8 +52,9 @@ struct SchemaOf<ExperimentConfig> {
     f.add_enum("describer", &ExperimentConfig::describer,
                {{describer_kind_name(DescriberKind::kModel), DescriberKind::kModel},
                 {describer_kind_name(DescriberKind::kScanContext), DescriberKind::kScanContext}},
-               "what describes the frames in export, eval and run: the place model (sections "
-               "model, projection) or the Scan Context baseline (section scan_context)");
+               "what describes the frames in export, eval, run and loop: the place model "
+               "(sections model, projection) or the Scan Context baseline (section "
+               "scan_context)");
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
     f.add("scan_context", &ExperimentConfig::scan_context,
           "Scan Context baseline (describer: scan_context), the original's defaults");

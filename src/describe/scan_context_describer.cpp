@@ -6,7 +6,6 @@
 #include <thread>
 #include <vector>
 
-#include "core/checksum.h"
 #include "core/error.h"
 #include "core/parallel_for.h"
 #include "core/progress.h"
@@ -14,25 +13,14 @@
 #include "scancontext/scan_context.h"
 
 namespace lidarpr::describe {
-namespace {
-
-std::string settings_text(const scancontext::ScanContextConfig& c) {
-  return fmt::format(
-      "scan_context: rings {} sectors {} max_radius_m {} lidar_height_m {} "
-      "search_ratio {} candidates {}\n",
-      c.rings, c.sectors, c.max_radius_m, c.lidar_height_m, c.search_ratio, c.candidates);
-}
-
-}  // namespace
 
 ScanContextDescriber::ScanContextDescriber(const DescribeSettings& settings)
-    : settings_(settings), settings_hash_(hex64(checksum64(settings_text(settings.scan_context)))) {
+    : settings_(settings), settings_hash_(scancontext::settings_hash(settings.scan_context)) {
   scancontext::check_config(settings_.scan_context);
 }
 
 std::string ScanContextDescriber::describer_name() const {
-  return fmt::format("scan_context-{}x{}", settings_.scan_context.rings,
-                     settings_.scan_context.sectors);
+  return scancontext::describer_name(settings_.scan_context);
 }
 
 bank::DescriptorBank ScanContextDescriber::frames_of(const std::string& name,

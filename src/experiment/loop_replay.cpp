@@ -25,6 +25,7 @@
 #include "projection/types.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/odometry_drift.h"
+#include "recognition/scan_context_scan_describer.h"
 
 namespace lidarpr::experiment {
 namespace {
@@ -469,10 +470,12 @@ fs::path threshold_file(const ExperimentConfig& config) {
   return fs::path(config.output.root) / config.experiment / "loop_threshold.json";
 }
 
-std::unique_ptr<PlaceRecognizer> make_recognizer(const ExperimentConfig& config,
-                                                 const fs::path& checkpoint,
-                                                 const data::SensorModel& sensor,
-                                                 bool need_threshold) {
+namespace {
+
+/// The place model of model.* over train.data.projection.
+std::unique_ptr<recognition::ScanDescriber> model_describer(const ExperimentConfig& config,
+                                                            const fs::path& checkpoint,
+                                                            const data::SensorModel& sensor) {
   recognition::ModelDescriberOptions options;
   options.preprocess = config.preprocess;
   options.projection = config.projection;
@@ -487,6 +490,25 @@ std::unique_ptr<PlaceRecognizer> make_recognizer(const ExperimentConfig& config,
     fail(
         "an untrained NetVLAD head has no clusters: give a trained checkpoint (--checkpoint), or "
         "use a head without initialisation (model.head.type mean_std)");
+  }
+  return describer;
+}
+
+}  // namespace
+
+std::unique_ptr<PlaceRecognizer> make_recognizer(const ExperimentConfig& config,
+                                                 const fs::path& checkpoint,
+                                                 const data::SensorModel& sensor,
+                                                 bool need_threshold) {
+  std::unique_ptr<recognition::ScanDescriber> describer;
+  if (config.describer == DescriberKind::kScanContext) {
+    if (!checkpoint.empty()) {
+      fail("--checkpoint {}: describer: scan_context is training-free (no model to load it into)",
+           checkpoint.string());
+    }
+    describer = std::make_unique<recognition::ScanContextScanDescriber>(config.scan_context);
+  } else {
+    describer = model_describer(config, checkpoint, sensor);
   }
   recognition::LoopPolicy policy = config.loop.policy;
   if (!policy.threshold && need_threshold) {

@@ -22,7 +22,8 @@ namespace lidarpr::experiment {
 
 /// The recognizer of `config`: the place model of model.* (with `checkpoint`; empty = the
 /// untrained model) over train.data.projection, tensors rounded as cache.dtype stores
-/// them, loop.policy and loop.index. The threshold is loop.policy.threshold, else the one
+/// them, or Scan Context (`describer: scan_context`, section scan_context), with
+/// loop.policy and loop.index. The threshold is loop.policy.threshold, else the one
 /// calibrated in loop.threshold_file when `need_threshold` (an error when there is none,
 /// or when it was calibrated for another model).
 std::unique_ptr<recognition::PlaceRecognizer> make_recognizer(

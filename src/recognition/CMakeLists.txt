@@ -1,5 +1,5 @@
 # recognition: online place recognition for a SLAM system (PlaceRecognizer): a scan
-# describer (the place model over one projection), the map of places and its FAISS index,
+# describer (the place model over one projection, or Scan Context), the map of places and its FAISS index,
 # the loop-closure policy and geometric verification. No YAML, no CLI, no run folders:
 # a robot's process links it directly (installed as part of lidarpr::lidarpr).
 add_library(lidarpr_recognition STATIC
@@ -9,10 +9,12 @@ add_library(lidarpr_recognition STATIC
   odometry_drift.cpp
   place_map.cpp
   place_recognizer.cpp
+  scan_context_scan_describer.cpp
+  scan_describer.cpp
   threshold_calibration.cpp)
 target_link_libraries(lidarpr_recognition
-  PUBLIC lidarpr::bank lidarpr::model lidarpr::projection lidarpr::data lidarpr::core
-         Eigen3::Eigen
+  PUBLIC lidarpr::bank lidarpr::model lidarpr::projection lidarpr::scancontext lidarpr::data
+         lidarpr::core Eigen3::Eigen
   PRIVATE faiss)
 lidarpr_set_warnings(lidarpr_recognition)
 

@@ -339,9 +339,15 @@ std::vector<std::optional<VerificationCloud>> read_clouds(const fs::path& path,
 
 }  // namespace
 
-PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index)
-    : describer_(std::move(describer)), index_config_(std::move(index)) {
+PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::RerankData reranking)
+    : describer_(std::move(describer)),
+      index_config_(std::move(index)),
+      reranking_(std::move(reranking)) {
   if (describer_.dimension == 0) fail("a place map needs descriptors of dimension >= 1");
+  if (!reranking_.empty() && reranking_.width == 0) {
+    fail("a place map re-ranked by {} needs rows of width >= 1", reranking_.kind);
+  }
+  reranking_.values.clear();
   index_ = make_index(index_config_, describer_.dimension);
   storage_ = flat_storage(index_.get());
   set_hnsw_depth(index_.get(), ef_search_);
@@ -361,6 +367,12 @@ const MapEntry& PlaceMap::entry(std::int64_t id) const {
 
 const float* PlaceMap::rows() const {
   return storage_ != nullptr ? storage_->get_xb() : descriptors_.data();
+}
+
+const float* PlaceMap::rerank_row(std::int64_t id) const {
+  entry(id);  // checks the id
+  if (reranking_.empty()) return nullptr;
+  return reranking_.values.data() + static_cast<std::size_t>(id) * reranking_.width;
 }
 
 const float* PlaceMap::descriptor(std::int64_t id) const {
@@ -414,11 +426,16 @@ void PlaceMap::set_ef_search(int ef_search) {
 }
 
 std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
-                           std::optional<VerificationCloud> cloud) {
+                           std::optional<VerificationCloud> cloud, const float* rerank_row) {
   LIDARPR_CHECK(std::isfinite(entry.timestamp_s) &&
                     (entries_.empty() || entry.timestamp_s >= entries_.back().timestamp_s),
                 "entry stamped {} after one stamped {}", entry.timestamp_s,
                 entries_.empty() ? 0.0 : entries_.back().timestamp_s);
+  LIDARPR_CHECK(reranking_.empty() || rerank_row != nullptr,
+                "an entry of a map re-ranked by {} without its row", reranking_.kind);
+  if (!reranking_.empty()) {
+    reranking_.values.insert(reranking_.values.end(), rerank_row, rerank_row + reranking_.width);
+  }
   if (index_->is_trained) {  // an IVF not yet trained holds nothing: searched exactly
     SingleThreaded one;
     index_->add(1, descriptor);
@@ -662,6 +679,7 @@ MapMemory PlaceMap::memory() const {
   MapMemory m;
   m.descriptors =
       storage_ != nullptr ? storage_->codes.capacity() : descriptors_.capacity() * sizeof(float);
+  m.descriptors += reranking_.values.capacity() * sizeof(float);
   m.index = graph_bytes(index_.get());
   if (const faiss::IndexIVF* ivf = ivf_of(index_.get())) {  // lists (codes, ids), centroids
     for (std::size_t list = 0; list < ivf->nlist; ++list) {
@@ -708,7 +726,10 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank.meta.projection = describer_.projection;
   bank.meta.projection_hash = describer_.projection_hash;
   bank.meta.sequence = "online";
-  bank.meta.normalized = true;
+  // A re-ranking describer's keys are searched as they are (Scan Context's ring keys).
+  bank.meta.normalized = reranking_.empty();
+  bank.meta.normalizable = reranking_.empty();
+  bank.rerank = reranking_;
   const bool any_cloud = std::any_of(clouds_.begin(), clouds_.end(),
                                      [](const auto& cloud) { return cloud != nullptr; });
   const auto n = static_cast<std::int64_t>(size());
@@ -722,11 +743,19 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
 }
 
 PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
-                        MapIndexConfig index) {
-  const bank::DescriptorBank bank = bank::read_bank(dir);  // rigid finite poses, equal lengths
+                        MapIndexConfig index, bank::RerankData reranking) {
+  bank::DescriptorBank bank = bank::read_bank(dir);  // rigid finite poses, equal lengths
   bank::require_same_identity(bank::identity_of(bank.meta, bank.descriptors.dim), expected,
                               "map " + dir.string(),
                               "load it into the recognizer that made it, or build a new map");
+  if (!reranking.empty() &&
+      (bank.rerank.kind != reranking.kind || bank.rerank.width != reranking.width)) {
+    fail("{}: a map of {} keeps every place's {} row ({} floats, rerank.npy), and this one {}",
+         dir.string(), expected.name, reranking.kind, reranking.width,
+         bank.rerank.empty()
+             ? std::string("has none")
+             : fmt::format("holds {} rows of {} floats", bank.rerank.kind, bank.rerank.width));
+  }
   const std::size_t n = bank.size();
   for (std::size_t i = 1; i < n; ++i) {
     if (!(bank.timestamps[i] >= bank.timestamps[i - 1])) {
@@ -782,7 +811,8 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
   std::vector<std::optional<VerificationCloud>> clouds(n);
   if (fs::exists(dir / "clouds.bin")) clouds = read_clouds(dir / "clouds.bin", n);
 
-  PlaceMap map(expected, std::move(index));
+  PlaceMap map(expected, std::move(index), reranking);
+  if (!reranking.empty()) map.reranking_.values = std::move(bank.rerank.values);
   map.entries_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     MapEntry entry;

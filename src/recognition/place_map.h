@@ -16,6 +16,8 @@
 ///   clouds.bin     the verification clouds, absent when none is kept:
 ///                  "LPRCLD01" | u64 entries | per entry: u64 points, points x float32[3]
 ///                  | u64 XXH3-64 of every byte before it
+///   rerank.npy     a re-ranking describer's rows (Scan Context's full matrices), the bank's
+///                  own re-ranking data (bank.h)
 ///   map_index.faiss the approximate index (faiss::write_index), absent for Flat: read back
 ///                  instead of rebuilt when it is of the kind asked for and holds exactly
 ///                  the map's descriptors (a million-entry HNSW takes minutes to build);
@@ -120,7 +122,9 @@ class PlaceMap {
   /// until it holds 40 entries per list, then trained (k-means on at most 64 entries per
   /// list, seeded) and trained again from every entry each time the map has grown 4 times
   /// (in add(), which then takes seconds: 1M entries at 1024 lists, ~6 s on 2 cores).
-  PlaceMap(DescriberIdentity describer, MapIndexConfig index = {});
+  /// With `reranking` (a re-ranking describer's kind, parameters and width,
+  /// ScanDescriber::reranking()), every entry keeps its row, saved as the bank's rerank.npy.
+  PlaceMap(DescriberIdentity describer, MapIndexConfig index = {}, bank::RerankData reranking = {});
   ~PlaceMap();
   PlaceMap(PlaceMap&&) noexcept;
   PlaceMap& operator=(PlaceMap&&) noexcept;
@@ -142,8 +146,16 @@ class PlaceMap {
 
   /// Appends an entry (its descriptor: dimension() floats); returns its id. Its timestamp
   /// must be finite and not before the last entry's (a bug of the caller's otherwise).
+  /// A re-ranking map needs the entry's row (reranking().width floats).
   std::int64_t add(const float* descriptor, const MapEntry& entry,
-                   std::optional<VerificationCloud> cloud = std::nullopt);
+                   std::optional<VerificationCloud> cloud = std::nullopt,
+                   const float* rerank_row = nullptr);
+
+  /// The kind, parameters and width of the rows entries keep (empty kind: none).
+  const std::string& rerank_kind() const { return reranking_.kind; }
+  std::size_t rerank_width() const { return reranking_.width; }
+  /// Entry `id`'s re-ranking row; nullptr for a map without.
+  const float* rerank_row(std::int64_t id) const;
 
   /// The `k` nearest entries among those with eligible[id] != 0 (every entry when
   /// `eligible` is empty), nearest first; ties by id. Exact for the Flat index and for
@@ -184,8 +196,10 @@ class PlaceMap {
   /// distances that are not finite, non-negative and non-decreasing, a damaged cloud file;
   /// or when its describer identity differs from `expected` (eval/describer_identity.h: a
   /// map of another model, backbone, checkpoint or projection), naming the differences.
+  /// With `reranking`, the map must hold rows of that kind and width (a map or bank of the
+  /// same re-ranking describer); without, rows a bank holds are not kept.
   static PlaceMap load(const std::filesystem::path& dir, const DescriberIdentity& expected,
-                       MapIndexConfig index = {});
+                       MapIndexConfig index = {}, bank::RerankData reranking = {});
 
  private:
   /// Eligible ids as a range [begin, end) of ids, narrowed to `ids` (ascending) when
@@ -215,6 +229,7 @@ class PlaceMap {
   std::unique_ptr<faiss::Index> index_;
   const faiss::IndexFlat* storage_ = nullptr;  ///< The index's float rows, when it has them
   std::vector<float> descriptors_;  ///< row-major [size, dimension], when storage_ is null
+  bank::RerankData reranking_;      ///< Its values: row-major [size, width]
   std::vector<MapEntry> entries_;
   std::vector<std::shared_ptr<const VerificationCloud>> clouds_;  ///< nullptr: none kept
   /// Ids of the entries with a pose estimate, by grid cell of their x, y (ascending).

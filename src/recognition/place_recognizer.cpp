@@ -68,7 +68,7 @@ PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopP
     : describer_(std::move(describer)),
       policy_(std::move(policy)),
       index_config_(index),
-      map_(identity_of(describer_), index) {
+      map_(identity_of(describer_), index, describer_->reranking()) {
   check_policy(policy_);
 }
 
@@ -102,11 +102,22 @@ MapEntry PlaceRecognizer::entry(std::int64_t id) const {
 }
 
 std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times) {
+  std::vector<float> row;
+  return describe(scan, times, row);
+}
+
+std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times,
+                                             std::vector<float>& row) {
   std::lock_guard lock(describe_mutex_);
-  auto descriptor = describer_->describe(scan, times);
+  auto descriptor = describer_->describe_with_row(scan, times, row);
   if (descriptor.size() != describer().dimension) {
     fail("the describer '{}' gave {} values, expected {}", describer().name, descriptor.size(),
          describer().dimension);
+  }
+  const std::size_t width = describer_->reranking().width;
+  if (row.size() != width) {
+    fail("the describer '{}' gave a re-ranking row of {} values, expected {}", describer().name,
+         row.size(), width);
   }
   return descriptor;
 }
@@ -134,19 +145,26 @@ std::int64_t PlaceRecognizer::add(const data::Scan& scan,
     std::shared_lock lock(map_mutex_);
     check_entry(T_world_sensor, timestamp_s);  // before the (slow) description
   }
-  const auto descriptor = describe(scan);
+  std::vector<float> row;
+  const auto descriptor = describe(scan, nullptr, row);
   auto cloud = cloud_for(&scan, policy());
   std::unique_lock lock(map_mutex_);
-  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), &row);
 }
 
 std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
                                   const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                   double timestamp_s, std::optional<std::int64_t> frame_id,
                                   const data::Scan* scan) {
+  if (!map_.rerank_kind().empty()) {
+    fail(
+        "{} ranks its places by their full {} rows, which a descriptor alone does not carry: "
+        "add the scan",
+        describer().name, map_.rerank_kind());
+  }
   auto cloud = cloud_for(scan, policy());
   std::unique_lock lock(map_mutex_);
-  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
+  return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), nullptr);
 }
 
 std::optional<VerificationCloud> PlaceRecognizer::cloud_for(const data::Scan* scan,
@@ -160,7 +178,8 @@ std::optional<VerificationCloud> PlaceRecognizer::cloud_for(const data::Scan* sc
 std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
                                          const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                          double timestamp_s, std::optional<std::int64_t> frame_id,
-                                         std::optional<VerificationCloud> cloud) {
+                                         std::optional<VerificationCloud> cloud,
+                                         const std::vector<float>* row) {
   if (descriptor.size() != map_.dimension()) {
     fail("a descriptor of {} values cannot join a map of {}-dimensional descriptors ({})",
          descriptor.size(), map_.dimension(), describer().name);
@@ -181,13 +200,14 @@ std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
           (T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
     }
   }
-  return map_.add(descriptor.data(), entry, std::move(cloud));
+  return map_.add(descriptor.data(), entry, std::move(cloud),
+                  row != nullptr && !row->empty() ? row->data() : nullptr);
 }
 
 std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
                                               const QueryContext& context) const {
   std::shared_lock lock(map_mutex_);
-  return query_locked(descriptor, context, policy_, nullptr);
+  return query_locked(descriptor, context, policy_, nullptr, nullptr);
 }
 
 std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
@@ -195,13 +215,13 @@ std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descript
                                               const LoopPolicy& policy) const {
   check_policy(policy);
   std::shared_lock lock(map_mutex_);
-  return query_locked(descriptor, context, policy, nullptr);
+  return query_locked(descriptor, context, policy, nullptr, nullptr);
 }
 
 std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& descriptor,
                                                      const QueryContext& context,
-                                                     const LoopPolicy& policy,
-                                                     double* search_ms) const {
+                                                     const LoopPolicy& policy, double* search_ms,
+                                                     const std::vector<float>* query_row) const {
   const auto start = std::chrono::steady_clock::now();
   if (descriptor.size() != map_.dimension()) {
     fail("a query descriptor of {} values for a map of {}-dimensional descriptors ({})",
@@ -236,8 +256,15 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
     gates.radius = RadiusGate{context.T_world_sensor->translation(), policy.radius_m,
                               policy.drift_per_m, travelled_now};
   }
-  const auto neighbours =
-      map_.search_gated(descriptor.data(), static_cast<std::size_t>(policy.top_k), gates);
+  // A re-ranking describer's keys fetch its candidates (as many as it re-ranks), its own
+  // comparison orders them.
+  const bool rerank = query_row != nullptr && !map_.rerank_kind().empty();
+  std::size_t fetch = static_cast<std::size_t>(policy.top_k);
+  if (rerank) {
+    fetch =
+        std::max(fetch, static_cast<std::size_t>(describer_->reranking().parameter("candidates")));
+  }
+  const auto neighbours = map_.search_gated(descriptor.data(), fetch, gates);
   std::vector<Candidate> out;
   for (const auto& neighbour : neighbours) {
     const MapEntry& e = map_.entry(neighbour.id);
@@ -251,7 +278,22 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
             : kNaN;
     c.travelled_since_m = std::max(0.0, travelled_now - e.travelled_m);
     c.gate_radius_m = gate ? policy.radius_m + policy.drift_per_m * c.travelled_since_m : kNaN;
+    if (rerank) {
+      const PlaceComparison comparison =
+          describer_->compare(query_row->data(), map_.rerank_row(neighbour.id));
+      c.descriptor_distance = comparison.distance;
+      c.yaw_deg = comparison.yaw_deg;
+    }
     out.push_back(c);
+  }
+  if (rerank) {
+    std::stable_sort(out.begin(), out.end(), [](const Candidate& a, const Candidate& b) {
+      return a.descriptor_distance < b.descriptor_distance ||
+             (a.descriptor_distance == b.descriptor_distance && a.id < b.id);
+    });
+    if (out.size() > static_cast<std::size_t>(policy.top_k)) {
+      out.resize(static_cast<std::size_t>(policy.top_k));
+    }
   }
   if (search_ms != nullptr) *search_ms += milliseconds_since(start);
   return out;
@@ -273,15 +315,16 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
     check_entry(T_world_sensor, timestamp_s);
   }
   LoopDecision decision;
-  const auto descriptor = describe(scan, &decision.times);
+  std::vector<float> row;
+  const auto descriptor = describe(scan, &decision.times, row);
   const auto cloud_start = std::chrono::steady_clock::now();
   auto cloud = cloud_for(&scan, policy);
   decision.times.verify_ms += milliseconds_since(cloud_start);
   std::optional<VerificationJob> job;
   {
     std::unique_lock lock(map_mutex_);
-    const auto candidates =
-        query_locked(descriptor, {timestamp_s, T_world_sensor}, policy, &decision.times.search_ms);
+    const auto candidates = query_locked(descriptor, {timestamp_s, T_world_sensor}, policy,
+                                         &decision.times.search_ms, &row);
     if (candidates.empty()) {
       decision.reason = "no candidate passed the gates";
     } else {
@@ -305,7 +348,8 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
         }
       }
     }
-    decision.id = add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud));
+    decision.id =
+        add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), &row);
   }
   if (job && !policy.verification.asynchronous) {
     job->decision = std::move(decision);
@@ -354,6 +398,15 @@ std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_
     if (target == nullptr || target->size() == 0) continue;
     const MapEntry& entry = map_.entry(candidate.id);
     VerificationAttempt attempt{candidate, {}};
+    // The describer's own yaw (Scan Context's shift), at zero translation: the guess for a
+    // revisit whose estimates cannot be trusted or do not exist.
+    std::optional<Eigen::Isometry3d> from_yaw;
+    if (candidate.yaw_deg) {
+      from_yaw = Eigen::Isometry3d::Identity();
+      from_yaw->linear() =
+          Eigen::AngleAxisd(*candidate.yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ())
+              .toRotationMatrix();
+    }
     if (T_world_sensor && entry.T_world_sensor) {
       const Eigen::Isometry3d relative = entry.T_world_sensor->inverse() * *T_world_sensor;
       const bool trusted =
@@ -365,11 +418,12 @@ std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_
         // less (and a revisit in the same direction needs none).
         Eigen::Isometry3d rotation_only = Eigen::Isometry3d::Identity();
         rotation_only.linear() = relative.linear();
+        if (from_yaw) attempt.initial_T_candidate_query.push_back(*from_yaw);
         attempt.initial_T_candidate_query.push_back(rotation_only);
-        attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
+        if (!from_yaw) attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
       }
     } else {
-      attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
+      attempt.initial_T_candidate_query.push_back(from_yaw.value_or(Eigen::Isometry3d::Identity()));
     }
     const int left = config.max_registrations - registrations;
     if (static_cast<int>(attempt.initial_T_candidate_query.size()) > left) {
@@ -510,7 +564,8 @@ void PlaceRecognizer::save(const std::filesystem::path& dir,
 
 void PlaceRecognizer::load(const std::filesystem::path& dir) {
   wait_verified();  // their entries' ids belong to the map being replaced
-  PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_);  // the old map stays on error
+  // The old map stays on error.
+  PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_, describer_->reranking());
   const std::size_t without_cloud = loaded.entries_without_cloud();
   if (policy().verification.method != VerificationMethod::kNone && without_cloud > 0) {
     if (without_cloud == loaded.size()) {

@@ -68,13 +68,19 @@ namespace lidarpr::recognition {
 struct Candidate {
   std::int64_t id = -1;
   std::int64_t frame_id = 0;
-  float descriptor_distance = 0;  ///< Squared L2 between L2-normalised descriptors, [0, 4]
+  /// Squared L2 between L2-normalised descriptors, [0, 4]; a re-ranking describer's own
+  /// distance instead (Scan Context's, [0, 2]).
+  float descriptor_distance = 0;
   /// Distance between the query's and the entry's pose estimates [m]; NaN when one is missing.
   double pose_distance_m = 0;
   /// The uncertainty radius the entry had to fall within [m]; NaN when the gate was off.
   double gate_radius_m = 0;
   /// Distance the pose estimates travelled from the entry to the query [m] (0 without them).
   double travelled_since_m = 0;
+  /// The query's yaw in the entry's frame by the describer's own comparison [deg] (Scan
+  /// Context's shift), when it gives one; a verification's initial guess without trusted
+  /// estimates.
+  std::optional<double> yaw_deg;
 };
 
 /// Where and when the query was taken.
@@ -123,7 +129,8 @@ class PlaceRecognizer {
   std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr);
 
   /// Adds a scan (described here; its cloud kept when the policy verifies) or a descriptor
-  /// computed elsewhere (`scan` optional: without it the entry cannot be verified against).
+  /// computed elsewhere (`scan` optional: without it the entry cannot be verified against;
+  /// refused for a re-ranking describer, whose places need their rows).
   /// Returns the entry's id. `frame_id` defaults to the id.
   std::int64_t add(const data::Scan& scan, const std::optional<Eigen::Isometry3d>& T_world_sensor,
                    double timestamp_s, std::optional<std::int64_t> frame_id = std::nullopt);
@@ -134,7 +141,8 @@ class PlaceRecognizer {
 
   /// The policy's candidates for `descriptor` taken at `context` (temporal exclusion,
   /// window, radius gate), nearest first, at most top_k. With `policy`, that policy instead
-  /// of the recognizer's.
+  /// of the recognizer's. By the descriptors' distance alone: a re-ranking describer's
+  /// candidates are re-ranked (and get its yaw) in process(), which has the scan's row.
   std::vector<Candidate> query(const std::vector<float>& descriptor,
                                const QueryContext& context) const;
   std::vector<Candidate> query(const std::vector<float>& descriptor, const QueryContext& context,
@@ -188,7 +196,7 @@ class PlaceRecognizer {
   std::int64_t add_locked(const std::vector<float>& descriptor,
                           const std::optional<Eigen::Isometry3d>& T_world_sensor,
                           double timestamp_s, std::optional<std::int64_t> frame_id,
-                          std::optional<VerificationCloud> cloud);
+                          std::optional<VerificationCloud> cloud, const std::vector<float>* row);
   /// The scan's verification cloud when `policy` verifies.
   static std::optional<VerificationCloud> cloud_for(const data::Scan* scan,
                                                     const LoopPolicy& policy);
@@ -202,7 +210,9 @@ class PlaceRecognizer {
   void deliver(LoopDecision decision);
   std::vector<Candidate> query_locked(const std::vector<float>& descriptor,
                                       const QueryContext& context, const LoopPolicy& policy,
-                                      double* search_ms) const;
+                                      double* search_ms, const std::vector<float>* query_row) const;
+  /// describe() and the scan's re-ranking row (empty for a describer without).
+  std::vector<float> describe(const data::Scan& scan, StageTimes* times, std::vector<float>& row);
   void check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
                    double timestamp_s) const;
   /// The candidates of `candidates` below the threshold that have a cloud, with their initial

@@ -4,9 +4,11 @@
 /// (the place model over one projection, or a training-free baseline).
 
 #include <cstddef>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "bank/bank.h"
 #include "bank/describer_identity.h"
 #include "data/scan.h"
 
@@ -35,6 +37,14 @@ struct StageTimes {
 /// bank written by `lidarpr export` is a map of the same describer.
 using bank::DescriberIdentity;
 
+/// What a re-ranking describer's own comparison says of two places.
+struct PlaceComparison {
+  float distance = 0;  ///< Smaller is nearer (Scan Context: in [0, 2])
+  /// The query's yaw in the candidate's frame (that of T_candidate_query) [deg], when the
+  /// comparison finds one (Scan Context: its column shift).
+  std::optional<double> yaw_deg;
+};
+
 class ScanDescriber {
  public:
   virtual ~ScanDescriber() = default;
@@ -44,6 +54,22 @@ class ScanDescriber {
   /// time of its stages to `times` when given. Implementations need not be thread-safe: the
   /// recognizer serialises calls.
   virtual std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr) = 0;
+
+  /// A describer whose descriptor only finds candidates (a coarse key, searched as it is:
+  /// not L2-normalised) and whose own comparison ranks them keeps a re-ranking row per
+  /// place (Scan Context, as the original: ring keys find candidates, the shifted distance
+  /// of the full matrices picks among them). Its kind, parameters and width (no values), as
+  /// banks store them (bank::RerankData); an empty kind for a describer without.
+  virtual bank::RerankData reranking() const { return {}; }
+  /// describe() and, for a re-ranking describer, the scan's row (reranking().width floats)
+  /// in `row`; cleared otherwise.
+  virtual std::vector<float> describe_with_row(const data::Scan& scan, StageTimes* times,
+                                               std::vector<float>& row) {
+    row.clear();
+    return describe(scan, times);
+  }
+  /// The comparison of a query's row with a candidate's (re-ranking describers only).
+  virtual PlaceComparison compare(const float* query_row, const float* candidate_row) const;
 };
 
 }  // namespace lidarpr::recognition

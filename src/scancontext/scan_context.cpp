@@ -1,12 +1,26 @@
 #include "scancontext/scan_context.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include "core/checksum.h"
 #include "core/error.h"
 
 namespace lidarpr::scancontext {
+
+std::string describer_name(const ScanContextConfig& config) {
+  return fmt::format("scan_context-{}x{}", config.rings, config.sectors);
+}
+
+std::string settings_hash(const ScanContextConfig& c) {
+  return hex64(checksum64(fmt::format(
+      "scan_context: rings {} sectors {} max_radius_m {} lidar_height_m {} "
+      "search_ratio {} candidates {}\n",
+      c.rings, c.sectors, c.max_radius_m, c.lidar_height_m, c.search_ratio, c.candidates)));
+}
 namespace {
 
 /// Azimuth in degrees, [0, 360), counter-clockwise from +x.

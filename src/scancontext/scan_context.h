@@ -22,6 +22,7 @@
 /// Matrices are row-major [rings, sectors] float32: bin (r, s) at values[r * sectors + s].
 
 #include <cstddef>
+#include <string>
 #include <vector>
 
 #include "data/scan.h"
@@ -46,6 +47,12 @@ struct ScanContext {
                   static_cast<std::size_t>(sector)];
   }
 };
+
+/// What names Scan Context descriptors of `config` in banks and maps: "scan_context-20x60",
+/// and the hex64 checksum of every setting (a bank's projection_hash): two describers with
+/// the same pair make interchangeable descriptors.
+std::string describer_name(const ScanContextConfig& config);
+std::string settings_hash(const ScanContextConfig& config);
 
 /// Throws lidarpr::Error naming the key for rings or sectors < 1, a radius <= 0, a search
 /// ratio outside [0, 1] or candidates < 1.

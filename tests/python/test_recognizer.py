@@ -74,6 +74,26 @@ def test_process_query_save_and_load(setup, tmp_path):
     assert [c.id for c in again.query(probe, timestamp=1e6)] == [c.id for c in candidates]
 
 
+def test_scan_context_describes_ranks_and_gives_the_yaw(setup):
+    """describer: scan_context: ring keys searched, candidates ranked by the Scan Context
+    distance, the shift as yaw (consecutive frames: within a sector or two of none)."""
+    config, sequence, _ = setup
+    overrides = {"describer": "scan_context", "loop": {"policy": {"threshold": 0.6}}}
+    recognizer = lidarpr.PlaceRecognizer(lidarpr.load_config(config.origin, overrides))
+    assert recognizer.describer["name"] == "scan_context-20x60"
+    assert recognizer.describer["dimension"] == 20
+    decisions = [recognizer.process(sequence[i], pose=sequence.poses[i],
+                                    timestamp=sequence.timestamps[i]) for i in range(len(sequence))]
+    later = [d for d in decisions if d.candidate is not None]
+    assert later
+    for d in later:
+        assert 0 <= d.candidate.descriptor_distance <= 2
+        assert d.accepted == (d.candidate.descriptor_distance < 0.6)
+        assert d.candidate.yaw_deg is not None and abs(d.candidate.yaw_deg) <= 12
+    with pytest.raises(lidarpr.Error, match="add the scan"):
+        recognizer.add(descriptor=np.ones(20, dtype=np.float32), timestamp=100.0)
+
+
 def test_verification_in_the_worker_delivers_what_process_would_have_decided(setup):
     """fast_gicp on the last scans of the sample (consecutive frames, the same place): the
     asynchronous recognizer returns its decisions pending and delivers, after

@@ -15,6 +15,7 @@
 #include "recognition/geometric_verification.h"
 #include "recognition/gicp.h"
 #include "recognition/place_recognizer.h"
+#include "recognition/scan_context_scan_describer.h"
 #include "scancontext/scan_context.h"
 #include "support/error_matchers.h"
 #include "support/kitti_loop_pairs.h"
@@ -121,6 +122,76 @@ TEST(FastGicp, VerifiesEveryRealPairFromScanContextsYawAlone) {
     EXPECT_LT(error.translation_m, 0.1) << pairs[k].name;
     EXPECT_LT(error.yaw_deg, 0.35) << pairs[k].name;
   }
+}
+
+// The same through the recognizer, as a kidnapped robot meets it: Scan Context describes
+// (ring key, re-ranked by the shifted distance of the full matrices), no scan has a pose
+// estimate, and the verification starts from Scan Context's yaw at zero translation. Each
+// pair's candidate is in a map with two other places of the sequence.
+TEST(ScanContextRecognizer, ClosesEveryRealPairWithoutPoseEstimates) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto raw = lidarpr::testing::read_kitti_loop_pairs(shared);
+  const auto& pairs = prepared_pairs(shared);
+  const scancontext::ScanContextConfig sc;
+  LoopPolicy policy;
+  policy.exclude_recent_s = 0;
+  policy.threshold = 0.4;
+  policy.verification = fast_gicp();
+  policy.verification.asynchronous = false;
+  for (std::size_t k = 0; k < raw.size(); ++k) {
+    PlaceRecognizer recognizer(std::make_unique<ScanContextScanDescriber>(sc), policy);
+    recognizer.add(raw[(k + 5) % raw.size()].candidate, std::nullopt, 0.0, 1);
+    recognizer.add(raw[k].candidate, std::nullopt, 1.0, 2);
+    recognizer.add(raw[(k + 9) % raw.size()].query, std::nullopt, 2.0, 3);
+    const auto decision = recognizer.process(raw[k].query, std::nullopt, 3.0, 4);
+    ASSERT_TRUE(decision.candidate) << pairs[k].name;
+    EXPECT_EQ(decision.candidate->frame_id, 2) << pairs[k].name;
+    // Its distance and yaw are Scan Context's own, computed here from the two scans.
+    const auto alignment =
+        scancontext::distance(scancontext::make_scan_context(raw[k].query, sc),
+                              scancontext::make_scan_context(raw[k].candidate, sc), sc);
+    EXPECT_NEAR(decision.candidate->descriptor_distance, alignment.distance, 1e-6);
+    ASSERT_TRUE(decision.candidate->yaw_deg);
+    EXPECT_DOUBLE_EQ(*decision.candidate->yaw_deg, scancontext::relative_yaw_deg(alignment, sc));
+    EXPECT_TRUE(decision.accepted) << pairs[k].name << ": " << decision.reason;
+    ASSERT_TRUE(decision.verification);
+    const auto error = planar_error(decision.verification->T_candidate_query, pairs[k].reference);
+    EXPECT_LT(error.translation_m, 0.1) << pairs[k].name;
+    EXPECT_LT(error.yaw_deg, 0.35) << pairs[k].name;
+  }
+}
+
+TEST(ScanContextRecognizer, ItsMapKeepsTheMatricesAcrossSaveAndLoad) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto raw = lidarpr::testing::read_kitti_loop_pairs(shared);
+  LoopPolicy policy;
+  policy.exclude_recent_s = 5;  // the queries processed below are no candidates of the next
+  policy.threshold = 0.4;
+  const scancontext::ScanContextConfig sc;
+  PlaceRecognizer recognizer(std::make_unique<ScanContextScanDescriber>(sc), policy);
+  for (std::size_t k = 0; k < 6; ++k) recognizer.add(raw[k].candidate, std::nullopt, 1.0 * k);
+  lidarpr::testing::TempDir dir;
+  recognizer.save(dir / "map");
+  PlaceRecognizer loaded(std::make_unique<ScanContextScanDescriber>(sc), policy);
+  loaded.load(dir / "map");
+  for (std::size_t k = 0; k < 3; ++k) {
+    const auto a = recognizer.process(raw[k].query, std::nullopt, 100.0 + k);
+    const auto b = loaded.process(raw[k].query, std::nullopt, 100.0 + k);
+    ASSERT_TRUE(a.candidate && b.candidate);
+    EXPECT_LT(a.candidate->id, 6);
+    EXPECT_EQ(b.candidate->id, a.candidate->id);
+    EXPECT_EQ(b.candidate->descriptor_distance, a.candidate->descriptor_distance);
+    EXPECT_EQ(b.candidate->yaw_deg, a.candidate->yaw_deg);
+  }
+  // A descriptor alone cannot join: its place would have no matrix to re-rank by.
+  EXPECT_THAT([&] { recognizer.add(std::vector<float>(20, 1.0f), std::nullopt, 20.0); },
+              ThrowsError(HasSubstr("add the scan")));
+  // Another Scan Context (more sectors) is another describer; a map without matrices (a
+  // model's) is not this one's.
+  scancontext::ScanContextConfig other = sc;
+  other.sectors = 72;
+  PlaceRecognizer wider(std::make_unique<ScanContextScanDescriber>(other), policy);
+  EXPECT_THAT([&] { wider.load(dir / "map"); }, ThrowsError(HasSubstr("scan_context-20x60")));
 }
 
 TEST(FastGicp, AgreesWithPclGicpOnTheRealLoopPairs) {

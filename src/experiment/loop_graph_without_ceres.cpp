@@ -38,4 +38,7 @@ std::vector<double> LoopGraph::closure_errors() const {
 void LoopGraph::save(const std::filesystem::path&) const {
   refuse();
 }
+Eigen::Isometry3d LoopGraph::predict(const Eigen::Isometry3d&) const {
+  refuse();
+}
 }  // namespace lidarpr::experiment

@@ -156,11 +156,12 @@ std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
                                   const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                   double timestamp_s, std::optional<std::int64_t> frame_id,
                                   const data::Scan* scan) {
-  if (!map_.rerank_kind().empty()) {
+  // The describer's, not the map's: load() may be replacing the map on another thread.
+  if (const auto reranking = describer_->reranking(); !reranking.empty()) {
     fail(
         "{} ranks its places by their full {} rows, which a descriptor alone does not carry: "
         "add the scan",
-        describer().name, map_.rerank_kind());
+        describer().name, reranking.kind);
   }
   auto cloud = cloud_for(scan, policy());
   std::unique_lock lock(map_mutex_);

@@ -66,9 +66,12 @@ void check_policy(const LoopPolicy& p) {
 PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy,
                                  MapIndexConfig index)
     : describer_(std::move(describer)),
+      reranking_(describer_->reranking()),
+      rerank_candidates_(
+          reranking_.empty() ? 0 : static_cast<std::size_t>(reranking_.parameter("candidates"))),
       policy_(std::move(policy)),
       index_config_(index),
-      map_(identity_of(describer_), index, describer_->reranking()) {
+      map_(identity_of(describer_), index, reranking_) {
   check_policy(policy_);
 }
 
@@ -114,10 +117,9 @@ std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes*
     fail("the describer '{}' gave {} values, expected {}", describer().name, descriptor.size(),
          describer().dimension);
   }
-  const std::size_t width = describer_->reranking().width;
-  if (row.size() != width) {
+  if (row.size() != reranking_.width) {
     fail("the describer '{}' gave a re-ranking row of {} values, expected {}", describer().name,
-         row.size(), width);
+         row.size(), reranking_.width);
   }
   return descriptor;
 }
@@ -157,11 +159,11 @@ std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
                                   double timestamp_s, std::optional<std::int64_t> frame_id,
                                   const data::Scan* scan) {
   // The describer's, not the map's: load() may be replacing the map on another thread.
-  if (const auto reranking = describer_->reranking(); !reranking.empty()) {
+  if (!reranking_.empty()) {
     fail(
         "{} ranks its places by their full {} rows, which a descriptor alone does not carry: "
         "add the scan",
-        describer().name, reranking.kind);
+        describer().name, reranking_.kind);
   }
   auto cloud = cloud_for(scan, policy());
   std::unique_lock lock(map_mutex_);
@@ -261,10 +263,7 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
   // comparison orders them.
   const bool rerank = query_row != nullptr && !map_.rerank_kind().empty();
   std::size_t fetch = static_cast<std::size_t>(policy.top_k);
-  if (rerank) {
-    fetch =
-        std::max(fetch, static_cast<std::size_t>(describer_->reranking().parameter("candidates")));
-  }
+  if (rerank) fetch = std::max(fetch, rerank_candidates_);
   const auto neighbours = map_.search_gated(descriptor.data(), fetch, gates);
   std::vector<Candidate> out;
   for (const auto& neighbour : neighbours) {
@@ -566,7 +565,7 @@ void PlaceRecognizer::save(const std::filesystem::path& dir,
 void PlaceRecognizer::load(const std::filesystem::path& dir) {
   wait_verified();  // their entries' ids belong to the map being replaced
   // The old map stays on error.
-  PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_, describer_->reranking());
+  PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_, reranking_);
   const std::size_t without_cloud = loaded.entries_without_cloud();
   if (policy().verification.method != VerificationMethod::kNone && without_cloud > 0) {
     if (without_cloud == loaded.size()) {

@@ -223,6 +223,9 @@ class PlaceRecognizer {
       const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const;
 
   std::unique_ptr<ScanDescriber> describer_;
+  /// The describer's re-ranking (fixed for its life), read once: its kind, parameters, width.
+  bank::RerankData reranking_;
+  std::size_t rerank_candidates_ = 0;  ///< Its `candidates` parameter (0 without re-ranking)
   LoopPolicy policy_;
   MapIndexConfig index_config_;
   PlaceMap map_;

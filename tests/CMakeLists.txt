@@ -202,6 +202,9 @@ endif()
 lidarpr_add_test(experiment
   experiment/up_to_date_test.cpp
   LIBS lidarpr::experiment GTest::gmock)
+if(LIDARPR_WITH_CERES)  # the replay's pose graph; without Ceres it refuses (tests/cli/loop_test.cpp)
+  target_sources(test_experiment PRIVATE experiment/loop_graph_test.cpp)
+endif()
 
 # The quickstart (README's main command) in miniature: every stage end to end.
 add_test(NAME Quickstart.Miniature

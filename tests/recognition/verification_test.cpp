@@ -8,8 +8,10 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <tuple>
 
+#include "core/atomic_file.h"
 #include "core/build_features.h"
 #include "core/rng.h"
 #include "recognition/geometric_verification.h"
@@ -192,6 +194,15 @@ TEST(ScanContextRecognizer, ItsMapKeepsTheMatricesAcrossSaveAndLoad) {
   other.sectors = 72;
   PlaceRecognizer wider(std::make_unique<ScanContextScanDescriber>(other), policy);
   EXPECT_THAT([&] { wider.load(dir / "map"); }, ThrowsError(HasSubstr("scan_context-20x60")));
+  // The same describer's map stripped of its matrices cannot be re-ranked: refused, named.
+  auto meta = nlohmann::json::parse(lidarpr::testing::read_text(dir / "map" / "meta.json"));
+  meta.erase("reranker");
+  atomic_write_file(dir / "map" / "meta.json", meta.dump());
+  std::filesystem::remove(dir / "map" / "rerank.npy");
+  EXPECT_THAT([&] { loaded.load(dir / "map"); },
+              ThrowsError(HasSubstr("keeps every place's scan_context row (1200 floats, "
+                                    "rerank.npy), and this one has none")));
+  EXPECT_EQ(loaded.size(), 9u);  // the map it had stays
 }
 
 TEST(FastGicp, AgreesWithPclGicpOnTheRealLoopPairs) {

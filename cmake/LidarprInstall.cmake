@@ -47,7 +47,7 @@ set(LIDARPR_PUBLIC_HEADERS
   model/model_config.h model/place_model.h
   bank/bank.h bank/describer_identity.h eval/evaluate.h eval/report.h
   recognition/place_recognizer.h recognition/model_scan_describer.h
-  recognition/scan_context_scan_describer.h
+  recognition/scan_context_scan_describer.h recognition/relocalizer.h
   recognition/threshold_calibration.h recognition/odometry_drift.h
   config/experiment.h experiment/loop_replay.h eval/trajectory_error.h
   posegraph/pose_graph_config.h)

@@ -67,7 +67,7 @@ except ImportError:
 
 # The online recognizer lives in a module of its own (it loads LibTorch): imported when one of
 # its names is first used.
-_ONLINE = ("PlaceRecognizer", "LoopDecision", "Candidate", "Verification")
+_ONLINE = ("PlaceRecognizer", "Relocalizer", "LoopDecision", "Candidate", "Verification")
 
 
 def __getattr__(name):

@@ -64,7 +64,7 @@ void bind_posegraph(py::module_& m) {
       m, "PoseGraph",
       "An SE(3) pose graph: nodes at T_world_node, odometry edges and loop edges (a robust "
       "loss on the loops), optimised with Ceres from the current estimates; the first node "
-      "is held fixed. Information matrices are (6, 6), translation then rotation.")
+      "is held fixed, and any node added or marked fixed. Information matrices are (6, 6), translation then rotation.")
       .def(py::init([](const std::string& loop_loss, double loop_loss_scale, int max_iterations,
                        double max_time_s) {
              return PoseGraph(
@@ -76,10 +76,22 @@ void bind_posegraph(py::module_& m) {
            "whitened error; max_time_s 0: no budget.")
       .def(
           "add_node",
-          [](PoseGraph& g, const py::object& T_world_node) {
-            return g.add_node(rigid(T_world_node, "T_world_node"));
+          [](PoseGraph& g, const py::object& T_world_node, bool fixed) {
+            return g.add_node(rigid(T_world_node, "T_world_node"), fixed);
           },
-          py::arg("T_world_node"), "Adds a node at its (4, 4) pose estimate; returns its id.")
+          py::arg("T_world_node"), py::arg("fixed") = false,
+          "Adds a node at its (4, 4) pose estimate (fixed: held there, e.g. a prior map's "
+          "pose); returns its id.")
+      .def("set_fixed", &PoseGraph::set_fixed, py::arg("node"), py::arg("fixed"),
+           "Holds the node fixed or frees it (node 0 stays fixed: the gauge).")
+      .def("fixed", &PoseGraph::fixed, py::arg("node"))
+      .def(
+          "transform_nodes",
+          [](PoseGraph& g, std::int64_t first, const py::object& T) {
+            g.transform_nodes(first, rigid(T, "T"));
+          },
+          py::arg("first"), py::arg("T"),
+          "Moves nodes first .. N - 1 rigidly: T_world_node becomes T @ T_world_node.")
       .def(
           "add_odometry_edge",
           [](PoseGraph& g, std::int64_t from, std::int64_t to, const py::object& T_from_to,
@@ -132,8 +144,8 @@ void bind_posegraph(py::module_& m) {
       .def(
           "save", [](const PoseGraph& g, const std::filesystem::path& dir) { g.save(dir); },
           py::arg("dir"),
-          "Writes nodes.npy (N, 7: x y z qx qy qz qw) and edges.npy (E, 46: from, to, loop, "
-          "the measurement's 7, the information's 36) into the folder.")
+          "Writes nodes.npy (N, 7: x y z qx qy qz qw), edges.npy (E, 46: from, to, loop, "
+          "the measurement's 7, the information's 36) and fixed.npy (N, uint8) into the folder.")
       .def_static(
           "load",
           [](const std::filesystem::path& dir, const std::string& loop_loss,

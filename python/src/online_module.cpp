@@ -27,6 +27,7 @@
 #include "data/sensor_model.h"
 #include "experiment/loop_replay.h"
 #include "recognition/place_recognizer.h"
+#include "recognition/relocalizer.h"
 
 namespace lidarpr::python {
 namespace {
@@ -256,7 +257,89 @@ void bind_recognizer(py::module_& m) {
           },
           py::arg("folder"),
           "Replaces the map with a saved one, or a bank of `lidarpr export` made with the same "
-          "model and settings.");
+          "model and settings.")
+      .def(
+          "set_poses",
+          [](PlaceRecognizer& r, std::int64_t first, const py::object& poses) {
+            const auto values = poses_of(poses, "poses");
+            py::gil_scoped_release release;
+            r.set_poses(first, values);
+          },
+          py::arg("first"), py::arg("poses"),
+          "Replaces the pose estimates of entries first .. first + N - 1 with (N, 4, 4) float64 "
+          "T_world_sensor (a session located in the map's frame, a trajectory a pose graph "
+          "corrected); the radius gate uses them from the next query on.");
+}
+
+void bind_relocalizer(py::module_& m) {
+  py::class_<recognition::Relocalizer>(
+      m, "Relocalizer",
+      "Relocalisation of a session in a prior map that shares no frame with it: the "
+      "recognizer holds the map (load() it first); process() takes the session's own pose "
+      "estimates, matches every scan against the whole map until a verified match locates "
+      "the session (T_map_session), then hands the recognizer its estimates in the map's "
+      "frame. Hand it the verified decisions the worker delivers (observe()).")
+      .def(py::init([](PlaceRecognizer& recognizer, int confirmations, double agreement_m,
+                       double agreement_deg) {
+             recognition::RelocalizationConfig config;
+             config.confirmations = confirmations;
+             config.agreement_m = agreement_m;
+             config.agreement_deg = agreement_deg;
+             return std::make_unique<recognition::Relocalizer>(recognizer, config);
+           }),
+           py::arg("recognizer"), py::kw_only(), py::arg("confirmations") = 1,
+           py::arg("agreement_m") = 2.0, py::arg("agreement_deg") = 3.0,
+           py::keep_alive<1, 2>(),
+           "confirmations: verified matches to the map that must agree (within agreement_m "
+           "and agreement_deg) before the session's frame is adopted.")
+      .def(
+          "process",
+          [](recognition::Relocalizer& r, const py::array& points, const py::object& pose,
+             double timestamp, std::optional<std::int64_t> frame_id) {
+            const data::Scan scan = scan_from_points(points);
+            const auto T = pose_of(pose, "pose");
+            if (!T) fail("pose: the session's (4, 4) pose estimate is required, got None");
+            py::gil_scoped_release release;
+            return r.process(scan, *T, timestamp, frame_id);
+          },
+          py::arg("points"), py::kw_only(), py::arg("pose"), py::arg("timestamp"),
+          py::arg("frame_id") = py::none(),
+          "The recognizer's process() with the session's own (4, 4) pose estimate.")
+      .def("observe", &recognition::Relocalizer::observe, py::arg("decision"),
+           py::call_guard<py::gil_scoped_release>(),
+           "A verified decision delivered later (take_verified()); True when it located the "
+           "session or re-anchored it.")
+      .def_property_readonly("located", &recognition::Relocalizer::located)
+      .def_property_readonly(
+          "T_map_session",
+          [](const recognition::Relocalizer& r) -> py::object {
+            const auto T = r.T_map_session();
+            return T ? py::object(matrix_of(*T)) : py::none();
+          },
+          "(4, 4) float64: the session's frame in the map's; None before location.")
+      .def(
+          "to_map",
+          [](const recognition::Relocalizer& r, const py::object& pose) -> py::object {
+            const auto T = pose_of(pose, "pose");
+            if (!T) fail("pose: expected a (4, 4) float64 matrix, got None");
+            const auto mapped = r.to_map(*T);
+            return mapped ? py::object(matrix_of(*mapped)) : py::none();
+          },
+          py::arg("pose"), "A session pose in the map's frame; None before location.")
+      .def(
+          "set_T_map_session",
+          [](recognition::Relocalizer& r, const py::object& T) {
+            const auto value = pose_of(T, "T_map_session");
+            if (!value) fail("T_map_session: expected a (4, 4) float64 matrix, got None");
+            r.set_T_map_session(*value);
+          },
+          py::arg("T_map_session"),
+          "The back end's estimate of the session's frame (e.g. a pose graph anchored to the "
+          "map).")
+      .def_property_readonly("located_by", &recognition::Relocalizer::located_by,
+                             "Id of the scan whose match located the session; None before.")
+      .def_property_readonly("prior_entries", &recognition::Relocalizer::prior_entries,
+                             "Entries of the prior map; the session's start at this id.");
 }
 
 }  // namespace
@@ -273,4 +356,5 @@ PYBIND11_MODULE(_online, m) {
       py::object(py::module_::import("lidarpr._lidarpr").attr("Error")).release().ptr());
   bind_results(m);
   bind_recognizer(m);
+  bind_relocalizer(m);
 }

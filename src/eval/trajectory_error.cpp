@@ -57,6 +57,12 @@ double absolute_trajectory_error(const std::vector<Eigen::Isometry3d>& estimate,
   return rmse(estimate, truth, truth.front() * estimate.front().inverse());
 }
 
+double absolute_trajectory_error_in_frame(const std::vector<Eigen::Isometry3d>& estimate,
+                                          const std::vector<Eigen::Isometry3d>& truth) {
+  require_same_length(estimate, truth, 1);
+  return rmse(estimate, truth, Eigen::Isometry3d::Identity());
+}
+
 RelativeError kitti_relative_error(const std::vector<Eigen::Isometry3d>& estimate,
                                    const std::vector<Eigen::Isometry3d>& truth) {
   require_same_length(estimate, truth, 0);

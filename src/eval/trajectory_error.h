@@ -25,6 +25,11 @@ Eigen::Isometry3d align_rigid(const std::vector<Eigen::Isometry3d>& estimate,
 double absolute_trajectory_error(const std::vector<Eigen::Isometry3d>& estimate,
                                  const std::vector<Eigen::Isometry3d>& truth, bool aligned);
 
+/// ATE [m] with no alignment at all: estimate and truth already share a frame (a session
+/// located in a prior map whose frame is the truth's).
+double absolute_trajectory_error_in_frame(const std::vector<Eigen::Isometry3d>& estimate,
+                                          const std::vector<Eigen::Isometry3d>& truth);
+
 struct RelativeError {
   double translation_percent = 0;    ///< mean translation error / segment length [%]
   double rotation_deg_per_100m = 0;  ///< mean rotation error / segment length [deg / 100 m]

@@ -41,4 +41,19 @@ void LoopGraph::save(const std::filesystem::path&) const {
 Eigen::Isometry3d LoopGraph::predict(const Eigen::Isometry3d&) const {
   refuse();
 }
+void LoopGraph::add_prior(const std::vector<std::optional<Eigen::Isometry3d>>&) {
+  refuse();
+}
+bool LoopGraph::can_close_with(std::int64_t) const {
+  refuse();
+}
+Eigen::Isometry3d LoopGraph::T_graph_odometry() const {
+  refuse();
+}
+void LoopGraph::rebase(const Eigen::Isometry3d&) {
+  refuse();
+}
+std::vector<Eigen::Isometry3d> LoopGraph::scan_poses() const {
+  refuse();
+}
 }  // namespace lidarpr::experiment

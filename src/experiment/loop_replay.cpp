@@ -25,6 +25,7 @@
 #include "projection/types.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/odometry_drift.h"
+#include "recognition/relocalizer.h"
 #include "recognition/scan_context_scan_describer.h"
 
 namespace lidarpr::experiment {
@@ -117,7 +118,45 @@ struct ReplayRow {
   Eigen::Isometry3d estimate = Eigen::Isometry3d::Identity();  ///< The odometry's pose
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();     ///< The ground truth's
   double optimize_ms = 0;  ///< Pose-graph optimisations run while this scan was the latest
+  /// Relocalising: the scan was handed to the recognizer in the map's frame (located).
+  bool handed_in_map_frame = false;
 };
+
+/// The ground truth of every map entry (a loaded map's, then the replay's scans), in id
+/// order: positions score the candidates; full poses, when known, judge relative poses.
+struct EntryTruth {
+  std::vector<Eigen::Vector3d> positions;
+  /// None for an entry of a map saved with positions only (before full poses were saved).
+  std::vector<std::optional<Eigen::Isometry3d>> poses;
+  void push_back(const Eigen::Isometry3d& T) {
+    positions.push_back(T.translation());
+    poses.emplace_back(T);
+  }
+};
+
+/// A measured relative pose is wrong when it is off the ground truth's by more than these
+/// (a registration onto a look-alike, or an injected closure).
+constexpr double kWrongTranslationM = 1.0, kWrongRotationDeg = 2.0;
+
+bool wrong_relative_pose(const Eigen::Isometry3d& T_world_candidate,
+                         const Eigen::Isometry3d& T_world_query,
+                         const Eigen::Isometry3d& measured_T_candidate_query) {
+  const Eigen::Isometry3d error =
+      measured_T_candidate_query.inverse() * (T_world_candidate.inverse() * T_world_query);
+  const double rotation_deg = Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI;
+  return error.translation().norm() > kWrongTranslationM || rotation_deg > kWrongRotationDeg;
+}
+
+/// Whether the closure of query `query` onto entry `candidate` measured wrong; by position
+/// (farther apart than `positive_distance`) when the candidate's full truth is unknown.
+bool wrong_closure(const EntryTruth& truth, std::int64_t candidate, std::int64_t query,
+                   const Eigen::Isometry3d& measured, double positive_distance) {
+  const auto c = static_cast<std::size_t>(candidate), q = static_cast<std::size_t>(query);
+  if (truth.poses[c] && truth.poses[q]) {
+    return wrong_relative_pose(*truth.poses[c], *truth.poses[q], measured);
+  }
+  return (truth.positions[c] - truth.positions[q]).norm() >= positive_distance;
+}
 
 /// Scans of a replay of `scans` at which a false closure is injected, in order: drawn from
 /// the second half, where places 50 m back exist.
@@ -134,25 +173,25 @@ std::vector<std::size_t> injection_scans(std::size_t scans, int count, Rng rng) 
 /// Adds a false closure to node `query_node` from a random earlier node at least 50 m away
 /// (ground truth), or the farthest when none is, as pose_graph.inject_false_closures
 /// describes; false when there is no earlier node.
+/// Nodes are map entries: the replay's scans from `first_node` on (`node_truth` holds them).
 bool inject_false_closure(LoopGraph& graph, const std::vector<Eigen::Vector3d>& node_truth,
-                          std::int64_t query_node, Rng& rng, double& optimize_ms) {
+                          std::int64_t first_node, std::int64_t query_node, Rng& rng,
+                          double& optimize_ms) {
   constexpr double kFalseClosureDistance = 50.0;
+  const auto at = [&](std::int64_t node) {
+    return node_truth[static_cast<std::size_t>(node - first_node)];
+  };
   std::vector<std::int64_t> far;
-  for (std::int64_t j = 0; j < query_node; ++j) {
-    if ((node_truth[static_cast<std::size_t>(j)] - node_truth[static_cast<std::size_t>(query_node)])
-            .norm() > kFalseClosureDistance) {
-      far.push_back(j);
-    }
+  for (std::int64_t j = first_node; j < query_node; ++j) {
+    if ((at(j) - at(query_node)).norm() > kFalseClosureDistance) far.push_back(j);
   }
   std::int64_t pick = -1;
   if (!far.empty()) {
     pick = far[static_cast<std::size_t>(rng.uniform_index(far.size()))];
   } else {  // a small world: the farthest scan
     double farthest = 0;
-    for (std::int64_t j = 0; j < query_node; ++j) {
-      const double d = (node_truth[static_cast<std::size_t>(j)] -
-                        node_truth[static_cast<std::size_t>(query_node)])
-                           .norm();
+    for (std::int64_t j = first_node; j < query_node; ++j) {
+      const double d = (at(j) - at(query_node)).norm();
       if (d > farthest) farthest = d, pick = j;
     }
   }
@@ -168,14 +207,16 @@ double truth_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b, bool p
   return planar ? std::hypot(d.x(), d.y()) : d.norm();
 }
 
-/// Replays the sequence into the recognizer. `truth` holds the ground-truth position of
-/// every map entry (in id order) and grows with the replay.
-/// With `graph`, each scan becomes a node and each verified closure between replayed scans a
-/// loop edge, optimised when it arrives.
+/// Replays the sequence into the recognizer. `truth` holds the ground truth of every map
+/// entry (in id order) and grows with the replay.
+/// With `graph`, each scan becomes a node (its id the entry's) and each verified closure a
+/// loop edge, optimised when it arrives; a loaded map's entries are its fixed nodes.
+/// With `relocalizer`, the pose estimates are in the session's own frame (starting at the
+/// identity) and the relocalizer hands them to the recognizer in the map's once located.
 std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const data::Sequence& sequence, PlaceRecognizer& recognizer,
-                              std::vector<Eigen::Vector3d>& truth, double time_offset,
-                              LoopGraph* graph = nullptr) {
+                              EntryTruth& truth, double time_offset, LoopGraph* graph = nullptr,
+                              recognition::Relocalizer* relocalizer = nullptr) {
   const auto& policy = recognizer.policy();
   const double tau = config.eval.positive_distance;
   recognition::OdometryDrift drift(config.loop.odometry,
@@ -183,8 +224,8 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
   std::vector<ReplayRow> rows;
   // Verified decisions of the worker replace the pending ones process() returned.
   std::unordered_map<std::int64_t, std::size_t> row_of_id;
-  // Map entries before the replay's first scan (a loaded map) are not nodes of the graph.
-  const auto first_id = static_cast<std::int64_t>(truth.size());
+  // Map entries before the replay's first scan: a loaded map.
+  const auto first_id = static_cast<std::int64_t>(truth.positions.size());
   std::vector<Eigen::Vector3d> node_truth;
   Rng injection_rng = Rng(config.seed).derive("pose_graph.inject").derive(sequence.id());
   const auto injections =
@@ -192,22 +233,38 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
                               injection_rng.derive("scans"))
             : std::vector<std::size_t>{};
   std::size_t next_injection = 0;
-  // A final accepted closure between replayed scans joins the graph, the latest row paying
-  // for the optimisation.
+  // Relocalising: once a verified match located the session, the graph's nodes of it move
+  // into the map's frame.
+  bool located = false;
+  const auto on_location = [&] {
+    if (relocalizer == nullptr || located || !relocalizer->located()) return;
+    located = true;
+    if (graph) graph->rebase(*relocalizer->T_map_session());
+  };
+  // A final accepted closure joins the graph, the latest row paying for the optimisation; one
+  // to the prior map only once the session is located there (before, it is a hypothesis of
+  // where the session's frame lies, not a constraint between poses in one frame).
   const auto close_loop = [&](const LoopDecision& d) {
-    if (graph == nullptr || !d.accepted || !d.verification || d.candidate->id < first_id) return;
+    if (graph == nullptr || !d.accepted || !d.verification) return;
+    if (d.candidate->id < first_id && relocalizer && !located) return;
+    if (!graph->can_close_with(d.candidate->id)) return;
     rows.back().optimize_ms +=
         graph
-            ->add_closure(d.candidate->id - first_id, d.id - first_id,
-                          d.verification->T_candidate_query, d.verification->fitness)
+            ->add_closure(d.candidate->id, d.id, d.verification->T_candidate_query,
+                          d.verification->fitness)
             .time_ms;
+    // The back end's estimate of where the session's frame lies, from now on.
+    if (located) relocalizer->set_T_map_session(graph->T_graph_odometry());
   };
   const auto take_verified = [&] {
     for (auto& verified : recognizer.take_verified()) {
+      if (relocalizer) relocalizer->observe(verified);
+      on_location();
       close_loop(verified);
       rows.at(row_of_id.at(verified.id)).decision = std::move(verified);
     }
   };
+  std::optional<Eigen::Isometry3d> T_session_world;  // relocalising: the first estimate's inverse
   ProgressBar bar("loop " + sequence.id(), sequence.size(), config.output.progress);
   const auto wall_start = std::chrono::steady_clock::now();
   const double first_stamp = sequence.empty() ? 0 : sequence.frame(0).timestamp_s;
@@ -224,10 +281,14 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
     const auto start = std::chrono::steady_clock::now();
     const data::Scan scan = sequence.load_scan(i);
     row.read_ms = milliseconds_since(start);
-    const Eigen::Isometry3d estimate = drift.next(frame.T_world_sensor);
+    Eigen::Isometry3d estimate = drift.next(frame.T_world_sensor);
+    if (relocalizer) {  // the session's own frame: its odometry starts at the identity
+      if (!T_session_world) T_session_world = estimate.inverse();
+      estimate = *T_session_world * estimate;
+    }
     const Eigen::Vector3d position = frame.T_world_sensor.translation();
     // The truth before this scan joins: is any entry within the temporal gates a revisit?
-    const std::size_t n = truth.size();
+    const std::size_t n = truth.positions.size();
     const std::size_t recent_begin =
         n > static_cast<std::size_t>(policy.exclude_recent_entries)
             ? n - static_cast<std::size_t>(policy.exclude_recent_entries)
@@ -236,33 +297,39 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
       const double t = recognizer.entry(static_cast<std::int64_t>(j)).timestamp_s;
       if (t > row.timestamp_s - policy.exclude_recent_s) continue;
       if (policy.window_s > 0 && t < row.timestamp_s - policy.window_s) continue;
-      row.revisit_exists = truth_distance(position, truth[j], config.eval.planar) < tau;
+      row.revisit_exists = truth_distance(position, truth.positions[j], config.eval.planar) < tau;
     }
-    // With a pose graph the recognizer gets the back end's estimate (the odometry corrected
-    // by the closures so far), as in a SLAM system; the odometry alone otherwise.
-    const Eigen::Isometry3d handed = graph ? graph->predict(estimate) : estimate;
     row.decision = with_context(fmt::format("frame {} of {}", frame.frame_id, sequence.id()), [&] {
+      if (relocalizer) {
+        row.handed_in_map_frame = relocalizer->located();
+        return relocalizer->process(scan, estimate, row.timestamp_s, frame.frame_id);
+      }
+      // With a pose graph the recognizer gets the back end's estimate (the odometry corrected
+      // by the closures so far), as in a SLAM system; the odometry alone otherwise.
+      const Eigen::Isometry3d handed = graph ? graph->predict(estimate) : estimate;
       return recognizer.process(scan, handed, row.timestamp_s, frame.frame_id);
     });
     if (row.decision.candidate) {
-      row.truth_distance_m =
-          truth_distance(position, truth[static_cast<std::size_t>(row.decision.candidate->id)],
-                         config.eval.planar);
+      row.truth_distance_m = truth_distance(
+          position, truth.positions[static_cast<std::size_t>(row.decision.candidate->id)],
+          config.eval.planar);
       row.correct = row.truth_distance_m < tau;
     }
-    truth.push_back(position);
+    truth.push_back(frame.T_world_sensor);
     row.estimate = estimate;
     row.truth = frame.T_world_sensor;
     row_of_id[row.decision.id] = rows.size();
     rows.push_back(std::move(row));
+    if (graph) graph->add_scan(estimate);
+    on_location();  // a final decision of this scan (verified in process()) may have located it
     if (graph) {
-      graph->add_scan(estimate);
       node_truth.push_back(position);
       if (!rows.back().decision.pending) close_loop(rows.back().decision);
       for (; next_injection < injections.size() && injections[next_injection] == i;
            ++next_injection) {
-        inject_false_closure(*graph, node_truth, static_cast<std::int64_t>(graph->size()) - 1,
-                             injection_rng, rows.back().optimize_ms);
+        inject_false_closure(*graph, node_truth, first_id,
+                             static_cast<std::int64_t>(graph->size()) - 1, injection_rng,
+                             rows.back().optimize_ms);
       }
     }
     take_verified();
@@ -274,34 +341,55 @@ std::vector<ReplayRow> replay(const ExperimentConfig& config, const LoopReplayOp
   return rows;
 }
 
-/// Loads the map of `options.map` into the recognizer; returns the ground truth of its
-/// entries and the time offset that puts the replay after its last entry.
+/// Loads the map of `options.map` into the recognizer; fills the ground truth of its
+/// entries and returns the time offset that puts the replay after its last entry.
 double load_map(const LoopReplayOptions& options, const recognition::LoopPolicy& policy,
-                PlaceRecognizer& recognizer, std::vector<Eigen::Vector3d>& truth) {
+                PlaceRecognizer& recognizer, EntryTruth& truth) {
   if (options.map.empty()) return 0;
   recognizer.load(options.map);
   const auto n = recognizer.size();
-  if (fs::exists(options.map / kGroundTruthFile)) {
-    const NpyArray poses = read_npy(options.map / kGroundTruthFile);
-    if (poses.shape != std::vector<std::int64_t>{static_cast<std::int64_t>(n), 3}) {
-      fail("{}: expected [{}, 3] positions", (options.map / kGroundTruthFile).string(), n);
+  const fs::path file = options.map / kGroundTruthFile;
+  if (fs::exists(file)) {
+    // [N, 12]: each entry's pose as KITTI's 3x4 row-major; [N, 3]: positions only (maps saved
+    // before the poses were).
+    const NpyArray poses = read_npy(file);
+    const auto rows = static_cast<std::int64_t>(n);
+    const bool full = poses.shape == std::vector<std::int64_t>{rows, 12};
+    if (!full && poses.shape != std::vector<std::int64_t>{rows, 3}) {
+      fail("{}: expected [{}, 12] poses (3x4 row-major) or [{}, 3] positions", file.string(), n, n);
     }
+    if (poses.dtype != DType::kFloat64) fail("{}: expected float64 values", file.string());
+    const std::size_t width = full ? 12 : 3;
     const double* p = poses.data<double>();
     for (std::size_t i = 0; i < n; ++i) {
-      truth.emplace_back(p[3 * i], p[3 * i + 1], p[3 * i + 2]);
-      if (!truth.back().allFinite()) {
+      const double* row = p + width * i;
+      if (!std::all_of(row, row + width, [](double v) { return std::isfinite(v); })) {
         fail(
-            "{}: entry {} holds the position [{}, {}, {}]: the ground truth that scores the "
+            "{}: entry {} holds a value that is not finite: the ground truth that scores the "
             "replay's closures must be finite",
-            (options.map / kGroundTruthFile).string(), i, p[3 * i], p[3 * i + 1], p[3 * i + 2]);
+            file.string(), i);
       }
+      if (!full) {
+        truth.positions.emplace_back(row[0], row[1], row[2]);
+        truth.poses.emplace_back();
+        continue;
+      }
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      T.matrix().topRows<3>() = Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(row);
+      const std::string defect = data::rigid_defect(T.matrix());
+      if (!defect.empty()) fail("{}: entry {}: the pose {}", file.string(), i, defect);
+      truth.push_back(T);
     }
   } else {
     // A bank of `lidarpr export`: its poses are the dataset's ground truth.
     for (std::size_t i = 0; i < n; ++i) {
       const auto entry = recognizer.entry(static_cast<std::int64_t>(i));
-      truth.push_back(entry.T_world_sensor ? Eigen::Vector3d(entry.T_world_sensor->translation())
-                                           : Eigen::Vector3d::Constant(std::nan("")));
+      if (entry.T_world_sensor) {
+        truth.push_back(*entry.T_world_sensor);
+      } else {
+        truth.positions.push_back(Eigen::Vector3d::Constant(std::nan("")));
+        truth.poses.emplace_back();
+      }
     }
   }
   spdlog::info("loaded map {} ({} entries)", options.map.string(), n);
@@ -310,6 +398,26 @@ double load_map(const LoopReplayOptions& options, const recognition::LoopPolicy&
   return n == 0 ? 0
                 : recognizer.entry(static_cast<std::int64_t>(n) - 1).timestamp_s +
                       policy.exclude_recent_s + 1.0;
+}
+
+/// Writes the ground truth of every map entry beside a saved map: full poses when every
+/// entry has one, positions otherwise (what load_map() reads back).
+void write_entry_truth(const fs::path& file, const EntryTruth& truth) {
+  const bool full = std::all_of(truth.poses.begin(), truth.poses.end(),
+                                [](const auto& T) { return T.has_value(); });
+  std::vector<double> values;
+  for (std::size_t i = 0; i < truth.positions.size(); ++i) {
+    if (full) {
+      const Eigen::Matrix4d& m = truth.poses[i]->matrix();
+      for (int r = 0; r < 3; ++r) {
+        for (int c = 0; c < 4; ++c) values.push_back(m(r, c));
+      }
+    } else {
+      const auto& p = truth.positions[i];
+      values.insert(values.end(), {p.x(), p.y(), p.z()});
+    }
+  }
+  write_npy(file, values, {static_cast<std::int64_t>(truth.positions.size()), full ? 12 : 3});
 }
 
 std::unique_ptr<data::Sequence> open_replayed(const ExperimentConfig& config,
@@ -383,10 +491,11 @@ nlohmann::json trajectory_errors_json(const std::vector<Eigen::Isometry3d>& esti
 /// pose_graph section: both trajectories' errors and what the graph kept.
 nlohmann::json write_trajectories(const ExperimentConfig& config,
                                   const std::vector<ReplayRow>& rows, const LoopGraph& graph,
+                                  const EntryTruth& entry_truth, bool relocalizing,
                                   const fs::path& run_dir, LoopReplaySummary& summary) {
   std::vector<Eigen::Isometry3d> truth, odometry;
   std::vector<data::StampedPose> odometry_tum, optimized_tum;
-  const auto optimized = graph.poses();
+  const auto optimized = graph.scan_poses();
   for (std::size_t i = 0; i < rows.size(); ++i) {
     truth.push_back(rows[i].truth);
     odometry.push_back(rows[i].estimate);
@@ -400,37 +509,38 @@ nlohmann::json write_trajectories(const ExperimentConfig& config,
   atomic_write_file(run_dir / "poses_optimized_tum.txt", data::format_tum_poses(optimized_tum));
 
   // A closure is wrong when its measured relative pose is off the ground truth's by more
-  // than kWrongClosure (a registration onto a look-alike, or an injected one); one between
-  // scans farther apart than eval.positive_distance but registered right is not.
-  constexpr double kWrongTranslationM = 1.0, kWrongRotationDeg = 2.0;
+  // than kWrong* (a registration onto a look-alike, or an injected one); one between scans
+  // farther apart than eval.positive_distance but registered right is not.
   const auto errors = graph.closure_errors();
-  std::size_t wrong = 0, injected = 0, wrong_within_scale = 0, beyond_scale = 0, far_apart = 0;
+  std::size_t wrong = 0, injected = 0, wrong_within_scale = 0, beyond_scale = 0, far_apart = 0,
+              to_prior = 0;
+  const auto prior = static_cast<std::int64_t>(graph.prior_size());
   for (std::size_t k = 0; k < graph.closures().size(); ++k) {
     const auto& closure = graph.closures()[k];
-    const auto& T_candidate = truth[static_cast<std::size_t>(closure.candidate_node)];
-    const auto& T_query = truth[static_cast<std::size_t>(closure.query_node)];
-    const Eigen::Isometry3d error =
-        closure.T_candidate_query.inverse() * (T_candidate.inverse() * T_query);
-    const double rotation_deg = Eigen::AngleAxisd(error.rotation()).angle() * 180.0 / M_PI;
-    const bool is_wrong =
-        error.translation().norm() > kWrongTranslationM || rotation_deg > kWrongRotationDeg;
+    const bool is_wrong = wrong_closure(entry_truth, closure.candidate_node, closure.query_node,
+                                        closure.T_candidate_query, config.eval.positive_distance);
     const bool within = errors[k] <= graph.loss_scale();
     beyond_scale += within ? 0 : 1;
     injected += closure.injected ? 1 : 0;
+    to_prior += closure.candidate_node < prior ? 1 : 0;
     wrong += (is_wrong && !closure.injected) ? 1 : 0;
     wrong_within_scale += (is_wrong && within) ? 1 : 0;
-    far_apart += truth_distance(T_query.translation(), T_candidate.translation(),
-                                config.eval.planar) >= config.eval.positive_distance
-                     ? 1
-                     : 0;
+    far_apart +=
+        truth_distance(entry_truth.positions[static_cast<std::size_t>(closure.query_node)],
+                       entry_truth.positions[static_cast<std::size_t>(closure.candidate_node)],
+                       config.eval.planar) >= config.eval.positive_distance
+            ? 1
+            : 0;
   }
   std::vector<double> optimize_ms;
   for (const auto& r : rows) {
     if (r.optimize_ms > 0) optimize_ms.push_back(r.optimize_ms);
   }
   nlohmann::json json = {
-      {"nodes", graph.size()},
+      {"nodes", graph.size() - graph.prior_size()},
+      {"loaded_map_nodes", graph.prior_size()},
       {"closures", graph.closures().size()},
+      {"closures_to_loaded_map", to_prior},
       {"wrong_closures", wrong},
       {"wrong_closure_rule", fmt::format("measured relative pose off the ground truth's by > {} m "
                                          "or > {} deg",
@@ -443,9 +553,80 @@ nlohmann::json write_trajectories(const ExperimentConfig& config,
       {"optimize", latency_json(summarize(optimize_ms))},
       {"odometry", trajectory_errors_json(odometry, truth)},
       {"optimized", trajectory_errors_json(optimized, truth)}};
+  if (relocalizing) {
+    // The session in the prior map's frame, which is its ground truth's (the map's
+    // trajectory as the earlier session's replay estimated it): no alignment.
+    json["optimized"]["ate_in_map_frame_m"] =
+        eval::absolute_trajectory_error_in_frame(optimized, truth);
+  }
   if (json["odometry"].contains("ate_aligned_m")) {
     summary.odometry_ate_m = json["odometry"]["ate_aligned_m"].get<double>();
     summary.optimized_ate_m = json["optimized"]["ate_aligned_m"].get<double>();
+  }
+  return json;
+}
+
+/// metrics.json's relocalization section: the replay's scans matched to the prior map
+/// (entries below `first_id`), right or wrong by the relative pose they registered, and where
+/// the session was located.
+nlohmann::json relocalization_json(const ExperimentConfig& config,
+                                   const std::vector<ReplayRow>& rows, const EntryTruth& truth,
+                                   std::int64_t first_id,
+                                   const recognition::Relocalizer& relocalizer) {
+  const double tau = config.eval.positive_distance;
+  std::size_t with_place = 0, matched = 0, correct = 0, correct_with_place = 0, handed = 0;
+  std::optional<std::size_t> located_row;
+  const auto located_by = relocalizer.located_by();
+  std::vector<double> driven(rows.size(), 0.0);  // ground-truth path length up to each scan
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const ReplayRow& r = rows[i];
+    if (i > 0)
+      driven[i] = driven[i - 1] + (r.truth.translation() - rows[i - 1].truth.translation()).norm();
+    bool place = false;
+    for (std::int64_t j = 0; j < first_id && !place; ++j) {
+      place = truth_distance(r.truth.translation(), truth.positions[static_cast<std::size_t>(j)],
+                             config.eval.planar) < tau;
+    }
+    with_place += place ? 1 : 0;
+    handed += r.handed_in_map_frame ? 1 : 0;
+    const auto& d = r.decision;
+    if (located_by && d.id == *located_by) located_row = i;
+    if (!d.accepted || !d.verification || d.candidate->id >= first_id) continue;
+    ++matched;
+    if (wrong_closure(truth, d.candidate->id, d.id, d.verification->T_candidate_query, tau))
+      continue;
+    ++correct;
+    correct_with_place += place ? 1 : 0;
+  }
+  const auto share = [](std::size_t a, std::size_t b) {
+    return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b);
+  };
+  const auto& c = config.loop.relocalization;
+  nlohmann::json json = {
+      {"map_entries", first_id},
+      {"confirmations", c.confirmations},
+      {"correct_rule", fmt::format("a verified match to the prior map whose relative pose is "
+                                   "within {} m and {} deg of the ground truth's",
+                                   kWrongTranslationM, kWrongRotationDeg)},
+      {"scans", rows.size()},
+      {"scans_with_map_place", with_place},
+      {"matched_to_map", matched},
+      {"correctly_relocalized", correct},
+      {"false_relocalizations", matched - correct},
+      {"share_correct_of_scans", share(correct, rows.size())},
+      {"share_correct_of_scans_with_map_place", share(correct_with_place, with_place)},
+      {"scans_handed_in_map_frame", handed},
+      {"located", relocalizer.located()}};
+  if (located_row) {
+    const ReplayRow& r = rows[*located_row];
+    const auto& d = r.decision;
+    json["located_at"] = {{"frame_id", r.frame_id},
+                          {"scan", *located_row},
+                          {"distance_driven_m", driven[*located_row]},
+                          {"time_s", r.timestamp_s - rows.front().timestamp_s},
+                          {"candidate_frame_id", d.candidate->frame_id},
+                          {"correct", !wrong_closure(truth, d.candidate->id, d.id,
+                                                     d.verification->T_candidate_query, tau)}};
   }
   return json;
 }
@@ -530,11 +711,36 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
     }
     graph = std::make_unique<LoopGraph>(config.pose_graph);
   }
-  std::vector<Eigen::Vector3d> truth;
+  const bool relocalizing = options.relocalize || config.loop.relocalization.enabled;
+  if (relocalizing && options.map.empty()) {
+    fail(
+        "--relocalize (loop.relocalization.enabled) locates the session in a prior map: give "
+        "it with --map <map saved by an earlier session's `lidarpr loop --save-map`>");
+  }
+  if (relocalizing &&
+      recognizer->policy().verification.method == recognition::VerificationMethod::kNone) {
+    fail(
+        "--relocalize (loop.relocalization.enabled) needs verified matches, whose registrations "
+        "locate the session in the map: set loop.policy.verification.method (fast_gicp)");
+  }
+  EntryTruth truth;
   const double offset = load_map(options, recognizer->policy(), *recognizer, truth);
-  const std::size_t loaded = truth.size();
+  const std::size_t loaded = truth.positions.size();
+  if (graph && loaded > 0) {  // the loaded map's entries: fixed nodes the session closes onto
+    std::vector<std::optional<Eigen::Isometry3d>> prior;
+    for (std::size_t i = 0; i < loaded; ++i) {
+      prior.push_back(recognizer->entry(static_cast<std::int64_t>(i)).T_world_sensor);
+    }
+    graph->add_prior(prior);
+  }
+  std::unique_ptr<recognition::Relocalizer> relocalizer;
+  if (relocalizing) {
+    relocalizer =
+        std::make_unique<recognition::Relocalizer>(*recognizer, config.loop.relocalization);
+  }
   const auto start = std::chrono::steady_clock::now();
-  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset, graph.get());
+  const auto rows = replay(config, options, *sequence, *recognizer, truth, offset, graph.get(),
+                           relocalizer.get());
   const double seconds = milliseconds_since(start) / 1000.0;
 
   LoopReplaySummary summary;
@@ -614,31 +820,44 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
       {"lidarpr_version", version_string()}};
   if (graph) {
     metrics["latency"]["total_with_optimization"] = latency_json(summarize(with_optimization));
-    metrics["pose_graph"] = write_trajectories(config, rows, *graph, run_dir, summary);
+    metrics["pose_graph"] = write_trajectories(
+        config, rows, *graph, truth, relocalizer && relocalizer->located(), run_dir, summary);
+  }
+  if (relocalizer) {
+    metrics["relocalization"] =
+        relocalization_json(config, rows, truth, static_cast<std::int64_t>(loaded), *relocalizer);
   }
   atomic_write_file(run_dir / "metrics.json", metrics.dump(2) + "\n");
-  if (config.eval.plots && !truth.empty()) {
+  const auto& positions = truth.positions;
+  if (config.eval.plots && !positions.empty()) {
     const auto title = fmt::format("{}: accepted loop closures", sequence->id());
     if (graph) {
       eval::LabelledPath odometry{"odometry", {}}, optimized{"optimised", {}};
-      // The replay's scans only; the ground truth (the first path) holds a loaded map too.
-      odometry.positions = std::vector<Eigen::Vector3d>(truth.begin(), truth.begin() + loaded);
-      for (const auto& r : rows) odometry.positions.push_back(r.estimate.translation());
-      optimized.positions = std::vector<Eigen::Vector3d>(truth.begin(), truth.begin() + loaded);
-      for (const auto& T : graph->poses()) optimized.positions.push_back(T.translation());
+      // The loaded map's entries at their truth, then the replay's scans (the ground truth,
+      // the first path, holds both). A relocalising session's odometry is in its own frame:
+      // shown from its first pose put on the truth's.
+      const auto head = positions.begin() + static_cast<std::ptrdiff_t>(loaded);
+      odometry.positions = std::vector<Eigen::Vector3d>(positions.begin(), head);
+      const Eigen::Isometry3d shown = relocalizer && !rows.empty()
+                                          ? rows.front().truth * rows.front().estimate.inverse()
+                                          : Eigen::Isometry3d::Identity();
+      for (const auto& r : rows) odometry.positions.push_back((shown * r.estimate).translation());
+      optimized.positions = std::vector<Eigen::Vector3d>(positions.begin(), head);
+      for (const auto& T : graph->scan_poses()) optimized.positions.push_back(T.translation());
       eval::plot_trajectories(run_dir / "trajectory.png", title,
-                              {{"ground truth", truth}, odometry, optimized}, edges);
+                              {{"ground truth", positions}, odometry, optimized}, edges);
     } else {
-      eval::plot_loop_closures(run_dir / "trajectory.png", title, truth, edges);
+      eval::plot_loop_closures(run_dir / "trajectory.png", title, positions, edges);
     }
   }
   if (options.save_map) {
+    // The map keeps the trajectory as optimised, its pose graph beside it: the next session
+    // relocalises against (and anchors to) the corrected poses.
+    if (graph) recognizer->set_poses(static_cast<std::int64_t>(loaded), graph->scan_poses());
     recognizer->save(run_dir / "map", [&](const fs::path& folder) {
-      std::vector<double> positions;
-      for (const auto& p : truth) positions.insert(positions.end(), {p.x(), p.y(), p.z()});
-      write_npy(folder / kGroundTruthFile, positions, {static_cast<std::int64_t>(truth.size()), 3});
-      // The replay's trajectory as optimised: its nodes are the entries after the loaded
-      // map's (map_entries_loaded in metrics.json).
+      write_entry_truth(folder / kGroundTruthFile, truth);
+      // Its nodes are the map's entries (a loaded map's fixed, map_entries_loaded in
+      // metrics.json).
       if (graph) graph->save(folder / "pose_graph");
     });
   }
@@ -656,6 +875,21 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
         sequence->id(), *summary.odometry_ate_m, *summary.optimized_ate_m,
         graph->closures().size());
   }
+  if (relocalizer) {
+    const auto& r = metrics["relocalization"];
+    if (r.contains("located_at")) {
+      fmt::print(
+          "{}: located in the map after {:.0f} m (frame {}, {}); {} of {} scans relocalised "
+          "correctly, {} falsely\n",
+          sequence->id(), r["located_at"]["distance_driven_m"].get<double>(),
+          r["located_at"]["frame_id"].get<std::int64_t>(),
+          r["located_at"]["correct"].get<bool>() ? "correct" : "WRONG",
+          r["correctly_relocalized"].get<std::size_t>(), rows.size(),
+          r["false_relocalizations"].get<std::size_t>());
+    } else {
+      fmt::print("{}: never located in the map ({} scans)\n", sequence->id(), rows.size());
+    }
+  }
   return summary;
 }
 
@@ -668,7 +902,7 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
   policy.threshold = recognition::kMaxAcceptanceThreshold;  // above any distance of unit vectors
   policy.verification.method = recognition::VerificationMethod::kNone;
   recognizer->set_policy(policy);
-  std::vector<Eigen::Vector3d> truth;
+  EntryTruth truth;
   const double offset = load_map(options, policy, *recognizer, truth);
   const auto rows = replay(config, options, *sequence, *recognizer, truth, offset);
   write_rows(run_dir, rows);

@@ -42,6 +42,10 @@ struct LoopReplayOptions {
   /// Build and optimise the pose graph of the replay (also pose_graph.optimize): the
   /// odometry-only and optimised trajectories and their errors against the ground truth.
   bool optimize = false;
+  /// The session's pose estimates are in its own frame, not the map's (also
+  /// loop.relocalization.enabled): located in `map` by its first verified match
+  /// (recognition/relocalizer.h); metrics.json gets a relocalization section.
+  bool relocalize = false;
 };
 
 /// Percentiles of one stage's time per scan [ms].
@@ -65,7 +69,8 @@ struct LoopReplaySummary {
 /// trajectory.png, and map/ with `save_map` (with the pose graph in map/pose_graph when
 /// optimised); with optimisation also the trajectories
 /// (poses_{ground_truth,odometry,optimized}_kitti.txt, poses_{odometry,optimized}_tum.txt)
-/// and their errors in metrics.json (pose_graph). Prints a summary.
+/// and their errors in metrics.json (pose_graph); with `relocalize` the relocalisation's
+/// figures (metrics.json relocalization). Prints a summary.
 LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const std::filesystem::path& run_dir);
 

@@ -87,12 +87,42 @@ PoseGraph::PoseGraph(PoseGraphConfig config) : config_(config) {
   }
 }
 
-std::int64_t PoseGraph::add_node(const Eigen::Isometry3d& T_world_node) {
+std::int64_t PoseGraph::add_node(const Eigen::Isometry3d& T_world_node, bool fixed) {
   const std::string defect = data::rigid_defect(T_world_node.matrix());
   if (!defect.empty()) fail("pose graph: node {}'s pose {}", poses_.size(), defect);
   poses_.push_back(
       {T_world_node.translation(), Eigen::Quaterniond(T_world_node.rotation()).normalized()});
+  fixed_.push_back(fixed || poses_.size() == 1 ? 1 : 0);
   return static_cast<std::int64_t>(poses_.size()) - 1;
+}
+
+std::size_t PoseGraph::node_index(std::int64_t id, const char* what) const {
+  if (id < 0 || static_cast<std::size_t>(id) >= poses_.size()) {
+    fail("pose graph: {}: node {} does not exist (the graph holds nodes 0 to {})", what, id,
+         static_cast<std::int64_t>(poses_.size()) - 1);
+  }
+  return static_cast<std::size_t>(id);
+}
+
+void PoseGraph::set_fixed(std::int64_t id, bool fixed) {
+  const std::size_t i = node_index(id, "set_fixed");
+  fixed_[i] = fixed || i == 0 ? 1 : 0;
+}
+
+bool PoseGraph::fixed(std::int64_t id) const {
+  return fixed_[node_index(id, "fixed")] != 0;
+}
+
+void PoseGraph::transform_nodes(std::int64_t first, const Eigen::Isometry3d& T) {
+  const std::size_t begin = node_index(first, "transform_nodes");
+  const std::string defect = data::rigid_defect(T.matrix());
+  if (!defect.empty())
+    fail("pose graph: transform_nodes from node {}: the transform {}", first, defect);
+  const Eigen::Quaterniond q = Eigen::Quaterniond(T.rotation()).normalized();
+  for (std::size_t i = begin; i < poses_.size(); ++i) {
+    poses_[i].position = T * poses_[i].position;
+    poses_[i].rotation = (q * poses_[i].rotation).normalized();
+  }
 }
 
 void PoseGraph::add_odometry_edge(std::int64_t from, std::int64_t to,
@@ -146,9 +176,10 @@ OptimizationReport PoseGraph::optimize() {
       problem.SetManifold(node.rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
     }
   }
-  if (problem.HasParameterBlock(state[0].position.data())) {
-    problem.SetParameterBlockConstant(state[0].position.data());
-    problem.SetParameterBlockConstant(state[0].rotation.coeffs().data());
+  for (std::size_t i = 0; i < state.size(); ++i) {
+    if (fixed_[i] == 0 || !problem.HasParameterBlock(state[i].position.data())) continue;
+    problem.SetParameterBlockConstant(state[i].position.data());
+    problem.SetParameterBlockConstant(state[i].rotation.coeffs().data());
   }
   ceres::Solver::Options options;
   options.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
@@ -173,11 +204,7 @@ OptimizationReport PoseGraph::optimize() {
 }
 
 Eigen::Isometry3d PoseGraph::pose(std::int64_t id) const {
-  if (id < 0 || static_cast<std::size_t>(id) >= poses_.size()) {
-    fail("pose graph: node {} does not exist (the graph holds nodes 0 to {})", id,
-         static_cast<std::int64_t>(poses_.size()) - 1);
-  }
-  const NodeState& node = poses_[static_cast<std::size_t>(id)];
+  const NodeState& node = poses_[node_index(id, "pose")];
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = node.rotation.toRotationMatrix();
   T.translation() = node.position;
@@ -261,6 +288,7 @@ void PoseGraph::save(const std::filesystem::path& dir) const {
   }
   write_npy(dir / "nodes.npy", nodes, {static_cast<std::int64_t>(poses_.size()), kNodeColumns});
   write_npy(dir / "edges.npy", edges, {static_cast<std::int64_t>(edges_.size()), kEdgeColumns});
+  write_npy(dir / "fixed.npy", fixed_, {static_cast<std::int64_t>(fixed_.size())});
 }
 
 PoseGraph PoseGraph::load(const std::filesystem::path& dir, PoseGraphConfig config) {
@@ -271,6 +299,19 @@ PoseGraph PoseGraph::load(const std::filesystem::path& dir, PoseGraphConfig conf
   for (std::int64_t i = 0; i < nodes.shape[0]; ++i) {
     with_context(fmt::format("{}: node {}", nodes_file.string(), i),
                  [&] { graph.add_node(pose_of_row(node_rows + i * kNodeColumns)); });
+  }
+  const auto fixed_file = dir / "fixed.npy";
+  if (std::filesystem::exists(fixed_file)) {
+    const NpyArray fixed = read_npy(fixed_file);
+    if (fixed.dtype != DType::kUInt8 || fixed.shape != std::vector<std::int64_t>{nodes.shape[0]}) {
+      fail("{}: expected [{}] uint8 (1 for a node held fixed)", fixed_file.string(),
+           nodes.shape[0]);
+    }
+    for (std::int64_t i = 0; i < nodes.shape[0]; ++i) {
+      const std::uint8_t flag = fixed.data<std::uint8_t>()[i];
+      if (flag > 1) fail("{}: node {} holds {}, expected 0 or 1", fixed_file.string(), i, flag);
+      graph.set_fixed(i, flag == 1);
+    }
   }
   const NpyArray edges = read_npy(edges_file);
   const double* edge_rows = rows_of(edges, edges_file, kEdgeColumns);

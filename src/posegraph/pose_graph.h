@@ -9,7 +9,8 @@
 ///   e = [ t(T_ab^-1 T_wa^-1 T_wb) ; 2 vec(q(T_ab)^* q(T_wa)^* q(T_wb)) ]   (6-vector),
 /// translation first [m], then twice the vector part of the error quaternion (~ the rotation
 /// vector [rad] for small errors), and its cost e^T I e with I the edge's information (same
-/// order: translation, then rotation). The first node is held fixed (the gauge).
+/// order: translation, then rotation). The first node is held fixed (the gauge), and so is
+/// any node added or marked fixed (a prior map's poses that a new session is anchored to).
 ///
 /// Surviving a false loop: loop edges go through a robust loss on their whitened error
 /// (`loop_loss`, Cauchy by default: rho(s) = c^2 log(1 + s / c^2) with s = e^T I e and c the
@@ -52,9 +53,17 @@ class PoseGraph {
  public:
   explicit PoseGraph(PoseGraphConfig config = {});
 
-  /// Adds a node at its initial pose estimate; returns its id (0, 1, 2, ...). Throws
-  /// lidarpr::Error for a pose that is not a finite rigid transform (the graph unchanged).
-  std::int64_t add_node(const Eigen::Isometry3d& T_world_node);
+  /// Adds a node at its initial pose estimate; returns its id (0, 1, 2, ...). A `fixed`
+  /// node keeps its pose in every optimisation. Throws lidarpr::Error for a pose that is not
+  /// a finite rigid transform (the graph unchanged).
+  std::int64_t add_node(const Eigen::Isometry3d& T_world_node, bool fixed = false);
+  /// Holds node `id` fixed, or frees it (node 0 stays fixed whatever this says: the gauge).
+  void set_fixed(std::int64_t id, bool fixed);
+  bool fixed(std::int64_t id) const;
+  /// Moves nodes first .. size() - 1 rigidly: T_world_node becomes T * T_world_node (a
+  /// session's nodes, once it is known where its frame lies in the map's). Throws for an
+  /// unknown node or a T that is not a finite rigid transform.
+  void transform_nodes(std::int64_t first, const Eigen::Isometry3d& T);
 
   /// Adds an edge measuring the pose of `to` in the frame of `from`. Throws lidarpr::Error,
   /// the graph unchanged, for an unknown node, an edge from a node to itself, a measurement
@@ -82,7 +91,8 @@ class PoseGraph {
   /// Writes the graph into folder `dir` (created when missing; each file written to a
   /// temporary and renamed): nodes.npy [N, 7] float64, each node's current estimate as
   /// x y z qx qy qz qw; edges.npy [E, 46] float64, each edge as from, to, loop (0 / 1),
-  /// tx ty tz qx qy qz qw of its measurement and its 36 information values row-major. Saved
+  /// tx ty tz qx qy qz qw of its measurement and its 36 information values row-major;
+  /// fixed.npy [N] uint8, 1 for a node held fixed (absent when read: node 0 only). Saved
   /// beside a map (`lidarpr loop --optimize --save-map`), it is the map's trajectory.
   void save(const std::filesystem::path& dir) const;
   /// The graph save() wrote, solved with `config`. Throws lidarpr::Error naming the file and
@@ -100,8 +110,12 @@ class PoseGraph {
                 const Matrix6d& information, bool loop);
   double whitened_error(const Edge& edge) const;
 
+  /// Node `id` after checking it exists (`what` names the caller in the error).
+  std::size_t node_index(std::int64_t id, const char* what) const;
+
   PoseGraphConfig config_;
   std::vector<NodeState> poses_;
+  std::vector<std::uint8_t> fixed_;  ///< Per node: held fixed
   std::vector<Edge> edges_;
 };
 

@@ -9,6 +9,7 @@ add_library(lidarpr_recognition STATIC
   odometry_drift.cpp
   place_map.cpp
   place_recognizer.cpp
+  relocalizer.cpp
   scan_context_scan_describer.cpp
   scan_describer.cpp
   threshold_calibration.cpp)

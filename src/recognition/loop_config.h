@@ -24,8 +24,10 @@ enum class VerificationMethod {
 /// exist and are trusted: the drift the policy allows since the candidate (drift_per_m
 /// times the distance travelled) is within max_correspondence_m, the basin of the
 /// registration. Otherwise (a long loop, no estimates) the translation is unknown: it starts
-/// at zero translation with the estimates' relative rotation, then, when that fails and the
-/// budget allows, with no rotation either (the describer has no yaw of its own). After
+/// at zero translation with the describer's yaw (Scan Context's shift) when it gives one,
+/// else with the estimates' relative rotation, then, when that fails and the budget allows,
+/// with no rotation either; without estimates (another session not yet located) and
+/// without a yaw, with no rotation, then turned 180 degrees (a reverse revisit). After
 /// registration, a query point is an inlier when a candidate point lies within inlier_distance_m;
 /// overlap = inliers / query points, fitness = their mean squared distance. The closure is rejected
 /// when the registration does not converge, the overlap is below min_overlap (another place: little
@@ -122,11 +124,25 @@ struct CalibrationConfig {
   double target_precision = 0.99;
 };
 
+/// Relocalisation of a session in a prior map that shares no frame with it (relocalizer.h).
+struct RelocalizationConfig {
+  /// `lidarpr loop --map`: the replayed session's pose estimates are in its own frame,
+  /// starting at the identity (also --relocalize); false: in the map's.
+  bool enabled = false;
+  /// Verified matches to the prior map that must agree on the session's frame before it is
+  /// adopted (1: the first one).
+  int confirmations = 1;
+  /// Two matches agree when the frames they give differ by at most this much [m], [deg].
+  double agreement_m = 2.0;
+  double agreement_deg = 3.0;
+};
+
 struct LoopConfig {
   LoopPolicy policy;
   MapIndexConfig index;
   OdometryDriftConfig odometry;
   CalibrationConfig calibration;
+  RelocalizationConfig relocalization;
   /// Where `lidarpr loop calibrate` writes the threshold and `lidarpr loop` reads it when
   /// policy.threshold is unset; empty = <output.root>/<experiment>/loop_threshold.json.
   std::string threshold_file;

@@ -455,6 +455,30 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
   return id;
 }
 
+double travelled_after(const MapEntry& previous, const std::optional<Eigen::Isometry3d>& T_world) {
+  if (!T_world || !previous.T_world_sensor) return previous.travelled_m;
+  return previous.travelled_m +
+         (T_world->translation() - previous.T_world_sensor->translation()).norm();
+}
+
+void PlaceMap::set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses) {
+  LIDARPR_CHECK(first >= 0 && static_cast<std::size_t>(first) + poses.size() <= entries_.size(),
+                "poses for entries {} .. {} of a map of {}", first,
+                first + static_cast<std::int64_t>(poses.size()) - 1, entries_.size());
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    LIDARPR_CHECK(poses[k].matrix().allFinite(), "a non-finite pose for entry {}",
+                  first + static_cast<std::int64_t>(k));
+    entries_[static_cast<std::size_t>(first) + k].T_world_sensor = poses[k];
+  }
+  for (auto i = static_cast<std::size_t>(std::max<std::int64_t>(first, 1)); i < entries_.size();
+       ++i) {
+    entries_[i].travelled_m = travelled_after(entries_[i - 1], entries_[i].T_world_sensor);
+  }
+  // Rebuilt in id order: every cell's ids stay ascending, as select() expects.
+  grid_.clear();
+  for (std::size_t id = 0; id < entries_.size(); ++id) add_to_grid(static_cast<std::int64_t>(id));
+}
+
 void PlaceMap::add_to_grid(std::int64_t id) {
   const auto& pose = entries_[static_cast<std::size_t>(id)].T_world_sensor;
   if (!pose) return;

@@ -67,6 +67,10 @@ struct MapEntry {
   double travelled_m = 0;  ///< Distance travelled by the pose estimates up to this entry
 };
 
+/// The distance travelled at a pose estimate that follows `previous`: its travelled_m plus
+/// the step between the two estimates (none when either is missing).
+double travelled_after(const MapEntry& previous, const std::optional<Eigen::Isometry3d>& T_world);
+
 /// One search result: entry id and squared L2 descriptor distance.
 struct Neighbour {
   std::int64_t id = -1;
@@ -140,6 +144,12 @@ class PlaceMap {
   std::shared_ptr<const VerificationCloud> shared_cloud(std::int64_t id) const;
   /// Replaces entry `id`'s cloud (e.g. by the same points with their normals).
   void replace_cloud(std::int64_t id, std::shared_ptr<const VerificationCloud> cloud);
+
+  /// Replaces the pose estimates of entries first .. first + poses.size() - 1 (e.g. a
+  /// session's, once it is known where they lie in the map's frame, or a trajectory
+  /// corrected by a pose graph); the distances travelled from `first` on are accumulated
+  /// again. The poses must be finite rigid transforms (a bug of the caller's otherwise).
+  void set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses);
 
   /// Entries without a verification cloud (added without their scan, or saved so).
   std::size_t entries_without_cloud() const;

@@ -196,12 +196,8 @@ std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
   entry.timestamp_s = timestamp_s;
   entry.T_world_sensor = T_world_sensor;
   if (map_.size() > 0) {
-    const MapEntry& last = map_.entry(static_cast<std::int64_t>(map_.size()) - 1);
-    entry.travelled_m = last.travelled_m;
-    if (T_world_sensor && last.T_world_sensor) {
-      entry.travelled_m +=
-          (T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
-    }
+    entry.travelled_m =
+        travelled_after(map_.entry(static_cast<std::int64_t>(map_.size()) - 1), T_world_sensor);
   }
   return map_.add(descriptor.data(), entry, std::move(cloud),
                   row != nullptr && !row->empty() ? row->data() : nullptr);
@@ -240,12 +236,8 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
   // The distance travelled at the query: the last entry's plus the step to the query.
   double travelled_now = 0;
   if (n > 0) {
-    const MapEntry& last = map_.entry(static_cast<std::int64_t>(n) - 1);
-    travelled_now = last.travelled_m;
-    if (context.T_world_sensor && last.T_world_sensor) {
-      travelled_now +=
-          (context.T_world_sensor->translation() - last.T_world_sensor->translation()).norm();
-    }
+    travelled_now =
+        travelled_after(map_.entry(static_cast<std::int64_t>(n) - 1), context.T_world_sensor);
   }
   const bool gate = policy.radius_gate && context.T_world_sensor.has_value();
   // The policy's gates, applied by the map without visiting every entry (place_map.h).
@@ -422,8 +414,16 @@ std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_
         attempt.initial_T_candidate_query.push_back(rotation_only);
         if (!from_yaw) attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
       }
+    } else if (from_yaw) {
+      attempt.initial_T_candidate_query.push_back(*from_yaw);
     } else {
-      attempt.initial_T_candidate_query.push_back(from_yaw.value_or(Eigen::Isometry3d::Identity()));
+      // Neither estimates (another session, not yet located) nor a yaw of the describer's:
+      // the same heading, then the reverse one (a revisit mostly drives the road one way or
+      // the other).
+      Eigen::Isometry3d reversed = Eigen::Isometry3d::Identity();
+      reversed.linear() = Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
+      attempt.initial_T_candidate_query.push_back(reversed);
     }
     const int left = config.max_registrations - registrations;
     if (static_cast<int>(attempt.initial_T_candidate_query.size()) > left) {
@@ -560,6 +560,23 @@ void PlaceRecognizer::save(const std::filesystem::path& dir,
                            const std::function<void(const std::filesystem::path&)>& extra) const {
   std::shared_lock lock(map_mutex_);
   map_.save(dir, extra);
+}
+
+void PlaceRecognizer::set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses) {
+  std::unique_lock lock(map_mutex_);
+  const auto n = static_cast<std::int64_t>(map_.size());
+  const auto count = static_cast<std::int64_t>(poses.size());
+  if (first < 0 || first + count > n) {
+    fail("set_poses: entries {} .. {} do not exist (the map holds entries 0 to {})", first,
+         first + count - 1, n - 1);
+  }
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    if (!finite_pose(poses[k])) {
+      fail("set_poses: the pose estimate for entry {} holds a non-finite value",
+           first + static_cast<std::int64_t>(k));
+    }
+  }
+  map_.set_poses(first, poses);
 }
 
 void PlaceRecognizer::load(const std::filesystem::path& dir) {

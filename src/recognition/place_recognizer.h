@@ -172,6 +172,12 @@ class PlaceRecognizer {
   /// `extra(folder)` may add files of the caller's before the folder is swapped in.
   void save(const std::filesystem::path& dir,
             const std::function<void(const std::filesystem::path&)>& extra = {}) const;
+  /// Replaces the pose estimates of entries first .. first + poses.size() - 1: a session's,
+  /// once it is known where they lie in the map's frame (relocalizer.h), or a trajectory a
+  /// pose graph corrected. The radius gate uses them from the next query on. Throws
+  /// lidarpr::Error for unknown ids or a pose that is not finite, the map unchanged.
+  void set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses);
+
   /// Replaces the map with the one in `dir` (saved by save(), or a bank of `lidarpr
   /// export` made with the same model and settings), after the queued verifications are
   /// delivered. Later ids continue after its last.

@@ -186,6 +186,32 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
     EXPECT_GE(robust["closures_beyond_loss_scale"].get<int>(), 1) << robust.dump();
     EXPECT_LT(robust["optimized"]["ate_aligned_m"].get<double>(), 1.0) << robust.dump();
     EXPECT_GT(robust["optimize"]["p50_ms"].get<double>(), 0.0);
+    // Session 01 relocalised in that map with its estimates in its own frame: located by a
+    // verified match, then closing onto the map's entries (fixed nodes of its graph).
+    const std::string relocalize = fmt::format(
+        "loop '{}' --sequence 01 --relocalize --optimize --set "
+        "loop.policy.verification.method=fast_gicp",
+        file.string());
+    result = lidarpr(relocalize);
+    EXPECT_EQ(result.exit_code, 1) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("give it with --map"));
+    result = lidarpr(fmt::format("{} --map '{}'", relocalize, (optimized_run / "map").string()));
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    EXPECT_THAT(result.output, HasSubstr("located in the map after"));
+    const auto relocalized =
+        nlohmann::json::parse(testing::read_text(newest_run(runs) / "metrics.json"));
+    const auto& r = relocalized["relocalization"];
+    EXPECT_TRUE(r["located"].get<bool>()) << r.dump();
+    EXPECT_TRUE(r["located_at"]["correct"].get<bool>()) << r.dump();
+    EXPECT_EQ(r["map_entries"], 30);
+    EXPECT_GE(r["correctly_relocalized"].get<int>(), 1) << r.dump();
+    EXPECT_GT(r["scans_handed_in_map_frame"].get<int>(), 10) << r.dump();
+    EXPECT_EQ(r["false_relocalizations"], 0) << r.dump();
+    const auto& merged = relocalized["pose_graph"];
+    EXPECT_EQ(merged["nodes"], 30);
+    EXPECT_GE(merged["closures_to_loaded_map"].get<int>(), 1) << merged.dump();
+    EXPECT_LT(merged["optimized"]["ate_in_map_frame_m"].get<double>(), 1.0) << merged.dump();
+
     result = optimized("none");
     ASSERT_EQ(result.exit_code, 0) << result.output;
     const auto squared =
@@ -295,10 +321,24 @@ TEST(LoopCommand, MapsThresholdsAndCheckpointsThatDoNotBelongAreRefused) {
   atomic_write_file(map / "travelled.npy", travelled);
 
   // Ground truth that cannot score the closures.
-  fill_npy(map / "ground_truth_poses.npy", std::nan(""), {30, 3});
+  const std::string truth = testing::read_text(map / "ground_truth_poses.npy");
+  EXPECT_EQ(read_npy(map / "ground_truth_poses.npy").shape, (std::vector<std::int64_t>{30, 12}));
+  for (const std::int64_t width : {12, 3}) {  // poses; positions (maps saved before poses were)
+    fill_npy(map / "ground_truth_poses.npy", std::nan(""), {30, width});
+    result = lidarpr(replay_01);
+    EXPECT_EQ(result.exit_code, 1) << result.output;
+    EXPECT_THAT(result.output,
+                HasSubstr("ground_truth_poses.npy: entry 0 holds a value that is not finite"));
+  }
+  fill_npy(map / "ground_truth_poses.npy", 1.0, {30, 12});  // not a rotation
   result = lidarpr(replay_01);
   EXPECT_EQ(result.exit_code, 1) << result.output;
-  EXPECT_THAT(result.output, HasSubstr("ground_truth_poses.npy: entry 0 holds the position"));
+  EXPECT_THAT(result.output, HasSubstr("ground_truth_poses.npy: entry 0: the pose"));
+  fill_npy(map / "ground_truth_poses.npy", 0.0, {30, 4});
+  result = lidarpr(replay_01);
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("expected [30, 12] poses (3x4 row-major) or [30, 3]"));
+  atomic_write_file(map / "ground_truth_poses.npy", truth);
 
   // A threshold file that cannot be written names the key.
   result = lidarpr(fmt::format("loop calibrate '{}' --sequence 01 --set loop.threshold_file='{}'",

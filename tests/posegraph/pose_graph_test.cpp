@@ -297,6 +297,45 @@ TEST(PoseGraph, SavedAndLoadedItOptimisesToTheSameTrajectory) {
   EXPECT_LT(position_rmse(PoseGraph::load(dir / "optimised").poses(), graph.poses()), 1e-12);
 }
 
+TEST(PoseGraph, FixedNodesKeepTheirPosesAndTransformedNodesMoveRigidly) {
+  // Three nodes along x, node 2 fixed at 20 m, while the odometry measures two steps of
+  // 11 m: node 2 stays where it was put and the free node 1 settles halfway between what
+  // its two edges say (11 m from node 0, 9 m before node 2): 10 m.
+  PoseGraph graph;
+  graph.add_node(planar_pose(0, 0, 0));
+  graph.add_node(planar_pose(11, 0, 0));
+  graph.add_node(planar_pose(20, 0, 0), /*fixed=*/true);
+  EXPECT_TRUE(graph.fixed(0));  // the gauge, always
+  EXPECT_FALSE(graph.fixed(1));
+  EXPECT_TRUE(graph.fixed(2));
+  const Matrix6d information = diagonal_information(0.1, 0.01);
+  graph.add_odometry_edge(0, 1, planar_pose(11, 0, 0), information);
+  graph.add_odometry_edge(1, 2, planar_pose(11, 0, 0), information);
+  graph.optimize();
+  EXPECT_NEAR(graph.pose(2).translation().x(), 20.0, 1e-12);
+  EXPECT_NEAR(graph.pose(1).translation().x(), 10.0, 1e-3);  // the solver's tolerance
+  graph.set_fixed(0, false);                                 // refused for the gauge: still fixed
+  EXPECT_TRUE(graph.fixed(0));
+  // A rigid move of nodes 1 and 2 (a session located in a prior map's frame).
+  const Eigen::Isometry3d T = planar_pose(5, 2, M_PI / 2);
+  graph.transform_nodes(1, T);
+  EXPECT_LT((graph.pose(2).matrix() - (T * planar_pose(20, 0, 0)).matrix()).cwiseAbs().maxCoeff(),
+            1e-9);
+  EXPECT_NEAR(graph.pose(0).translation().norm(), 0.0, 1e-12);
+  EXPECT_THAT(message_of([&] { graph.transform_nodes(3, T); }), HasSubstr("node 3 does not exist"));
+  // Saved and loaded, the fixed flags come back.
+  lidarpr::testing::TempDir dir;
+  graph.save(dir / "graph");
+  const PoseGraph loaded = PoseGraph::load(dir / "graph");
+  EXPECT_TRUE(loaded.fixed(2));
+  EXPECT_FALSE(loaded.fixed(1));
+  write_npy(dir / "graph" / "fixed.npy", std::vector<std::uint8_t>{1, 0, 2}, {3});
+  EXPECT_THAT(message_of([&] { PoseGraph::load(dir / "graph"); }),
+              HasSubstr("fixed.npy: node 2 holds 2, expected 0 or 1"));
+  write_npy(dir / "graph" / "fixed.npy", std::vector<std::uint8_t>{1, 0}, {2});
+  EXPECT_THAT(message_of([&] { PoseGraph::load(dir / "graph"); }), HasSubstr("expected [3] uint8"));
+}
+
 TEST(PoseGraph, ACorruptedSavedGraphIsNamed) {
   PoseGraph graph;
   graph.add_node(planar_pose(0, 0, 0));

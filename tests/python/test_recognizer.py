@@ -124,6 +124,46 @@ def test_verification_in_the_worker_delivers_what_process_would_have_decided(set
         assert a.decided_ms >= a.process_ms > 0 and a.times["verify_ms"] > 0
 
 
+def test_relocalizer_locates_a_session_that_shares_no_frame_with_the_map(setup, tmp_path):
+    """The sample's scans as a prior map at their poses, then the same drive again as a new
+    session whose estimates are in its own frame (its first pose the identity): the first
+    verified match locates it, the later ones are gated in the map's frame."""
+    config, sequence, _ = setup
+    policy = {"verification": {"method": "fast_gicp", "asynchronous": False}, "threshold": 4.0,
+              "exclude_recent_s": 50.0, "radius_gate": True, "radius_m": 5.0}
+    recognizer = lidarpr.PlaceRecognizer(lidarpr.load_config(config.origin,
+                                                             {"loop": {"policy": policy}}))
+    poses = np.asarray(sequence.poses)
+    for i in range(len(sequence)):
+        recognizer.add(sequence[i], pose=poses[i], timestamp=sequence.timestamps[i])
+    relocalizer = lidarpr.Relocalizer(recognizer)
+    assert relocalizer.prior_entries == len(sequence) and not relocalizer.located
+    assert relocalizer.T_map_session is None and relocalizer.to_map(np.eye(4)) is None
+    session = np.linalg.inv(poses[0]) @ poses
+    decisions = [relocalizer.process(sequence[i], pose=session[i],
+                                     timestamp=100.0 + sequence.timestamps[i])
+                 for i in range(len(sequence))]
+    assert decisions[0].accepted, decisions[0].reason
+    assert np.isnan(decisions[0].candidate.gate_radius_m)  # the whole map searched
+    assert relocalizer.located and relocalizer.located_by == len(sequence)
+    np.testing.assert_allclose(relocalizer.T_map_session, poses[0], atol=0.05)
+    np.testing.assert_allclose(relocalizer.to_map(session[2]), poses[2], atol=0.1)
+    for d in decisions[1:]:
+        assert d.accepted and not np.isnan(d.candidate.gate_radius_m), d.reason
+    with pytest.raises(lidarpr.Error, match="the session's"):
+        relocalizer.process(sequence[0], pose=None, timestamp=200.0)
+    with pytest.raises(lidarpr.Error, match="confirmations"):
+        lidarpr.Relocalizer(recognizer, confirmations=0)
+    # Entries moved by set_poses: the radius gate finds them where they now are.
+    moved = poses[:1].copy()
+    moved[0, 0, 3] += 100.0
+    recognizer.set_poses(0, moved)
+    found = recognizer.query(recognizer.describe(sequence[0]), timestamp=1000.0, pose=moved[0])
+    assert [c.id for c in found] == [0]
+    with pytest.raises(lidarpr.Error, match="do not exist"):
+        recognizer.set_poses(len(recognizer), poses[:1])
+
+
 def test_queries_from_several_threads_agree(setup):
     config, sequence, _ = setup
     recognizer = lidarpr.PlaceRecognizer(config)

@@ -13,6 +13,7 @@
 #include "model/model_fixture.h"
 #include "model/place_model.h"
 #include "projection/cache_key.h"
+#include "recognition/centroid_describer.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/place_recognizer.h"
 #include "sim/simulator.h"
@@ -24,6 +25,7 @@
 namespace lidarpr::recognition {
 namespace {
 
+using lidarpr::testing::CentroidDescriber;
 using lidarpr::testing::pose_error;
 using lidarpr::testing::TempDir;
 using lidarpr::testing::ThrowsError;
@@ -186,28 +188,6 @@ TEST(ModelScanDescriber, ACheckpointTrainedOnOtherImagesIsRefused) {
   EXPECT_THAT(lidarpr::testing::message_of([&] { ModelScanDescriber describer(wider); }),
               HasSubstr("made with other projection or preprocessing settings"));
 }
-
-/// A describer for the policy's logic: the scan's centroid as a unit 4-vector, so scans of
-/// one place are near and scans of places far apart are not.
-class CentroidDescriber : public ScanDescriber {
- public:
-  const DescriberIdentity& identity() const override { return identity_; }
-  std::vector<float> describe(const data::Scan& scan, StageTimes*) override {
-    if (scan.empty()) fail("cannot describe an empty scan");
-    double x = 0, y = 0, z = 0;
-    for (const auto& p : scan.points) x += p.x, y += p.y, z += p.z;
-    const double n = static_cast<double>(scan.size());
-    std::vector<float> d = {static_cast<float>(x / n / 10), static_cast<float>(y / n / 10),
-                            static_cast<float>(z / n), 1.0f};
-    float norm = 0;
-    for (float v : d) norm += v * v;
-    for (float& v : d) v /= std::sqrt(norm);
-    return d;
-  }
-
- private:
-  DescriberIdentity identity_{"centroid", 4, "", "", "", ""};
-};
 
 Eigen::Isometry3d at_x(double x) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();

@@ -22,6 +22,7 @@ struct LoopArguments {
   bool save_map = false;
   bool realtime = false;
   bool optimize = false;
+  bool relocalize = false;
 };
 
 experiment::LoopReplayOptions options_of(const LoopArguments& arguments) {
@@ -35,6 +36,7 @@ experiment::LoopReplayOptions options_of(const LoopArguments& arguments) {
   options.save_map = arguments.save_map;
   options.realtime = arguments.realtime;
   options.optimize = arguments.optimize;
+  options.relocalize = arguments.relocalize;
   return options;
 }
 
@@ -65,6 +67,10 @@ void register_loop_commands(CLI::App& app) {
                  "build the pose graph and optimise it after every verified closure (section "
                  "pose_graph): the odometry and optimised trajectories and their ATE / KITTI "
                  "relative error");
+  loop->add_flag("--relocalize", options->relocalize,
+                 "the session's pose estimates are in its own frame, not the --map's (section "
+                 "loop.relocalization): matched against the whole map until a verified match "
+                 "locates it there; metrics.json reports where, and how many scans relocalised");
   loop->callback([loop, arguments, options] {
     if (!loop->get_subcommands().empty()) return;  // `loop calibrate` ran
     if (arguments->file.empty()) {

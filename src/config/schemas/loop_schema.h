@@ -122,6 +122,26 @@ struct SchemaOf<recognition::CalibrationConfig> {
 };
 
 template <>
+struct SchemaOf<recognition::RelocalizationConfig> {
+  static void describe(Fields<recognition::RelocalizationConfig>& f) {
+    using C = recognition::RelocalizationConfig;
+    f.add("enabled", &C::enabled,
+          "`lidarpr loop --map`: the replayed session's pose estimates are in its own frame "
+          "(no frame shared with the map; also --relocalize): matched against the whole map "
+          "until a verified match locates it");
+    f.add("confirmations", &C::confirmations,
+          "verified matches to the prior map that must agree on the session's frame before it "
+          "is adopted")
+        .min(1);
+    f.add("agreement_m", &C::agreement_m, "two matches agree within this translation [m]")
+        .greater_than(0.0);
+    f.add("agreement_deg", &C::agreement_deg, "... and this rotation [deg]")
+        .greater_than(0.0)
+        .max(180.0);
+  }
+};
+
+template <>
 struct SchemaOf<recognition::LoopConfig> {
   static void describe(Fields<recognition::LoopConfig>& f) {
     using C = recognition::LoopConfig;
@@ -129,6 +149,8 @@ struct SchemaOf<recognition::LoopConfig> {
     f.add("index", &C::index, "the map's search index");
     f.add("odometry", &C::odometry, "simulated odometry drift of `lidarpr loop` replays");
     f.add("calibration", &C::calibration, "how `lidarpr loop calibrate` picks the threshold");
+    f.add("relocalization", &C::relocalization,
+          "relocalisation of a session in a prior map (`lidarpr loop --map`)");
     f.add("threshold_file", &C::threshold_file,
           "where `lidarpr loop calibrate` writes the threshold and `lidarpr loop` reads it; "
           "empty = <output.root>/<experiment>/loop_threshold.json");

@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Relocalisation in a prior map (docs/benchmarks.md, section loop): simulates
+# configs/loop_kitti_relocalization.yaml along the real KITTI 00 trajectory (sessions 00, 01
+# another lane, 02 a reverse drive in the opposite lane), replays session 00 with drifting
+# odometry and the pose graph and saves it as the map, then replays 01 and 02 against that
+# map with their pose estimates in their own frame (`--relocalize`): where each was located,
+# how many of its scans relocalised correctly (relative pose within 1 m and 2 deg of the
+# truth) and falsely, and the merged trajectory's ATE in the map's frame. The tiny
+# random-init backbone and Scan Context side by side; Scan Context's threshold is calibrated
+# on the map's own session 00 (no radius gate, no verification, precision 0.99), not on the
+# sessions it relocalises. Verification inside process(): every candidate verified, a run
+# repeatable.
+#   bash scripts/loop_relocalization_benchmark.sh [-- extra --set overrides]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+LIDARPR=${LIDARPR:-./build/lidarpr}
+PYTHON=${LIDARPR_PYTHON:-/usr/bin/python3}
+CONFIG=configs/loop_kitti_relocalization.yaml
+export LIDARPR_LOOP_DATA=${LIDARPR_LOOP_DATA:-data/loop_kitti}
+export LIDARPR_OUTPUTS=${LIDARPR_OUTPUTS:-outputs}
+export LIDARPR_SHARED=${LIDARPR_SHARED:-../shared}
+export LIDARPR_TRAJECTORY=00
+[[ $# -gt 0 && "$1" == "--" ]] && shift
+SETS=("$@")
+mkdir -p "${LIDARPR_LOOP_DATA}"
+[[ -f "${LIDARPR_LOOP_DATA}/dinov3_tiny.pt" ]] ||
+  "${PYTHON}" scripts/export_dinov3.py --random-init --preset tiny --seed 1024 \
+    --output "${LIDARPR_LOOP_DATA}/dinov3_tiny.pt" >/dev/null
+data="${LIDARPR_LOOP_DATA}/relocalization_00"
+[[ -d "${data}/sequences/02" ]] || "${LIDARPR}" simulate "${CONFIG}" "${SETS[@]}" >/dev/null
+
+newest() { ls -td "${LIDARPR_OUTPUTS}/loop_relocalization_00"/*/ | head -n 1; }
+replay() {
+  "${LIDARPR}" loop "${CONFIG}" --optimize --set loop.policy.verification.asynchronous=false \
+    "$@" "${SETS[@]}" >/dev/null
+  newest
+}
+
+"${LIDARPR}" loop calibrate "${CONFIG}" --sequence 00 --set describer=scan_context \
+  --set loop.policy.radius_gate=false --set "loop.threshold_file=${data}/scan_context_threshold.json" \
+  "${SETS[@]}" >/dev/null
+sc_threshold=$("${PYTHON}" -c "import json,sys; print(json.load(open(sys.argv[1]))['threshold'])" \
+  "${data}/scan_context_threshold.json")
+
+rows=()
+for describer in model scan_context; do
+  chosen=()
+  [[ ${describer} == scan_context ]] &&
+    chosen=(--set describer=scan_context --set "loop.policy.threshold=${sc_threshold}")
+  map_run=$(replay --sequence 00 --save-map "${chosen[@]}")
+  for session in 01 02; do
+    run=$(replay --sequence "${session}" --map "${map_run}map" --relocalize "${chosen[@]}")
+    rows+=("${session} ${describer} ${map_run} ${run}")
+  done
+done
+
+"${PYTHON}" - "${rows[@]}" <<'PY'
+import json, sys
+def load(run):
+    return json.load(open(run + "metrics.json"))
+names = {"01": "01 (another lane)", "02": "02 (reverse, opposite lane)"}
+table, cost = [], []
+for row in sys.argv[1:]:
+    session, describer, map_run, run = row.split()
+    a, m = load(map_run), load(run)
+    r, g = m["relocalization"], m["pose_graph"]
+    at = r.get("located_at")
+    located = (f"{at['distance_driven_m']:.0f} m (frame {at['frame_id']}, "
+               f"{'right' if at['correct'] else 'WRONG'})") if at else "never"
+    in_map = g["optimized"].get("ate_in_map_frame_m")
+    table.append(
+        f"| {names[session]} | {describer} | {m['threshold']:.4f} | {located} | "
+        f"{r['scans_with_map_place']} / {r['scans']} | {r['correctly_relocalized']} "
+        f"({100 * r['share_correct_of_scans_with_map_place']:.1f} %) | "
+        f"{r['false_relocalizations']} | {g['closures_to_loaded_map']} / {g['closures']} | "
+        f"{g['wrong_closures']} | {g['odometry']['ate_aligned_m']:.2f} | "
+        f"{g['optimized']['ate_aligned_m']:.2f} | "
+        f"{'-' if in_map is None else f'{in_map:.2f}'} | "
+        f"{a['pose_graph']['optimized']['ate_aligned_m']:.2f} |")
+    lt = m["latency"]["total"]
+    cost.append(f"| {names[session]} | {describer} | {lt['p50_ms']:.1f} / {lt['p95_ms']:.1f} / "
+                f"{lt['max_ms']:.1f} | {m['scans_per_second']:.1f} |")
+print("| session | describer | threshold | located after (frame, right?) | scans with a map place "
+      "within 5 m | correctly relocalised (of those) | false relocalisations | closures to the map "
+      "/ all | wrong closures | odometry ATE aligned [m] | merged ATE aligned [m] | merged ATE in "
+      "the map's frame [m] | map session's optimised ATE [m] |")
+print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+print("\n".join(table))
+print()
+print("| session | describer | per scan (verification inside) p50 / p95 / max [ms] | scans/s |")
+print("|---|---|---:|---:|")
+print("\n".join(cost))
+PY

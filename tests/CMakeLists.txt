@@ -80,6 +80,7 @@ lidarpr_add_test(sim
 # The command-line front end, driven as a user would (exit codes, messages).
 lidarpr_add_test(cli
   cli/cli_test.cpp
+  cli/column_rerank_cli_test.cpp
   cli/dataset_stats_cli_test.cpp
   cli/distributed_test.cpp
   cli/experiments_test.cpp
@@ -112,6 +113,7 @@ endif()
 lidarpr_add_test(projection
   projection/cache_cli_test.cpp
   projection/cache_test.cpp
+  projection/column_alignment_test.cpp
   projection/curvature_test.cpp
   projection/nearest_neighbours_test.cpp
   projection/preprocess_test.cpp
@@ -149,9 +151,10 @@ lidarpr_add_test(eval
   eval/cli_eval_test.cpp
   eval/evaluate_test.cpp
   eval/metrics_test.cpp
+  eval/rerank_test.cpp
   eval/retrieval_test.cpp
   eval/trajectory_error_test.cpp
-  LIBS lidarpr::eval faiss ${OpenCV_LIBS} GTest::gmock)
+  LIBS lidarpr::eval lidarpr::projection faiss ${OpenCV_LIBS} GTest::gmock)
 target_include_directories(test_eval PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 if(LIDARPR_WITH_OPENCV)  # the plots are decoded again with OpenCV
   target_sources(test_eval PRIVATE eval/plot_test.cpp)

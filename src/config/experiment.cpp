@@ -17,6 +17,7 @@
 #include "config/schemas/pose_graph_schema.h"
 #include "config/schemas/pretrain_schema.h"
 #include "config/schemas/projection_schema.h"
+#include "config/schemas/rerank_schema.h"
 #include "config/schemas/run_schema.h"
 #include "config/schemas/scan_context_schema.h"
 #include "config/schemas/sim_schema.h"
@@ -58,6 +59,9 @@ struct SchemaOf<ExperimentConfig> {
     f.add("model", &ExperimentConfig::model, "DINOv3 backbone, LoRA adapters and descriptor head");
     f.add("scan_context", &ExperimentConfig::scan_context,
           "Scan Context baseline (describer: scan_context), the original's defaults");
+    f.add("rerank", &ExperimentConfig::rerank,
+          "the place model's candidates re-ranked by the column-aligned distance of their range "
+          "or polar images (evaluation of banks that carry the signatures)");
     f.add("train", &ExperimentConfig::train,
           "trainer: tuples, mining, AdamW groups, schedule, validation");
     f.add("pretrain", &ExperimentConfig::pretrain,
@@ -134,6 +138,7 @@ describe::DescribeSettings describe_settings(const ExperimentConfig& config) {
   settings.describer = config.describer;
   settings.model = config.model;
   settings.scan_context = config.scan_context;
+  settings.rerank = config.rerank;
   settings.model_projection = config.train.data.projection;
   settings.head_init_frames = config.train.head_init_frames;
   settings.model_keys = render_keys(config, {"seed", "model.input_channels", "model.lora",

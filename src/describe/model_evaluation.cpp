@@ -28,6 +28,10 @@ std::string mismatch(const bank::DescriptorBank& stored, const bank::DescriptorB
   }
   if (a.dataset != b.dataset || a.sequence != b.sequence) return "it holds another sequence";
   if (a.normalized != b.normalized) return "its normalisation differs from eval.normalize";
+  if (stored.rerank.kind != expected.rerank.kind ||
+      stored.rerank.parameters != expected.rerank.parameters) {
+    return "its re-ranking data differ from the settings' (rerank)";
+  }
   if (stored.frame_ids != expected.frame_ids) return "its frame ids differ from the sequence's";
   if (stored.timestamps != expected.timestamps) return "its timestamps differ from the sequence's";
   for (std::size_t i = 0; i < stored.poses.size(); ++i) {

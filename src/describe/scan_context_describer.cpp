@@ -37,6 +37,15 @@ bank::DescriptorBank ScanContextDescriber::frames_with_meta(const data::Sequence
   bank.meta.dataset = data::format_name(settings_.dataset.format);
   bank.meta.sequence = name;
   bank.meta.normalizable = false;
+  // Its re-ranking (the values come with the description): what a stored bank must match.
+  const auto& c = settings_.scan_context;
+  bank.rerank.kind = "scan_context";
+  bank.rerank.parameters = {{"rings", c.rings},
+                            {"sectors", c.sectors},
+                            {"max_radius_m", c.max_radius_m},
+                            {"lidar_height_m", c.lidar_height_m},
+                            {"search_ratio", c.search_ratio},
+                            {"candidates", c.candidates}};
   return bank;
 }
 
@@ -47,13 +56,6 @@ bank::DescriptorBank ScanContextDescriber::describe(const std::string& name, Pur
   const std::size_t n = sequence->size();
   const auto width = static_cast<std::size_t>(c.rings) * static_cast<std::size_t>(c.sectors);
   bank.descriptors = bank::DescriptorMatrix(n, static_cast<std::size_t>(c.rings));
-  bank.rerank.kind = "scan_context";
-  bank.rerank.parameters = {{"rings", c.rings},
-                            {"sectors", c.sectors},
-                            {"max_radius_m", c.max_radius_m},
-                            {"lidar_height_m", c.lidar_height_m},
-                            {"search_ratio", c.search_ratio},
-                            {"candidates", c.candidates}};
   bank.rerank.width = width;
   bank.rerank.values.assign(n * width, 0.0f);
   ProgressBar bar("scan context " + sequence->id(), n, settings_.output.progress);

@@ -18,6 +18,7 @@
 #include "model/place_model.h"
 #include "projection/cache_builder.h"
 #include "projection/cache_key.h"
+#include "projection/column_alignment.h"
 #include "projection/sequence_source.h"
 
 namespace lidarpr::describe {
@@ -134,10 +135,52 @@ const std::string& SequenceDescriber::checkpoint_checksum() const {
   return impl_->checksum;
 }
 
+namespace {
+
+/// The column-shift re-ranking `settings` ask for, its kind and parameters (no values); empty
+/// when rerank.enabled is off.
+bank::RerankData column_rerank_of(const DescribeSettings& settings,
+                                  projection::ProjectionKind kind) {
+  bank::RerankData data;
+  const auto& r = settings.rerank;
+  if (!r.enabled) return data;
+  if (kind != projection::ProjectionKind::kRange && kind != projection::ProjectionKind::kPolar) {
+    fail(
+        "rerank.enabled: the column shift searches the yaw on the columns of an image whose "
+        "columns are azimuth (range, polar), not {}: describe with --projection range or polar, "
+        "or set rerank.enabled false",
+        projection::projection_name(kind));
+  }
+  projection::check_column_alignment(r.alignment(), "rerank");
+  data.kind = "column_shift";
+  data.parameters = {{"sectors", r.sectors}, {"bands", r.bands}, {"candidates", r.candidates}};
+  return data;
+}
+
+/// Each frame's column signature (projection/column_alignment.h) from its cached tensor.
+void add_column_signatures(bank::RerankData& data, const projection::ProjectionCache& cache,
+                           const projection::ColumnAlignmentConfig& alignment) {
+  const auto [channels, height, width] = cache.shape();
+  data.width = projection::column_signature_size(alignment, channels);
+  data.values.reserve(cache.size() * data.width);
+  std::vector<float> tensor;
+  for (std::size_t i = 0; i < cache.size(); ++i) {
+    tensor = cache.read(i);
+    const auto signature =
+        with_context(fmt::format("cache {} frame {}", cache.path().string(), i), [&] {
+          return projection::column_signature(tensor.data(), channels, height, width, alignment);
+        });
+    data.values.insert(data.values.end(), signature.begin(), signature.end());
+  }
+}
+
+}  // namespace
+
 bank::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpose purpose) const {
   const DescribeSettings& settings = impl_->settings;
   bank::DescriptorBank bank = frames_bank(*open_for_description(settings, name, purpose));
   bank.meta = impl_->bank_meta(describer_name(), name);
+  bank.rerank = column_rerank_of(settings, impl_->kind);
   bank.meta.normalized = settings.eval.normalize;
   return bank;
 }
@@ -174,11 +217,17 @@ bank::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   bank::DescriptorBank frames = frames_bank(*sequence);
   bank::BankMeta meta = impl_->bank_meta(describer_name(), name);
 
+  bank::RerankData rerank = column_rerank_of(settings, impl_->kind);  // refused before describing
   ModelDescriber describer(impl_->model, cache, meta.describer);
-  return bank::describe_bank(describer, std::move(frames.poses), std::move(frames.timestamps),
-                             std::move(frames.frame_ids), std::move(meta),
-                             static_cast<std::size_t>(std::max(1, settings.eval.batch_size)),
-                             settings.eval.normalize, settings.output.progress, impl_->share);
+  bank::DescriptorBank bank = bank::describe_bank(
+      describer, std::move(frames.poses), std::move(frames.timestamps), std::move(frames.frame_ids),
+      std::move(meta), static_cast<std::size_t>(std::max(1, settings.eval.batch_size)),
+      settings.eval.normalize, settings.output.progress, impl_->share);
+  if (!rerank.empty()) {
+    add_column_signatures(rerank, cache, settings.rerank.alignment());
+    bank.rerank = std::move(rerank);
+  }
+  return bank;
 }
 
 void SequenceDescriber::share_work(bank::DescribeShare share) {

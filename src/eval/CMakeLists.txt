@@ -14,7 +14,7 @@ add_library(lidarpr_eval STATIC
   trajectory_error.cpp)
 target_link_libraries(lidarpr_eval
   PUBLIC lidarpr::bank lidarpr::core lidarpr::data Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE lidarpr::scancontext faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
+  PRIVATE lidarpr::scancontext lidarpr::projection faiss OpenMP::OpenMP_CXX ${OpenCV_LIBS})
 target_include_directories(lidarpr_eval SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 lidarpr_set_warnings(lidarpr_eval)
 add_library(lidarpr::eval ALIAS lidarpr_eval)

@@ -1,6 +1,7 @@
 #include "eval/rerank.h"
 
 #include "core/error.h"
+#include "projection/column_alignment.h"
 #include "scancontext/scan_context.h"
 
 namespace lidarpr::eval {
@@ -46,6 +47,45 @@ class ScanContextReranker : public Reranker {
   scancontext::ScanContextConfig config_;
 };
 
+/// Column shift: rerank.values holds each frame's column signature of its range or polar
+/// image (projection/column_alignment.h).
+class ColumnShiftReranker : public Reranker {
+ public:
+  ColumnShiftReranker(const bank::DescriptorBank& queries, const bank::DescriptorBank& database)
+      : queries_(queries.rerank), database_(database.rerank) {
+    config_.sectors = static_cast<int>(queries_.parameter("sectors"));
+    config_.bands = static_cast<int>(queries_.parameter("bands"));
+    candidates_ = static_cast<std::size_t>(queries_.parameter("candidates"));
+    projection::check_column_alignment(config_, "the banks' column_shift re-ranking");
+    const std::size_t per_channel = projection::column_signature_size(config_, 1);
+    if (queries_.width != database_.width || queries_.width == 0 ||
+        queries_.width % per_channel != 0) {
+      fail(
+          "column-shift re-ranking data of width {} and {}, expected equal multiples of "
+          "sectors x bands = {}",
+          queries_.width, database_.width, per_channel);
+    }
+    channels_ = static_cast<int>(queries_.width / per_channel);
+    if (candidates_ < 1) fail("column-shift re-ranking with {} candidates", candidates_);
+  }
+
+  std::size_t candidates() const override { return candidates_; }
+
+  float distance(std::size_t query, std::size_t candidate) const override {
+    return projection::align_columns(queries_.values.data() + query * queries_.width,
+                                     database_.values.data() + candidate * database_.width, config_,
+                                     channels_)
+        .distance;
+  }
+
+ private:
+  const bank::RerankData& queries_;
+  const bank::RerankData& database_;
+  projection::ColumnAlignmentConfig config_;
+  std::size_t candidates_ = 0;
+  int channels_ = 0;
+};
+
 }  // namespace
 
 std::unique_ptr<Reranker> make_reranker(const bank::DescriptorBank& queries,
@@ -67,8 +107,13 @@ std::unique_ptr<Reranker> make_reranker(const bank::DescriptorBank& queries,
   if (queries.rerank.kind == "scan_context") {
     return std::make_unique<ScanContextReranker>(queries, database);
   }
-  fail("unknown re-ranking kind '{}' in the banks' meta.json (this lidarpr knows scan_context)",
-       queries.rerank.kind);
+  if (queries.rerank.kind == "column_shift") {
+    return std::make_unique<ColumnShiftReranker>(queries, database);
+  }
+  fail(
+      "unknown re-ranking kind '{}' in the banks' meta.json (this lidarpr knows scan_context and "
+      "column_shift)",
+      queries.rerank.kind);
 }
 
 }  // namespace lidarpr::eval

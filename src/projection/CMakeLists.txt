@@ -7,6 +7,7 @@ add_library(lidarpr_projection STATIC
   cache_key.cpp
   curvature.cpp
   half.cpp
+  column_alignment.cpp
   image_ops.cpp
   names.cpp
   nearest_neighbours.cpp

@@ -1,0 +1,147 @@
+// Yaw by column shift (projection/column_alignment.h): a scan turned by a known yaw, and the
+// 17 real KITTI 00 loop pairs of ../shared against their reference yaw.
+#include "projection/column_alignment.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "core/error.h"
+#include "core/rng.h"
+#include "data/sensor_model.h"
+#include "projection/cache_key.h"
+#include "projection/pipeline.h"
+#include "support/error_matchers.h"
+#include "support/kitti_loop_pairs.h"
+#include "support/test_support.h"
+
+namespace lidarpr::projection {
+namespace {
+
+using ::testing::HasSubstr;
+
+double yaw_of(const Eigen::Isometry3d& T) {
+  return std::atan2(T.linear()(1, 0), T.linear()(0, 0)) * 180.0 / M_PI;
+}
+
+double angle_error(double a, double b) {
+  return std::abs(std::remainder(a - b, 360.0));
+}
+
+/// The scan as the same sensor turned by `yaw_deg` sees it: its points rotated by -yaw, so
+/// that the turned scan's pose in the original's frame has that yaw.
+data::Scan turned(const data::Scan& scan, double yaw_deg) {
+  data::Scan out = scan;
+  const double c = std::cos(-yaw_deg * M_PI / 180.0), s = std::sin(-yaw_deg * M_PI / 180.0);
+  for (auto& p : out.points) {
+    const float x = p.x, y = p.y;
+    p.x = static_cast<float>(c * x - s * y);
+    p.y = static_cast<float>(s * x + c * y);
+  }
+  return out;
+}
+
+struct Signed {
+  std::vector<float> signature;
+  int channels = 0;
+};
+
+Signed signature_of(const data::Scan& scan, ProjectionKind kind, const ColumnAlignmentConfig& c) {
+  ProjectionConfig projection;
+  projection.polar.extent = Extent::kFixed;
+  const ScanProjector projector(PreprocessConfig{}, only_enabled(projection, kind),
+                                data::sensor_model_preset("hdl64e"));
+  const Image image = projector.project(scan).front();
+  return {column_signature(image.data.data(), image.channels, image.height, image.width, c),
+          image.channels};
+}
+
+TEST(ColumnAlignment, ShiftedColumnsAlignAtTheirShift) {
+  // A random 3 x 8 x 120 image and the same with its columns rolled by 14 (7 sectors of 60).
+  Rng rng(5);
+  const int C = 3, H = 8, W = 120;
+  std::vector<float> image(static_cast<std::size_t>(C * H * W)), rolled(image.size());
+  for (auto& v : image) v = static_cast<float>(rng.uniform(0, 1));
+  for (int c = 0; c < C; ++c) {
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        rolled[(c * H + y) * W + (x + 14) % W] = image[(c * H + y) * W + x];
+      }
+    }
+  }
+  const ColumnAlignmentConfig config;
+  const auto a = column_signature(image.data(), C, H, W, config);
+  const auto b = column_signature(rolled.data(), C, H, W, config);
+  ASSERT_EQ(a.size(), column_signature_size(config, C));
+  const auto aligned = align_columns(a.data(), b.data(), config, C);
+  EXPECT_EQ(aligned.shift, 7);
+  EXPECT_NEAR(aligned.distance, 0.0f, 1e-5f);
+  EXPECT_EQ(align_columns(a.data(), a.data(), config, C).shift, 0);
+  EXPECT_EQ(align_columns(b.data(), a.data(), config, C).shift, 60 - 7);
+  EXPECT_EQ(shift_to_yaw_deg(7, config, ProjectionKind::kPolar), 42.0);
+  EXPECT_EQ(shift_to_yaw_deg(7, config, ProjectionKind::kRange), -42.0);
+  EXPECT_EQ(shift_to_yaw_deg(30, config, ProjectionKind::kRange), 180.0);
+  EXPECT_THAT(
+      [&] { shift_to_yaw_deg(1, config, ProjectionKind::kBev); },
+      lidarpr::testing::ThrowsError(HasSubstr("columns are azimuth (range, polar), not bev")));
+  EXPECT_THAT([&] { column_signature(image.data(), C, H, 30, config); },
+              lidarpr::testing::ThrowsError(HasSubstr("60 sectors")));
+  ColumnAlignmentConfig zero;
+  zero.bands = 0;
+  EXPECT_THAT([&] { check_column_alignment(zero, "rerank"); },
+              lidarpr::testing::ThrowsError(HasSubstr("rerank.bands: got 0")));
+}
+
+TEST(ColumnAlignment, ATurnedScanGivesItsYawOnRangeAndPolarImages) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
+  ASSERT_FALSE(pairs.empty());
+  const ColumnAlignmentConfig config;
+  for (const ProjectionKind kind : {ProjectionKind::kRange, ProjectionKind::kPolar}) {
+    const auto original = signature_of(pairs[0].candidate, kind, config);
+    for (const double yaw : {30.0, -90.0, 180.0, 3.0}) {
+      const auto query = signature_of(turned(pairs[0].candidate, yaw), kind, config);
+      const auto a = align_columns(query.signature.data(), original.signature.data(), config,
+                                   original.channels);
+      // Half a sector (3 deg) of quantisation.
+      EXPECT_LE(angle_error(shift_to_yaw_deg(a.shift, config, kind), yaw), 3.0 + 1e-9)
+          << projection_kind_names().name(kind) << " " << yaw;
+      EXPECT_LT(a.distance, 0.1f) << projection_kind_names().name(kind) << " " << yaw;
+    }
+  }
+}
+
+// On the 17 real loop pairs (0.4-4.4 m apart, -31 to +4 deg of yaw): the range and the
+// (fixed-extent) polar image's columns give the yaw as Scan Context's shift does (within
+// 3.07 deg, tests/scancontext).
+TEST(ColumnAlignment, TheShiftGivesTheYawOfTheRealLoopPairs) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
+  ASSERT_EQ(pairs.size(), 17u);
+  const ColumnAlignmentConfig config;
+  for (const ProjectionKind kind : {ProjectionKind::kRange, ProjectionKind::kPolar}) {
+    double worst = 0;
+    for (const auto& pair : pairs) {
+      const auto q = signature_of(pair.query, kind, config);
+      const auto c = signature_of(pair.candidate, kind, config);
+      const auto a = align_columns(q.signature.data(), c.signature.data(), config, c.channels);
+      const double estimate = shift_to_yaw_deg(a.shift, config, kind);
+      const double error = angle_error(estimate, yaw_of(pair.reference));
+      std::printf(
+          "%s %s-%s: reference %.2f deg, column shift %.1f deg, error %.2f, distance %.3f\n",
+          projection_kind_names().name(kind).c_str(), pair.candidate_frame.c_str(),
+          pair.query_frame.c_str(), yaw_of(pair.reference), estimate, error, a.distance);
+      worst = std::max(worst, error);
+    }
+    std::printf("%s: largest error %.2f deg\n", projection_kind_names().name(kind).c_str(), worst);
+    // Measured: range 5.52 deg (its 6-degree sectors and what the 0.4-4.4 m between the
+    // pairs' scans turns the near structures by), polar 2.93 deg.
+    EXPECT_LE(worst, kind == ProjectionKind::kRange ? 6.0 : 3.5)
+        << projection_kind_names().name(kind);
+  }
+}
+
+}  // namespace
+}  // namespace lidarpr::projection

@@ -144,13 +144,7 @@ bank::RerankData column_rerank_of(const DescribeSettings& settings,
   bank::RerankData data;
   const auto& r = settings.rerank;
   if (!r.enabled) return data;
-  if (kind != projection::ProjectionKind::kRange && kind != projection::ProjectionKind::kPolar) {
-    fail(
-        "rerank.enabled: the column shift searches the yaw on the columns of an image whose "
-        "columns are azimuth (range, polar), not {}: describe with --projection range or polar, "
-        "or set rerank.enabled false",
-        projection::projection_name(kind));
-  }
+  projection::require_azimuth_columns(kind, "rerank.enabled");
   projection::check_column_alignment(r.alignment(), "rerank");
   data.kind = "column_shift";
   data.parameters = {{"sectors", r.sectors}, {"bands", r.bands}, {"candidates", r.candidates}};

@@ -666,6 +666,7 @@ std::unique_ptr<recognition::ScanDescriber> model_describer(const ExperimentConf
   options.checkpoint = checkpoint;
   options.seed = config.seed;
   options.sensor = sensor;
+  options.rerank = config.rerank;
   auto describer = std::make_unique<recognition::ModelScanDescriber>(options);
   if (describer->head_needs_initialization()) {
     fail(

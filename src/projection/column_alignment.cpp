@@ -12,6 +12,12 @@ void check_column_alignment(const ColumnAlignmentConfig& config, const char* key
   if (config.bands < 1) fail("{}.bands: got {}, expected >= 1", key, config.bands);
 }
 
+void require_azimuth_columns(ProjectionKind kind, const char* key) {
+  if (kind == ProjectionKind::kRange || kind == ProjectionKind::kPolar) return;
+  fail("{}: a yaw by column shift needs an image whose columns are azimuth (range, polar), not {}",
+       key, projection_kind_names().name(kind));
+}
+
 std::size_t column_signature_size(const ColumnAlignmentConfig& config, int channels) {
   return static_cast<std::size_t>(config.sectors) * static_cast<std::size_t>(channels) *
          static_cast<std::size_t>(config.bands);
@@ -109,21 +115,9 @@ ColumnAlignment align_columns(const float* query, const float* candidate,
 }
 
 double shift_to_yaw_deg(int shift, const ColumnAlignmentConfig& config, ProjectionKind kind) {
-  double sign = 0;
-  switch (kind) {
-    case ProjectionKind::kPolar:  // column grows with the azimuth
-      sign = 1;
-      break;
-    case ProjectionKind::kRange:  // column = (1 - azimuth / pi) W / 2
-      sign = -1;
-      break;
-    case ProjectionKind::kBev:
-    case ProjectionKind::kFront:
-      fail(
-          "a yaw by column shift needs an image whose columns are azimuth (range, polar), "
-          "not {}",
-          projection_kind_names().name(kind));
-  }
+  require_azimuth_columns(kind, "shift_to_yaw_deg");
+  // Polar: the column grows with the azimuth; range: column = (1 - azimuth / pi) W / 2.
+  const double sign = kind == ProjectionKind::kPolar ? 1.0 : -1.0;
   const double yaw = sign * 360.0 * shift / config.sectors;
   const double wrapped = std::remainder(yaw, 360.0);
   return wrapped == -180.0 ? 180.0 : wrapped;

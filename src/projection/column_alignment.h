@@ -40,6 +40,10 @@ struct ColumnRerankConfig {
 /// Throws lidarpr::Error naming the key (prefix `key`) for sectors or bands below 1.
 void check_column_alignment(const ColumnAlignmentConfig& config, const char* key);
 
+/// Throws lidarpr::Error naming `key` when the columns of `kind` images are not azimuth (bev,
+/// front): a yaw by column shift needs range or polar images.
+void require_azimuth_columns(ProjectionKind kind, const char* key);
+
 /// Values of one signature: sectors x channels x bands.
 std::size_t column_signature_size(const ColumnAlignmentConfig& config, int channels);
 

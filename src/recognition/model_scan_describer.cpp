@@ -29,6 +29,7 @@ struct ModelScanDescriber::Impl {
   projection::ScanProjector projector;
   model::PlaceModel model;
   DescriberIdentity identity;
+  bank::RerankData reranking;  ///< Column shift's kind, parameters and width; empty: off
 
   explicit Impl(const ModelDescriberOptions& o)
       : options(o),
@@ -77,6 +78,16 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
       fmt::format("dinov3-{}-{}{}", m.model.head_kind(), projection::projection_name(options.kind),
                   options.checkpoint.empty() ? "-untrained" : "");
   m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
+  if (options.rerank.enabled) {
+    projection::require_azimuth_columns(options.kind, "rerank.enabled");
+    projection::check_column_alignment(options.rerank.alignment(), "rerank");
+    m.reranking.kind = "column_shift";
+    m.reranking.parameters = {{"sectors", options.rerank.sectors},
+                              {"bands", options.rerank.bands},
+                              {"candidates", options.rerank.candidates}};
+    m.reranking.width = projection::column_signature_size(options.rerank.alignment(),
+                                                          static_cast<int>(spec.channels.size()));
+  }
 }
 
 ModelScanDescriber::~ModelScanDescriber() = default;
@@ -90,6 +101,11 @@ bool ModelScanDescriber::head_needs_initialization() const {
 }
 
 std::vector<float> ModelScanDescriber::describe(const data::Scan& scan, StageTimes* times) {
+  return describe_image(scan, times, nullptr);
+}
+
+std::vector<float> ModelScanDescriber::describe_image(const data::Scan& scan, StageTimes* times,
+                                                      projection::Image* kept) {
   auto& m = *impl_;
   if (m.model.head_needs_initialization()) {
     fail(
@@ -114,7 +130,35 @@ std::vector<float> ModelScanDescriber::describe(const data::Scan& scan, StageTim
   m.model.describe_into(image.data.data(), 1, image.channels, image.height, image.width,
                         descriptor.data(), /*l2_normalize=*/false);
   if (times != nullptr) times->describe_ms += milliseconds_since(start);
+  if (kept != nullptr) *kept = std::move(image);
   return descriptor;
+}
+
+bank::RerankData ModelScanDescriber::reranking() const {
+  return impl_->reranking;
+}
+
+std::vector<float> ModelScanDescriber::describe_with_row(const data::Scan& scan, StageTimes* times,
+                                                         std::vector<float>& row) {
+  row.clear();
+  if (impl_->reranking.empty()) return describe(scan, times);
+  projection::Image image;
+  auto descriptor = describe_image(scan, times, &image);
+  // The image as the cache stores it: the row a bank exported with the same settings holds.
+  row = projection::column_signature(image.data.data(), image.channels, image.height, image.width,
+                                     impl_->options.rerank.alignment());
+  return descriptor;
+}
+
+PlaceComparison ModelScanDescriber::compare(const float* query_row,
+                                            const float* candidate_row) const {
+  const auto& m = *impl_;
+  if (m.reranking.empty()) return ScanDescriber::compare(query_row, candidate_row);
+  const auto alignment = m.options.rerank.alignment();
+  const int channels =
+      static_cast<int>(m.reranking.width / projection::column_signature_size(alignment, 1));
+  const auto aligned = projection::align_columns(query_row, candidate_row, alignment, channels);
+  return {aligned.distance, projection::shift_to_yaw_deg(aligned.shift, alignment, m.options.kind)};
 }
 
 void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {

@@ -12,6 +12,7 @@
 
 #include "data/sensor_model.h"
 #include "model/model_config.h"
+#include "projection/column_alignment.h"
 #include "projection/projection_config.h"
 #include "projection/types.h"
 #include "recognition/scan_describer.h"
@@ -32,6 +33,10 @@ struct ModelDescriberOptions {
   std::filesystem::path checkpoint;
   std::uint64_t seed = 1024;  ///< The experiment's seed (LoRA A and the head's init draws)
   data::SensorModel sensor;   ///< Beam table of the range and front views
+  /// Re-ranking by column shift (range and polar only): each place keeps its image's column
+  /// signature, candidates are re-ranked by the aligned distance and get its shift as the
+  /// yaw (projection/column_alignment.h), as in `lidarpr eval` with rerank.enabled.
+  projection::ColumnRerankConfig rerank;
 };
 
 class ModelScanDescriber : public ScanDescriber {
@@ -44,6 +49,13 @@ class ModelScanDescriber : public ScanDescriber {
 
   const DescriberIdentity& identity() const override;
   std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr) override;
+  /// With options.rerank.enabled: kind column_shift, its sectors, bands and candidates, a row
+  /// of sectors x channels x bands (those of a bank exported with the same settings).
+  bank::RerankData reranking() const override;
+  std::vector<float> describe_with_row(const data::Scan& scan, StageTimes* times,
+                                       std::vector<float>& row) override;
+  /// The column-aligned distance, its shift as the query's yaw in the candidate's frame.
+  PlaceComparison compare(const float* query_row, const float* candidate_row) const override;
 
   /// Untrained NetVLAD: k-means over patch features of `scans` (e.g. the first scans of a
   /// session), seeded by the options' seed. Throws for a head that needs no initialisation.
@@ -51,6 +63,10 @@ class ModelScanDescriber : public ScanDescriber {
   bool head_needs_initialization() const;
 
  private:
+  /// describe(), keeping the scan's image (rounded like the cache) in `kept` when given.
+  std::vector<float> describe_image(const data::Scan& scan, StageTimes* times,
+                                    projection::Image* kept);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };

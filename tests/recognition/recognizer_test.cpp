@@ -115,6 +115,80 @@ TEST(PlaceRecognizer, ProcessGatesCandidatesAndIsDeterministic) {
   EXPECT_GT(runs[0].decisions[20].times.describe_ms, 0.0);
 }
 
+/// The tiny model over 32 x 64 fixed-extent polar images, re-ranked by column shift.
+ModelDescriberOptions column_shift_options(const std::filesystem::path& backbone) {
+  ModelDescriberOptions options = describer_options(backbone);
+  options.kind = projection::ProjectionKind::kPolar;
+  options.projection.polar.height = 32;
+  options.projection.polar.width = 64;
+  options.projection.polar.extent = projection::Extent::kFixed;
+  options.projection.polar.max_radius = 40.0;
+  options.rerank.enabled = true;
+  return options;
+}
+
+TEST(ModelScanDescriber, ColumnShiftReRanksTheCandidatesAndGivesTheirYaw) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  const auto& frames = simulation().sessions()[0].frames;
+  ModelScanDescriber probe(column_shift_options(backbone));
+  const auto reranking = probe.reranking();
+  EXPECT_EQ(reranking.kind, "column_shift");
+  EXPECT_EQ(reranking.width, 60u * 3 * 4);
+  // Frame 19 (frame 4's second-lap twin) seen by a sensor turned 120 degrees: its row
+  // aligns with frame 4's at that yaw.
+  data::Scan turned = simulation().scan(0, 19);
+  const double c = std::cos(-120.0 * M_PI / 180.0), s = std::sin(-120.0 * M_PI / 180.0);
+  for (auto& p : turned.points) {
+    const float x = p.x, y = p.y;
+    p.x = static_cast<float>(c * x - s * y);
+    p.y = static_cast<float>(s * x + c * y);
+  }
+  std::vector<float> twin_row, turned_row;
+  probe.describe_with_row(simulation().scan(0, 4), nullptr, twin_row);
+  probe.describe_with_row(turned, nullptr, turned_row);
+  ASSERT_EQ(twin_row.size(), reranking.width);
+  const auto comparison = probe.compare(turned_row.data(), twin_row.data());
+  ASSERT_TRUE(comparison.yaw_deg);
+  EXPECT_LE(std::abs(std::remainder(*comparison.yaw_deg - 120.0, 360.0)), 9.0)
+      << *comparison.yaw_deg;  // half a sector, and frame 19 is not exactly at frame 4
+  // In the recognizer: the first lap as the map; the turned scan without a pose estimate
+  // finds its twin by the aligned distance, and verification starts from that yaw.
+  LoopPolicy policy;
+  policy.exclude_recent_s = 0;
+  policy.threshold = 2.0;
+  policy.top_k = 3;
+  policy.verification.method = VerificationMethod::kFastGicp;
+  policy.verification.voxel_size_m = 0.3;
+  policy.verification.asynchronous = false;
+  PlaceRecognizer recognizer(std::make_unique<ModelScanDescriber>(column_shift_options(backbone)),
+                             policy);
+  for (std::size_t i = 0; i < 15; ++i) {
+    recognizer.add(simulation().scan(0, i), frames[i].T_world_sensor, frames[i].time);
+  }
+  const auto d = recognizer.process(turned, std::nullopt, 100.0);
+  ASSERT_TRUE(d.candidate);
+  ASSERT_TRUE(d.candidate->yaw_deg);
+  EXPECT_LE(d.candidate->descriptor_distance, 2.0f);  // the aligned distance, in [0, 2]
+  EXPECT_TRUE(d.accepted) << d.reason;
+  EXPECT_EQ(d.registrations, 1);  // from the column yaw at once
+  ASSERT_TRUE(d.verification);
+  Eigen::Isometry3d turn = Eigen::Isometry3d::Identity();
+  turn.linear() =
+      Eigen::AngleAxisd(120.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const auto [meters, degrees] =
+      pose_error(d.verification->T_candidate_query,
+                 frames[static_cast<std::size_t>(d.candidate->id)].T_world_sensor.inverse() *
+                     frames[19].T_world_sensor * turn);
+  EXPECT_LT(meters, 0.5);
+  EXPECT_LT(degrees, 2.0);
+  // A BEV model cannot: its columns are not azimuth.
+  ModelDescriberOptions bev = describer_options(backbone);
+  bev.rerank.enabled = true;
+  EXPECT_THAT(lidarpr::testing::message_of([&] { ModelScanDescriber describer(bev); }),
+              HasSubstr("rerank.enabled: a yaw by column shift needs an image whose columns are "
+                        "azimuth (range, polar), not bev"));
+}
+
 TEST(PlaceRecognizer, SaveAndLoadGiveIdenticalAnswers) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir dir;

@@ -4,8 +4,9 @@
 # sessions, another lane (01) and a reverse drive in the opposite lane (02), are replayed
 # against it with their pose estimates in their own frame (`lidarpr loop --map <map>
 # --relocalize`): matched against the whole map until the first verified match gives the
-# transform between the frames, then gated in the map's frame. Tiny random-init backbone,
-# untrained, beside Scan Context.
+# transform between the frames, then gated in the map's frame. Session 03 (reverse, on the
+# map's line) is the validation session Scan Context's threshold is calibrated on. Tiny
+# random-init backbone, untrained, beside Scan Context.
 #   bash scripts/loop_relocalization_benchmark.sh
 experiment: loop_relocalization_${LIDARPR_TRAJECTORY:-00}
 seed: 1024
@@ -23,10 +24,11 @@ simulation:
     - {name: "00", change: 0.1}
     - {name: "01", lateral_offset: 3.5, change: 0.3}
     - {name: "02", reverse: true, change: 0.3}
+    - {name: "03", reverse: true, lateral_offset: 3.5, change: 0.3}
 dataset:
   format: kitti
   root: ${LIDARPR_LOOP_DATA:-data/loop_kitti}/relocalization_${LIDARPR_TRAJECTORY:-00}
-  sequences: ["00", "01", "02"]
+  sequences: ["00", "01", "02", "03"]
   sensor: {model: hdl64e}
 preprocess:
   curvature: {method: fast, k: 16}

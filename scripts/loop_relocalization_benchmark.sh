@@ -6,10 +6,11 @@
 # map with their pose estimates in their own frame (`--relocalize`): where each was located,
 # how many of its scans relocalised correctly (relative pose within 1 m and 2 deg of the
 # truth) and falsely, and the merged trajectory's ATE in the map's frame. The tiny
-# random-init backbone and Scan Context side by side; Scan Context's threshold is calibrated
-# on the map's own session 00 (no radius gate, no verification, precision 0.99), not on the
-# sessions it relocalises. Verification inside process(): every candidate verified, a run
-# repeatable.
+# random-init backbone (its threshold set by hand, as in configs/loop_kitti_trajectory.yaml)
+# and Scan Context side by side; Scan Context's threshold is calibrated on the validation
+# session 03 (reverse, on the map's line) replayed against its map (no radius gate, no
+# verification, precision 0.99), not on the sessions it relocalises. Verification inside
+# process(): every candidate verified, a run repeatable.
 #   bash scripts/loop_relocalization_benchmark.sh [-- extra --set overrides]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -27,7 +28,7 @@ mkdir -p "${LIDARPR_LOOP_DATA}"
   "${PYTHON}" scripts/export_dinov3.py --random-init --preset tiny --seed 1024 \
     --output "${LIDARPR_LOOP_DATA}/dinov3_tiny.pt" >/dev/null
 data="${LIDARPR_LOOP_DATA}/relocalization_00"
-[[ -d "${data}/sequences/02" ]] || "${LIDARPR}" simulate "${CONFIG}" "${SETS[@]}" >/dev/null
+[[ -d "${data}/sequences/03" ]] || "${LIDARPR}" simulate "${CONFIG}" "${SETS[@]}" >/dev/null
 
 newest() { ls -td "${LIDARPR_OUTPUTS}/loop_relocalization_00"/*/ | head -n 1; }
 replay() {
@@ -36,18 +37,25 @@ replay() {
   newest
 }
 
-"${LIDARPR}" loop calibrate "${CONFIG}" --sequence 00 --set describer=scan_context \
-  --set loop.policy.radius_gate=false --set "loop.threshold_file=${data}/scan_context_threshold.json" \
-  "${SETS[@]}" >/dev/null
-sc_threshold=$("${PYTHON}" -c "import json,sys; print(json.load(open(sys.argv[1]))['threshold'])" \
-  "${data}/scan_context_threshold.json")
+# Scan Context's threshold at loop.calibration's default (precision 0.99) on session 03:
+# replayed alone, for the map session's own closures; against the map, for relocalisation.
+calibrate() {
+  "${LIDARPR}" loop calibrate "${CONFIG}" --sequence 03 --set describer=scan_context \
+    --set loop.policy.radius_gate=false --set "loop.threshold_file=${data}/sc_threshold.json" \
+    "$@" "${SETS[@]}" >/dev/null
+  "${PYTHON}" -c "import json,sys; print(json.load(open(sys.argv[1]))['threshold'])" \
+    "${data}/sc_threshold.json"
+}
 
 rows=()
 for describer in model scan_context; do
   chosen=()
   [[ ${describer} == scan_context ]] &&
-    chosen=(--set describer=scan_context --set "loop.policy.threshold=${sc_threshold}")
+    chosen=(--set describer=scan_context --set "loop.policy.threshold=$(calibrate)")
   map_run=$(replay --sequence 00 --save-map "${chosen[@]}")
+  [[ ${describer} == scan_context ]] &&
+    chosen=(--set describer=scan_context
+      --set "loop.policy.threshold=$(calibrate --map "${map_run}map")")
   for session in 01 02; do
     run=$(replay --sequence "${session}" --map "${map_run}map" --relocalize "${chosen[@]}")
     rows+=("${session} ${describer} ${map_run} ${run}")

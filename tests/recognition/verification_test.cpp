@@ -14,6 +14,9 @@
 #include "core/atomic_file.h"
 #include "core/build_features.h"
 #include "core/rng.h"
+#include "projection/cache_key.h"
+#include "projection/column_alignment.h"
+#include "projection/pipeline.h"
 #include "recognition/geometric_verification.h"
 #include "recognition/gicp.h"
 #include "recognition/place_recognizer.h"
@@ -123,6 +126,44 @@ TEST(FastGicp, VerifiesEveryRealPairFromScanContextsYawAlone) {
     EXPECT_TRUE(result.accepted) << pairs[k].name << " from yaw " << yaw;
     EXPECT_LT(error.translation_m, 0.1) << pairs[k].name;
     EXPECT_LT(error.yaw_deg, 0.35) << pairs[k].name;
+  }
+}
+
+// The same from the column shift of the range and the polar image (projection/column_alignment.h,
+// within 5.5 and 2.9 deg of these pairs' yaw): the yaw a range or polar model gives with
+// rerank.enabled.
+TEST(FastGicp, VerifiesEveryRealPairFromTheColumnShiftsYawAlone) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto raw = lidarpr::testing::read_kitti_loop_pairs(shared);
+  const auto& pairs = prepared_pairs(shared);
+  const projection::ColumnAlignmentConfig alignment;
+  for (const auto kind : {projection::ProjectionKind::kRange, projection::ProjectionKind::kPolar}) {
+    projection::ProjectionConfig config;
+    config.polar.extent = projection::Extent::kFixed;
+    const projection::ScanProjector projector({}, projection::only_enabled(config, kind),
+                                              data::sensor_model_preset("hdl64e"));
+    const auto signature = [&](const data::Scan& scan) {
+      const auto image = projector.project(scan).front();
+      return projection::column_signature(image.data.data(), image.channels, image.height,
+                                          image.width, alignment);
+    };
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto q = signature(raw[k].query), c = signature(raw[k].candidate);
+      const int channels =
+          static_cast<int>(q.size() / projection::column_signature_size(alignment, 1));
+      const double yaw = projection::shift_to_yaw_deg(
+          projection::align_columns(q.data(), c.data(), alignment, channels).shift, alignment,
+          kind);
+      Eigen::Isometry3d guess = Eigen::Isometry3d::Identity();
+      guess.linear() =
+          Eigen::AngleAxisd(yaw * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+      const auto result = verify(pairs[k].query, pairs[k].candidate, guess, fast_gicp());
+      const auto error = planar_error(result.T_candidate_query, pairs[k].reference);
+      const auto name = projection::projection_name(kind);
+      EXPECT_TRUE(result.accepted) << name << " " << pairs[k].name << " from yaw " << yaw;
+      EXPECT_LT(error.translation_m, 0.1) << name << " " << pairs[k].name;
+      EXPECT_LT(error.yaw_deg, 0.35) << name << " " << pairs[k].name;
+    }
   }
 }
 

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Column-shift re-ranking of the place model (docs/benchmarks.md, "Column-shift re-ranking"):
+# Re-ranking of the place model by its image's layout (docs/benchmarks.md, "Column-shift
+# re-ranking and yaw"): the column shift of range and polar images, the rotation of BEV ones;
 # on the quickstart's held-out pairs (queries 01 against databases 03, reversed, and 05, the
-# same way), Recall@1 of the range and polar models (random backbone, pretrained untrained,
+# same way), Recall@1 of the BEV, range and polar models (random backbone, pretrained untrained,
 # LoRA-trained) without and with `rerank.enabled`, beside Scan Context. Needs a finished
 # quickstart (bash scripts/quickstart.sh): its caches, checkpoints and banks are reused.
 #   bash scripts/column_rerank_benchmark.sh [-- extra --set overrides, e.g. rerank.candidates=20]
@@ -26,7 +27,7 @@ recall() {  # bank folder of the queries, of the database -> Recall@1
 
 echo "| projection | backbone | 01 vs 03 (reversed): without | with | 01 vs 05 (same way): without | with |"
 echo "|---|---|---:|---:|---:|---:|"
-for projection in polar range; do
+for projection in bev polar range; do
   run=$(ls -td "${LIDARPR_OUTPUTS}/quickstart_train_${projection}"/*/ | head -n 1)
   for head in random untrained trained; do
     chosen=()

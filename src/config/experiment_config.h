@@ -14,8 +14,8 @@
 #include "eval/eval_config.h"
 #include "model/model_config.h"
 #include "posegraph/pose_graph_config.h"
-#include "projection/column_alignment.h"
 #include "projection/projection_config.h"
+#include "projection/yaw_alignment.h"
 #include "recognition/loop_config.h"
 #include "scancontext/scan_context.h"
 #include "sim/sim_config.h"
@@ -35,7 +35,7 @@ struct ExperimentConfig {
   DescriberKind describer = DescriberKind::kModel;  ///< The place model, or Scan Context
   model::ModelConfig model;                         ///< Backbone, LoRA and descriptor head
   scancontext::ScanContextConfig scan_context;      ///< The Scan Context baseline
-  projection::ColumnRerankConfig rerank;  ///< The model's candidates re-ranked by column shift
+  projection::RerankConfig rerank;   ///< The model's candidates re-ranked by their images' layout
   train::TrainConfig train;          ///< Tuples, mining, optimiser, checkpoints of `lidarpr train`
   sim::SimulationConfig simulation;  ///< Synthetic datasets written by `lidarpr simulate`
   RunConfig run;                     ///< Stages of `lidarpr run` and their shared outputs

@@ -12,8 +12,8 @@
 #include "describe/describer_kind.h"
 #include "eval/eval_config.h"
 #include "model/model_config.h"
-#include "projection/column_alignment.h"
 #include "projection/projection_config.h"
+#include "projection/yaw_alignment.h"
 #include "scancontext/scan_context.h"
 
 namespace lidarpr::describe {
@@ -27,7 +27,7 @@ struct DescribeSettings {
   DescriberKind describer = DescriberKind::kModel;  ///< `describer`
   model::ModelConfig model;                         ///< `model`
   scancontext::ScanContextConfig scan_context;      ///< `scan_context`
-  projection::ColumnRerankConfig rerank;            ///< `rerank`
+  projection::RerankConfig rerank;                  ///< `rerank`
   /// `train.data.projection`: the projection the model is fed when no other is named.
   std::string model_projection = "bev";
   /// `train.head_init_frames`: frames whose patch features initialise an untrained NetVLAD.

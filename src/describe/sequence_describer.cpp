@@ -18,8 +18,8 @@
 #include "model/place_model.h"
 #include "projection/cache_builder.h"
 #include "projection/cache_key.h"
-#include "projection/column_alignment.h"
 #include "projection/sequence_source.h"
+#include "projection/yaw_alignment.h"
 
 namespace lidarpr::describe {
 namespace fs = std::filesystem;
@@ -137,32 +137,29 @@ const std::string& SequenceDescriber::checkpoint_checksum() const {
 
 namespace {
 
-/// The column-shift re-ranking `settings` ask for, its kind and parameters (no values); empty
-/// when rerank.enabled is off.
-bank::RerankData column_rerank_of(const DescribeSettings& settings,
-                                  projection::ProjectionKind kind) {
+/// The re-ranking `settings` ask for (projection/yaw_alignment.h), its kind and parameters
+/// (no values); empty when rerank.enabled is off.
+bank::RerankData rerank_of(const DescribeSettings& settings, projection::ProjectionKind kind) {
   bank::RerankData data;
-  const auto& r = settings.rerank;
-  if (!r.enabled) return data;
-  projection::require_azimuth_columns(kind, "rerank.enabled");
-  projection::check_column_alignment(r.alignment(), "rerank");
-  data.kind = "column_shift";
-  data.parameters = {{"sectors", r.sectors}, {"bands", r.bands}, {"candidates", r.candidates}};
+  if (!settings.rerank.enabled) return data;
+  data.kind = projection::rerank_kind(kind, "rerank.enabled");
+  data.parameters = projection::rerank_parameters(data.kind, settings.rerank);
   return data;
 }
 
-/// Each frame's column signature (projection/column_alignment.h) from its cached tensor.
-void add_column_signatures(bank::RerankData& data, const projection::ProjectionCache& cache,
-                           const projection::ColumnAlignmentConfig& alignment) {
+/// Each frame's signature from its cached tensor.
+void add_signatures(bank::RerankData& data, const projection::ProjectionCache& cache,
+                    const projection::RerankConfig& config) {
   const auto [channels, height, width] = cache.shape();
-  data.width = projection::column_signature_size(alignment, channels);
+  data.width = projection::rerank_width(data.kind, config, channels);
   data.values.reserve(cache.size() * data.width);
   std::vector<float> tensor;
   for (std::size_t i = 0; i < cache.size(); ++i) {
     tensor = cache.read(i);
     const auto signature =
         with_context(fmt::format("cache {} frame {}", cache.path().string(), i), [&] {
-          return projection::column_signature(tensor.data(), channels, height, width, alignment);
+          return projection::rerank_signature(data.kind, config, tensor.data(), channels, height,
+                                              width);
         });
     data.values.insert(data.values.end(), signature.begin(), signature.end());
   }
@@ -174,7 +171,7 @@ bank::DescriptorBank SequenceDescriber::frames_of(const std::string& name, Purpo
   const DescribeSettings& settings = impl_->settings;
   bank::DescriptorBank bank = frames_bank(*open_for_description(settings, name, purpose));
   bank.meta = impl_->bank_meta(describer_name(), name);
-  bank.rerank = column_rerank_of(settings, impl_->kind);
+  bank.rerank = rerank_of(settings, impl_->kind);
   bank.meta.normalized = settings.eval.normalize;
   return bank;
 }
@@ -211,14 +208,14 @@ bank::DescriptorBank SequenceDescriber::describe(const std::string& name, Purpos
   bank::DescriptorBank frames = frames_bank(*sequence);
   bank::BankMeta meta = impl_->bank_meta(describer_name(), name);
 
-  bank::RerankData rerank = column_rerank_of(settings, impl_->kind);  // refused before describing
+  bank::RerankData rerank = rerank_of(settings, impl_->kind);  // refused before describing
   ModelDescriber describer(impl_->model, cache, meta.describer);
   bank::DescriptorBank bank = bank::describe_bank(
       describer, std::move(frames.poses), std::move(frames.timestamps), std::move(frames.frame_ids),
       std::move(meta), static_cast<std::size_t>(std::max(1, settings.eval.batch_size)),
       settings.eval.normalize, settings.output.progress, impl_->share);
   if (!rerank.empty()) {
-    add_column_signatures(rerank, cache, settings.rerank.alignment());
+    add_signatures(rerank, cache, settings.rerank);
     bank.rerank = std::move(rerank);
   }
   return bank;

@@ -1,7 +1,7 @@
 #include "eval/rerank.h"
 
 #include "core/error.h"
-#include "projection/column_alignment.h"
+#include "projection/yaw_alignment.h"
 #include "scancontext/scan_context.h"
 
 namespace lidarpr::eval {
@@ -47,42 +47,38 @@ class ScanContextReranker : public Reranker {
   scancontext::ScanContextConfig config_;
 };
 
-/// Column shift: rerank.values holds each frame's column signature of its range or polar
-/// image (projection/column_alignment.h).
-class ColumnShiftReranker : public Reranker {
+/// A place model's layout (column_shift, bev_rotation): rerank.values holds each frame's
+/// signature of its image (projection/yaw_alignment.h).
+class LayoutReranker : public Reranker {
  public:
-  ColumnShiftReranker(const bank::DescriptorBank& queries, const bank::DescriptorBank& database)
+  LayoutReranker(const bank::DescriptorBank& queries, const bank::DescriptorBank& database)
       : queries_(queries.rerank), database_(database.rerank) {
-    config_.sectors = static_cast<int>(queries_.parameter("sectors"));
-    config_.bands = static_cast<int>(queries_.parameter("bands"));
-    candidates_ = static_cast<std::size_t>(queries_.parameter("candidates"));
-    projection::check_column_alignment(config_, "the banks' column_shift re-ranking");
-    const std::size_t per_channel = projection::column_signature_size(config_, 1);
-    if (queries_.width != database_.width || queries_.width == 0 ||
-        queries_.width % per_channel != 0) {
-      fail(
-          "column-shift re-ranking data of width {} and {}, expected equal multiples of "
-          "sectors x bands = {}",
-          queries_.width, database_.width, per_channel);
+    const std::string what = "the banks' " + queries_.kind + " re-ranking";
+    config_ = projection::rerank_config(
+        queries_.kind, [&](const std::string& name) { return queries_.parameter(name); },
+        what.c_str());
+    if (queries_.width != database_.width) {
+      fail("{} re-ranking data of width {} and {}: describe both banks with the same settings",
+           queries_.kind, queries_.width, database_.width);
     }
-    channels_ = static_cast<int>(queries_.width / per_channel);
-    if (candidates_ < 1) fail("column-shift re-ranking with {} candidates", candidates_);
+    channels_ = projection::rerank_channels(queries_.kind, config_, queries_.width);
   }
 
-  std::size_t candidates() const override { return candidates_; }
+  std::size_t candidates() const override { return static_cast<std::size_t>(config_.candidates); }
 
   float distance(std::size_t query, std::size_t candidate) const override {
-    return projection::align_columns(queries_.values.data() + query * queries_.width,
-                                     database_.values.data() + candidate * database_.width, config_,
-                                     channels_)
+    // The distance does not depend on how a shift reads as a yaw (the projection).
+    return projection::align_rows(queries_.kind, config_,
+                                  queries_.values.data() + query * queries_.width,
+                                  database_.values.data() + candidate * database_.width, channels_,
+                                  projection::ProjectionKind::kPolar)
         .distance;
   }
 
  private:
   const bank::RerankData& queries_;
   const bank::RerankData& database_;
-  projection::ColumnAlignmentConfig config_;
-  std::size_t candidates_ = 0;
+  projection::RerankConfig config_;
   int channels_ = 0;
 };
 
@@ -107,12 +103,12 @@ std::unique_ptr<Reranker> make_reranker(const bank::DescriptorBank& queries,
   if (queries.rerank.kind == "scan_context") {
     return std::make_unique<ScanContextReranker>(queries, database);
   }
-  if (queries.rerank.kind == "column_shift") {
-    return std::make_unique<ColumnShiftReranker>(queries, database);
+  if (queries.rerank.kind == "column_shift" || queries.rerank.kind == "bev_rotation") {
+    return std::make_unique<LayoutReranker>(queries, database);
   }
   fail(
-      "unknown re-ranking kind '{}' in the banks' meta.json (this lidarpr knows scan_context and "
-      "column_shift)",
+      "unknown re-ranking kind '{}' in the banks' meta.json (this lidarpr knows scan_context, "
+      "column_shift and bev_rotation)",
       queries.rerank.kind);
 }
 

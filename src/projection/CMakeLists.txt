@@ -7,7 +7,9 @@ add_library(lidarpr_projection STATIC
   cache_key.cpp
   curvature.cpp
   half.cpp
+  bev_rotation.cpp
   column_alignment.cpp
+  yaw_alignment.cpp
   image_ops.cpp
   names.cpp
   nearest_neighbours.cpp

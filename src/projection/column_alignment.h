@@ -27,16 +27,6 @@ struct ColumnAlignmentConfig {
   int bands = 4;     ///< Row bands per sector; at most the image's height
 };
 
-/// YAML `rerank`: a place model's candidates re-ranked by the column-aligned distance of
-/// their projections (range or polar), as Scan Context re-ranks its ring-key candidates.
-struct ColumnRerankConfig {
-  bool enabled = false;
-  int sectors = 60;
-  int bands = 4;
-  int candidates = 10;  ///< Nearest descriptors re-ranked per query
-  ColumnAlignmentConfig alignment() const { return {sectors, bands}; }
-};
-
 /// Throws lidarpr::Error naming the key (prefix `key`) for sectors or bands below 1.
 void check_column_alignment(const ColumnAlignmentConfig& config, const char* key);
 

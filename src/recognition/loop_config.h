@@ -24,8 +24,8 @@ enum class VerificationMethod {
 /// exist and are trusted: the drift the policy allows since the candidate (drift_per_m
 /// times the distance travelled) is within max_correspondence_m, the basin of the
 /// registration. Otherwise (a long loop, no estimates) the translation is unknown: it starts
-/// at zero translation with the describer's yaw (Scan Context's shift, a range or polar
-/// model's column shift) when it gives one,
+/// at zero translation with the describer's yaw (Scan Context's shift, a place model's
+/// alignment with rerank.enabled) when it gives one,
 /// else with the estimates' relative rotation, then, when that fails and the budget allows,
 /// with no rotation either; without estimates (another session not yet located) and
 /// without a yaw, with no rotation, then turned 180 degrees (a reverse revisit). After

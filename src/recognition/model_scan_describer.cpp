@@ -79,14 +79,21 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
                   options.checkpoint.empty() ? "-untrained" : "");
   m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
   if (options.rerank.enabled) {
-    projection::require_azimuth_columns(options.kind, "rerank.enabled");
-    projection::check_column_alignment(options.rerank.alignment(), "rerank");
-    m.reranking.kind = "column_shift";
-    m.reranking.parameters = {{"sectors", options.rerank.sectors},
-                              {"bands", options.rerank.bands},
-                              {"candidates", options.rerank.candidates}};
-    m.reranking.width = projection::column_signature_size(options.rerank.alignment(),
-                                                          static_cast<int>(spec.channels.size()));
+    m.reranking.kind = projection::rerank_kind(options.kind, "rerank.enabled");
+    // Checked as a bank's would be.
+    const auto parameters = projection::rerank_parameters(m.reranking.kind, options.rerank);
+    projection::rerank_config(
+        m.reranking.kind,
+        [&](const std::string& name) {
+          for (const auto& [key, value] : parameters) {
+            if (key == name) return value;
+          }
+          return 0.0;
+        },
+        "rerank");
+    m.reranking.parameters = parameters;
+    m.reranking.width = projection::rerank_width(m.reranking.kind, options.rerank,
+                                                 static_cast<int>(spec.channels.size()));
   }
 }
 
@@ -145,8 +152,8 @@ std::vector<float> ModelScanDescriber::describe_with_row(const data::Scan& scan,
   projection::Image image;
   auto descriptor = describe_image(scan, times, &image);
   // The image as the cache stores it: the row a bank exported with the same settings holds.
-  row = projection::column_signature(image.data.data(), image.channels, image.height, image.width,
-                                     impl_->options.rerank.alignment());
+  row = projection::rerank_signature(impl_->reranking.kind, impl_->options.rerank,
+                                     image.data.data(), image.channels, image.height, image.width);
   return descriptor;
 }
 
@@ -154,11 +161,11 @@ PlaceComparison ModelScanDescriber::compare(const float* query_row,
                                             const float* candidate_row) const {
   const auto& m = *impl_;
   if (m.reranking.empty()) return ScanDescriber::compare(query_row, candidate_row);
-  const auto alignment = m.options.rerank.alignment();
   const int channels =
-      static_cast<int>(m.reranking.width / projection::column_signature_size(alignment, 1));
-  const auto aligned = projection::align_columns(query_row, candidate_row, alignment, channels);
-  return {aligned.distance, projection::shift_to_yaw_deg(aligned.shift, alignment, m.options.kind)};
+      projection::rerank_channels(m.reranking.kind, m.options.rerank, m.reranking.width);
+  const auto aligned = projection::align_rows(m.reranking.kind, m.options.rerank, query_row,
+                                              candidate_row, channels, m.options.kind);
+  return {aligned.distance, aligned.yaw_deg};
 }
 
 void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {

@@ -12,9 +12,9 @@
 
 #include "data/sensor_model.h"
 #include "model/model_config.h"
-#include "projection/column_alignment.h"
 #include "projection/projection_config.h"
 #include "projection/types.h"
+#include "projection/yaw_alignment.h"
 #include "recognition/scan_describer.h"
 
 namespace lidarpr::recognition {
@@ -33,10 +33,11 @@ struct ModelDescriberOptions {
   std::filesystem::path checkpoint;
   std::uint64_t seed = 1024;  ///< The experiment's seed (LoRA A and the head's init draws)
   data::SensorModel sensor;   ///< Beam table of the range and front views
-  /// Re-ranking by column shift (range and polar only): each place keeps its image's column
-  /// signature, candidates are re-ranked by the aligned distance and get its shift as the
-  /// yaw (projection/column_alignment.h), as in `lidarpr eval` with rerank.enabled.
-  projection::ColumnRerankConfig rerank;
+  /// Re-ranking by the image's layout (projection/yaw_alignment.h: the column shift of range
+  /// and polar images, the rotation search of BEV ones): each place keeps its image's
+  /// signature, candidates are re-ranked by the aligned distance and get its yaw, as in
+  /// `lidarpr eval` with rerank.enabled.
+  projection::RerankConfig rerank;
 };
 
 class ModelScanDescriber : public ScanDescriber {
@@ -49,12 +50,12 @@ class ModelScanDescriber : public ScanDescriber {
 
   const DescriberIdentity& identity() const override;
   std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr) override;
-  /// With options.rerank.enabled: kind column_shift, its sectors, bands and candidates, a row
-  /// of sectors x channels x bands (those of a bank exported with the same settings).
+  /// With options.rerank.enabled: the kind of its projection (column_shift, bev_rotation), its
+  /// parameters and row width (those of a bank exported with the same settings).
   bank::RerankData reranking() const override;
   std::vector<float> describe_with_row(const data::Scan& scan, StageTimes* times,
                                        std::vector<float>& row) override;
-  /// The column-aligned distance, its shift as the query's yaw in the candidate's frame.
+  /// The aligned distance, and the yaw of the alignment as the query's in the candidate's frame.
   PlaceComparison compare(const float* query_row, const float* candidate_row) const override;
 
   /// Untrained NetVLAD: k-means over patch features of `scans` (e.g. the first scans of a

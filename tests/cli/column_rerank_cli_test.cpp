@@ -65,12 +65,23 @@ eval: {{regime: map, map: {{exclude_seconds: 3.0}}}}
   // The second lap revisits the first, the same way: the aligned columns find it.
   EXPECT_GT(metrics["recall_at"]["1"].get<double>(), 0.5) << metrics.dump(2);
 
-  // BEV columns are not azimuth: refused before anything is described.
+  // A BEV model's banks carry its rotation signatures; the front view is refused before
+  // anything is described (its image does not turn with the yaw).
   result = testing::run_lidarpr(fmt::format("export '{}' --sequence 00 --projection bev --out '{}'",
                                             file.string(), (work / "bev").string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(
+      nlohmann::json::parse(testing::read_text(work / "bev" / "meta.json"))["reranker"]["kind"],
+      "bev_rotation");
+  result = testing::run_lidarpr(
+      fmt::format("eval '{}' --bank '{}'", file.string(), (work / "bev").string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  result = testing::run_lidarpr(fmt::format(
+      "export '{}' --sequence 00 --projection front --set model.input_channels=3 --out '{}'",
+      file.string(), (work / "front").string()));
   EXPECT_EQ(result.exit_code, 1) << result.output;
-  EXPECT_THAT(result.output, HasSubstr("columns are azimuth (range, polar), not bev"));
-  EXPECT_FALSE(fs::exists(work / "bev"));
+  EXPECT_THAT(result.output, HasSubstr("columns are azimuth (range, polar), not front"));
+  EXPECT_FALSE(fs::exists(work / "front"));
 }
 
 }  // namespace

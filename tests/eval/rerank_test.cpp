@@ -126,8 +126,13 @@ TEST(ColumnShiftRerank, BanksReRankedDifferentlyOrDamagedAreRefused) {
               lidarpr::testing::ThrowsError(HasSubstr("re-ranked differently")));
   add_rows(queries = testing::make_bank({}), images, config, 10);
   queries.rerank.width = 7;
-  EXPECT_THAT([&] { make_reranker(queries, database); },
-              lidarpr::testing::ThrowsError(HasSubstr("column-shift re-ranking data of width 7")));
+  EXPECT_THAT(
+      [&] { make_reranker(queries, database); },
+      lidarpr::testing::ThrowsError(HasSubstr("column_shift re-ranking data of width 7 and 480")));
+  database.rerank.width = 7;  // equal but no row width of 60 sectors x 4 bands per channel
+  EXPECT_THAT(
+      [&] { make_reranker(queries, database); },
+      lidarpr::testing::ThrowsError(HasSubstr("rows of width 7, expected a multiple of 240")));
 }
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "data/sensor_model.h"
 #include "projection/cache_key.h"
 #include "projection/pipeline.h"
+#include "projection/yaw_alignment.h"
 #include "support/error_matchers.h"
 #include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
@@ -43,19 +44,23 @@ data::Scan turned(const data::Scan& scan, double yaw_deg) {
   return out;
 }
 
-struct Signed {
-  std::vector<float> signature;
+/// The layout signature of `kind` (yaw_alignment.h) of the scan's default image (fixed extents).
+struct Layout {
+  std::string kind;
+  std::vector<float> row;
   int channels = 0;
 };
-
-Signed signature_of(const data::Scan& scan, ProjectionKind kind, const ColumnAlignmentConfig& c) {
+Layout layout_of(const data::Scan& scan, ProjectionKind kind, const RerankConfig& config) {
   ProjectionConfig projection;
   projection.polar.extent = Extent::kFixed;
+  projection.bev.extent = Extent::kFixed;
   const ScanProjector projector(PreprocessConfig{}, only_enabled(projection, kind),
                                 data::sensor_model_preset("hdl64e"));
   const Image image = projector.project(scan).front();
-  return {column_signature(image.data.data(), image.channels, image.height, image.width, c),
-          image.channels};
+  Layout out{rerank_kind(kind, "rerank.enabled"), {}, image.channels};
+  out.row = rerank_signature(out.kind, config, image.data.data(), image.channels, image.height,
+                             image.width);
+  return out;
 }
 
 TEST(ColumnAlignment, ShiftedColumnsAlignAtTheirShift) {
@@ -98,13 +103,14 @@ TEST(ColumnAlignment, ATurnedScanGivesItsYawOnRangeAndPolarImages) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
   ASSERT_FALSE(pairs.empty());
-  const ColumnAlignmentConfig config;
+  const RerankConfig rerank;
+  const ColumnAlignmentConfig config = rerank.columns();
   for (const ProjectionKind kind : {ProjectionKind::kRange, ProjectionKind::kPolar}) {
-    const auto original = signature_of(pairs[0].candidate, kind, config);
+    const auto original = layout_of(pairs[0].candidate, kind, rerank);
     for (const double yaw : {30.0, -90.0, 180.0, 3.0}) {
-      const auto query = signature_of(turned(pairs[0].candidate, yaw), kind, config);
-      const auto a = align_columns(query.signature.data(), original.signature.data(), config,
-                                   original.channels);
+      const auto query = layout_of(turned(pairs[0].candidate, yaw), kind, rerank);
+      const auto a =
+          align_columns(query.row.data(), original.row.data(), config, original.channels);
       // Half a sector (3 deg) of quantisation.
       EXPECT_LE(angle_error(shift_to_yaw_deg(a.shift, config, kind), yaw), 3.0 + 1e-9)
           << projection_kind_names().name(kind) << " " << yaw;
@@ -120,13 +126,14 @@ TEST(ColumnAlignment, TheShiftGivesTheYawOfTheRealLoopPairs) {
   LIDARPR_REQUIRE_SHARED(shared);
   const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
   ASSERT_EQ(pairs.size(), 17u);
-  const ColumnAlignmentConfig config;
+  const RerankConfig rerank;
+  const ColumnAlignmentConfig config = rerank.columns();
   for (const ProjectionKind kind : {ProjectionKind::kRange, ProjectionKind::kPolar}) {
     double worst = 0;
     for (const auto& pair : pairs) {
-      const auto q = signature_of(pair.query, kind, config);
-      const auto c = signature_of(pair.candidate, kind, config);
-      const auto a = align_columns(q.signature.data(), c.signature.data(), config, c.channels);
+      const auto q = layout_of(pair.query, kind, rerank);
+      const auto c = layout_of(pair.candidate, kind, rerank);
+      const auto a = align_columns(q.row.data(), c.row.data(), config, c.channels);
       const double estimate = shift_to_yaw_deg(a.shift, config, kind);
       const double error = angle_error(estimate, yaw_of(pair.reference));
       std::printf(
@@ -141,6 +148,51 @@ TEST(ColumnAlignment, TheShiftGivesTheYawOfTheRealLoopPairs) {
     EXPECT_LE(worst, kind == ProjectionKind::kRange ? 6.0 : 3.5)
         << projection_kind_names().name(kind);
   }
+}
+
+TEST(BevRotation, ATurnedScanGivesItsYaw) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
+  ASSERT_FALSE(pairs.empty());
+  const RerankConfig config;
+  const auto original = layout_of(pairs[0].candidate, ProjectionKind::kBev, config);
+  EXPECT_EQ(original.kind, "bev_rotation");
+  ASSERT_EQ(original.row.size(), rerank_width(original.kind, config, original.channels));
+  for (const double yaw : {30.0, -90.0, 180.0, 120.0}) {
+    const auto query = layout_of(turned(pairs[0].candidate, yaw), ProjectionKind::kBev, config);
+    const auto a = align_rows(original.kind, config, query.row.data(), original.row.data(),
+                              original.channels, ProjectionKind::kBev);
+    // Half a step (5 deg) of the search.
+    EXPECT_LE(angle_error(a.yaw_deg, yaw), 5.0 + 1e-9) << yaw;
+    // Quarter turns map cells onto cells; other yaws resample 16 x 16 cells (nearest).
+    EXPECT_LT(a.distance, std::fmod(yaw + 360.0, 90.0) == 0 ? 0.05f : 0.3f) << yaw;
+  }
+  EXPECT_THAT([&] { rerank_kind(ProjectionKind::kFront, "rerank.enabled"); },
+              lidarpr::testing::ThrowsError(HasSubstr("rerank.enabled: a yaw by column shift needs "
+                                                      "an image whose columns are azimuth (range, "
+                                                      "polar), not front")));
+}
+
+TEST(BevRotation, TheRotationGivesTheYawOfTheRealLoopPairs) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto pairs = lidarpr::testing::read_kitti_loop_pairs(shared);
+  ASSERT_EQ(pairs.size(), 17u);
+  const RerankConfig config;
+  double worst = 0;
+  for (const auto& pair : pairs) {
+    const auto q = layout_of(pair.query, ProjectionKind::kBev, config);
+    const auto c = layout_of(pair.candidate, ProjectionKind::kBev, config);
+    const auto a =
+        align_rows(q.kind, config, q.row.data(), c.row.data(), c.channels, ProjectionKind::kBev);
+    const double error = angle_error(a.yaw_deg, yaw_of(pair.reference));
+    std::printf("bev %s-%s: reference %.2f deg, rotation %.1f deg, error %.2f, distance %.3f\n",
+                pair.candidate_frame.c_str(), pair.query_frame.c_str(), yaw_of(pair.reference),
+                a.yaw_deg, error, a.distance);
+    worst = std::max(worst, error);
+  }
+  std::printf("bev: largest error %.2f deg\n", worst);
+  // Measured 9.52 deg: the search's 10-degree steps (half a step is 5) and 16 x 16 cells.
+  EXPECT_LE(worst, 10.0);
 }
 
 }  // namespace

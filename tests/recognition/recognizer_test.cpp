@@ -115,7 +115,8 @@ TEST(PlaceRecognizer, ProcessGatesCandidatesAndIsDeterministic) {
   EXPECT_GT(runs[0].decisions[20].times.describe_ms, 0.0);
 }
 
-/// The tiny model over 32 x 64 fixed-extent polar images, re-ranked by column shift.
+/// The tiny model over 32 x 64 fixed-extent polar images, re-ranked by column shift (and the
+/// BEV model of describer_options by rotation search).
 ModelDescriberOptions column_shift_options(const std::filesystem::path& backbone) {
   ModelDescriberOptions options = describer_options(backbone);
   options.kind = projection::ProjectionKind::kPolar;
@@ -181,12 +182,18 @@ TEST(ModelScanDescriber, ColumnShiftReRanksTheCandidatesAndGivesTheirYaw) {
                      frames[19].T_world_sensor * turn);
   EXPECT_LT(meters, 0.5);
   EXPECT_LT(degrees, 2.0);
-  // A BEV model cannot: its columns are not azimuth.
+  // A BEV model searches the rotation of its image instead.
   ModelDescriberOptions bev = describer_options(backbone);
   bev.rerank.enabled = true;
-  EXPECT_THAT(lidarpr::testing::message_of([&] { ModelScanDescriber describer(bev); }),
-              HasSubstr("rerank.enabled: a yaw by column shift needs an image whose columns are "
-                        "azimuth (range, polar), not bev"));
+  ModelScanDescriber bev_describer(bev);
+  EXPECT_EQ(bev_describer.reranking().kind, "bev_rotation");
+  std::vector<float> bev_twin, bev_turned;
+  bev_describer.describe_with_row(simulation().scan(0, 4), nullptr, bev_twin);
+  bev_describer.describe_with_row(turned, nullptr, bev_turned);
+  const auto bev_comparison = bev_describer.compare(bev_turned.data(), bev_twin.data());
+  ASSERT_TRUE(bev_comparison.yaw_deg);
+  EXPECT_LE(std::abs(std::remainder(*bev_comparison.yaw_deg - 120.0, 360.0)), 15.0)
+      << *bev_comparison.yaw_deg;
 }
 
 TEST(PlaceRecognizer, SaveAndLoadGiveIdenticalAnswers) {

@@ -1,0 +1,64 @@
+#pragma once
+/// \file
+/// A place model's re-ranking by the layout of its image, whatever the heading (YAML
+/// `rerank`): the column shift of range and polar images (column_alignment.h), the rotation
+/// search of BEV images (bev_rotation.h). One place for what describe (banks), eval (the
+/// reranker) and recognition (the online describer) share: the kind a projection gets, its
+/// parameters as banks store them, the signature of an image and the aligned comparison.
+
+#include <functional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "projection/bev_rotation.h"
+#include "projection/column_alignment.h"
+#include "projection/types.h"
+
+namespace lidarpr::projection {
+
+/// YAML `rerank`: a place model's candidates re-ranked by the aligned distance of their
+/// images, as Scan Context re-ranks its ring-key candidates.
+struct RerankConfig {
+  bool enabled = false;
+  int sectors = 60;     ///< column_shift: azimuth sectors
+  int bands = 4;        ///< column_shift: row bands per sector
+  int cells = 16;       ///< bev_rotation: cells along each side
+  int rotations = 36;   ///< bev_rotation: yaws searched
+  int candidates = 10;  ///< Nearest descriptors re-ranked per query
+  ColumnAlignmentConfig columns() const { return {sectors, bands}; }
+  BevRotationConfig bev() const { return {cells, rotations}; }
+};
+
+/// "column_shift" for range and polar images, "bev_rotation" for BEV; throws lidarpr::Error
+/// naming `key` for the front view (neither its columns nor its rows turn with the yaw).
+std::string rerank_kind(ProjectionKind kind, const char* key);
+
+/// The parameters a bank stores for `kind` (those that shape its rows, and candidates).
+std::vector<std::pair<std::string, double>> rerank_parameters(const std::string& kind,
+                                                              const RerankConfig& config);
+/// The settings of `kind` read back from a bank's parameters (`parameter(name)` throws for a
+/// missing one); checked, naming `what`.
+RerankConfig rerank_config(const std::string& kind,
+                           const std::function<double(const std::string&)>& parameter,
+                           const char* what);
+
+/// Floats per row of `kind` for images of `channels` channels.
+std::size_t rerank_width(const std::string& kind, const RerankConfig& config, int channels);
+/// The channels of rows `width` floats wide (throws when `width` is no row width of `kind`).
+int rerank_channels(const std::string& kind, const RerankConfig& config, std::size_t width);
+
+/// The row of a [channels, height, width] image.
+std::vector<float> rerank_signature(const std::string& kind, const RerankConfig& config,
+                                    const float* image, int channels, int height, int width);
+
+struct YawAlignment {
+  float distance = 2;  ///< [0, 2]
+  double yaw_deg = 0;  ///< The query's yaw in the candidate's frame, (-180, 180]
+};
+
+/// The aligned comparison of two rows of images of `projection`.
+YawAlignment align_rows(const std::string& kind, const RerankConfig& config, const float* query,
+                        const float* candidate, int channels, ProjectionKind projection);
+
+}  // namespace lidarpr::projection

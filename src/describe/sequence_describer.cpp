@@ -143,6 +143,7 @@ bank::RerankData rerank_of(const DescribeSettings& settings, projection::Project
   bank::RerankData data;
   if (!settings.rerank.enabled) return data;
   data.kind = projection::rerank_kind(kind, "rerank.enabled");
+  projection::check_rerank(data.kind, settings.rerank, "rerank");
   data.parameters = projection::rerank_parameters(data.kind, settings.rerank);
   return data;
 }

@@ -67,12 +67,9 @@ class LayoutReranker : public Reranker {
   std::size_t candidates() const override { return static_cast<std::size_t>(config_.candidates); }
 
   float distance(std::size_t query, std::size_t candidate) const override {
-    // The distance does not depend on how a shift reads as a yaw (the projection).
-    return projection::align_rows(queries_.kind, config_,
-                                  queries_.values.data() + query * queries_.width,
-                                  database_.values.data() + candidate * database_.width, channels_,
-                                  projection::ProjectionKind::kPolar)
-        .distance;
+    return projection::aligned_distance(
+        queries_.kind, config_, queries_.values.data() + query * queries_.width,
+        database_.values.data() + candidate * database_.width, channels_);
   }
 
  private:

@@ -31,22 +31,30 @@ std::vector<std::pair<std::string, double>> rerank_parameters(const std::string&
   return {{"cells", c.cells}, {"rotations", c.rotations}, {"candidates", c.candidates}};
 }
 
+void check_rerank(const std::string& kind, const RerankConfig& c, const char* key) {
+  require_known(kind);
+  if (c.candidates < 1) fail("{}.candidates: got {}, expected >= 1", key, c.candidates);
+  if (kind == kColumnShift) {
+    check_column_alignment(c.columns(), key);
+  } else {
+    check_bev_rotation(c.bev(), key);
+  }
+}
+
 RerankConfig rerank_config(const std::string& kind,
                            const std::function<double(const std::string&)>& parameter,
                            const char* what) {
   require_known(kind);
   RerankConfig c;
   c.candidates = static_cast<int>(parameter("candidates"));
-  if (c.candidates < 1) fail("{}: {} candidates, expected >= 1", what, c.candidates);
   if (kind == kColumnShift) {
     c.sectors = static_cast<int>(parameter("sectors"));
     c.bands = static_cast<int>(parameter("bands"));
-    check_column_alignment(c.columns(), what);
   } else {
     c.cells = static_cast<int>(parameter("cells"));
     c.rotations = static_cast<int>(parameter("rotations"));
-    check_bev_rotation(c.bev(), what);
   }
+  check_rerank(kind, c, what);
   return c;
 }
 
@@ -70,6 +78,14 @@ std::vector<float> rerank_signature(const std::string& kind, const RerankConfig&
   require_known(kind);
   return kind == kColumnShift ? column_signature(image, channels, height, width, config.columns())
                               : bev_signature(image, channels, height, width, config.bev());
+}
+
+float aligned_distance(const std::string& kind, const RerankConfig& config, const float* query,
+                       const float* candidate, int channels) {
+  require_known(kind);
+  return kind == kBevRotation
+             ? align_bev(query, candidate, config.bev(), channels).distance
+             : align_columns(query, candidate, config.columns(), channels).distance;
 }
 
 YawAlignment align_rows(const std::string& kind, const RerankConfig& config, const float* query,

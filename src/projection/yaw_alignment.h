@@ -37,6 +37,10 @@ std::string rerank_kind(ProjectionKind kind, const char* key);
 /// The parameters a bank stores for `kind` (those that shape its rows, and candidates).
 std::vector<std::pair<std::string, double>> rerank_parameters(const std::string& kind,
                                                               const RerankConfig& config);
+/// Throws lidarpr::Error naming the key (prefix `key`) when `config` cannot shape rows of
+/// `kind` (too few sectors, bands, cells, rotations or candidates).
+void check_rerank(const std::string& kind, const RerankConfig& config, const char* key);
+
 /// The settings of `kind` read back from a bank's parameters (`parameter(name)` throws for a
 /// missing one); checked, naming `what`.
 RerankConfig rerank_config(const std::string& kind,
@@ -57,7 +61,11 @@ struct YawAlignment {
   double yaw_deg = 0;  ///< The query's yaw in the candidate's frame, (-180, 180]
 };
 
-/// The aligned comparison of two rows of images of `projection`.
+/// The aligned distance of two rows (what ranks them; no yaw, so no projection needed).
+float aligned_distance(const std::string& kind, const RerankConfig& config, const float* query,
+                       const float* candidate, int channels);
+
+/// The aligned comparison of two rows of images of `projection`, with the yaw.
 YawAlignment align_rows(const std::string& kind, const RerankConfig& config, const float* query,
                         const float* candidate, int channels, ProjectionKind projection);
 

@@ -80,18 +80,8 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
   m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
   if (options.rerank.enabled) {
     m.reranking.kind = projection::rerank_kind(options.kind, "rerank.enabled");
-    // Checked as a bank's would be.
-    const auto parameters = projection::rerank_parameters(m.reranking.kind, options.rerank);
-    projection::rerank_config(
-        m.reranking.kind,
-        [&](const std::string& name) {
-          for (const auto& [key, value] : parameters) {
-            if (key == name) return value;
-          }
-          return 0.0;
-        },
-        "rerank");
-    m.reranking.parameters = parameters;
+    projection::check_rerank(m.reranking.kind, options.rerank, "rerank");
+    m.reranking.parameters = projection::rerank_parameters(m.reranking.kind, options.rerank);
     m.reranking.width = projection::rerank_width(m.reranking.kind, options.rerank,
                                                  static_cast<int>(spec.channels.size()));
   }

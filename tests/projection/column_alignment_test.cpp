@@ -17,6 +17,7 @@
 #include "support/error_matchers.h"
 #include "support/kitti_loop_pairs.h"
 #include "support/test_support.h"
+#include "support/turned_scan.h"
 
 namespace lidarpr::projection {
 namespace {
@@ -31,17 +32,8 @@ double angle_error(double a, double b) {
   return std::abs(std::remainder(a - b, 360.0));
 }
 
-/// The scan as the same sensor turned by `yaw_deg` sees it: its points rotated by -yaw, so
-/// that the turned scan's pose in the original's frame has that yaw.
 data::Scan turned(const data::Scan& scan, double yaw_deg) {
-  data::Scan out = scan;
-  const double c = std::cos(-yaw_deg * M_PI / 180.0), s = std::sin(-yaw_deg * M_PI / 180.0);
-  for (auto& p : out.points) {
-    const float x = p.x, y = p.y;
-    p.x = static_cast<float>(c * x - s * y);
-    p.y = static_cast<float>(s * x + c * y);
-  }
-  return out;
+  return lidarpr::testing::turned_scan(scan, yaw_deg);
 }
 
 /// The layout signature of `kind` (yaw_alignment.h) of the scan's default image (fixed extents).

@@ -21,6 +21,7 @@
 #include "support/pose_errors.h"
 #include "support/test_support.h"
 #include "support/tiny_world.h"
+#include "support/turned_scan.h"
 
 namespace lidarpr::recognition {
 namespace {
@@ -137,13 +138,7 @@ TEST(ModelScanDescriber, ColumnShiftReRanksTheCandidatesAndGivesTheirYaw) {
   EXPECT_EQ(reranking.width, 60u * 3 * 4);
   // Frame 19 (frame 4's second-lap twin) seen by a sensor turned 120 degrees: its row
   // aligns with frame 4's at that yaw.
-  data::Scan turned = simulation().scan(0, 19);
-  const double c = std::cos(-120.0 * M_PI / 180.0), s = std::sin(-120.0 * M_PI / 180.0);
-  for (auto& p : turned.points) {
-    const float x = p.x, y = p.y;
-    p.x = static_cast<float>(c * x - s * y);
-    p.y = static_cast<float>(s * x + c * y);
-  }
+  const data::Scan turned = lidarpr::testing::turned_scan(simulation().scan(0, 19), 120.0);
   std::vector<float> twin_row, turned_row;
   probe.describe_with_row(simulation().scan(0, 4), nullptr, twin_row);
   probe.describe_with_row(turned, nullptr, turned_row);

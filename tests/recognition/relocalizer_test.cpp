@@ -15,6 +15,7 @@
 #include "support/error_matchers.h"
 #include "support/pose_errors.h"
 #include "support/tiny_world.h"
+#include "support/turned_scan.h"
 
 namespace lidarpr::recognition {
 namespace {
@@ -161,8 +162,7 @@ TEST(Relocalizer, WithoutEstimatesOrAYawAReversedRevisitIsRegisteredTurnedAround
   PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy);
   const auto map_scan = simulation().scan(0, 4);
   recognizer.add(recognizer.describe(map_scan), frames()[4].T_world_sensor, 0.0, 4, &map_scan);
-  data::Scan turned = simulation().scan(0, kLap + 4);
-  for (auto& p : turned.points) p.x = -p.x, p.y = -p.y;
+  const data::Scan turned = lidarpr::testing::turned_scan(simulation().scan(0, kLap + 4), 180.0);
   const auto d = recognizer.process(turned, std::nullopt, 1000.0);
   ASSERT_TRUE(d.verification);
   EXPECT_TRUE(d.accepted) << d.reason;

@@ -188,9 +188,12 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
     EXPECT_GT(robust["optimize"]["p50_ms"].get<double>(), 0.0);
     // Session 01 relocalised in that map with its estimates in its own frame: located by a
     // verified match, then closing onto the map's entries (fixed nodes of its graph).
+    // Verification inside process(): the scan that locates the session is known, not
+    // timing's (in the worker, later scans are processed before its verdict arrives).
     const std::string relocalize = fmt::format(
         "loop '{}' --sequence 01 --relocalize --optimize --set "
-        "loop.policy.verification.method=fast_gicp",
+        "loop.policy.verification.method=fast_gicp --set "
+        "loop.policy.verification.asynchronous=false",
         file.string());
     result = lidarpr(relocalize);
     EXPECT_EQ(result.exit_code, 1) << result.output;
@@ -205,7 +208,10 @@ TEST(LoopCommand, ReplaysCalibratesAndReusesItsMap) {
     EXPECT_TRUE(r["located_at"]["correct"].get<bool>()) << r.dump();
     EXPECT_EQ(r["map_entries"], 30);
     EXPECT_GE(r["correctly_relocalized"].get<int>(), 1) << r.dump();
-    EXPECT_GT(r["scans_handed_in_map_frame"].get<int>(), 10) << r.dump();
+    // Every scan after the one whose match located it is handed in the map's frame.
+    EXPECT_EQ(r["scans_handed_in_map_frame"].get<int>(),
+              30 - 1 - r["located_at"]["scan"].get<int>())
+        << r.dump();
     EXPECT_EQ(r["false_relocalizations"], 0) << r.dump();
     const auto& merged = relocalized["pose_graph"];
     EXPECT_EQ(merged["nodes"], 30);

@@ -56,12 +56,13 @@ if(LIDARPR_WITH_CERES)  # lidarpr.PoseGraph
 endif()
 lidarpr_set_warnings(_lidarpr)
 
-# The online recognizer links the place model (LibTorch) and the experiment wiring: a module
+# The online recognizer links the place model (LibTorch) and the recognizer of a config
+# (recognizer_factory: recognition and config, not the experiment stages): a module
 # of its own, imported on first use of lidarpr.PlaceRecognizer, so `import lidarpr` stays
 # light (0.16 s against 0.6 s with LibTorch loaded).
 pybind11_add_module(_online MODULE src/online_module.cpp src/arrays.cpp src/config_object.cpp
                     src/error_translation.cpp)
-target_link_libraries(_online PRIVATE lidarpr::experiment)
+target_link_libraries(_online PRIVATE lidarpr::recognizer_factory lidarpr::config)
 lidarpr_set_warnings(_online)
 
 set(LIDARPR_PYTHON_PACKAGE_DIR "${CMAKE_BINARY_DIR}/python/lidarpr")

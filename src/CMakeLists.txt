@@ -13,6 +13,7 @@ add_subdirectory(bank)
 add_subdirectory(eval)
 add_subdirectory(describe)
 add_subdirectory(recognition)
+add_subdirectory(recognizer_factory)
 add_subdirectory(posegraph)  # the library only with LIDARPR_WITH_CERES
 add_subdirectory(experiment)
 add_subdirectory(apps)

@@ -8,6 +8,7 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 find_package(lidarpr 0.1 REQUIRED)
 add_executable(loop_closure main.cpp)
-# What a robot links (stated in lidarpr's cmake/LidarprInstall.cmake): recognition and what it
-# needs; lidarpr::lidarpr would bring every module.
-target_link_libraries(loop_closure PRIVATE lidarpr::recognition)
+# What a robot links (stated in lidarpr's cmake/LidarprInstall.cmake): recognizer_factory, for
+# the --config mode, which brings recognition and config; a program that builds its recognizer
+# in code only links lidarpr::recognition. lidarpr::lidarpr would bring every module.
+target_link_libraries(loop_closure PRIVATE lidarpr::recognizer_factory)

@@ -1,10 +1,13 @@
 // Streams the scans of a KITTI-format sequence through lidarpr's online recognizer and prints
 // the loop closures it accepts, each verified geometrically (lidarpr's GICP) in the
 // recognizer's worker thread while the scans keep coming. What a SLAM system does with
-// lidarpr, without YAML or CLI:
+// lidarpr, without CLI: the recognizer built in code, or from an experiment's YAML config.
 //   loop_closure <backbone.pt> <sequence folder: velodyne/*.bin, poses.txt, times.txt>
 //                <threshold> [checkpoint]
-// (poses.txt: KITTI 3x4 LiDAR poses, one line per scan, standing in for odometry.)
+//   loop_closure --config <experiment.yaml> <sequence folder> [checkpoint]
+// (poses.txt: KITTI 3x4 LiDAR poses, one line per scan, standing in for odometry. With a
+// config: its model, loop.policy, loop.index and dataset.sensor; the threshold is
+// loop.policy.threshold or the one `lidarpr loop calibrate` wrote.)
 #include <lidarpr/core/memory.h>
 #include <lidarpr/data/poses.h>
 #include <lidarpr/data/scan_listing.h>
@@ -12,6 +15,7 @@
 #include <lidarpr/data/sensor_model.h>
 #include <lidarpr/recognition/model_scan_describer.h>
 #include <lidarpr/recognition/place_recognizer.h>
+#include <lidarpr/recognizer_factory/recognizer_factory.h>
 
 #include <cmath>
 #include <cstdio>
@@ -19,30 +23,47 @@
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <string>
+
+namespace rec = lidarpr::recognition;
+
+// The recognizer of the paper's defaults (BEV, mean+std head, CPU) and fast_gicp verification
+// off the sensor's path.
+std::unique_ptr<rec::PlaceRecognizer> recognizer_in_code(const char* backbone, double threshold,
+                                                         const char* checkpoint) {
+  rec::ModelDescriberOptions options;
+  options.model.backbone = backbone;
+  options.model.device = "cpu";
+  options.model.head.type = lidarpr::model::HeadType::kMeanStd;
+  if (checkpoint != nullptr) options.checkpoint = checkpoint;
+  options.sensor = lidarpr::data::sensor_model_preset("hdl64e");
+  rec::LoopPolicy policy;
+  policy.exclude_recent_s = 3.0;
+  policy.threshold = threshold;
+  policy.verification.method = rec::VerificationMethod::kFastGicp;
+  return std::make_unique<rec::PlaceRecognizer>(std::make_unique<rec::ModelScanDescriber>(options),
+                                                policy);
+}
 
 int main(int argc, char** argv) {
+  const bool from_config = argc > 1 && std::string(argv[1]) == "--config";
   if (argc < 4) {
-    std::fprintf(stderr, "usage: %s <backbone.pt> <sequence folder> <threshold> [checkpoint]\n",
-                 argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s <backbone.pt> <sequence folder> <threshold> [checkpoint]\n"
+                 "       %s --config <experiment.yaml> <sequence folder> [checkpoint]\n",
+                 argv[0], argv[0]);
     return 2;
   }
   lidarpr::retain_freed_memory();  // per-scan buffers stay in the process
   try {
-    namespace rec = lidarpr::recognition;
-    const std::filesystem::path folder = argv[2];
-    rec::ModelDescriberOptions options;  // the paper's defaults, BEV, CPU
-    options.model.backbone = argv[1];
-    options.model.device = "cpu";
-    options.model.head.type = lidarpr::model::HeadType::kMeanStd;
-    if (argc > 4) options.checkpoint = argv[4];
-    options.sensor = lidarpr::data::sensor_model_preset("hdl64e");
-    rec::LoopPolicy policy;
-    policy.exclude_recent_s = 3.0;
-    policy.threshold = std::atof(argv[3]);
-    policy.verification.method = rec::VerificationMethod::kFastGicp;  // off the sensor's path
-    rec::PlaceRecognizer recognizer(std::make_unique<rec::ModelScanDescriber>(options), policy);
+    const std::filesystem::path folder = argv[from_config ? 3 : 2];
+    const char* checkpoint = argc > 4 ? argv[4] : nullptr;
+    const auto recognizer =
+        from_config ? lidarpr::recognizer_factory::make_recognizer(
+                          argv[2], {}, checkpoint ? checkpoint : std::filesystem::path())
+                    : recognizer_in_code(argv[1], std::atof(argv[3]), checkpoint);
     // The verdicts arrive on the worker's thread; a SLAM system adds its loop edge here.
-    recognizer.set_on_verified([](const rec::LoopDecision& d) {
+    recognizer->set_on_verified([](const rec::LoopDecision& d) {
       if (!d.accepted) return;
       const auto& T = d.verification->T_candidate_query;
       std::printf(
@@ -59,10 +80,10 @@ int main(int argc, char** argv) {
     const auto times = lidarpr::data::read_kitti_times(folder / "times.txt");
     for (std::size_t i = 0; i < scans.size() && i < poses.size() && i < times.size(); ++i) {
       // Returns at once: a candidate below the threshold is verified in the worker.
-      recognizer.process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
+      recognizer->process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
     }
-    recognizer.wait_verified();
-    std::printf("%zu scans, map of %zu places\n", scans.size(), recognizer.size());
+    recognizer->wait_verified();
+    std::printf("%zu scans, map of %zu places\n", scans.size(), recognizer->size());
   } catch (const std::exception& error) {
     std::fprintf(stderr, "error: %s\n", error.what());
     return 1;

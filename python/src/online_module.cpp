@@ -2,32 +2,32 @@
 // place model (LibTorch): `import lidarpr` stays light, and this loads on first use of
 // lidarpr.PlaceRecognizer.
 
-#include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 #include <exception>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "arrays.h"
-#include "bindings.h"
 #include "bank/describer_identity.h"
+#include "bindings.h"
 #include "config/experiment.h"
 #include "core/error.h"
 #include "core/memory.h"
 #include "data/open_sequence.h"
 #include "data/poses.h"
 #include "data/sensor_model.h"
-#include "experiment/loop_replay.h"
 #include "recognition/place_recognizer.h"
 #include "recognition/relocalizer.h"
+#include "recognizer_factory/recognizer_factory.h"
 
 namespace lidarpr::python {
 namespace {
@@ -130,11 +130,11 @@ void bind_recognizer(py::module_& m) {
                        const std::optional<std::string>& sensor) {
              const auto held = config_or_defaults(config);  // keeps the config alive below
              const ExperimentConfig& c = held->get();
-             const data::SensorModel model =
-                 sensor ? data::sensor_model_preset(*sensor) : data::dataset_sensor_model(c.dataset);
+             const data::SensorModel model = sensor ? data::sensor_model_preset(*sensor)
+                                                    : data::dataset_sensor_model(c.dataset);
              py::gil_scoped_release release;  // loading the backbone takes a while
-             return experiment::make_recognizer(c, checkpoint.value_or(std::filesystem::path()),
-                                                model, /*need_threshold=*/false);
+             return recognizer_factory::make_recognizer(
+                 c, checkpoint.value_or(std::filesystem::path()), model, /*need_threshold=*/false);
            }),
            py::arg("config") = py::none(), py::arg("checkpoint") = py::none(),
            py::arg("sensor") = py::none(),
@@ -182,9 +182,8 @@ void bind_recognizer(py::module_& m) {
           "`lidarpr export` writes for it with the same checkpoint and settings.")
       .def(
           "add",
-          [](PlaceRecognizer& r, const py::object& points, const py::object& pose,
-             double timestamp, std::optional<std::int64_t> frame_id,
-             const py::object& descriptor) {
+          [](PlaceRecognizer& r, const py::object& points, const py::object& pose, double timestamp,
+             std::optional<std::int64_t> frame_id, const py::object& descriptor) {
             const auto T = pose_of(pose, "pose");
             if (descriptor.is_none()) {
               if (points.is_none()) fail("add: give the scan's points or its descriptor");
@@ -214,15 +213,14 @@ void bind_recognizer(py::module_& m) {
             py::gil_scoped_release release;
             return r.query(values, context);
           },
-          py::arg("descriptor"), py::kw_only(), py::arg("timestamp"),
-          py::arg("pose") = py::none(),
+          py::arg("descriptor"), py::kw_only(), py::arg("timestamp"), py::arg("pose") = py::none(),
           "The policy's candidates for a descriptor taken at `timestamp` (and `pose`), nearest "
           "first, at most loop.policy.top_k. The descriptor is refused as add() refuses it "
           "(Scan Context's ring keys need only be finite and not all zeros).")
       .def(
           "process",
-          [](PlaceRecognizer& r, const py::array& points, const py::object& pose,
-             double timestamp, std::optional<std::int64_t> frame_id) {
+          [](PlaceRecognizer& r, const py::array& points, const py::object& pose, double timestamp,
+             std::optional<std::int64_t> frame_id) {
             const data::Scan scan = scan_from_points(points);
             const auto T = pose_of(pose, "pose");
             py::gil_scoped_release release;
@@ -292,8 +290,7 @@ void bind_relocalizer(py::module_& m) {
              return std::make_unique<recognition::Relocalizer>(recognizer, config);
            }),
            py::arg("recognizer"), py::kw_only(), py::arg("confirmations") = 1,
-           py::arg("agreement_m") = 2.0, py::arg("agreement_deg") = 3.0,
-           py::keep_alive<1, 2>(),
+           py::arg("agreement_m") = 2.0, py::arg("agreement_deg") = 3.0, py::keep_alive<1, 2>(),
            "confirmations: verified matches to the map that must agree (within agreement_m "
            "and agreement_deg) before the session's frame is adopted.")
       .def(

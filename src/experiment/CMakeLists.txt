@@ -18,7 +18,7 @@ if(LIDARPR_WITH_CERES)
   target_link_libraries(lidarpr_experiment PUBLIC lidarpr::posegraph)
 endif()
 target_link_libraries(lidarpr_experiment
-  PUBLIC lidarpr::recognition lidarpr::bank lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection lidarpr::sim
+  PUBLIC lidarpr::recognizer_factory lidarpr::recognition lidarpr::bank lidarpr::describe lidarpr::eval lidarpr::train lidarpr::model lidarpr::projection lidarpr::sim
          lidarpr::distributed lidarpr::data lidarpr::config lidarpr::posegraph_headers lidarpr::core
   PRIVATE nlohmann_json::nlohmann_json)
 lidarpr_set_warnings(lidarpr_experiment)

@@ -22,12 +22,9 @@
 #include "eval/trajectory_error.h"
 #include "experiment/loop_graph.h"
 #include "experiment/stages.h"
-#include "projection/types.h"
-#include "recognition/ensemble_scan_describer.h"
-#include "recognition/model_scan_describer.h"
 #include "recognition/odometry_drift.h"
 #include "recognition/relocalizer.h"
-#include "recognition/scan_context_scan_describer.h"
+#include "recognizer_factory/recognizer_factory.h"
 
 namespace lidarpr::experiment {
 namespace {
@@ -35,44 +32,6 @@ namespace {
 namespace fs = std::filesystem;
 using recognition::LoopDecision;
 using recognition::PlaceRecognizer;
-
-constexpr const char* kThresholdFormat = "lidarpr-loop-threshold";
-
-double read_threshold(const fs::path& file, const recognition::DescriberIdentity& identity) {
-  std::error_code error;
-  if (!fs::is_regular_file(file, error)) {
-    fail(
-        "loop.policy.threshold is not set and there is no calibrated threshold at {}: set the "
-        "key, or calibrate one with `lidarpr loop calibrate <config> --sequence <validation "
-        "session>`",
-        file.string());
-  }
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(read_file(file));
-  } catch (const nlohmann::json::exception& e) {
-    fail("{}: not valid JSON ({})", file.string(), library_reason(e.what()));
-  }
-  if (!json.is_object() || !json.contains("format") || json["format"] != kThresholdFormat ||
-      !json.contains("threshold") || !json["threshold"].is_number() ||
-      !json.contains("describer")) {
-    fail("{}: not a threshold written by `lidarpr loop calibrate`", file.string());
-  }
-  const auto differences = bank::identity_differences(
-      bank::identity_from_json(json["describer"], file.string()), identity);
-  if (!differences.empty()) {
-    fail("{} was calibrated for another model: {}; calibrate again", file.string(),
-         fmt::join(differences, "; "));
-  }
-  const double threshold = json["threshold"].get<double>();
-  if (!(threshold > 0) || !(threshold <= recognition::kMaxAcceptanceThreshold)) {
-    fail(
-        "{}: threshold {} is not a squared distance of L2-normalised descriptors in (0, 4]: "
-        "calibrate again",
-        file.string(), threshold);
-  }
-  return threshold;
-}
 
 double milliseconds_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
@@ -591,92 +550,11 @@ std::vector<recognition::CalibrationSample> samples_of(const std::vector<ReplayR
 
 }  // namespace
 
-fs::path threshold_file(const ExperimentConfig& config) {
-  if (!config.loop.threshold_file.empty()) return config.loop.threshold_file;
-  return fs::path(config.output.root) / config.experiment / "loop_threshold.json";
-}
-
-namespace {
-
-/// The place model of model.* over train.data.projection.
-std::unique_ptr<recognition::ScanDescriber> model_describer(const ExperimentConfig& config,
-                                                            const fs::path& checkpoint,
-                                                            const data::SensorModel& sensor) {
-  recognition::ModelDescriberOptions options;
-  options.preprocess = config.preprocess;
-  options.projection = config.projection;
-  options.kind = projection::parse_projection(config.train.data.projection);
-  options.tensor_dtype = config.cache.dtype;
-  options.model = config.model;
-  options.checkpoint = checkpoint;
-  options.seed = config.seed;
-  options.sensor = sensor;
-  options.rerank = config.rerank;
-  auto describer = std::make_unique<recognition::ModelScanDescriber>(options);
-  if (describer->head_needs_initialization()) {
-    fail(
-        "an untrained NetVLAD head has no clusters: give a trained checkpoint (--checkpoint), or "
-        "use a head without initialisation (model.head.type mean_std)");
-  }
-  return describer;
-}
-
-/// The describer `config.describer` names: the place model, Scan Context, or an ensemble of
-/// them (each member from its own config and checkpoint).
-std::unique_ptr<recognition::ScanDescriber> scan_describer(const ExperimentConfig& config,
-                                                           const fs::path& checkpoint,
-                                                           const data::SensorModel& sensor) {
-  if (config.describer == DescriberKind::kScanContext) {
-    if (!checkpoint.empty()) {
-      fail("--checkpoint {}: describer: scan_context is training-free (no model to load it into)",
-           checkpoint.string());
-    }
-    return std::make_unique<recognition::ScanContextScanDescriber>(config.scan_context);
-  }
-  if (config.describer != DescriberKind::kEnsemble)
-    return model_describer(config, checkpoint, sensor);
-  if (!checkpoint.empty()) {
-    fail(
-        "--checkpoint {}: describer: ensemble takes each member's checkpoint from "
-        "ensemble.members",
-        checkpoint.string());
-  }
-  if (config.ensemble.members.empty() ||
-      config.ensemble_members.size() != config.ensemble.members.size()) {
-    fail("describer: ensemble: no resolved members (load the config with config::load_experiment)");
-  }
-  std::vector<recognition::EnsembleScanDescriber::Member> members;
-  for (std::size_t m = 0; m < config.ensemble.members.size(); ++m) {
-    const auto& member = config.ensemble.members[m];
-    members.push_back(
-        {member.name, member.weight, with_context("ensemble member '" + member.name + "'", [&] {
-           return scan_describer(*config.ensemble_members.at(m), member.checkpoint, sensor);
-         })});
-  }
-  return std::make_unique<recognition::EnsembleScanDescriber>(
-      std::move(members), config.ensemble.fusion,
-      static_cast<std::size_t>(config.ensemble.candidates));
-}
-
-}  // namespace
-
-std::unique_ptr<PlaceRecognizer> make_recognizer(const ExperimentConfig& config,
-                                                 const fs::path& checkpoint,
-                                                 const data::SensorModel& sensor,
-                                                 bool need_threshold) {
-  std::unique_ptr<recognition::ScanDescriber> describer =
-      scan_describer(config, checkpoint, sensor);
-  recognition::LoopPolicy policy = config.loop.policy;
-  if (!policy.threshold && need_threshold) {
-    policy.threshold = read_threshold(threshold_file(config), describer->identity());
-  }
-  return std::make_unique<PlaceRecognizer>(std::move(describer), policy, config.loop.index);
-}
-
 LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const fs::path& run_dir) {
   const auto sequence = open_replayed(config, options.sequence);
-  const auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor());
+  const auto recognizer =
+      recognizer_factory::make_recognizer(config, options.checkpoint, sequence->sensor());
   std::unique_ptr<LoopGraph> graph;
   if (options.optimize || config.pose_graph.optimize) {
     if (recognizer->policy().verification.method == recognition::VerificationMethod::kNone) {
@@ -878,7 +756,8 @@ LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOp
 recognition::Calibration calibrate_loop(const ExperimentConfig& config,
                                         const LoopReplayOptions& options, const fs::path& run_dir) {
   const auto sequence = open_replayed(config, options.sequence);
-  auto recognizer = make_recognizer(config, options.checkpoint, sequence->sensor(), false);
+  auto recognizer =
+      recognizer_factory::make_recognizer(config, options.checkpoint, sequence->sensor(), false);
   // Every candidate that passes the gates is accepted, none verified: the distances decide.
   recognition::LoopPolicy policy = recognizer->policy();
   policy.threshold = recognition::kMaxAcceptanceThreshold;  // above any distance of unit vectors
@@ -891,25 +770,9 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
   const auto calibration =
       recognition::calibrate_threshold(samples_of(rows), config.loop.calibration);
   const auto& c = calibration.counts;
-  const bool by_precision =
-      config.loop.calibration.target == recognition::CalibrationTarget::kPrecision;
-  const nlohmann::json json = {{"format", kThresholdFormat},
-                               {"version", 1},
-                               {"threshold", calibration.threshold},
-                               {"describer", bank::identity_to_json(recognizer->describer())},
-                               {"sequence", sequence->id()},
-                               {"target", by_precision ? "precision" : "max_f1"},
-                               {"target_precision", config.loop.calibration.target_precision},
-                               {"target_met", calibration.target_met},
-                               {"precision", c.precision()},
-                               {"recall", c.recall()},
-                               {"f1", c.f1()},
-                               {"true_positives", c.true_positives},
-                               {"false_positives", c.false_positives},
-                               {"false_negatives", c.false_negatives},
-                               {"true_negatives", c.true_negatives},
-                               {"positive_distance_m", config.eval.positive_distance}};
-  const fs::path file = threshold_file(config);
+  const std::string text = recognizer_factory::threshold_text(
+      config, calibration, recognizer->describer(), sequence->id());
+  const fs::path file = recognizer_factory::threshold_file(config);
   with_context(fmt::format("writing the calibrated threshold to {} ({})", file.string(),
                            config.loop.threshold_file.empty()
                                ? "output.root/<experiment>/loop_threshold.json: set "
@@ -919,10 +782,11 @@ recognition::Calibration calibrate_loop(const ExperimentConfig& config,
                  std::error_code error;
                  if (!file.parent_path().empty()) fs::create_directories(file.parent_path(), error);
                  if (error) fail("cannot create its folder: {}", error.message());
-                 atomic_write_file(file, json.dump(2) + "\n");
+                 atomic_write_file(file, text);
                });
-  atomic_write_file(run_dir / "threshold.json", json.dump(2) + "\n");
-  if (by_precision && !calibration.target_met) {
+  atomic_write_file(run_dir / "threshold.json", text);
+  if (config.loop.calibration.target == recognition::CalibrationTarget::kPrecision &&
+      !calibration.target_met) {
     spdlog::warn("no threshold reaches precision {:.3f} on {}: the most precise one is written",
                  config.loop.calibration.target_precision, sequence->id());
   }

@@ -1,7 +1,7 @@
 #pragma once
 /// \file
-/// Online recognition from an experiment config: the recognizer it describes, and a
-/// sequence replayed as a sensor stream (`lidarpr loop`): scans one by one in time order,
+/// A sequence replayed as a sensor stream through the recognizer its config describes
+/// (recognizer_factory; `lidarpr loop`): scans one by one in time order,
 /// pose estimates from the ground truth degraded by seeded odometry drift, each scan
 /// processed by the recognizer and its decision judged against the ground truth. The
 /// calibration (`lidarpr loop calibrate`) replays a validation session the same way and
@@ -19,19 +19,6 @@
 #include "recognition/threshold_calibration.h"
 
 namespace lidarpr::experiment {
-
-/// The recognizer of `config`: the place model of model.* (with `checkpoint`; empty = the
-/// untrained model) over train.data.projection, tensors rounded as cache.dtype stores
-/// them, or Scan Context (`describer: scan_context`, section scan_context), with
-/// loop.policy and loop.index. The threshold is loop.policy.threshold, else the one
-/// calibrated in loop.threshold_file when `need_threshold` (an error when there is none,
-/// or when it was calibrated for another model).
-std::unique_ptr<recognition::PlaceRecognizer> make_recognizer(
-    const ExperimentConfig& config, const std::filesystem::path& checkpoint,
-    const data::SensorModel& sensor, bool need_threshold = true);
-
-/// loop.threshold_file, or <output.root>/<experiment>/loop_threshold.json.
-std::filesystem::path threshold_file(const ExperimentConfig& config);
 
 struct LoopReplayOptions {
   std::string sequence;              ///< A name of dataset.sequences

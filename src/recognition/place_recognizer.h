@@ -5,7 +5,7 @@
 /// the loop-closure policy (loop_config.h), accepted or rejected as a loop closure,
 /// optionally verified geometrically, and added to the map. No YAML, no command line, no run
 /// folder: a robot's process builds it from option structs (or an experiment config through
-/// experiment::make_recognizer) and calls it.
+/// recognizer_factory::make_recognizer) and calls it.
 ///
 ///   recognition::PlaceRecognizer recognizer(
 ///       std::make_unique<recognition::ModelScanDescriber>(options), policy);

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The installed package cannot silently break: installs the build into a temporary prefix,
 # builds examples/loop_closure against it with find_package(lidarpr), and runs it on a tiny
-# simulated KITTI sequence (HDL-64E, two laps) with the tiny random-init backbone.
+# simulated KITTI sequence (HDL-64E, two laps) with the tiny random-init backbone: once with
+# the recognizer built in code, once from a YAML config of the same settings (the same
+# closures).
 # Usage: install_example.sh <build dir> <python with torch>
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -51,3 +53,21 @@ grep -q "30 scans, map of 30 places" "${work}/out.txt"
 closures=$(grep -c "^loop closure: " "${work}/out.txt" || true)
 echo "${closures} loop closures"
 [[ ${closures} -gt 0 ]]
+
+# The same recognizer from a config (recognizer_factory): model, policy and sensor as above.
+cat >"${work}/loop.yaml" <<YAML
+dataset: {format: kitti, root: "${work}/kitti", sequences: ["00"], sensor: {model: hdl64e}}
+model: {backbone: "${work}/tiny.pt", device: cpu, head: {type: mean_std}}
+loop:
+  policy:
+    threshold: 0.05
+    exclude_recent_s: 3.0
+    verification: {method: fast_gicp}
+YAML
+"${work}/example/loop_closure" --config "${work}/loop.yaml" "${sequence}" | tee "${work}/out_config.txt"
+grep -q "30 scans, map of 30 places" "${work}/out_config.txt"
+# The closures, scan pairs and measured poses, without the time each took to decide.
+closures_of() { grep "^loop closure: " "$1" | sed 's/, decided after.*//' | sort; }
+diff <(closures_of "${work}/out.txt") <(closures_of "${work}/out_config.txt") ||
+  { echo "the recognizer from the config closed other loops than the one built in code"; exit 1; }
+echo "from the config: the same ${closures} loop closures"

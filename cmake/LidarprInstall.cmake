@@ -69,7 +69,8 @@ set(LIDARPR_PUBLIC_HEADERS ${LIDARPR_ROBOT_HEADERS}
   model/model_config.h model/place_model.h
   bank/bank.h bank/describer_identity.h bank/ensemble_bank.h eval/evaluate.h
   eval/ensemble_evaluation.h eval/report.h
-  config/experiment.h experiment/loop_replay.h eval/trajectory_error.h
+  config/experiment.h experiment/loop_replay.h experiment/loop_calibration.h
+  eval/trajectory_error.h
   posegraph/pose_graph_config.h)
 if(LIDARPR_WITH_CERES)
   list(APPEND LIDARPR_PUBLIC_HEADERS posegraph/pose_graph.h posegraph/information.h)

@@ -208,8 +208,10 @@ if(LIDARPR_WITH_CERES)
     LIBS lidarpr::posegraph GTest::gmock)
 endif()
 
-# The experiment library's rules (what `lidarpr run` reuses), without the CLI.
+# The experiment library's rules (what `lidarpr run` reuses) and the replay engine of
+# `lidarpr loop`, without the CLI.
 lidarpr_add_test(experiment
+  experiment/loop_replay_engine_test.cpp
   experiment/up_to_date_test.cpp
   LIBS lidarpr::experiment GTest::gmock)
 if(LIDARPR_WITH_CERES)  # the replay's pose graph; without Ceres it refuses (tests/cli/loop_test.cpp)

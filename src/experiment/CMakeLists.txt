@@ -5,7 +5,11 @@
 # May include every module below it; nothing but apps/ includes it.
 add_library(lidarpr_experiment STATIC
   dataset_stats.cpp
+  false_closures.cpp
+  loop_calibration.cpp
   loop_replay.cpp
+  loop_replay_engine.cpp
+  loop_run_files.cpp
   run.cpp
   run_folder.cpp
   pretrain.cpp

@@ -3,9 +3,10 @@
 /// A sequence replayed as a sensor stream through the recognizer its config describes
 /// (recognizer_factory; `lidarpr loop`): scans one by one in time order,
 /// pose estimates from the ground truth degraded by seeded odometry drift, each scan
-/// processed by the recognizer and its decision judged against the ground truth. The
-/// calibration (`lidarpr loop calibrate`) replays a validation session the same way and
-/// picks the acceptance threshold.
+/// processed by the recognizer and its decision judged against the ground truth
+/// (loop_replay_engine.h), the run folder's files written (loop_run_files.h). The
+/// calibration (`lidarpr loop calibrate`, loop_calibration.h) replays a validation session the
+/// same way and picks the acceptance threshold.
 
 #include <cstdint>
 #include <filesystem>
@@ -14,8 +15,6 @@
 #include <string>
 
 #include "config/experiment_config.h"
-#include "data/sensor_model.h"
-#include "recognition/place_recognizer.h"
 #include "recognition/threshold_calibration.h"
 
 namespace lidarpr::experiment {
@@ -63,12 +62,5 @@ struct LoopReplaySummary {
 /// figures (metrics.json relocalization). Prints a summary.
 LoopReplaySummary replay_loop(const ExperimentConfig& config, const LoopReplayOptions& options,
                               const std::filesystem::path& run_dir);
-
-/// Replays `options.sequence` (a validation session) with every gated candidate accepted and
-/// no verification, picks the threshold (loop.calibration) and writes it to
-/// threshold_file(config) and to `run_dir`/threshold.json. Prints what it chose.
-recognition::Calibration calibrate_loop(const ExperimentConfig& config,
-                                        const LoopReplayOptions& options,
-                                        const std::filesystem::path& run_dir);
 
 }  // namespace lidarpr::experiment

@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/logging.h"
 #include "data/open_sequence.h"
+#include "describe/describe_settings.h"
 #include "distributed/process_group.h"
 #include "eval/report.h"
 #include "experiment/run_folder.h"

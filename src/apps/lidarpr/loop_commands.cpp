@@ -1,6 +1,6 @@
 // `lidarpr loop <config> --sequence S`: a sequence replayed as a sensor stream through the
 // online recognizer (experiment/loop_replay.h), and `lidarpr loop calibrate` that picks its
-// acceptance threshold on a validation session.
+// acceptance threshold on a validation session (experiment/loop_calibration.h).
 
 #include <fmt/format.h>
 
@@ -9,6 +9,7 @@
 
 #include "apps/lidarpr/commands.h"
 #include "core/error.h"
+#include "experiment/loop_calibration.h"
 #include "experiment/loop_replay.h"
 #include "experiment/run_folder.h"
 

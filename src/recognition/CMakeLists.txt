@@ -10,12 +10,15 @@ add_library(lidarpr_recognition STATIC
   ensemble_scan_describer.cpp
   model_scan_describer.cpp
   odometry_drift.cpp
+  map_ground_truth.cpp
+  map_index.cpp
   place_map.cpp
   place_recognizer.cpp
   relocalizer.cpp
   scan_context_scan_describer.cpp
   scan_describer.cpp
-  threshold_calibration.cpp)
+  threshold_calibration.cpp
+  verification_cloud_file.cpp)
 target_link_libraries(lidarpr_recognition
   PUBLIC lidarpr::bank lidarpr::model lidarpr::projection lidarpr::scancontext lidarpr::data
          lidarpr::core Eigen3::Eigen

@@ -4,11 +4,7 @@
 #include <faiss/IndexFlat.h>
 #include <faiss/IndexHNSW.h>
 #include <faiss/IndexIVF.h>
-#include <faiss/IndexIVFFlat.h>
-#include <faiss/impl/FaissException.h>
 #include <faiss/impl/IDSelector.h>
-#include <faiss/index_factory.h>
-#include <faiss/index_io.h>
 #include <faiss/utils/distances.h>
 #include <omp.h>
 #include <spdlog/spdlog.h>
@@ -16,23 +12,18 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <numeric>
-#include <typeinfo>
 
 #include "core/atomic_file.h"
-#include "core/checked_size.h"
-#include "core/checksum.h"
 #include "core/error.h"
 #include "core/npy.h"
-#include "data/poses.h"
+#include "recognition/map_index.h"
 
 namespace lidarpr::recognition {
 namespace fs = std::filesystem;
 
 namespace {
 
-constexpr char kCloudMagic[8] = {'L', 'P', 'R', 'C', 'L', 'D', '0', '1'};
 /// Eligible sets up to this size are searched exhaustively over the stored descriptors
 /// (exact, and cheaper than filtering a whole-index search); larger ones through FAISS.
 constexpr std::size_t kExhaustiveLimit = 4096;
@@ -43,21 +34,6 @@ constexpr std::size_t kExhaustiveShare = 4;
 /// Side of a cell of the radius gate's grid [m]: about the policy's radius (10 m default).
 constexpr double kGridCell_m = 16.0;
 constexpr char kIndexFile[] = "map_index.faiss";
-/// An IVF index is trained once the map holds this many entries per list (FAISS warns
-/// below 39): before, the map is searched exactly (at 1024 lists, 41k entries: ~2 ms).
-constexpr std::size_t kTrainPerList = 40;
-/// k-means runs on at most this many entries per list (FAISS subsamples, seeded).
-constexpr int kTrainSamplePerList = 64;
-/// And is trained again from every entry whenever the map has grown this many times since,
-/// so that its lists follow places the robot reached later.
-constexpr std::size_t kRetrainGrowth = 4;
-
-faiss::IndexIVF* ivf_of(faiss::Index* index) {
-  return dynamic_cast<faiss::IndexIVF*>(index);
-}
-const faiss::IndexIVF* ivf_of(const faiss::Index* index) {
-  return dynamic_cast<const faiss::IndexIVF*>(index);
-}
 
 /// FAISS's calls for one vector in one thread: its HNSW search and add open an OpenMP team
 /// whatever the count, and waking the second thread cost more than the search (8 ms against
@@ -74,12 +50,6 @@ class SingleThreaded {
   int saved_;
 };
 
-/// FAISS 1.7.3 sizes an HNSW search's queue by the index's efSearch, not by the one of
-/// SearchParametersHNSW (which only moves the stopping rule): the depth is set on the index.
-void set_hnsw_depth(faiss::Index* index, int ef_search) {
-  if (auto* hnsw = dynamic_cast<faiss::IndexHNSW*>(index)) hnsw->hnsw.efSearch = ef_search;
-}
-
 /// The grid cell of a coordinate [m], clamped so that any finite value has one.
 std::int32_t cell_of(double x) {
   const double cell = std::floor(x / kGridCell_m);
@@ -91,315 +61,11 @@ std::uint64_t cell_key(std::int32_t ix, std::int32_t iy) {
          static_cast<std::uint32_t>(iy);
 }
 
-/// The index's float rows when it stores them (Flat; HNSW over a flat storage).
-const faiss::IndexFlat* flat_storage(const faiss::Index* index) {
-  if (const auto* flat = dynamic_cast<const faiss::IndexFlat*>(index)) return flat;
-  if (const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index)) {
-    return dynamic_cast<const faiss::IndexFlat*>(hnsw->storage);
-  }
-  return nullptr;
-}
-
-/// Bytes of an HNSW graph (links, levels, offsets); 0 for other indexes.
-std::size_t graph_bytes(const faiss::Index* index) {
-  const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index);
-  if (hnsw == nullptr) return 0;
-  const faiss::HNSW& g = hnsw->hnsw;
-  return g.neighbors.capacity() * sizeof(g.neighbors[0]) +
-         g.levels.capacity() * sizeof(g.levels[0]) + g.offsets.capacity() * sizeof(g.offsets[0]);
-}
-
-/// Whether `a` is an index of the kind `b` is (the same classes, HNSW with the same links
-/// per level), so that a saved index can stand for a new one made from the same factory.
-bool same_kind(const faiss::Index& a, const faiss::Index& b) {
-  if (typeid(a) != typeid(b) || a.d != b.d || a.metric_type != b.metric_type) return false;
-  if (const auto* ia = ivf_of(&a)) {
-    const auto* ib = ivf_of(&b);
-    // Flat quantizers only (index_factory's "IVF<n>,..."; read back as IndexFlat).
-    const auto* qa = dynamic_cast<const faiss::IndexFlat*>(ia->quantizer);
-    const auto* qb = dynamic_cast<const faiss::IndexFlat*>(ib->quantizer);
-    return ia->nlist == ib->nlist && ia->code_size == ib->code_size && qa != nullptr &&
-           qb != nullptr && qa->metric_type == qb->metric_type;
-  }
-  const auto* ha = dynamic_cast<const faiss::IndexHNSW*>(&a);
-  const auto* hb = dynamic_cast<const faiss::IndexHNSW*>(&b);
-  if (ha == nullptr) return true;
-  if (ha->storage == nullptr || hb->storage == nullptr ||
-      ha->storage->metric_type != hb->storage->metric_type ||
-      ha->hnsw.cum_nneighbor_per_level != hb->hnsw.cum_nneighbor_per_level) {
-    return false;
-  }
-  // read_index gives the flat storage back as an IndexFlat, not the IndexFlatL2 written.
-  const bool flat_a = flat_storage(&a) != nullptr, flat_b = flat_storage(&b) != nullptr;
-  return flat_a || flat_b ? flat_a == flat_b : typeid(*ha->storage) == typeid(*hb->storage);
-}
-
-/// Fails unless the HNSW graph of `index` is consistent with its `n` entries: every
-/// offset, level and link within bounds (a damaged file would make searches read outside
-/// the graph).
-void check_graph(const faiss::IndexHNSW& index, std::size_t n, const fs::path& path) {
-  const faiss::HNSW& g = index.hnsw;
-  const auto bad = [&](const std::string& what) {
-    fail("{}: {} (a damaged index; delete it and the map's index is rebuilt)", path.string(), what);
-  };
-  const auto& cum = g.cum_nneighbor_per_level;
-  if (g.levels.size() != n || g.offsets.size() != n + 1 || g.offsets[0] != 0) {
-    bad(fmt::format("a graph of {} levels and {} offsets for {} entries", g.levels.size(),
-                    g.offsets.size(), n));
-  }
-  for (std::size_t i = 0; i < n; ++i) {
-    const int level = g.levels[i];
-    if (level < 1 || static_cast<std::size_t>(level) >= cum.size() ||
-        g.offsets[i + 1] - g.offsets[i] != static_cast<std::size_t>(cum[level])) {
-      bad(fmt::format("entry {}: level {} and {} links", i, level,
-                      g.offsets[i + 1] - g.offsets[i]));
-    }
-  }
-  if (g.offsets[n] != g.neighbors.size()) {
-    bad(fmt::format("{} links for offsets up to {}", g.neighbors.size(), g.offsets[n]));
-  }
-  for (std::size_t j = 0; j < g.neighbors.size(); ++j) {
-    if (g.neighbors[j] < -1 || g.neighbors[j] >= static_cast<int>(n)) {
-      bad(fmt::format("link {} names entry {}", j, g.neighbors[j]));
-    }
-  }
-  const bool entry_ok = n == 0 ? g.entry_point == -1
-                               : g.entry_point >= 0 && g.entry_point < static_cast<int>(n) &&
-                                     g.max_level == g.levels[g.entry_point] - 1;
-  if (!entry_ok) bad(fmt::format("entry point {} at level {}", g.entry_point, g.max_level));
-}
-
-/// Fails unless the inverted lists of `index` hold each of the map's `n` entries exactly
-/// once (ids in range; an IVF-Flat's codes equal to the map's descriptors): a damaged file
-/// would make searches return entries that do not exist.
-void check_lists(const faiss::IndexIVF& index, const float* descriptors, std::size_t n,
-                 const fs::path& path) {
-  const auto bad = [&](const std::string& what) {
-    fail("{}: {} (a damaged index; delete it and the map's index is rebuilt)", path.string(), what);
-  };
-  if (index.quantizer == nullptr ||
-      index.quantizer->ntotal != static_cast<faiss::Index::idx_t>(index.nlist)) {
-    bad(fmt::format("{} centroids for {} lists", index.quantizer ? index.quantizer->ntotal : 0,
-                    index.nlist));
-  }
-  const bool flat_codes = dynamic_cast<const faiss::IndexIVFFlat*>(&index) != nullptr;
-  const std::size_t row_bytes = static_cast<std::size_t>(index.d) * sizeof(float);
-  std::vector<std::uint8_t> seen(n, 0);
-  for (std::size_t list = 0; list < index.nlist; ++list) {
-    const std::size_t size = index.invlists->list_size(list);
-    const faiss::Index::idx_t* ids = index.invlists->get_ids(list);
-    const std::uint8_t* codes = index.invlists->get_codes(list);
-    for (std::size_t j = 0; j < size; ++j) {
-      const faiss::Index::idx_t id = ids[j];
-      if (id < 0 || static_cast<std::size_t>(id) >= n || seen[static_cast<std::size_t>(id)]) {
-        bad(fmt::format("list {} holds entry {} (of {}, each once)", list, id, n));
-      }
-      seen[static_cast<std::size_t>(id)] = 1;
-      if (flat_codes &&
-          std::memcmp(codes + j * index.code_size,
-                      descriptors + static_cast<std::size_t>(id) * index.d, row_bytes) != 0) {
-        fail("{}: holds other descriptors than descriptors.npy (written with another map?)",
-             path.string());
-      }
-    }
-  }
-  if (std::find(seen.begin(), seen.end(), 0) != seen.end()) {
-    bad(fmt::format("entry {} is in no list",
-                    std::find(seen.begin(), seen.end(), 0) - seen.begin()));
-  }
-}
-
-/// The saved index of a map, when `path` holds one of the kind `fresh` is and over exactly
-/// `descriptors` ([n, d]); nullptr when there is none or it is of another kind (the map's
-/// factory changed). Fails when it is damaged or holds other descriptors.
-std::unique_ptr<faiss::Index> read_saved_index(const fs::path& path, const faiss::Index& fresh,
-                                               const float* descriptors, std::size_t n) {
-  std::error_code error;
-  if (flat_storage(&fresh) == &fresh || !fs::exists(path, error)) return nullptr;  // Flat: a copy
-  {
-    const RegularFile file(path, "index file");  // a FIFO would block FAISS's read forever
-  }
-  std::unique_ptr<faiss::Index> index;
-  try {
-    index.reset(faiss::read_index(path.c_str()));
-  } catch (const faiss::FaissException& e) {
-    fail("{}: not a FAISS index FAISS can read ({})", path.string(), library_reason(e.msg));
-  }
-  if (!same_kind(*index, fresh)) {
-    spdlog::info("{}: an index of another kind than the map's factory; rebuilding it",
-                 path.string());
-    return nullptr;
-  }
-  if (!index->is_trained && index->ntotal == 0) return nullptr;  // an IVF not yet trained
-  if (index->ntotal != static_cast<faiss::Index::idx_t>(n)) {
-    fail("{}: indexes {} entries, but descriptors.npy holds {}", path.string(), index->ntotal, n);
-  }
-  if (const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index.get())) {
-    check_graph(*hnsw, n, path);
-  }
-  if (const auto* ivf = ivf_of(index.get())) check_lists(*ivf, descriptors, n, path);
-  const faiss::IndexFlat* storage = flat_storage(index.get());
-  if (storage != nullptr &&
-      (storage->ntotal != index->ntotal ||
-       std::memcmp(storage->get_xb(), descriptors,
-                   n * static_cast<std::size_t>(index->d) * sizeof(float)) != 0)) {
-    fail("{}: holds other descriptors than descriptors.npy (written with another map?)",
-         path.string());
-  }
-  return index;
-}
-
-std::unique_ptr<faiss::Index> make_index(const MapIndexConfig& config, std::size_t dimension) {
-  if (config.factory == "Flat") {
-    return std::make_unique<faiss::IndexFlatL2>(static_cast<faiss::Index::idx_t>(dimension));
-  }
-  std::unique_ptr<faiss::Index> index;
-  try {
-    index.reset(faiss::index_factory(static_cast<int>(dimension), config.factory.c_str(),
-                                     faiss::METRIC_L2));
-  } catch (const faiss::FaissException& error) {
-    fail("loop.index.factory '{}': FAISS does not know it ({})", config.factory,
-         library_reason(error.msg));
-  }
-  if (auto* ivf = ivf_of(index.get())) {
-    ivf->cp.max_points_per_centroid = kTrainSamplePerList;
-  } else if (!index->is_trained) {
-    fail(
-        "loop.index.factory '{}' needs training before entries can be added, which an "
-        "incremental map cannot give it: use Flat (exact), an index without training (e.g. "
-        "HNSW32) or an IVF (e.g. IVF1024,Flat), which the map trains itself",
-        config.factory);
-  }
-  return index;
-}
-
 bool nearer(const Neighbour& a, const Neighbour& b) {
   return a.distance < b.distance || (a.distance == b.distance && a.id < b.id);
 }
 
-void write_clouds(const fs::path& path,
-                  const std::vector<std::shared_ptr<const VerificationCloud>>& clouds) {
-  std::string bytes(kCloudMagic, sizeof(kCloudMagic));
-  const auto append = [&](const void* data, std::size_t size) {
-    bytes.append(static_cast<const char*>(data), size);
-  };
-  const std::uint64_t entries = clouds.size();
-  append(&entries, sizeof(entries));
-  for (const auto& cloud : clouds) {
-    const std::uint64_t points = cloud ? cloud->size() : 0;
-    append(&points, sizeof(points));
-    if (cloud) append(cloud->xyz.data(), cloud->xyz.size() * sizeof(float));
-  }
-  const std::uint64_t checksum = checksum64(bytes.data(), bytes.size());
-  append(&checksum, sizeof(checksum));
-  atomic_write_file(path, bytes);
-}
-
-std::vector<std::optional<VerificationCloud>> read_clouds(const fs::path& path,
-                                                          std::size_t expected_entries) {
-  const std::string bytes = read_file(path);
-  const auto bad = [&](const std::string& what) {
-    fail("{}: {} (expected a lidarpr cloud file: see recognition/place_map.h)", path.string(),
-         what);
-  };
-  if (bytes.size() < sizeof(kCloudMagic) + 16 ||
-      std::memcmp(bytes.data(), kCloudMagic, sizeof(kCloudMagic)) != 0) {
-    bad("no LPRCLD01 header");
-  }
-  std::uint64_t checksum = 0;
-  std::memcpy(&checksum, bytes.data() + bytes.size() - 8, 8);
-  if (checksum64(bytes.data(), bytes.size() - 8) != checksum) bad("checksum mismatch");
-  std::size_t at = sizeof(kCloudMagic);
-  const std::size_t end = bytes.size() - 8;
-  const auto read_u64 = [&]() {
-    if (at + 8 > end) bad("truncated");
-    std::uint64_t value = 0;
-    std::memcpy(&value, bytes.data() + at, 8);
-    at += 8;
-    return value;
-  };
-  const std::uint64_t entries = read_u64();
-  if (entries != expected_entries) {
-    bad(fmt::format("{} clouds for {} entries", entries, expected_entries));
-  }
-  std::vector<std::optional<VerificationCloud>> clouds(expected_entries);
-  for (auto& cloud : clouds) {
-    const std::uint64_t points = read_u64();
-    const auto bytes_needed = checked_multiply(points, 3 * sizeof(float));
-    if (!bytes_needed || *bytes_needed > end - at) bad("a cloud runs past the end of the file");
-    if (points == 0) continue;
-    cloud.emplace();
-    cloud->xyz.resize(static_cast<std::size_t>(points) * 3);
-    std::memcpy(cloud->xyz.data(), bytes.data() + at, static_cast<std::size_t>(*bytes_needed));
-    at += static_cast<std::size_t>(*bytes_needed);
-    for (const float value : cloud->xyz) {
-      if (!std::isfinite(value))
-        bad(fmt::format("cloud {} holds {}", &cloud - clouds.data(), value));
-    }
-  }
-  if (at != end) bad("bytes after the last cloud");
-  return clouds;
-}
-
 }  // namespace
-
-std::optional<EntryTruth> read_map_ground_truth(const fs::path& dir, std::size_t entries) {
-  const fs::path file = dir / kMapGroundTruthFile;
-  std::error_code error;
-  if (!fs::exists(file, error)) return std::nullopt;
-  const NpyArray poses = read_npy(file);
-  const auto rows = static_cast<std::int64_t>(entries);
-  const bool full = poses.shape == std::vector<std::int64_t>{rows, 12};
-  if (!full && poses.shape != std::vector<std::int64_t>{rows, 3}) {
-    fail("{}: expected [{}, 12] poses (3x4 row-major) or [{}, 3] positions, one per map entry",
-         file.string(), entries, entries);
-  }
-  if (poses.dtype != DType::kFloat64) fail("{}: expected float64 values", file.string());
-  const std::size_t width = full ? 12 : 3;
-  const double* p = poses.data<double>();
-  EntryTruth truth;
-  for (std::size_t i = 0; i < entries; ++i) {
-    const double* row = p + width * i;
-    if (!std::all_of(row, row + width, [](double v) { return std::isfinite(v); })) {
-      fail(
-          "{}: entry {} holds a value that is not finite: the ground truth that scores a "
-          "replay's closures must be finite",
-          file.string(), i);
-    }
-    if (!full) {
-      truth.positions.emplace_back(row[0], row[1], row[2]);
-      truth.poses.emplace_back();
-      continue;
-    }
-    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-    T.matrix().topRows<3>() = Eigen::Map<const Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(row);
-    const std::string defect = data::rigid_defect(T.matrix());
-    if (!defect.empty()) {
-      fail("{}: entry {}: the pose is not a rigid transform: {}", file.string(), i, defect);
-    }
-    truth.push_back(T);
-  }
-  return truth;
-}
-
-void write_map_ground_truth(const fs::path& dir, const EntryTruth& truth) {
-  const bool full = std::all_of(truth.poses.begin(), truth.poses.end(),
-                                [](const auto& T) { return T.has_value(); });
-  std::vector<double> values;
-  for (std::size_t i = 0; i < truth.positions.size(); ++i) {
-    if (full) {
-      const Eigen::Matrix4d& m = truth.poses[i]->matrix();
-      for (int r = 0; r < 3; ++r) {
-        for (int c = 0; c < 4; ++c) values.push_back(m(r, c));
-      }
-    } else {
-      const auto& position = truth.positions[i];
-      values.insert(values.end(), {position.x(), position.y(), position.z()});
-    }
-  }
-  write_npy(dir / kMapGroundTruthFile, values,
-            {static_cast<std::int64_t>(truth.positions.size()), full ? 12 : 3});
-}
 
 PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::RerankData reranking)
     : describer_(std::move(describer)),
@@ -464,9 +130,7 @@ void PlaceMap::set_nprobe(int nprobe) {
 }
 
 std::size_t PlaceMap::train_size() const {
-  const faiss::IndexIVF* ivf = ivf_of(index_.get());
-  if (ivf == nullptr) return 0;
-  return trained_size_ == 0 ? kTrainPerList * ivf->nlist : kRetrainGrowth * trained_size_;
+  return ivf_train_size(index_.get(), trained_size_);
 }
 
 void PlaceMap::train_index() {
@@ -766,21 +430,7 @@ MapMemory PlaceMap::memory() const {
   m.descriptors =
       storage_ != nullptr ? storage_->codes.capacity() : descriptors_.capacity() * sizeof(float);
   m.descriptors += reranking_.values.capacity() * sizeof(float);
-  m.index = graph_bytes(index_.get());
-  if (const faiss::IndexIVF* ivf = ivf_of(index_.get())) {  // lists (codes, ids), centroids
-    for (std::size_t list = 0; list < ivf->nlist; ++list) {
-      m.index += ivf->invlists->list_size(list) * (ivf->code_size + sizeof(faiss::Index::idx_t));
-    }
-    m.index += static_cast<std::size_t>(ivf->quantizer->ntotal) * static_cast<std::size_t>(ivf->d) *
-               sizeof(float);
-  }
-  if (storage_ == nullptr) {  // the index's own codes (e.g. HNSW over SQfp16)
-    const auto* hnsw = dynamic_cast<const faiss::IndexHNSW*>(index_.get());
-    const faiss::Index* inner = hnsw != nullptr ? hnsw->storage : index_.get();
-    if (const auto* codes = dynamic_cast<const faiss::IndexFlatCodes*>(inner)) {
-      m.index += codes->codes.capacity();
-    }
-  }
+  m.index = index_bytes(index_.get());
   m.entries = entries_.capacity() * sizeof(MapEntry) + clouds_.capacity() * sizeof(clouds_[0]);
   for (const auto& [key, ids] : grid_) {
     m.grid += sizeof(key) + sizeof(ids) + ids.capacity() * sizeof(ids[0]) + 2 * sizeof(void*);
@@ -824,11 +474,7 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
     write_npy(folder / "travelled.npy", travelled, {n});
     if (any_cloud) write_clouds(folder / "clouds.bin", clouds_);
     if (storage_ != index_.get()) {
-      try {
-        faiss::write_index(index_.get(), (folder / kIndexFile).c_str());
-      } catch (const faiss::FaissException& error) {  // a full disk: a user's error, not a bug
-        fail("cannot write {}: {}", kIndexFile, library_reason(error.msg));
-      }
+      write_saved_index(*index_, folder / kIndexFile);
     }
     if (extra) extra(folder);
   });

@@ -8,20 +8,20 @@
 /// On disk a map is a descriptor bank (bank/bank.h: descriptors.npy, poses.npy,
 /// timestamps.npy, frame_ids.npy, meta.json, index.faiss as an exact IndexFlatL2), so a
 /// bank written by `lidarpr export` loads as a map and a saved map evaluates as a bank;
-/// three files a bank does not have are added:
+/// the files a bank does not have are added:
 ///   has_pose.npy   [N] uint8: 1 when the entry had a pose estimate (poses.npy holds the
 ///                  identity otherwise); absent = all 1
 ///   travelled.npy  [N] float64: distance travelled by the pose estimates up to the entry
 ///                  [m]; absent = accumulated from poses.npy
-///   clouds.bin     the verification clouds, absent when none is kept:
-///                  "LPRCLD01" | u64 entries | per entry: u64 points, points x float32[3]
-///                  | u64 XXH3-64 of every byte before it
+///   clouds.bin     the verification clouds, absent when none is kept
+///                  (verification_cloud_file.h)
 ///   rerank.npy     a re-ranking describer's rows (Scan Context's full matrices), the bank's
 ///                  own re-ranking data (bank.h)
 ///   map_index.faiss the approximate index (faiss::write_index), absent for Flat: read back
 ///                  instead of rebuilt when it is of the kind asked for and holds exactly
 ///                  the map's descriptors (a million-entry HNSW takes minutes to build);
-///                  rebuilt when it is of another kind; refused when damaged
+///                  rebuilt when it is of another kind; refused when damaged (map_index.h)
+/// Beside it, a replay may keep its entries' ground truth (map_ground_truth.h).
 ///
 /// Memory: the descriptors are kept once, by the index itself when it stores them as
 /// floats (Flat, HNSW over a flat storage), otherwise beside it (an IVF-Flat's lists hold
@@ -40,7 +40,9 @@
 
 #include "bank/bank.h"
 #include "recognition/loop_config.h"
+#include "recognition/map_ground_truth.h"
 #include "recognition/scan_describer.h"
+#include "recognition/verification_cloud_file.h"
 
 namespace faiss {
 struct Index;
@@ -49,16 +51,6 @@ struct IDSelector;
 }  // namespace faiss
 
 namespace lidarpr::recognition {
-
-/// A cloud kept for verification: x, y, z of point i at xyz[3 * i .. 3 * i + 2] [m],
-/// in the sensor frame of its scan.
-struct VerificationCloud {
-  std::vector<float> xyz;
-  /// Unit plane normal per point, laid out as xyz, for lidarpr's GICP (gicp.h); empty until
-  /// computed (prepare_for_registration), and not saved: a loaded map recomputes them.
-  std::vector<float> normals;
-  std::size_t size() const { return xyz.size() / 3; }
-};
 
 struct MapEntry {
   std::int64_t frame_id = 0;
@@ -108,32 +100,6 @@ struct MapMemory {
   std::size_t clouds = 0;       ///< Points of the verification clouds
   std::size_t total() const { return descriptors + index + entries + grid + clouds; }
 };
-
-/// The ground truth of a map's entries, in id order, which a replay saves beside the map
-/// (`lidarpr loop --save-map`: kMapGroundTruthFile) to judge the next replay's closures:
-/// positions, and full poses where known (none for an entry of a map saved with positions
-/// only).
-struct EntryTruth {
-  std::vector<Eigen::Vector3d> positions;
-  std::vector<std::optional<Eigen::Isometry3d>> poses;
-  void push_back(const Eigen::Isometry3d& T) {
-    positions.push_back(T.translation());
-    poses.emplace_back(T);
-  }
-};
-
-/// ground_truth_poses.npy: [N, 12] float64, each entry's pose as KITTI's 3x4 row-major, or
-/// [N, 3] positions (maps saved before the poses were). Not a file of the map itself (a map
-/// without it loads), but validated with it.
-inline constexpr const char* kMapGroundTruthFile = "ground_truth_poses.npy";
-
-/// The ground truth saved in map folder `dir` for its `entries` entries; std::nullopt when it
-/// has none. Throws lidarpr::Error naming the file for another shape or dtype, a value that
-/// is not finite, or a pose that is not rigid (data::rigid_defect).
-std::optional<EntryTruth> read_map_ground_truth(const std::filesystem::path& dir,
-                                                std::size_t entries);
-/// Writes `truth` into map folder `dir`: full poses when every entry has one, else positions.
-void write_map_ground_truth(const std::filesystem::path& dir, const EntryTruth& truth);
 
 class PlaceMap {
  public:

@@ -5,10 +5,14 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
+#include <mutex>
+#include <shared_mutex>
 
 #include "bank/descriptors.h"
 #include "core/error.h"
+#include "core/serial_worker.h"
 #include "core/voxel_key.h"
 
 namespace lidarpr::recognition {
@@ -69,8 +73,120 @@ void check_policy(const LoopPolicy& p) {
   }
 }
 
-PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy,
-                                 MapIndexConfig index)
+/// The recognizer's state and workings (the header's PlaceRecognizer forwards to it): the
+/// map and its lock, the describer and its lock, the verification worker and the delivered
+/// decisions.
+class PlaceRecognizer::Impl {
+ public:
+  Impl(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy, MapIndexConfig index);
+
+  const DescriberIdentity& describer() const;
+  LoopPolicy policy() const;
+  void set_policy(const LoopPolicy& policy);
+  std::size_t size() const;
+  MapEntry entry(std::int64_t id) const;
+
+  std::vector<float> describe(const data::Scan& scan, StageTimes* times = nullptr);
+
+  std::int64_t add(const data::Scan& scan, const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                   double timestamp_s, std::optional<std::int64_t> frame_id = std::nullopt);
+  std::int64_t add(const std::vector<float>& descriptor,
+                   const std::optional<Eigen::Isometry3d>& T_world_sensor, double timestamp_s,
+                   std::optional<std::int64_t> frame_id = std::nullopt,
+                   const data::Scan* scan = nullptr);
+
+  std::vector<Candidate> query(const std::vector<float>& descriptor,
+                               const QueryContext& context) const;
+  std::vector<Candidate> query(const std::vector<float>& descriptor, const QueryContext& context,
+                               const LoopPolicy& policy) const;
+
+  LoopDecision process(const data::Scan& scan,
+                       const std::optional<Eigen::Isometry3d>& T_world_sensor, double timestamp_s,
+                       std::optional<std::int64_t> frame_id = std::nullopt);
+
+  std::vector<LoopDecision> take_verified();
+  void set_on_verified(std::function<void(const LoopDecision&)> callback);
+  void wait_verified();
+  std::size_t pending_verifications() const;
+
+  void save(const std::filesystem::path& dir,
+            const std::function<void(const std::filesystem::path&)>& extra = {}) const;
+  void set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses);
+
+  void load(const std::filesystem::path& dir);
+
+ private:
+  /// One candidate to verify and the initial relative poses to register from, in turn.
+  struct VerificationAttempt {
+    Candidate candidate;
+    std::vector<Eigen::Isometry3d> initial_T_candidate_query;
+  };
+  /// A verification handed to the worker (or run at once when synchronous).
+  struct VerificationJob {
+    LoopDecision decision;                      ///< process()'s, pending
+    std::vector<VerificationAttempt> attempts;  ///< Nearest candidate first
+    VerificationConfig config;
+    std::chrono::steady_clock::time_point process_start, submitted;
+    std::uint64_t map_generation = 0;  ///< The map the ids belong to (load() makes a new one)
+  };
+
+  /// add() once the descriptor is known and checked; caller holds the write lock.
+  std::int64_t add_locked(const std::vector<float>& descriptor,
+                          const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                          double timestamp_s, std::optional<std::int64_t> frame_id,
+                          std::optional<VerificationCloud> cloud, const std::vector<float>* row);
+  /// The scan's verification cloud when `policy` verifies.
+  static std::optional<VerificationCloud> cloud_for(const data::Scan* scan,
+                                                    const LoopPolicy& policy);
+  /// The decision of `job` once verified (never throws: a failure is a rejection).
+  LoopDecision run_verification(const VerificationJob& job);
+  /// Entry `id`'s cloud with what `config` registers with (computed once, then kept), from
+  /// map `generation`; throws when load() has replaced that map since.
+  std::shared_ptr<const VerificationCloud> prepared_cloud(std::int64_t id,
+                                                          const VerificationConfig& config,
+                                                          std::uint64_t generation);
+  void deliver(LoopDecision decision);
+  std::vector<Candidate> query_locked(const std::vector<float>& descriptor,
+                                      const QueryContext& context, const LoopPolicy& policy,
+                                      double* search_ms, const std::vector<float>* query_row) const;
+  /// describe() and the scan's re-ranking row (empty for a describer without).
+  std::vector<float> describe(const data::Scan& scan, StageTimes* times, std::vector<float>& row);
+  void check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                   double timestamp_s) const;
+  /// Throws naming `what` unless a descriptor given from outside (of the describer's
+  /// dimension: another is named under the lock) has finite values, is not all zeros and,
+  /// unless the describer re-ranks (keys searched as they are), has unit L2 norm within
+  /// bank::kUnitNormTolerance.
+  void check_descriptor(const std::vector<float>& descriptor, const char* what) const;
+  /// The candidates of `candidates` below the threshold that have a cloud, with their initial
+  /// guesses (loop_config.h, VerificationConfig), within the policy's budget; caller holds
+  /// the lock.
+  std::vector<VerificationAttempt> verification_attempts(
+      const std::vector<Candidate>& candidates,
+      const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const;
+
+  std::unique_ptr<ScanDescriber> describer_;
+  /// The describer's re-ranking (fixed for its life), read once: its kind, parameters, width.
+  bank::RerankData reranking_;
+  std::size_t rerank_candidates_ = 0;  ///< Its `candidates` parameter (0 without re-ranking)
+  LoopPolicy policy_;
+  MapIndexConfig index_config_;
+  PlaceMap map_;
+  mutable std::shared_mutex map_mutex_;
+  std::mutex describe_mutex_;
+  std::uint64_t map_generation_ = 0;  ///< Counts load()s; guarded by map_mutex_
+  std::mutex delivered_mutex_;
+  std::condition_variable callback_done_;
+  std::vector<LoopDecision> delivered_;
+  std::function<void(const LoopDecision&)> on_verified_;
+  int callbacks_running_ = 0;  ///< Guarded by delivered_mutex_
+  /// One worker for the recognizer's life (the queue's bound is given per submission).
+  /// Last: stopped, its queue run and delivered, before the members above go.
+  SerialWorker worker_;
+};
+
+PlaceRecognizer::Impl::Impl(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy,
+                            MapIndexConfig index)
     : describer_(std::move(describer)),
       reranking_(describer_->reranking()),
       rerank_candidates_(
@@ -83,40 +199,38 @@ PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopP
 
 // worker_, the last member, is destroyed first: the queued verifications are run and
 // delivered while everything they use still exists.
-PlaceRecognizer::~PlaceRecognizer() = default;
-
-const DescriberIdentity& PlaceRecognizer::describer() const {
+const DescriberIdentity& PlaceRecognizer::Impl::describer() const {
   return describer_->identity();
 }
 
-LoopPolicy PlaceRecognizer::policy() const {
+LoopPolicy PlaceRecognizer::Impl::policy() const {
   std::shared_lock lock(map_mutex_);
   return policy_;
 }
 
-void PlaceRecognizer::set_policy(const LoopPolicy& policy) {
+void PlaceRecognizer::Impl::set_policy(const LoopPolicy& policy) {
   check_policy(policy);
   std::unique_lock lock(map_mutex_);
   policy_ = policy;
 }
 
-std::size_t PlaceRecognizer::size() const {
+std::size_t PlaceRecognizer::Impl::size() const {
   std::shared_lock lock(map_mutex_);
   return map_.size();
 }
 
-MapEntry PlaceRecognizer::entry(std::int64_t id) const {
+MapEntry PlaceRecognizer::Impl::entry(std::int64_t id) const {
   std::shared_lock lock(map_mutex_);
   return map_.entry(id);
 }
 
-std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times) {
+std::vector<float> PlaceRecognizer::Impl::describe(const data::Scan& scan, StageTimes* times) {
   std::vector<float> row;
   return describe(scan, times, row);
 }
 
-std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times,
-                                             std::vector<float>& row) {
+std::vector<float> PlaceRecognizer::Impl::describe(const data::Scan& scan, StageTimes* times,
+                                                   std::vector<float>& row) {
   std::lock_guard lock(describe_mutex_);
   auto descriptor = describer_->describe_with_row(scan, times, row);
   if (descriptor.size() != describer().dimension) {
@@ -130,8 +244,8 @@ std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes*
   return descriptor;
 }
 
-void PlaceRecognizer::check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                                  double timestamp_s) const {
+void PlaceRecognizer::Impl::check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                        double timestamp_s) const {
   if (!std::isfinite(timestamp_s))
     fail("timestamp {} is not a finite number of seconds", timestamp_s);
   if (T_world_sensor && !finite_pose(*T_world_sensor)) {
@@ -146,9 +260,9 @@ void PlaceRecognizer::check_entry(const std::optional<Eigen::Isometry3d>& T_worl
   }
 }
 
-std::int64_t PlaceRecognizer::add(const data::Scan& scan,
-                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                                  double timestamp_s, std::optional<std::int64_t> frame_id) {
+std::int64_t PlaceRecognizer::Impl::add(const data::Scan& scan,
+                                        const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                        double timestamp_s, std::optional<std::int64_t> frame_id) {
   {
     std::shared_lock lock(map_mutex_);
     check_entry(T_world_sensor, timestamp_s);  // before the (slow) description
@@ -160,8 +274,8 @@ std::int64_t PlaceRecognizer::add(const data::Scan& scan,
   return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), &row);
 }
 
-void PlaceRecognizer::check_descriptor(const std::vector<float>& descriptor,
-                                       const char* what) const {
+void PlaceRecognizer::Impl::check_descriptor(const std::vector<float>& descriptor,
+                                             const char* what) const {
   if (descriptor.size() != describer().dimension) return;  // named by the map's own check
   for (std::size_t j = 0; j < descriptor.size(); ++j) {
     if (!std::isfinite(descriptor[j])) {
@@ -180,10 +294,10 @@ void PlaceRecognizer::check_descriptor(const std::vector<float>& descriptor,
   }
 }
 
-std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
-                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                                  double timestamp_s, std::optional<std::int64_t> frame_id,
-                                  const data::Scan* scan) {
+std::int64_t PlaceRecognizer::Impl::add(const std::vector<float>& descriptor,
+                                        const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                        double timestamp_s, std::optional<std::int64_t> frame_id,
+                                        const data::Scan* scan) {
   // The describer's, not the map's: load() may be replacing the map on another thread.
   if (!reranking_.empty()) {
     fail(
@@ -197,19 +311,18 @@ std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
   return add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), nullptr);
 }
 
-std::optional<VerificationCloud> PlaceRecognizer::cloud_for(const data::Scan* scan,
-                                                            const LoopPolicy& policy) {
+std::optional<VerificationCloud> PlaceRecognizer::Impl::cloud_for(const data::Scan* scan,
+                                                                  const LoopPolicy& policy) {
   if (scan == nullptr || policy.verification.method == VerificationMethod::kNone) {
     return std::nullopt;
   }
   return verification_cloud(*scan, policy.verification.voxel_size_m);
 }
 
-std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
-                                         const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                                         double timestamp_s, std::optional<std::int64_t> frame_id,
-                                         std::optional<VerificationCloud> cloud,
-                                         const std::vector<float>* row) {
+std::int64_t PlaceRecognizer::Impl::add_locked(
+    const std::vector<float>& descriptor, const std::optional<Eigen::Isometry3d>& T_world_sensor,
+    double timestamp_s, std::optional<std::int64_t> frame_id,
+    std::optional<VerificationCloud> cloud, const std::vector<float>* row) {
   if (descriptor.size() != map_.dimension()) {
     fail("a descriptor of {} values cannot join a map of {}-dimensional descriptors ({})",
          descriptor.size(), map_.dimension(), describer().name);
@@ -230,26 +343,25 @@ std::int64_t PlaceRecognizer::add_locked(const std::vector<float>& descriptor,
                   row != nullptr && !row->empty() ? row->data() : nullptr);
 }
 
-std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
-                                              const QueryContext& context) const {
+std::vector<Candidate> PlaceRecognizer::Impl::query(const std::vector<float>& descriptor,
+                                                    const QueryContext& context) const {
   check_descriptor(descriptor, "the query descriptor");
   std::shared_lock lock(map_mutex_);
   return query_locked(descriptor, context, policy_, nullptr, nullptr);
 }
 
-std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
-                                              const QueryContext& context,
-                                              const LoopPolicy& policy) const {
+std::vector<Candidate> PlaceRecognizer::Impl::query(const std::vector<float>& descriptor,
+                                                    const QueryContext& context,
+                                                    const LoopPolicy& policy) const {
   check_policy(policy);
   check_descriptor(descriptor, "the query descriptor");
   std::shared_lock lock(map_mutex_);
   return query_locked(descriptor, context, policy, nullptr, nullptr);
 }
 
-std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& descriptor,
-                                                     const QueryContext& context,
-                                                     const LoopPolicy& policy, double* search_ms,
-                                                     const std::vector<float>* query_row) const {
+std::vector<Candidate> PlaceRecognizer::Impl::query_locked(
+    const std::vector<float>& descriptor, const QueryContext& context, const LoopPolicy& policy,
+    double* search_ms, const std::vector<float>* query_row) const {
   const auto start = std::chrono::steady_clock::now();
   if (descriptor.size() != map_.dimension()) {
     fail("a query descriptor of {} values for a map of {}-dimensional descriptors ({})",
@@ -320,9 +432,10 @@ std::vector<Candidate> PlaceRecognizer::query_locked(const std::vector<float>& d
   return out;
 }
 
-LoopDecision PlaceRecognizer::process(const data::Scan& scan,
-                                      const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                                      double timestamp_s, std::optional<std::int64_t> frame_id) {
+LoopDecision PlaceRecognizer::Impl::process(const data::Scan& scan,
+                                            const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                            double timestamp_s,
+                                            std::optional<std::int64_t> frame_id) {
   const auto start = std::chrono::steady_clock::now();
   LoopPolicy policy;
   {
@@ -396,9 +509,10 @@ LoopDecision PlaceRecognizer::process(const data::Scan& scan,
   return decision;
 }
 
-std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_attempts(
-    const std::vector<Candidate>& candidates,
-    const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const {
+std::vector<PlaceRecognizer::Impl::VerificationAttempt>
+PlaceRecognizer::Impl::verification_attempts(const std::vector<Candidate>& candidates,
+                                             const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                             const LoopPolicy& policy) const {
   const VerificationConfig& config = policy.verification;
   std::vector<VerificationAttempt> attempts;
   int registrations = 0;
@@ -457,7 +571,7 @@ std::vector<PlaceRecognizer::VerificationAttempt> PlaceRecognizer::verification_
   return attempts;
 }
 
-LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
+LoopDecision PlaceRecognizer::Impl::run_verification(const VerificationJob& job) {
   LoopDecision decision = job.decision;
   const auto begin = std::chrono::steady_clock::now();
   decision.times.queue_ms =
@@ -504,7 +618,7 @@ LoopDecision PlaceRecognizer::run_verification(const VerificationJob& job) {
   return decision;
 }
 
-std::shared_ptr<const VerificationCloud> PlaceRecognizer::prepared_cloud(
+std::shared_ptr<const VerificationCloud> PlaceRecognizer::Impl::prepared_cloud(
     std::int64_t id, const VerificationConfig& config, std::uint64_t generation) {
   std::shared_ptr<const VerificationCloud> cloud;
   {
@@ -527,7 +641,7 @@ std::shared_ptr<const VerificationCloud> PlaceRecognizer::prepared_cloud(
   return kept;
 }
 
-void PlaceRecognizer::deliver(LoopDecision decision) {
+void PlaceRecognizer::Impl::deliver(LoopDecision decision) {
   std::function<void(const LoopDecision&)> callback;
   {
     std::lock_guard lock(delivered_mutex_);
@@ -553,14 +667,14 @@ void PlaceRecognizer::deliver(LoopDecision decision) {
   callback_done_.notify_all();
 }
 
-std::vector<LoopDecision> PlaceRecognizer::take_verified() {
+std::vector<LoopDecision> PlaceRecognizer::Impl::take_verified() {
   std::lock_guard lock(delivered_mutex_);
   std::vector<LoopDecision> out;
   out.swap(delivered_);
   return out;
 }
 
-void PlaceRecognizer::set_on_verified(std::function<void(const LoopDecision&)> callback) {
+void PlaceRecognizer::Impl::set_on_verified(std::function<void(const LoopDecision&)> callback) {
   std::unique_lock lock(delivered_mutex_);
   on_verified_ = std::move(callback);
   // The previous callback may be running on the worker: the caller may free what it uses
@@ -570,21 +684,23 @@ void PlaceRecognizer::set_on_verified(std::function<void(const LoopDecision&)> c
   }
 }
 
-void PlaceRecognizer::wait_verified() {
+void PlaceRecognizer::Impl::wait_verified() {
   worker_.wait_idle();
 }
 
-std::size_t PlaceRecognizer::pending_verifications() const {
+std::size_t PlaceRecognizer::Impl::pending_verifications() const {
   return worker_.outstanding();
 }
 
-void PlaceRecognizer::save(const std::filesystem::path& dir,
-                           const std::function<void(const std::filesystem::path&)>& extra) const {
+void PlaceRecognizer::Impl::save(
+    const std::filesystem::path& dir,
+    const std::function<void(const std::filesystem::path&)>& extra) const {
   std::shared_lock lock(map_mutex_);
   map_.save(dir, extra);
 }
 
-void PlaceRecognizer::set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses) {
+void PlaceRecognizer::Impl::set_poses(std::int64_t first,
+                                      const std::vector<Eigen::Isometry3d>& poses) {
   std::unique_lock lock(map_mutex_);
   const auto n = static_cast<std::int64_t>(map_.size());
   const auto count = static_cast<std::int64_t>(poses.size());
@@ -601,7 +717,7 @@ void PlaceRecognizer::set_poses(std::int64_t first, const std::vector<Eigen::Iso
   map_.set_poses(first, poses);
 }
 
-void PlaceRecognizer::load(const std::filesystem::path& dir) {
+void PlaceRecognizer::Impl::load(const std::filesystem::path& dir) {
   wait_verified();  // their entries' ids belong to the map being replaced
   // The old map stays on error.
   PlaceMap loaded = PlaceMap::load(dir, describer(), index_config_, reranking_);
@@ -623,6 +739,77 @@ void PlaceRecognizer::load(const std::filesystem::path& dir) {
   std::unique_lock lock(map_mutex_);
   map_ = std::move(loaded);
   ++map_generation_;  // verifications queued since wait_verified() above refer to the old one
+}
+
+PlaceRecognizer::PlaceRecognizer(std::unique_ptr<ScanDescriber> describer, LoopPolicy policy,
+                                 MapIndexConfig index)
+    : impl_(std::make_unique<Impl>(std::move(describer), std::move(policy), std::move(index))) {}
+PlaceRecognizer::~PlaceRecognizer() = default;
+
+const DescriberIdentity& PlaceRecognizer::describer() const {
+  return impl_->describer();
+}
+LoopPolicy PlaceRecognizer::policy() const {
+  return impl_->policy();
+}
+void PlaceRecognizer::set_policy(const LoopPolicy& policy) {
+  impl_->set_policy(policy);
+}
+std::size_t PlaceRecognizer::size() const {
+  return impl_->size();
+}
+MapEntry PlaceRecognizer::entry(std::int64_t id) const {
+  return impl_->entry(id);
+}
+std::vector<float> PlaceRecognizer::describe(const data::Scan& scan, StageTimes* times) {
+  return impl_->describe(scan, times);
+}
+std::int64_t PlaceRecognizer::add(const data::Scan& scan,
+                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                  double timestamp_s, std::optional<std::int64_t> frame_id) {
+  return impl_->add(scan, T_world_sensor, timestamp_s, frame_id);
+}
+std::int64_t PlaceRecognizer::add(const std::vector<float>& descriptor,
+                                  const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                  double timestamp_s, std::optional<std::int64_t> frame_id,
+                                  const data::Scan* scan) {
+  return impl_->add(descriptor, T_world_sensor, timestamp_s, frame_id, scan);
+}
+std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
+                                              const QueryContext& context) const {
+  return impl_->query(descriptor, context);
+}
+std::vector<Candidate> PlaceRecognizer::query(const std::vector<float>& descriptor,
+                                              const QueryContext& context,
+                                              const LoopPolicy& policy) const {
+  return impl_->query(descriptor, context, policy);
+}
+LoopDecision PlaceRecognizer::process(const data::Scan& scan,
+                                      const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                      double timestamp_s, std::optional<std::int64_t> frame_id) {
+  return impl_->process(scan, T_world_sensor, timestamp_s, frame_id);
+}
+std::vector<LoopDecision> PlaceRecognizer::take_verified() {
+  return impl_->take_verified();
+}
+void PlaceRecognizer::set_on_verified(std::function<void(const LoopDecision&)> callback) {
+  impl_->set_on_verified(std::move(callback));
+}
+void PlaceRecognizer::wait_verified() {
+  impl_->wait_verified();
+}
+std::size_t PlaceRecognizer::pending_verifications() const {
+  return impl_->pending_verifications();
+}
+void PlaceRecognizer::save(const std::filesystem::path& dir,
+                           const std::function<void(const std::filesystem::path&)>& extra) const {
+  impl_->save(dir, extra);
+}
+void PlaceRecognizer::set_poses(std::int64_t first, const std::vector<Eigen::Isometry3d>& poses) {
+  impl_->set_poses(first, poses);
+}
+void PlaceRecognizer::load(const std::filesystem::path& dir) {
+  impl_->load(dir);
 }
 
 }  // namespace lidarpr::recognition

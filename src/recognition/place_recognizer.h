@@ -43,19 +43,14 @@
 /// was wrong, and leaves the recognizer as it was.
 
 #include <Eigen/Geometry>
-#include <chrono>
-#include <condition_variable>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
-#include <mutex>
 #include <optional>
-#include <shared_mutex>
 #include <string>
 #include <vector>
 
-#include "core/serial_worker.h"
 #include "data/scan.h"
 #include "recognition/accept_rule.h"
 #include "recognition/candidate.h"
@@ -169,73 +164,8 @@ class PlaceRecognizer {
   void load(const std::filesystem::path& dir);
 
  private:
-  /// One candidate to verify and the initial relative poses to register from, in turn.
-  struct VerificationAttempt {
-    Candidate candidate;
-    std::vector<Eigen::Isometry3d> initial_T_candidate_query;
-  };
-  /// A verification handed to the worker (or run at once when synchronous).
-  struct VerificationJob {
-    LoopDecision decision;                      ///< process()'s, pending
-    std::vector<VerificationAttempt> attempts;  ///< Nearest candidate first
-    VerificationConfig config;
-    std::chrono::steady_clock::time_point process_start, submitted;
-    std::uint64_t map_generation = 0;  ///< The map the ids belong to (load() makes a new one)
-  };
-
-  /// add() once the descriptor is known and checked; caller holds the write lock.
-  std::int64_t add_locked(const std::vector<float>& descriptor,
-                          const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                          double timestamp_s, std::optional<std::int64_t> frame_id,
-                          std::optional<VerificationCloud> cloud, const std::vector<float>* row);
-  /// The scan's verification cloud when `policy` verifies.
-  static std::optional<VerificationCloud> cloud_for(const data::Scan* scan,
-                                                    const LoopPolicy& policy);
-  /// The decision of `job` once verified (never throws: a failure is a rejection).
-  LoopDecision run_verification(const VerificationJob& job);
-  /// Entry `id`'s cloud with what `config` registers with (computed once, then kept), from
-  /// map `generation`; throws when load() has replaced that map since.
-  std::shared_ptr<const VerificationCloud> prepared_cloud(std::int64_t id,
-                                                          const VerificationConfig& config,
-                                                          std::uint64_t generation);
-  void deliver(LoopDecision decision);
-  std::vector<Candidate> query_locked(const std::vector<float>& descriptor,
-                                      const QueryContext& context, const LoopPolicy& policy,
-                                      double* search_ms, const std::vector<float>* query_row) const;
-  /// describe() and the scan's re-ranking row (empty for a describer without).
-  std::vector<float> describe(const data::Scan& scan, StageTimes* times, std::vector<float>& row);
-  void check_entry(const std::optional<Eigen::Isometry3d>& T_world_sensor,
-                   double timestamp_s) const;
-  /// Throws naming `what` unless a descriptor given from outside (of the describer's
-  /// dimension: another is named under the lock) has finite values, is not all zeros and,
-  /// unless the describer re-ranks (keys searched as they are), has unit L2 norm within
-  /// bank::kUnitNormTolerance.
-  void check_descriptor(const std::vector<float>& descriptor, const char* what) const;
-  /// The candidates of `candidates` below the threshold that have a cloud, with their initial
-  /// guesses (loop_config.h, VerificationConfig), within the policy's budget; caller holds
-  /// the lock.
-  std::vector<VerificationAttempt> verification_attempts(
-      const std::vector<Candidate>& candidates,
-      const std::optional<Eigen::Isometry3d>& T_world_sensor, const LoopPolicy& policy) const;
-
-  std::unique_ptr<ScanDescriber> describer_;
-  /// The describer's re-ranking (fixed for its life), read once: its kind, parameters, width.
-  bank::RerankData reranking_;
-  std::size_t rerank_candidates_ = 0;  ///< Its `candidates` parameter (0 without re-ranking)
-  LoopPolicy policy_;
-  MapIndexConfig index_config_;
-  PlaceMap map_;
-  mutable std::shared_mutex map_mutex_;
-  std::mutex describe_mutex_;
-  std::uint64_t map_generation_ = 0;  ///< Counts load()s; guarded by map_mutex_
-  std::mutex delivered_mutex_;
-  std::condition_variable callback_done_;
-  std::vector<LoopDecision> delivered_;
-  std::function<void(const LoopDecision&)> on_verified_;
-  int callbacks_running_ = 0;  ///< Guarded by delivered_mutex_
-  /// One worker for the recognizer's life (the queue's bound is given per submission).
-  /// Last: stopped, its queue run and delivered, before the members above go.
-  SerialWorker worker_;
+  class Impl;  ///< The map, its locks, the describer and the verification worker
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Throws lidarpr::Error naming the key when `policy` is not usable.

@@ -12,6 +12,9 @@ those edges:
   (core, linking none, on row 0), so that every edge points down;
 - the edge list (between <!-- module-edges --> and <!-- /module-edges -->) states each
   module's edges as the build declares them, no more, no fewer.
+And config, which binds YAML to every module's config structs: the headers it reaches
+(its includes, transitively) are, beyond core and its own, only the modules' header-only
+config parts (CONFIG_MAY_REACH), never a module's functions or aggregate headers.
 
     python3 scripts/check_layering.py           # check; exit 1 naming each problem
     python3 scripts/check_layering.py --print   # the diagram and the edge list, as the doc holds them
@@ -33,6 +36,18 @@ LINKED = re.compile(r"lidarpr::([a-z_]+)")
 ALIAS = re.compile(r"add_library\(lidarpr::([a-z_]+)\s+ALIAS")
 APP = "apps/lidarpr"  # the executable, drawn on top of the diagram
 TABLE_HEADER = re.compile(r"^\| module \| job \|", re.MULTILINE)
+# What config may reach of other modules: their config structs (*_config.h, *_settings.h),
+# the enums they name (*_kind.h) and these name tables and plain types, all header-only.
+CONFIG_MAY_REACH = re.compile(r"^[a-z_]+/[a-z_]+_(config|settings|kind)\.h$")
+CONFIG_MAY_ALSO_REACH = {
+    "bank/fusion.h",            # ensemble fusion names
+    "data/revisit_criteria.h",  # dataset.ground_truth's struct
+    "data/scan.h",              # Point and Scan, through projection/types.h
+    "data/sensor_model.h",      # the sensor presets' names (inline)
+    "distributed/backend.h",    # train.distributed.backend's enum and names
+    "projection/types.h",       # projection kinds and their names
+}
+INCLUDE_PATH = re.compile(r'^\s*#\s*include\s+"([a-z_]+/[^"]+)"', re.MULTILINE)
 
 
 def modules():
@@ -282,6 +297,26 @@ def check_build(known, edges):
     return problems
 
 
+def check_config_reach():
+    """Headers of other modules that config reaches beyond CONFIG_MAY_REACH, with the path."""
+    pending = [(m, f"src/{p.relative_to(SRC)}") for p in sorted((SRC / "config").rglob("*"))
+               if p.suffix in (".h", ".cpp") for m in INCLUDE_PATH.findall(p.read_text())]
+    reached = {}
+    while pending:
+        header, via = pending.pop()
+        if header in reached or not (SRC / header).is_file():
+            continue
+        reached[header] = via
+        pending += [(m, header) for m in INCLUDE_PATH.findall((SRC / header).read_text())]
+    return [f"config reaches {header} (included by {via}): config binds YAML to the modules' "
+            "config structs; include the module's *_config.h (move the struct there) or "
+            "forward-declare, or state it in CONFIG_MAY_ALSO_REACH (scripts/check_layering.py) "
+            "when it is header-only names"
+            for header, via in sorted(reached.items())
+            if not header.startswith(("config/", "core/")) and not CONFIG_MAY_REACH.match(header)
+            and header not in CONFIG_MAY_ALSO_REACH]
+
+
 def fix_doc(rows, edges, known):
     """Writes the diagram and the edge list into the doc; the table's problems, if any."""
     doc = DOC.read_text()
@@ -308,7 +343,7 @@ def main():
     edges = {m: declared_edges(m, known) for m in known}
     links = dict(edges, **{APP: declared_edges(APP, known)})
     rows = rows_of(edges, links[APP])
-    problems = check_build(known, edges)
+    problems = check_build(known, edges) + check_config_reach()
     if problems and (args.print or args.fix):
         problems.append("the build's graph is not sound: nothing printed or written")
     elif args.print:
@@ -330,7 +365,8 @@ def main():
     if not problems and not args.fix:
         print(f"check_layering: {len(known)} modules, "
               f"{sum(len(e) for e in edges.values())} declared edges, all used, "
-              f"every cross-module include declared, no cycle; {DOC_NAME}'s module table, "
+              f"every cross-module include declared, no cycle, config reaching only config "
+              f"headers; {DOC_NAME}'s module table, "
               "diagram and edge list agree with the build")
     return 1 if problems else 0
 

@@ -24,6 +24,7 @@
 #include "config/schemas/sim_schema.h"
 #include "config/schemas/train_schema.h"
 #include "core/error.h"
+#include "describe/describe_settings.h"
 #include "projection/types.h"
 
 namespace lidarpr::config {

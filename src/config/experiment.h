@@ -9,7 +9,10 @@
 
 #include "config/experiment_config.h"
 #include "config/value.h"
-#include "describe/describe_settings.h"
+
+namespace lidarpr::describe {
+struct DescribeSettings;  // describe/describe_settings.h: included where it is used
+}
 
 namespace lidarpr::config {
 

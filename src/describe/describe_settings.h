@@ -13,8 +13,8 @@
 #include "eval/eval_config.h"
 #include "model/model_config.h"
 #include "projection/projection_config.h"
-#include "projection/yaw_alignment.h"
-#include "scancontext/scan_context.h"
+#include "projection/rerank_config.h"
+#include "scancontext/scan_context_config.h"
 
 namespace lidarpr::describe {
 

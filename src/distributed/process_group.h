@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "distributed/backend.h"
 #include "distributed/world.h"
 
 namespace at {
@@ -19,9 +20,6 @@ class Tensor;
 }
 
 namespace lidarpr::distributed {
-
-/// `train.distributed.backend`: auto = NCCL for CUDA devices, Gloo for the CPU.
-enum class Backend { kAuto, kGloo, kNccl };
 
 /// A collective in flight (ProcessGroup::start_all_reduce_sum): its tensors must not be
 /// read or written until wait() returns. Dropping it unwaited leaves the collective to

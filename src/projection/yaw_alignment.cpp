@@ -18,6 +18,13 @@ void require_known(RerankKind kind) {
 
 }  // namespace
 
+ColumnAlignmentConfig RerankConfig::columns() const {
+  return {sectors, bands};
+}
+BevRotationConfig RerankConfig::bev() const {
+  return {cells, rotations};
+}
+
 RerankKind rerank_kind(ProjectionKind kind, const char* key) {
   if (kind == ProjectionKind::kBev) return kBevRotation;
   require_azimuth_columns(kind, key);

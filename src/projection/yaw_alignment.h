@@ -14,22 +14,10 @@
 #include "bank/rerank_kind.h"
 #include "projection/bev_rotation.h"
 #include "projection/column_alignment.h"
+#include "projection/rerank_config.h"
 #include "projection/types.h"
 
 namespace lidarpr::projection {
-
-/// YAML `rerank`: a place model's candidates re-ranked by the aligned distance of their
-/// images, as Scan Context re-ranks its ring-key candidates.
-struct RerankConfig {
-  bool enabled = false;
-  int sectors = 60;     ///< column_shift: azimuth sectors
-  int bands = 4;        ///< column_shift: row bands per sector
-  int cells = 16;       ///< bev_rotation: cells along each side
-  int rotations = 36;   ///< bev_rotation: yaws searched
-  int candidates = 10;  ///< Nearest descriptors re-ranked per query
-  ColumnAlignmentConfig columns() const { return {sectors, bands}; }
-  BevRotationConfig bev() const { return {cells, rotations}; }
-};
 
 using bank::RerankKind;
 

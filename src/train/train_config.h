@@ -12,7 +12,7 @@
 
 #include "core/enum_names.h"
 #include "core/output_config.h"
-#include "distributed/process_group.h"
+#include "distributed/backend.h"
 #include "model/model_config.h"
 
 namespace lidarpr::train {

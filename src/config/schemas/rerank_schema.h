@@ -4,7 +4,7 @@
 /// (section `rerank`, projection/yaw_alignment.h).
 
 #include "config/schema.h"
-#include "projection/yaw_alignment.h"
+#include "projection/rerank_config.h"
 
 namespace lidarpr::config {
 

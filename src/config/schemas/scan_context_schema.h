@@ -6,7 +6,7 @@
 /// NUM_CANDIDATES_FROM_TREE), which follows the IROS 2018 paper.
 
 #include "config/schema.h"
-#include "scancontext/scan_context.h"
+#include "scancontext/scan_context_config.h"
 
 namespace lidarpr::config {
 

@@ -228,10 +228,7 @@ template <>
 struct SchemaOf<train::DistributedConfig> {
   static void describe(Fields<train::DistributedConfig>& f) {
     using C = train::DistributedConfig;
-    f.add_enum("backend", &C::backend,
-               {{"auto", distributed::Backend::kAuto},
-                {"gloo", distributed::Backend::kGloo},
-                {"nccl", distributed::Backend::kNccl}},
+    f.add_enum("backend", &C::backend, distributed::backend_names().pairs(),
                "collectives of data-parallel training: auto = NCCL for CUDA, Gloo for the CPU");
     f.add("timeout_s", &C::timeout_s,
           "a worker waiting longer than this for the others (rendezvous or collective) stops "

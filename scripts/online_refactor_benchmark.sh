@@ -22,7 +22,7 @@ for build in "$@"; do
     { echo "${build}/python: no lidarpr package built" >&2; exit 1; }
 done
 results=$(mktemp)
-trap 'rm -f "${results}"' EXIT
+trap 'rm -f "${results}" "${results}.json"' EXIT
 
 import_ms() {  # build, statement timed after `import lidarpr` (or none)
   PYTHONPATH="$1/python" "${PYTHON}" - "$2" "${IMPORTS}" <<'PY'
@@ -37,10 +37,10 @@ PY
 
 for round in $(seq "${ROUNDS}"); do
   for build in "$@"; do
-    json=$("${build}/benchmarks/recognition_bench" --benchmark_filter=BM_ProcessKittiScanTiny \
-             --benchmark_format=json 2>/dev/null)
-    p50=$("${PYTHON}" -c 'import json,sys; b=json.load(sys.stdin)["benchmarks"][0]; print(b["p50_ms"])' <<<"${json}")
-    p95=$("${PYTHON}" -c 'import json,sys; b=json.load(sys.stdin)["benchmarks"][0]; print(b["p95_ms"])' <<<"${json}")
+    # The model's log lines go to stdout: the figures come through a file.
+    "${build}/benchmarks/recognition_bench" --benchmark_filter=BM_ProcessKittiScanTiny \
+      --benchmark_out="${results}.json" --benchmark_out_format=json >/dev/null 2>&1
+    read -r p50 p95 < <("${PYTHON}" -c 'import json,sys; b=json.load(open(sys.argv[1]))["benchmarks"][0]; print(b["p50_ms"], b["p95_ms"])' "${results}.json")
     lidarpr=$(import_ms "${build}" "import lidarpr")
     online=$(import_ms "${build}" "import lidarpr._online")
     echo "${build} ${p50} ${p95} ${lidarpr} ${online}" >>"${results}"

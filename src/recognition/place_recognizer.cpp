@@ -138,6 +138,21 @@ class PlaceRecognizer::Impl {
   /// The scan's verification cloud when `policy` verifies.
   static std::optional<VerificationCloud> cloud_for(const data::Scan* scan,
                                                     const LoopPolicy& policy);
+  /// process()'s first step: the policy it runs under, after checking the threshold and the
+  /// scan's pose and stamp (under the shared lock).
+  LoopPolicy policy_for(const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                        double timestamp_s) const;
+  /// process() under the write lock: the candidates, the accept rule's ruling into
+  /// `decision`, the scan added; the verification job when the ruling is to verify (its
+  /// process_start and decision unset).
+  std::optional<VerificationJob> decide_and_add(
+      const std::vector<float>& descriptor, const std::vector<float>& row,
+      const std::optional<Eigen::Isometry3d>& T_world_sensor, double timestamp_s,
+      std::optional<std::int64_t> frame_id, std::optional<VerificationCloud> cloud,
+      const LoopPolicy& policy, LoopDecision& decision);
+  /// Runs `job` at once (synchronous verification) or hands it to the worker: the decision
+  /// pending, or rejected when the worker's queue is full.
+  LoopDecision hand_off(VerificationJob job, LoopDecision decision, const LoopPolicy& policy);
   /// The decision of `job` once verified (never throws: a failure is a rejection).
   LoopDecision run_verification(const VerificationJob& job);
   /// Entry `id`'s cloud with what `config` registers with (computed once, then kept), from
@@ -432,77 +447,99 @@ std::vector<Candidate> PlaceRecognizer::Impl::query_locked(
   return out;
 }
 
+LoopPolicy PlaceRecognizer::Impl::policy_for(const std::optional<Eigen::Isometry3d>& T_world_sensor,
+                                             double timestamp_s) const {
+  std::shared_lock lock(map_mutex_);
+  if (!policy_.threshold) {
+    fail(
+        "process() needs an acceptance threshold: set loop.policy.threshold, or calibrate one "
+        "with `lidarpr loop calibrate`");
+  }
+  check_entry(T_world_sensor, timestamp_s);
+  return policy_;
+}
+
+std::optional<PlaceRecognizer::Impl::VerificationJob> PlaceRecognizer::Impl::decide_and_add(
+    const std::vector<float>& descriptor, const std::vector<float>& row,
+    const std::optional<Eigen::Isometry3d>& T_world_sensor, double timestamp_s,
+    std::optional<std::int64_t> frame_id, std::optional<VerificationCloud> cloud,
+    const LoopPolicy& policy, LoopDecision& decision) {
+  std::optional<VerificationJob> job;
+  std::unique_lock lock(map_mutex_);
+  const auto candidates = query_locked(descriptor, {timestamp_s, T_world_sensor}, policy,
+                                       &decision.times.search_ms, &row);
+  if (!candidates.empty()) decision.candidate = candidates.front();
+  const AcceptRuling ruling = accept_rule(candidates, policy);
+  decision.reason = ruling.reason;
+  decision.accepted = ruling.verdict == AcceptVerdict::kAccept;
+  if (ruling.verdict == AcceptVerdict::kVerify) {
+    auto attempts = verification_attempts(candidates, T_world_sensor, policy);
+    if (attempts.empty()) {
+      decision.reason = "verification: the candidate has no cloud (added without its scan)";
+    } else {
+      job.emplace();
+      job->attempts = std::move(attempts);
+      job->config = policy.verification;
+      job->map_generation = map_generation_;
+    }
+  }
+  decision.id =
+      add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), &row);
+  return job;
+}
+
+LoopDecision PlaceRecognizer::Impl::hand_off(VerificationJob job, LoopDecision decision,
+                                             const LoopPolicy& policy) {
+  if (!policy.verification.asynchronous) {
+    job.decision = std::move(decision);
+    job.submitted = std::chrono::steady_clock::now();
+    LoopDecision verified = run_verification(job);
+    verified.process_ms = milliseconds_since(job.process_start);
+    verified.decided_ms = verified.process_ms;
+    return verified;
+  }
+  // process_ms is taken once, before the hand-over: the delivered copy carries the same.
+  decision.pending = true;
+  decision.process_ms = milliseconds_since(job.process_start);
+  job.decision = decision;
+  job.submitted = std::chrono::steady_clock::now();
+  const auto capacity = static_cast<std::size_t>(policy.verification.queue_capacity);
+  const bool queued = worker_.try_submit(
+      [this, queued_job = std::move(job)] {
+        try {
+          deliver(run_verification(queued_job));
+        } catch (...) {  // a task must not throw (it would end the process)
+          spdlog::error("the verification of entry {} was lost (out of memory?)",
+                        queued_job.decision.id);
+        }
+      },
+      capacity);
+  if (queued) return decision;
+  decision.pending = false;
+  decision.reason = fmt::format(
+      "verification queue full ({} waiting): the candidate was rejected unverified", capacity);
+  decision.process_ms = milliseconds_since(job.process_start);
+  decision.decided_ms = decision.process_ms;
+  return decision;
+}
+
 LoopDecision PlaceRecognizer::Impl::process(const data::Scan& scan,
                                             const std::optional<Eigen::Isometry3d>& T_world_sensor,
                                             double timestamp_s,
                                             std::optional<std::int64_t> frame_id) {
   const auto start = std::chrono::steady_clock::now();
-  LoopPolicy policy;
-  {
-    std::shared_lock lock(map_mutex_);
-    policy = policy_;
-    if (!policy.threshold) {
-      fail(
-          "process() needs an acceptance threshold: set loop.policy.threshold, or calibrate one "
-          "with `lidarpr loop calibrate`");
-    }
-    check_entry(T_world_sensor, timestamp_s);
-  }
+  const LoopPolicy policy = policy_for(T_world_sensor, timestamp_s);
   LoopDecision decision;
   std::vector<float> row;
   const auto descriptor = describe(scan, &decision.times, row);
   const auto cloud_start = std::chrono::steady_clock::now();
   auto cloud = cloud_for(&scan, policy);
   decision.times.verify_ms += milliseconds_since(cloud_start);
-  std::optional<VerificationJob> job;
-  {
-    std::unique_lock lock(map_mutex_);
-    const auto candidates = query_locked(descriptor, {timestamp_s, T_world_sensor}, policy,
-                                         &decision.times.search_ms, &row);
-    if (!candidates.empty()) decision.candidate = candidates.front();
-    const AcceptRuling ruling = accept_rule(candidates, policy);
-    decision.reason = ruling.reason;
-    decision.accepted = ruling.verdict == AcceptVerdict::kAccept;
-    if (ruling.verdict == AcceptVerdict::kVerify) {
-      auto attempts = verification_attempts(candidates, T_world_sensor, policy);
-      if (attempts.empty()) {
-        decision.reason = "verification: the candidate has no cloud (added without its scan)";
-      } else {
-        job.emplace();
-        job->attempts = std::move(attempts);
-        job->config = policy.verification;
-        job->process_start = start;
-        job->map_generation = map_generation_;
-      }
-    }
-    decision.id =
-        add_locked(descriptor, T_world_sensor, timestamp_s, frame_id, std::move(cloud), &row);
-  }
-  if (job && !policy.verification.asynchronous) {
-    job->decision = std::move(decision);
-    job->submitted = std::chrono::steady_clock::now();
-    decision = run_verification(*job);
-  } else if (job) {
-    // process_ms is taken once, before the hand-over: the delivered copy carries the same.
-    decision.pending = true;
-    decision.process_ms = milliseconds_since(start);
-    job->decision = decision;
-    job->submitted = std::chrono::steady_clock::now();
-    const auto capacity = static_cast<std::size_t>(policy.verification.queue_capacity);
-    const bool queued = worker_.try_submit(
-        [this, queued_job = std::move(*job)] {
-          try {
-            deliver(run_verification(queued_job));
-          } catch (...) {  // a task must not throw (it would end the process)
-            spdlog::error("the verification of entry {} was lost (out of memory?)",
-                          queued_job.decision.id);
-          }
-        },
-        capacity);
-    if (queued) return decision;
-    decision.pending = false;
-    decision.reason = fmt::format(
-        "verification queue full ({} waiting): the candidate was rejected unverified", capacity);
+  auto job = decide_and_add(descriptor, row, T_world_sensor, timestamp_s, frame_id,
+                            std::move(cloud), policy, decision);
+  if (job) {
+    job->process_start = start;
+    return hand_off(std::move(*job), std::move(decision), policy);
   }
   decision.process_ms = milliseconds_since(start);
   decision.decided_ms = decision.process_ms;

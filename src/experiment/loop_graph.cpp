@@ -4,6 +4,7 @@
 
 #include <chrono>
 
+#include "core/elapsed.h"
 #include "core/error.h"
 #include "posegraph/information.h"
 #include "posegraph/pose_graph.h"
@@ -98,8 +99,7 @@ LoopGraphOptimization LoopGraph::add_closure(std::int64_t candidate_node, std::i
   const auto start = std::chrono::steady_clock::now();
   const auto report = graph_->optimize();
   LoopGraphOptimization out;
-  out.time_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  out.time_ms = milliseconds_since(start);
   out.iterations = report.iterations;
   out.converged = report.converged;
   return out;

@@ -8,6 +8,7 @@
 #include <thread>
 #include <unordered_map>
 
+#include "core/elapsed.h"
 #include "core/error.h"
 #include "core/progress.h"
 #include "core/rng.h"
@@ -96,11 +97,6 @@ double load_map(const fs::path& map, const recognition::LoopPolicy& policy,
 }
 
 namespace {
-
-double milliseconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 /// One replay's state: the rows so far, where each pending decision's row is, the graph's
 /// view of the session and whether the relocalizer located it.

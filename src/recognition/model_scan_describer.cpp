@@ -7,6 +7,7 @@
 #include <chrono>
 
 #include "core/checksum.h"
+#include "core/elapsed.h"
 #include "core/error.h"
 #include "core/rng.h"
 #include "model/place_model.h"
@@ -15,15 +16,6 @@
 #include "projection/pipeline.h"
 
 namespace lidarpr::recognition {
-namespace {
-
-double milliseconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
-
-}  // namespace
-
 struct ModelScanDescriber::Impl {
   ModelDescriberOptions options;
   projection::ScanProjector projector;

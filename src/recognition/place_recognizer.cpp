@@ -11,6 +11,7 @@
 #include <shared_mutex>
 
 #include "bank/descriptors.h"
+#include "core/elapsed.h"
 #include "core/error.h"
 #include "core/serial_worker.h"
 #include "core/voxel_key.h"
@@ -19,11 +20,6 @@ namespace lidarpr::recognition {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double milliseconds_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
-      .count();
-}
 
 bool finite_pose(const Eigen::Isometry3d& pose) {
   return pose.matrix().allFinite();

@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "core/elapsed.h"
 #include "core/error.h"
 
 namespace lidarpr::recognition {
@@ -31,8 +32,7 @@ std::vector<float> ScanContextScanDescriber::describe_with_row(const data::Scan&
   auto key = scancontext::ring_key(context);
   row = std::move(context.values);
   if (times != nullptr) {
-    times->describe_ms +=
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    times->describe_ms += milliseconds_since(start);
   }
   return key;
 }

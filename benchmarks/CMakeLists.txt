@@ -22,7 +22,7 @@ lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)
 lidarpr_add_benchmark(eval_bench eval_bench.cpp LIBS lidarpr::eval)
 lidarpr_add_benchmark(train_bench train_bench.cpp LIBS lidarpr::train lidarpr_test_support)
 lidarpr_add_benchmark(recognition_bench recognition_bench.cpp
-  LIBS lidarpr::recognition lidarpr_test_support)
+  LIBS lidarpr::recognition lidarpr::model lidarpr_test_support)
 target_compile_definitions(recognition_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_PYTHON_FOR_TOOLS}")
 lidarpr_add_benchmark(map_bench map_bench.cpp LIBS lidarpr::recognition)
 lidarpr_add_benchmark(scancontext_bench scancontext_bench.cpp

@@ -26,6 +26,8 @@
 #include "data/poses.h"
 #include "data/scan_readers.h"
 #include "data/sensor_model.h"
+#include "model/compute_threads.h"
+#include "model/model_config.h"
 #include "recognition/model_scan_describer.h"
 #include "recognition/place_recognizer.h"
 #include "support/random_vectors.h"
@@ -73,19 +75,23 @@ double percentile(std::vector<double> values, double q) {
   return values[std::min(values.size() - 1, index == 0 ? 0 : index - 1)];
 }
 
+/// state.range(0): model.precision (0 fp32, 1 bf16, 2 int8).
 void process_kitti(benchmark::State& state, const std::string& preset) {
+  const auto precision = static_cast<lidarpr::model::Precision>(state.range(0));
   const auto& stream = kitti_stream();
   if (stream.scans.empty()) {
     state.SkipWithError("../shared (KITTI 00 sample) not present");
     return;
   }
   lidarpr::retain_freed_memory();
-  torch::set_num_threads(1);
+  // One thread in every pool: torch::set_num_threads alone leaves OpenBLAS's at every core.
+  lidarpr::model::set_compute_threads(1, precision);
   rec::ModelDescriberOptions options;
   options.preprocess.curvature.method = lidarpr::projection::CurvatureMethod::kFast;
   options.kind = lidarpr::projection::ProjectionKind::kBev;
   options.model.backbone = lidarpr::bench::backbone_file(preset);
   options.model.device = "cpu";
+  options.model.precision = precision;
   options.model.head.netvlad.clusters = 64;
   options.sensor = lidarpr::data::sensor_model_preset("hdl64e");
   auto describer = std::make_unique<rec::ModelScanDescriber>(options);
@@ -131,8 +137,10 @@ void process_kitti(benchmark::State& state, const std::string& preset) {
   state.counters["project_ms"] = mean(project);
   state.counters["describe_ms"] = mean(describe);
   state.counters["search_ms"] = mean(search);
-  state.SetLabel(fmt::format("{}, D {}, {} torch thread", preset, recognizer.describer().dimension,
-                             torch::get_num_threads()));
+  state.SetLabel(fmt::format("{} {}, D {}, {} torch thread, {} OpenBLAS", preset,
+                             lidarpr::model::precision_names().name(precision),
+                             recognizer.describer().dimension, torch::get_num_threads(),
+                             lidarpr::model::openblas_threads()));
 }
 
 void BM_ProcessKittiScanTiny(benchmark::State& state) {
@@ -144,9 +152,30 @@ void BM_ProcessKittiScanVitS16(benchmark::State& state) {
 void BM_ProcessKittiScanVitB16(benchmark::State& state) {
   process_kitti(state, "vitb16");
 }
-BENCHMARK(BM_ProcessKittiScanTiny)->Iterations(340)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ProcessKittiScanVitS16)->Iterations(68)->Unit(benchmark::kMillisecond)->UseRealTime();
-BENCHMARK(BM_ProcessKittiScanVitB16)->Iterations(34)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ProcessKittiScanTiny)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("precision")
+    ->Iterations(340)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ProcessKittiScanVitS16)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("precision")
+    ->Iterations(68)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK(BM_ProcessKittiScanVitB16)
+    ->Arg(0)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("precision")
+    ->Iterations(34)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 /// Describes synthetic unit descriptors; the map is filled through add(descriptor).
 class SyntheticDescriber : public rec::ScanDescriber {

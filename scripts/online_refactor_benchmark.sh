@@ -38,7 +38,7 @@ PY
 for round in $(seq "${ROUNDS}"); do
   for build in "$@"; do
     # The model's log lines go to stdout: the figures come through a file.
-    "${build}/benchmarks/recognition_bench" --benchmark_filter=BM_ProcessKittiScanTiny \
+    "${build}/benchmarks/recognition_bench" --benchmark_filter='BM_ProcessKittiScanTiny(/precision:0)?$' \
       --benchmark_out="${results}.json" --benchmark_out_format=json >/dev/null 2>&1
     read -r p50 p95 < <("${PYTHON}" -c 'import json,sys; b=json.load(open(sys.argv[1]))["benchmarks"][0]; print(b["p50_ms"], b["p95_ms"])' "${results}.json")
     lidarpr=$(import_ms "${build}" "import lidarpr")

@@ -61,6 +61,7 @@ lidarpr_add_test(model
   model/lora_test.cpp
   model/model_config_test.cpp
   model/place_model_test.cpp
+  model/reduced_precision_test.cpp
   model/torch_compat_test.cpp
   LIBS lidarpr::model lidarpr::config GTest::gmock)
 target_compile_definitions(test_model PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")

@@ -117,14 +117,15 @@ SequenceDescriber::~SequenceDescriber() = default;
 std::string SequenceDescriber::describer_name() const {
   std::string name = fmt::format("dinov3-{}-{}", impl_->model.head_kind(),
                                  projection::projection_name(impl_->kind));
-  if (!impl_->options.checkpoint.empty()) return name;
-  name += "-untrained";
-  if (impl_->model.head_kind() == "netvlad" && !impl_->init_sequence.empty()) {
-    std::string folder = impl_->init_sequence;
-    std::replace(folder.begin(), folder.end(), '/', '-');
-    name += "-kmeans-" + folder;
+  if (impl_->options.checkpoint.empty()) {
+    name += "-untrained";
+    if (impl_->model.head_kind() == "netvlad" && !impl_->init_sequence.empty()) {
+      std::string folder = impl_->init_sequence;
+      std::replace(folder.begin(), folder.end(), '/', '-');
+      name += "-kmeans-" + folder;
+    }
   }
-  return name;
+  return name + model::precision_suffix(impl_->model.config().precision);
 }
 
 projection::ProjectionKind SequenceDescriber::projection() const {

@@ -57,8 +57,9 @@ class SequenceDescriber : public BankDescriber {
   /// lists, poses), no scans; refuses a sequence without poses for evaluation.
   bank::DescriptorBank frames_of(const std::string& sequence, Purpose purpose) const override;
 
-  /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint, and
-  /// "-kmeans-<sequence>" for an untrained NetVLAD once its k-means sequence is known.
+  /// "dinov3-<head>-<projection>", with "-untrained" appended without a checkpoint,
+  /// "-kmeans-<sequence>" for an untrained NetVLAD once its k-means sequence is known, and
+  /// "-bf16" / "-int8" for a reduced model.precision.
   std::string describer_name() const override;
   void share_work(bank::DescribeShare share) override;
   projection::ProjectionKind projection() const;

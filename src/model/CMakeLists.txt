@@ -7,12 +7,14 @@ add_library(lidarpr_model STATIC
   backbone.cpp
   boq_head.cpp
   checkpoint.cpp
+  compute_threads.cpp
   head_layers.cpp
   heads.cpp
   kmeans.cpp
   lora.cpp
   mixvpr_head.cpp
   place_model.cpp
+  reduced_precision.cpp
   salad_head.cpp
   seeded_tensors.cpp)
 target_link_libraries(lidarpr_model

@@ -7,6 +7,7 @@
 #include "core/checksum.h"
 #include "core/error.h"
 #include "model/device.h"
+#include "model/reduced_precision.h"
 
 namespace lidarpr::model {
 
@@ -189,8 +190,36 @@ std::vector<std::string> non_finite_parameters(const torch::jit::Module& module)
   return names;
 }
 
+Backbone::~Backbone() = default;
+Backbone::Backbone(Backbone&&) noexcept = default;
+Backbone& Backbone::operator=(Backbone&&) noexcept = default;
+
 BackboneTokens Backbone::forward(const at::Tensor& images) {
-  auto output = module_.get_method("forward_tokens")({images});
+  return tokens_of(module_.get_method("forward_tokens")({images}));
+}
+
+void Backbone::set_inference_precision(Precision precision) {
+  if (precision == Precision::kFloat32) {
+    reduced_.reset();
+    return;
+  }
+  reduced_ = std::make_unique<ReducedPrecisionBackbone>(module_, precision, device_, info_.path);
+}
+
+Precision Backbone::inference_precision() const {
+  return reduced_ ? reduced_->precision() : Precision::kFloat32;
+}
+
+BackboneTokens Backbone::infer(const at::Tensor& images) {
+  if (!reduced_) return forward(images);
+  reduced_->refresh();
+  auto tokens = tokens_of(reduced_->forward_tokens(images));
+  // The copy's outputs are float32 already (its norms run in float32); a backbone whose
+  // last op autocasts would hand bf16 to the head, which is float32.
+  return {tokens.cls.to(torch::kFloat32), tokens.patch_map.to(torch::kFloat32)};
+}
+
+BackboneTokens Backbone::tokens_of(const c10::IValue& output) const {
   if (!output.isTuple() || output.toTupleRef().elements().size() != 2) {
     contract_error(info_.path, "forward_tokens must return a tuple (cls, patch map)");
   }

@@ -77,6 +77,13 @@ void LoraAdapters::apply(bool training) {
 }
 
 void LoraAdapters::merge() {
+  std::vector<std::int64_t> versions;
+  for (const auto& target : targets_) {
+    versions.push_back(target.a._version());
+    versions.push_back(target.b._version());
+  }
+  if (merged_ && versions == merged_versions_) return;
+  merged_versions_ = std::move(versions);
   torch::NoGradGuard no_grad;
   for (auto& target : targets_) {
     target.module.setattr(

@@ -32,7 +32,9 @@ class LoraAdapters {
   void apply(bool training);
 
   /// Writes W0 + scale * B A (detached) into the weights once; apply() is then skipped
-  /// until unmerge().
+  /// until unmerge(). A second merge() with A and B unchanged (their version counters)
+  /// keeps the weights it wrote, so what is derived from them (model/reduced_precision.h)
+  /// is not derived again per describe call.
   void merge();
   /// Marks the weights as not merged: the next apply() re-parameterises them again.
   void unmerge() { merged_ = false; }
@@ -77,6 +79,8 @@ class LoraAdapters {
   double scale_ = 1.0;
   double dropout_ = 0.0;
   bool merged_ = false;
+  /// The version counters of every A and B at the last merge().
+  std::vector<std::int64_t> merged_versions_;
   Rng dropout_rng_;
 };
 

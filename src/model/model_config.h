@@ -108,6 +108,28 @@ struct HeadConfig {
 /// training loss needs no scaling; float16 without a gradient scaler can underflow gradients.
 enum class AutocastType { kBFloat16, kFloat16 };
 
+/// The arithmetic of the backbone's Linear layers when describing (not when training, which
+/// stays float32): a run-time choice on the same backbone file and checkpoint, recorded in
+/// the describer's name, so that a map, bank or threshold of one precision is refused by a
+/// describer of another.
+enum class Precision {
+  kFloat32,   ///< As exported
+  kBFloat16,  ///< Linear weights in bfloat16, matrix products under autocast (CPU and CUDA)
+  kInt8,      ///< Dynamic int8 quantization of the Linear layers (per-channel weights; CPU)
+};
+
+inline const EnumNames<Precision>& precision_names() {
+  static const EnumNames<Precision> names{
+      {Precision::kFloat32, "fp32"}, {Precision::kBFloat16, "bf16"}, {Precision::kInt8, "int8"}};
+  return names;
+}
+
+/// What a describer's name ends with for `precision`: nothing for fp32 (the names banks and
+/// maps carried before the setting existed), "-bf16" or "-int8" otherwise.
+inline std::string precision_suffix(Precision precision) {
+  return precision == Precision::kFloat32 ? "" : "-" + precision_names().name(precision);
+}
+
 struct ModelConfig {
   /// TorchScript backbone written by scripts/export_dinov3.py.
   std::string backbone = "models/dinov3_vitb16.pt";
@@ -115,10 +137,15 @@ struct ModelConfig {
   /// Channels of the projection tensors: 1 is replicated to RGB, 3 is used as is, any
   /// other count goes through a learned 1x1 convolution.
   int input_channels = 3;
-  int batch_size = 16;    ///< Images per forward pass when computing descriptors
+  int batch_size = 16;  ///< Images per forward pass when computing descriptors
+  /// Cores of the model's arithmetic, process-wide, across LibTorch's intra-op pool and
+  /// OpenBLAS's (model/compute_threads.h); 0 leaves LibTorch's default (both at every core).
+  int threads = 0;
   bool autocast = false;  ///< Mixed precision for descriptors on CUDA (ignored on CPU)
   /// Precision of autocast (descriptors, and training's forward with train.autocast)
   AutocastType autocast_dtype = AutocastType::kBFloat16;
+  /// Precision of the backbone when describing (export, eval, the online recognizer).
+  Precision precision = Precision::kFloat32;
   LoraConfig lora;
   HeadConfig head;
   /// The size of the images the model describes [px], set by the config from the

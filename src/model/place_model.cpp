@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "model/autocast_scope.h"
+#include "model/compute_threads.h"
 #include "model/device.h"
 #include "model/place_model_impl.h"
 #include "model/tensor_text.h"
@@ -19,12 +20,15 @@ PlaceModel::Impl::Impl(const ModelConfig& cfg, std::uint64_t seed)
   if (config.input_channels <= 0)
     fail("model.input_channels is {}, expected >= 1", config.input_channels);
   if (config.batch_size <= 0) fail("model.batch_size is {}, expected >= 1", config.batch_size);
+  if (config.threads != 0) set_compute_threads(config.threads, config.precision);
   backbone = with_context("loading model.backbone",
                           [&] { return std::make_unique<Backbone>(config.backbone, device); });
   const auto& info = backbone->info();
   if (config.lora.enabled) {
     lora = std::make_unique<LoraAdapters>(backbone->module(), config.lora, rng.derive("lora"));
   }
+  with_context(fmt::format("model.precision {}", precision_names().name(config.precision)),
+               [&] { backbone->set_inference_precision(config.precision); });
   HeadInput head_input{info.embed_dim, 0, 0};
   if (config.image_height > 0 && config.image_width > 0) {
     head_input.grid_rows = config.image_height / info.patch_size;
@@ -87,6 +91,12 @@ BackboneTokens PlaceModel::Impl::tokens(const at::Tensor& images) {
   const auto x = prepare(images);
   if (lora) lora->apply(training);
   return backbone->forward(x);
+}
+
+at::Tensor PlaceModel::Impl::descriptors_of(const BackboneTokens& tokens) {
+  auto descriptors = head->forward(tokens);
+  if (whitening.fitted()) descriptors = whitening.apply(descriptors);
+  return descriptors;
 }
 
 PlaceModel::PlaceModel(const ModelConfig& config, std::uint64_t seed)
@@ -195,9 +205,7 @@ std::vector<std::size_t> evenly_spread(std::size_t total, std::size_t count) {
 }
 
 at::Tensor PlaceModel::forward(const at::Tensor& images) {
-  auto descriptors = impl_->head->forward(impl_->tokens(images));
-  if (impl_->whitening.fitted()) descriptors = impl_->whitening.apply(descriptors);
-  return descriptors;
+  return impl_->descriptors_of(impl_->tokens(images));
 }
 
 at::Tensor PlaceModel::describe(const at::Tensor& images) {
@@ -208,11 +216,15 @@ at::Tensor PlaceModel::describe(const at::Tensor& images) {
   std::vector<at::Tensor> parts;
   const std::int64_t total = images.dim() > 0 ? images.size(0) : 0;
   if (images.dim() != 4 || total == 0) impl_->prepare(images);  // reports the bad shape
-  const bool autocast = impl_->config.autocast && impl_->device.is_cuda();
+  // model.autocast is CUDA's mixed precision of a float32 backbone; a reduced precision
+  // brings its own (model/reduced_precision.h).
+  const bool autocast = impl_->config.autocast && impl_->device.is_cuda() &&
+                        impl_->config.precision == Precision::kFloat32;
   for (std::int64_t start = 0; start < total; start += impl_->config.batch_size) {
     const auto batch = images.slice(0, start, std::min(total, start + impl_->config.batch_size));
     AutocastScope scope(autocast, impl_->config.autocast_dtype);
-    parts.push_back(forward(batch).to(torch::kCPU, torch::kFloat32));
+    const auto tokens = impl_->backbone->infer(impl_->prepare(batch));
+    parts.push_back(impl_->descriptors_of(tokens).to(torch::kCPU, torch::kFloat32));
   }
   if (was_training) train(true);
   return torch::cat(parts, 0);

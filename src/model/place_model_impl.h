@@ -30,8 +30,10 @@ struct PlaceModel::Impl {
   Impl(const ModelConfig& cfg, std::uint64_t seed);
   /// Checks and converts images, adapts channels, normalises: [B, 3, H, W] on device.
   at::Tensor prepare(const at::Tensor& images);
-  /// prepare + LoRA + backbone.
+  /// prepare + LoRA + backbone (float32, with autograd when training).
   BackboneTokens tokens(const at::Tensor& images);
+  /// Head and whitening of `tokens`: the descriptors before normalisation.
+  at::Tensor descriptors_of(const BackboneTokens& tokens);
 };
 
 }  // namespace lidarpr::model

@@ -53,4 +53,39 @@ inline bool cuda_autocast_enabled() {
 #endif
 }
 
+/// Switches CPU autocast for the calling thread (model.precision bf16 on the CPU); same
+/// version split as set_cuda_autocast.
+inline void set_cpu_autocast(bool enabled) {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  at::autocast::set_autocast_enabled(at::kCPU, enabled);
+#else
+  at::autocast::set_cpu_enabled(enabled);
+#endif
+}
+
+/// The reduced precision CPU autocast casts to.
+inline void set_cpu_autocast_dtype(at::ScalarType dtype) {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  at::autocast::set_autocast_dtype(at::kCPU, dtype);
+#else
+  at::autocast::set_autocast_cpu_dtype(dtype);
+#endif
+}
+
+inline at::ScalarType cpu_autocast_dtype() {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  return at::autocast::get_autocast_dtype(at::kCPU);
+#else
+  return at::autocast::get_autocast_cpu_dtype();
+#endif
+}
+
+inline bool cpu_autocast_enabled() {
+#if LIDARPR_TORCH_AT_LEAST(2, 4)
+  return at::autocast::is_autocast_enabled(at::kCPU);
+#else
+  return at::autocast::is_cpu_enabled();
+#endif
+}
+
 }  // namespace lidarpr::torch_compat

@@ -66,9 +66,10 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
     m.identity.checkpoint_checksum = hex64(checksum_file(file));
   }
   m.model.eval();
-  m.identity.name =
-      fmt::format("dinov3-{}-{}{}", m.model.head_kind(), projection::projection_name(options.kind),
-                  options.checkpoint.empty() ? "-untrained" : "");
+  m.identity.name = fmt::format("dinov3-{}-{}{}{}", m.model.head_kind(),
+                                projection::projection_name(options.kind),
+                                options.checkpoint.empty() ? "-untrained" : "",
+                                model::precision_suffix(options.model.precision));
   m.identity.dimension = static_cast<std::size_t>(m.model.descriptor_dim());
   if (options.rerank.enabled) {
     m.reranking.kind = projection::rerank_kind(options.kind, "rerank.enabled");

@@ -116,6 +116,28 @@ TEST(SequenceDescriber, UntrainedModelIsReproducibleFromTheSeed) {
   EXPECT_NE(first.descriptors.values, other.descriptors.values);
 }
 
+TEST(SequenceDescriber, AReducedPrecisionIsNamedAndDescribesCloseToFloat32) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
+  TempDir work;
+  auto config = testing::tiny_experiment(backbone, work.path());
+  const auto fp32 = SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
+  config.model.precision = model::Precision::kInt8;
+  const auto int8 = SequenceDescriber(settings_of(config), {}).describe("00", Purpose::kEvaluation);
+  EXPECT_EQ(int8.meta.describer, "dinov3-netvlad-bev-untrained-kmeans-00-int8");
+  ASSERT_EQ(int8.descriptors.values.size(), fp32.descriptors.values.size());
+  EXPECT_NE(int8.descriptors.values, fp32.descriptors.values);
+  // Row by row (L2-normalised): the int8 descriptor points where the float32 one does.
+  const std::size_t d = int8.descriptors.dim;
+  ASSERT_TRUE(int8.meta.normalized);
+  for (std::size_t row = 0; row < int8.descriptors.rows; ++row) {
+    double dot = 0.0;
+    for (std::size_t j = 0; j < d; ++j)
+      dot += static_cast<double>(int8.descriptors.values[row * d + j]) *
+             fp32.descriptors.values[row * d + j];
+    EXPECT_GT(dot, 0.99) << "frame " << row;
+  }
+}
+
 TEST(SequenceDescriber, OtherProjectionAndPolarShape) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 1);
   TempDir work;

@@ -22,11 +22,16 @@ TEST(ModelConfig, DefaultsAndOverrides) {
   EXPECT_EQ(defaults.lora.targets, "attn.(qkv|proj)|mlp.(fc1|fc2)");
   EXPECT_EQ(defaults.head.type, lidarpr::model::HeadType::kNetVlad);
   EXPECT_EQ(defaults.head.netvlad.clusters, 64);
+  EXPECT_EQ(defaults.precision, lidarpr::model::Precision::kFloat32);
+  EXPECT_EQ(defaults.threads, 0);
   const auto loaded =
       load_experiment(std::nullopt,
                       {"model.head.type=mean_std", "model.device=cuda:1",
-                       "model.lora.targets=attn\\.(qkv|proj)$", "model.input_channels=1"})
+                       "model.lora.targets=attn\\.(qkv|proj)$", "model.input_channels=1",
+                       "model.precision=int8", "model.threads=1"})
           .config.model;
+  EXPECT_EQ(loaded.precision, lidarpr::model::Precision::kInt8);
+  EXPECT_EQ(loaded.threads, 1);
   EXPECT_EQ(loaded.head.type, lidarpr::model::HeadType::kMeanStd);
   EXPECT_EQ(loaded.device, "cuda:1");
   EXPECT_EQ(loaded.lora.targets, "attn\\.(qkv|proj)$");
@@ -48,6 +53,9 @@ TEST(ModelConfig, BadValuesAreReportedWithTheKey) {
   EXPECT_THAT(error_of({"model.head.netvlad.clusters=0"}),
               HasSubstr("model.head.netvlad.clusters: got '0'"));
   EXPECT_THAT(error_of({"model.input_channels=0"}), HasSubstr("model.input_channels: got '0'"));
+  EXPECT_THAT(error_of({"model.precision=fp16"}),
+              HasSubstr("model.precision: got 'fp16', expected one of fp32, bf16, int8"));
+  EXPECT_THAT(error_of({"model.threads=-1"}), HasSubstr("model.threads: got '-1'"));
 }
 
 }  // namespace

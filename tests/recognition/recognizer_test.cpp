@@ -742,6 +742,14 @@ TEST(PlaceRecognizer, BadInputsAreErrorsAndLeaveTheStateUnchanged) {
   EXPECT_THAT([&] { elsewhere.load(dir / "map"); },
               ThrowsError(HasSubstr("was made by another model: projection settings ")));
   EXPECT_EQ(elsewhere.size(), 1u);
+  // The same backbone and head in int8: descriptors close to the map's, but not the same.
+  auto int8 = describer_options(backbone);
+  int8.model.precision = model::Precision::kInt8;
+  PlaceRecognizer quantized(std::make_unique<ModelScanDescriber>(int8), gated_policy());
+  EXPECT_EQ(quantized.describer().name, "dinov3-mean_std-bev-untrained-int8");
+  EXPECT_THAT([&] { quantized.load(dir / "map"); },
+              ThrowsError(HasSubstr("describer 'dinov3-mean_std-bev-untrained' (this recognizer: "
+                                    "'dinov3-mean_std-bev-untrained-int8')")));
   PlaceRecognizer centroid(std::make_unique<CentroidDescriber>(), gated_policy());
   EXPECT_THAT([&] { centroid.load(dir / "map"); },
               ThrowsError(HasSubstr("describer 'dinov3-mean_std-bev-untrained' (this recognizer: "

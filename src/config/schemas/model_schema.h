@@ -166,12 +166,21 @@ struct SchemaOf<model::ModelConfig> {
         .range(1, 64);
     f.add("batch_size", &C::batch_size, "images per forward pass when computing descriptors")
         .range(1, 4096);
+    f.add("threads", &C::threads,
+          "cores of the model's arithmetic, process-wide, across LibTorch's intra-op pool and "
+          "OpenBLAS's (model/compute_threads.h); 0 = LibTorch's default")
+        .range(0, 1024);
     f.add("autocast", &C::autocast, "mixed precision for descriptors on CUDA");
     f.add_enum(
         "autocast_dtype", &C::autocast_dtype,
         {{"bfloat16", model::AutocastType::kBFloat16}, {"float16", model::AutocastType::kFloat16}},
         "precision of CUDA autocast (descriptors and train.autocast); float16 has no "
         "loss scaling, bfloat16 needs none");
+    f.add_enum("precision", &C::precision, model::precision_names().pairs(),
+               "arithmetic of the backbone's Linear layers when describing (export, eval, the "
+               "online recognizer; training stays fp32): bf16 (autocast, CPU or CUDA) or int8 "
+               "(dynamic quantization, CPU); named in the describer, so maps and thresholds of "
+               "one precision are refused by another");
     f.add("lora", &C::lora, "LoRA adapters on the backbone");
     f.add("head", &C::head, "descriptor head");
   }

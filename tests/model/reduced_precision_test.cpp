@@ -198,10 +198,16 @@ TEST(ReducedPrecision, TheCopyLeavesTheFloat32ModuleAndFollowsItsWeights) {
   EXPECT_GT(min_cosine(negated.flatten(1), -fp32.flatten(1)), 0.999);
 }
 
-TEST(ReducedPrecision, TinyPlaceModelDescribesCloseToFloat32InEveryPrecision) {
-  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 0);
+/// The tiny model with a GeM head (no k-means to run first).
+lidarpr::model::ModelConfig tiny_gem_config(const std::filesystem::path& backbone) {
   auto config = lidarpr::model::testing::tiny_config(backbone);
   config.head.type = lidarpr::model::HeadType::kGem;
+  return config;
+}
+
+TEST(ReducedPrecision, TinyPlaceModelDescribesCloseToFloat32InEveryPrecision) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 0);
+  auto config = tiny_gem_config(backbone);
   torch::manual_seed(6);
   const auto images = torch::rand({4, 3, 64, 96});
   lidarpr::model::PlaceModel fp32(config, 11);
@@ -225,8 +231,7 @@ TEST(ReducedPrecision, TinyPlaceModelDescribesCloseToFloat32InEveryPrecision) {
 
 TEST(ReducedPrecision, ALoraStepReachesTheInt8Weights) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 0);
-  auto config = lidarpr::model::testing::tiny_config(backbone);
-  config.head.type = lidarpr::model::HeadType::kGem;
+  auto config = tiny_gem_config(backbone);
   torch::manual_seed(7);
   const auto images = torch::rand({2, 3, 64, 64});
   lidarpr::model::PlaceModel fp32(config, 12);

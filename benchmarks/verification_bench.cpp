@@ -11,12 +11,15 @@
 //   the start of a revisit without a usable pose estimate (issue 31).
 //   build/benchmarks/verification_bench
 #include <benchmark/benchmark.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <string>
 #include <vector>
 
 #include "core/build_features.h"
+#include "data/poses.h"
 #include "recognition/geometric_verification.h"
 #include "scancontext/scan_context.h"
 #include "support/kitti_loop_pairs.h"
@@ -29,6 +32,9 @@ namespace rec = lidarpr::recognition;
 struct Pair {
   lidarpr::data::Scan raw;
   rec::VerificationCloud query, candidate;
+  /// Where the official KITTI poses put the two scans [m].
+  Eigen::Vector3d query_position = Eigen::Vector3d::Zero();
+  Eigen::Vector3d candidate_position = Eigen::Vector3d::Zero();
   Eigen::Isometry3d reference, from_official_poses;
   double scan_context_yaw_deg = 0;  ///< relative_yaw_deg of the raw scans' alignment
 };
@@ -45,8 +51,18 @@ const std::vector<Pair>& pairs() {
     const auto shared = lidarpr::testing::shared_dir();
     if (!shared) return out;
     const auto config = config_for(rec::VerificationMethod::kFastGicp);
+    const auto root = *shared / "data/kitti";
+    const auto poses = lidarpr::data::read_kitti_poses(root / "poses/00.txt");
+    const auto Tr = lidarpr::data::read_kitti_calib_tr(root / "sequences/00/calib.txt");
+    const auto position = [&](const std::string& frame) -> Eigen::Vector3d {
+      const Eigen::Matrix4d pose =
+          lidarpr::data::kitti_velodyne_pose(poses.at(std::stoul(frame)), Tr).matrix();
+      return pose.block<3, 1>(0, 3);
+    };
     for (auto& p : lidarpr::testing::read_kitti_loop_pairs(*shared)) {
       Pair pair;
+      pair.query_position = position(p.query_frame);
+      pair.candidate_position = position(p.candidate_frame);
       pair.query = rec::verification_cloud(p.query, config.voxel_size_m);
       pair.candidate = rec::verification_cloud(p.candidate, config.voxel_size_m);
       rec::prepare_for_registration(pair.query, config);
@@ -165,6 +181,100 @@ void BM_VerifyFromScanContextYaw(benchmark::State& state) {
   verify_pairs(state, rec::VerificationMethod::kFastGicp, Start::kScanContextYaw);
 }
 BENCHMARK(BM_VerifyFromScanContextYaw)
+    ->Iterations(17)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+/// The basin of fast_gicp: every pair from its reference moved by one offset (state.range(0)
+/// picks it), counted as landed within 0.3 m / 1 deg of the reference; state.range(1) picks
+/// the coarse-to-fine levels (loop.policy.verification.coarse_voxels_m).
+struct BasinOffset {
+  double x_m, y_m, yaw_deg;
+};
+const BasinOffset kBasinOffsets[] = {
+    {1.5, 0.5, 5.0}, {3.0, 1.0, 15.0}, {5.0, 0.0, 30.0}, {-3.0, -1.0, -15.0}, {0.0, -5.0, -30.0}};
+const std::vector<double> kCoarseLevels[] = {{}, {2.0, 1.0}, {4.0, 2.0, 1.0}};
+
+void BM_VerifyBasin(benchmark::State& state) {
+  if (!have_pairs(state)) return;
+  const auto offset = kBasinOffsets[state.range(0)];
+  auto config = config_for(rec::VerificationMethod::kFastGicp);
+  config.coarse_voxels_m = kCoarseLevels[state.range(1)];
+  std::vector<rec::VerificationResult> last(pairs().size());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Pair& pair = pairs()[i % pairs().size()];
+    Eigen::Isometry3d guess = pair.reference;
+    guess.pretranslate(Eigen::Vector3d(offset.x_m, offset.y_m, 0.0));
+    guess.prerotate(Eigen::AngleAxisd(offset.yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    last[i % pairs().size()] = rec::verify(pair.query, pair.candidate, guess, config);
+    ++i;
+  }
+  double landed = 0, accepted = 0;
+  for (std::size_t k = 0; k < pairs().size(); ++k) {
+    const auto error =
+        lidarpr::testing::planar_error(last[k].T_candidate_query, pairs()[k].reference);
+    landed += error.translation_m <= 0.3 && error.yaw_deg <= 1.0 ? 1 : 0;
+    accepted += last[k].accepted ? 1 : 0;
+  }
+  state.counters["landed"] = landed;
+  state.counters["accepted"] = accepted;
+  state.SetLabel(fmt::format("from {} m, {} m, {} deg off, coarse levels [{}]", offset.x_m,
+                             offset.y_m, offset.yaw_deg, fmt::join(config.coarse_voxels_m, ", ")));
+}
+BENCHMARK(BM_VerifyBasin)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1, 2}})
+    ->Iterations(17)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+/// Wrong places: the query of each pair against the candidate of the next pair lying over
+/// 50 m from it, from the identity (pose estimates that put the two at one place: what a
+/// false descriptor match inside the radius gate hands the verification). Counters: the
+/// wrong pairs accepted, their largest overlap and smallest fitness, beside the true pairs'
+/// smallest overlap and largest fitness from the official poses' guess.
+void BM_VerifyWrongPlace(benchmark::State& state) {
+  if (!have_pairs(state)) return;
+  auto config = config_for(rec::VerificationMethod::kFastGicp);
+  config.coarse_voxels_m = kCoarseLevels[state.range(0)];
+  const std::size_t n = pairs().size();
+  std::vector<std::size_t> wrong(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    std::size_t j = (k + 1) % n;
+    while ((pairs()[j].candidate_position - pairs()[k].query_position).norm() < 50.0) {
+      j = (j + 1) % n;
+    }
+    wrong[k] = j;
+  }
+  std::vector<rec::VerificationResult> last(n);
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i % n;
+    last[k] = rec::verify(pairs()[k].query, pairs()[wrong[k]].candidate,
+                          Eigen::Isometry3d::Identity(), config);
+    ++i;
+  }
+  double accepted = 0, max_overlap = 0, min_fitness = 1e9;
+  for (const auto& result : last) {
+    accepted += result.accepted ? 1 : 0;
+    max_overlap = std::max(max_overlap, result.overlap);
+    min_fitness = std::min(min_fitness, result.fitness);
+  }
+  double true_min_overlap = 1, true_max_fitness = 0;
+  for (const auto& pair : pairs()) {
+    const auto result = rec::verify(pair.query, pair.candidate, pair.from_official_poses, config);
+    true_min_overlap = std::min(true_min_overlap, result.overlap);
+    true_max_fitness = std::max(true_max_fitness, result.fitness);
+  }
+  state.counters["wrong_accepted"] = accepted;
+  state.counters["wrong_max_overlap"] = max_overlap;
+  state.counters["wrong_min_fitness"] = min_fitness;
+  state.counters["true_min_overlap"] = true_min_overlap;
+  state.counters["true_max_fitness"] = true_max_fitness;
+  state.SetLabel(fmt::format("coarse levels [{}]", fmt::join(config.coarse_voxels_m, ", ")));
+}
+BENCHMARK(BM_VerifyWrongPlace)
+    ->DenseRange(0, 2)
     ->Iterations(17)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

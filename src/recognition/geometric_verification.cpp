@@ -1,6 +1,7 @@
 #include "recognition/geometric_verification.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -38,6 +39,79 @@ void score(const VerificationCloud& query, const GicpTarget& candidate, const Ei
       inliers > 0 ? sum / static_cast<double>(inliers) : std::numeric_limits<double>::infinity();
 }
 
+/// The centroids of the points of each occupied voxel of side `voxel_size_m`, x, y, z per
+/// point; point(i) gives point i of `count` (already finite) as three floats.
+template <typename PointAt>
+std::vector<float> voxel_centroids(std::size_t count, const PointAt& point, double voxel_size_m) {
+  // (voxel key, point) sorted by key: each run of one key is a voxel.
+  const double inverse = 1.0 / voxel_size_m;
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
+  keyed.reserve(count);
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto [x, y, z] = point(i);
+    if (const auto key = voxel_key(x, y, z, inverse)) {
+      keyed.emplace_back(*key, static_cast<std::uint32_t>(i));
+    }
+  }
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<float> xyz;
+  for (std::size_t begin = 0; begin < keyed.size();) {
+    std::size_t end = begin;
+    double sx = 0, sy = 0, sz = 0;
+    for (; end < keyed.size() && keyed[end].first == keyed[begin].first; ++end) {
+      const auto [x, y, z] = point(keyed[end].second);
+      sx += x;
+      sy += y;
+      sz += z;
+    }
+    const auto n = static_cast<double>(end - begin);
+    xyz.insert(xyz.end(), {static_cast<float>(sx / n), static_cast<float>(sy / n),
+                           static_cast<float>(sz / n)});
+    begin = end;
+  }
+  return xyz;
+}
+
+/// Nearest points a coarse level's planes are fitted to: a voxel cloud of 2 m has a
+/// tenth of the 0.5 m cloud's points, and 20 of them would span whole buildings.
+constexpr int kCoarseNormalNeighbours = 8;
+
+/// The coarse-to-fine levels of config.coarse_voxels_m: `initial` refined by a registration
+/// of the two clouds voxelled again at each size, coarsest first.
+Eigen::Isometry3d coarse_alignment(const VerificationCloud& source, const VerificationCloud& target,
+                                   Eigen::Isometry3d initial, const VerificationConfig& config,
+                                   int& iterations) {
+  for (const double voxel : config.coarse_voxels_m) {
+    const auto coarser = [voxel](const VerificationCloud& cloud) {
+      VerificationCloud out;
+      out.xyz = voxel_centroids(
+          cloud.size(),
+          [&](std::size_t i) {
+            return std::array<float, 3>{cloud.xyz[3 * i], cloud.xyz[3 * i + 1],
+                                        cloud.xyz[3 * i + 2]};
+          },
+          voxel);
+      out.normals = plane_normals(out.xyz, kCoarseNormalNeighbours);
+      return out;
+    };
+    const VerificationCloud coarse_source = coarser(source);
+    const VerificationCloud coarse_target = coarser(target);
+    if (coarse_source.size() < kCoarseNormalNeighbours ||
+        coarse_target.size() < kCoarseNormalNeighbours) {
+      continue;  // too few points at this size to register by
+    }
+    const GicpTarget tree(coarse_target.xyz, coarse_target.normals);
+    GicpSettings settings;
+    settings.max_correspondence_m = std::max(config.max_correspondence_m, 3.0 * voxel);
+    settings.max_iterations = config.max_iterations;
+    const GicpResult aligned =
+        tree.align(coarse_source.xyz, coarse_source.normals, initial, settings);
+    iterations += aligned.iterations;
+    initial = aligned.T_target_source;
+  }
+  return initial;
+}
+
 }  // namespace
 
 VerificationCloud verification_cloud(const data::Scan& scan, double voxel_size_m) {
@@ -53,32 +127,18 @@ VerificationCloud verification_cloud(const data::Scan& scan, double voxel_size_m
     }
     return out;
   }
-  // (voxel key, point) sorted by key: each run of one key is a voxel.
-  const double inverse = 1.0 / voxel_size_m;
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed;
-  keyed.reserve(scan.size());
+  std::vector<std::uint32_t> kept;
+  kept.reserve(scan.size());
   for (std::size_t i = 0; i < scan.size(); ++i) {
-    const auto& p = scan.points[i];
-    if (!finite(p)) continue;
-    if (const auto key = voxel_key(p.x, p.y, p.z, inverse)) {
-      keyed.emplace_back(*key, static_cast<std::uint32_t>(i));
-    }
+    if (finite(scan.points[i])) kept.push_back(static_cast<std::uint32_t>(i));
   }
-  std::sort(keyed.begin(), keyed.end());
-  for (std::size_t begin = 0; begin < keyed.size();) {
-    std::size_t end = begin;
-    double sx = 0, sy = 0, sz = 0;
-    for (; end < keyed.size() && keyed[end].first == keyed[begin].first; ++end) {
-      const auto& p = scan.points[keyed[end].second];
-      sx += p.x;
-      sy += p.y;
-      sz += p.z;
-    }
-    const auto count = static_cast<double>(end - begin);
-    out.xyz.insert(out.xyz.end(), {static_cast<float>(sx / count), static_cast<float>(sy / count),
-                                   static_cast<float>(sz / count)});
-    begin = end;
-  }
+  out.xyz = voxel_centroids(
+      kept.size(),
+      [&](std::size_t i) {
+        const auto& p = scan.points[kept[i]];
+        return std::array<float, 3>{p.x, p.y, p.z};
+      },
+      voxel_size_m);
   return out;
 }
 
@@ -111,14 +171,16 @@ VerificationResult verify(const VerificationCloud& query, const VerificationClou
     };
     const VerificationCloud& source = prepared(query, query_prepared);
     const VerificationCloud& target = prepared(candidate, candidate_prepared);
+    int coarse_iterations = 0;
+    const Eigen::Isometry3d start =
+        coarse_alignment(source, target, initial_T_candidate_query, config, coarse_iterations);
     const GicpTarget tree(target.xyz, target.normals);
     GicpSettings settings;
     settings.max_correspondence_m = config.max_correspondence_m;
     settings.max_iterations = config.max_iterations;
-    const GicpResult aligned =
-        tree.align(source.xyz, source.normals, initial_T_candidate_query, settings);
+    const GicpResult aligned = tree.align(source.xyz, source.normals, start, settings);
     result.converged = aligned.converged;
-    result.iterations = aligned.iterations;
+    result.iterations = coarse_iterations + aligned.iterations;
     result.T_candidate_query = aligned.T_target_source;
     score(source, tree, result.T_candidate_query, config, result);
   } else {

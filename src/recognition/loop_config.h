@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace lidarpr::recognition {
 
@@ -45,6 +46,12 @@ struct VerificationConfig {
   int max_iterations = 50;
   /// fast_gicp: each point's plane is fitted to this many nearest points of its cloud.
   int normal_neighbours = 20;
+  /// fast_gicp, coarse to fine: before the registration at the kept clouds' resolution,
+  /// registrations of the two clouds voxelled again at these sizes [m], coarsest first,
+  /// each from the previous one's result, correspondences within 3 voxels (at least
+  /// max_correspondence_m): a basin wide enough for a guess metres and tens of degrees
+  /// off (docs/benchmarks.md, loop). Empty: one registration, as before.
+  std::vector<double> coarse_voxels_m;
   double inlier_distance_m = 0.5;  ///< [m]
   double min_overlap = 0.5;        ///< Share of the query's points that are inliers
   double max_fitness = 0.1;        ///< Mean squared inlier distance [m^2]

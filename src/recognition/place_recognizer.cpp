@@ -33,7 +33,8 @@ const DescriberIdentity& identity_of(const std::unique_ptr<ScanDescriber>& descr
 }  // namespace
 
 void check_policy(const LoopPolicy& p) {
-  const auto require = [](bool ok, const char* key, double value, const std::string& expected) {
+  const auto require = [](bool ok, const std::string& key, double value,
+                          const std::string& expected) {
     if (!ok) fail("loop.policy.{}: got {}, expected {}", key, value, expected);
   };
   require(std::isfinite(p.exclude_recent_s) && p.exclude_recent_s >= 0, "exclude_recent_s",
@@ -66,6 +67,12 @@ void check_policy(const LoopPolicy& p) {
     require(v.inlier_distance_m > 0, "verification.inlier_distance_m", v.inlier_distance_m, "> 0");
     require(v.min_overlap >= 0 && v.min_overlap <= 1, "verification.min_overlap", v.min_overlap,
             "in [0, 1]");
+    for (std::size_t i = 0; i < v.coarse_voxels_m.size(); ++i) {
+      const double size = v.coarse_voxels_m[i];
+      require(size >= kMinVoxelSizeM && (i == 0 || size < v.coarse_voxels_m[i - 1]),
+              fmt::format("verification.coarse_voxels_m[{}]", i), size,
+              fmt::format(">= {} m and below the size before it (coarsest first)", kMinVoxelSizeM));
+    }
   }
 }
 

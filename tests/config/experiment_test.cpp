@@ -76,6 +76,15 @@ TEST(Experiment, ErrorsNameFileKeyValueAndExpectation) {
               testing::ThrowsError(::testing::AllOf(HasSubstr("preprocess.voxel_size: got "),
                                                     HasSubstr("expected 0 (off) or >= 0.001"))));
   EXPECT_NO_THROW(load_experiment(std::nullopt, {"preprocess.voxel_size=0.001"}));
+  // Coarse-to-fine levels: coarsest first.
+  EXPECT_THAT(
+      [&] { load_experiment(std::nullopt, {"loop.policy.verification.coarse_voxels_m=[1, 2]"}); },
+      testing::ThrowsError(::testing::AllOf(
+          HasSubstr("loop.policy.verification.coarse_voxels_m: got "),
+          HasSubstr("sizes in [0.001, 100] m, decreasing"))));
+  EXPECT_EQ(load_experiment(std::nullopt, {"loop.policy.verification.coarse_voxels_m=[4, 2, 1]"})
+                .config.loop.policy.verification.coarse_voxels_m,
+            (std::vector<double>{4.0, 2.0, 1.0}));
 }
 
 TEST(Experiment, SettingsOfAnotherHeadOrLossAreRefusedByName) {

@@ -105,6 +105,45 @@ TEST(FastGicp, ConvergesFromGuessesOffBy1p5mAnd0p5mAnd5Degrees) {
   }
 }
 
+/// How many of the real pairs land within 0.3 m / 1 deg (the bound) from their
+/// reference moved by (dx, dy, dyaw), with `coarse_voxels_m`.
+int landed_from(const std::vector<PreparedPair>& pairs, double dx, double dy, double dyaw_deg,
+                const std::vector<double>& coarse_voxels_m) {
+  auto config = fast_gicp();
+  config.coarse_voxels_m = coarse_voxels_m;
+  int landed = 0;
+  for (const auto& pair : pairs) {
+    Eigen::Isometry3d guess = pair.reference;
+    guess.pretranslate(Eigen::Vector3d(dx, dy, 0.0));
+    guess.prerotate(Eigen::AngleAxisd(dyaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()));
+    const auto result = verify(pair.query, pair.candidate, guess, config);
+    const auto error = planar_error(result.T_candidate_query, pair.reference);
+    landed += result.accepted && error.translation_m <= 0.3 && error.yaw_deg <= 1.0 ? 1 : 0;
+  }
+  return landed;
+}
+
+// Coarse to fine (loop.policy.verification.coarse_voxels_m): the basin of guesses metres and
+// tens of degrees off, which one registration at 0.5 m does not reach (measured: 15 / 17 from
+// 3 m / 1 m / 15 deg, 1 / 17 from 5 m / 30 deg).
+TEST(FastGicp, CoarseToFineLandsTheRealPairsFromGuessesMetresAndTensOfDegreesOff) {
+  LIDARPR_REQUIRE_SHARED(shared);
+  const auto& pairs = prepared_pairs(shared);
+  const std::vector<double> levels = {4.0, 2.0, 1.0};
+  EXPECT_LE(landed_from(pairs, 5.0, 0.0, 30.0, {}), 4);
+  EXPECT_GE(landed_from(pairs, 3.0, 1.0, 15.0, levels), 16);
+  EXPECT_GE(landed_from(pairs, -3.0, -1.0, -15.0, levels), 16);
+  EXPECT_GE(landed_from(pairs, 5.0, 0.0, 30.0, levels), 15);
+  EXPECT_GE(landed_from(pairs, 0.0, -5.0, -30.0, levels), 15);
+  // And a wrong place from the identity (pose estimates that put it here) stays rejected.
+  auto config = fast_gicp();
+  config.coarse_voxels_m = levels;
+  const auto wrong =
+      verify(pairs[0].query, pairs[11].candidate, Eigen::Isometry3d::Identity(), config);
+  EXPECT_FALSE(wrong.accepted) << "overlap " << wrong.overlap;
+  EXPECT_LT(wrong.overlap, 0.4);
+}
+
 // A revisit without a usable pose estimate (another session, a kidnapped robot): the start
 // is Scan Context's yaw (scancontext::relative_yaw_deg, within 3.1 deg on these pairs) and
 // no translation, though the pairs lie 0.4-4.4 m apart.
@@ -301,6 +340,10 @@ TEST(FastGicp, BadSettingsAndCloudsAreNamed) {
   policy.verification.normal_neighbours = 2;
   EXPECT_THAT([&] { check_policy(policy); },
               ThrowsError(HasSubstr("loop.policy.verification.normal_neighbours: got 2")));
+  policy.verification = config;
+  policy.verification.coarse_voxels_m = {1.0, 2.0};
+  EXPECT_THAT([&] { check_policy(policy); },
+              ThrowsError(HasSubstr("loop.policy.verification.coarse_voxels_m[1]: got 2")));
 }
 
 TEST(VerificationCloud, IsTheCentroidOfEachOccupiedVoxel) {

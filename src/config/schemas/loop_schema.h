@@ -32,6 +32,19 @@ struct SchemaOf<recognition::VerificationConfig> {
     f.add("normal_neighbours", &C::normal_neighbours,
           "fast_gicp: nearest points each point's plane is fitted to")
         .min(3);
+    f.add("coarse_voxels_m", &C::coarse_voxels_m,
+          "fast_gicp: registrations of the clouds voxelled again at these sizes before the "
+          "final one, coarsest first, correspondences within 3 voxels (a wider basin, e.g. "
+          "[2.0, 1.0]); empty = one registration [m]")
+        .check(
+            [](const std::vector<double>& sizes) {
+              for (std::size_t i = 0; i < sizes.size(); ++i) {
+                if (!(sizes[i] >= 0.001 && sizes[i] <= 100.0)) return false;
+                if (i > 0 && !(sizes[i] < sizes[i - 1])) return false;
+              }
+              return true;
+            },
+            "sizes in [0.001, 100] m, decreasing");
     f.add("inlier_distance_m", &C::inlier_distance_m,
           "after registration, a query point with a candidate point this near is an inlier [m]")
         .greater_than(0.0);

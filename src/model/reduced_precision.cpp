@@ -139,7 +139,13 @@ ReducedPrecisionBackbone::ReducedPrecisionBackbone(const torch::jit::Module& fp3
   std::map<std::string, torch::jit::Module> sources;
   for (const auto& item : fp32.named_modules()) sources.emplace(item.name, item.value);
   for (const auto& item : copy_.named_modules()) {
-    if (item.name.empty() || !is_linear_layer(item.value)) continue;
+    if (item.name.empty()) continue;
+    if (!is_linear_layer(item.value)) {
+      if (item.value.hasattr("weight") && item.value.attr("weight").isTensor()) {
+        mirrored_.push_back(Mirrored{sources.at(item.name), item.value});
+      }
+      continue;
+    }
     const bool packs_bias = bias_is_attribute(weight_product(*forward_graph(item.value)));
     layers_.push_back(Layer{item.name, sources.at(item.name), item.value, packs_bias});
   }
@@ -179,6 +185,11 @@ void ReducedPrecisionBackbone::derive(Layer& layer) {
 }
 
 std::size_t ReducedPrecisionBackbone::refresh() {
+  for (auto& layer : mirrored_) {
+    const at::Tensor weight = layer.source.attr("weight").toTensor();
+    if (weight.unsafeGetTensorImpl() != layer.copy.attr("weight").toTensor().unsafeGetTensorImpl())
+      layer.copy.setattr("weight", weight);
+  }
   std::size_t changed = 0;
   for (auto& layer : layers_) {
     const at::Tensor weight = layer.source.attr("weight").toTensor();

@@ -38,7 +38,8 @@ class ReducedPrecisionBackbone {
                            const c10::Device& device, const std::filesystem::path& origin);
 
   /// Re-derives the reduced weights of every layer whose float32 weight changed since the
-  /// last call (a LoRA merge replaces them); returns how many were re-derived.
+  /// last call (a LoRA merge replaces them); returns how many were re-derived. The weights
+  /// of the other layers (a LoRA-adapted patch embedding) are taken over as they are.
   std::size_t refresh();
 
   /// The copy's forward_tokens(images) output, under bf16 autocast for kBFloat16.
@@ -58,12 +59,18 @@ class ReducedPrecisionBackbone {
     std::int64_t derived_version = -1;   ///< ... and its version counter then
   };
 
+  /// A layer kept in float32 whose `weight` the copy takes over from the float32 module.
+  struct Mirrored {
+    torch::jit::Module source, copy;
+  };
+
   void derive(Layer& layer);
 
   Precision precision_;
   c10::Device device_;
   torch::jit::Module copy_;
   std::vector<Layer> layers_;
+  std::vector<Mirrored> mirrored_;
 };
 
 }  // namespace lidarpr::model

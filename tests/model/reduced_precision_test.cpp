@@ -253,6 +253,32 @@ TEST(ReducedPrecision, ALoraStepReachesTheInt8Weights) {
   EXPECT_GT(min_cosine(after, fp32_after), 0.99);
 }
 
+// A LoRA-adapted layer that stays float32 (the patch embedding's convolution, which the
+// quickstart's random backbone adapts): the reduced copy takes its merged weight over.
+TEST(ReducedPrecision, TheCopyFollowsALoraAdaptedPatchEmbedding) {
+  LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 0);
+  auto config = tiny_gem_config(backbone);
+  config.lora.targets = "patch_embed.proj";
+  torch::manual_seed(9);
+  const auto images = torch::rand({2, 3, 64, 64});
+  lidarpr::model::PlaceModel fp32(config, 13);
+  config.precision = Precision::kBFloat16;
+  lidarpr::model::PlaceModel bf16(config, 13);
+  const auto before = fp32.describe(images);
+  EXPECT_GT(min_cosine(bf16.describe(images), before), 0.99);
+  {
+    torch::NoGradGuard no_grad;
+    for (auto* model : {&fp32, &bf16}) {
+      torch::manual_seed(10);
+      for (auto& p : model->lora_parameters()) p.add_(torch::randn_like(p) * 0.5);
+    }
+  }
+  const auto after = fp32.describe(images);
+  ASSERT_LT(min_cosine(after, before), 0.98) << "the update must move the descriptors";
+  const auto reduced = bf16.describe(images);
+  EXPECT_GT(min_cosine(reduced, after), 0.99);
+}
+
 }  // namespace
 
 namespace {

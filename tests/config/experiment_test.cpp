@@ -79,9 +79,9 @@ TEST(Experiment, ErrorsNameFileKeyValueAndExpectation) {
   // Coarse-to-fine levels: coarsest first.
   EXPECT_THAT(
       [&] { load_experiment(std::nullopt, {"loop.policy.verification.coarse_voxels_m=[1, 2]"}); },
-      testing::ThrowsError(::testing::AllOf(
-          HasSubstr("loop.policy.verification.coarse_voxels_m: got "),
-          HasSubstr("sizes in [0.001, 100] m, decreasing"))));
+      testing::ThrowsError(
+          ::testing::AllOf(HasSubstr("loop.policy.verification.coarse_voxels_m: got "),
+                           HasSubstr("sizes in [0.001, 100] m, decreasing"))));
   EXPECT_EQ(load_experiment(std::nullopt, {"loop.policy.verification.coarse_voxels_m=[4, 2, 1]"})
                 .config.loop.policy.verification.coarse_voxels_m,
             (std::vector<double>{4.0, 2.0, 1.0}));

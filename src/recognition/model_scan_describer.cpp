@@ -33,6 +33,17 @@ struct ModelScanDescriber::Impl {
     projection::round_like_cache(options.tensor_dtype, image.data.data(), image.data.size());
   }
 
+  /// Two describes of a blank image of the projection's size, so that the first scan does
+  /// not pay TorchScript's profiling runs of a new graph and, in bf16 or int8, the first
+  /// derivation of the reduced weights after the LoRA merge (ViT-B/16 int8: 724 ms on the
+  /// first scan, 136 ms after; docs/benchmarks.md, loop). Does not change a descriptor.
+  void warm_up() {
+    const auto& spec = projector.projector(options.kind).spec();
+    const auto blank =
+        torch::zeros({1, static_cast<std::int64_t>(spec.channels.size()), spec.height, spec.width});
+    for (int pass = 0; pass < 2; ++pass) model.describe(blank);
+  }
+
   at::Tensor tensor_of(projection::Image& image) const {
     round_like_cache(image);
     return torch::from_blob(image.data.data(), {1, image.channels, image.height, image.width},
@@ -66,6 +77,7 @@ ModelScanDescriber::ModelScanDescriber(const ModelDescriberOptions& options)
     m.identity.checkpoint_checksum = hex64(checksum_file(file));
   }
   m.model.eval();
+  if (!m.model.head_needs_initialization()) m.warm_up();
   m.identity.name = fmt::format("dinov3-{}-{}{}{}", m.model.head_kind(),
                                 projection::projection_name(options.kind),
                                 options.checkpoint.empty() ? "-untrained" : "",
@@ -201,6 +213,7 @@ void ModelScanDescriber::initialize_head(const std::vector<data::Scan>& scans) {
       },
       Rng(m.options.seed).derive("recognition.head_init"));
   m.model.eval();
+  m.warm_up();
   spdlog::info("untrained model: NetVLAD k-means on patch features of {} scans", scans.size());
 }
 

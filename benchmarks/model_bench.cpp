@@ -1,8 +1,10 @@
 // Descriptor throughput of the place model (images/s) and peak memory, for the tiny preset
 // and the ViT-B/16 architecture with random weights, at 256x256 (BEV / polar size); and
 // BM_DescribePrecision: one image per call in each model.precision (fp32, bf16, int8) for
-// tiny, ViT-S/16 and ViT-B/16 on 1 and 2 threads, with the backbone's GFLOP/s and the cores
-// that really ran (process CPU time over wall time, MKL's and oneDNN's threads included).
+// tiny, ViT-S/16 and ViT-B/16 on 1 and 2 cores, at the paper's BEV / polar size (256x256),
+// the quickstart's (128x128) and the paper's range image (96x512), with the backbone's
+// GFLOP/s and the cores that really ran (process CPU time over wall time, MKL's and
+// oneDNN's threads included).
 //
 //   build-*/benchmarks/model_bench [--benchmark_filter=...]
 // Environment: LIDARPR_BENCH_DEVICE (default auto), LIDARPR_BENCH_DIR (where the exported
@@ -105,15 +107,20 @@ double backbone_flops(lidarpr::model::Backbone& backbone, std::int64_t height, s
 }
 
 const char* const kPresets[] = {"tiny", "vits16", "vitb16"};
+/// Image sizes [height, width]: the paper's BEV / polar (the projections' defaults), the
+/// quickstart's BEV / polar, the paper's range image.
+const std::int64_t kSizes[][2] = {{256, 256}, {128, 128}, {96, 512}};
 
-/// Args: preset (0 tiny, 1 ViT-S/16, 2 ViT-B/16), precision (0 fp32, 1 bf16, 2 int8), threads.
+/// Args: preset (0 tiny, 1 ViT-S/16, 2 ViT-B/16), precision (0 fp32, 1 bf16, 2 int8),
+/// threads, image size (kSizes).
 void BM_DescribePrecision(benchmark::State& state) {
   const std::string preset = kPresets[state.range(0)];
   const auto precision = static_cast<lidarpr::model::Precision>(state.range(1));
+  const auto [height, width] = kSizes[state.range(3)];
   lidarpr::model::set_compute_threads(static_cast<int>(state.range(2)), precision);
   auto& model = model_for(preset, precision);
   torch::manual_seed(2);
-  const auto image = torch::rand({1, 3, 256, 256});
+  const auto image = torch::rand({1, 3, height, width});
   for (int i = 0; i < 3; ++i) model.describe(image);  // merge, first-run optimisation
   const std::clock_t cpu_start = std::clock();
   const auto wall_start = std::chrono::steady_clock::now();
@@ -125,11 +132,12 @@ void BM_DescribePrecision(benchmark::State& state) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const double per_image = wall / static_cast<double>(state.iterations());
-  state.counters["GFLOP_per_s"] = backbone_flops(model.backbone(), 256, 256) / per_image / 1e9;
+  state.counters["GFLOP_per_s"] =
+      backbone_flops(model.backbone(), height, width) / per_image / 1e9;
   state.counters["cores_used"] = cpu / wall;
   state.counters["peak_rss_MiB"] = peak_rss_mib();
-  state.SetLabel(fmt::format("{} {} on {}, intra-op {}, OpenBLAS {}", preset,
-                             lidarpr::model::precision_names().name(precision),
+  state.SetLabel(fmt::format("{} {} {}x{} on {}, intra-op {}, OpenBLAS {}", preset,
+                             lidarpr::model::precision_names().name(precision), height, width,
                              model.device().str(), torch::get_num_threads(),
                              lidarpr::model::openblas_threads()));
 }
@@ -143,8 +151,8 @@ BENCHMARK(BM_DescribeVitB16)
     ->UseRealTime()
     ->MinTime(5.0);
 BENCHMARK(BM_DescribePrecision)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {1, 2}})
-    ->ArgNames({"preset", "precision", "threads"})
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {1, 2}, {0, 1, 2}})
+    ->ArgNames({"preset", "precision", "threads", "size"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->MinTime(2.0);

@@ -132,8 +132,7 @@ void BM_DescribePrecision(benchmark::State& state) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
   const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   const double per_image = wall / static_cast<double>(state.iterations());
-  state.counters["GFLOP_per_s"] =
-      backbone_flops(model.backbone(), height, width) / per_image / 1e9;
+  state.counters["GFLOP_per_s"] = backbone_flops(model.backbone(), height, width) / per_image / 1e9;
   state.counters["cores_used"] = cpu / wall;
   state.counters["peak_rss_MiB"] = peak_rss_mib();
   state.SetLabel(fmt::format("{} {} {}x{} on {}, intra-op {}, OpenBLAS {}", preset,

@@ -17,6 +17,7 @@
 #include <lidarpr/recognition/place_recognizer.h>
 #include <lidarpr/recognizer_factory/recognizer_factory.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -24,6 +25,7 @@
 #include <filesystem>
 #include <memory>
 #include <string>
+#include <thread>
 
 namespace rec = lidarpr::recognition;
 
@@ -78,7 +80,12 @@ int main(int argc, char** argv) {
     const auto scans = lidarpr::data::list_scan_files(folder / "velodyne", ".bin", "scan folder");
     const auto poses = lidarpr::data::read_kitti_poses(folder / "poses.txt");
     const auto times = lidarpr::data::read_kitti_times(folder / "times.txt");
+    const auto started = std::chrono::steady_clock::now();
     for (std::size_t i = 0; i < scans.size() && i < poses.size() && i < times.size(); ++i) {
+      // As a sensor delivers them: each scan at its time stamp after the first, so the worker
+      // verifies while the next scan is on its way (fed as fast as they are read, a loaded
+      // machine fills the verification queue and rejects candidates unverified).
+      std::this_thread::sleep_until(started + std::chrono::duration<double>(times[i] - times[0]));
       // Returns at once: a candidate below the threshold is verified in the worker.
       recognizer->process(lidarpr::data::read_kitti_scan(scans[i]), poses[i], times[i]);
     }

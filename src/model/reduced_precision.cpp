@@ -50,10 +50,14 @@ bool bias_is_attribute(const torch::jit::Node* product) {
          product->input(2)->type()->kind() == c10::TypeKind::TensorType;
 }
 
-bool is_linear_layer(const torch::jit::Module& module) {
-  if (!module.hasattr("weight") || !module.attr("weight").isTensor()) return false;
-  if (module.attr("weight").toTensor().dim() != 2 || !module.find_method("forward")) return false;
-  return weight_product(*forward_graph(module)) != nullptr;
+/// The weight product of `module` when it is a Linear layer (a 2-D weight its forward
+/// multiplies by), else nullptr.
+const torch::jit::Node* linear_product_of(const torch::jit::Module& module) {
+  if (!module.hasattr("weight") || !module.attr("weight").isTensor()) return nullptr;
+  if (module.attr("weight").toTensor().dim() != 2 || !module.find_method("forward")) {
+    return nullptr;
+  }
+  return weight_product(*forward_graph(module));
 }
 
 /// Rewrites `y = aten::linear(x, self.weight, bias)` into
@@ -133,6 +137,10 @@ ReducedPrecisionBackbone::ReducedPrecisionBackbone(const torch::jit::Module& fp3
     }
     require_quantized_engine(origin);
   }
+  // int8 leaves the attention's two products (a fifth of ViT-S's arithmetic at 256x256) to
+  // autocast: bf16 where the CPU multiplies bf16 natively, float32 where bf16 is emulated.
+  autocast_ =
+      precision == Precision::kBFloat16 || (precision == Precision::kInt8 && cpu_has_bf16_units());
   // clone(inplace = true): new class types, the same tensors.
   copy_ = fp32.clone(/*inplace=*/true);
   copy_.eval();
@@ -140,14 +148,15 @@ ReducedPrecisionBackbone::ReducedPrecisionBackbone(const torch::jit::Module& fp3
   for (const auto& item : fp32.named_modules()) sources.emplace(item.name, item.value);
   for (const auto& item : copy_.named_modules()) {
     if (item.name.empty()) continue;
-    if (!is_linear_layer(item.value)) {
+    const torch::jit::Node* product = linear_product_of(item.value);
+    if (product == nullptr) {
       if (item.value.hasattr("weight") && item.value.attr("weight").isTensor()) {
         mirrored_.push_back(Mirrored{sources.at(item.name), item.value});
       }
       continue;
     }
-    const bool packs_bias = bias_is_attribute(weight_product(*forward_graph(item.value)));
-    layers_.push_back(Layer{item.name, sources.at(item.name), item.value, packs_bias});
+    layers_.push_back(
+        Layer{item.name, sources.at(item.name), item.value, bias_is_attribute(product)});
   }
   if (layers_.empty()) {
     fail("model.precision {}: backbone '{}' has no Linear layer to run in reduced precision",
@@ -204,11 +213,7 @@ std::size_t ReducedPrecisionBackbone::refresh() {
 }
 
 c10::IValue ReducedPrecisionBackbone::forward_tokens(const at::Tensor& images) {
-  // int8 leaves the attention's two products (a fifth of ViT-S's arithmetic at 256x256) to
-  // autocast: bf16 where the CPU multiplies bf16 natively, float32 where bf16 is emulated.
-  const bool autocast = precision_ == Precision::kBFloat16 ||
-                        (precision_ == Precision::kInt8 && cpu_has_bf16_units());
-  AutocastScope scope(autocast, AutocastType::kBFloat16, device_.type());
+  AutocastScope scope(autocast_, AutocastType::kBFloat16, device_.type());
   return copy_.get_method("forward_tokens")({images});
 }
 

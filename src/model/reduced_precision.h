@@ -68,6 +68,7 @@ class ReducedPrecisionBackbone {
 
   Precision precision_;
   c10::Device device_;
+  bool autocast_ = false;  ///< The forward runs under bf16 autocast
   torch::jit::Module copy_;
   std::vector<Layer> layers_;
   std::vector<Mirrored> mirrored_;

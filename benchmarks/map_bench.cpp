@@ -37,8 +37,10 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "core/memory.h"
 #include "core/rng.h"
 #include "recognition/place_map.h"
 
@@ -302,14 +304,27 @@ BENCHMARK(BM_MapSearchIvf)
     ->UseRealTime();
 
 /// A map grown online, entry after entry as a robot adds them: the total time, a typical
-/// add and the longest one (an IVF's trainings happen inside add()).
+/// add, the p99 and the longest one. Second argument: 0 = Flat, 1 = IVF1024,Flat trained
+/// inside add() (loop.index.background_training: false), 2 = the same trained in the
+/// background (the default). Third: adds per second (0: as fast as they go; a background
+/// training then finds the map grown to 1M before its first k-means is done, so the swaps
+/// are measured with the adds paced, 10k a second being 1000 times a 10 Hz sensor's rate).
+/// An IVF's recall@1 at the end (200 queries of the search benchmarks' kind, temporal
+/// exclusion only, default nprobe) is against the same map probing every list (exact).
 void BM_MapGrow(benchmark::State& state) {
   const auto entries = static_cast<std::size_t>(state.range(0));
-  const std::string factory = state.range(1) == 0 ? "Flat" : "IVF1024,Flat";
+  const int kind = static_cast<int>(state.range(1));
+  const std::string factory = kind == 0 ? "Flat" : "IVF1024,Flat";
+  const double rate = static_cast<double>(state.range(2));
+  // As every lidarpr front end (the CLI, the Python module, examples/loop_closure): freed
+  // buffers stay in the process, so a background training's frees and a list's growth do
+  // not take the address space's lock from the adds' page faults again and again.
+  lidarpr::retain_freed_memory();
   std::vector<double> ms;
   double total_s = 0;
+  double recall = std::nan("");
   for (auto _ : state) {
-    rec::PlaceMap map(identity(), rec::MapIndexConfig{factory});
+    rec::PlaceMap map(identity(), rec::MapIndexConfig{factory, kind == 2});
     lidarpr::Rng rng = lidarpr::Rng(1024).derive("map_bench.visits");
     ms.clear();
     ms.reserve(entries);
@@ -319,20 +334,45 @@ void BM_MapGrow(benchmark::State& state) {
       e.frame_id = static_cast<std::int64_t>(i);
       e.timestamp_s = 0.1 * static_cast<double>(i);
       const auto d = visit(i, rng);
+      if (rate > 0) {
+        std::this_thread::sleep_until(
+            start + std::chrono::duration_cast<Clock::duration>(
+                        std::chrono::duration<double>(static_cast<double>(i) / rate)));
+      }
       const auto added = Clock::now();
       map.add(d.data(), e);
       ms.push_back(1e3 * seconds_since(added));
     }
     total_s = seconds_since(start);
+    if (kind != 0) {
+      std::size_t hits = 0;
+      const auto queries = queries_of(entries, 0);
+      for (const Query& q : queries) {
+        map.set_nprobe(rec::PlaceMap::kDefaultNprobe);
+        const auto found = map.search_gated(q.descriptor.data(), 1, q.gates);
+        map.set_nprobe(1024);
+        const auto exact = map.search_gated(q.descriptor.data(), 1, q.gates);
+        if (!found.empty() && !exact.empty() && found[0].id == exact[0].id) ++hits;
+      }
+      recall = static_cast<double>(hits) / static_cast<double>(queries.size());
+      state.counters["training_at_end"] = map.training() ? 1 : 0;
+    }
   }
   state.counters["total_s"] = total_s;
   state.counters["add_p50_ms"] = percentile(ms, 0.5);
   state.counters["add_p99_ms"] = percentile(ms, 0.99);
+  state.counters["add_p999_ms"] = percentile(ms, 0.999);
   state.counters["add_max_ms"] = *std::max_element(ms.begin(), ms.end());
-  state.SetLabel(factory);
+  state.counters["adds_over_10ms"] =
+      static_cast<double>(std::count_if(ms.begin(), ms.end(), [](double m) { return m > 10; }));
+  if (!std::isnan(recall)) state.counters["recall_at_1"] = recall;
+  const char* kinds[] = {"Flat", "IVF1024,Flat trained inside add()",
+                         "IVF1024,Flat trained in the background"};
+  state.SetLabel(fmt::format("{}, {}", kinds[kind],
+                             rate > 0 ? fmt::format("{:.0f} adds/s", rate) : "unpaced"));
 }
 BENCHMARK(BM_MapGrow)
-    ->ArgsProduct({{100000, 1000000}, {0, 1}})
+    ->ArgsProduct({{100000, 1000000}, {0, 1, 2}, {0, 10000}})
     ->Iterations(1)
     ->Unit(benchmark::kSecond)
     ->UseRealTime();

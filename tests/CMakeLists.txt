@@ -194,6 +194,7 @@ lidarpr_add_test(recognition
   recognition/odometry_drift_test.cpp
   recognition/place_map_search_test.cpp
   recognition/recognizer_test.cpp
+  recognition/row_store_test.cpp
   recognition/relocalizer_test.cpp
   recognition/threshold_calibration_test.cpp
   recognition/verification_test.cpp

@@ -12,9 +12,11 @@ add_library(lidarpr_recognition STATIC
   odometry_drift.cpp
   map_ground_truth.cpp
   map_index.cpp
+  ivf_training.cpp
   place_map.cpp
   place_recognizer.cpp
   relocalizer.cpp
+  row_store.cpp
   scan_context_scan_describer.cpp
   scan_describer.cpp
   threshold_calibration.cpp

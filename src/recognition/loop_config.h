@@ -108,6 +108,11 @@ struct MapIndexConfig {
   /// needs no training ("HNSW32", ...) or an IVF ("IVF1024,Flat": trained by the map as it
   /// grows, see place_map.h); searched with the policy's gates as an ID selector.
   std::string factory = "Flat";
+  /// An IVF's (re)trainings run in a thread of their own, on a snapshot of the map, and
+  /// the trained index replaces the old one at a later add() (which never waits for it);
+  /// false: inside the add() that reaches the training size (seconds at 1M entries), so
+  /// that a replay's every search, not only its final map, repeats run after run.
+  bool background_training = true;
 };
 
 /// Simulated odometry for replays: pose estimates are the ground truth degraded by a

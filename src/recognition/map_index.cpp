@@ -8,6 +8,7 @@
 #include <faiss/impl/FaissException.h>
 #include <faiss/index_factory.h>
 #include <faiss/index_io.h>
+#include <faiss/invlists/InvertedLists.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/rng.h"
 
 namespace lidarpr::recognition {
 namespace fs = std::filesystem;
@@ -30,6 +32,16 @@ constexpr int kTrainSamplePerList = 64;
 /// And is trained again from every entry whenever the map has grown this many times since,
 /// so that its lists follow places the robot reached later.
 constexpr std::size_t kRetrainGrowth = 4;
+
+/// A trained IVF's lists are reserved for this many times the entries each holds: past the
+/// next training (kRetrainGrowth), so that the old index, which takes the entries while the
+/// next one trains in the background, never grows a list either. A list is one vector; one
+/// of 20k entries (a place driven a hundred times) copies 10 MB when it grows, inside the
+/// add() that grows it. Reserved, not touched: the pages are the kernel's until written.
+constexpr std::size_t kListReserveGrowth = 2 * kRetrainGrowth;
+
+/// Seed of the choice of the rows an IVF's k-means runs on (train_ivf).
+constexpr std::uint64_t kTrainSampleSeed = 1234;
 
 /// Whether `a` is an index of the kind `b` is (the same classes, HNSW with the same links
 /// per level), so that a saved index can stand for a new one made from the same factory.
@@ -226,6 +238,56 @@ std::size_t ivf_train_size(const faiss::Index* index, std::size_t trained_size) 
   const faiss::IndexIVF* ivf = ivf_of(index);
   if (ivf == nullptr) return 0;
   return trained_size == 0 ? kTrainPerList * ivf->nlist : kRetrainGrowth * trained_size;
+}
+
+void reserve_list_growth(faiss::Index* index) {
+  faiss::IndexIVF* ivf = ivf_of(index);
+  auto* lists = ivf != nullptr ? dynamic_cast<faiss::ArrayInvertedLists*>(ivf->invlists) : nullptr;
+  if (lists == nullptr) return;
+  for (std::size_t list = 0; list < lists->nlist; ++list) {
+    const std::size_t reserved = kListReserveGrowth * lists->ids[list].size();
+    lists->ids[list].reserve(reserved);
+    lists->codes[list].reserve(reserved * lists->code_size);
+  }
+}
+
+std::unique_ptr<faiss::Index> train_ivf(const MapIndexConfig& config, const RowStore& rows,
+                                        std::size_t count) {
+  auto fresh = make_index(config, rows.width());
+  const faiss::IndexIVF* ivf = ivf_of(fresh.get());
+  LIDARPR_CHECK(ivf != nullptr, "train_ivf for '{}', which is not an IVF", config.factory);
+  // Selection sampling (Knuth's algorithm S): `sample` of the `count` rows, each set as
+  // likely, in id order, read run by run (the store's rows are not one array).
+  const std::size_t sample = std::min(count, ivf->nlist * kTrainSamplePerList);
+  std::vector<float> chosen;
+  chosen.reserve(sample * rows.width());
+  Rng rng(kTrainSampleSeed);
+  std::size_t seen = 0;
+  rows.runs(0, count, [&](const float* run, std::size_t n) {
+    for (std::size_t r = 0; r < n; ++r, ++seen) {
+      const std::size_t wanted = sample - chosen.size() / rows.width();
+      if (rng.uniform_index(count - seen) < wanted) {
+        chosen.insert(chosen.end(), run + r * rows.width(), run + (r + 1) * rows.width());
+      }
+    }
+  });
+  fresh->train(static_cast<faiss::Index::idx_t>(sample), chosen.data());
+  // Filled in batches of 64k rows: FAISS assigns a batch to its lists with one BLAS product
+  // (a run of the store is only 256 KiB).
+  constexpr std::size_t kBatchRows = 65536;
+  std::vector<float> batch;
+  batch.reserve(std::min(count, kBatchRows) * rows.width());
+  const auto add_batch = [&] {
+    fresh->add(static_cast<faiss::Index::idx_t>(batch.size() / rows.width()), batch.data());
+    batch.clear();
+  };
+  rows.runs(0, count, [&](const float* run, std::size_t n) {
+    batch.insert(batch.end(), run, run + n * rows.width());
+    if (batch.size() >= kBatchRows * rows.width()) add_batch();
+  });
+  if (!batch.empty()) add_batch();
+  reserve_list_growth(fresh.get());
+  return fresh;
 }
 
 std::size_t index_bytes(const faiss::Index* index) {

@@ -11,6 +11,7 @@
 #include <memory>
 
 #include "recognition/loop_config.h"
+#include "recognition/row_store.h"
 
 namespace faiss {
 struct Index;
@@ -41,6 +42,19 @@ void set_hnsw_depth(faiss::Index* index, int ef_search);
 /// training (0: never): 40 entries per list first, then each time the map has grown 4 times;
 /// 0 for other kinds.
 std::size_t ivf_train_size(const faiss::Index* index, std::size_t trained_size);
+
+/// A new IVF index of `config` trained on rows [0, count) of `rows` and holding them (ids 0
+/// .. count - 1): k-means on a seeded choice of at most 64 rows per list (the same rows for
+/// the same count, so a replay repeats), then the rows added in the store's runs. Runs in
+/// the calling thread on its OpenMP threads; reads only rows below rows.published().
+std::unique_ptr<faiss::Index> train_ivf(const MapIndexConfig& config, const RowStore& rows,
+                                        std::size_t count);
+
+/// Reserves each inverted list of an IVF `index` (nothing for other kinds) for 8 times the
+/// entries it holds: beyond the map's next training (at 4 times), so that no add() copies a
+/// list that grows (a list is one vector: 10 MB for a place a hundred times revisited).
+/// The reserve is address space; its pages are only made resident when written.
+void reserve_list_growth(faiss::Index* index);
 
 /// Bytes the index holds beyond the float rows of flat_storage() (HNSW links and levels, an
 /// IVF's lists and centroids, another index's own codes).

@@ -6,7 +6,6 @@
 #include <faiss/IndexIVF.h>
 #include <faiss/impl/IDSelector.h>
 #include <faiss/utils/distances.h>
-#include <omp.h>
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -17,7 +16,10 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/npy.h"
+#include "recognition/ivf_training.h"
 #include "recognition/map_index.h"
+#include "recognition/row_store.h"
+#include "recognition/single_threaded.h"
 
 namespace lidarpr::recognition {
 namespace fs = std::filesystem;
@@ -34,21 +36,6 @@ constexpr std::size_t kExhaustiveShare = 4;
 /// Side of a cell of the radius gate's grid [m]: about the policy's radius (10 m default).
 constexpr double kGridCell_m = 16.0;
 constexpr char kIndexFile[] = "map_index.faiss";
-
-/// FAISS's calls for one vector in one thread: its HNSW search and add open an OpenMP team
-/// whatever the count, and waking the second thread cost more than the search (8 ms against
-/// 0.05 ms for one query at 100k entries on 2 busy cores). The setting is the calling
-/// thread's own.
-class SingleThreaded {
- public:
-  SingleThreaded() : saved_(omp_get_max_threads()) { omp_set_num_threads(1); }
-  ~SingleThreaded() { omp_set_num_threads(saved_); }
-  SingleThreaded(const SingleThreaded&) = delete;
-  SingleThreaded& operator=(const SingleThreaded&) = delete;
-
- private:
-  int saved_;
-};
 
 /// The grid cell of a coordinate [m], clamped so that any finite value has one.
 std::int32_t cell_of(double x) {
@@ -78,6 +65,7 @@ PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::Rera
   reranking_.values.clear();
   index_ = make_index(index_config_, describer_.dimension);
   storage_ = flat_storage(index_.get());
+  if (storage_ == nullptr) descriptors_ = std::make_shared<RowStore>(describer_.dimension);
   set_hnsw_depth(index_.get(), ef_search_);
 }
 
@@ -93,8 +81,8 @@ const MapEntry& PlaceMap::entry(std::int64_t id) const {
   return entries_[static_cast<std::size_t>(id)];
 }
 
-const float* PlaceMap::rows() const {
-  return storage_ != nullptr ? storage_->get_xb() : descriptors_.data();
+const float* PlaceMap::row(std::size_t id) const {
+  return storage_ != nullptr ? storage_->get_xb() + id * dimension() : descriptors_->row(id);
 }
 
 const float* PlaceMap::rerank_row(std::int64_t id) const {
@@ -105,7 +93,7 @@ const float* PlaceMap::rerank_row(std::int64_t id) const {
 
 const float* PlaceMap::descriptor(std::int64_t id) const {
   entry(id);  // checks the id
-  return rows() + static_cast<std::size_t>(id) * dimension();
+  return row(static_cast<std::size_t>(id));
 }
 
 const VerificationCloud* PlaceMap::cloud(std::int64_t id) const {
@@ -133,16 +121,47 @@ std::size_t PlaceMap::train_size() const {
   return ivf_train_size(index_.get(), trained_size_);
 }
 
-void PlaceMap::train_index() {
+void PlaceMap::start_training(std::size_t snapshot, bool background) {
+  if (background) {
+    finished_training_.reset();  // long done: its worker has freed the index it replaced
+    training_ = std::make_unique<BackgroundIvfTraining>(index_config_, descriptors_, snapshot);
+    return;
+  }
   const auto start = std::chrono::steady_clock::now();
-  auto fresh = make_index(index_config_, dimension());
-  const auto n = static_cast<faiss::Index::idx_t>(size());
-  fresh->train(n, rows());  // k-means on a seeded sample, on every core
-  fresh->add(n, rows());
-  index_ = std::move(fresh);
-  trained_size_ = size();
+  LIDARPR_CHECK(snapshot == size(), "a training inside add() of {} of {} entries", snapshot,
+                size());
+  index_ = train_ivf(index_config_, *descriptors_, snapshot);  // on every core
+  trained_size_ = snapshot;
   spdlog::info("map index {}: trained on {} entries in {:.1f} s", index_config_.factory, size(),
                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+}
+
+void PlaceMap::swap_in_trained(bool wait) {
+  if (!training_) return;
+  std::unique_ptr<faiss::Index> fresh;
+  try {
+    fresh = wait ? training_->wait() : training_->take_if_ready();
+  } catch (...) {
+    training_.reset();  // the old index, which holds every entry, stays
+    throw;
+  }
+  if (!fresh) return;
+  std::swap(index_, fresh);
+  trained_size_ = training_->snapshot();
+  training_->retire(std::move(fresh));
+  finished_training_ = std::move(training_);
+  spdlog::info("map index {}: trained on {} entries in the background, swapped in at {}",
+               index_config_.factory, trained_size_, size());
+}
+
+void PlaceMap::finish_training() {
+  // A swap that came late (after the next training size) starts the next training here.
+  for (;;) {
+    swap_in_trained(true);
+    const std::size_t train_at = train_size();
+    if (train_at == 0 || size() < train_at) return;
+    start_training(train_at, true);
+  }
 }
 
 void PlaceMap::set_ef_search(int ef_search) {
@@ -166,18 +185,22 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
     SingleThreaded one;
     index_->add(1, descriptor);
   }
-  if (storage_ == nullptr) {
-    descriptors_.insert(descriptors_.end(), descriptor, descriptor + dimension());
-  }
+  if (storage_ == nullptr) descriptors_->append(descriptor);
 
   entries_.push_back(entry);
   clouds_.push_back(cloud ? std::make_shared<const VerificationCloud>(std::move(*cloud)) : nullptr);
   const auto id = static_cast<std::int64_t>(entries_.size()) - 1;
   add_to_grid(id);
   // An IVF is (re)trained from every entry when enough have come (the old index, which
-  // holds every entry but this one's training, stays if that fails).
+  // holds every entry, stays if that fails).
+  swap_in_trained(false);
   const std::size_t train_at = train_size();
-  if (train_at > 0 && size() >= train_at) train_index();
+  // On the snapshot of the training size, whenever the training starts (a swap that came
+  // late): the index is the one a training inside add() makes, however the threads ran.
+  if (!training_ && train_at > 0 && size() >= train_at) {
+    start_training(index_config_.background_training ? train_at : size(),
+                   index_config_.background_training);
+  }
   return id;
 }
 
@@ -285,18 +308,23 @@ std::vector<std::int64_t> PlaceMap::eligible_ids(const MapGates& gates) const {
 
 std::vector<Neighbour> PlaceMap::search_exhaustive(const float* query, std::size_t k,
                                                    const std::vector<std::int64_t>& ids) const {
-  // FAISS's scan of a list of ids: fvec_L2sqr, the kernel IndexFlatL2 uses; ids ascending,
-  // so of equal distances the smaller id is kept.
-  std::vector<float> distances(k);
-  std::vector<faiss::Index::idx_t> found(k);
-  faiss::knn_L2sqr_by_idx(query, rows(), ids.data(), dimension(), 1, ids.size(), k,
-                          distances.data(), found.data(), 0);
-  std::vector<Neighbour> out;
-  for (std::size_t r = 0; r < k; ++r) {
-    if (found[r] >= 0) out.push_back({found[r], distances[r]});
+  // fvec_L2sqr, the kernel IndexFlatL2 scans with, row by row (the rows need not be one
+  // array); a max-heap of the k nearest so far, replaced only by a strictly nearer row, so
+  // that of equal distances the smaller id (ids ascending) is kept, as FAISS's scan keeps it.
+  std::vector<Neighbour> heap;
+  heap.reserve(k + 1);
+  for (const std::int64_t id : ids) {
+    const float distance = faiss::fvec_L2sqr(query, row(static_cast<std::size_t>(id)), dimension());
+    if (heap.size() == k && !nearer({id, distance}, heap.front())) continue;
+    heap.push_back({id, distance});
+    std::push_heap(heap.begin(), heap.end(), nearer);
+    if (heap.size() > k) {
+      std::pop_heap(heap.begin(), heap.end(), nearer);
+      heap.pop_back();
+    }
   }
-  std::sort(out.begin(), out.end(), nearer);
-  return out;
+  std::sort_heap(heap.begin(), heap.end(), nearer);
+  return heap;
 }
 
 std::vector<Neighbour> PlaceMap::search_index(
@@ -427,11 +455,10 @@ std::vector<Neighbour> PlaceMap::search(const float* query, std::size_t k,
 
 MapMemory PlaceMap::memory() const {
   MapMemory m;
-  m.descriptors =
-      storage_ != nullptr ? storage_->codes.capacity() : descriptors_.capacity() * sizeof(float);
+  m.descriptors = storage_ != nullptr ? storage_->codes.capacity() : descriptors_->bytes();
   m.descriptors += reranking_.values.capacity() * sizeof(float);
   m.index = index_bytes(index_.get());
-  m.entries = entries_.capacity() * sizeof(MapEntry) + clouds_.capacity() * sizeof(clouds_[0]);
+  m.entries = entries_.size() * sizeof(MapEntry) + clouds_.size() * sizeof(clouds_[0]);
   for (const auto& [key, ids] : grid_) {
     m.grid += sizeof(key) + sizeof(ids) + ids.capacity() * sizeof(ids[0]) + 2 * sizeof(void*);
   }
@@ -446,7 +473,10 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank::DescriptorBank bank;
   bank.descriptors.rows = size();
   bank.descriptors.dim = dimension();
-  bank.descriptors.values.assign(rows(), rows() + size() * dimension());
+  bank.descriptors.values.resize(size() * dimension());
+  for (std::size_t id = 0; id < size(); ++id) {
+    std::copy_n(row(id), dimension(), bank.descriptors.values.begin() + id * dimension());
+  }
   std::vector<std::uint8_t> has_pose;
   std::vector<double> travelled;
   for (const auto& e : entries_) {
@@ -552,7 +582,6 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
 
   PlaceMap map(expected, std::move(index), reranking);
   if (!reranking.empty()) map.reranking_.values = std::move(bank.rerank.values);
-  map.entries_.reserve(n);
   for (std::size_t i = 0; i < n; ++i) {
     MapEntry entry;
     entry.frame_id = bank.frame_ids[i];
@@ -562,7 +591,6 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
     map.entries_.push_back(entry);
     map.add_to_grid(static_cast<std::int64_t>(i));
   }
-  map.clouds_.reserve(n);
   for (auto& cloud : clouds) {
     map.clouds_.push_back(cloud ? std::make_shared<const VerificationCloud>(std::move(*cloud))
                                 : nullptr);
@@ -572,12 +600,20 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
     map.index_ = std::move(saved);
     map.storage_ = flat_storage(map.index_.get());
     set_hnsw_depth(map.index_.get(), map.ef_search_);
-    if (ivf_of(map.index_.get()) != nullptr) map.trained_size_ = n;
+    if (ivf_of(map.index_.get()) != nullptr) {
+      map.trained_size_ = n;
+      reserve_list_growth(map.index_.get());
+    }
   } else if (ivf_of(map.index_.get()) == nullptr) {
     map.index_->add(static_cast<faiss::Index::idx_t>(n), descriptors);  // HNSW: on every core
   }
-  if (map.storage_ == nullptr) map.descriptors_ = bank.descriptors.values;
-  if (map.trained_size_ == 0 && map.train_size() > 0 && n >= map.train_size()) map.train_index();
+  if (map.storage_ == nullptr) {
+    for (std::size_t i = 0; i < n; ++i)
+      map.descriptors_->append(descriptors + i * bank.descriptors.dim);
+  }
+  if (map.trained_size_ == 0 && map.train_size() > 0 && n >= map.train_size()) {
+    map.start_training(n, false);  // a start, not a robot's running loop: trained before use
+  }
   return map;
 }
 

@@ -29,6 +29,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <limits>
@@ -51,6 +52,9 @@ struct IDSelector;
 }  // namespace faiss
 
 namespace lidarpr::recognition {
+
+class BackgroundIvfTraining;
+class RowStore;
 
 struct MapEntry {
   std::int64_t frame_id = 0;
@@ -116,8 +120,14 @@ class PlaceMap {
   /// factory string FAISS does not know or whose index would need training other than an
   /// IVF's. An IVF (e.g. "IVF1024,Flat") is trained by the map itself: searched exactly
   /// until it holds 40 entries per list, then trained (k-means on at most 64 entries per
-  /// list, seeded) and trained again from every entry each time the map has grown 4 times
-  /// (in add(), which then takes seconds: 1M entries at 1024 lists, ~6 s on 2 cores).
+  /// list, seeded) and trained again from every entry each time the map has grown 4 times.
+  /// With index.background_training (the default) a training runs in a thread of its own
+  /// on a snapshot of the map (ivf_training.h) while add() and search go on with the old
+  /// index, which every entry still reaches; a later add() swaps the trained index in once
+  /// it holds all but a few hundred entries (adding those). Without, the add() that reaches
+  /// the training size trains (seconds: 1M entries at 1024 lists, ~6 s on 2 cores). Either
+  /// way the trained index is the same (a save() meanwhile writes the old one, which holds
+  /// every entry: a consistent map). load() trains a map that needs it before it returns.
   /// With `reranking` (a re-ranking describer's kind, parameters and width,
   /// ScanDescriber::reranking()), every entry keeps its row, saved as the bank's rerank.npy.
   PlaceMap(DescriberIdentity describer, MapIndexConfig index = {}, bank::RerankData reranking = {});
@@ -183,8 +193,14 @@ class PlaceMap {
   void set_nprobe(int nprobe);
   int nprobe() const { return nprobe_; }
   /// The map size at which an IVF index is trained next (0 for other indexes): 40 entries
-  /// per list first, then every time the map has grown 4 times since the last training.
+  /// per list first, then every time the map has grown 4 times since the last training
+  /// (the one swapped in: a training still under way has passed it).
   std::size_t train_size() const;
+  /// Whether a background training is under way (its index not swapped in yet).
+  bool training() const { return training_ != nullptr; }
+  /// Waits for a background training under way and swaps its index in (nothing without
+  /// one): before a measurement, or a save that should hold the trained index.
+  void finish_training();
 
   MapMemory memory() const;
 
@@ -221,25 +237,34 @@ class PlaceMap {
   std::vector<Neighbour> search_index(const float* query, std::size_t k, std::size_t count,
                                       const faiss::IDSelector* selector,
                                       const std::function<bool(std::int64_t)>& eligible) const;
-  /// The float rows, row-major [size, dimension]: the index's own when it keeps them.
-  const float* rows() const;
+  /// Entry `id`'s descriptor, dimension() floats: the index's own row when it keeps them.
+  const float* row(std::size_t id) const;
   void add_to_grid(std::int64_t id);
-  /// A new index of the map's factory, trained on every entry and holding them.
-  void train_index();
+  /// Trains an IVF on entries [0, snapshot) and fills it with every entry: in the
+  /// background (carrying over those added meanwhile) or here (snapshot == size()).
+  void start_training(std::size_t snapshot, bool background);
+  /// Swaps a background training's index in when it is ready (`wait`: waits for it).
+  void swap_in_trained(bool wait);
 
   DescriberIdentity describer_;
   MapIndexConfig index_config_;
   std::unique_ptr<faiss::Index> index_;
   const faiss::IndexFlat* storage_ = nullptr;  ///< The index's float rows, when it has them
-  std::vector<float> descriptors_;  ///< row-major [size, dimension], when storage_ is null
-  bank::RerankData reranking_;      ///< Its values: row-major [size, width]
-  std::vector<MapEntry> entries_;
-  std::vector<std::shared_ptr<const VerificationCloud>> clouds_;  ///< nullptr: none kept
+  /// The descriptors when storage_ is null; shared with a background training.
+  std::shared_ptr<RowStore> descriptors_;
+  bank::RerankData reranking_;  ///< Its values: row-major [size, width]
+  // Deques: a million entries grow without the copy a vector makes when it grows (tens of
+  // ms inside one add()).
+  std::deque<MapEntry> entries_;
+  std::deque<std::shared_ptr<const VerificationCloud>> clouds_;  ///< nullptr: none kept
   /// Ids of the entries with a pose estimate, by grid cell of their x, y (ascending).
   std::unordered_map<std::uint64_t, std::vector<std::int64_t>> grid_;
   int ef_search_ = kDefaultEfSearch;
   int nprobe_ = kDefaultNprobe;
   std::size_t trained_size_ = 0;  ///< Entries at the IVF's last training; 0: not trained
+  std::unique_ptr<BackgroundIvfTraining> training_;  ///< Under way; null: none
+  /// The last one, done: its worker frees the replaced index (joined at the next start).
+  std::unique_ptr<BackgroundIvfTraining> finished_training_;
 };
 
 }  // namespace lidarpr::recognition

@@ -20,7 +20,7 @@ constexpr char kCloudMagic[8] = {'L', 'P', 'R', 'C', 'L', 'D', '0', '1'};
 }  // namespace
 
 void write_clouds(const fs::path& path,
-                  const std::vector<std::shared_ptr<const VerificationCloud>>& clouds) {
+                  const std::deque<std::shared_ptr<const VerificationCloud>>& clouds) {
   std::string bytes(kCloudMagic, sizeof(kCloudMagic));
   const auto append = [&](const void* data, std::size_t size) {
     bytes.append(static_cast<const char*>(data), size);

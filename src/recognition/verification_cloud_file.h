@@ -7,6 +7,7 @@
 /// An entry without a cloud has 0 points.
 
 #include <cstddef>
+#include <deque>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -26,7 +27,7 @@ struct VerificationCloud {
 
 /// Writes the clouds (nullptr: none kept for that entry) to `path` atomically.
 void write_clouds(const std::filesystem::path& path,
-                  const std::vector<std::shared_ptr<const VerificationCloud>>& clouds);
+                  const std::deque<std::shared_ptr<const VerificationCloud>>& clouds);
 
 /// Reads a cloud file of `expected_entries` entries (std::nullopt where an entry has none).
 /// Throws lidarpr::Error naming the file for another header, a checksum mismatch, another

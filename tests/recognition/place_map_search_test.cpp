@@ -47,8 +47,8 @@ std::vector<float> unit_vector(Rng& rng) {
 /// `n` entries 0.1 s and 1 m apart around a 500 m square loop (laps), every 7th without a
 /// pose estimate, every 50th a copy of the descriptor before (ties to break by id), and a
 /// run of equal timestamps.
-PlaceMap make_map(const std::string& factory, std::size_t n) {
-  PlaceMap map(identity(), MapIndexConfig{factory});
+PlaceMap make_map(const MapIndexConfig& index, std::size_t n) {
+  PlaceMap map(identity(), index);
   Rng rng(5);
   std::vector<float> previous;
   double travelled = 0;
@@ -69,6 +69,11 @@ PlaceMap make_map(const std::string& factory, std::size_t n) {
     previous = d;
   }
   return map;
+}
+
+/// The same with an IVF trained inside add(), so that what follows sees it trained.
+PlaceMap make_map(const std::string& factory, std::size_t n) {
+  return make_map(MapIndexConfig{factory, /*background_training=*/false}, n);
 }
 
 /// The gates applied to every entry, as PlaceRecognizer::query_locked did.
@@ -334,7 +339,7 @@ TEST(PlaceMapSearch, ASavedIvfIsReadBackAndAForeignOneRefused) {
   make_map("IVF64,Flat", 500).save(work / "small");
   EXPECT_EQ(PlaceMap::load(work / "small", identity(), {"IVF64,Flat"}).size(), 500u);
   // Lists of another map of as many entries: refused, naming the file.
-  PlaceMap other(identity(), MapIndexConfig{"IVF64,Flat"});
+  PlaceMap other(identity(), MapIndexConfig{"IVF64,Flat", false});
   for (std::size_t i = 0; i < 6000; ++i) {
     MapEntry e;
     e.timestamp_s = static_cast<double>(i);
@@ -347,6 +352,58 @@ TEST(PlaceMapSearch, ASavedIvfIsReadBackAndAForeignOneRefused) {
               HasSubstr("map_index.faiss: holds other descriptors than descriptors.npy"));
   // Another number of lists: of another kind, so rebuilt (and trained) from the map.
   EXPECT_EQ(PlaceMap::load(work / "map", identity(), {"IVF32,Flat"}).train_size(), 4u * 6000);
+}
+
+// A training in the background makes the index a training inside add() makes (the same
+// seeded sample of the same snapshot, the same lists), while the map goes on: entries added
+// meanwhile reach the trained index (carried over), and searches before the swap go to the
+// old index, which holds every entry (before the first training: searched exactly).
+TEST(PlaceMapSearch, ABackgroundTrainingGivesTheIndexOfATrainingInsideAdd) {
+  constexpr std::size_t kMapped = 12000;  // trainings at 2560 and 10240 entries
+  const PlaceMap blocking = make_map("IVF64,Flat", kMapped);
+  PlaceMap background = make_map(MapIndexConfig{"IVF64,Flat", true}, kMapped);
+  const PlaceMap flat = make_map("Flat", kMapped);
+  // Before the swap, or after it: with every list probed, the results of the Flat map.
+  background.set_nprobe(64);
+  Rng rng(31);
+  for (int q = 0; q < 10; ++q) {
+    const auto query = unit_vector(rng);
+    expect_same_results(background.search_gated(query.data(), 5, {}),
+                        flat.search_gated(query.data(), 5, {}));
+  }
+  background.finish_training();
+  EXPECT_FALSE(background.training());
+  background.set_nprobe(PlaceMap::kDefaultNprobe);
+  EXPECT_EQ(background.train_size(), blocking.train_size());
+  EXPECT_EQ(background.train_size(), 4u * 10240);
+  EXPECT_EQ(background.memory().index, blocking.memory().index);
+  expect_identical_searches(background, blocking, 37);  // the same lists at nprobe 16
+}
+
+// A map saved while its training runs is consistent: it holds every entry once, and its
+// index (the old one, which every entry reached) is read back or, not trained yet, trained
+// by load: probing every list, the results of the Flat map.
+TEST(PlaceMapSearch, AMapSavedDuringATrainingIsConsistent) {
+  TempDir work;
+  constexpr std::size_t kMapped = 10240;  // the second training starts at the last add
+  PlaceMap map = make_map(MapIndexConfig{"IVF64,Flat", true}, kMapped);
+  map.save(work / "map");
+  PlaceMap loaded = PlaceMap::load(work / "map", identity(), MapIndexConfig{"IVF64,Flat"});
+  ASSERT_EQ(loaded.size(), kMapped);
+  for (const std::int64_t id : {0, 5119, 10239}) {
+    EXPECT_TRUE(
+        std::equal(map.descriptor(id), map.descriptor(id) + kDimension, loaded.descriptor(id)));
+  }
+  EXPECT_FALSE(loaded.training());  // load trains, when it must, before it returns
+  EXPECT_EQ(loaded.train_size(), 4u * kMapped);
+  loaded.set_nprobe(64);
+  const PlaceMap flat = make_map("Flat", kMapped);
+  Rng rng(41);
+  for (int q = 0; q < 10; ++q) {
+    const auto query = unit_vector(rng);
+    expect_same_results(loaded.search_gated(query.data(), 5, {}),
+                        flat.search_gated(query.data(), 5, {}));
+  }
 }
 
 // Inverted lists that name an entry the map does not have (a damaged or hostile file) are

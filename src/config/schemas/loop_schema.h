@@ -102,6 +102,10 @@ struct SchemaOf<recognition::MapIndexConfig> {
           "FAISS index_factory string of the map: Flat (exact), one without training (HNSW32) "
           "or an IVF the map trains as it grows (IVF1024,Flat: for maps of about 1M places)")
         .non_empty();
+    f.add("background_training", &recognition::MapIndexConfig::background_training,
+          "an IVF trains in a thread of its own and replaces the old index when done (add() "
+          "never waits); false: inside the add() that reaches the training size, so that a "
+          "replay's every search repeats");
   }
 };
 

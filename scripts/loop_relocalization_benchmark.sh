@@ -11,6 +11,12 @@
 # session 03 (reverse, on the map's line) replayed against its map (no radius gate, no
 # verification, precision 0.99), not on the sessions it relocalises. Verification inside
 # process(): every candidate verified, a run repeatable.
+# Describers (LIDARPR_DESCRIBERS, default all three): model (range images, no yaw: each
+# candidate from two headings before location), model_reranked (the same re-ranked by its
+# column shift, rerank.enabled: candidates carry a yaw; threshold calibrated on 03 as Scan
+# Context's) and scan_context. A describer with a yaw is replayed at each budget of
+# LIDARPR_YAW_BUDGETS (loop.policy.verification.max_registrations_from_yaw; default "1 0":
+# one registration before location, then the budget of a scan with an estimate, 4).
 #   bash scripts/loop_relocalization_benchmark.sh [-- extra --set overrides]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -37,39 +43,64 @@ replay() {
   newest
 }
 
-# Scan Context's threshold at loop.calibration's default (precision 0.99) on session 03:
+# A describer's threshold at loop.calibration's default (precision 0.99) on session 03:
 # replayed alone, for the map session's own closures; against the map, for relocalisation.
 calibrate() {
-  "${LIDARPR}" loop calibrate "${CONFIG}" --sequence 03 --set describer=scan_context \
-    --set loop.policy.radius_gate=false --set "loop.threshold_file=${data}/sc_threshold.json" \
-    "$@" "${SETS[@]}" >/dev/null
+  "${LIDARPR}" loop calibrate "${CONFIG}" --sequence 03 --set loop.policy.radius_gate=false \
+    --set "loop.threshold_file=${data}/calibrated_threshold.json" "$@" "${SETS[@]}" >/dev/null
   "${PYTHON}" -c "import json,sys; print(json.load(open(sys.argv[1]))['threshold'])" \
-    "${data}/sc_threshold.json"
+    "${data}/calibrated_threshold.json"
 }
 
 rows=()
-for describer in model scan_context; do
-  chosen=()
-  [[ ${describer} == scan_context ]] &&
-    chosen=(--set describer=scan_context --set "loop.policy.threshold=$(calibrate)")
+for describer in ${LIDARPR_DESCRIBERS:-model model_reranked scan_context}; do
+  kind=() budgets=(-)
+  case ${describer} in
+    model) ;;
+    model_reranked) kind=(--set rerank.enabled=true) ;;
+    scan_context) kind=(--set describer=scan_context) ;;
+    *) echo "unknown describer ${describer} (model, model_reranked, scan_context)" >&2; exit 1 ;;
+  esac
+  chosen=("${kind[@]}")
+  if [[ ${describer} != model ]]; then
+    chosen+=(--set "loop.policy.threshold=$(calibrate "${kind[@]}")")
+    read -r -a budgets <<<"${LIDARPR_YAW_BUDGETS:-1 0}"
+  fi
   map_run=$(replay --sequence 00 --save-map "${chosen[@]}")
-  [[ ${describer} == scan_context ]] &&
-    chosen=(--set describer=scan_context
-      --set "loop.policy.threshold=$(calibrate --map "${map_run}map")")
-  for session in 01 02; do
-    run=$(replay --sequence "${session}" --map "${map_run}map" --relocalize "${chosen[@]}")
-    rows+=("${session} ${describer} ${map_run} ${run}")
+  [[ ${describer} != model ]] &&
+    chosen=("${kind[@]}" --set "loop.policy.threshold=$(calibrate --map "${map_run}map" "${kind[@]}")")
+  for budget in "${budgets[@]}"; do
+    budget_set=()
+    [[ ${budget} != - ]] && budget_set=(--set "loop.policy.verification.max_registrations_from_yaw=${budget}")
+    for session in 01 02; do
+      run=$(replay --sequence "${session}" --map "${map_run}map" --relocalize "${chosen[@]}" \
+        "${budget_set[@]}")
+      rows+=("${session} ${describer}${budget/#/:} ${map_run} ${run}")
+    done
   done
 done
 
 "${PYTHON}" - "${rows[@]}" <<'PY'
-import json, sys
+import csv, json, math, sys
 def load(run):
     return json.load(open(run + "metrics.json"))
+def percentile(values, q):  # the nearest rank, as the replay's own latency summary
+    values = sorted(values)
+    return values[max(0, min(len(values) - 1, math.ceil(q * len(values)) - 1))]
+def before_location(run, at):
+    """process() of the scans up to the one that located the session (all when never)."""
+    rows = list(csv.DictReader(open(run + "latency.csv")))
+    last = at["frame_id"] if at else None
+    ms = [float(r["total_ms"]) - float(r["read_ms"]) for r in rows
+          if last is None or int(r["frame_id"]) <= last]
+    return percentile(ms, 0.5), percentile(ms, 0.95), len(ms)
 names = {"01": "01 (another lane)", "02": "02 (reverse, opposite lane)"}
 table, cost = [], []
 for row in sys.argv[1:]:
     session, describer, map_run, run = row.split()
+    describer, budget = describer.split(":")
+    if budget != "-":  # registrations before location (0: as the policy's max_registrations)
+        describer += f", yaw budget {budget if budget != '0' else 'off'}"
     a, m = load(map_run), load(run)
     r, g = m["relocalization"], m["pose_graph"]
     at = r.get("located_at")
@@ -86,7 +117,9 @@ for row in sys.argv[1:]:
         f"{'-' if in_map is None else f'{in_map:.2f}'} | "
         f"{a['pose_graph']['optimized']['ate_aligned_m']:.2f} |")
     lt = m["latency"]["total"]
-    cost.append(f"| {names[session]} | {describer} | {lt['p50_ms']:.1f} / {lt['p95_ms']:.1f} / "
+    p50, p95, scans = before_location(run, at)
+    cost.append(f"| {names[session]} | {describer} | {p50:.1f} / {p95:.1f} ({scans}) | "
+                f"{lt['p50_ms']:.1f} / {lt['p95_ms']:.1f} / "
                 f"{lt['max_ms']:.1f} | {m['scans_per_second']:.1f} |")
 print("| session | describer | threshold | located after (frame, right?) | scans with a map place "
       "within 5 m | correctly relocalised (of those) | false relocalisations | closures to the map "
@@ -95,7 +128,8 @@ print("| session | describer | threshold | located after (frame, right?) | scans
 print("|---|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
 print("\n".join(table))
 print()
-print("| session | describer | per scan (verification inside) p50 / p95 / max [ms] | scans/s |")
-print("|---|---|---:|---:|")
+print("| session | describer | process() before location p50 / p95 [ms] (scans) | per scan "
+      "(verification inside) p50 / p95 / max [ms] | scans/s |")
+print("|---|---|---:|---:|---:|")
 print("\n".join(cost))
 PY

@@ -70,6 +70,12 @@ struct VerificationConfig {
   /// Registrations one scan may cost at most (over its candidates and initial guesses): the
   /// budget that bounds a verification's time.
   int max_registrations = 4;
+  /// A scan without a pose estimate (a session not yet located in a prior map) whose
+  /// nearest candidate carries the describer's yaw (Scan Context, a re-ranked model): at
+  /// most this many registrations, each candidate from its yaw, nearest first (the yaw
+  /// is the guess a describer without one lacks: no second heading to try). 0: as
+  /// max_registrations.
+  int max_registrations_from_yaw = 1;
 };
 
 /// The largest acceptance threshold that means something: squared L2 distances between

@@ -63,6 +63,11 @@ void check_policy(const LoopPolicy& p) {
     require(v.normal_neighbours >= 3, "verification.normal_neighbours", v.normal_neighbours,
             ">= 3");
     require(v.queue_capacity >= 1, "verification.queue_capacity", v.queue_capacity, ">= 1");
+    require(v.max_candidates >= 1, "verification.max_candidates", v.max_candidates, ">= 1");
+    require(v.max_registrations >= 1, "verification.max_registrations", v.max_registrations,
+            ">= 1");
+    require(v.max_registrations_from_yaw >= 0, "verification.max_registrations_from_yaw",
+            v.max_registrations_from_yaw, ">= 0 (0: max_registrations)");
     require(v.max_fitness > 0, "verification.max_fitness", v.max_fitness, "> 0");
     require(v.inlier_distance_m > 0, "verification.inlier_distance_m", v.inlier_distance_m, "> 0");
     require(v.min_overlap >= 0 && v.min_overlap <= 1, "verification.min_overlap", v.min_overlap,
@@ -556,9 +561,14 @@ PlaceRecognizer::Impl::verification_attempts(const std::vector<Candidate>& candi
   const VerificationConfig& config = policy.verification;
   std::vector<VerificationAttempt> attempts;
   int registrations = 0;
+  // Without an estimate, the describer's yaw is the one guess (relocalisation's budget).
+  int budget = config.max_registrations;
+  if (!T_world_sensor && config.max_registrations_from_yaw > 0 && !candidates.empty() &&
+      candidates.front().yaw_deg) {
+    budget = std::min(budget, config.max_registrations_from_yaw);
+  }
   for (const Candidate& candidate : candidates) {
-    if (static_cast<int>(attempts.size()) >= config.max_candidates ||
-        registrations >= config.max_registrations) {
+    if (static_cast<int>(attempts.size()) >= config.max_candidates || registrations >= budget) {
       break;
     }
     if (!(candidate.descriptor_distance < *policy.threshold)) break;  // nearest first
@@ -601,7 +611,7 @@ PlaceRecognizer::Impl::verification_attempts(const std::vector<Candidate>& candi
       attempt.initial_T_candidate_query.push_back(Eigen::Isometry3d::Identity());
       attempt.initial_T_candidate_query.push_back(reversed);
     }
-    const int left = config.max_registrations - registrations;
+    const int left = budget - registrations;
     if (static_cast<int>(attempt.initial_T_candidate_query.size()) > left) {
       attempt.initial_T_candidate_query.resize(static_cast<std::size_t>(left));
     }

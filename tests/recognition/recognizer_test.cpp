@@ -469,6 +469,64 @@ TEST(PlaceRecognizer, WhenTheNearestCandidateFailsVerificationTheNextIsTried) {
   EXPECT_LT(degrees, 2.0);
 }
 
+/// A re-ranking describer that finds every place alike: the same descriptor and row for
+/// every scan, and the comparison's yaw 0, so candidates tie and come in id order, each
+/// carrying a yaw (as Scan Context's or a re-ranked model's do).
+class AlikeWithYawDescriber : public ScanDescriber {
+ public:
+  const DescriberIdentity& identity() const override { return identity_; }
+  std::vector<float> describe(const data::Scan&, StageTimes*) override { return {1, 0, 0, 0}; }
+  bank::RerankData reranking() const override {
+    bank::RerankData data;
+    data.kind = bank::RerankKind::kColumnShift;
+    data.parameters = {{"candidates", 3.0}};  // candidates re-ranked by the comparison
+    data.width = 4;
+    return data;
+  }
+  std::vector<float> describe_with_row(const data::Scan& scan, StageTimes* times,
+                                       std::vector<float>& row) override {
+    row = describe(scan, times);
+    return row;
+  }
+  PlaceComparison compare(const float*, const float*) const override { return {0.0f, 0.0}; }
+
+ private:
+  DescriberIdentity identity_{"alike-with-yaw", 4, "", "", "", ""};
+};
+
+// Without a pose estimate, a candidate's yaw is the one guess: the scan verifies at most
+// max_registrations_from_yaw registrations (relocalisation's budget), nearest first; 0
+// gives it the policy's max_registrations; a scan with an estimate keeps that budget.
+TEST(PlaceRecognizer, WithoutAnEstimateTheYawBudgetBoundsTheRegistrations) {
+  const auto& frames = simulation().sessions()[0].frames;
+  LoopPolicy policy = ungated_fast_gicp();
+  policy.verification.asynchronous = false;
+  const auto run = [&](int from_yaw, const std::optional<Eigen::Isometry3d>& T_world_sensor) {
+    policy.verification.max_registrations_from_yaw = from_yaw;
+    PlaceRecognizer recognizer(std::make_unique<AlikeWithYawDescriber>(), policy);
+    recognizer.add(simulation().scan(0, 9), frames[9].T_world_sensor, 0.0);  // another place
+    recognizer.add(simulation().scan(0, 4), frames[4].T_world_sensor, 1.0);  // frame 19's twin
+    return recognizer.process(simulation().scan(0, 19), T_world_sensor, 2.0);
+  };
+  const auto one = run(1, std::nullopt);
+  EXPECT_FALSE(one.accepted);
+  ASSERT_TRUE(one.candidate);
+  EXPECT_EQ(one.candidate->id, 0);
+  EXPECT_EQ(one.registrations, 1);
+  EXPECT_THAT(one.reason, HasSubstr("verification"));
+  const auto unbounded = run(0, std::nullopt);
+  EXPECT_TRUE(unbounded.accepted) << unbounded.reason;
+  ASSERT_TRUE(unbounded.candidate);
+  EXPECT_EQ(unbounded.candidate->id, 1);
+  EXPECT_EQ(unbounded.registrations, 2);  // one per candidate, from its yaw
+  const auto with_estimate = run(1, frames[19].T_world_sensor);
+  EXPECT_TRUE(with_estimate.accepted) << with_estimate.reason;
+  EXPECT_EQ(with_estimate.registrations, 2);
+  policy.verification.max_registrations_from_yaw = -1;
+  EXPECT_THAT([&] { PlaceRecognizer(std::make_unique<AlikeWithYawDescriber>(), policy); },
+              ThrowsError(HasSubstr("verification.max_registrations_from_yaw")));
+}
+
 TEST(PlaceRecognizer, EstimatesDriftedBeyondTheBasinAreNotTheInitialGuess) {
   const auto& frames = simulation().sessions()[0].frames;
   LoopPolicy policy = ungated_fast_gicp();

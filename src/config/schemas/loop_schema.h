@@ -65,6 +65,11 @@ struct SchemaOf<recognition::VerificationConfig> {
     f.add("max_registrations", &C::max_registrations,
           "registrations one scan may cost at most, over its candidates and initial guesses")
         .min(1);
+    f.add("max_registrations_from_yaw", &C::max_registrations_from_yaw,
+          "a scan without a pose estimate whose nearest candidate carries the describer's yaw "
+          "(Scan Context, a re-ranked model; relocalisation): at most this many registrations, "
+          "one per candidate from its yaw (0: max_registrations)")
+        .min(0);
   }
 };
 

@@ -62,7 +62,8 @@ PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::Rera
   if (!reranking_.empty() && reranking_.width == 0) {
     fail("a place map re-ranked by {} needs rows of width >= 1", reranking_.kind_name());
   }
-  reranking_.values.clear();
+  reranking_.values.clear();  // the rows live in rerank_rows_
+  if (!reranking_.empty()) rerank_rows_ = std::make_unique<RowStore>(reranking_.width);
   index_ = make_index(index_config_, describer_.dimension);
   storage_ = flat_storage(index_.get());
   if (storage_ == nullptr) descriptors_ = std::make_shared<RowStore>(describer_.dimension);
@@ -87,8 +88,8 @@ const float* PlaceMap::row(std::size_t id) const {
 
 const float* PlaceMap::rerank_row(std::int64_t id) const {
   entry(id);  // checks the id
-  if (reranking_.empty()) return nullptr;
-  return reranking_.values.data() + static_cast<std::size_t>(id) * reranking_.width;
+  if (!rerank_rows_) return nullptr;
+  return rerank_rows_->row(static_cast<std::size_t>(id));
 }
 
 const float* PlaceMap::descriptor(std::int64_t id) const {
@@ -178,9 +179,7 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
                 entries_.empty() ? 0.0 : entries_.back().timestamp_s);
   LIDARPR_CHECK(reranking_.empty() || rerank_row != nullptr,
                 "an entry of a map re-ranked by {} without its row", reranking_.kind_name());
-  if (!reranking_.empty()) {
-    reranking_.values.insert(reranking_.values.end(), rerank_row, rerank_row + reranking_.width);
-  }
+  if (rerank_rows_) rerank_rows_->append(rerank_row);
   if (index_->is_trained) {  // an IVF not yet trained holds nothing: searched exactly
     SingleThreaded one;
     index_->add(1, descriptor);
@@ -456,7 +455,7 @@ std::vector<Neighbour> PlaceMap::search(const float* query, std::size_t k,
 MapMemory PlaceMap::memory() const {
   MapMemory m;
   m.descriptors = storage_ != nullptr ? storage_->codes.capacity() : descriptors_->bytes();
-  m.descriptors += reranking_.values.capacity() * sizeof(float);
+  if (rerank_rows_) m.descriptors += rerank_rows_->bytes();
   m.index = index_bytes(index_.get());
   m.entries = entries_.size() * sizeof(MapEntry) + clouds_.size() * sizeof(clouds_[0]);
   for (const auto& [key, ids] : grid_) {
@@ -496,6 +495,13 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank.meta.normalized = reranking_.empty();
   bank.meta.normalizable = reranking_.empty();
   bank.rerank = reranking_;
+  if (rerank_rows_) {
+    bank.rerank.values.resize(size() * reranking_.width);
+    for (std::size_t id = 0; id < size(); ++id) {
+      std::copy_n(rerank_rows_->row(id), reranking_.width,
+                  bank.rerank.values.begin() + id * reranking_.width);
+    }
+  }
   const bool any_cloud = std::any_of(clouds_.begin(), clouds_.end(),
                                      [](const auto& cloud) { return cloud != nullptr; });
   const auto n = static_cast<std::int64_t>(size());
@@ -581,7 +587,11 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
   read_map_ground_truth(dir, n);  // the file a replay judges by, refused here as there
 
   PlaceMap map(expected, std::move(index), reranking);
-  if (!reranking.empty()) map.reranking_.values = std::move(bank.rerank.values);
+  if (map.rerank_rows_) {
+    for (std::size_t i = 0; i < n; ++i) {
+      map.rerank_rows_->append(bank.rerank.values.data() + i * map.reranking_.width);
+    }
+  }
   for (std::size_t i = 0; i < n; ++i) {
     MapEntry entry;
     entry.frame_id = bank.frame_ids[i];

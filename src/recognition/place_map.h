@@ -252,7 +252,10 @@ class PlaceMap {
   const faiss::IndexFlat* storage_ = nullptr;  ///< The index's float rows, when it has them
   /// The descriptors when storage_ is null; shared with a background training.
   std::shared_ptr<RowStore> descriptors_;
-  bank::RerankData reranking_;  ///< Its values: row-major [size, width]
+  bank::RerankData reranking_;  ///< The kind, parameters and width (values empty)
+  /// The re-ranking rows (Scan Context's 1,200 floats a place): chunks that never move, as
+  /// the descriptors' (a vector of 100k such rows copies 480 MB when it grows).
+  std::unique_ptr<RowStore> rerank_rows_;
   // Deques: a million entries grow without the copy a vector makes when it grows (tens of
   // ms inside one add()).
   std::deque<MapEntry> entries_;

@@ -1,10 +1,13 @@
 // The online recognizer used as a SLAM system uses it (no CLI): a simulated two-lap
 // session, the tiny random-init backbone, BEV 64 x 64.
+#include <fmt/format.h>
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <future>
 #include <limits>
 #include <memory>
@@ -20,6 +23,7 @@
 #include "sim/simulator.h"
 #include "support/error_matchers.h"
 #include "support/pose_errors.h"
+#include "support/random_vectors.h"
 #include "support/test_support.h"
 #include "support/tiny_world.h"
 #include "support/turned_scan.h"
@@ -467,6 +471,59 @@ TEST(PlaceRecognizer, WhenTheNearestCandidateFailsVerificationTheNextIsTried) {
                  frames[4].T_world_sensor.inverse() * frames[19].T_world_sensor);
   EXPECT_LT(meters, 0.3);
   EXPECT_LT(degrees, 2.0);
+}
+
+// A robot's threads on a map whose IVF trains in the background: the sensor's thread adds
+// places past two trainings while another queries and a third saves; every query returns
+// entries that exist, each save loads as a whole map, and the map ends with every place.
+TEST(PlaceRecognizer, AnIvfTrainingInTheBackgroundServesOtherThreads) {
+  TempDir work;
+  LoopPolicy policy;
+  policy.exclude_recent_s = 0;
+  policy.radius_gate = false;
+  policy.threshold = 4.0;
+  PlaceRecognizer recognizer(std::make_unique<CentroidDescriber>(), policy,
+                             MapIndexConfig{"IVF16,Flat", true});  // trains at 640, 2560
+  constexpr int kPlaces = 4000;
+  std::atomic<bool> done{false};
+  std::atomic<int> bad_ids{0}, queries{0};
+  std::thread querier([&] {
+    Rng rng(7);
+    while (!done) {
+      const auto found =
+          recognizer.query(lidarpr::testing::random_unit_vector(rng, 4), {1e9, std::nullopt});
+      const auto size = static_cast<std::int64_t>(recognizer.size());  // never shrinks
+      for (std::size_t r = 0; r < found.size(); ++r) {
+        const bool ordered =
+            r == 0 || found[r - 1].descriptor_distance <= found[r].descriptor_distance;
+        bad_ids += found[r].id < 0 || found[r].id >= size || !ordered ? 1 : 0;
+      }
+      ++queries;
+    }
+  });
+  std::thread saver([&] {
+    for (int k = 0; k < 3 && !done; ++k) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      recognizer.save(work / fmt::format("map{}", k));
+    }
+  });
+  Rng rng(11);
+  for (int i = 0; i < kPlaces; ++i) {
+    recognizer.add(lidarpr::testing::random_unit_vector(rng, 4), std::nullopt, i * 0.1);
+  }
+  done = true;
+  querier.join();
+  saver.join();
+  EXPECT_EQ(recognizer.size(), static_cast<std::size_t>(kPlaces));
+  EXPECT_EQ(bad_ids, 0);
+  EXPECT_GT(queries, 0);
+  for (int k = 0; k < 3; ++k) {
+    if (!std::filesystem::exists(work / fmt::format("map{}", k))) continue;
+    PlaceRecognizer loaded(std::make_unique<CentroidDescriber>(), policy,
+                           MapIndexConfig{"IVF16,Flat", false});
+    loaded.load(work / fmt::format("map{}", k));  // validated as a whole (each entry once)
+    EXPECT_GT(loaded.size(), 0u);
+  }
 }
 
 /// A re-ranking describer that finds every place alike: the same descriptor and row for

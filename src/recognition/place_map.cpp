@@ -52,6 +52,32 @@ bool nearer(const Neighbour& a, const Neighbour& b) {
   return a.distance < b.distance || (a.distance == b.distance && a.id < b.id);
 }
 
+/// The k nearest of the rows offered in ascending id order, nearest first: a max-heap
+/// replaced only by a strictly nearer row, so that of equal distances the smaller id is
+/// kept, as FAISS's scan of IndexFlatL2 keeps it (with fvec_L2sqr, its kernel, the same
+/// distances too).
+class NearestK {
+ public:
+  explicit NearestK(std::size_t k) : k_(k) { heap_.reserve(k + 1); }
+  void offer(std::int64_t id, float distance) {
+    if (heap_.size() == k_ && !nearer({id, distance}, heap_.front())) return;
+    heap_.push_back({id, distance});
+    std::push_heap(heap_.begin(), heap_.end(), nearer);
+    if (heap_.size() > k_) {
+      std::pop_heap(heap_.begin(), heap_.end(), nearer);
+      heap_.pop_back();
+    }
+  }
+  std::vector<Neighbour> take() {
+    std::sort_heap(heap_.begin(), heap_.end(), nearer);
+    return std::move(heap_);
+  }
+
+ private:
+  std::size_t k_;
+  std::vector<Neighbour> heap_;
+};
+
 }  // namespace
 
 PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::RerankData reranking)
@@ -64,7 +90,9 @@ PlaceMap::PlaceMap(DescriberIdentity describer, MapIndexConfig index, bank::Rera
   }
   reranking_.values.clear();  // the rows live in rerank_rows_
   if (!reranking_.empty()) rerank_rows_ = std::make_unique<RowStore>(reranking_.width);
-  index_ = make_index(index_config_, describer_.dimension);
+  // Flat: the map scans its own rows (FAISS's IndexFlatL2 would keep them in one vector,
+  // copied whole when it grows: 594 ms inside one add() at 1M entries).
+  if (index_config_.factory != "Flat") index_ = make_index(index_config_, describer_.dimension);
   storage_ = flat_storage(index_.get());
   if (storage_ == nullptr) descriptors_ = std::make_shared<RowStore>(describer_.dimension);
   set_hnsw_depth(index_.get(), ef_search_);
@@ -180,7 +208,7 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
   LIDARPR_CHECK(reranking_.empty() || rerank_row != nullptr,
                 "an entry of a map re-ranked by {} without its row", reranking_.kind_name());
   if (rerank_rows_) rerank_rows_->append(rerank_row);
-  if (index_->is_trained) {  // an IVF not yet trained holds nothing: searched exactly
+  if (index_ && index_->is_trained) {  // an IVF not yet trained holds nothing: searched exactly
     SingleThreaded one;
     index_->add(1, descriptor);
   }
@@ -307,23 +335,28 @@ std::vector<std::int64_t> PlaceMap::eligible_ids(const MapGates& gates) const {
 
 std::vector<Neighbour> PlaceMap::search_exhaustive(const float* query, std::size_t k,
                                                    const std::vector<std::int64_t>& ids) const {
-  // fvec_L2sqr, the kernel IndexFlatL2 scans with, row by row (the rows need not be one
-  // array); a max-heap of the k nearest so far, replaced only by a strictly nearer row, so
-  // that of equal distances the smaller id (ids ascending) is kept, as FAISS's scan keeps it.
-  std::vector<Neighbour> heap;
-  heap.reserve(k + 1);
+  NearestK nearest(k);
   for (const std::int64_t id : ids) {
-    const float distance = faiss::fvec_L2sqr(query, row(static_cast<std::size_t>(id)), dimension());
-    if (heap.size() == k && !nearer({id, distance}, heap.front())) continue;
-    heap.push_back({id, distance});
-    std::push_heap(heap.begin(), heap.end(), nearer);
-    if (heap.size() > k) {
-      std::pop_heap(heap.begin(), heap.end(), nearer);
-      heap.pop_back();
-    }
+    nearest.offer(id, faiss::fvec_L2sqr(query, row(static_cast<std::size_t>(id)), dimension()));
   }
-  std::sort_heap(heap.begin(), heap.end(), nearer);
-  return heap;
+  return nearest.take();
+}
+
+std::vector<Neighbour> PlaceMap::search_range(const float* query, std::size_t k, std::size_t begin,
+                                              std::size_t end) const {
+  NearestK nearest(k);
+  auto id = static_cast<std::int64_t>(begin);
+  const auto scan = [&](const float* rows, std::size_t n) {
+    for (std::size_t r = 0; r < n; ++r, ++id) {
+      nearest.offer(id, faiss::fvec_L2sqr(query, rows + r * dimension(), dimension()));
+    }
+  };
+  if (storage_ != nullptr) {
+    scan(row(begin), end - begin);
+  } else {
+    descriptors_->runs(begin, end, scan);
+  }
+  return nearest.take();
 }
 
 std::vector<Neighbour> PlaceMap::search_index(
@@ -333,11 +366,7 @@ std::vector<Neighbour> PlaceMap::search_index(
   std::vector<faiss::Index::idx_t> ids(k, -1);
   const auto kk = static_cast<faiss::Index::idx_t>(k);
   SingleThreaded one;
-  if (storage_ == index_.get()) {  // Flat: the selector restricts the exact scan
-    faiss::SearchParameters params;
-    params.sel = const_cast<faiss::IDSelector*>(selector);
-    index_->search(1, query, kk, distances.data(), ids.data(), &params);
-  } else if (ivf_of(index_.get()) != nullptr) {  // the selector filters the probed lists
+  if (ivf_of(index_.get()) != nullptr) {  // the selector filters the probed lists
     faiss::SearchParametersIVF params;
     params.sel = const_cast<faiss::IDSelector*>(selector);
     params.nprobe = static_cast<std::size_t>(nprobe_);
@@ -386,25 +415,19 @@ std::vector<Neighbour> PlaceMap::search_selection(const float* query, std::size_
   const std::size_t count = s.count();
   if (k == 0 || count == 0) return {};
   k = std::min(k, count);
-  const bool flat = storage_ == index_.get();
+  const bool flat = index_ == nullptr;  // the map's own exact scan
   const double deeper = static_cast<double>(entries_.size()) / static_cast<double>(count);
   const faiss::IndexIVF* ivf = ivf_of(index_.get());
   // Exhaustive when cheaper than the index would be: an IVF scans about nprobe of its
   // lists (and is searched exactly until it is trained).
   const bool small =
-      count <= kExhaustiveLimit || !index_->is_trained ||
+      flat || count <= kExhaustiveLimit || !index_->is_trained ||
       (ivf != nullptr ? static_cast<double>(count) * static_cast<double>(ivf->nlist) <=
                             static_cast<double>(nprobe_) * static_cast<double>(entries_.size())
                       : static_cast<double>(kExhaustiveShare) * ef_search_ * deeper >=
                             static_cast<double>(count));
-  const auto ids_of = [&] {
-    if (s.use_ids) return s.ids;
-    std::vector<std::int64_t> ids(count);
-    std::iota(ids.begin(), ids.end(), static_cast<std::int64_t>(s.begin));
-    return ids;
-  };
-  if (s.use_ids && (flat || small)) return search_exhaustive(query, k, s.ids);
-  if (!flat && small) return search_exhaustive(query, k, ids_of());
+  if (s.use_ids && small) return search_exhaustive(query, k, s.ids);
+  if (small) return search_range(query, k, s.begin, s.end);
   const auto in_range = [&](std::int64_t id) {
     return id >= static_cast<std::int64_t>(s.begin) && id < static_cast<std::int64_t>(s.end);
   };
@@ -426,7 +449,9 @@ std::vector<Neighbour> PlaceMap::search_selection(const float* query, std::size_
   }
   // An approximate search that came back short (a selection FAISS's graph walk missed):
   // the eligible set, exhaustively.
-  if (out.size() < k) return search_exhaustive(query, k, ids_of());
+  if (out.size() < k) {
+    return s.use_ids ? search_exhaustive(query, k, s.ids) : search_range(query, k, s.begin, s.end);
+  }
   return out;
 }
 
@@ -509,7 +534,7 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
     write_npy(folder / "has_pose.npy", has_pose, {n});
     write_npy(folder / "travelled.npy", travelled, {n});
     if (any_cloud) write_clouds(folder / "clouds.bin", clouds_);
-    if (storage_ != index_.get()) {
+    if (index_ != nullptr && storage_ != index_.get()) {
       write_saved_index(*index_, folder / kIndexFile);
     }
     if (extra) extra(folder);
@@ -606,7 +631,10 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
                                 : nullptr);
   }
   const float* descriptors = bank.descriptors.values.data();
-  if (auto saved = read_saved_index(dir / kIndexFile, *map.index_, descriptors, n)) {
+  std::unique_ptr<faiss::Index> saved;
+  if (map.index_ != nullptr)
+    saved = read_saved_index(dir / kIndexFile, *map.index_, descriptors, n);
+  if (saved) {
     map.index_ = std::move(saved);
     map.storage_ = flat_storage(map.index_.get());
     set_hnsw_depth(map.index_.get(), map.ef_search_);
@@ -614,7 +642,7 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
       map.trained_size_ = n;
       reserve_list_growth(map.index_.get());
     }
-  } else if (ivf_of(map.index_.get()) == nullptr) {
+  } else if (map.index_ != nullptr && ivf_of(map.index_.get()) == nullptr) {
     map.index_->add(static_cast<faiss::Index::idx_t>(n), descriptors);  // HNSW: on every core
   }
   if (map.storage_ == nullptr) {

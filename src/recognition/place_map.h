@@ -24,8 +24,9 @@
 /// Beside it, a replay may keep its entries' ground truth (map_ground_truth.h).
 ///
 /// Memory: the descriptors are kept once, by the index itself when it stores them as
-/// floats (Flat, HNSW over a flat storage), otherwise beside it (an IVF-Flat's lists hold
-/// a second copy).
+/// floats (HNSW over a flat storage), otherwise by the map in chunks that never move
+/// (row_store.h; Flat, whose exact scan is the map's own, and an IVF, whose lists hold a
+/// second copy).
 
 #include <Eigen/Geometry>
 #include <cstdint>
@@ -232,8 +233,11 @@ class PlaceMap {
   Selection select(const MapGates& gates) const;
   std::vector<Neighbour> search_selection(const float* query, std::size_t k,
                                           const Selection& selection) const;
+  /// The exact k nearest of `ids` (ascending) / of the ids [begin, end), over the rows.
   std::vector<Neighbour> search_exhaustive(const float* query, std::size_t k,
                                            const std::vector<std::int64_t>& ids) const;
+  std::vector<Neighbour> search_range(const float* query, std::size_t k, std::size_t begin,
+                                      std::size_t end) const;
   std::vector<Neighbour> search_index(const float* query, std::size_t k, std::size_t count,
                                       const faiss::IDSelector* selector,
                                       const std::function<bool(std::int64_t)>& eligible) const;
@@ -248,7 +252,7 @@ class PlaceMap {
 
   DescriberIdentity describer_;
   MapIndexConfig index_config_;
-  std::unique_ptr<faiss::Index> index_;
+  std::unique_ptr<faiss::Index> index_;        ///< Null for Flat: the map scans its rows
   const faiss::IndexFlat* storage_ = nullptr;  ///< The index's float rows, when it has them
   /// The descriptors when storage_ is null; shared with a background training.
   std::shared_ptr<RowStore> descriptors_;

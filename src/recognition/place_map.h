@@ -176,11 +176,12 @@ class PlaceMap {
   std::vector<Neighbour> search(const float* query, std::size_t k,
                                 const std::vector<std::uint8_t>& eligible = {}) const;
 
-  /// The `k` nearest entries that pass `gates`, nearest first; ties by id. The gates reach
-  /// FAISS as an ID selector (no over-fetching): exact for the Flat index (the same ids and
-  /// distances as search() with the gates' mask) and for eligible sets of up to 4096
-  /// entries or a small share of the map (searched exhaustively); otherwise as exact as
-  /// the approximate index, which never returns an entry the gates exclude.
+  /// The `k` nearest entries that pass `gates`, nearest first; ties by id. Exact for the
+  /// Flat index (the map's own scan of the eligible ids: the same ids and distances as
+  /// search() with the gates' mask) and for eligible sets of up to 4096 entries or a small
+  /// share of the map (searched exhaustively); otherwise the gates reach FAISS as an ID
+  /// selector (no over-fetching), as exact as the approximate index, which never returns an
+  /// entry the gates exclude.
   std::vector<Neighbour> search_gated(const float* query, std::size_t k,
                                       const MapGates& gates) const;
 

@@ -225,8 +225,7 @@ std::int64_t PlaceMap::add(const float* descriptor, const MapEntry& entry,
   // On the snapshot of the training size, whenever the training starts (a swap that came
   // late): the index is the one a training inside add() makes, however the threads ran.
   if (!training_ && train_at > 0 && size() >= train_at) {
-    start_training(index_config_.background_training ? train_at : size(),
-                   index_config_.background_training);
+    start_training(train_at, index_config_.background_training);
   }
   return id;
 }
@@ -498,8 +497,10 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank.descriptors.rows = size();
   bank.descriptors.dim = dimension();
   bank.descriptors.values.resize(size() * dimension());
-  for (std::size_t id = 0; id < size(); ++id) {
-    std::copy_n(row(id), dimension(), bank.descriptors.values.begin() + id * dimension());
+  if (storage_ != nullptr) {
+    std::copy_n(storage_->get_xb(), size() * dimension(), bank.descriptors.values.begin());
+  } else {
+    descriptors_->copy(0, size(), bank.descriptors.values.data());
   }
   std::vector<std::uint8_t> has_pose;
   std::vector<double> travelled;
@@ -522,10 +523,7 @@ void PlaceMap::save(const fs::path& dir, const std::function<void(const fs::path
   bank.rerank = reranking_;
   if (rerank_rows_) {
     bank.rerank.values.resize(size() * reranking_.width);
-    for (std::size_t id = 0; id < size(); ++id) {
-      std::copy_n(rerank_rows_->row(id), reranking_.width,
-                  bank.rerank.values.begin() + id * reranking_.width);
-    }
+    rerank_rows_->copy(0, size(), bank.rerank.values.data());
   }
   const bool any_cloud = std::any_of(clouds_.begin(), clouds_.end(),
                                      [](const auto& cloud) { return cloud != nullptr; });
@@ -612,11 +610,7 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
   read_map_ground_truth(dir, n);  // the file a replay judges by, refused here as there
 
   PlaceMap map(expected, std::move(index), reranking);
-  if (map.rerank_rows_) {
-    for (std::size_t i = 0; i < n; ++i) {
-      map.rerank_rows_->append(bank.rerank.values.data() + i * map.reranking_.width);
-    }
-  }
+  if (map.rerank_rows_) map.rerank_rows_->append(bank.rerank.values.data(), n);
   for (std::size_t i = 0; i < n; ++i) {
     MapEntry entry;
     entry.frame_id = bank.frame_ids[i];
@@ -645,10 +639,7 @@ PlaceMap PlaceMap::load(const fs::path& dir, const DescriberIdentity& expected,
   } else if (map.index_ != nullptr && ivf_of(map.index_.get()) == nullptr) {
     map.index_->add(static_cast<faiss::Index::idx_t>(n), descriptors);  // HNSW: on every core
   }
-  if (map.storage_ == nullptr) {
-    for (std::size_t i = 0; i < n; ++i)
-      map.descriptors_->append(descriptors + i * bank.descriptors.dim);
-  }
+  if (map.storage_ == nullptr) map.descriptors_->append(descriptors, n);
   if (map.trained_size_ == 0 && map.train_size() > 0 && n >= map.train_size()) {
     map.start_training(n, false);  // a start, not a robot's running loop: trained before use
   }

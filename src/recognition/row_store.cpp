@@ -31,6 +31,15 @@ void RowStore::append(const float* row) {
   size_.store(n + 1, std::memory_order_release);
 }
 
+void RowStore::append(const float* rows, std::size_t count) {
+  for (std::size_t r = 0; r < count; ++r) append(rows + r * width_);
+}
+
+void RowStore::copy(std::size_t begin, std::size_t end, float* out) const {
+  runs(begin, end,
+       [&](const float* rows, std::size_t count) { out = std::copy_n(rows, count * width_, out); });
+}
+
 void RowStore::runs(std::size_t begin, std::size_t end,
                     const std::function<void(const float*, std::size_t)>& visit) const {
   LIDARPR_CHECK(begin <= end && end <= published(), "rows {} .. {} of {} published", begin, end,

@@ -41,6 +41,10 @@ class RowStore {
   }
   /// Appends one row of width() floats. The owner's.
   void append(const float* row);
+  /// Appends `count` rows, row-major. The owner's.
+  void append(const float* rows, std::size_t count);
+  /// Copies rows [begin, end) to `out` (row-major, (end - begin) * width() floats).
+  void copy(std::size_t begin, std::size_t end, float* out) const;
 
   /// Calls `visit(first_row, count)` for the contiguous runs that make up rows [begin, end),
   /// in order; end <= published(). Any thread.

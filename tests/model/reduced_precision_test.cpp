@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <initializer_list>
 #include <vector>
 
 #include "model/backbone.h"
@@ -229,6 +230,17 @@ TEST(ReducedPrecision, TinyPlaceModelDescribesCloseToFloat32InEveryPrecision) {
   }
 }
 
+/// Adds the same seeded noise of `scale` to every LoRA parameter of each model (models of
+/// one config: their parameters come in the same order and shapes).
+void nudge_lora_alike(std::initializer_list<lidarpr::model::PlaceModel*> models, std::uint64_t seed,
+                      double scale) {
+  torch::NoGradGuard no_grad;
+  for (auto* model : models) {
+    torch::manual_seed(seed);
+    for (auto& p : model->lora_parameters()) p.add_(torch::randn_like(p) * scale);
+  }
+}
+
 TEST(ReducedPrecision, ALoraStepReachesTheInt8Weights) {
   LIDARPR_REQUIRE_TINY_BACKBONE(backbone, 0);
   auto config = tiny_gem_config(backbone);
@@ -239,14 +251,7 @@ TEST(ReducedPrecision, ALoraStepReachesTheInt8Weights) {
   lidarpr::model::PlaceModel int8(config, 12);
   const auto before = int8.describe(images);
   // The same LoRA update in both models (B was zero: the adapters start as the identity).
-  {
-    torch::NoGradGuard no_grad;
-    torch::manual_seed(8);
-    for (auto* model : {&fp32, &int8}) {
-      torch::manual_seed(8);
-      for (auto& p : model->lora_parameters()) p.add_(torch::randn_like(p) * 0.05);
-    }
-  }
+  nudge_lora_alike({&fp32, &int8}, 8, 0.05);
   const auto after = int8.describe(images);
   const auto fp32_after = fp32.describe(images);
   EXPECT_GT((after - before).abs().max().item<double>(), 1e-3);
@@ -266,13 +271,7 @@ TEST(ReducedPrecision, TheCopyFollowsALoraAdaptedPatchEmbedding) {
   lidarpr::model::PlaceModel bf16(config, 13);
   const auto before = fp32.describe(images);
   EXPECT_GT(min_cosine(bf16.describe(images), before), 0.99);
-  {
-    torch::NoGradGuard no_grad;
-    for (auto* model : {&fp32, &bf16}) {
-      torch::manual_seed(10);
-      for (auto& p : model->lora_parameters()) p.add_(torch::randn_like(p) * 0.5);
-    }
-  }
+  nudge_lora_alike({&fp32, &bf16}, 10, 0.5);
   const auto after = fp32.describe(images);
   ASSERT_LT(min_cosine(after, before), 0.98) << "the update must move the descriptors";
   const auto reduced = bf16.describe(images);

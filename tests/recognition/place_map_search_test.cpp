@@ -12,13 +12,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <vector>
 
 #include "bank/bank.h"
 #include "core/rng.h"
+#include "recognition/map_index.h"
 #include "recognition/place_map.h"
+#include "recognition/row_store.h"
 #include "support/error_matchers.h"
 #include "support/random_vectors.h"
 #include "support/test_support.h"
@@ -378,6 +381,36 @@ TEST(PlaceMapSearch, ABackgroundTrainingGivesTheIndexOfATrainingInsideAdd) {
   EXPECT_EQ(background.train_size(), 4u * 10240);
   EXPECT_EQ(background.memory().index, blocking.memory().index);
   expect_identical_searches(background, blocking, 37);  // the same lists at nprobe 16
+}
+
+// train_ivf fills the trained IVF with rows 0 .. n-1, each in one list once with its own
+// codes, and reserves every list for 8 times its entries (no list copied before the map has
+// grown past its next training).
+TEST(PlaceMapSearch, TrainIvfHoldsEveryRowOnceAndReservesItsLists) {
+  constexpr std::size_t kRows = 3000;
+  RowStore rows(kDimension);
+  Rng rng(43);
+  for (std::size_t i = 0; i < kRows; ++i) rows.append(unit_vector(rng).data());
+  const auto index = train_ivf(MapIndexConfig{"IVF64,Flat"}, rows, kRows);
+  auto* ivf = dynamic_cast<faiss::IndexIVF*>(index.get());
+  ASSERT_NE(ivf, nullptr);
+  EXPECT_EQ(static_cast<std::size_t>(index->ntotal), kRows);
+  auto* lists = dynamic_cast<faiss::ArrayInvertedLists*>(ivf->invlists);
+  ASSERT_NE(lists, nullptr);
+  std::vector<int> seen(kRows, 0);
+  for (std::size_t list = 0; list < lists->nlist; ++list) {
+    EXPECT_GE(lists->ids[list].capacity(), 8 * lists->ids[list].size()) << "list " << list;
+    EXPECT_GE(lists->codes[list].capacity(), 8 * lists->codes[list].size()) << "list " << list;
+    for (std::size_t j = 0; j < lists->ids[list].size(); ++j) {
+      const auto id = static_cast<std::size_t>(lists->ids[list][j]);
+      ASSERT_LT(id, kRows);
+      ++seen[id];
+      EXPECT_EQ(std::memcmp(lists->codes[list].data() + j * lists->code_size, rows.row(id),
+                            kDimension * sizeof(float)),
+                0);
+    }
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), static_cast<long>(kRows));
 }
 
 // A map saved while its training runs is consistent: it holds every entry once, and its

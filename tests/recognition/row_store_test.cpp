@@ -48,6 +48,19 @@ TEST(RowStore, RowsReadBackAndStayWhereTheyWereWritten) {
   EXPECT_EQ(next, 2000u);
   EXPECT_EQ(runs, 4u);  // 600-654, 655-1309, 1310-1964, 1965-1999
   EXPECT_EQ(store.bytes(), 5u * 655 * kWidth * sizeof(float));
+  // copy() gives the same range back as one array; append() of several rows at once as
+  // one by one.
+  std::vector<float> copied((2000 - 600) * kWidth);
+  store.copy(600, 2000, copied.data());
+  EXPECT_EQ(copied[0], value(600, 0));
+  EXPECT_EQ(copied[(654 - 600) * kWidth + kWidth - 1], value(654, kWidth - 1));
+  EXPECT_EQ(copied[(655 - 600) * kWidth], value(655, 0));
+  EXPECT_EQ(copied.back(), value(1999, kWidth - 1));
+  RowStore again(kWidth);
+  again.append(copied.data(), 1400);
+  ASSERT_EQ(again.size(), 1400u);
+  EXPECT_EQ(again.row(700)[3], value(1300, 3));
+  EXPECT_EQ(again.row(1399)[kWidth - 1], value(1999, kWidth - 1));
 }
 
 // A reader thread sums every published row while the owner appends (a background IVF

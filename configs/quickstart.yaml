@@ -6,13 +6,15 @@
 # configs/projections/ and experiments/).
 # Lanes (road 7 m, lateral_offset is to the left of the right-hand lane in each session's
 # direction of travel): 00, 03 and 05 drive one line (03 in reverse), 01 and 02 the other
-# lane 3.5 m away (02 in reverse), 04 a line 1.5 m left of 00's. Training and evaluation
+# lane 3.5 m away (02 in reverse), 04 too (the same way as 00). Training and evaluation
 # both pair sessions across lanes and directions, where a model has something to learn (a
 # drive and its reverse on one line look alike to any backbone):
 #   training    00 (forward, right lane) + 02 (reverse, the other lane, changes, moving
 #               objects), one world frame: every positive across the two is a 3.5 m
 #               lateral shift and a reversal;
-#   validation  04 (a line 1.5 m from 00's, heavier changes, moving objects), picks `best`;
+#   validation  04 (the other lane, the same way, heavier changes, moving objects), picks
+#               `best` and every choice of step 7, on pairs a lane apart as the held-out
+#               ones are (04 vs 00: a lane apart, the same way; 04 vs 02: reversed);
 #   evaluation  never seen in training or validation: queries 01 (forward, other lane,
 #               changed parked cars and vegetation) against database 03 (reverse, 00's
 #               line, changes), inter-sequence; and the same queries against database 05
@@ -34,7 +36,7 @@ simulation:
     - {name: "01", lateral_offset: 3.5, change: 0.3}
     - {name: "02", reverse: true, change: 0.3, dynamic_density: 1.0}
     - {name: "03", reverse: true, lateral_offset: 3.5, change: 0.3}
-    - {name: "04", lateral_offset: 1.5, change: 0.5, dynamic_density: 0.5}
+    - {name: "04", lateral_offset: 3.5, change: 0.5, dynamic_density: 0.5}
     - {name: "05", change: 0.3}
 dataset:
   format: kitti
@@ -58,7 +60,7 @@ model:
   # (docs/benchmarks.md, sections train and quickstart).
   head: {type: mean_std}
 train:
-  epochs: 6
+  epochs: 4
   # blank_frames: skip. Should the front view's 90 degrees see nothing inside the ROI (the
   # previous simulated world had such frames where the road ran into open ground; the
   # current one has none), training leaves them out, with a warning naming them, instead
@@ -67,7 +69,7 @@ train:
   validation: {sequence: "04"}
   # Semi-hard negatives: the hardest ones collapse the descriptors of a weak start model
   # (loss K x margin, every tuple violating); LoRA at 1e-3, as the paper's 1e-5 moves a
-  # 64-D backbone's weights too little in 6 epochs.
+  # 64-D backbone's weights too little in 4 epochs.
   mining: {negative: semi_hard}
   optimizer:
     lora: {lr: 1.0e-3}

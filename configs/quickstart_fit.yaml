@@ -1,6 +1,6 @@
 # The quickstart's choices on the validation session (scripts/quickstart.sh, step 6), never
-# on the held-out ones: queries 04 (the validation session, a line 1.5 m from 00's) against
-# the training sessions 00 (the same way) and 02 (reversed, 2 m away), for
+# on the held-out ones: queries 04 (the validation session, on the other lane) against the
+# training sessions 00 (a lane apart, the same way) and 02 (reversed, on 04's line), for
 #   - each re-ranked model alone (a one-member ensemble, `--depth`): how many of the model's
 #     candidates its layout re-ranking (rerank.enabled) compares;
 #   - the ensemble of the re-ranked polar and BEV models, and of both with Scan Context:

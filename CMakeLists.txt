@@ -24,6 +24,9 @@ option(LIDARPR_WITH_OPENCV "Build the features that need OpenCV" ON)
 # Ceres (libceres-dev) serves the pose graph (src/posegraph) only; a build without it has no
 # posegraph library and keeps everything else.
 option(LIDARPR_WITH_CERES "Build the pose graph (needs Ceres)" ON)
+# ROS bags (dataset.format rosbag: ROS 1 .bag, MCAP, ROS 2 .db3) need bzip2, lz4, zstd and
+# sqlite3; a build without them refuses the format with a message naming this option.
+option(LIDARPR_WITH_ROSBAG "Read ROS bags (needs libbz2, liblz4, libzstd, libsqlite3)" ON)
 # LibTorch's c10d Gloo header includes Gloo's own headers, which some LibTorch packages (pip
 # wheels) may not ship; without them a CUDA build keeps NCCL and leaves Gloo out.
 option(LIDARPR_BUILD_PYTHON "Build the `lidarpr` Python package when pybind11 is found" ON)

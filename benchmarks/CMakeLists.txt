@@ -19,6 +19,9 @@ target_compile_definitions(heads_bench PRIVATE LIDARPR_PYTHON="${LIDARPR_PYTHON_
 lidarpr_add_benchmark(projection_bench projection_bench.cpp LIBS lidarpr::projection nanoflann::nanoflann)
 lidarpr_add_benchmark(sim_bench sim_bench.cpp LIBS lidarpr::sim lidarpr_test_support)
 lidarpr_add_benchmark(data_bench data_bench.cpp LIBS lidarpr::data)
+if(LIDARPR_WITH_ROSBAG)
+  lidarpr_add_benchmark(rosbag_bench rosbag_bench.cpp LIBS lidarpr::data)
+endif()
 lidarpr_add_benchmark(eval_bench eval_bench.cpp LIBS lidarpr::eval)
 lidarpr_add_benchmark(train_bench train_bench.cpp LIBS lidarpr::train lidarpr_test_support)
 lidarpr_add_benchmark(recognition_bench recognition_bench.cpp

@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "bench_shared_data.h"
 #include "data/ground_truth.h"
 #include "data/open_sequence.h"
 #include "data/record_file.h"
@@ -20,14 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using namespace lidarpr::data;
 
-std::optional<fs::path> shared_data() {
-  if (const char* env = std::getenv("LIDARPR_SHARED_DIR")) {
-    if (fs::is_directory(fs::path(env) / "data")) return fs::path(env) / "data";
-  }
-  const fs::path candidate = fs::path(LIDARPR_SOURCE_DIR).parent_path() / "shared" / "data";
-  if (fs::is_directory(candidate)) return candidate;
-  return std::nullopt;
-}
+using lidarpr::bench::shared_data;
 
 std::vector<fs::path> kitti_scans() {
   std::vector<fs::path> files;

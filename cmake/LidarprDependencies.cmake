@@ -54,6 +54,28 @@ else()
                  "(src/posegraph)")
 endif()
 
+if(LIDARPR_WITH_ROSBAG)
+  # ROS 1 bags' chunks are bz2 or lz4, MCAP's lz4 or zstd; ROS 2 bags are sqlite3 files.
+  lidarpr_require_package(BZip2 "libbz2-dev")
+  lidarpr_require_package(SQLite3 "libsqlite3-dev")
+  # lz4 and zstd ship no CMake config in Debian: imported targets, as lidarprConfig.cmake
+  # makes them again for a user of the installed package.
+  foreach(codec IN ITEMS lz4 zstd)
+    find_path(LIDARPR_${codec}_INCLUDE_DIR ${codec}.h)
+    find_library(LIDARPR_${codec}_LIBRARY NAMES ${codec})
+    if(NOT LIDARPR_${codec}_INCLUDE_DIR OR NOT LIDARPR_${codec}_LIBRARY)
+      message(FATAL_ERROR "lidarpr's ROS bag reader needs lib${codec} (lib${codec}-dev): sudo "
+                          "bash scripts/install_deps.sh, or -DLIDARPR_WITH_ROSBAG=OFF")
+    endif()
+    add_library(lidarpr_${codec} INTERFACE IMPORTED)
+    target_include_directories(lidarpr_${codec} SYSTEM INTERFACE "${LIDARPR_${codec}_INCLUDE_DIR}")
+    target_link_libraries(lidarpr_${codec} INTERFACE "${LIDARPR_${codec}_LIBRARY}")
+  endforeach()
+else()
+  message(STATUS "lidarpr: built without ROS bags (LIDARPR_WITH_ROSBAG=OFF): dataset.format "
+                 "rosbag fails with a message")
+endif()
+
 # LibTorch: Debian's CPU build by default; an official CUDA LibTorch replaces it when its
 # folder is given through CMAKE_PREFIX_PATH.
 lidarpr_require_package(Torch "libtorch-dev, or an official LibTorch via CMAKE_PREFIX_PATH")

@@ -105,8 +105,8 @@ if [[ ${do_build} == 1 ]]; then
       fi
     fi
     cmake_args+=("-DLIDARPR_DEPS_BUNDLE=${build}/device-bundle" -DLIDARPR_WITH_PCL=OFF
-                 -DLIDARPR_WITH_OPENCV=OFF -DLIDARPR_WITH_CERES=OFF)
-    skip "PCL, OpenCV and Ceres: not on this machine (bundle build): RANSAC ground removal, ICP, PNG plots, the pose graph"
+                 -DLIDARPR_WITH_OPENCV=OFF -DLIDARPR_WITH_CERES=OFF -DLIDARPR_WITH_ROSBAG=OFF)
+    skip "PCL, OpenCV, Ceres and the ROS bag codecs: not on this machine (bundle build): RANSAC ground removal, ICP, PNG plots, the pose graph, dataset.format rosbag"
   fi
   step "configure ${build}"
   cmake -S "${repo}" -B "${build}" "${cmake_args[@]}" >"${out}/configure.log" 2>&1 || {

@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libnanoflann-dev
   # the pose graph's solver (src/posegraph; LIDARPR_WITH_CERES=OFF builds without it)
   libceres-dev
+  # ROS bags (src/rosbag): bz2 / lz4 chunks of ROS 1 bags, lz4 / zstd of MCAP, sqlite3 of ROS 2
+  libbz2-dev liblz4-dev libzstd-dev libsqlite3-dev
   # point clouds, images, retrieval, deep learning
   libpcl-dev libopencv-dev libfaiss-dev libopenblas-dev libtorch-dev
   # static reference BLAS / LAPACK for the GPU machines' dependency bundle (scripts/device_bundle.sh)
@@ -24,6 +26,10 @@ PACKAGES=(
   # index.faiss, matplotlib for the examples, mypy's stubtest for the stubs (Python.Stubs)
   python3-dev pybind11-dev python3-pybind11 python3-pytest python3-faiss python3-matplotlib
   python3-mypy
+  # the ROS bag tests: bags written by ROS's own Python writer (python3-rosbag, its lz4
+  # codec and message classes) and MCAP chunks compressed with zstandard and lz4
+  python3-rosbag python3-roslz4 python3-sensor-msgs python3-nav-msgs python3-geometry-msgs
+  python3-tf2-msgs python3-zstandard python3-lz4
 )
 
 missing=()

@@ -2,6 +2,7 @@
 # (docs/architecture.md draws the graph); apps/ holds the executable.
 add_subdirectory(core)
 add_subdirectory(config)
+add_subdirectory(rosbag)  # the library only with LIDARPR_WITH_ROSBAG
 add_subdirectory(data)
 add_subdirectory(scancontext)
 add_subdirectory(sim)

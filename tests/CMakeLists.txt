@@ -98,6 +98,23 @@ add_dependencies(test_cli lidarpr)
 target_include_directories(test_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(test_cli PRIVATE LIDARPR_MODEL_TEST_DIR="${CMAKE_CURRENT_BINARY_DIR}/model_fixtures")
 
+# ROS bags: recordings written by python3-rosbag and by independent writers from the
+# specifications (tests/rosbag/*.py), carrying the real KITTI scans of ../shared.
+if(LIDARPR_WITH_ROSBAG)
+  lidarpr_add_test(rosbag
+    rosbag/recording_fixture.cpp
+    rosbag/kitti_expectation.cpp
+    rosbag/message_walk.cpp
+    rosbag/ros1_bag_test.cpp
+    rosbag/mcap_test.cpp
+    rosbag/db3_test.cpp
+    rosbag/ros_messages_test.cpp
+    rosbag/tf_buffer_test.cpp
+    rosbag/rosbag_sequence_test.cpp
+    rosbag/rosbag_cli_test.cpp
+    LIBS lidarpr::rosbag lidarpr::data lidarpr::config GTest::gmock)
+endif()
+
 lidarpr_add_test(data
   data/dataset_config_test.cpp
   data/ground_truth_test.cpp
@@ -236,7 +253,8 @@ if(LIDARPR_WITH_PCL)  # the PCD mutants are compressed with PCL's LZF, an indepe
   target_include_directories(lidarpr_fuzz SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(lidarpr_fuzz PRIVATE lidarpr::train lidarpr::eval lidarpr::recognition
                         lidarpr::config ${PCL_IO_LIBRARIES})
-  target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_compile_definitions(lidarpr_fuzz PRIVATE LIDARPR_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    LIDARPR_FUZZ_RECORDINGS=$<BOOL:${LIDARPR_WITH_ROSBAG}>)  # the ROS bag readers' targets
   lidarpr_set_warnings(lidarpr_fuzz)
   add_test(NAME Fuzz.RegressionCorpus
            COMMAND lidarpr_fuzz --replay-only --findings ${CMAKE_CURRENT_BINARY_DIR}/fuzz-findings)

@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-build_info: str  # lidarpr 0.1.0 (git ..., Torch ..., CPU build; PCL, OpenCV, Ceres)
+build_info: str  # lidarpr 0.1.0 (git ..., Torch ..., CPU build; PCL, OpenCV, Ceres, ROS bags)
 _Path = Union[str, PathLike]
 
 # Every class below is a pybind11 class: at runtime its base is pybind11_builtins.pybind11_object

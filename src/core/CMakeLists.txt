@@ -31,5 +31,8 @@ target_link_libraries(lidarpr_core
 target_compile_definitions(lidarpr_core PUBLIC
   LIDARPR_HAVE_PCL=$<BOOL:${LIDARPR_WITH_PCL}> LIDARPR_HAVE_OPENCV=$<BOOL:${LIDARPR_WITH_OPENCV}>
   LIDARPR_HAVE_CERES=$<BOOL:${LIDARPR_WITH_CERES}>)
+# ROS bags concern the data module and --version only: one private definition, so that the
+# option does not change every other file's flags.
+target_compile_definitions(lidarpr_core PRIVATE LIDARPR_HAVE_ROSBAG=$<BOOL:${LIDARPR_WITH_ROSBAG}>)
 lidarpr_set_warnings(lidarpr_core)
 add_library(lidarpr::core ALIAS lidarpr_core)

@@ -24,12 +24,16 @@ std::string option_name(std::string_view library) {
   return "LIDARPR_WITH_" + upper;
 }
 
+/// ROS bags (src/rosbag, dataset.format rosbag): a definition of this file only, so that
+/// LIDARPR_WITH_ROSBAG does not change every other file's flags.
+constexpr bool kWithRosbag = LIDARPR_HAVE_ROSBAG != 0;
+
 }  // namespace
 
 std::string_view features_summary() {
-  static const std::string summary = std::string(kWithPcl ? "PCL" : "no PCL") +
-                                     (kWithOpenCv ? ", OpenCV" : ", no OpenCV") +
-                                     (kWithCeres ? ", Ceres" : ", no Ceres");
+  static const std::string summary =
+      std::string(kWithPcl ? "PCL" : "no PCL") + (kWithOpenCv ? ", OpenCV" : ", no OpenCV") +
+      (kWithCeres ? ", Ceres" : ", no Ceres") + (kWithRosbag ? ", ROS bags" : ", no ROS bags");
   return summary;
 }
 

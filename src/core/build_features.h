@@ -25,7 +25,8 @@ inline constexpr bool kWithOpenCv = LIDARPR_HAVE_OPENCV != 0;
 /// Ceres: the pose graph (src/posegraph), a library only a build with it has.
 inline constexpr bool kWithCeres = LIDARPR_HAVE_CERES != 0;
 
-/// "PCL, OpenCV, Ceres" / "no PCL, OpenCV, no Ceres" ...: for `lidarpr --version`.
+/// "PCL, OpenCV, Ceres, ROS bags" / "no PCL, OpenCV, no Ceres, no ROS bags" ...: for
+/// `lidarpr --version`.
 std::string_view features_summary();
 
 /// Throws lidarpr::Error: "`what` needs `library`, and this lidarpr was built without it

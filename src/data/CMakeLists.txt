@@ -21,6 +21,13 @@ add_library(lidarpr_data STATIC
 target_link_libraries(lidarpr_data
   PUBLIC lidarpr::core Eigen3::Eigen
   PRIVATE nanoflann::nanoflann OpenMP::OpenMP_CXX)
+# ROS bags as sequences (dataset.format rosbag), or the stand-in that names the option.
+if(LIDARPR_WITH_ROSBAG)
+  target_sources(lidarpr_data PRIVATE point_cloud2_scan.cpp rosbag_sequence.cpp)
+  target_link_libraries(lidarpr_data PRIVATE lidarpr::rosbag)
+else()
+  target_sources(lidarpr_data PRIVATE rosbag_sequence_without_rosbag.cpp)
+endif()
 # No PCL here: PCD files are parsed by pcd_header.cpp / pcd_reader.cpp, which validate what
 # PCL's reader trusts.
 lidarpr_set_warnings(lidarpr_data)

@@ -19,15 +19,17 @@ enum class DatasetFormat {
   kNclt,    ///< <root>/<date>/velodyne_sync/<utime>.bin, <root>/ground_truth/groundtruth_<date>.csv
   kHelipr,  ///< <root>/<Seq>/LiDAR/<Sensor>/<t_ns>.bin, <root>/<Seq>/LiDAR_GT/<Sensor>_gt.txt
   kGeneric,  ///< <root>/<sequence>/<scans>/*.{pcd,bin} plus one pose file
+  kRosbag,   ///< <root>/<sequence>[.bag|.mcap|.db3]: a ROS 1 bag, MCAP file or ROS 2 bag folder
 };
 
 /// The formats' names as the config and banks write them: "kitti", "nclt", "helipr",
-/// "generic".
+/// "generic", "rosbag".
 inline const EnumNames<DatasetFormat>& dataset_format_names() {
   static const EnumNames<DatasetFormat> names{{DatasetFormat::kKitti, "kitti"},
                                               {DatasetFormat::kNclt, "nclt"},
                                               {DatasetFormat::kHelipr, "helipr"},
-                                              {DatasetFormat::kGeneric, "generic"}};
+                                              {DatasetFormat::kGeneric, "generic"},
+                                              {DatasetFormat::kRosbag, "rosbag"}};
   return names;
 }
 
@@ -117,6 +119,30 @@ struct HeliprConfig {
   std::string sensor = "Velodyne";
 };
 
+/// The topics of a recording (dataset.format rosbag) a sequence is read from.
+struct RosbagTopics {
+  /// sensor_msgs/PointCloud2 topic; empty = the recording's only PointCloud2 topic.
+  std::string points;
+  /// The poses: nav_msgs/Odometry, geometry_msgs/PoseStamped or PoseWithCovarianceStamped,
+  /// or tf2_msgs/TFMessage (/tf, with tf_static); empty = no poses (as pose_format none).
+  std::string poses;
+  /// Static transforms, read with a TFMessage pose topic; a recording without it has none.
+  std::string tf_static = "/tf_static";
+};
+
+/// How a recording's poses become the sensor's (dataset.format rosbag).
+struct RosbagConfig {
+  /// TF poses: the fixed frame poses are expressed in; empty = the root of the tf tree
+  /// above base_frame (usually map or odom).
+  std::string world_frame;
+  /// TF poses: the frame whose pose the chain gives; empty = each cloud's header.frame_id.
+  std::string base_frame;
+  /// The sensor's pose in the frame the poses give (Odometry's child_frame_id, a
+  /// PoseStamped's body, base_frame): x, y, z [m], qx, qy, qz, qw; empty = identity (the
+  /// poses are the sensor's).
+  std::vector<double> sensor_to_base;
+};
+
 struct DatasetConfig {
   DatasetFormat format = DatasetFormat::kKitti;
   /// Dataset root folder (see DatasetFormat for the layout below it).
@@ -129,6 +155,8 @@ struct DatasetConfig {
   NcltAxes nclt_axes = NcltAxes::kPaper;
   HeliprConfig helipr;
   GenericConfig generic;
+  RosbagTopics topics;
+  RosbagConfig rosbag;
   /// Revisit (positive) definition used by `dataset info` and the evaluation.
   RevisitCriteria ground_truth;
 };

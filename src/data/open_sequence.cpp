@@ -32,6 +32,7 @@ SensorModel dataset_sensor_model(const DatasetConfig& config) {
       return sensor_model_from_config(config.sensor,
                                       config.helipr.sensor == "Velodyne" ? "vlp16" : "");
     case DatasetFormat::kGeneric:
+    case DatasetFormat::kRosbag:
       return sensor_model_from_config(config.sensor, "");
   }
   LIDARPR_CHECK(false, "dataset format {} has no sensor rule", static_cast<int>(config.format));
@@ -54,6 +55,8 @@ std::unique_ptr<Sequence> open_sequence(const DatasetConfig& config,
                             return detail::open_helipr_sequence(config, sequence_name);
                           case DatasetFormat::kGeneric:
                             return detail::open_generic_sequence(config, sequence_name);
+                          case DatasetFormat::kRosbag:
+                            return detail::open_rosbag_sequence(config, sequence_name);
                         }
                         LIDARPR_CHECK(false, "unknown dataset format {}",
                                       static_cast<int>(config.format));

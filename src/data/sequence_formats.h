@@ -17,6 +17,10 @@ std::unique_ptr<Sequence> open_helipr_sequence(const DatasetConfig& config,
                                                const std::string& name);
 std::unique_ptr<Sequence> open_generic_sequence(const DatasetConfig& config,
                                                 const std::string& name);
+/// A ROS 1 bag, MCAP file or ROS 2 bag folder (rosbag_sequence.cpp; in a build without
+/// LIDARPR_WITH_ROSBAG, an error naming the option).
+std::unique_ptr<Sequence> open_rosbag_sequence(const DatasetConfig& config,
+                                               const std::string& name);
 
 /// The HDL-32E table of NCLT in the configured axes (dataset.sensor when set).
 SensorModel nclt_sensor(const DatasetConfig& config);

@@ -282,6 +282,10 @@ std::unique_ptr<DatasetWriter> make_dataset_writer(DatasetFormat format, const f
       return std::make_unique<HeliprWriter>(root);
     case DatasetFormat::kGeneric:
       return std::make_unique<GenericWriter>(root);
+    case DatasetFormat::kRosbag:
+      fail(
+          "the simulator writes kitti, nclt, helipr or generic folders, not ROS bags "
+          "(simulation.format)");
   }
   LIDARPR_CHECK(false, "unknown dataset format {}", static_cast<int>(format));
 }

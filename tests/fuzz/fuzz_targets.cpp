@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <pcl/io/lzf.h>
 
+#include <algorithm>
 #include <cstring>
 #include <fstream>
 
@@ -12,10 +13,15 @@
 #include "core/atomic_file.h"
 #include "core/npy.h"
 #include "core/rng.h"
+#include "data/point_cloud2_scan.h"
 #include "data/poses.h"
 #include "data/scan_readers.h"
 #include "projection/cache_file.h"
 #include "recognition/place_map.h"
+#if LIDARPR_FUZZ_RECORDINGS
+#include "rosbag/recording.h"
+#include "rosbag/ros_messages.h"
+#endif
 #include "train/checkpoint_store.h"
 
 namespace lidarpr::fuzz {
@@ -244,6 +250,43 @@ void read_config(const fs::path& path) {
   config::load_experiment(path, {});
 }
 
+#if LIDARPR_FUZZ_RECORDINGS
+/// Opens a recording and decodes every message lidarpr reads (clouds into scans, poses),
+/// as `dataset check` would.
+void read_recording(const fs::path& path) {
+  const auto recording = rosbag::open_recording(path);
+  std::vector<std::uint8_t> bytes;
+  for (std::uint32_t topic = 0; topic < recording->topics().size(); ++topic) {
+    const rosbag::Topic& info = recording->topics()[topic];
+    const std::string type = rosbag::message_type_name(info.type);
+    const auto& pose_types = rosbag::pose_message_types();
+    for (const rosbag::MessageRef& message : recording->messages(topic)) {
+      recording->read(message, bytes);
+      if (type == "sensor_msgs/PointCloud2") {
+        data::scan_of_point_cloud2(
+            rosbag::parse_point_cloud2(bytes.data(), bytes.size(), info.encoding), path);
+      } else if (std::find(pose_types.begin(), pose_types.end(), type) != pose_types.end()) {
+        rosbag::parse_transforms(bytes.data(), bytes.size(), info.encoding, info.type);
+      }
+    }
+  }
+}
+
+/// A recording target whose seeds are the small recordings in tests/fuzz/recordings, written
+/// by the independent writers of tests/rosbag (see the README there), named `*<extension>`.
+FuzzTarget recording_target(const std::string& name, const std::string& extension) {
+  std::vector<std::string> seeds;
+  const fs::path folder = fs::path(LIDARPR_SOURCE_DIR) / "tests" / "fuzz" / "recordings";
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.path().extension() == extension) files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const auto& file : files) seeds.push_back(read_bytes(file));
+  return file_target(name, "recording" + extension, std::move(seeds), read_recording);
+}
+#endif
+
 }  // namespace
 
 std::vector<FuzzTarget> fuzz_targets(const fs::path& scratch) {
@@ -301,6 +344,11 @@ std::vector<FuzzTarget> fuzz_targets(const fs::path& scratch) {
   targets.push_back(checkpoint_target("state.json", scratch, true));
   targets.push_back(checkpoint_target("mining.npy", scratch, false));
   targets.push_back(file_target("yaml_config", "experiment.yaml", yaml_seeds(), read_config, true));
+#if LIDARPR_FUZZ_RECORDINGS
+  targets.push_back(recording_target("ros1_bag", ".bag"));
+  targets.push_back(recording_target("mcap", ".mcap"));
+  targets.push_back(recording_target("ros2_db3", ".db3"));
+#endif
   return targets;
 }
 

@@ -12,6 +12,7 @@
 #include "core/progress.h"
 #include "core/threads.h"
 #include "data/open_sequence.h"
+#include "data/recording_summary.h"
 #include "data/sequence_summary.h"
 #include "experiment/dataset_stats.h"
 
@@ -49,6 +50,24 @@ std::string describe_criteria(const data::RevisitCriteria& c) {
   return text;
 }
 
+/// A recording's topics, so a user sees what to name in dataset.topics.
+void print_recording(const data::RecordingSummary& recording) {
+  fmt::print("  recording     {} ({}), {} topics\n", recording.path, recording.container,
+             recording.topics.size());
+  std::size_t width = 5;
+  for (const auto& topic : recording.topics) width = std::max(width, topic.name.size());
+  for (const auto& topic : recording.topics) {
+    fmt::print("    {:<{}}  {} ({}): {} message{}", topic.name, width, topic.type, topic.encoding,
+               topic.messages, topic.messages == 1 ? "" : "s");
+    if (topic.messages == 1) fmt::print(" at {:.3f} s", topic.first_s);
+    if (topic.messages > 1) {
+      fmt::print(", {:.2f} Hz, {:.3f} .. {:.3f} s ({:.1f} s)", topic.rate_hz, topic.first_s,
+                 topic.last_s, topic.last_s - topic.first_s);
+    }
+    fmt::print("\n");
+  }
+}
+
 void info(const DatasetOptions& options) {
   const auto loaded = load_config(*options.config);
   const data::DatasetConfig& dataset = loaded.config.dataset;
@@ -56,6 +75,9 @@ void info(const DatasetOptions& options) {
     const auto sequence = data::open_sequence(dataset, name);
     const auto s = data::summarise_sequence(*sequence, dataset.ground_truth);
     fmt::print("{}\n", s.id);
+    if (dataset.format == data::DatasetFormat::kRosbag) {
+      print_recording(data::summarise_recording(dataset, name));
+    }
     fmt::print("  identity      {}\n", data::dataset_identity(*sequence));
     fmt::print("  frames        {} selected of {} scan files", s.frames, s.report.scans_on_disk);
     if (s.report.dropped_without_pose > 0) {

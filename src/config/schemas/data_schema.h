@@ -2,6 +2,8 @@
 /// \file
 /// YAML binding of the data module's DatasetConfig (section `dataset`).
 
+#include <cmath>
+
 #include "config/schema.h"
 #include "data/dataset_config.h"
 #include "data/sensor_model.h"
@@ -103,6 +105,42 @@ struct SchemaOf<data::HeliprConfig> {
 };
 
 template <>
+struct SchemaOf<data::RosbagTopics> {
+  static void describe(Fields<data::RosbagTopics>& f) {
+    f.add("points", &data::RosbagTopics::points,
+          "sensor_msgs/PointCloud2 topic; empty = the recording's only PointCloud2 topic");
+    f.add("poses", &data::RosbagTopics::poses,
+          "pose topic: nav_msgs/Odometry, geometry_msgs/PoseStamped or PoseWithCovarianceStamped, "
+          "or tf2_msgs/TFMessage (/tf); empty = no poses");
+    f.add("tf_static", &data::RosbagTopics::tf_static,
+          "static transforms read with a TFMessage pose topic (absent from the recording = none)");
+  }
+};
+
+template <>
+struct SchemaOf<data::RosbagConfig> {
+  static void describe(Fields<data::RosbagConfig>& f) {
+    f.add("world_frame", &data::RosbagConfig::world_frame,
+          "tf poses: the fixed frame; empty = the root of the tf tree above base_frame");
+    f.add("base_frame", &data::RosbagConfig::base_frame,
+          "tf poses: the frame whose pose the chain gives; empty = each cloud's header.frame_id");
+    f.add("sensor_to_base", &data::RosbagConfig::sensor_to_base,
+          "the sensor's pose in the frame the poses give: [x, y, z, qx, qy, qz, qw]; empty = "
+          "identity");
+    f.check(
+        "sensor_to_base",
+        [](const data::RosbagConfig& r) {
+          if (r.sensor_to_base.empty()) return true;
+          if (r.sensor_to_base.size() != 7) return false;
+          double norm = 0;
+          for (std::size_t i = 3; i < 7; ++i) norm += r.sensor_to_base[i] * r.sensor_to_base[i];
+          return std::abs(std::sqrt(norm) - 1.0) < 1e-3;
+        },
+        "7 numbers x, y, z, qx, qy, qz, qw with a unit quaternion");
+  }
+};
+
+template <>
 struct SchemaOf<data::RevisitCriteria> {
   static void describe(Fields<data::RevisitCriteria>& f) {
     f.add("distance_m", &data::RevisitCriteria::distance_m,
@@ -122,11 +160,13 @@ template <>
 struct SchemaOf<data::DatasetConfig> {
   static void describe(Fields<data::DatasetConfig>& f) {
     f.add_enum("format", &data::DatasetConfig::format, data::dataset_format_names().pairs(),
-               "dataset layout (see docs: KITTI odometry, NCLT, HeLiPR, generic PCD/bin + poses)");
+               "dataset layout (see docs: KITTI odometry, NCLT, HeLiPR, generic PCD/bin + poses, "
+               "rosbag: ROS 1 bag, MCAP or ROS 2 bag)");
     f.add("root", &data::DatasetConfig::root, "dataset root folder");
     f.add("sequences", &data::DatasetConfig::sequences,
           "sequence names: KITTI \"00\", NCLT dates \"2012-01-15\", HeLiPR \"Roundabout01\", "
-          "generic sub-folders");
+          "generic sub-folders, rosbag recordings (a file or ROS 2 bag folder under root, the "
+          "extension optional)");
     f.add("sensor", &data::DatasetConfig::sensor, "sensor model (beam table, range limits)");
     f.add("selection", &data::DatasetConfig::selection,
           "frame selection: range, then stride, then travelled distance");
@@ -135,6 +175,8 @@ struct SchemaOf<data::DatasetConfig> {
                "origin at the optical centre (z - 1.03 m); raw = as stored (z toward the ground)");
     f.add("helipr", &data::DatasetConfig::helipr, "HeLiPR options");
     f.add("generic", &data::DatasetConfig::generic, "generic / warehouse layout options");
+    f.add("topics", &data::DatasetConfig::topics, "rosbag: the topics scans and poses come from");
+    f.add("rosbag", &data::DatasetConfig::rosbag, "rosbag: how the poses become the sensor's");
     f.add("ground_truth", &data::DatasetConfig::ground_truth,
           "revisit definition: distance threshold and temporal exclusion");
   }

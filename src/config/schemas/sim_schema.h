@@ -2,6 +2,7 @@
 /// \file
 /// YAML binding of the simulator's config (section `simulation`).
 
+#include <algorithm>
 #include <set>
 
 #include "config/schema.h"
@@ -98,8 +99,14 @@ struct SchemaOf<sim::SimulationConfig> {
         "world", &T::world,
         {{"outdoor", sim::WorldPreset::kOutdoor}, {"warehouse", sim::WorldPreset::kWarehouse}},
         "world preset: streets with buildings, trees, cars; or a warehouse hall with a yard");
-    f.add_enum("format", &T::format, data::dataset_format_names().pairs(),
-               "native dataset layout written under root");
+    // Every format but rosbag: the simulator writes folders of scan files, not recordings.
+    auto written_formats = data::dataset_format_names().pairs();
+    written_formats.erase(std::remove_if(written_formats.begin(), written_formats.end(),
+                                         [](const auto& entry) {
+                                           return entry.second == data::DatasetFormat::kRosbag;
+                                         }),
+                          written_formats.end());
+    f.add_enum("format", &T::format, written_formats, "native dataset layout written under root");
     f.add("root", &T::root, "dataset root folder written by `lidarpr simulate`").non_empty();
     f.add("sensor", &T::sensor,
           fmt::format("sensor model: {}", fmt::join(data::sensor_model_names(), ", ")))

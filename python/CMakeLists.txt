@@ -68,7 +68,7 @@ lidarpr_set_warnings(_online)
 set(LIDARPR_PYTHON_PACKAGE_DIR "${CMAKE_BINARY_DIR}/python/lidarpr")
 set_target_properties(_lidarpr _online PROPERTIES LIBRARY_OUTPUT_DIRECTORY
                                                    "${LIDARPR_PYTHON_PACKAGE_DIR}")
-set(LIDARPR_PYTHON_SOURCES __init__.py __init__.pyi py.typed torch.py)
+set(LIDARPR_PYTHON_SOURCES __init__.py __init__.pyi py.typed torch.py _cli.py _system_libraries.py)
 foreach(file IN LISTS LIDARPR_PYTHON_SOURCES)
   configure_file("lidarpr/${file}" "${LIDARPR_PYTHON_PACKAGE_DIR}/${file}" COPYONLY)
 endforeach()

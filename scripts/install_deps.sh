@@ -30,6 +30,8 @@ PACKAGES=(
   # codec and message classes) and MCAP chunks compressed with zstandard and lz4
   python3-rosbag python3-roslz4 python3-sensor-msgs python3-nav-msgs python3-geometry-msgs
   python3-tf2-msgs python3-zstandard python3-lz4
+  # `pip install .` and the wheel, checked in a virtual environment (Install.PipAndWheel)
+  python3-venv python3-pip python3-build
 )
 
 missing=()

@@ -268,6 +268,13 @@ add_test(NAME Install.ExampleBuildsAgainstTheInstalledPackage
                  ${PROJECT_BINARY_DIR} ${LIDARPR_PYTHON_FOR_TOOLS})
 set_tests_properties(Install.ExampleBuildsAgainstTheInstalledPackage PROPERTIES
                      LABELS install TIMEOUT 900 SKIP_REGULAR_EXPRESSION "SKIPPED:")
+# `pip install .` and `python3 -m build --wheel` (pyproject.toml, setup.py), each installed into
+# a temporary virtual environment, with this build's targets (LIDARPR_CMAKE_BUILD_DIR).
+add_test(NAME Install.PipAndWheel
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/pip_install.sh
+                 ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR} ${LIDARPR_PYTHON_FOR_TOOLS})
+set_tests_properties(Install.PipAndWheel PROPERTIES
+                     LABELS install TIMEOUT 1200 SKIP_REGULAR_EXPRESSION "SKIPPED:")
 
 # The committed .clang-format is the code's style: every C++ file must follow it.
 add_test(NAME Style.ClangFormat COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/check_format.sh)

@@ -11,6 +11,13 @@ Evaluating your own descriptors under lidarpr's protocol::
     print(lidarpr.evaluate(bank)["summary"])
 """
 
+# A wheel names the system libraries its modules need (lidarpr/_system_libraries.py): a
+# missing one is an ImportError naming its Debian package. The build tree's package has no
+# list, and the check passes.
+from ._system_libraries import check as _check_libraries
+
+_check_libraries("_lidarpr")
+
 from ._lidarpr import (  # noqa: F401  (the public names)
     absolute_trajectory_error,
     kitti_relative_error,
@@ -76,6 +83,7 @@ _ONLINE = ("PlaceRecognizer", "Relocalizer", "LoopDecision", "Candidate", "Verif
 
 def __getattr__(name):
     if name in _ONLINE:
+        _check_libraries("_online")
         from . import _online
 
         value = getattr(_online, name)

@@ -93,14 +93,6 @@ fs::path recording_path(const DatasetConfig& config, const std::string& name) {
   fail("recording '{}' not found: none of {} exists", name, fmt::join(shown, ", "));
 }
 
-std::string topic_list(const Recording& recording) {
-  std::vector<std::string> names;
-  for (const auto& topic : recording.topics()) {
-    names.push_back(fmt::format("{} ({})", topic.name, topic.type));
-  }
-  return names.empty() ? std::string("none") : fmt::format("{}", fmt::join(names, ", "));
-}
-
 std::uint32_t cloud_topic(const Recording& recording, const std::string& configured) {
   if (!configured.empty()) {
     const std::uint32_t index = recording.topic_index(configured);
@@ -118,7 +110,7 @@ std::uint32_t cloud_topic(const Recording& recording, const std::string& configu
   if (clouds.size() == 1) return clouds.front();
   fail("{}: {} {} topics; set dataset.topics.points to one of its topics: {}",
        recording.path().string(), clouds.empty() ? "no" : "several", kPointCloud2,
-       topic_list(recording));
+       recording.topic_list());
 }
 
 /// Each cloud's stamp and frame, sorted by stamp; two clouds with one stamp are refused.

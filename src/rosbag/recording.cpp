@@ -21,16 +21,20 @@ void Recording::read_prefix(const MessageRef& message, std::size_t max_bytes,
   if (out.size() > max_bytes) out.resize(max_bytes);
 }
 
-std::uint32_t Recording::topic_index(std::string_view name) const {
-  for (std::size_t i = 0; i < topics_.size(); ++i) {
-    if (topics_[i].name == name) return static_cast<std::uint32_t>(i);
-  }
+std::string Recording::topic_list() const {
   std::vector<std::string> listed;
   listed.reserve(topics_.size());
   for (const auto& topic : topics_)
     listed.push_back(fmt::format("{} ({})", topic.name, topic.type));
+  return listed.empty() ? std::string("none") : fmt::format("{}", fmt::join(listed, ", "));
+}
+
+std::uint32_t Recording::topic_index(std::string_view name) const {
+  for (std::size_t i = 0; i < topics_.size(); ++i) {
+    if (topics_[i].name == name) return static_cast<std::uint32_t>(i);
+  }
   fail("{} ({}) has no topic '{}'; its topics: {}", path_.string(), container(), name,
-       listed.empty() ? std::string("none") : fmt::format("{}", fmt::join(listed, ", ")));
+       topic_list());
 }
 
 }  // namespace lidarpr::rosbag

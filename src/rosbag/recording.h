@@ -13,8 +13,6 @@
 #include <string_view>
 #include <vector>
 
-#include "core/enum_names.h"
-
 namespace lidarpr::rosbag {
 
 /// How a message's bytes are serialised.
@@ -23,12 +21,6 @@ enum class Encoding {
   kCdr,    ///< OMG CDR (ROS 2): a 4-byte encapsulation header, then aligned fields
   kOther,  ///< anything else an MCAP channel may carry (json, protobuf, ...): not decoded
 };
-
-inline const EnumNames<Encoding>& encoding_names() {
-  static const EnumNames<Encoding> names{
-      {Encoding::kRos1, "ros1"}, {Encoding::kCdr, "cdr"}, {Encoding::kOther, "other"}};
-  return names;
-}
 
 struct Topic {
   std::string name;  ///< "/velodyne_points"
@@ -75,6 +67,9 @@ class Recording {
   /// The index of the topic called `name`; throws lidarpr::Error naming the file and
   /// listing the topics it has when there is none.
   std::uint32_t topic_index(std::string_view name) const;
+  /// "/points (sensor_msgs/PointCloud2), /odom (nav_msgs/Odometry)", or "none": for
+  /// messages that tell a user which topics to name.
+  std::string topic_list() const;
   /// Every message of `topic`, in log-time order (equal times in file order), without
   /// reading their bytes. Throws for a topic index out of range.
   virtual std::vector<MessageRef> messages(std::uint32_t topic) const = 0;
@@ -84,9 +79,10 @@ class Recording {
   /// truncated, lies beyond the file, or does not decompress.
   virtual void read(const MessageRef& message, std::vector<std::uint8_t>& out) const = 0;
   /// At most the first `max_bytes` of a message's bytes (all of them when it is shorter):
-  /// what opening a sequence reads of each cloud for its header's stamp and frame. This
-  /// default reads the whole message; a container that can read a prefix of a record
-  /// without the rest overrides it.
+  /// what opening a sequence reads of each cloud for its header's stamp and frame, without
+  /// reading or decompressing the rest where the container allows. Thread-safe; the errors
+  /// of read() for what it reads. This default reads the whole message and cuts it (a .db3
+  /// table without row ids falls back to it).
   virtual void read_prefix(const MessageRef& message, std::size_t max_bytes,
                            std::vector<std::uint8_t>& out) const;
 

@@ -23,7 +23,8 @@ std::optional<std::filesystem::path> written_recording(const std::string& writer
                                                        const std::string& file_name,
                                                        std::string& why);
 
-/// The Python modules each writer imports, for the skip message.
-std::string writer_modules(const std::string& writer);
+/// Why `writer` cannot write a recording here (no ../shared, or a Python module it imports
+/// is missing), or nullopt when it can: the reason a test skips with.
+std::optional<std::string> why_not_writable(const std::string& writer);
 
 }  // namespace lidarpr::testing

@@ -76,16 +76,9 @@ void expect_kitti_sequence(const Written& written, const std::string& poses,
 }
 
 bool can_write(const std::string& writer, std::string& why) {
-  if (!testing::shared_dir()) {
-    why = "../shared (the KITTI scans the recordings carry) is not present";
-    return false;
-  }
-  if (!testing::python_has(testing::writer_modules(writer))) {
-    why = fmt::format("{} cannot import {}", testing::python_binary(),
-                      testing::writer_modules(writer));
-    return false;
-  }
-  return true;
+  const auto reason = testing::why_not_writable(writer);
+  if (reason) why = *reason;
+  return !reason;
 }
 
 TEST(RosbagSequence, ARos1BagOfTheKittiScansReadsBackAsTheKittiFolder) {

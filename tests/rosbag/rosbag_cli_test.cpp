@@ -109,6 +109,18 @@ TEST(RosbagCommands, DatasetInfoExportAndLoopReadTheBagAsTheKittiFolder) {
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_THAT(result.output, HasSubstr("34 scans checked, 0 bad, "));
 
+  // A sensor_to_base that is no pose is a config error naming the key (exit 1).
+  result = testing::run_lidarpr(
+      fmt::format("dataset info '{}' --set 'dataset.rosbag.sensor_to_base=[0, 0, 0, 0, 0, 0, 2]'",
+                  configs.bag.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("dataset.rosbag.sensor_to_base"));
+  EXPECT_THAT(result.output, HasSubstr("7 numbers x, y, z, qx, qy, qz, qw with a unit quaternion"));
+  result = testing::run_lidarpr(
+      fmt::format("dataset info '{}' --set dataset.topics.points=/imu", configs.bag.string()));
+  EXPECT_EQ(result.exit_code, 1) << result.output;
+  EXPECT_THAT(result.output, HasSubstr("has no topic '/imu'; its topics: "));
+
   // The same points make the same Scan Context descriptors, bit for bit.
   for (const auto& [config, sequence] : {std::pair{configs.kitti, std::string("00")},
                                          std::pair{configs.bag, std::string("kitti00")}}) {

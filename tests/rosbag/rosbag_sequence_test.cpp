@@ -175,6 +175,76 @@ TEST(RosbagSequence, EachDriversFieldLayoutGivesTheSameScan) {
   }
 }
 
+/// T_base_velo of the writers' --poses tf (kitti_source.py): 0.8 m ahead, 1.7 m up, yaw 2 deg.
+Eigen::Isometry3d writers_base_velo() {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = Eigen::AngleAxisd(2.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T.translation() = Eigen::Vector3d(0.8, 0.0, 1.7);
+  return T;
+}
+
+std::vector<double> as_key(const Eigen::Isometry3d& T) {
+  const Eigen::Quaterniond q(T.linear());
+  return {
+      T.translation().x(), T.translation().y(), T.translation().z(), q.x(), q.y(), q.z(), q.w()};
+}
+
+// base_frame ends the tf chain at another frame than the clouds', sensor_to_base puts the
+// sensor on it, and world_frame names the fixed frame: each moves the poses as stated.
+TEST(RosbagSequence, TheFramesAndTheExtrinsicMoveThePosesAsStated) {
+  std::string why;
+  if (!can_write("write_ros1_bag.py", why)) LIDARPR_SKIP() << why;
+  const auto tf_bag =
+      written_recording("write_ros1_bag.py", "--limit 3 --poses tf", "tf3.bag", why);
+  const auto odom_bag =
+      written_recording("write_ros1_bag.py", "--limit 3 --poses odom", "odom3.bag", why);
+  ASSERT_TRUE(tf_bag && odom_bag) << why;
+  const auto expected = kitti_frames(*testing::shared_dir(), 3);
+  const Eigen::Isometry3d base_velo = writers_base_velo();
+  const auto poses_of = [](const DatasetConfig& config, const std::string& name) {
+    std::vector<Eigen::Isometry3d> poses;
+    const auto sequence = open_sequence(config, name);
+    for (const auto& frame : sequence->frames()) poses.push_back(frame.T_world_sensor);
+    return poses;
+  };
+
+  auto config = bag_config(*tf_bag, "/tf");
+  config.rosbag.base_frame = "base_link";  // the chain stops at the base: odom -> base_link
+  auto poses = poses_of(config, "tf3.bag");
+  ASSERT_EQ(poses.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_LE(pose_difference(poses[i], expected[i].T_world_velo * base_velo.inverse()),
+              kPoseTolerance)
+        << i;
+  }
+  config.rosbag.sensor_to_base = as_key(base_velo);  // and the extrinsic puts the LiDAR back on it
+  config.rosbag.world_frame = "odom";
+  poses = poses_of(config, "tf3.bag");
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_LE(pose_difference(poses[i], expected[i].T_world_velo), kPoseTolerance) << i;
+  }
+  config.rosbag.world_frame = "map";
+  try {
+    open_sequence(config, "tf3.bag");
+    ADD_FAILURE() << "a world frame the tf tree does not have";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("no transform reaches frame 'map'"), std::string::npos)
+        << error.what();
+  }
+
+  // Odometry gives the velodyne frame's pose: an extrinsic X makes it pose * X.
+  config = bag_config(*odom_bag, "/odom");
+  Eigen::Isometry3d extrinsic = Eigen::Isometry3d::Identity();
+  extrinsic.linear() =
+      Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  extrinsic.translation() = Eigen::Vector3d(-0.2, 0.5, 1.1);
+  config.rosbag.sensor_to_base = as_key(extrinsic);
+  poses = poses_of(config, "odom3.bag");
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_LE(pose_difference(poses[i], expected[i].T_world_velo * extrinsic), kPoseTolerance) << i;
+  }
+}
+
 TEST(RosbagSequence, WhatIsMissingOrWrongIsNamed) {
   std::string why;
   if (!can_write("write_ros1_bag.py", why)) LIDARPR_SKIP() << why;
